@@ -1,0 +1,1 @@
+//! Exporters: SVG plots, the HTML report, the C header, compensated CSV.

@@ -1,0 +1,391 @@
+//! Test plans: a rig (centrifuge or gravity field) and the ordered positions with their steps.
+//!
+//! Plans are data; [`crate::formats::plan_toml`] reads and writes them. The presets here are the
+//! paper's twelve-position centrifuge plan and imucal's six-position tumble.
+
+use crate::{AXIS_NAMES, Error, Result, Vec3};
+use std::fmt;
+
+/// A sensor axis with a sign, such as `+X` or `-Z`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SignedAxis {
+    /// 0 = x, 1 = y, 2 = z.
+    pub axis: usize,
+    /// True for the positive direction.
+    pub positive: bool,
+}
+
+impl SignedAxis {
+    pub const fn new(axis: usize, positive: bool) -> SignedAxis {
+        SignedAxis { axis, positive }
+    }
+
+    /// The unit vector along this axis in the sensor frame.
+    pub fn unit(self) -> Vec3 {
+        let mut v = [0.0; 3];
+        v[self.axis] = self.sign();
+        v
+    }
+
+    /// +1.0 or −1.0.
+    pub fn sign(self) -> f64 {
+        if self.positive { 1.0 } else { -1.0 }
+    }
+
+    pub fn negated(self) -> SignedAxis {
+        SignedAxis { axis: self.axis, positive: !self.positive }
+    }
+
+    /// Parses `+X`, `-y`, `X` (= `+X`).
+    pub fn parse(text: &str) -> Option<SignedAxis> {
+        let text = text.trim();
+        let (positive, name) = match text.as_bytes().first()? {
+            b'+' => (true, &text[1..]),
+            b'-' => (false, &text[1..]),
+            _ => (true, text),
+        };
+        let axis = match name.to_ascii_lowercase().as_str() {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            _ => return None,
+        };
+        Some(SignedAxis::new(axis, positive))
+    }
+}
+
+impl fmt::Display for SignedAxis {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let sign = if self.positive { '+' } else { '-' };
+        write!(f, "{sign}{}", AXIS_NAMES[self.axis].to_ascii_uppercase())
+    }
+}
+
+/// A precision centrifuge.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Centrifuge {
+    /// Nominal radius R0 (m) at which set points are stated.
+    pub radius_m: f64,
+    /// Local gravity (m/s²); 1 g of input.
+    pub gravity_m_s2: f64,
+    /// Position of each sensing element (x, y, z) from the mount centre, in the sensor frame (m).
+    pub element_positions_m: [Vec3; 3],
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Rig {
+    Centrifuge(Centrifuge),
+    /// Static positions in the gravity field (tumble test).
+    GravityField {
+        gravity_m_s2: f64,
+    },
+}
+
+impl Rig {
+    pub fn gravity_m_s2(&self) -> f64 {
+        match self {
+            Rig::Centrifuge(c) => c.gravity_m_s2,
+            Rig::GravityField { gravity_m_s2 } => *gravity_m_s2,
+        }
+    }
+
+    pub fn set_gravity_m_s2(&mut self, gravity: f64) {
+        match self {
+            Rig::Centrifuge(c) => c.gravity_m_s2 = gravity,
+            Rig::GravityField { gravity_m_s2 } => *gravity_m_s2 = gravity,
+        }
+    }
+}
+
+/// One mounting of the sensor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Position {
+    /// Name used in files: "1".."12" or "x_p"...
+    pub label: String,
+    /// Sensor axis pointing at the spin axis; `None` on a gravity rig.
+    pub toward_centre: Option<SignedAxis>,
+    /// Sensor axis pointing up (away from the ground).
+    pub up: SignedAxis,
+    /// Set points in g at the nominal radius, in the order they are run (0 = at rest).
+    pub steps_g: Vec<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub name: String,
+    pub description: String,
+    pub rig: Rig,
+    pub positions: Vec<Position>,
+}
+
+/// Set points closer than this (g) are the same step.
+pub const SET_POINT_TOLERANCE_G: f64 = 1e-6;
+
+impl Plan {
+    /// Checks the domain of every value; the solvers assume a validated plan.
+    pub fn validate(&self) -> Result<()> {
+        let gravity = self.rig.gravity_m_s2();
+        if !(gravity.is_finite() && gravity > 0.0) {
+            return Err(Error::invalid(
+                "gravity",
+                format!("must be a positive number of m/s², got {gravity}"),
+            ));
+        }
+        if let Rig::Centrifuge(c) = &self.rig {
+            if !(c.radius_m.is_finite() && c.radius_m > 0.0) {
+                return Err(Error::invalid(
+                    "radius",
+                    format!("must be a positive number of metres, got {}", c.radius_m),
+                ));
+            }
+            for (i, p) in c.element_positions_m.iter().enumerate() {
+                if !p.iter().all(|v| v.is_finite()) {
+                    return Err(Error::invalid(
+                        format!("element position {}", AXIS_NAMES[i]),
+                        "must be finite",
+                    ));
+                }
+                let offset = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+                if offset >= c.radius_m {
+                    return Err(Error::invalid(
+                        format!("element position {}", AXIS_NAMES[i]),
+                        format!(
+                            "is {offset} m from the mount centre, not inside the radius {} m",
+                            c.radius_m
+                        ),
+                    ));
+                }
+            }
+        }
+        if self.positions.is_empty() {
+            return Err(Error::invalid("positions", "the plan has no positions"));
+        }
+        for (index, position) in self.positions.iter().enumerate() {
+            let name = format!("position {} ({})", index + 1, position.label);
+            if position.label.trim().is_empty() {
+                return Err(Error::invalid(name, "has an empty label"));
+            }
+            if self.positions[..index].iter().any(|p| p.label == position.label) {
+                return Err(Error::invalid(name, "repeats the label of an earlier position"));
+            }
+            match (&self.rig, position.toward_centre) {
+                (Rig::Centrifuge(_), None) => {
+                    return Err(Error::invalid(name, "needs an axis toward the centre on a centrifuge"));
+                }
+                (_, Some(toward)) if toward.axis == position.up.axis => {
+                    return Err(Error::invalid(
+                        name,
+                        format!(
+                            "is not orthogonal: {toward} toward the centre and {} up share an axis",
+                            position.up
+                        ),
+                    ));
+                }
+                _ => {}
+            }
+            if position.steps_g.is_empty() {
+                return Err(Error::invalid(name, "has no steps"));
+            }
+            for &step in &position.steps_g {
+                if !(step.is_finite() && step >= 0.0) {
+                    return Err(Error::invalid(name, format!("has a step of {step} g; set points are ≥ 0")));
+                }
+            }
+            if matches!(self.rig, Rig::GravityField { .. }) && position.steps_g.iter().any(|&s| s != 0.0) {
+                return Err(Error::invalid(name, "a gravity-field plan has only static (0 g) steps"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Index of the position with this label, or with this 1-based number.
+    pub fn position_index(&self, label: &str) -> Option<usize> {
+        let label = label.trim();
+        if let Some(i) = self.positions.iter().position(|p| p.label == label) {
+            return Some(i);
+        }
+        match label.parse::<usize>() {
+            Ok(n) if n >= 1 && n <= self.positions.len() => Some(n - 1),
+            _ => None,
+        }
+    }
+
+    /// Index of the step with this set point in a position.
+    pub fn step_index(&self, position: usize, set_g: f64) -> Option<usize> {
+        self.positions.get(position)?.steps_g.iter().position(|&s| (s - set_g).abs() <= SET_POINT_TOLERANCE_G)
+    }
+
+    /// Total number of steps over all positions.
+    pub fn step_count(&self) -> usize {
+        self.positions.iter().map(|p| p.steps_g.len()).sum()
+    }
+
+    /// Specific force (g, sensor frame) at each sensing element in `position` at set point `set_g`.
+    ///
+    /// On a centrifuge element `i` sits at radius `r_i = R0 − ê_in·p_i` and senses
+    /// `(ω² r_i / g)·ê_in + ê_up` with `ω² = set·g/R0`; the tangential input is zero at steady speed.
+    /// In the gravity field every element senses `ê_up`.
+    pub fn element_inputs(&self, position: &Position, set_g: f64) -> [Vec3; 3] {
+        let up = position.up.unit();
+        match (&self.rig, position.toward_centre) {
+            (Rig::Centrifuge(c), Some(toward)) => {
+                let inward = toward.unit();
+                let mut inputs = [[0.0; 3]; 3];
+                for (element, input) in inputs.iter_mut().enumerate() {
+                    let radius = element_radius(c, toward, element);
+                    let centripetal_g = set_g * radius / c.radius_m;
+                    for k in 0..3 {
+                        input[k] = centripetal_g * inward[k] + up[k];
+                    }
+                }
+                inputs
+            }
+            _ => [up, up, up],
+        }
+    }
+
+    /// Specific force (g) at the mount centre: what the paper's simplification uses for every element.
+    pub fn nominal_input(&self, position: &Position, set_g: f64) -> Vec3 {
+        let up = position.up.unit();
+        match position.toward_centre {
+            Some(toward) if matches!(self.rig, Rig::Centrifuge(_)) => {
+                let inward = toward.unit();
+                [set_g * inward[0] + up[0], set_g * inward[1] + up[1], set_g * inward[2] + up[2]]
+            }
+            _ => up,
+        }
+    }
+
+    /// `ω²` (rad²/s²) for a set point.
+    pub fn omega_squared(&self, set_g: f64) -> Option<f64> {
+        match &self.rig {
+            Rig::Centrifuge(c) => Some(set_g * c.gravity_m_s2 / c.radius_m),
+            Rig::GravityField { .. } => None,
+        }
+    }
+}
+
+/// Radius (m) of sensing element `element` when `toward` points at the spin axis.
+pub fn element_radius(centrifuge: &Centrifuge, toward: SignedAxis, element: usize) -> f64 {
+    let inward = toward.unit();
+    let p = centrifuge.element_positions_m[element];
+    centrifuge.radius_m - (inward[0] * p[0] + inward[1] * p[1] + inward[2] * p[2])
+}
+
+/// Converts an angular rate to a set point in g at the nominal radius.
+pub fn set_g_from_omega(centrifuge: &Centrifuge, omega_rad_s: f64) -> f64 {
+    omega_rad_s * omega_rad_s * centrifuge.radius_m / centrifuge.gravity_m_s2
+}
+
+/// Converts revolutions per minute to a set point in g at the nominal radius.
+pub fn set_g_from_rpm(centrifuge: &Centrifuge, rpm: f64) -> f64 {
+    set_g_from_omega(centrifuge, rpm * std::f64::consts::TAU / 60.0)
+}
+
+/// Names of the presets, in the order shown to users.
+pub const PRESET_NAMES: [&str; 2] = ["centrifuge12", "tumble6"];
+
+/// A preset plan by name.
+pub fn preset(name: &str) -> Option<Plan> {
+    match name {
+        "centrifuge12" => Some(centrifuge12()),
+        "tumble6" => Some(tumble6()),
+        _ => None,
+    }
+}
+
+/// The paper's twelve-position plan (Zhang et al. 2022, section 2.1 and Table 1).
+///
+/// R0 = 0.5 m and g = 9.797 m/s² follow from Table 1 (587.82 rad²/s² = 30 g · 9.797 / 0.5). The element
+/// offsets reproduce Table 1's radii 0.463/0.537 m (x) and 0.506/0.494 m (y, z).
+pub fn centrifuge12() -> Plan {
+    const X: usize = 0;
+    const Y: usize = 1;
+    const Z: usize = 2;
+    // (toward centre, down) per position, as in the paper's Fig. 2.
+    let layout = [
+        ((X, true), (Y, true)),
+        ((X, false), (Y, true)),
+        ((X, true), (Z, true)),
+        ((X, false), (Z, true)),
+        ((Y, true), (X, true)),
+        ((Y, false), (X, true)),
+        ((Y, true), (Z, true)),
+        ((Y, false), (Z, true)),
+        ((Z, true), (X, true)),
+        ((Z, false), (X, true)),
+        ((Z, true), (Y, true)),
+        ((Z, false), (Y, true)),
+    ];
+    let positions = layout
+        .iter()
+        .enumerate()
+        .map(|(i, &((toward, toward_positive), (down, down_positive)))| Position {
+            label: (i + 1).to_string(),
+            toward_centre: Some(SignedAxis::new(toward, toward_positive)),
+            up: SignedAxis::new(down, down_positive).negated(),
+            steps_g: vec![0.0, 10.0, 20.0, 30.0],
+        })
+        .collect();
+    Plan {
+        name: "centrifuge12".to_string(),
+        description: "Twelve-position centrifuge plan of Zhang et al. (2022): each axis radial, inward and \
+                      outward, with each other axis down; set points 0, 10, 20, 30 g at 0.5 m."
+            .to_string(),
+        rig: Rig::Centrifuge(Centrifuge {
+            radius_m: 0.5,
+            gravity_m_s2: 9.797,
+            element_positions_m: [[0.037, 0.0, 0.0], [0.0, -0.006, 0.0], [0.0, 0.0, -0.006]],
+        }),
+        positions,
+    }
+}
+
+/// Six static positions, one per axis direction up, labelled as in imucal (`x_p`: +X up).
+pub fn tumble6() -> Plan {
+    let positions = [
+        ("x_p", 0, true),
+        ("x_a", 0, false),
+        ("y_p", 1, true),
+        ("y_a", 1, false),
+        ("z_p", 2, true),
+        ("z_a", 2, false),
+    ]
+    .iter()
+    .map(|&(label, axis, positive)| Position {
+        label: label.to_string(),
+        toward_centre: None,
+        up: SignedAxis::new(axis, positive),
+        steps_g: vec![0.0],
+    })
+    .collect();
+    Plan {
+        name: "tumble6".to_string(),
+        description: "Six static positions in the gravity field, each axis up and down (Ferraris)."
+            .to_string(),
+        rig: Rig::GravityField { gravity_m_s2: 9.80665 },
+        positions,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate() {
+        for name in PRESET_NAMES {
+            preset(name).unwrap().validate().unwrap();
+        }
+    }
+
+    #[test]
+    fn signed_axis_parses_and_prints() {
+        for text in ["+X", "-Y", "+Z"] {
+            assert_eq!(SignedAxis::parse(text).unwrap().to_string(), text);
+        }
+        assert_eq!(SignedAxis::parse("y"), Some(SignedAxis::new(1, true)));
+        assert_eq!(SignedAxis::parse("w"), None);
+        assert_eq!(SignedAxis::parse(""), None);
+    }
+}

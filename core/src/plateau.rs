@@ -1,0 +1,48 @@
+//! The plateau table: one averaged steady segment per row, the common input of every solver.
+
+use crate::Vec3;
+
+/// Where a plateau came from in a raw log.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleSpan {
+    /// First sample (0-based, inclusive).
+    pub start: u64,
+    /// One past the last sample.
+    pub end: u64,
+    /// Time of the first and last sample (s), when the log has time or a rate.
+    pub start_time_s: Option<f64>,
+    pub end_time_s: Option<f64>,
+}
+
+/// One steady segment: the sensor in plan position `position` at set point `set_g`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plateau {
+    /// Index into `plan.positions` (0-based).
+    pub position: usize,
+    /// Set point (g at the nominal radius); 0 at rest and in the gravity field.
+    pub set_g: f64,
+    /// Mean output per channel.
+    pub mean: Vec3,
+    /// Sample standard deviation per channel, when known.
+    pub std: Option<Vec3>,
+    /// Number of samples averaged, when known.
+    pub count: Option<u64>,
+    /// The segment of the raw log, when detected from one.
+    pub span: Option<SampleSpan>,
+}
+
+impl Plateau {
+    pub fn new(position: usize, set_g: f64, mean: Vec3) -> Plateau {
+        Plateau { position, set_g, mean, std: None, count: None, span: None }
+    }
+
+    /// Variance of the mean per channel (`s²/n`), when both are known and positive.
+    pub fn variance_of_mean(&self) -> Option<Vec3> {
+        let std = self.std?;
+        let count = self.count? as f64;
+        if count < 2.0 || !std.iter().all(|s| s.is_finite() && *s > 0.0) {
+            return None;
+        }
+        Some([std[0] * std[0] / count, std[1] * std[1] / count, std[2] * std[2] / count])
+    }
+}

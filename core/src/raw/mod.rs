@@ -1,0 +1,1 @@
+//! Raw logger files: streaming import, plateau detection and assignment to a plan.

@@ -1,0 +1,1 @@
+//! A seeded virtual sensor run through a plan into a raw time series.

@@ -1,0 +1,156 @@
+//! Solvers: from a plan and its plateau table to a [`Calibration`].
+//!
+//! - [`lsq`]: joint weighted least squares with per-element inputs and full uncertainty (default).
+//! - [`paper`]: the paper's closed form, eq. 9-20, with its simplification.
+//! - [`ferraris`]: imucal's closed form for six static positions.
+
+pub mod ferraris;
+pub mod lsq;
+pub mod paper;
+
+use crate::{Mat3, Plan, Plateau, Result, SensorModel, Vec3};
+use std::fmt;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    Lsq,
+    Paper,
+    Ferraris,
+}
+
+impl Method {
+    pub const ALL: [Method; 3] = [Method::Lsq, Method::Paper, Method::Ferraris];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Lsq => "lsq",
+            Method::Paper => "paper",
+            Method::Ferraris => "ferraris",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == text)
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    Linear,
+    Quadratic,
+}
+
+impl ModelKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Linear => "linear",
+            ModelKind::Quadratic => "quadratic",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<ModelKind> {
+        [ModelKind::Linear, ModelKind::Quadratic].into_iter().find(|m| m.name() == text)
+    }
+}
+
+/// Standard uncertainties (1σ) of the parameters, same layout as [`SensorModel`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Uncertainty {
+    pub bias: Vec3,
+    pub matrix: Mat3,
+    pub second_order: Option<Vec3>,
+}
+
+/// Fit diagnostics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitSummary {
+    /// RMS of all channel residuals (output unit).
+    pub residual_rms: f64,
+    /// χ² per degree of freedom, when the plateaus carry variances and there are spare degrees of freedom.
+    pub chi2_dof: Option<f64>,
+    /// Condition number of the design (lsq) or of `K` (closed forms).
+    pub condition: f64,
+    /// Plateaus used.
+    pub plateaus: usize,
+}
+
+/// The result of a calibration: what the calibration JSON stores.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibration {
+    pub method: Method,
+    pub model: SensorModel,
+    /// Unit of the output channels ("V", "counts", "m/s²"...); inputs are always g.
+    pub output_unit: String,
+    /// The gravity (m/s²) that 1 g of input means.
+    pub gravity_m_s2: f64,
+    pub uncertainty: Option<Uncertainty>,
+    pub fit: FitSummary,
+    pub plan: Plan,
+    /// Where the data came from (file name, "simulated"...).
+    pub source: String,
+}
+
+impl Calibration {
+    pub fn model_kind(&self) -> ModelKind {
+        if self.model.second_order.is_some() { ModelKind::Quadratic } else { ModelKind::Linear }
+    }
+}
+
+/// Residual of one plateau: measured minus predicted mean, per channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlateauResidual {
+    /// Index into the plateau slice given to the solver.
+    pub plateau: usize,
+    pub residual: Vec3,
+    /// Residual divided by its standard deviation, when known.
+    pub normalized: Option<Vec3>,
+}
+
+/// A calibration with the details a report shows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    pub calibration: Calibration,
+    pub residuals: Vec<PlateauResidual>,
+    /// Names of the parameters in covariance order (e.g. "U0x", "k_xx", "k_yx"...).
+    pub parameter_names: Vec<String>,
+    /// Covariance of the parameters (row-major, `parameter_names.len()` square), when computed.
+    pub covariance: Option<Vec<Vec<f64>>>,
+    /// Notes for the user (plateaus left out, simplifications...).
+    pub warnings: Vec<String>,
+}
+
+/// Options shared by the solvers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveOptions {
+    pub method: Method,
+    pub model: ModelKind,
+    pub output_unit: String,
+    pub source: String,
+}
+
+impl Default for SolveOptions {
+    fn default() -> SolveOptions {
+        SolveOptions {
+            method: Method::Lsq,
+            model: ModelKind::Linear,
+            output_unit: "V".to_string(),
+            source: String::new(),
+        }
+    }
+}
+
+/// Calibrates with the method in `options`.
+pub fn calibrate(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Result<Solution> {
+    plan.validate()?;
+    match options.method {
+        Method::Lsq => lsq::solve(plan, plateaus, options),
+        Method::Paper => paper::solve(plan, plateaus, options),
+        Method::Ferraris => ferraris::solve(plan, plateaus, options),
+    }
+}

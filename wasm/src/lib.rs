@@ -1,0 +1,1 @@
+//! Thin wasm-bindgen wrapper over the accelcal core (filled by the browser work).
