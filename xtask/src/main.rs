@@ -1,5 +1,39 @@
-//! Project automation.
-fn main() {
-    eprintln!("usage: cargo xtask <test|serve|dist|bench|fuzz>");
-    std::process::exit(2);
+//! Project automation: `cargo xtask <command>`.
+//!
+//! Each command lives in its own module; this file only dispatches.
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let Some(command) = args.first() else {
+        eprintln!("{USAGE}");
+        return ExitCode::from(2);
+    };
+    let rest = &args[1..];
+    let outcome = match command.as_str() {
+        "--help" | "-h" | "help" => {
+            println!("{USAGE}");
+            Ok(())
+        }
+        _ => {
+            eprintln!("unknown command {command:?}\n{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
+    let _ = rest;
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("xtask {command}: {message}");
+            ExitCode::FAILURE
+        }
+    }
 }
+
+const USAGE: &str = "usage: cargo xtask <command>
+  test        run every check: fmt, clippy, unit and end-to-end tests, wasm tests in Chromium, the browser E2E
+  serve       build the web app and serve it on http://127.0.0.1:8080
+  dist        write the deployable static site to dist/
+  bench       simulate a large campaign log and print throughput and peak memory
+  fuzz [S]    run every fuzz target for S seconds (nightly)";
