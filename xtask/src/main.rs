@@ -11,7 +11,7 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     };
     let rest = &args[1..];
-    let outcome = match command.as_str() {
+    let outcome: Result<(), String> = match command.as_str() {
         "--help" | "-h" | "help" => {
             println!("{USAGE}");
             Ok(())
