@@ -2,7 +2,16 @@
 //!
 //! Each command lives in its own module; this file only dispatches.
 
+mod bench;
+mod dist;
+mod fuzz;
+mod serve;
+mod test;
+
 use std::process::ExitCode;
+
+/// What a command returns: `Err` carries the message printed before exiting with status 1.
+pub type Outcome = Result<(), String>;
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -11,7 +20,12 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     };
     let rest = &args[1..];
-    let outcome: Result<(), String> = match command.as_str() {
+    let outcome = match command.as_str() {
+        "test" => test::run(rest),
+        "serve" => serve::run(rest),
+        "dist" => dist::run(rest),
+        "bench" => bench::run(rest),
+        "fuzz" => fuzz::run(rest),
         "--help" | "-h" | "help" => {
             println!("{USAGE}");
             Ok(())
@@ -21,7 +35,6 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let _ = rest;
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {

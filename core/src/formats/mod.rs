@@ -1,1 +1,7 @@
 //! File formats: bytes or text in, core values out, and back. Serialization lives here, not in the types.
+
+pub mod calibration_json;
+pub mod imucal_json;
+pub mod plan_toml;
+pub mod plateau_csv;
+pub mod truth_json;

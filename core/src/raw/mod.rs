@@ -8,6 +8,7 @@
 pub mod assign;
 pub mod detect;
 pub mod envelope;
+pub mod labelled;
 pub mod reader;
 
 /// Consecutive samples of the three output channels, columnar.
