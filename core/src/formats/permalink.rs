@@ -1,0 +1,1 @@
+//! Permalinks: a calibration packed into a URL fragment, and back.

@@ -1,0 +1,1 @@
+//! Plateau tables made straight from a sensor model, without a raw log.
