@@ -1,6 +1,120 @@
 //! A seeded virtual sensor run through a plan into a raw time series.
 //!
 //! [`plateaus`] makes plateau tables straight from a model (for the solver checks); the rest of this
-//! module makes raw logs with ramps, handling and noise.
+//! module makes raw logs with ramps, handling and noise:
+//!
+//! - [`SimulationConfig`] describes the sensor (a [`SensorModel`], white noise, an optional bias random
+//!   walk) and the campaign timing (rate, hold, ramp, rest and handling durations).
+//! - [`Simulation`] turns a plan into a schedule of phases and yields [`SampleBlock`]s of bounded size on
+//!   demand, so a log of any length is produced in constant memory.
+//! - [`csv`] writes blocks as CSV text; [`Truth`] records what was simulated, for the truth JSON of
+//!   [`crate::formats::truth_json`].
+//!
+//! Everything is seeded: the same configuration and plan give the same samples, bit for bit.
 
+pub mod campaign;
+pub mod csv;
 pub mod plateaus;
+
+pub use campaign::{Phase, PhaseKind, Simulation};
+
+use crate::{SensorModel, Vec3};
+
+/// Parameters of a simulated calibration campaign.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulationConfig {
+    /// The sensor being calibrated.
+    pub model: SensorModel,
+    /// Standard deviation of the white noise per channel (output unit).
+    pub noise_std: Vec3,
+    /// Random walk of the bias per channel (output unit per √hour); zero for a stable sensor.
+    pub bias_walk_per_sqrt_hour: Vec3,
+    /// Sample rate (Hz).
+    pub rate_hz: f64,
+    /// Duration of each non-zero set point, and of each static position in the gravity field (s).
+    pub hold_s: f64,
+    /// Duration of a spin-up or spin-down between set points (s); ω follows a cosine ramp.
+    pub ramp_s: f64,
+    /// Duration of the at-rest step (0 g) of a centrifuge position (s).
+    pub rest_s: f64,
+    /// Rest after the final spin-down of a centrifuge position, before the handling (s). It makes an
+    /// extra plateau that is not a plan step; 0 leaves it out.
+    pub pause_s: f64,
+    /// Handling between positions (s): random attitudes with vibration bursts.
+    pub handling_s: f64,
+    /// A short stop at a random attitude in the middle of each handling (s); 0 leaves it out. It makes a
+    /// tilted plateau that matches no plan step.
+    pub handling_stop_s: f64,
+    /// Peak vibration during handling (g).
+    pub vibration_g: f64,
+    /// Include the tangential specific force `α·r` during spin-up and spin-down (on the axis that is
+    /// neither radial nor vertical; the sign assumes a positive sense of rotation about the up axis).
+    pub tangential: bool,
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// Write a time column.
+    pub time_column: bool,
+}
+
+/// Zhang et al. (2022), Table 2 and their second-order coefficients: the centrifuge parameters of the
+/// paper's sensor (V, V/g, V/g²). Used as the default simulated sensor.
+pub fn paper_table2_model() -> SensorModel {
+    SensorModel {
+        bias: [2.44773, 2.50304, 2.48719],
+        // Row = output axis, column = input axis: row x holds k_xx, k_yx, k_zx.
+        matrix: [[0.02202, -0.00032, -0.00013], [-0.00069, 0.04365, 0.00048], [-0.00127, -0.00059, 0.04367]],
+        second_order: Some([1.0e-6, 3.9e-6, 5.7e-7]),
+    }
+}
+
+impl Default for SimulationConfig {
+    /// A short centrifuge campaign with the paper's sensor, 0.2 mV of noise at 1 kHz.
+    fn default() -> SimulationConfig {
+        SimulationConfig {
+            model: paper_table2_model(),
+            noise_std: [0.0002; 3],
+            bias_walk_per_sqrt_hour: [0.0; 3],
+            rate_hz: 1000.0,
+            hold_s: 8.0,
+            ramp_s: 4.0,
+            rest_s: 8.0,
+            pause_s: 3.0,
+            handling_s: 12.0,
+            handling_stop_s: 2.0,
+            vibration_g: 0.3,
+            tangential: true,
+            seed: 1,
+            time_column: true,
+        }
+    }
+}
+
+/// One plan step as simulated: where its steady hold lies in the log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrueSegment {
+    /// Index into `plan.positions`.
+    pub position: usize,
+    /// Set point (g).
+    pub set_g: f64,
+    /// First sample of the steady hold (inclusive).
+    pub start: u64,
+    /// One past the last sample of the hold.
+    pub end: u64,
+    /// Time of the first and last sample (s).
+    pub start_time_s: f64,
+    pub end_time_s: f64,
+}
+
+/// What a simulation made: enough to check a calibration against.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Truth {
+    pub plan_name: String,
+    pub model: SensorModel,
+    pub noise_std: Vec3,
+    pub bias_walk_per_sqrt_hour: Vec3,
+    pub rate_hz: f64,
+    pub seed: u64,
+    pub total_samples: u64,
+    /// The steady holds of the plan's steps, in log order.
+    pub segments: Vec<TrueSegment>,
+}

@@ -1,0 +1,108 @@
+//! CSV text for sample blocks: header `t,ux,uy,uz` (or `ux,uy,uz` without time), six decimals.
+//!
+//! Values are rounded to a multiple of 10⁻⁶ and printed from an integer, which is several times faster
+//! than `format!` on floats; the benchmarks write hundreds of megabytes this way.
+
+use crate::raw::SampleBlock;
+
+/// Decimals printed for every value.
+pub const DECIMALS: u32 = 6;
+const SCALE: f64 = 1e6;
+/// Above this magnitude the fixed-point path would overflow; such values fall back to `write!`.
+const FIXED_LIMIT: f64 = 9.0e12;
+
+/// The header line, with its newline.
+pub fn header(time_column: bool) -> &'static str {
+    if time_column { "t,ux,uy,uz\n" } else { "ux,uy,uz\n" }
+}
+
+/// Appends `value` with six decimals. Non-finite values are written as `nan`, `inf` or `-inf`.
+pub fn push_fixed(out: &mut Vec<u8>, value: f64) {
+    if !value.is_finite() || value.abs() >= FIXED_LIMIT {
+        use std::io::Write;
+        let _ = write!(out, "{value:.6}");
+        return;
+    }
+    let scaled = (value * SCALE).round();
+    let negative = scaled < 0.0;
+    let mut integer = scaled.abs() as u64;
+    if negative && integer != 0 {
+        out.push(b'-');
+    }
+    let mut digits = [0u8; 24];
+    let mut length = 0;
+    // At least DECIMALS + 1 digits so that 0.000001 prints its leading zeros.
+    while integer > 0 || length <= DECIMALS as usize {
+        digits[length] = b'0' + (integer % 10) as u8;
+        integer /= 10;
+        length += 1;
+    }
+    for index in (0..length).rev() {
+        out.push(digits[index]);
+        if index == DECIMALS as usize {
+            out.push(b'.');
+        }
+    }
+}
+
+/// Appends the rows of `block`: `t,ux,uy,uz` when it has times and `time_column` is set.
+pub fn write_block(out: &mut Vec<u8>, block: &SampleBlock, time_column: bool) {
+    let with_time = time_column && block.time_s.len() == block.len();
+    out.reserve(block.len() * if with_time { 40 } else { 30 });
+    for i in 0..block.len() {
+        if with_time {
+            push_fixed(out, block.time_s[i]);
+            out.push(b',');
+        }
+        push_fixed(out, block.channels[0][i]);
+        out.push(b',');
+        push_fixed(out, block.channels[1][i]);
+        out.push(b',');
+        push_fixed(out, block.channels[2][i]);
+        out.push(b'\n');
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check(value: f64, expected: &str) {
+        let mut out = Vec::new();
+        push_fixed(&mut out, value);
+        assert_eq!(String::from_utf8(out).unwrap(), expected);
+        assert_eq!(
+            format!("{value:.6}").trim_start_matches('-').len(),
+            expected.trim_start_matches('-').len()
+        );
+    }
+
+    #[test]
+    fn fixed_decimals() {
+        check(0.0, "0.000000");
+        check(-0.0, "0.000000");
+        check(2.44773, "2.447730");
+        check(-0.000123, "-0.000123");
+        check(0.0000004, "0.000000");
+        check(-0.0000004, "0.000000");
+        check(1234.567891, "1234.567891");
+        check(-0.0000006, "-0.000001");
+        check(1e13, "10000000000000.000000");
+    }
+
+    #[test]
+    fn rows() {
+        let block = SampleBlock {
+            first_sample: 0,
+            time_s: vec![0.0, 0.001],
+            channels: [vec![1.0, 2.0], vec![-1.5, 0.25], vec![3.0, 4.0]],
+            labels: vec![],
+        };
+        let mut out = Vec::new();
+        write_block(&mut out, &block, true);
+        assert_eq!(
+            String::from_utf8(out).unwrap(),
+            "0.000000,1.000000,-1.500000,3.000000\n0.001000,2.000000,0.250000,4.000000\n"
+        );
+    }
+}
