@@ -1,1 +1,1000 @@
-//! Placeholder: filled by the raw-log work.
+//! Plateau detection: steady segments of a raw log, in one streaming pass with bounded memory.
+//!
+//! # Algorithm
+//!
+//! Samples are grouped in short windows of `window` samples, aligned to the sample index, so results
+//! never depend on how the log was cut into blocks.
+//!
+//! - **Noise floor.** Each window gives a noise estimate per channel from its first differences,
+//!   `√(Σ(x[i+1]−x[i])² / 2(n−1))`, which slow changes such as ramps hardly move. The floor is a low
+//!   quantile (20 %) of those estimates over all windows seen so far, kept in a log-spaced histogram and
+//!   corrected for the spread of a single window's estimate. The first `warmup_samples` samples are
+//!   buffered to seed it, then replayed. `DetectOptions::noise` replaces the estimate.
+//! - **Plateaus.** A segment starts with a quiet, stationary window: its difference noise is at most
+//!   `max_noise_ratio` times the floor and its standard deviation at most 1.5 times its difference noise
+//!   (a trend inflates the latter, not the former). Later windows join when (a) every sample lies within
+//!   `band_k·σ` of the segment mean on all channels, apart from runs of at most `spike_run` samples,
+//!   which are spikes and left out of the mean, and (b) the window mean agrees with the segment mean
+//!   within `mean_k·σ·√(1/n_window + 1/n_segment)`. Here `σ` is the larger of the floor and the
+//!   segment's own difference noise. Up to `spike_windows` failing windows in a row are skipped as
+//!   spikes; one more ends the segment, and the next window may start a new one.
+//! - **Trimming.** At the end `trim_s` is cut from both ends of the segment (whole windows), and the
+//!   rest must last `min_duration_s` (and `min_samples`). Mean and standard deviation cover the kept
+//!   samples only. A plateau whose own noise exceeds `max_noise_ratio` times the final floor is
+//!   rejected as vibration.
+//!
+//! An [`Envelope`] of the whole log is built in the same pass.
+
+use crate::raw::SampleBlock;
+use crate::raw::envelope::{DEFAULT_BUCKETS, Envelope};
+use crate::{Error, Result, Vec3};
+use std::collections::VecDeque;
+
+/// Histogram bins per octave of the noise estimates.
+const BINS_PER_OCTAVE: f64 = 16.0;
+/// The histogram spans 2^-64 .. 2^64 (in the output unit).
+const HISTOGRAM_OCTAVES: f64 = 128.0;
+const HISTOGRAM_BINS: usize = (BINS_PER_OCTAVE * HISTOGRAM_OCTAVES) as usize;
+/// Quantile of the window noise estimates taken as the floor.
+const FLOOR_QUANTILE: f64 = 0.2;
+/// Normal quantile at `FLOOR_QUANTILE`.
+const FLOOR_QUANTILE_Z: f64 = -0.841_621_233_572_914_2;
+/// The floor is refreshed every this many windows.
+const FLOOR_REFRESH_WINDOWS: u64 = 64;
+/// A window may start a segment when its standard deviation is at most this times its difference noise.
+const STATIONARY_RATIO: f64 = 1.5;
+
+/// Thresholds of the detector. Durations need a rate: from `rate_hz`, or estimated from the time
+/// column; without either only `min_samples` and one window of trim apply.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DetectOptions {
+    /// Noise standard deviation per channel (output unit); `None` estimates it from the data.
+    pub noise: Option<Vec3>,
+    /// Samples must stay within this many σ of the segment mean.
+    pub band_k: f64,
+    /// Window means must agree with the segment mean within this many standard errors.
+    pub mean_k: f64,
+    /// Samples per window.
+    pub window: usize,
+    /// Minimum duration of a plateau after trimming (s).
+    pub min_duration_s: f64,
+    /// Minimum number of samples of a plateau after trimming.
+    pub min_samples: u64,
+    /// Settling time cut from each end of a plateau (s).
+    pub trim_s: f64,
+    /// Longest run of out-of-band samples treated as a spike.
+    pub spike_run: usize,
+    /// Failing windows in a row skipped inside a plateau.
+    pub spike_windows: usize,
+    /// A plateau whose noise exceeds this times the floor is rejected; also bounds a starting window.
+    pub max_noise_ratio: f64,
+    /// Sample rate (Hz), when the log has no time column.
+    pub rate_hz: Option<f64>,
+    /// Samples buffered to seed the noise floor and the rate.
+    pub warmup_samples: usize,
+    /// Buckets of the envelope.
+    pub envelope_buckets: usize,
+}
+
+impl Default for DetectOptions {
+    fn default() -> DetectOptions {
+        DetectOptions {
+            noise: None,
+            band_k: 6.0,
+            mean_k: 5.0,
+            window: 32,
+            min_duration_s: 1.0,
+            min_samples: 32,
+            trim_s: 0.5,
+            spike_run: 3,
+            spike_windows: 1,
+            max_noise_ratio: 4.0,
+            rate_hz: None,
+            warmup_samples: 8192,
+            envelope_buckets: DEFAULT_BUCKETS,
+        }
+    }
+}
+
+impl DetectOptions {
+    fn validate(&self) -> Result<()> {
+        let positive = |name: &str, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(name, format!("must be a positive number, got {value}")))
+            }
+        };
+        positive("band k", self.band_k)?;
+        positive("mean k", self.mean_k)?;
+        positive("max noise ratio", self.max_noise_ratio)?;
+        if !(self.min_duration_s.is_finite() && self.min_duration_s >= 0.0) {
+            return Err(Error::invalid(
+                "min duration",
+                format!("must be ≥ 0 s, got {}", self.min_duration_s),
+            ));
+        }
+        if !(self.trim_s.is_finite() && self.trim_s >= 0.0) {
+            return Err(Error::invalid("trim", format!("must be ≥ 0 s, got {}", self.trim_s)));
+        }
+        if let Some(rate) = self.rate_hz {
+            positive("rate", rate)?;
+        }
+        if let Some(noise) = self.noise {
+            for value in noise {
+                positive("noise", value)?;
+            }
+        }
+        if self.window < 4 {
+            return Err(Error::invalid("window", format!("must be at least 4 samples, got {}", self.window)));
+        }
+        Ok(())
+    }
+}
+
+/// One steady segment found in a log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DetectedPlateau {
+    /// First sample kept (inclusive) and one past the last, after trimming.
+    pub start: u64,
+    pub end: u64,
+    /// Time of the first and last kept sample, when known.
+    pub start_time_s: Option<f64>,
+    pub end_time_s: Option<f64>,
+    /// Samples averaged (spikes left out).
+    pub count: u64,
+    /// Samples left out as spikes.
+    pub spikes: u64,
+    pub mean: Vec3,
+    /// Sample standard deviation per channel.
+    pub std: Vec3,
+    /// The segment's own difference noise per channel.
+    pub noise: Vec3,
+}
+
+impl DetectedPlateau {
+    /// Duration (s) from first to last kept sample, when times are known.
+    pub fn duration_s(&self) -> Option<f64> {
+        Some(self.end_time_s? - self.start_time_s?)
+    }
+}
+
+/// A steady segment that was found but not kept.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RejectedPlateau {
+    pub plateau: DetectedPlateau,
+    pub reason: String,
+}
+
+/// The result of a detection pass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Detection {
+    pub plateaus: Vec<DetectedPlateau>,
+    pub rejected: Vec<RejectedPlateau>,
+    /// Noise floor per channel at the end (estimated or given).
+    pub noise: Vec3,
+    /// True when the noise floor was estimated from the data.
+    pub noise_estimated: bool,
+    /// Samples seen.
+    pub samples: u64,
+    /// Rate used for durations (Hz), when known.
+    pub rate_hz: Option<f64>,
+    pub envelope: Envelope,
+}
+
+/// Mean and sum of squared deviations of some samples, per channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Moments {
+    n: u64,
+    mean: Vec3,
+    m2: Vec3,
+}
+
+impl Moments {
+    const EMPTY: Moments = Moments { n: 0, mean: [0.0; 3], m2: [0.0; 3] };
+
+    /// Chan et al.'s parallel update.
+    fn merge(&mut self, other: &Moments) {
+        if other.n == 0 {
+            return;
+        }
+        if self.n == 0 {
+            *self = *other;
+            return;
+        }
+        let n = self.n + other.n;
+        let (na, nb) = (self.n as f64, other.n as f64);
+        for c in 0..3 {
+            let delta = other.mean[c] - self.mean[c];
+            self.mean[c] += delta * nb / n as f64;
+            self.m2[c] += other.m2[c] + delta * delta * na * nb / n as f64;
+        }
+        self.n = n;
+    }
+}
+
+/// Statistics of one finished window.
+#[derive(Debug, Clone, Copy)]
+struct WindowStats {
+    first: u64,
+    /// One past the last sample.
+    end: u64,
+    first_time: Option<f64>,
+    last_time: Option<f64>,
+    /// All samples (for starting a segment).
+    all: Moments,
+    /// Samples within the band of the segment mean (when a segment was open).
+    inliers: Moments,
+    spikes: u64,
+    longest_run: usize,
+    /// Σ of squared first differences over all samples, and their count.
+    diff2: Vec3,
+    diffs: u64,
+    /// Σ of squared first differences between consecutive inliers, and their count.
+    inlier_diff2: Vec3,
+    inlier_diffs: u64,
+}
+
+/// Accumulators of the window being filled.
+#[derive(Debug, Clone)]
+struct WindowAccumulator {
+    first: u64,
+    n: u64,
+    first_time: Option<f64>,
+    last_time: Option<f64>,
+    reference: Vec3,
+    sum: Vec3,
+    sum2: Vec3,
+    inlier_n: u64,
+    inlier_sum: Vec3,
+    inlier_sum2: Vec3,
+    spikes: u64,
+    longest_run: usize,
+    diff2: Vec3,
+    diffs: u64,
+    inlier_diff2: Vec3,
+    inlier_diffs: u64,
+}
+
+impl WindowAccumulator {
+    fn new(first: u64) -> WindowAccumulator {
+        WindowAccumulator {
+            first,
+            n: 0,
+            first_time: None,
+            last_time: None,
+            reference: [0.0; 3],
+            sum: [0.0; 3],
+            sum2: [0.0; 3],
+            inlier_n: 0,
+            inlier_sum: [0.0; 3],
+            inlier_sum2: [0.0; 3],
+            spikes: 0,
+            longest_run: 0,
+            diff2: [0.0; 3],
+            diffs: 0,
+            inlier_diff2: [0.0; 3],
+            inlier_diffs: 0,
+        }
+    }
+}
+
+fn moments_from_sums(n: u64, reference: Vec3, sum: Vec3, sum2: Vec3) -> Moments {
+    if n == 0 {
+        return Moments::EMPTY;
+    }
+    let nf = n as f64;
+    let mut moments = Moments { n, mean: [0.0; 3], m2: [0.0; 3] };
+    for c in 0..3 {
+        let offset = sum[c] / nf;
+        moments.mean[c] = reference[c] + offset;
+        moments.m2[c] = (sum2[c] - sum[c] * offset).max(0.0);
+    }
+    moments
+}
+
+/// The segment being grown.
+#[derive(Debug, Clone)]
+struct OpenSegment {
+    /// Running mean of every accepted window (used for the tests).
+    running: Moments,
+    /// Accepted windows so far.
+    windows: u64,
+    /// The most recent accepted windows, not yet committed (the end trim).
+    recent: VecDeque<WindowStats>,
+    /// Committed windows: past the start trim, before the end trim.
+    kept: Moments,
+    kept_first: Option<(u64, Option<f64>)>,
+    kept_last: Option<(u64, Option<f64>)>,
+    kept_spikes: u64,
+    kept_inlier_diff2: Vec3,
+    kept_inlier_diffs: u64,
+    /// Own difference noise over all accepted windows.
+    own_diff2: Vec3,
+    own_diffs: u64,
+    /// Failing windows in a row.
+    failures: usize,
+}
+
+/// Streaming plateau detector: [`Detector::push`] blocks, then [`Detector::finish`].
+#[derive(Debug, Clone)]
+pub struct Detector {
+    options: DetectOptions,
+    /// Samples seen so far (next sample index).
+    next: u64,
+    /// Warm-up buffer; `None` once replayed.
+    warmup: Option<SampleBlock>,
+    /// Samples whose windows already entered the histogram during the warm-up.
+    seeded_until: u64,
+    rate_hz: Option<f64>,
+    min_samples: u64,
+    trim_windows: u64,
+    histogram: Vec<[u64; HISTOGRAM_BINS]>,
+    histogram_windows: u64,
+    /// Smallest non-zero absolute first difference per channel (the resolution).
+    resolution: Vec3,
+    floor: Vec3,
+    previous: Option<Vec3>,
+    previous_inlier: bool,
+    current_run: usize,
+    window: WindowAccumulator,
+    segment: Option<OpenSegment>,
+    /// Band half-width per channel for the window being filled.
+    band: Vec3,
+    plateaus: Vec<DetectedPlateau>,
+    envelope: Envelope,
+}
+
+fn histogram_bin(value: f64) -> usize {
+    if value > 0.0 {
+        let position = (value.log2() + HISTOGRAM_OCTAVES / 2.0) * BINS_PER_OCTAVE;
+        position.clamp(0.0, (HISTOGRAM_BINS - 1) as f64) as usize
+    } else {
+        0
+    }
+}
+
+fn bin_value(position: f64) -> f64 {
+    (position / BINS_PER_OCTAVE - HISTOGRAM_OCTAVES / 2.0).exp2()
+}
+
+impl Detector {
+    pub fn new(options: DetectOptions) -> Result<Detector> {
+        options.validate()?;
+        let floor = options.noise.unwrap_or([0.0; 3]);
+        let envelope = Envelope::new(options.envelope_buckets);
+        Ok(Detector {
+            rate_hz: options.rate_hz,
+            min_samples: options.min_samples.max(2),
+            trim_windows: 1,
+            next: 0,
+            warmup: Some(SampleBlock::default()),
+            seeded_until: 0,
+            histogram: vec![[0u64; HISTOGRAM_BINS]; 3],
+            histogram_windows: 0,
+            resolution: [f64::INFINITY; 3],
+            floor,
+            previous: None,
+            previous_inlier: false,
+            current_run: 0,
+            window: WindowAccumulator::new(0),
+            segment: None,
+            band: [f64::INFINITY; 3],
+            plateaus: Vec::new(),
+            envelope,
+            options,
+        })
+    }
+
+    /// Samples seen so far.
+    pub fn samples(&self) -> u64 {
+        self.next + self.warmup.as_ref().map_or(0, |w| w.len() as u64)
+    }
+
+    /// Feeds the next consecutive samples. The block's `first_sample` is not used: samples are
+    /// numbered in the order they arrive.
+    pub fn push(&mut self, block: &SampleBlock) -> Result<()> {
+        let len = block.len();
+        if block.channels[1].len() != len || block.channels[2].len() != len {
+            return Err(Error::data("sample block channels differ in length"));
+        }
+        let has_time = block.time_s.len() == len;
+        for (c, channel) in block.channels.iter().enumerate() {
+            if let Some(i) = channel.iter().position(|v| !v.is_finite()) {
+                return Err(Error::data(format!(
+                    "sample {} of channel {} is not finite",
+                    self.samples() + i as u64,
+                    crate::AXIS_NAMES[c]
+                )));
+            }
+        }
+        let time = if has_time { Some(block.time_s.as_slice()) } else { None };
+        let channels = [&block.channels[0][..], &block.channels[1][..], &block.channels[2][..]];
+        self.push_slices(channels, time);
+        Ok(())
+    }
+
+    fn push_slices(&mut self, channels: [&[f64]; 3], time: Option<&[f64]>) {
+        let len = channels[0].len();
+        let mut offset = 0;
+        if let Some(buffer) = self.warmup.as_mut() {
+            let wanted = self.options.warmup_samples.saturating_sub(buffer.len()).min(len);
+            // Times are kept only while every block so far carried them.
+            let keep_time = time.is_some() && buffer.time_s.len() == buffer.len();
+            for c in 0..3 {
+                buffer.channels[c].extend_from_slice(&channels[c][..wanted]);
+            }
+            if keep_time && let Some(t) = time {
+                buffer.time_s.extend_from_slice(&t[..wanted]);
+            } else {
+                buffer.time_s.clear();
+            }
+            offset = wanted;
+            if buffer.len() < self.options.warmup_samples {
+                return;
+            }
+            self.end_warmup();
+        }
+        if offset < len {
+            let rest = [&channels[0][offset..], &channels[1][offset..], &channels[2][offset..]];
+            self.process(rest, time.map(|t| &t[offset..]));
+        }
+    }
+
+    /// Seeds the rate and the noise floor from the buffered samples, then replays them.
+    fn end_warmup(&mut self) {
+        let Some(buffer) = self.warmup.take() else {
+            return;
+        };
+        let n = buffer.len();
+        let has_time = buffer.time_s.len() == n && n > 1;
+        if self.rate_hz.is_none() && has_time {
+            let span = buffer.time_s[n - 1] - buffer.time_s[0];
+            if span.is_finite() && span > 0.0 {
+                self.rate_hz = Some((n - 1) as f64 / span);
+            }
+        }
+        let window = self.options.window;
+        match self.rate_hz {
+            Some(rate) => {
+                let min = (self.options.min_duration_s * rate).round() as u64;
+                self.min_samples = self.options.min_samples.max(min).max(2);
+                let trim = (self.options.trim_s * rate).ceil() as u64;
+                self.trim_windows = trim.div_ceil(window as u64);
+            }
+            None => {
+                self.min_samples = self.options.min_samples.max(2);
+                self.trim_windows = 1;
+            }
+        }
+        // Seed the histogram with the buffer's full windows.
+        for start in (0..n).step_by(window) {
+            let end = (start + window).min(n);
+            if end - start < window {
+                break;
+            }
+            let mut diff2 = [0.0; 3];
+            for c in 0..3 {
+                let values = &buffer.channels[c][start..end];
+                for pair in values.windows(2) {
+                    let d = pair[1] - pair[0];
+                    diff2[c] += d * d;
+                    if d != 0.0 {
+                        self.resolution[c] = self.resolution[c].min(d.abs());
+                    }
+                }
+            }
+            self.add_to_histogram(diff2, (window - 1) as u64);
+        }
+        self.seeded_until = (n / window * window) as u64;
+        self.refresh_floor();
+        let channels = [&buffer.channels[0][..], &buffer.channels[1][..], &buffer.channels[2][..]];
+        let time = if has_time { Some(buffer.time_s.as_slice()) } else { None };
+        self.process(channels, time);
+    }
+
+    fn add_to_histogram(&mut self, diff2: Vec3, diffs: u64) {
+        if diffs == 0 {
+            return;
+        }
+        for c in 0..3 {
+            let sigma = (diff2[c] / (2.0 * diffs as f64)).sqrt();
+            self.histogram[c][histogram_bin(sigma)] += 1;
+        }
+        self.histogram_windows += 1;
+    }
+
+    /// Recomputes the floor from the histogram (unless the noise was given).
+    fn refresh_floor(&mut self) {
+        if self.options.noise.is_some() || self.histogram_windows == 0 {
+            return;
+        }
+        let dof = (self.options.window - 1) as f64;
+        // Wilson–Hilferty: quantile of s/σ for a χ² with `dof` degrees of freedom.
+        let a = 2.0 / (9.0 * dof);
+        let quantile_ratio = (1.0 - a + FLOOR_QUANTILE_Z * a.sqrt()).powi(3).sqrt();
+        let target = FLOOR_QUANTILE * self.histogram_windows as f64;
+        for c in 0..3 {
+            let mut cumulative = 0.0;
+            let mut value = 0.0;
+            for (bin, &count) in self.histogram[c].iter().enumerate() {
+                let next = cumulative + count as f64;
+                if next >= target && count > 0 {
+                    let fraction = ((target - cumulative) / count as f64).clamp(0.0, 1.0);
+                    value = if bin == 0 { 0.0 } else { bin_value(bin as f64 + fraction) };
+                    break;
+                }
+                cumulative = next;
+            }
+            let resolution = if self.resolution[c].is_finite() { self.resolution[c] } else { 0.0 };
+            // A quantised channel cannot resolve less than about half a step of noise.
+            let estimate = (value / quantile_ratio).max(0.5 * resolution);
+            self.floor[c] = if estimate > 0.0 { estimate } else { f64::MIN_POSITIVE };
+        }
+    }
+
+    /// Noise used for the tests of the open segment.
+    fn segment_sigma(&self, segment: &OpenSegment) -> Vec3 {
+        let mut sigma = self.floor;
+        if segment.own_diffs >= 4 * self.options.window as u64 {
+            for (c, value) in sigma.iter_mut().enumerate() {
+                let own = (segment.own_diff2[c] / (2.0 * segment.own_diffs as f64)).sqrt();
+                *value = value.max(own);
+            }
+        }
+        sigma
+    }
+
+    fn set_band(&mut self) {
+        self.band = match &self.segment {
+            Some(segment) => {
+                let sigma = self.segment_sigma(segment);
+                [
+                    sigma[0] * self.options.band_k,
+                    sigma[1] * self.options.band_k,
+                    sigma[2] * self.options.band_k,
+                ]
+            }
+            None => [f64::INFINITY; 3],
+        };
+    }
+
+    /// The per-sample loop: fills windows and closes them at their boundaries.
+    fn process(&mut self, channels: [&[f64]; 3], time: Option<&[f64]>) {
+        self.envelope.push(channels, time);
+        let len = channels[0].len();
+        let window = self.options.window as u64;
+        let rate = self.rate_hz;
+        let mut i = 0;
+        while i < len {
+            let room = (window - (self.next - self.window.first)) as usize;
+            let take = room.min(len - i);
+            self.fill_window(channels, time, rate, i, take);
+            i += take;
+            if self.next - self.window.first == window {
+                self.close_window();
+            }
+        }
+    }
+
+    fn fill_window(
+        &mut self,
+        channels: [&[f64]; 3],
+        time: Option<&[f64]>,
+        rate: Option<f64>,
+        at: usize,
+        take: usize,
+    ) {
+        let end = at + take;
+        let [xs, ys, zs] = channels;
+        let (xs, ys, zs) = (&xs[at..end], &ys[at..end], &zs[at..end]);
+        let sample_time = |index: usize, sample: u64| match time {
+            Some(t) => t.get(index).copied(),
+            None => rate.map(|r| sample as f64 / r),
+        };
+        let w = &mut self.window;
+        if w.n == 0 {
+            w.first_time = sample_time(at, self.next);
+            let reference = match &self.segment {
+                Some(segment) => segment.running.mean,
+                None => [xs[0], ys[0], zs[0]],
+            };
+            w.reference = reference;
+        }
+        let reference = w.reference;
+        let band = self.band;
+        let open = self.segment.is_some();
+        let spike_run = self.options.spike_run;
+        let mut previous = self.previous;
+        let mut previous_inlier = self.previous_inlier;
+        let mut run = self.current_run;
+        let mut resolution = self.resolution;
+        for ((&x, &y), &z) in xs.iter().zip(ys).zip(zs) {
+            let v = [x, y, z];
+            let mut inlier = true;
+            for c in 0..3 {
+                let d = v[c] - reference[c];
+                w.sum[c] += d;
+                w.sum2[c] += d * d;
+                if d.abs() > band[c] {
+                    inlier = false;
+                }
+            }
+            if let Some(p) = previous {
+                let mut d2 = [0.0; 3];
+                for c in 0..3 {
+                    let d = v[c] - p[c];
+                    d2[c] = d * d;
+                    w.diff2[c] += d2[c];
+                    if d != 0.0 && d.abs() < resolution[c] {
+                        resolution[c] = d.abs();
+                    }
+                }
+                w.diffs += 1;
+                if inlier && previous_inlier && open {
+                    for c in 0..3 {
+                        w.inlier_diff2[c] += d2[c];
+                    }
+                    w.inlier_diffs += 1;
+                }
+            }
+            if inlier {
+                if open {
+                    w.inlier_n += 1;
+                    for c in 0..3 {
+                        let d = v[c] - reference[c];
+                        w.inlier_sum[c] += d;
+                        w.inlier_sum2[c] += d * d;
+                    }
+                }
+                run = 0;
+            } else {
+                w.spikes += 1;
+                run += 1;
+                w.longest_run = w.longest_run.max(run.min(spike_run + 1));
+            }
+            previous = Some(v);
+            previous_inlier = inlier;
+        }
+        w.n += take as u64;
+        self.next += take as u64;
+        w.last_time = sample_time(end - 1, self.next - 1);
+        self.previous = previous;
+        self.previous_inlier = previous_inlier;
+        self.current_run = run;
+        self.resolution = resolution;
+    }
+
+    fn take_window(&mut self) -> WindowStats {
+        let next_first = self.next;
+        let w = std::mem::replace(&mut self.window, WindowAccumulator::new(next_first));
+        WindowStats {
+            first: w.first,
+            end: w.first + w.n,
+            first_time: w.first_time,
+            last_time: w.last_time,
+            all: moments_from_sums(w.n, w.reference, w.sum, w.sum2),
+            inliers: moments_from_sums(w.inlier_n, w.reference, w.inlier_sum, w.inlier_sum2),
+            spikes: w.spikes,
+            longest_run: w.longest_run,
+            diff2: w.diff2,
+            diffs: w.diffs,
+            inlier_diff2: w.inlier_diff2,
+            inlier_diffs: w.inlier_diffs,
+        }
+    }
+
+    fn close_window(&mut self) {
+        let stats = self.take_window();
+        if stats.end > self.seeded_until && stats.all.n == self.options.window as u64 {
+            self.add_to_histogram(stats.diff2, stats.diffs);
+            if self.histogram_windows % FLOOR_REFRESH_WINDOWS == 0 {
+                self.refresh_floor();
+            }
+        }
+        self.judge_window(stats);
+        self.set_band();
+    }
+
+    /// Decides what a finished window does to the open segment.
+    fn judge_window(&mut self, stats: WindowStats) {
+        let Some(mut segment) = self.segment.take() else {
+            self.try_start(&stats);
+            return;
+        };
+        let sigma = self.segment_sigma(&segment);
+        let n = stats.inliers.n;
+        let mut pass = n * 2 >= stats.all.n
+            && stats.longest_run <= self.options.spike_run
+            && stats.spikes * 4 <= stats.all.n;
+        if pass {
+            let spread = (1.0 / n as f64 + 1.0 / segment.running.n as f64).sqrt();
+            for c in 0..3 {
+                if (stats.inliers.mean[c] - segment.running.mean[c]).abs()
+                    > self.options.mean_k * sigma[c] * spread
+                {
+                    pass = false;
+                }
+            }
+        }
+        if pass {
+            segment.failures = 0;
+            self.accept(&mut segment, stats);
+            self.segment = Some(segment);
+        } else if segment.failures < self.options.spike_windows {
+            segment.failures += 1;
+            self.segment = Some(segment);
+        } else {
+            self.close_segment(segment);
+            self.try_start(&stats);
+        }
+    }
+
+    fn try_start(&mut self, stats: &WindowStats) {
+        if stats.all.n < self.options.window as u64 || stats.diffs == 0 {
+            return;
+        }
+        let dof = (stats.all.n - 1) as f64;
+        for c in 0..3 {
+            let diff_sigma = (stats.diff2[c] / (2.0 * stats.diffs as f64)).sqrt();
+            let std = (stats.all.m2[c] / dof).sqrt();
+            if diff_sigma > self.options.max_noise_ratio * self.floor[c] {
+                return;
+            }
+            if std > STATIONARY_RATIO * diff_sigma.max(self.floor[c]) {
+                return;
+            }
+        }
+        let mut segment = OpenSegment {
+            running: Moments::EMPTY,
+            windows: 0,
+            recent: VecDeque::new(),
+            kept: Moments::EMPTY,
+            kept_first: None,
+            kept_last: None,
+            kept_spikes: 0,
+            kept_inlier_diff2: [0.0; 3],
+            kept_inlier_diffs: 0,
+            own_diff2: [0.0; 3],
+            own_diffs: 0,
+            failures: 0,
+        };
+        // The first window has no band test: its samples are all inliers.
+        let first = WindowStats {
+            inliers: stats.all,
+            inlier_diff2: stats.diff2,
+            inlier_diffs: stats.diffs,
+            spikes: 0,
+            ..*stats
+        };
+        self.accept(&mut segment, first);
+        self.segment = Some(segment);
+    }
+
+    fn accept(&self, segment: &mut OpenSegment, stats: WindowStats) {
+        segment.running.merge(&stats.inliers);
+        for c in 0..3 {
+            segment.own_diff2[c] += stats.inlier_diff2[c];
+        }
+        segment.own_diffs += stats.inlier_diffs;
+        segment.windows += 1;
+        segment.recent.push_back(stats);
+        let trim = self.trim_windows as usize;
+        while segment.recent.len() > trim {
+            let Some(oldest) = segment.recent.pop_front() else {
+                break;
+            };
+            // Windows 0..trim of the segment are the start trim.
+            if segment.windows - (segment.recent.len() as u64) > self.trim_windows {
+                segment.kept.merge(&oldest.inliers);
+                if segment.kept_first.is_none() {
+                    segment.kept_first = Some((oldest.first, oldest.first_time));
+                }
+                segment.kept_last = Some((oldest.end, oldest.last_time));
+                segment.kept_spikes += oldest.spikes;
+                for c in 0..3 {
+                    segment.kept_inlier_diff2[c] += oldest.inlier_diff2[c];
+                }
+                segment.kept_inlier_diffs += oldest.inlier_diffs;
+            }
+        }
+    }
+
+    fn close_segment(&mut self, segment: OpenSegment) {
+        let (Some((start, start_time_s)), Some((end, end_time_s))) = (segment.kept_first, segment.kept_last)
+        else {
+            return;
+        };
+        let kept = segment.kept;
+        if kept.n < self.min_samples || kept.n < 2 {
+            return;
+        }
+        let dof = (kept.n - 1) as f64;
+        let mut std = [0.0; 3];
+        let mut noise = [0.0; 3];
+        for c in 0..3 {
+            std[c] = (kept.m2[c] / dof).sqrt();
+            if segment.kept_inlier_diffs > 0 {
+                noise[c] = (segment.kept_inlier_diff2[c] / (2.0 * segment.kept_inlier_diffs as f64)).sqrt();
+            }
+        }
+        self.plateaus.push(DetectedPlateau {
+            start,
+            end,
+            start_time_s,
+            end_time_s,
+            count: kept.n,
+            spikes: segment.kept_spikes,
+            mean: kept.mean,
+            std,
+            noise,
+        });
+    }
+
+    /// Ends the pass: closes the last window and segment and applies the final noise check.
+    pub fn finish(mut self) -> Result<Detection> {
+        if self.warmup.is_some() {
+            self.end_warmup();
+        }
+        if self.window.n > 0 {
+            let stats = self.take_window();
+            self.judge_window(stats);
+        }
+        if let Some(segment) = self.segment.take() {
+            self.close_segment(segment);
+        }
+        self.refresh_floor();
+        let mut plateaus = Vec::new();
+        let mut rejected = Vec::new();
+        for plateau in std::mem::take(&mut self.plateaus) {
+            let noisy = (0..3).find(|&c| plateau.noise[c] > self.options.max_noise_ratio * self.floor[c]);
+            match noisy {
+                Some(c) => rejected.push(RejectedPlateau {
+                    reason: format!(
+                        "noise on {} is {:.3e}, more than {} times the floor {:.3e} (vibration)",
+                        crate::AXIS_NAMES[c],
+                        plateau.noise[c],
+                        self.options.max_noise_ratio,
+                        self.floor[c]
+                    ),
+                    plateau,
+                }),
+                None => plateaus.push(plateau),
+            }
+        }
+        Ok(Detection {
+            plateaus,
+            rejected,
+            noise: self.floor,
+            noise_estimated: self.options.noise.is_none(),
+            samples: self.next,
+            rate_hz: self.rate_hz,
+            envelope: self.envelope,
+        })
+    }
+}
+
+/// Runs a detector over `blocks`.
+pub fn detect_blocks<'a>(
+    blocks: impl IntoIterator<Item = &'a SampleBlock>,
+    options: &DetectOptions,
+) -> Result<Detection> {
+    let mut detector = Detector::new(options.clone())?;
+    for block in blocks {
+        detector.push(block)?;
+    }
+    detector.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    use rand_pcg::Pcg64Mcg;
+
+    /// Levels held for `hold` samples with linear ramps of `ramp` samples between, noise 0.01.
+    fn staircase(levels: &[f64], hold: usize, ramp: usize, spikes: &[usize]) -> SampleBlock {
+        let mut rng = Pcg64Mcg::seed_from_u64(7);
+        let noise = Normal::new(0.0, 0.01).unwrap();
+        let mut block = SampleBlock::default();
+        let mut previous = levels[0];
+        for &level in levels {
+            for i in 0..ramp {
+                let value = previous + (level - previous) * i as f64 / ramp as f64;
+                for c in 0..3 {
+                    block.channels[c].push(value * (c + 1) as f64 + noise.sample(&mut rng));
+                }
+            }
+            for _ in 0..hold {
+                for c in 0..3 {
+                    block.channels[c].push(level * (c + 1) as f64 + noise.sample(&mut rng));
+                }
+            }
+            previous = level;
+        }
+        for &s in spikes {
+            block.channels[1][s] += 1.0;
+        }
+        block.time_s = (0..block.len()).map(|i| i as f64 / 100.0).collect();
+        block
+    }
+
+    fn split(block: &SampleBlock, size: usize) -> Vec<SampleBlock> {
+        let mut out = Vec::new();
+        let mut start = 0;
+        while start < block.len() {
+            let end = (start + size).min(block.len());
+            out.push(SampleBlock {
+                first_sample: start as u64,
+                time_s: block.time_s[start..end].to_vec(),
+                channels: [
+                    block.channels[0][start..end].to_vec(),
+                    block.channels[1][start..end].to_vec(),
+                    block.channels[2][start..end].to_vec(),
+                ],
+                labels: vec![],
+            });
+            start = end;
+        }
+        out
+    }
+
+    fn check(levels: &[f64], spikes: &[usize], block_sizes: &[usize]) -> Detection {
+        let block = staircase(levels, 1000, 150, spikes);
+        let reference = detect_blocks([&block], &DetectOptions::default()).unwrap();
+        for &size in block_sizes {
+            let blocks = split(&block, size);
+            let detection = detect_blocks(&blocks, &DetectOptions::default()).unwrap();
+            assert_eq!(detection, reference, "block size {size}");
+        }
+        assert_eq!(reference.plateaus.len(), levels.len(), "{:#?}", reference.plateaus);
+        for (plateau, level) in reference.plateaus.iter().zip(levels) {
+            for c in 0..3 {
+                let expected = level * (c + 1) as f64;
+                assert!((plateau.mean[c] - expected).abs() < 0.003, "{} vs {expected}", plateau.mean[c]);
+                assert!((plateau.std[c] - 0.01).abs() < 0.002, "std {}", plateau.std[c]);
+            }
+        }
+        let noise = reference.noise;
+        assert!(noise.iter().all(|&n| (n - 0.01).abs() < 0.002), "noise {noise:?}");
+        assert_eq!(reference.rate_hz, Some(100.0));
+        reference
+    }
+
+    #[test]
+    fn finds_the_steps_of_a_staircase() {
+        let detection = check(&[0.0, 1.0, 3.0, 2.0, 2.5], &[], &[1, 31, 1000, 4096]);
+        // 0.5 s trimmed at each end of 10 s holds, in whole windows.
+        for plateau in &detection.plateaus[1..] {
+            assert!(plateau.count > 850 && plateau.count < 960, "count {}", plateau.count);
+        }
+        assert!(detection.envelope.buckets().len() > 1000);
+    }
+
+    #[test]
+    fn spikes_do_not_split_a_plateau() {
+        let detection = check(&[0.0, 1.0], &[400, 401, 700, 1600, 1800, 1801, 1802], &[97]);
+        let spikes: u64 = detection.plateaus.iter().map(|p| p.spikes).sum();
+        assert!(spikes >= 5, "spikes {spikes}");
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        assert!(Detector::new(DetectOptions { band_k: f64::NAN, ..Default::default() }).is_err());
+        assert!(Detector::new(DetectOptions { window: 1, ..Default::default() }).is_err());
+        let mut detector = Detector::new(DetectOptions::default()).unwrap();
+        let block = SampleBlock {
+            first_sample: 0,
+            time_s: vec![],
+            channels: [vec![1.0, f64::NAN], vec![1.0, 1.0], vec![1.0, 1.0]],
+            labels: vec![],
+        };
+        assert!(detector.push(&block).is_err());
+        let ragged = SampleBlock { channels: [vec![1.0], vec![], vec![1.0]], ..Default::default() };
+        assert!(detector.push(&ragged).is_err());
+        let empty = Detector::new(DetectOptions::default()).unwrap().finish().unwrap();
+        assert!(empty.plateaus.is_empty());
+        assert!(empty.noise.iter().all(|n| n.is_finite()));
+    }
+}
