@@ -1,1 +1,195 @@
-//! Placeholder: filled by the exporters work.
+//! Compensated samples as CSV, written block by block so a log of any size streams through.
+//!
+//! Each sample's outputs `U` become the input `a = K⁻¹(U − U0)` in g (Newton iteration when the model
+//! has second-order terms). The first line is `t,ax,ay,az` when the log has times, else
+//! `sample,ax,ay,az` with the 0-based sample number. Numbers are written in the shortest form that
+//! reads back to the same `f64`.
+
+use crate::error::{Error, Result};
+use crate::raw::SampleBlock;
+use crate::solve::Calibration;
+use crate::{Mat3, SensorModel};
+use std::io::Write;
+
+/// Streaming writer: give it [`SampleBlock`]s in order, it appends CSV rows to a byte buffer.
+#[derive(Debug, Clone)]
+pub struct CompensatedCsvWriter {
+    model: SensorModel,
+    inverse: Mat3,
+    header_written: bool,
+    rows: u64,
+}
+
+impl CompensatedCsvWriter {
+    /// Fails when the calibration's `K` cannot be inverted.
+    pub fn new(calibration: &Calibration) -> Result<CompensatedCsvWriter> {
+        let inverse = calibration.model.inverse_matrix()?;
+        Ok(CompensatedCsvWriter { model: calibration.model.clone(), inverse, header_written: false, rows: 0 })
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Appends the rows of `block` to `out`, and the header before the first block.
+    ///
+    /// On error nothing of this block is kept in `out`.
+    pub fn write_block(&mut self, block: &SampleBlock, out: &mut Vec<u8>) -> Result<()> {
+        let length = block.len();
+        if block.channels.iter().any(|c| c.len() != length) {
+            return Err(Error::data("sample block channels differ in length"));
+        }
+        let has_time = block.time_s.len() == length && length > 0;
+        if !self.header_written {
+            if length == 0 {
+                return Ok(());
+            }
+            out.extend_from_slice(if has_time { b"t,ax,ay,az\n" } else { b"sample,ax,ay,az\n" });
+            self.header_written = true;
+        }
+        let rollback = out.len();
+        for i in 0..length {
+            let u = [block.channels[0][i], block.channels[1][i], block.channels[2][i]];
+            let sample = block.first_sample + i as u64;
+            let a = match self.model.compensate_with_inverse(&self.inverse, u) {
+                Ok(a) if a.iter().all(|v| v.is_finite()) => a,
+                Ok(_) => {
+                    out.truncate(rollback);
+                    return Err(Error::data(format!("sample {sample}: the compensated value overflows")));
+                }
+                Err(error) => {
+                    out.truncate(rollback);
+                    return Err(Error::data(format!("sample {sample}: {error}")));
+                }
+            };
+            // Writing into a Vec cannot fail.
+            let _ = if has_time {
+                writeln!(out, "{},{},{},{}", block.time_s[i], a[0], a[1], a[2])
+            } else {
+                writeln!(out, "{sample},{},{},{}", a[0], a[1], a[2])
+            };
+        }
+        self.rows += length as u64;
+        Ok(())
+    }
+
+    /// Ends the stream: writes the header if no sample came.
+    pub fn finish(&mut self, out: &mut Vec<u8>) {
+        if !self.header_written {
+            out.extend_from_slice(b"t,ax,ay,az\n");
+            self.header_written = true;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::centrifuge12;
+    use crate::solve::{FitSummary, Method};
+
+    fn calibration(second_order: Option<[f64; 3]>) -> Calibration {
+        // Table 2 of Zhang et al. (2022), V and V/g.
+        let mut model = SensorModel::linear(
+            [2.44773, 2.50304, 2.48719],
+            [[0.02202, -0.00032, -0.00013], [-0.00069, 0.04365, 0.00048], [-0.00127, -0.00059, 0.04367]],
+        );
+        model.second_order = second_order;
+        Calibration {
+            method: Method::Lsq,
+            model,
+            output_unit: "V".to_string(),
+            gravity_m_s2: 9.797,
+            uncertainty: None,
+            fit: FitSummary { residual_rms: 0.0, chi2_dof: None, condition: 2.0, plateaus: 48 },
+            plan: centrifuge12(),
+            source: String::new(),
+        }
+    }
+
+    fn block(first_sample: u64, inputs: &[[f64; 3]], model: &SensorModel, with_time: bool) -> SampleBlock {
+        let mut block = SampleBlock { first_sample, ..SampleBlock::default() };
+        for (i, a) in inputs.iter().enumerate() {
+            let u = model.output(*a);
+            for (channel, value) in block.channels.iter_mut().zip(u) {
+                channel.push(value);
+            }
+            if with_time {
+                block.time_s.push((first_sample + i as u64) as f64 * 0.001);
+            }
+        }
+        block
+    }
+
+    fn parse(text: &str) -> Vec<Vec<f64>> {
+        text.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect()
+    }
+
+    #[test]
+    fn streams_blocks_and_recovers_inputs() {
+        for second_order in [None, Some([0.0000010, 0.0000039, 0.00000057])] {
+            let calibration = calibration(second_order);
+            let inputs = [[27.78, -1.0, 0.0], [0.0, 0.0, 1.0], [-100.0, 50.0, 99.0]];
+            let mut writer = CompensatedCsvWriter::new(&calibration).unwrap();
+            let mut out = Vec::new();
+            writer.write_block(&block(0, &inputs[..2], &calibration.model, true), &mut out).unwrap();
+            writer.write_block(&block(2, &inputs[2..], &calibration.model, true), &mut out).unwrap();
+            writer.finish(&mut out);
+            let text = String::from_utf8(out).unwrap();
+            assert!(text.starts_with("t,ax,ay,az\n"), "{text}");
+            let rows = parse(&text);
+            assert_eq!(rows.len(), 3);
+            assert_eq!(writer.rows(), 3);
+            for (row, a) in rows.iter().zip(inputs) {
+                for axis in 0..3 {
+                    assert!((row[axis + 1] - a[axis]).abs() < 1e-9, "{row:?} vs {a:?}");
+                }
+            }
+            assert_eq!(rows[2][0], 0.002);
+        }
+    }
+
+    #[test]
+    fn without_time_the_sample_number_is_written() {
+        let calibration = calibration(None);
+        let mut writer = CompensatedCsvWriter::new(&calibration).unwrap();
+        let mut out = Vec::new();
+        writer.write_block(&block(7, &[[1.0, 2.0, 3.0]], &calibration.model, false), &mut out).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        assert!(text.starts_with("sample,ax,ay,az\n7,"), "{text}");
+    }
+
+    #[test]
+    fn empty_stream_has_a_header() {
+        let mut writer = CompensatedCsvWriter::new(&calibration(None)).unwrap();
+        let mut out = Vec::new();
+        writer.write_block(&SampleBlock::default(), &mut out).unwrap();
+        writer.finish(&mut out);
+        assert_eq!(out, b"t,ax,ay,az\n");
+    }
+
+    #[test]
+    fn failures_name_the_sample_and_keep_nothing() {
+        // A strong negative K2 on x: outputs past the parabola's vertex have no real solution.
+        let calibration = calibration(Some([-0.01, 0.0, 0.0]));
+        let mut writer = CompensatedCsvWriter::new(&calibration).unwrap();
+        let mut out = Vec::new();
+        let mut bad = block(40, &[[0.0; 3], [0.0; 3]], &calibration.model, true);
+        bad.channels[0][1] = 100.0;
+        let error = writer.write_block(&bad, &mut out).unwrap_err().to_string();
+        assert!(error.contains("sample 41"), "{error}");
+        assert!(error.contains("did not converge") || error.contains("singular"), "{error}");
+        assert_eq!(out, b"t,ax,ay,az\n");
+        let mut not_finite = block(0, &[[0.0; 3]], &calibration.model, false);
+        not_finite.channels[2][0] = f64::NAN;
+        assert!(writer.write_block(&not_finite, &mut out).unwrap_err().to_string().contains("sample 0"));
+    }
+
+    #[test]
+    fn singular_calibrations_are_refused() {
+        let mut calibration = calibration(None);
+        calibration.model.matrix[1] = calibration.model.matrix[0];
+        assert!(CompensatedCsvWriter::new(&calibration).is_err());
+    }
+}
