@@ -123,6 +123,21 @@ pub struct Solution {
     pub covariance: Option<Vec<Vec<f64>>>,
     /// Notes for the user (plateaus left out, simplifications...).
     pub warnings: Vec<String>,
+    /// Plateaus (indices into the solver's slice) left out as saturated, see [`SolveOptions::rails`].
+    pub saturated: Vec<usize>,
+    /// When some plateaus were flagged as outliers: the fit repeated without them. The main result
+    /// keeps every usable plateau; this one is what the warnings recommend.
+    pub refit_without: Option<Box<Refit>>,
+}
+
+/// A fit repeated without plateaus flagged as outliers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refit {
+    /// Plateaus (indices into the solver's slice) left out, in the order they were flagged.
+    pub excluded: Vec<usize>,
+    /// Their studentized residuals (largest over the channels) when they were flagged.
+    pub studentized: Vec<f64>,
+    pub solution: Solution,
 }
 
 /// Options shared by the solvers.
@@ -132,6 +147,13 @@ pub struct SolveOptions {
     pub model: ModelKind,
     pub output_unit: String,
     pub source: String,
+    /// Output rails `[low, high]` (output unit): a plateau whose mean on any channel is at or beyond
+    /// a rail is saturated and left out with a warning. Plateaus with a standard deviation of exactly
+    /// zero over more than one sample are saturated whatever the rails.
+    pub rails: Option<[f64; 2]>,
+    /// A plateau whose studentized residual exceeds this on any channel is flagged as an outlier and
+    /// the fit repeated without it (lsq). `None` turns the test off.
+    pub outlier_threshold: Option<f64>,
 }
 
 impl Default for SolveOptions {
@@ -141,6 +163,8 @@ impl Default for SolveOptions {
             model: ModelKind::Linear,
             output_unit: "V".to_string(),
             source: String::new(),
+            rails: None,
+            outlier_threshold: Some(4.0),
         }
     }
 }
