@@ -1,1 +1,112 @@
-//! Thin wasm-bindgen wrapper over the accelcal core (filled by the browser work).
+//! accelcal-wasm: the accelcal core for the browser, through wasm-bindgen.
+//!
+//! A thin layer. Values cross as camelCase objects ([`boundary`]) converted with serde-wasm-bindgen
+//! (maps become plain objects), bulk series as `Float64Array`, bytes as `Uint8Array`. Every failure is
+//! a JavaScript `Error` whose message is the core's, made by the one helper [`js_error`]. Inputs from
+//! JavaScript are checked before they reach the core, and the core itself never panics, so no input can
+//! abort the module; the panic hook is there to make a bug readable in the console, not to catch input.
+//!
+//! The TypeScript shapes of the objects are written out in [`TYPESCRIPT`] and attached to each function
+//! with `unchecked_param_type` / `unchecked_return_type`, so the generated `.d.ts` has no `any`.
+
+pub mod api;
+pub mod boundary;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::fmt::Display;
+use wasm_bindgen::prelude::*;
+
+/// Installs the panic hook when the module starts.
+#[wasm_bindgen(start)]
+pub fn start() {
+    console_error_panic_hook::set_once();
+}
+
+/// The one way errors leave this crate: a JS `Error` carrying the message.
+pub fn js_error(error: impl Display) -> JsError {
+    JsError::new(&error.to_string())
+}
+
+/// Serializes a boundary value for JavaScript; maps become objects, `None` becomes `null`.
+pub fn to_js<T: Serialize + ?Sized>(value: &T) -> Result<JsValue, JsError> {
+    value.serialize(&serde_wasm_bindgen::Serializer::json_compatible()).map_err(js_error)
+}
+
+/// Reads a boundary value from JavaScript; `what` names it in the error.
+pub fn from_js<T: DeserializeOwned>(what: &str, value: JsValue) -> Result<T, JsError> {
+    serde_wasm_bindgen::from_value(value).map_err(|e| js_error(format!("{what}: {e}")))
+}
+
+#[wasm_bindgen(typescript_custom_section)]
+pub const TYPESCRIPT: &'static str = r#"
+/** A vector in the sensor frame: x, y, z. */
+export type Vec3 = [number, number, number];
+/** A 3×3 matrix, row-major; row = output axis, column = input axis. */
+export type Mat3 = [Vec3, Vec3, Vec3];
+/** A signed sensor axis such as "+X" or "-Z". */
+export type SignedAxis = string;
+
+export type Rig =
+  | { kind: "centrifuge"; radiusM: number; gravityMS2: number; elementPositionsM: [Vec3, Vec3, Vec3] }
+  | { kind: "gravityField"; gravityMS2: number };
+
+export interface Position {
+  label: string;
+  /** Axis toward the spin axis; null on a gravity rig. */
+  towardCentre: SignedAxis | null;
+  up: SignedAxis;
+  stepsG: number[];
+}
+
+export interface Plan {
+  name: string;
+  description: string;
+  rig: Rig;
+  positions: Position[];
+}
+
+export interface SampleSpan { start: number; end: number; startTimeS: number | null; endTimeS: number | null }
+
+export interface Plateau {
+  /** Index into plan.positions. */
+  position: number;
+  label: string;
+  setG: number;
+  mean: Vec3;
+  std: Vec3 | null;
+  count: number | null;
+  span: SampleSpan | null;
+}
+
+export interface Model { bias: Vec3; matrix: Mat3; secondOrder: Vec3 | null }
+
+export interface FitSummary { residualRms: number; chi2Dof: number | null; condition: number; plateaus: number }
+
+export type MethodName = "lsq" | "paper" | "ferraris";
+export type ModelName = "linear" | "quadratic";
+
+export interface Calibration {
+  method: MethodName;
+  model: Model;
+  outputUnit: string;
+  gravityMS2: number;
+  /** Standard uncertainties (1σ), same layout as the model. */
+  uncertainty: Model | null;
+  fit: FitSummary;
+  plan: Plan;
+  source: string;
+}
+
+export interface SolveOptions { method?: MethodName; model?: ModelName; outputUnit?: string; source?: string }
+
+export interface PlateauResidual { plateau: number; residual: Vec3; normalized: Vec3 | null }
+
+export interface Solution {
+  calibration: Calibration;
+  residuals: PlateauResidual[];
+  parameterNames: string[];
+  covariance: number[][] | null;
+  warnings: string[];
+}
+"#;

@@ -1,0 +1,79 @@
+//! Functions on plans, plateau tables and calibrations.
+
+use crate::boundary::{
+    CalibrationJs, PlanJs, PlateauJs, SolutionJs, SolveOptionsJs, plateaus_from_core, plateaus_to_core,
+};
+use crate::{from_js, js_error, to_js};
+use accelcal::plan::{PRESET_NAMES, preset};
+use accelcal::solve;
+use wasm_bindgen::prelude::*;
+
+/// The crate version.
+#[wasm_bindgen]
+pub fn version() -> String {
+    env!("CARGO_PKG_VERSION").to_string()
+}
+
+/// Names of the preset plans, in the order to show them.
+#[wasm_bindgen(js_name = planPresetNames)]
+pub fn plan_preset_names() -> Vec<String> {
+    PRESET_NAMES.iter().map(|n| n.to_string()).collect()
+}
+
+/// A preset plan by name.
+#[wasm_bindgen(js_name = planPreset, unchecked_return_type = "Plan")]
+pub fn plan_preset(name: &str) -> Result<JsValue, JsError> {
+    let plan = preset(name).ok_or_else(|| {
+        js_error(format!("no preset plan {name:?}; the presets are {}", PRESET_NAMES.join(", ")))
+    })?;
+    to_js(&PlanJs::from(&plan))
+}
+
+/// Checks a plan; returns it as the core reads it (axes normalised), or throws naming the bad value.
+#[wasm_bindgen(js_name = validatePlan, unchecked_return_type = "Plan")]
+pub fn validate_plan(
+    #[wasm_bindgen(unchecked_param_type = "Plan")] plan: JsValue,
+) -> Result<JsValue, JsError> {
+    let plan = read_plan(plan)?;
+    to_js(&PlanJs::from(&plan))
+}
+
+/// Fits a calibration to a plateau table.
+#[wasm_bindgen(unchecked_return_type = "Solution")]
+pub fn calibrate(
+    #[wasm_bindgen(unchecked_param_type = "Plan")] plan: JsValue,
+    #[wasm_bindgen(unchecked_param_type = "Plateau[]")] plateaus: JsValue,
+    #[wasm_bindgen(unchecked_param_type = "SolveOptions")] options: JsValue,
+) -> Result<JsValue, JsError> {
+    let plan = read_plan(plan)?;
+    let plateaus = read_plateaus(&plan, plateaus)?;
+    let options: SolveOptionsJs = from_js("options", options)?;
+    let options = options.to_core().map_err(js_error)?;
+    let solution = solve::calibrate(&plan, &plateaus, &options).map_err(js_error)?;
+    to_js(&SolutionJs::from(&solution))
+}
+
+pub(crate) fn read_plan(plan: JsValue) -> Result<accelcal::Plan, JsError> {
+    let plan: PlanJs = from_js("plan", plan)?;
+    plan.to_core().map_err(js_error)
+}
+
+pub(crate) fn read_plateaus(
+    plan: &accelcal::Plan,
+    plateaus: JsValue,
+) -> Result<Vec<accelcal::Plateau>, JsError> {
+    let plateaus: Vec<PlateauJs> = from_js("plateaus", plateaus)?;
+    plateaus_to_core(plan, &plateaus).map_err(js_error)
+}
+
+pub(crate) fn read_calibration(calibration: JsValue) -> Result<accelcal::solve::Calibration, JsError> {
+    let calibration: CalibrationJs = from_js("calibration", calibration)?;
+    calibration.to_core().map_err(js_error)
+}
+
+pub(crate) fn plateaus_to_js(
+    plan: &accelcal::Plan,
+    plateaus: &[accelcal::Plateau],
+) -> Result<JsValue, JsError> {
+    to_js(&plateaus_from_core(plan, plateaus))
+}

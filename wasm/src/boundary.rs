@@ -1,0 +1,394 @@
+//! The JavaScript shapes of core values: camelCase boundary structs and their conversions.
+//!
+//! Core types carry no serde derives; these structs are the only serialized form the page sees. Every
+//! conversion from JavaScript checks what the core assumes (finite numbers, known axes, indices in
+//! range), so a malformed object becomes an error and never a panic further in.
+
+use accelcal::plan::{Centrifuge, Position, Rig, SignedAxis};
+use accelcal::plateau::SampleSpan;
+use accelcal::solve::{Calibration, FitSummary, Method, ModelKind, Solution, SolveOptions, Uncertainty};
+use accelcal::{Error, Mat3, Plan, Plateau, Result, SensorModel, Vec3};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct PlanJs {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub rig: RigJs,
+    pub positions: Vec<PositionJs>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "camelCase", rename_all_fields = "camelCase", deny_unknown_fields)]
+pub enum RigJs {
+    Centrifuge { radius_m: f64, gravity_m_s2: f64, element_positions_m: [Vec3; 3] },
+    GravityField { gravity_m_s2: f64 },
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct PositionJs {
+    pub label: String,
+    #[serde(default)]
+    pub toward_centre: Option<String>,
+    pub up: String,
+    pub steps_g: Vec<f64>,
+}
+
+impl From<&Plan> for PlanJs {
+    fn from(plan: &Plan) -> PlanJs {
+        let rig = match &plan.rig {
+            Rig::Centrifuge(c) => RigJs::Centrifuge {
+                radius_m: c.radius_m,
+                gravity_m_s2: c.gravity_m_s2,
+                element_positions_m: c.element_positions_m,
+            },
+            Rig::GravityField { gravity_m_s2 } => RigJs::GravityField { gravity_m_s2: *gravity_m_s2 },
+        };
+        let positions = plan
+            .positions
+            .iter()
+            .map(|p| PositionJs {
+                label: p.label.clone(),
+                toward_centre: p.toward_centre.map(|a| a.to_string()),
+                up: p.up.to_string(),
+                steps_g: p.steps_g.clone(),
+            })
+            .collect();
+        PlanJs { name: plan.name.clone(), description: plan.description.clone(), rig, positions }
+    }
+}
+
+fn axis(parameter: &str, text: &str) -> Result<SignedAxis> {
+    SignedAxis::parse(text)
+        .ok_or_else(|| Error::invalid(parameter, format!("{text:?} is not an axis such as +X or -Z")))
+}
+
+impl PlanJs {
+    /// The core plan, validated.
+    pub fn to_core(&self) -> Result<Plan> {
+        let rig = match &self.rig {
+            RigJs::Centrifuge { radius_m, gravity_m_s2, element_positions_m } => {
+                Rig::Centrifuge(Centrifuge {
+                    radius_m: *radius_m,
+                    gravity_m_s2: *gravity_m_s2,
+                    element_positions_m: *element_positions_m,
+                })
+            }
+            RigJs::GravityField { gravity_m_s2 } => Rig::GravityField { gravity_m_s2: *gravity_m_s2 },
+        };
+        let mut positions = Vec::with_capacity(self.positions.len());
+        for (index, p) in self.positions.iter().enumerate() {
+            let name = format!("position {} up", index + 1);
+            let toward_centre = match &p.toward_centre {
+                Some(text) if !text.trim().is_empty() => {
+                    Some(axis(&format!("position {} toward centre", index + 1), text)?)
+                }
+                _ => None,
+            };
+            positions.push(Position {
+                label: p.label.clone(),
+                toward_centre,
+                up: axis(&name, &p.up)?,
+                steps_g: p.steps_g.clone(),
+            });
+        }
+        let plan = Plan { name: self.name.clone(), description: self.description.clone(), rig, positions };
+        plan.validate()?;
+        Ok(plan)
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct SpanJs {
+    pub start: f64,
+    pub end: f64,
+    #[serde(default)]
+    pub start_time_s: Option<f64>,
+    #[serde(default)]
+    pub end_time_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct PlateauJs {
+    /// Index into the plan's positions (0-based).
+    pub position: usize,
+    /// The position's label (informative on input).
+    #[serde(default)]
+    pub label: String,
+    pub set_g: f64,
+    pub mean: Vec3,
+    #[serde(default)]
+    pub std: Option<Vec3>,
+    #[serde(default)]
+    pub count: Option<f64>,
+    #[serde(default)]
+    pub span: Option<SpanJs>,
+}
+
+impl PlateauJs {
+    pub fn from_core(plan: &Plan, p: &Plateau) -> PlateauJs {
+        PlateauJs {
+            position: p.position,
+            label: plan.positions.get(p.position).map(|pos| pos.label.clone()).unwrap_or_default(),
+            set_g: p.set_g,
+            mean: p.mean,
+            std: p.std,
+            count: p.count.map(|c| c as f64),
+            span: p.span.map(|s| SpanJs {
+                start: s.start as f64,
+                end: s.end as f64,
+                start_time_s: s.start_time_s,
+                end_time_s: s.end_time_s,
+            }),
+        }
+    }
+
+    pub fn to_core(&self, plan: &Plan, row: usize) -> Result<Plateau> {
+        let name = format!("plateau {}", row + 1);
+        if self.position >= plan.positions.len() {
+            return Err(Error::invalid(
+                name,
+                format!(
+                    "position index {} is outside the plan's {} positions",
+                    self.position,
+                    plan.positions.len()
+                ),
+            ));
+        }
+        finite(&name, &[self.set_g])?;
+        finite(&name, &self.mean)?;
+        if let Some(std) = &self.std {
+            finite(&name, std)?;
+        }
+        let count = match self.count {
+            Some(c) if c.is_finite() && c >= 0.0 && c.fract() == 0.0 && c <= 9.0e15 => Some(c as u64),
+            Some(c) => {
+                return Err(Error::invalid(name, format!("count {c} is not a whole number of samples")));
+            }
+            None => None,
+        };
+        let span = match &self.span {
+            Some(s) => {
+                let whole = |v: f64| v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= 9.0e15;
+                if !(whole(s.start) && whole(s.end) && s.start <= s.end) {
+                    return Err(Error::invalid(
+                        name,
+                        "span start and end must be sample numbers, start ≤ end",
+                    ));
+                }
+                Some(SampleSpan {
+                    start: s.start as u64,
+                    end: s.end as u64,
+                    start_time_s: s.start_time_s.filter(|t| t.is_finite()),
+                    end_time_s: s.end_time_s.filter(|t| t.is_finite()),
+                })
+            }
+            None => None,
+        };
+        Ok(Plateau {
+            position: self.position,
+            set_g: self.set_g,
+            mean: self.mean,
+            std: self.std,
+            count,
+            span,
+        })
+    }
+}
+
+/// Converts a plateau list from JavaScript, checking every row against the plan.
+pub fn plateaus_to_core(plan: &Plan, plateaus: &[PlateauJs]) -> Result<Vec<Plateau>> {
+    plateaus.iter().enumerate().map(|(row, p)| p.to_core(plan, row)).collect()
+}
+
+pub fn plateaus_from_core(plan: &Plan, plateaus: &[Plateau]) -> Vec<PlateauJs> {
+    plateaus.iter().map(|p| PlateauJs::from_core(plan, p)).collect()
+}
+
+fn finite(parameter: &str, values: &[f64]) -> Result<()> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::invalid(parameter, "every number must be finite"))
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct ModelJs {
+    pub bias: Vec3,
+    pub matrix: Mat3,
+    #[serde(default)]
+    pub second_order: Option<Vec3>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct FitJs {
+    pub residual_rms: f64,
+    #[serde(default)]
+    pub chi2_dof: Option<f64>,
+    pub condition: f64,
+    pub plateaus: usize,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct CalibrationJs {
+    pub method: String,
+    pub model: ModelJs,
+    pub output_unit: String,
+    pub gravity_m_s2: f64,
+    #[serde(default)]
+    pub uncertainty: Option<ModelJs>,
+    pub fit: FitJs,
+    pub plan: PlanJs,
+    #[serde(default)]
+    pub source: String,
+}
+
+impl From<&Calibration> for CalibrationJs {
+    fn from(c: &Calibration) -> CalibrationJs {
+        CalibrationJs {
+            method: c.method.name().to_string(),
+            model: ModelJs { bias: c.model.bias, matrix: c.model.matrix, second_order: c.model.second_order },
+            output_unit: c.output_unit.clone(),
+            gravity_m_s2: c.gravity_m_s2,
+            uncertainty: c.uncertainty.as_ref().map(|u| ModelJs {
+                bias: u.bias,
+                matrix: u.matrix,
+                second_order: u.second_order,
+            }),
+            fit: FitJs {
+                residual_rms: c.fit.residual_rms,
+                chi2_dof: c.fit.chi2_dof,
+                condition: c.fit.condition,
+                plateaus: c.fit.plateaus,
+            },
+            plan: PlanJs::from(&c.plan),
+            source: c.source.clone(),
+        }
+    }
+}
+
+fn check_model(parameter: &str, m: &ModelJs) -> Result<()> {
+    finite(parameter, &m.bias)?;
+    for row in &m.matrix {
+        finite(parameter, row)?;
+    }
+    if let Some(k2) = &m.second_order {
+        finite(parameter, k2)?;
+    }
+    Ok(())
+}
+
+impl CalibrationJs {
+    pub fn to_core(&self) -> Result<Calibration> {
+        let method = Method::parse(&self.method).ok_or_else(|| {
+            Error::invalid("method", format!("{:?} is not lsq, paper or ferraris", self.method))
+        })?;
+        check_model("model", &self.model)?;
+        if let Some(u) = &self.uncertainty {
+            check_model("uncertainty", u)?;
+        }
+        finite("gravity", &[self.gravity_m_s2])?;
+        let model = SensorModel {
+            bias: self.model.bias,
+            matrix: self.model.matrix,
+            second_order: self.model.second_order,
+        };
+        let plan = self.plan.to_core()?;
+        Ok(Calibration {
+            method,
+            model,
+            output_unit: self.output_unit.clone(),
+            gravity_m_s2: self.gravity_m_s2,
+            uncertainty: self.uncertainty.as_ref().map(|u| Uncertainty {
+                bias: u.bias,
+                matrix: u.matrix,
+                second_order: u.second_order,
+            }),
+            fit: FitSummary {
+                residual_rms: self.fit.residual_rms,
+                chi2_dof: self.fit.chi2_dof,
+                condition: self.fit.condition,
+                plateaus: self.fit.plateaus,
+            },
+            plan,
+            source: self.source.clone(),
+        })
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct SolveOptionsJs {
+    #[serde(default)]
+    pub method: Option<String>,
+    #[serde(default)]
+    pub model: Option<String>,
+    #[serde(default)]
+    pub output_unit: Option<String>,
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+impl SolveOptionsJs {
+    pub fn to_core(&self) -> Result<SolveOptions> {
+        let mut options = SolveOptions::default();
+        if let Some(text) = &self.method {
+            options.method = Method::parse(text)
+                .ok_or_else(|| Error::invalid("method", format!("{text:?} is not lsq, paper or ferraris")))?;
+        }
+        if let Some(text) = &self.model {
+            options.model = ModelKind::parse(text)
+                .ok_or_else(|| Error::invalid("model", format!("{text:?} is not linear or quadratic")))?;
+        }
+        if let Some(unit) = &self.output_unit {
+            options.output_unit = unit.clone();
+        }
+        if let Some(source) = &self.source {
+            options.source = source.clone();
+        }
+        Ok(options)
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ResidualJs {
+    pub plateau: usize,
+    pub residual: Vec3,
+    pub normalized: Option<Vec3>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct SolutionJs {
+    pub calibration: CalibrationJs,
+    pub residuals: Vec<ResidualJs>,
+    pub parameter_names: Vec<String>,
+    pub covariance: Option<Vec<Vec<f64>>>,
+    pub warnings: Vec<String>,
+}
+
+impl From<&Solution> for SolutionJs {
+    fn from(s: &Solution) -> SolutionJs {
+        SolutionJs {
+            calibration: CalibrationJs::from(&s.calibration),
+            residuals: s
+                .residuals
+                .iter()
+                .map(|r| ResidualJs { plateau: r.plateau, residual: r.residual, normalized: r.normalized })
+                .collect(),
+            parameter_names: s.parameter_names.clone(),
+            covariance: s.covariance.clone(),
+            warnings: s.warnings.clone(),
+        }
+    }
+}
