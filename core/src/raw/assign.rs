@@ -20,6 +20,9 @@
 //!
 //! The model assumes positive scale factors.
 
+// Loops over the three channels read best with an index.
+#![allow(clippy::needless_range_loop)]
+
 use crate::model::SensorModel;
 use crate::plan::{Plan, Rig};
 use crate::plateau::{Plateau, SampleSpan};
@@ -345,9 +348,12 @@ fn align(
     let mut cost = vec![f64::INFINITY; (m + 1) * width];
     // 0 = skip plateau, 1 = step missing, 2 = match.
     let mut choice = vec![0u8; (m + 1) * width];
-    let error: Vec<f64> = (0..m * n.max(1))
-        .map(|k| if n == 0 { f64::INFINITY } else { step_error(model, &steps[k / n], &detected[k % n]) })
-        .collect();
+    let mut error = Vec::with_capacity(m * n);
+    for step in steps {
+        for plateau in detected {
+            error.push(step_error(model, step, plateau));
+        }
+    }
     let skip_cost = |i: usize| {
         // Skipping after step i (1-based count of decided steps), before step i + 1.
         if i > 0 && i < m && steps[i - 1].position == steps[i].position {

@@ -25,6 +25,9 @@
 //!
 //! An [`Envelope`] of the whole log is built in the same pass.
 
+// Loops over the three channels read best with an index.
+#![allow(clippy::needless_range_loop)]
+
 use crate::raw::SampleBlock;
 use crate::raw::envelope::{DEFAULT_BUCKETS, Envelope};
 use crate::{Error, Result, Vec3};
@@ -688,7 +691,7 @@ impl Detector {
         let stats = self.take_window();
         if stats.end > self.seeded_until && stats.all.n == self.options.window as u64 {
             self.add_to_histogram(stats.diff2, stats.diffs);
-            if self.histogram_windows % FLOOR_REFRESH_WINDOWS == 0 {
+            if self.histogram_windows.is_multiple_of(FLOOR_REFRESH_WINDOWS) {
                 self.refresh_floor();
             }
         }

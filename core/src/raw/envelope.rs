@@ -92,7 +92,7 @@ impl Envelope {
             let start = self.samples;
             let end = self.samples + take as u64;
             match self.buckets.last_mut() {
-                Some(last) if last.end == start && start % self.width != 0 => {
+                Some(last) if last.end == start && !start.is_multiple_of(self.width) => {
                     last.merge(&Bucket {
                         start,
                         end,
@@ -108,7 +108,7 @@ impl Envelope {
                     }
                     // After halving the new samples may continue the last (now wider) bucket.
                     match self.buckets.last_mut() {
-                        Some(last) if start % self.width != 0 => last.merge(&Bucket {
+                        Some(last) if !start.is_multiple_of(self.width) => last.merge(&Bucket {
                             start,
                             end,
                             start_time_s: first_time,

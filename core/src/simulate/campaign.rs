@@ -33,7 +33,7 @@ pub enum PhaseKind {
     Ramp { position: usize, from_g: f64, to_g: f64 },
     /// Remounting: the gravity vector turns from `from_up` through `via` to `to_up` (sensor frame),
     /// with a still stop of `stop` samples at `via` and vibration while moving.
-    Handling { from_up: Vec3, via: Vec3, to_up: Vec3, stop: u64, vibration: Vibration },
+    Handling { from_up: Vec3, via: Vec3, to_up: Vec3, stop: u64, vibration: Box<Vibration> },
 }
 
 /// Vibration of a handling phase: a few sinusoids per axis (g, Hz, rad).
@@ -397,7 +397,7 @@ fn build_schedule(plan: &Plan, config: &SimulationConfig) -> Vec<Phase> {
         let up = position.up.unit();
         if let Some(from_up) = previous_up {
             let via = random_unit(&mut rng);
-            let vibration = random_vibration(&mut rng, config.vibration_g);
+            let vibration = Box::new(random_vibration(&mut rng, config.vibration_g));
             let stop = samples_for(config.handling_stop_s.min(config.handling_s * 0.5), rate);
             push(
                 &mut phases,
