@@ -238,7 +238,8 @@ struct WindowStats {
     inlier_diffs: u64,
 }
 
-/// Accumulators of the window being filled.
+/// Accumulators of the window being filled. Sums are relative to `reference` (the segment mean while
+/// a segment is open); the inlier sums are the totals minus the outliers' share.
 #[derive(Debug, Clone)]
 struct WindowAccumulator {
     first: u64,
@@ -248,15 +249,15 @@ struct WindowAccumulator {
     reference: Vec3,
     sum: Vec3,
     sum2: Vec3,
-    inlier_n: u64,
-    inlier_sum: Vec3,
-    inlier_sum2: Vec3,
+    outlier_sum: Vec3,
+    outlier_sum2: Vec3,
     spikes: u64,
     longest_run: usize,
     diff2: Vec3,
     diffs: u64,
-    inlier_diff2: Vec3,
-    inlier_diffs: u64,
+    /// Squared differences that touch an outlier.
+    excluded_diff2: Vec3,
+    excluded_diffs: u64,
 }
 
 impl WindowAccumulator {
@@ -269,15 +270,14 @@ impl WindowAccumulator {
             reference: [0.0; 3],
             sum: [0.0; 3],
             sum2: [0.0; 3],
-            inlier_n: 0,
-            inlier_sum: [0.0; 3],
-            inlier_sum2: [0.0; 3],
+            outlier_sum: [0.0; 3],
+            outlier_sum2: [0.0; 3],
             spikes: 0,
             longest_run: 0,
             diff2: [0.0; 3],
             diffs: 0,
-            inlier_diff2: [0.0; 3],
-            inlier_diffs: 0,
+            excluded_diff2: [0.0; 3],
+            excluded_diffs: 0,
         }
     }
 }
@@ -606,63 +606,75 @@ impl Detector {
         }
         let reference = w.reference;
         let band = self.band;
-        let open = self.segment.is_some();
         let spike_run = self.options.spike_run;
-        let mut previous = self.previous;
+        let (mut sum, mut sum2, mut diff2) = (w.sum, w.sum2, w.diff2);
+        let (mut outlier_sum, mut outlier_sum2) = (w.outlier_sum, w.outlier_sum2);
+        let mut excluded_diff2 = w.excluded_diff2;
+        let mut excluded_diffs = w.excluded_diffs;
+        let mut spikes = w.spikes;
+        let mut longest_run = w.longest_run;
         let mut previous_inlier = self.previous_inlier;
         let mut run = self.current_run;
         let mut resolution = self.resolution;
+        let mut previous = match self.previous {
+            Some(p) => p,
+            None => {
+                // The first sample of the log has no difference.
+                w.diffs = w.diffs.wrapping_sub(1);
+                [xs[0], ys[0], zs[0]]
+            }
+        };
         for ((&x, &y), &z) in xs.iter().zip(ys).zip(zs) {
             let v = [x, y, z];
-            let mut inlier = true;
+            let mut d = [0.0; 3];
+            let mut e = [0.0; 3];
             for c in 0..3 {
-                let d = v[c] - reference[c];
-                w.sum[c] += d;
-                w.sum2[c] += d * d;
-                if d.abs() > band[c] {
-                    inlier = false;
-                }
+                d[c] = v[c] - reference[c];
+                sum[c] += d[c];
+                sum2[c] += d[c] * d[c];
+                e[c] = v[c] - previous[c];
+                diff2[c] += e[c] * e[c];
+                let step = e[c].abs();
+                resolution[c] = if step > 0.0 { resolution[c].min(step) } else { resolution[c] };
             }
-            if let Some(p) = previous {
-                let mut d2 = [0.0; 3];
-                for c in 0..3 {
-                    let d = v[c] - p[c];
-                    d2[c] = d * d;
-                    w.diff2[c] += d2[c];
-                    if d != 0.0 && d.abs() < resolution[c] {
-                        resolution[c] = d.abs();
-                    }
-                }
-                w.diffs += 1;
-                if inlier && previous_inlier && open {
-                    for c in 0..3 {
-                        w.inlier_diff2[c] += d2[c];
-                    }
-                    w.inlier_diffs += 1;
-                }
-            }
-            if inlier {
-                if open {
-                    w.inlier_n += 1;
-                    for c in 0..3 {
-                        let d = v[c] - reference[c];
-                        w.inlier_sum[c] += d;
-                        w.inlier_sum2[c] += d * d;
-                    }
-                }
+            let inlier = d[0].abs() <= band[0] && d[1].abs() <= band[1] && d[2].abs() <= band[2];
+            if inlier && previous_inlier {
                 run = 0;
             } else {
-                w.spikes += 1;
-                run += 1;
-                w.longest_run = w.longest_run.max(run.min(spike_run + 1));
+                // Rare: a spike, or the sample after one.
+                if inlier {
+                    run = 0;
+                } else {
+                    for c in 0..3 {
+                        outlier_sum[c] += d[c];
+                        outlier_sum2[c] += d[c] * d[c];
+                    }
+                    spikes += 1;
+                    run += 1;
+                    longest_run = longest_run.max(run.min(spike_run + 1));
+                }
+                for c in 0..3 {
+                    excluded_diff2[c] += e[c] * e[c];
+                }
+                excluded_diffs += 1;
             }
-            previous = Some(v);
+            previous = v;
             previous_inlier = inlier;
         }
+        w.sum = sum;
+        w.sum2 = sum2;
+        w.diff2 = diff2;
+        w.diffs = w.diffs.wrapping_add(take as u64);
+        w.outlier_sum = outlier_sum;
+        w.outlier_sum2 = outlier_sum2;
+        w.excluded_diff2 = excluded_diff2;
+        w.excluded_diffs = excluded_diffs;
+        w.spikes = spikes;
+        w.longest_run = longest_run;
         w.n += take as u64;
         self.next += take as u64;
         w.last_time = sample_time(end - 1, self.next - 1);
-        self.previous = previous;
+        self.previous = Some(previous);
         self.previous_inlier = previous_inlier;
         self.current_run = run;
         self.resolution = resolution;
@@ -671,19 +683,27 @@ impl Detector {
     fn take_window(&mut self) -> WindowStats {
         let next_first = self.next;
         let w = std::mem::replace(&mut self.window, WindowAccumulator::new(next_first));
+        let mut inlier_sum = [0.0; 3];
+        let mut inlier_sum2 = [0.0; 3];
+        let mut inlier_diff2 = [0.0; 3];
+        for c in 0..3 {
+            inlier_sum[c] = w.sum[c] - w.outlier_sum[c];
+            inlier_sum2[c] = (w.sum2[c] - w.outlier_sum2[c]).max(0.0);
+            inlier_diff2[c] = (w.diff2[c] - w.excluded_diff2[c]).max(0.0);
+        }
         WindowStats {
             first: w.first,
             end: w.first + w.n,
             first_time: w.first_time,
             last_time: w.last_time,
             all: moments_from_sums(w.n, w.reference, w.sum, w.sum2),
-            inliers: moments_from_sums(w.inlier_n, w.reference, w.inlier_sum, w.inlier_sum2),
+            inliers: moments_from_sums(w.n - w.spikes, w.reference, inlier_sum, inlier_sum2),
             spikes: w.spikes,
             longest_run: w.longest_run,
             diff2: w.diff2,
             diffs: w.diffs,
-            inlier_diff2: w.inlier_diff2,
-            inlier_diffs: w.inlier_diffs,
+            inlier_diff2,
+            inlier_diffs: w.diffs.saturating_sub(w.excluded_diffs),
         }
     }
 
