@@ -348,6 +348,11 @@ pub struct Detector {
     envelope: Envelope,
 }
 
+/// True when no value is NaN or infinite; branch-free per chunk so that it vectorises.
+fn all_finite(values: &[f64]) -> bool {
+    values.chunks(256).all(|chunk| chunk.iter().fold(true, |ok, v| ok & v.is_finite()))
+}
+
 fn histogram_bin(value: f64) -> usize {
     if value > 0.0 {
         let position = (value.log2() + HISTOGRAM_OCTAVES / 2.0) * BINS_PER_OCTAVE;
@@ -403,6 +408,9 @@ impl Detector {
         }
         let has_time = block.time_s.len() == len;
         for (c, channel) in block.channels.iter().enumerate() {
+            if all_finite(channel) {
+                continue;
+            }
             if let Some(i) = channel.iter().position(|v| !v.is_finite()) {
                 return Err(Error::data(format!(
                     "sample {} of channel {} is not finite",

@@ -34,6 +34,24 @@ impl Bucket {
     }
 }
 
+/// Minimum and maximum of a non-empty slice, in a form the compiler vectorises.
+fn extremes(values: &[f64]) -> (f64, f64) {
+    let mut lo = [f64::INFINITY; 4];
+    let mut hi = [f64::NEG_INFINITY; 4];
+    let mut chunks = values.chunks_exact(4);
+    for chunk in &mut chunks {
+        for k in 0..4 {
+            lo[k] = if chunk[k] < lo[k] { chunk[k] } else { lo[k] };
+            hi[k] = if chunk[k] > hi[k] { chunk[k] } else { hi[k] };
+        }
+    }
+    for &v in chunks.remainder() {
+        lo[0] = if v < lo[0] { v } else { lo[0] };
+        hi[0] = if v > hi[0] { v } else { hi[0] };
+    }
+    (lo[0].min(lo[1]).min(lo[2].min(lo[3])), hi[0].max(hi[1]).max(hi[2].max(hi[3])))
+}
+
 /// The streaming envelope builder and its result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Envelope {
@@ -82,10 +100,7 @@ impl Envelope {
             let mut min = [f64::INFINITY; 3];
             let mut max = [f64::NEG_INFINITY; 3];
             for c in 0..3 {
-                for &v in &channels[c][i..i + take] {
-                    min[c] = min[c].min(v);
-                    max[c] = max[c].max(v);
-                }
+                (min[c], max[c]) = extremes(&channels[c][i..i + take]);
             }
             let first_time = time_s.and_then(|t| t.get(i).copied());
             let last_time = time_s.and_then(|t| t.get(i + take - 1).copied());
