@@ -44,6 +44,8 @@ const FLOOR_QUANTILE: f64 = 0.2;
 const FLOOR_QUANTILE_Z: f64 = -0.841_621_233_572_914_2;
 /// The floor is refreshed every this many windows.
 const FLOOR_REFRESH_WINDOWS: u64 = 64;
+/// Samples handled at a time inside a block (about 100 KB of channel data).
+const CACHE_PIECE: usize = 4096;
 /// A window may start a segment when its standard deviation is at most this times its difference noise.
 const STATIONARY_RATIO: f64 = 1.5;
 
@@ -348,11 +350,6 @@ pub struct Detector {
     envelope: Envelope,
 }
 
-/// True when no value is NaN or infinite; branch-free per chunk so that it vectorises.
-fn all_finite(values: &[f64]) -> bool {
-    values.chunks(256).all(|chunk| chunk.iter().fold(true, |ok, v| ok & v.is_finite()))
-}
-
 fn histogram_bin(value: f64) -> usize {
     if value > 0.0 {
         let position = (value.log2() + HISTOGRAM_OCTAVES / 2.0) * BINS_PER_OCTAVE;
@@ -400,38 +397,46 @@ impl Detector {
     }
 
     /// Feeds the next consecutive samples. The block's `first_sample` is not used: samples are
-    /// numbered in the order they arrive.
+    /// numbered in the order they arrive. After an error (a sample that is not finite) the detector
+    /// may have taken part of the block and should be dropped.
     pub fn push(&mut self, block: &SampleBlock) -> Result<()> {
         let len = block.len();
         if block.channels[1].len() != len || block.channels[2].len() != len {
             return Err(Error::data("sample block channels differ in length"));
         }
         let has_time = block.time_s.len() == len;
-        for (c, channel) in block.channels.iter().enumerate() {
-            if all_finite(channel) {
-                continue;
-            }
-            if let Some(i) = channel.iter().position(|v| !v.is_finite()) {
-                return Err(Error::data(format!(
-                    "sample {} of channel {} is not finite",
-                    self.samples() + i as u64,
-                    crate::AXIS_NAMES[c]
-                )));
-            }
+        // Pieces small enough to stay in cache across the checks, the envelope and the windows.
+        let mut start = 0;
+        while start < len {
+            let end = (start + CACHE_PIECE).min(len);
+            let time = if has_time { Some(&block.time_s[start..end]) } else { None };
+            let channels = [
+                &block.channels[0][start..end],
+                &block.channels[1][start..end],
+                &block.channels[2][start..end],
+            ];
+            self.push_slices(channels, time)?;
+            start = end;
         }
-        let time = if has_time { Some(block.time_s.as_slice()) } else { None };
-        let channels = [&block.channels[0][..], &block.channels[1][..], &block.channels[2][..]];
-        self.push_slices(channels, time);
         Ok(())
     }
 
-    fn push_slices(&mut self, channels: [&[f64]; 3], time: Option<&[f64]>) {
+    fn push_slices(&mut self, channels: [&[f64]; 3], time: Option<&[f64]>) -> Result<()> {
         let len = channels[0].len();
         let mut offset = 0;
         if let Some(buffer) = self.warmup.as_mut() {
             let wanted = self.options.warmup_samples.saturating_sub(buffer.len()).min(len);
             // Times are kept only while every block so far carried them.
             let keep_time = time.is_some() && buffer.time_s.len() == buffer.len();
+            for c in 0..3 {
+                if let Some(k) = channels[c][..wanted].iter().position(|v| !v.is_finite()) {
+                    return Err(Error::data(format!(
+                        "sample {} of channel {} is not finite",
+                        buffer.len() as u64 + k as u64,
+                        crate::AXIS_NAMES[c]
+                    )));
+                }
+            }
             for c in 0..3 {
                 buffer.channels[c].extend_from_slice(&channels[c][..wanted]);
             }
@@ -442,20 +447,21 @@ impl Detector {
             }
             offset = wanted;
             if buffer.len() < self.options.warmup_samples {
-                return;
+                return Ok(());
             }
-            self.end_warmup();
+            self.end_warmup()?;
         }
         if offset < len {
             let rest = [&channels[0][offset..], &channels[1][offset..], &channels[2][offset..]];
-            self.process(rest, time.map(|t| &t[offset..]));
+            self.process(rest, time.map(|t| &t[offset..]))?;
         }
+        Ok(())
     }
 
     /// Seeds the rate and the noise floor from the buffered samples, then replays them.
-    fn end_warmup(&mut self) {
+    fn end_warmup(&mut self) -> Result<()> {
         let Some(buffer) = self.warmup.take() else {
-            return;
+            return Ok(());
         };
         let n = buffer.len();
         let has_time = buffer.time_s.len() == n && n > 1;
@@ -501,7 +507,7 @@ impl Detector {
         self.refresh_floor();
         let channels = [&buffer.channels[0][..], &buffer.channels[1][..], &buffer.channels[2][..]];
         let time = if has_time { Some(buffer.time_s.as_slice()) } else { None };
-        self.process(channels, time);
+        self.process(channels, time)
     }
 
     fn add_to_histogram(&mut self, diff2: Vec3, diffs: u64) {
@@ -571,7 +577,7 @@ impl Detector {
     }
 
     /// The per-sample loop: fills windows and closes them at their boundaries.
-    fn process(&mut self, channels: [&[f64]; 3], time: Option<&[f64]>) {
+    fn process(&mut self, channels: [&[f64]; 3], time: Option<&[f64]>) -> Result<()> {
         self.envelope.push(channels, time);
         let len = channels[0].len();
         let window = self.options.window as u64;
@@ -580,12 +586,13 @@ impl Detector {
         while i < len {
             let room = (window - (self.next - self.window.first)) as usize;
             let take = room.min(len - i);
-            self.fill_window(channels, time, rate, i, take);
+            self.fill_window(channels, time, rate, i, take)?;
             i += take;
             if self.next - self.window.first == window {
                 self.close_window();
             }
         }
+        Ok(())
     }
 
     fn fill_window(
@@ -595,7 +602,7 @@ impl Detector {
         rate: Option<f64>,
         at: usize,
         take: usize,
-    ) {
+    ) -> Result<()> {
         let end = at + take;
         let [xs, ys, zs] = channels;
         let (xs, ys, zs) = (&xs[at..end], &ys[at..end], &zs[at..end]);
@@ -669,6 +676,19 @@ impl Detector {
             previous = v;
             previous_inlier = inlier;
         }
+        // A sample that is not finite makes the sums so; find it for the message.
+        if !(sum.iter().chain(&sum2).all(|v| v.is_finite())) {
+            for (c, values) in [xs, ys, zs].iter().enumerate() {
+                if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+                    return Err(Error::data(format!(
+                        "sample {} of channel {} is not finite",
+                        self.next + k as u64,
+                        crate::AXIS_NAMES[c]
+                    )));
+                }
+            }
+            return Err(Error::data(format!("samples from {} on overflow the sums", self.next)));
+        }
         w.sum = sum;
         w.sum2 = sum2;
         w.diff2 = diff2;
@@ -686,6 +706,7 @@ impl Detector {
         self.previous_inlier = previous_inlier;
         self.current_run = run;
         self.resolution = resolution;
+        Ok(())
     }
 
     fn take_window(&mut self) -> WindowStats {
@@ -865,7 +886,7 @@ impl Detector {
     /// Ends the pass: closes the last window and segment and applies the final noise check.
     pub fn finish(mut self) -> Result<Detection> {
         if self.warmup.is_some() {
-            self.end_warmup();
+            self.end_warmup()?;
         }
         if self.window.n > 0 {
             let stats = self.take_window();
@@ -1024,6 +1045,12 @@ mod tests {
         assert!(detector.push(&block).is_err());
         let ragged = SampleBlock { channels: [vec![1.0], vec![], vec![1.0]], ..Default::default() };
         assert!(detector.push(&ragged).is_err());
+        // After the warm-up the check happens in the window loop.
+        let mut detector = Detector::new(DetectOptions { warmup_samples: 8, ..Default::default() }).unwrap();
+        let mut late = staircase(&[0.0], 200, 0, &[]);
+        late.channels[2][150] = f64::INFINITY;
+        let message = detector.push(&late).unwrap_err().to_string();
+        assert!(message.contains("sample 150 of channel z"), "{message}");
         let empty = Detector::new(DetectOptions::default()).unwrap().finish().unwrap();
         assert!(empty.plateaus.is_empty());
         assert!(empty.noise.iter().all(|n| n.is_finite()));
