@@ -116,10 +116,9 @@ pub fn noisy_plateaus_from_model(
     let mut plateaus = plateaus_from_model(plan, model, physics);
     for plateau in &mut plateaus {
         let mut std = [0.0; 3];
-        for axis in 0..3 {
-            let sigma = noise.std[axis];
-            plateau.mean[axis] += sigma / count.sqrt() * unit.sample(&mut rng);
-            std[axis] = sigma * (chi2.sample(&mut rng) / (count - 1.0)).sqrt();
+        for ((mean, s), sigma) in plateau.mean.iter_mut().zip(std.iter_mut()).zip(noise.std) {
+            *mean += sigma / count.sqrt() * unit.sample(&mut rng);
+            *s = sigma * (chi2.sample(&mut rng) / (count - 1.0)).sqrt();
         }
         plateau.std = Some(std);
         plateau.count = Some(noise.count);
@@ -164,8 +163,8 @@ mod tests {
         let clean = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
         let mut sum = [0.0; 3];
         for (noisy, clean) in a.iter().zip(&clean) {
-            for axis in 0..3 {
-                sum[axis] += (noisy.mean[axis] - clean.mean[axis]).powi(2);
+            for (axis, total) in sum.iter_mut().enumerate() {
+                *total += (noisy.mean[axis] - clean.mean[axis]).powi(2);
             }
             assert_eq!(noisy.count, Some(400));
             assert!((noisy.std.unwrap()[1] / 2e-3 - 1.0).abs() < 0.25);

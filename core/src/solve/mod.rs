@@ -7,6 +7,7 @@
 pub mod ferraris;
 pub mod lsq;
 pub mod paper;
+pub(crate) mod support;
 
 use crate::{Mat3, Plan, Plateau, Result, SensorModel, Vec3};
 use std::fmt;

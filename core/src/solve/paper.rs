@@ -1,8 +1,266 @@
-//! Placeholder until the solver lands.
+//! The paper's closed form (Zhang et al. 2022, eq. 9-20), kept exactly as published.
+//!
+//! The twelve positions of [`crate::plan::centrifuge12`] come in six pairs, the same axis pointing
+//! inward and then outward. Each pair gives two straight lines `U = k·a + b` (eq. 9-15), one for the
+//! channel of the active (radial) axis and one for the channel of the axis pointing down, numbered by
+//! channel within the pair as in eq. 15:
+//!
+//! | pair   | active, down | first line                   | second line                   |
+//! |--------|--------------|------------------------------|-------------------------------|
+//! | 1, 2   | X, Y         | U_x: k1 = k_xx, b1 = U0x − k_yx | U_y: k2 = k_xy, b2 = U0y − k_yy |
+//! | 3, 4   | X, Z         | U_x: k3 = k_xx, b3 = U0x − k_zx | U_z: k4 = k_xz, b4 = U0z − k_zz |
+//! | 5, 6   | Y, X         | U_x: k5 = k_yx, b5 = U0x − k_xx | U_y: k6 = k_yy, b6 = U0y − k_xy |
+//! | 7, 8   | Y, Z         | U_y: k7 = k_yy, b7 = U0y − k_zy | U_z: k8 = k_yz, b8 = U0z − k_zz |
+//! | 9, 10  | Z, X         | U_x: k9 = k_zx, b9 = U0x − k_xx | U_z: k10 = k_zz, b10 = U0z − k_xz |
+//! | 11, 12 | Z, Y         | U_y: k11 = k_zy, b11 = U0y − k_yy | U_z: k12 = k_zz, b12 = U0z − k_yz |
+//!
+//! (`k_ij` = effect of input axis `i` on output axis `j`, the paper's naming.) Each line is an
+//! ordinary least-squares fit over every plateau of its two positions. Then (eq. 16-19, restated in
+//! the issue since the extraction lost them) `k_xx = (k1+k3)/2`, `k_yy = (k6+k7)/2`,
+//! `k_zz = (k10+k12)/2`, `k_xy = k2`, `k_xz = k4`, `k_yx = k5`, `k_yz = k8`, `k_zx = k9`,
+//! `k_zy = k11`, and the biases by eq. 20, each the mean of four estimates.
+//!
+//! # The simplification and its cost
+//!
+//! The abscissa of both lines of a pair is the input of the active element (Table 1's 27.78 g for
+//! the x element at 0.463 m, and so on). The element of the down channel sits elsewhere and senses a
+//! different centripetal input, so its line absorbs the difference. In positions 3/4 the z element
+//! sits at 0.5 m and senses ±set g while the abscissa is the x element's 0.926·set or −1.074·set:
+//! the z line's intercept `b4` takes about `k_xz · 0.074 · mean(set)`, and eq. 20 passes a quarter of
+//! it to `U0z`. With the paper's own parameters (Table 2) and noise-free per-element plateaus of
+//! `centrifuge12` (steps 0, 10, 20, 30 g), the largest errors this causes are 3.2e-4 V on `U0z`
+//! (0.0074 g at k_zz = 0.04367 V/g) and 2.5e-6 V/g on a cross-coupling (`k_xz`); the scale factors
+//! are exact. The test `simplification_cost_is_as_documented` measures it; [`crate::solve::lsq`]
+//! has no such error.
 
-use crate::solve::{Solution, SolveOptions};
-use crate::{Error, Plan, Plateau, Result};
+use crate::solve::support::{self, ClosedForm};
+use crate::solve::{Method, ModelKind, Solution, SolveOptions};
+use crate::{Error, Plan, Plateau, Result, SensorModel};
 
-pub fn solve(_plan: &Plan, _plateaus: &[Plateau], _options: &SolveOptions) -> Result<Solution> {
-    Err(Error::data("the paper solver is not built yet"))
+/// Checks that `plan` has the twelve positions of the paper, in its order.
+fn check_layout(plan: &Plan) -> Result<()> {
+    if !matches!(plan.rig, crate::plan::Rig::Centrifuge(_)) {
+        return Err(Error::invalid("plan", "the paper's method needs a centrifuge plan (centrifuge12)"));
+    }
+    let reference = crate::plan::centrifuge12();
+    if plan.positions.len() != reference.positions.len() {
+        return Err(Error::invalid(
+            "plan",
+            format!(
+                "the paper's method needs the twelve positions of centrifuge12; {} has {}",
+                plan.name,
+                plan.positions.len()
+            ),
+        ));
+    }
+    for (index, (have, want)) in plan.positions.iter().zip(&reference.positions).enumerate() {
+        if have.toward_centre != want.toward_centre || have.up != want.up {
+            let show = |p: &crate::plan::Position| {
+                let toward = p.toward_centre.map(|t| t.to_string()).unwrap_or_else(|| "none".to_string());
+                format!("{toward} toward the centre, {} up", p.up)
+            };
+            return Err(Error::invalid(
+                format!("position {}", index + 1),
+                format!(
+                    "has {} but the paper's method needs the centrifuge12 layout ({})",
+                    show(have),
+                    show(want)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Ordinary least-squares line `y = k·x + b`, or `None` with fewer than two distinct abscissae.
+fn fit_line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let n = points.len() as f64;
+    if points.len() < 2 {
+        return None;
+    }
+    let mean_x = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let mean_y = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = points.iter().map(|p| (p.0 - mean_x).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|p| (p.0 - mean_x) * (p.1 - mean_y)).sum();
+    let spread = points.iter().fold(0.0f64, |m, p| m.max(p.0.abs()));
+    if sxx.is_nan() || sxx <= (1e-9 * (1.0 + spread)).powi(2) * n {
+        return None;
+    }
+    let k = sxy / sxx;
+    let b = mean_y - k * mean_x;
+    (k.is_finite() && b.is_finite()).then_some((k, b))
+}
+
+/// The twelve lines: `k[n]`, `b[n]` for n = 1..=12 (index 0 unused).
+fn fit_lines(plan: &Plan, plateaus: &[Plateau], used: &[usize]) -> Result<([f64; 13], [f64; 13])> {
+    let mut k = [0.0; 13];
+    let mut b = [0.0; 13];
+    let mut missing = Vec::new();
+    let mut missing_pairs = Vec::new();
+    for pair in 0..6 {
+        let first = &plan.positions[2 * pair];
+        let (Some(toward), down) = (first.toward_centre, first.up.axis) else {
+            return Err(Error::invalid(
+                format!("position {}", 2 * pair + 1),
+                "has no axis toward the centre",
+            ));
+        };
+        let active = toward.axis;
+        let mut channels = [active, down];
+        channels.sort_unstable();
+        for (line, &channel) in channels.iter().enumerate() {
+            let number = 2 * pair + line + 1;
+            let points: Vec<(f64, f64)> = used
+                .iter()
+                .filter_map(|&i| plateaus.get(i))
+                .filter(|p| p.position / 2 == pair)
+                .filter_map(|p| {
+                    let position = plan.positions.get(p.position)?;
+                    let input = plan.element_inputs(position, p.set_g)[active][active];
+                    Some((input, p.mean[channel]))
+                })
+                .collect();
+            match fit_line(&points) {
+                Some((slope, intercept)) => {
+                    k[number] = slope;
+                    b[number] = intercept;
+                }
+                None => {
+                    missing.push(format!("k{number}"));
+                    missing.push(format!("b{number}"));
+                    let pair_name = format!("{} and {}", 2 * pair + 1, 2 * pair + 2);
+                    if !missing_pairs.contains(&pair_name) {
+                        missing_pairs.push(pair_name);
+                    }
+                }
+            }
+        }
+    }
+    if !missing.is_empty() {
+        return Err(Error::Undetermined {
+            parameters: missing,
+            reason: format!(
+                "the lines of positions {} need plateaus at two or more different set points",
+                missing_pairs.join("; ")
+            ),
+        });
+    }
+    Ok((k, b))
+}
+
+/// The model from the twelve lines by eq. 16-20.
+pub fn model_from_lines(k: &[f64; 13], b: &[f64; 13]) -> SensorModel {
+    let k_xx = (k[1] + k[3]) / 2.0;
+    let k_yy = (k[6] + k[7]) / 2.0;
+    let k_zz = (k[10] + k[12]) / 2.0;
+    let (k_xy, k_xz, k_yx, k_yz, k_zx, k_zy) = (k[2], k[4], k[5], k[8], k[9], k[11]);
+    // Eq. 20.
+    let u0x = ((b[1] + k[5]) + (b[3] + k[9]) + (b[5] + k_xx) + (b[9] + k_xx)) / 4.0;
+    let u0y = ((b[6] + k[2]) + (b[7] + k[11]) + (b[2] + k_yy) + (b[11] + k_yy)) / 4.0;
+    let u0z = ((b[10] + k[4]) + (b[12] + k[8]) + (b[4] + k_zz) + (b[8] + k_zz)) / 4.0;
+    // Row = output axis: row x is [k_xx, k_yx, k_zx].
+    SensorModel::linear([u0x, u0y, u0z], [[k_xx, k_yx, k_zx], [k_xy, k_yy, k_zy], [k_xz, k_yz, k_zz]])
+}
+
+pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Result<Solution> {
+    plan.validate()?;
+    if options.model == ModelKind::Quadratic {
+        return Err(Error::invalid(
+            "model",
+            "the paper's closed form is linear only; use the lsq method for a quadratic model",
+        ));
+    }
+    check_layout(plan)?;
+    support::validate_plateaus(plan, plateaus)?;
+    let (used, saturated, mut warnings) = support::screen_saturated(plan, plateaus, options);
+    let (k, b) = fit_lines(plan, plateaus, &used)?;
+    let model = model_from_lines(&k, &b);
+    warnings.push(
+        "paper method: both lines of a pair use the active element's input (the paper's simplification); \
+         lsq uses each element's own input"
+            .to_string(),
+    );
+    support::closed_form_solution(
+        ClosedForm {
+            method: Method::Paper,
+            model,
+            plan,
+            plateaus,
+            used,
+            saturated,
+            warnings,
+            uncertainty: None,
+        },
+        options,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::{centrifuge12, tumble6};
+    use crate::simulate::plateaus::{Physics, plateaus_from_model, table2_model};
+
+    fn max_difference(a: &SensorModel, b: &SensorModel) -> (f64, f64) {
+        let mut bias: f64 = 0.0;
+        let mut matrix: f64 = 0.0;
+        for i in 0..3 {
+            bias = bias.max((a.bias[i] - b.bias[i]).abs());
+            for j in 0..3 {
+                matrix = matrix.max((a.matrix[i][j] - b.matrix[i][j]).abs());
+            }
+        }
+        (bias, matrix)
+    }
+
+    #[test]
+    fn exact_under_its_own_simplification() {
+        let plan = centrifuge12();
+        let plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PaperSimplified);
+        let solution = solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
+        let (bias, matrix) = max_difference(&solution.calibration.model, &table2_model());
+        assert!(bias < 1e-12 && matrix < 1e-12, "{bias} {matrix}");
+    }
+
+    #[test]
+    fn simplification_cost_is_as_documented() {
+        let plan = centrifuge12();
+        let plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+        let model = solve(&plan, &plateaus, &SolveOptions::default()).unwrap().calibration.model;
+        let (bias, matrix) = max_difference(&model, &table2_model());
+        assert!(bias > 2.5e-4 && bias < 4e-4, "bias error {bias}");
+        assert!(matrix > 1.5e-6 && matrix < 4e-6, "matrix error {matrix}");
+        // The largest errors are on U0z and k_xz (matrix[2][0]).
+        assert_eq!((model.bias[2] - table2_model().bias[2]).abs(), bias);
+        assert_eq!((model.matrix[2][0] - table2_model().matrix[2][0]).abs(), matrix);
+    }
+
+    #[test]
+    fn refuses_other_layouts_and_thin_data() {
+        let plan = tumble6();
+        let plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+        assert!(matches!(
+            solve(&plan, &plateaus, &SolveOptions::default()),
+            Err(Error::InvalidParameter { .. })
+        ));
+        let mut swapped = centrifuge12();
+        swapped.positions.swap(0, 1);
+        let message = solve(
+            &swapped,
+            &plateaus_from_model(&swapped, &table2_model(), Physics::PerElement),
+            &SolveOptions::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(message.contains("position 1"), "{message}");
+        let plan = centrifuge12();
+        let thin: Vec<Plateau> = plateaus_from_model(&plan, &table2_model(), Physics::PerElement)
+            .into_iter()
+            .filter(|p| p.position >= 2 || p.set_g == 0.0)
+            .collect();
+        match solve(&plan, &thin, &SolveOptions::default()) {
+            Err(Error::Undetermined { parameters, .. }) => assert_eq!(parameters, ["k1", "b1", "k2", "b2"]),
+            other => panic!("{other:?}"),
+        }
+    }
 }

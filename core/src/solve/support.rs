@@ -1,0 +1,182 @@
+//! Checks and helpers shared by the solvers: plateau validation, saturation, residuals.
+
+use crate::solve::{Calibration, FitSummary, Method, PlateauResidual, Solution, SolveOptions, Uncertainty};
+use crate::{AXIS_NAMES, Error, Plan, Plateau, Result, SensorModel};
+
+/// "plateau 5 (position 2, 10 g)": how messages name a plateau (1-based).
+pub(crate) fn describe(plan: &Plan, index: usize, plateau: &Plateau) -> String {
+    let label = plan.positions.get(plateau.position).map(|p| p.label.as_str()).unwrap_or("?");
+    format!("plateau {} (position {}, {} g)", index + 1, label, plateau.set_g)
+}
+
+/// Every plateau names a position of the plan and carries finite numbers.
+pub(crate) fn validate_plateaus(plan: &Plan, plateaus: &[Plateau]) -> Result<()> {
+    if plateaus.is_empty() {
+        return Err(Error::data("the plateau table is empty"));
+    }
+    for (index, plateau) in plateaus.iter().enumerate() {
+        let name = format!("plateau {}", index + 1);
+        if plateau.position >= plan.positions.len() {
+            return Err(Error::invalid(
+                name,
+                format!(
+                    "names position {} but the plan {} has {} positions",
+                    plateau.position + 1,
+                    plan.name,
+                    plan.positions.len()
+                ),
+            ));
+        }
+        if !(plateau.set_g.is_finite() && plateau.set_g >= 0.0) {
+            return Err(Error::invalid(name, format!("has a set point of {} g", plateau.set_g)));
+        }
+        for axis in 0..3 {
+            if !plateau.mean[axis].is_finite() {
+                return Err(Error::invalid(
+                    name,
+                    format!("has a mean on channel {} that is not finite", AXIS_NAMES[axis]),
+                ));
+            }
+            if let Some(std) = plateau.std
+                && !(std[axis].is_finite() && std[axis] >= 0.0)
+            {
+                return Err(Error::invalid(
+                    name,
+                    format!("has a standard deviation on channel {} of {}", AXIS_NAMES[axis], std[axis]),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Why a plateau looks saturated, or `None`.
+///
+/// A channel is saturated when its mean sits at or beyond a rail, or when it did not move at all
+/// over more than one sample (a standard deviation of exactly zero: real converters always dither).
+pub(crate) fn saturation(plateau: &Plateau, rails: Option<[f64; 2]>) -> Option<String> {
+    for axis in 0..3 {
+        let mean = plateau.mean[axis];
+        if let Some([low, high]) = rails {
+            if mean <= low {
+                return Some(format!("channel {} sits at the low rail ({mean} ≤ {low})", AXIS_NAMES[axis]));
+            }
+            if mean >= high {
+                return Some(format!("channel {} sits at the high rail ({mean} ≥ {high})", AXIS_NAMES[axis]));
+            }
+        }
+        if let (Some(std), Some(count)) = (plateau.std, plateau.count)
+            && count > 1
+            && std[axis] == 0.0
+        {
+            return Some(format!(
+                "channel {} is flat (standard deviation 0 over {count} samples)",
+                AXIS_NAMES[axis]
+            ));
+        }
+    }
+    None
+}
+
+/// Plateaus to use, and warnings for the saturated ones left out.
+pub(crate) fn screen_saturated(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    options: &SolveOptions,
+) -> (Vec<usize>, Vec<usize>, Vec<String>) {
+    let mut used = Vec::new();
+    let mut saturated = Vec::new();
+    let mut warnings = Vec::new();
+    for (index, plateau) in plateaus.iter().enumerate() {
+        match saturation(plateau, options.rails) {
+            Some(reason) => {
+                warnings.push(format!("{} left out as saturated: {reason}", describe(plan, index, plateau)));
+                saturated.push(index);
+            }
+            None => used.push(index),
+        }
+    }
+    (used, saturated, warnings)
+}
+
+/// Measured minus predicted mean with per-element inputs, for the plateaus in `used`.
+pub(crate) fn residuals(
+    plan: &Plan,
+    model: &SensorModel,
+    plateaus: &[Plateau],
+    used: &[usize],
+) -> Vec<PlateauResidual> {
+    let mut out = Vec::with_capacity(used.len());
+    for &index in used {
+        let Some(plateau) = plateaus.get(index) else { continue };
+        let Some(position) = plan.positions.get(plateau.position) else { continue };
+        let predicted = model.output_per_element(&plan.element_inputs(position, plateau.set_g));
+        let residual =
+            [plateau.mean[0] - predicted[0], plateau.mean[1] - predicted[1], plateau.mean[2] - predicted[2]];
+        let normalized = plateau.variance_of_mean().map(|variance| {
+            [
+                residual[0] / variance[0].sqrt(),
+                residual[1] / variance[1].sqrt(),
+                residual[2] / variance[2].sqrt(),
+            ]
+        });
+        out.push(PlateauResidual { plateau: index, residual, normalized });
+    }
+    out
+}
+
+/// RMS over all channels of the residuals.
+pub(crate) fn residual_rms(residuals: &[PlateauResidual]) -> f64 {
+    if residuals.is_empty() {
+        return 0.0;
+    }
+    let sum: f64 = residuals.iter().flat_map(|r| r.residual.iter()).map(|v| v * v).sum();
+    (sum / (3 * residuals.len()) as f64).sqrt()
+}
+
+/// Parts of a closed-form solution (no covariance).
+pub(crate) struct ClosedForm<'a> {
+    pub method: Method,
+    pub model: SensorModel,
+    pub plan: &'a Plan,
+    pub plateaus: &'a [Plateau],
+    pub used: Vec<usize>,
+    pub saturated: Vec<usize>,
+    pub warnings: Vec<String>,
+    pub uncertainty: Option<Uncertainty>,
+}
+
+/// A [`Solution`] for a closed-form method: residuals with per-element inputs, condition of `K`.
+pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions) -> Result<Solution> {
+    let values = parts.model.bias.iter().chain(parts.model.matrix.iter().flatten());
+    if !values.clone().all(|v| v.is_finite()) {
+        return Err(Error::data(format!("the {} solution is not finite", parts.method)));
+    }
+    let residuals = residuals(parts.plan, &parts.model, parts.plateaus, &parts.used);
+    let condition = crate::model::condition_number(&parts.model.matrix);
+    let fit = FitSummary {
+        residual_rms: residual_rms(&residuals),
+        chi2_dof: None,
+        condition: if condition.is_finite() { condition } else { f64::MAX },
+        plateaus: parts.used.len(),
+    };
+    let calibration = Calibration {
+        method: parts.method,
+        model: parts.model,
+        output_unit: options.output_unit.clone(),
+        gravity_m_s2: parts.plan.rig.gravity_m_s2(),
+        uncertainty: parts.uncertainty,
+        fit,
+        plan: parts.plan.clone(),
+        source: options.source.clone(),
+    };
+    Ok(Solution {
+        calibration,
+        residuals,
+        parameter_names: Vec::new(),
+        covariance: None,
+        warnings: parts.warnings,
+        saturated: parts.saturated,
+        refit_without: None,
+    })
+}
