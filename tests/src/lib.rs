@@ -1,1 +1,4 @@
 //! Shared helpers of the end-to-end checks.
+
+pub mod monte_carlo;
+pub mod paper;
