@@ -6,7 +6,9 @@
 //! 95% interval (±1.96σ) covers the truth, and compares the scatter of both methods.
 
 use accelcal::plan::centrifuge12;
-use accelcal::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
+use accelcal::simulate::plateaus::{
+    Physics, PlateauNoise, noisy_plateaus_from_model, plateaus_from_model, table2_model,
+};
 use accelcal::solve::{ModelKind, SolveOptions, lsq, paper};
 use accelcal::{SensorModel, Vec3};
 
@@ -43,6 +45,12 @@ pub struct ParameterStats {
     pub lsq_coverage: f64,
     pub paper_mean: f64,
     pub paper_scatter: f64,
+    /// Exact standard deviation of lsq under the configured noise (its covariance with the true
+    /// variances).
+    pub lsq_exact: f64,
+    /// Exact standard deviation of paper under the configured noise (the variances propagated
+    /// through its linear map).
+    pub paper_exact: f64,
 }
 
 impl ParameterStats {
@@ -72,7 +80,46 @@ fn mean_and_std(values: &[f64]) -> (f64, f64) {
     (mean, variance.sqrt())
 }
 
+/// Exact standard deviations of lsq and paper under the configured noise, per parameter.
+///
+/// lsq's come from its covariance on noise-free plateaus that carry the true deviations. paper is
+/// linear in the plateau means, so its map is found column by column (a unit change of one mean)
+/// and the variances of the means propagated through it.
+pub fn exact_standard_deviations(config: &MonteCarloConfig) -> (Vec<f64>, Vec<f64>) {
+    let plan = centrifuge12();
+    let options = SolveOptions::default();
+    let mut plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+    for plateau in &mut plateaus {
+        plateau.std = Some(config.noise_std);
+        plateau.count = Some(config.count);
+    }
+    let fit = lsq::solve(&plan, &plateaus, &options).unwrap_or_else(|e| panic!("lsq: {e}"));
+    let covariance = fit.covariance.unwrap_or_else(|| panic!("lsq gave no covariance"));
+    let lsq_exact: Vec<f64> = (0..covariance.len()).map(|p| covariance[p][p].sqrt()).collect();
+    let estimate = |plateaus: &[accelcal::Plateau]| {
+        let solution = paper::solve(&plan, plateaus, &options).unwrap_or_else(|e| panic!("paper: {e}"));
+        parameter_vector(&solution.calibration.model)
+    };
+    let base = estimate(&plateaus);
+    let mut paper_variance = vec![0.0; base.len()];
+    let step = 1e-3;
+    for index in 0..plateaus.len() {
+        for channel in 0..3 {
+            let mut changed = plateaus.clone();
+            changed[index].mean[channel] += step;
+            let moved = estimate(&changed);
+            let variance_of_mean = config.noise_std[channel].powi(2) / config.count as f64;
+            for (p, total) in paper_variance.iter_mut().enumerate() {
+                let gain = (moved[p] - base[p]) / step;
+                *total += gain * gain * variance_of_mean;
+            }
+        }
+    }
+    (lsq_exact, paper_variance.iter().map(|v| v.sqrt()).collect())
+}
+
 pub fn run(config: &MonteCarloConfig) -> MonteCarloReport {
+    let (lsq_exact, paper_exact) = exact_standard_deviations(config);
     let plan = centrifuge12();
     let truth_model = table2_model();
     let truth = parameter_vector(&truth_model);
@@ -95,7 +142,8 @@ pub fn run(config: &MonteCarloConfig) -> MonteCarloReport {
         if fit.refit_without.is_some() {
             flagged += 1;
         }
-        let covariance = fit.covariance.as_ref().unwrap_or_else(|| panic!("lsq gave no covariance on run {run}"));
+        let covariance =
+            fit.covariance.as_ref().unwrap_or_else(|| panic!("lsq gave no covariance on run {run}"));
         let estimate = parameter_vector(&fit.calibration.model);
         let closed_estimate = parameter_vector(&closed.calibration.model);
         for p in 0..width {
@@ -122,6 +170,8 @@ pub fn run(config: &MonteCarloConfig) -> MonteCarloReport {
                 lsq_coverage: covered[p] as f64 / runs,
                 paper_mean,
                 paper_scatter,
+                lsq_exact: lsq_exact[p],
+                paper_exact: paper_exact[p],
             }
         })
         .collect();
@@ -141,12 +191,21 @@ pub fn format_report(report: &MonteCarloReport) -> String {
         c.first_seed + c.runs as u64 - 1
     );
     out.push_str(&format!(
-        "{:<6} {:>12} {:>12} {:>12} {:>8} {:>9} {:>12} {:>12} {:>12}\n",
-        "param", "truth", "lsq scatter", "lsq σ", "ratio", "cover95", "paper scat", "paper/lsq", "paper bias"
+        "{:<6} {:>12} {:>12} {:>12} {:>8} {:>9} {:>12} {:>10} {:>10} {:>12}\n",
+        "param",
+        "truth",
+        "lsq scatter",
+        "lsq σ",
+        "ratio",
+        "cover95",
+        "paper scat",
+        "paper/lsq",
+        "exact p/l",
+        "paper bias"
     ));
     for p in &report.parameters {
         out.push_str(&format!(
-            "{:<6} {:>12.5e} {:>12.3e} {:>12.3e} {:>8.3} {:>8.1}% {:>12.3e} {:>12.2} {:>12.2e}\n",
+            "{:<6} {:>12.5e} {:>12.3e} {:>12.3e} {:>8.3} {:>8.1}% {:>12.3e} {:>10.3} {:>10.3} {:>12.2e}\n",
             p.name,
             p.truth,
             p.lsq_scatter,
@@ -155,6 +214,7 @@ pub fn format_report(report: &MonteCarloReport) -> String {
             100.0 * p.lsq_coverage,
             p.paper_scatter,
             p.paper_scatter / p.lsq_scatter,
+            p.paper_exact / p.lsq_exact,
             p.paper_mean - p.truth
         ));
     }

@@ -36,7 +36,8 @@ pub fn model_from_table(tables: &Value, key: &str) -> SensorModel {
             };
         }
     }
-    let bias = [number(table, &["bias_v", "x"]), number(table, &["bias_v", "y"]), number(table, &["bias_v", "z"])];
+    let bias =
+        [number(table, &["bias_v", "x"]), number(table, &["bias_v", "y"]), number(table, &["bias_v", "z"])];
     SensorModel::linear(bias, matrix)
 }
 

@@ -11,7 +11,13 @@ use accelcal::{Plateau, SensorModel};
 use accelcal_tests::paper::{model_difference, model_from_table, rows, second_order, tables};
 
 /// One place to compare a fitted model with the truth.
-fn check_model(what: &str, got: &SensorModel, want: &SensorModel, bias_tolerance: f64, matrix_tolerance: f64) {
+fn check_model(
+    what: &str,
+    got: &SensorModel,
+    want: &SensorModel,
+    bias_tolerance: f64,
+    matrix_tolerance: f64,
+) {
     let (bias, matrix) = model_difference(got, want);
     assert!(bias <= bias_tolerance, "{what}: bias error {bias:e} > {bias_tolerance:e}");
     assert!(matrix <= matrix_tolerance, "{what}: matrix error {matrix:e} > {matrix_tolerance:e}");
@@ -39,8 +45,20 @@ fn calibration(model: SensorModel) -> Calibration {
 #[test]
 fn the_models_are_the_papers_tables() {
     let tables = tables();
-    check_model("Table 2", &table2_model(), &model_from_table(&tables, "table2_centrifuge_parameters"), 0.0, 0.0);
-    check_model("Table 3", &table3_model(), &model_from_table(&tables, "table3_gravity_parameters"), 0.0, 0.0);
+    check_model(
+        "Table 2",
+        &table2_model(),
+        &model_from_table(&tables, "table2_centrifuge_parameters"),
+        0.0,
+        0.0,
+    );
+    check_model(
+        "Table 3",
+        &table3_model(),
+        &model_from_table(&tables, "table3_gravity_parameters"),
+        0.0,
+        0.0,
+    );
     assert_eq!(second_order_paper(), second_order(&tables));
     // k_yx (effect of input y on output x) sits in row x, column y.
     assert_eq!(table2_model().matrix[0][1], -0.00032);
@@ -116,7 +134,8 @@ fn table4_gravity_against_centrifuge_parameters() {
             .iter()
             .find(|p| {
                 p.position == position
-                    && (plan.element_inputs(&plan.positions[position], p.set_g)[axis][axis] - input).abs() < 0.005
+                    && (plan.element_inputs(&plan.positions[position], p.set_g)[axis][axis] - input).abs()
+                        < 0.005
             })
             .unwrap_or_else(|| panic!("no plateau of position {} gives {input} g", position + 1));
         chosen.push(plateau.clone());

@@ -32,9 +32,13 @@
 //! # Robustness
 //!
 //! Saturated plateaus (see [`SolveOptions::rails`]) are left out with a warning. A plateau whose
-//! externally studentized residual exceeds [`SolveOptions::outlier_threshold`] on any channel is
-//! flagged; the fit is repeated without the worst one until none is left (at most a quarter of the
-//! plateaus), and the repeated fit is returned in [`Solution::refit_without`].
+//! studentized residual `e/(s·√(1−h))` exceeds [`SolveOptions::outlier_threshold`] on any channel is
+//! flagged, where `e` is the weighted residual, `h` the leverage and `s` the scatter of the other
+//! rows (external studentization; with known weights `s` is at least 1, so a fit that agrees with its
+//! variances is judged by them). The fit is repeated without the worst one until none is left (at
+//! most a quarter of the plateaus), and the repeated fit is returned in [`Solution::refit_without`].
+//! The main result keeps every usable plateau. With 48 plateaus × 3 channels of pure white noise a
+//! threshold of 4 flags about one run in a hundred.
 
 use crate::solve::support::{self, describe};
 use crate::solve::{
@@ -421,7 +425,13 @@ fn fit_channel(
                 return None;
             }
             let e = residuals[row];
-            let s2 = (chi2 - e * e / free) / (dof - 1) as f64;
+            // Scatter of the other rows: the noise scale when the weights are unknown. With known
+            // weights the scale is 1, raised when the other rows scatter more than their variances
+            // say (the plateau deviations underestimate the noise of the means).
+            let mut s2 = (chi2 - e * e / free) / (dof - 1) as f64;
+            if weighted {
+                s2 = s2.max(1.0);
+            }
             if s2.is_nan() || s2 <= 0.0 {
                 return None;
             }
