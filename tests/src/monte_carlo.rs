@@ -80,6 +80,20 @@ fn mean_and_std(values: &[f64]) -> (f64, f64) {
     (mean, variance.sqrt())
 }
 
+/// The standard uncertainties paper reports on noise-free plateaus that carry the configured
+/// deviations (its propagated covariance).
+pub fn paper_reported_standard_deviations(config: &MonteCarloConfig) -> Vec<f64> {
+    let plan = centrifuge12();
+    let mut plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+    for plateau in &mut plateaus {
+        plateau.std = Some(config.noise_std);
+        plateau.count = Some(config.count);
+    }
+    let solution = paper::solve(&plan, &plateaus, &SolveOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let covariance = solution.covariance.unwrap_or_else(|| panic!("paper gave no covariance"));
+    (0..covariance.len()).map(|p| covariance[p][p].sqrt()).collect()
+}
+
 /// Exact standard deviations of lsq and paper under the configured noise, per parameter.
 ///
 /// lsq's come from its covariance on noise-free plateaus that carry the true deviations. paper is
@@ -97,6 +111,10 @@ pub fn exact_standard_deviations(config: &MonteCarloConfig) -> (Vec<f64>, Vec<f6
     let covariance = fit.covariance.unwrap_or_else(|| panic!("lsq gave no covariance"));
     let lsq_exact: Vec<f64> = (0..covariance.len()).map(|p| covariance[p][p].sqrt()).collect();
     let estimate = |plateaus: &[accelcal::Plateau]| {
+        // Drop the deviations so that only the means matter.
+        let plateaus: Vec<accelcal::Plateau> =
+            plateaus.iter().map(|p| accelcal::Plateau { std: None, count: None, ..p.clone() }).collect();
+        let plateaus = &plateaus[..];
         let solution = paper::solve(&plan, plateaus, &options).unwrap_or_else(|e| panic!("paper: {e}"));
         parameter_vector(&solution.calibration.model)
     };

@@ -2,7 +2,9 @@
 //! against the paper's closed form. 300 seeded runs of centrifuge12 with Table 2's parameters
 //! (Zhang et al. 2022) as the truth; the benchmark `examples/monte_carlo.rs` runs more.
 
-use accelcal_tests::monte_carlo::{MonteCarloConfig, MonteCarloReport, format_report, run};
+use accelcal_tests::monte_carlo::{
+    MonteCarloConfig, MonteCarloReport, format_report, paper_reported_standard_deviations, run,
+};
 use std::sync::OnceLock;
 
 fn report() -> &'static MonteCarloReport {
@@ -59,5 +61,14 @@ fn lsq_is_at_least_as_precise_as_paper() {
         // And lsq is unbiased: its mean is within 4 standard errors of the truth.
         let standard_error = p.lsq_scatter / (report().config.runs as f64).sqrt();
         assert!((p.lsq_mean - p.truth).abs() <= 4.0 * standard_error, "{}: lsq mean is biased", p.name);
+    }
+}
+
+#[test]
+fn paper_reports_its_propagated_uncertainty() {
+    let report = report();
+    let reported = paper_reported_standard_deviations(&report.config);
+    for (p, sigma) in report.parameters.iter().zip(reported) {
+        assert!((sigma / p.paper_exact - 1.0).abs() < 1e-6, "{}: {sigma:e} vs {:e}", p.name, p.paper_exact);
     }
 }

@@ -14,8 +14,8 @@
 //! Several plateaus in one position are averaged. Only static (0 g) plateaus are used.
 
 use crate::solve::support::{self, ClosedForm};
-use crate::solve::{Method, ModelKind, Solution, SolveOptions, Uncertainty};
-use crate::{Error, Plan, Plateau, Result, SensorModel, Vec3};
+use crate::solve::{Method, ModelKind, Solution, SolveOptions};
+use crate::{Error, Plan, Plateau, Result, SensorModel};
 
 /// The six labels, in the order +X, −X, +Y, −Y, +Z, −Z up.
 pub const LABELS: [&str; 6] = ["x_p", "x_a", "y_p", "y_a", "z_p", "z_a"];
@@ -44,9 +44,10 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     support::validate_plateaus(plan, plateaus)?;
     let (screened, saturated, warnings) = support::screen_saturated(plan, plateaus, options);
 
-    // Mean (and variance of the mean, when every plateau has one) per label.
+    // Mean per label, and how the parameters depend on each plateau mean (lsq's order:
+    // U0x, k_xx, k_yx, k_zx, U0y, ...).
     let mut means = [[0.0; 3]; 6];
-    let mut variances: Option<[Vec3; 6]> = Some([[0.0; 3]; 6]);
+    let mut jacobian = vec![vec![0.0; 3 * plateaus.len()]; 12];
     let mut used = Vec::new();
     let mut empty = Vec::new();
     for (slot, label) in LABELS.iter().enumerate() {
@@ -60,19 +61,18 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
             continue;
         }
         let n = members.len() as f64;
+        let (axis_up, positive) = (slot / 2, slot % 2 == 0);
+        let sign = if positive { 1.0 } else { -1.0 };
         for &i in &members {
-            let plateau = &plateaus[i];
-            for (mean, value) in means[slot].iter_mut().zip(plateau.mean) {
+            for (mean, value) in means[slot].iter_mut().zip(plateaus[i].mean) {
                 *mean += value / n;
             }
-            match (plateau.variance_of_mean(), variances.as_mut()) {
-                (Some(v), Some(all)) => {
-                    for axis in 0..3 {
-                        all[slot][axis] += v[axis] / (n * n);
-                    }
-                }
-                _ => variances = None,
+            for channel in 0..3 {
+                // K[channel][axis_up] = (U_channel(axis_up p) − U_channel(axis_up a)) / 2.
+                jacobian[4 * channel + 1 + axis_up][3 * i + channel] += sign / (2.0 * n);
             }
+            // bias[axis_up] = (U_axis_up(p) + U_axis_up(a)) / 2.
+            jacobian[4 * axis_up][3 * i + axis_up] += 1.0 / (2.0 * n);
         }
         used.extend(members);
     }
@@ -89,31 +89,15 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     used.sort_unstable();
 
     let mut model = SensorModel::linear([0.0; 3], [[0.0; 3]; 3]);
-    let mut uncertainty = Uncertainty { bias: [0.0; 3], matrix: [[0.0; 3]; 3], second_order: None };
     for i in 0..3 {
-        let (p, a) = (2 * i, 2 * i + 1);
-        model.bias[i] = (means[p][i] + means[a][i]) / 2.0;
+        model.bias[i] = (means[2 * i][i] + means[2 * i + 1][i]) / 2.0;
         for j in 0..3 {
             model.matrix[i][j] = (means[2 * j][i] - means[2 * j + 1][i]) / 2.0;
         }
-        if let Some(v) = &variances {
-            uncertainty.bias[i] = ((v[p][i] + v[a][i]) / 4.0).sqrt();
-            for j in 0..3 {
-                uncertainty.matrix[i][j] = ((v[2 * j][i] + v[2 * j + 1][i]) / 4.0).sqrt();
-            }
-        }
     }
+    let covariance = support::propagate(&jacobian, plateaus);
     support::closed_form_solution(
-        ClosedForm {
-            method: Method::Ferraris,
-            model,
-            plan,
-            plateaus,
-            used,
-            saturated,
-            warnings,
-            uncertainty: variances.map(|_| uncertainty),
-        },
+        ClosedForm { method: Method::Ferraris, model, plan, plateaus, used, saturated, warnings, covariance },
         options,
     )
 }
@@ -152,6 +136,12 @@ mod tests {
         let u = solution.calibration.uncertainty.unwrap();
         // Each estimate is half a sum of two means of σ/√100: σ_est ≈ 1e-3/10/√2.
         assert!((u.bias[0] / 7.07e-5 - 1.0).abs() < 0.3, "{}", u.bias[0]);
+        assert!((u.matrix[1][2] / 7.07e-5 - 1.0).abs() < 0.3, "{}", u.matrix[1][2]);
+        // bias_x and k_xx share the x_p and x_a plateaus: cov = (v(x_p) − v(x_a))/4, small.
+        let covariance = solution.covariance.unwrap();
+        assert!(covariance[0][1].abs() < 0.5 * covariance[0][0]);
+        assert_eq!(covariance[0][2], 0.0);
+        assert_eq!(solution.parameter_names[1], "k_xx");
     }
 
     #[test]

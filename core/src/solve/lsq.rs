@@ -149,10 +149,13 @@ struct ChannelFit {
 
 fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions) -> Result<Fit> {
     let kind = options.model;
-    let variances: Option<Vec<[f64; 3]>> =
-        used.iter().map(|&i| plateaus.get(i).and_then(Plateau::variance_of_mean)).collect();
+    // Variances so small that their inverse overflows count as unknown.
+    let usable = |p: &Plateau| {
+        p.variance_of_mean().filter(|v| v.iter().all(|x| x.is_normal() && x.recip().is_finite()))
+    };
+    let variances: Option<Vec<[f64; 3]>> = used.iter().map(|&i| plateaus.get(i).and_then(usable)).collect();
     let mut warnings = Vec::new();
-    let some_have_variances = used.iter().any(|&i| plateaus[i].variance_of_mean().is_some());
+    let some_have_variances = used.iter().any(|&i| usable(&plateaus[i]).is_some());
     if variances.is_none() && some_have_variances {
         warnings.push(
             "some plateaus lack a standard deviation or count: all are weighted equally and the \
@@ -193,6 +196,12 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
                 design[(row, 4)] = root * a[channel] * a[channel];
             }
             target[row] = root * plateaus[index].mean[channel];
+        }
+        if !design.iter().chain(target.iter()).all(|v| v.is_finite()) {
+            return Err(Error::data(format!(
+                "the least-squares problem of channel {} overflows (values too large)",
+                AXIS_NAMES[channel]
+            )));
         }
         match fit_channel(design, target, used.len(), variances.is_some()) {
             Ok(result) => channels.push(result),
@@ -609,5 +618,20 @@ mod tests {
         plateaus[2].position = 40;
         assert!(solve(&plan, &plateaus, &SolveOptions::default()).is_err());
         assert!(solve(&plan, &[], &SolveOptions::default()).is_err());
+        // Huge values and tiny deviations give an error or a finite answer, never NaN.
+        let mut huge = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+        for p in &mut huge {
+            p.mean = p.mean.map(|v| v * 1e300);
+        }
+        if let Ok(s) = solve(&plan, &huge, &SolveOptions::default()) {
+            assert!(s.calibration.model.bias.iter().all(|v| v.is_finite()));
+        }
+        let mut tiny = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+        for p in &mut tiny {
+            p.std = Some([1e-170; 3]);
+            p.count = Some(10);
+        }
+        let s = solve(&plan, &tiny, &SolveOptions::default()).unwrap();
+        assert!(s.covariance.unwrap().iter().flatten().all(|v| v.is_finite()));
     }
 }

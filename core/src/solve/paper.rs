@@ -32,6 +32,12 @@
 //! (0.0074 g at k_zz = 0.04367 V/g) and 2.5e-6 V/g on a cross-coupling (`k_xz`); the scale factors
 //! are exact. The test `simplification_cost_is_as_documented` measures it; [`crate::solve::lsq`]
 //! has no such error.
+//!
+//! # Uncertainty
+//!
+//! When every plateau carries a standard deviation and count, the covariance is propagated exactly
+//! through the (linear) estimator, in lsq's parameter order. It describes the noise only, not the
+//! bias of the simplification above.
 
 use crate::solve::support::{self, ClosedForm};
 use crate::solve::{Method, ModelKind, Solution, SolveOptions};
@@ -72,29 +78,45 @@ fn check_layout(plan: &Plan) -> Result<()> {
     Ok(())
 }
 
-/// Ordinary least-squares line `y = k·x + b`, or `None` with fewer than two distinct abscissae.
-fn fit_line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+/// One fitted line and how its slope and intercept depend on each plateau mean.
+struct Line {
+    k: f64,
+    b: f64,
+    channel: usize,
+    /// (plateau index, ∂k/∂mean, ∂b/∂mean).
+    terms: Vec<(usize, f64, f64)>,
+}
+
+/// Ordinary least-squares line `y = k·x + b` through `(plateau, x, y)`, or `None` with fewer than
+/// two distinct abscissae.
+fn fit_line(points: &[(usize, f64, f64)], channel: usize) -> Option<Line> {
     let n = points.len() as f64;
     if points.len() < 2 {
         return None;
     }
-    let mean_x = points.iter().map(|p| p.0).sum::<f64>() / n;
-    let mean_y = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = points.iter().map(|p| (p.0 - mean_x).powi(2)).sum();
-    let sxy: f64 = points.iter().map(|p| (p.0 - mean_x) * (p.1 - mean_y)).sum();
-    let spread = points.iter().fold(0.0f64, |m, p| m.max(p.0.abs()));
+    let mean_x = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let mean_y = points.iter().map(|p| p.2).sum::<f64>() / n;
+    let sxx: f64 = points.iter().map(|p| (p.1 - mean_x).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|p| (p.1 - mean_x) * (p.2 - mean_y)).sum();
+    let spread = points.iter().fold(0.0f64, |m, p| m.max(p.1.abs()));
     if sxx.is_nan() || sxx <= (1e-9 * (1.0 + spread)).powi(2) * n {
         return None;
     }
     let k = sxy / sxx;
     let b = mean_y - k * mean_x;
-    (k.is_finite() && b.is_finite()).then_some((k, b))
+    let terms = points
+        .iter()
+        .map(|&(index, x, _)| {
+            let dk = (x - mean_x) / sxx;
+            (index, dk, 1.0 / n - mean_x * dk)
+        })
+        .collect();
+    (k.is_finite() && b.is_finite()).then_some(Line { k, b, channel, terms })
 }
 
-/// The twelve lines: `k[n]`, `b[n]` for n = 1..=12 (index 0 unused).
-fn fit_lines(plan: &Plan, plateaus: &[Plateau], used: &[usize]) -> Result<([f64; 13], [f64; 13])> {
-    let mut k = [0.0; 13];
-    let mut b = [0.0; 13];
+/// The twelve lines, numbered 1..=12 as in eq. 15 (index 0 of the result is line 1).
+fn fit_lines(plan: &Plan, plateaus: &[Plateau], used: &[usize]) -> Result<Vec<Line>> {
+    let mut lines = Vec::with_capacity(12);
     let mut missing = Vec::new();
     let mut missing_pairs = Vec::new();
     for pair in 0..6 {
@@ -110,21 +132,18 @@ fn fit_lines(plan: &Plan, plateaus: &[Plateau], used: &[usize]) -> Result<([f64;
         channels.sort_unstable();
         for (line, &channel) in channels.iter().enumerate() {
             let number = 2 * pair + line + 1;
-            let points: Vec<(f64, f64)> = used
+            let points: Vec<(usize, f64, f64)> = used
                 .iter()
-                .filter_map(|&i| plateaus.get(i))
-                .filter(|p| p.position / 2 == pair)
-                .filter_map(|p| {
+                .filter_map(|&i| Some((i, plateaus.get(i)?)))
+                .filter(|(_, p)| p.position / 2 == pair)
+                .filter_map(|(i, p)| {
                     let position = plan.positions.get(p.position)?;
                     let input = plan.element_inputs(position, p.set_g)[active][active];
-                    Some((input, p.mean[channel]))
+                    Some((i, input, p.mean[channel]))
                 })
                 .collect();
-            match fit_line(&points) {
-                Some((slope, intercept)) => {
-                    k[number] = slope;
-                    b[number] = intercept;
-                }
+            match fit_line(&points, channel) {
+                Some(fitted) => lines.push(fitted),
                 None => {
                     missing.push(format!("k{number}"));
                     missing.push(format!("b{number}"));
@@ -145,7 +164,36 @@ fn fit_lines(plan: &Plan, plateaus: &[Plateau], used: &[usize]) -> Result<([f64;
             ),
         });
     }
-    Ok((k, b))
+    Ok(lines)
+}
+
+/// Parameters in lsq's order (`U0x, k_xx, k_yx, k_zx, U0y, ...`).
+fn parameter_vector(model: &SensorModel) -> [f64; 12] {
+    let mut out = [0.0; 12];
+    for channel in 0..3 {
+        out[4 * channel] = model.bias[channel];
+        out[4 * channel + 1..4 * channel + 4].copy_from_slice(&model.matrix[channel]);
+    }
+    out
+}
+
+/// Covariance of the parameters (lsq's order) when every used plateau has a variance: the
+/// estimator is linear in the plateau means, so `J·diag(var)·Jᵀ` is exact.
+fn covariance(lines: &[Line], plateaus: &[Plateau]) -> Option<Vec<Vec<f64>>> {
+    let mut jacobian = vec![vec![0.0; 3 * plateaus.len()]; 12];
+    for (line_index, line) in lines.iter().enumerate() {
+        let number = line_index + 1;
+        let mut unit = [0.0; 13];
+        unit[number] = 1.0;
+        let by_k = parameter_vector(&model_from_lines(&unit, &[0.0; 13]));
+        let by_b = parameter_vector(&model_from_lines(&[0.0; 13], &unit));
+        for &(index, dk, db) in &line.terms {
+            for (p, row) in jacobian.iter_mut().enumerate() {
+                row[3 * index + line.channel] += by_k[p] * dk + by_b[p] * db;
+            }
+        }
+    }
+    support::propagate(&jacobian, plateaus)
 }
 
 /// The model from the twelve lines by eq. 16-20.
@@ -173,24 +221,22 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     check_layout(plan)?;
     support::validate_plateaus(plan, plateaus)?;
     let (used, saturated, mut warnings) = support::screen_saturated(plan, plateaus, options);
-    let (k, b) = fit_lines(plan, plateaus, &used)?;
+    let lines = fit_lines(plan, plateaus, &used)?;
+    let mut k = [0.0; 13];
+    let mut b = [0.0; 13];
+    for (index, line) in lines.iter().enumerate() {
+        k[index + 1] = line.k;
+        b[index + 1] = line.b;
+    }
     let model = model_from_lines(&k, &b);
+    let covariance = covariance(&lines, plateaus);
     warnings.push(
         "paper method: both lines of a pair use the active element's input (the paper's simplification); \
          lsq uses each element's own input"
             .to_string(),
     );
     support::closed_form_solution(
-        ClosedForm {
-            method: Method::Paper,
-            model,
-            plan,
-            plateaus,
-            used,
-            saturated,
-            warnings,
-            uncertainty: None,
-        },
+        ClosedForm { method: Method::Paper, model, plan, plateaus, used, saturated, warnings, covariance },
         options,
     )
 }

@@ -143,7 +143,47 @@ pub(crate) struct ClosedForm<'a> {
     pub used: Vec<usize>,
     pub saturated: Vec<usize>,
     pub warnings: Vec<String>,
-    pub uncertainty: Option<Uncertainty>,
+    /// Covariance in lsq's linear parameter order (`U0x, k_xx, k_yx, k_zx, U0y, ...`), when known.
+    pub covariance: Option<Vec<Vec<f64>>>,
+}
+
+/// `J·diag(var)·Jᵀ` for parameters linear in the plateau means; `jacobian[p][3·plateau + channel]`
+/// is `∂p/∂mean`. `None` unless every plateau with a non-zero coefficient has a variance of the mean.
+pub(crate) fn propagate(jacobian: &[Vec<f64>], plateaus: &[Plateau]) -> Option<Vec<Vec<f64>>> {
+    let mut variances = vec![0.0; 3 * plateaus.len()];
+    for (index, plateau) in plateaus.iter().enumerate() {
+        let involved =
+            jacobian.iter().any(|row| (0..3).any(|c| row.get(3 * index + c).is_some_and(|v| *v != 0.0)));
+        if !involved {
+            continue;
+        }
+        let variance = plateau.variance_of_mean()?;
+        variances[3 * index..3 * index + 3].copy_from_slice(&variance);
+    }
+    let size = jacobian.len();
+    let mut covariance = vec![vec![0.0; size]; size];
+    for p in 0..size {
+        for q in p..size {
+            let value: f64 =
+                jacobian[p].iter().zip(&jacobian[q]).zip(&variances).map(|((a, b), v)| a * b * v).sum();
+            covariance[p][q] = value;
+            covariance[q][p] = value;
+        }
+    }
+    covariance.iter().flatten().all(|v| v.is_finite()).then_some(covariance)
+}
+
+/// Standard uncertainties from a covariance in lsq's linear parameter order.
+pub(crate) fn uncertainty_from_covariance(covariance: &[Vec<f64>]) -> Option<Uncertainty> {
+    let sd = |i: usize| covariance.get(i).and_then(|row| row.get(i)).map(|v| v.max(0.0).sqrt());
+    let mut u = Uncertainty { bias: [0.0; 3], matrix: [[0.0; 3]; 3], second_order: None };
+    for channel in 0..3 {
+        u.bias[channel] = sd(4 * channel)?;
+        for input in 0..3 {
+            u.matrix[channel][input] = sd(4 * channel + 1 + input)?;
+        }
+    }
+    Some(u)
 }
 
 /// A [`Solution`] for a closed-form method: residuals with per-element inputs, condition of `K`.
@@ -160,12 +200,14 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
         condition: if condition.is_finite() { condition } else { f64::MAX },
         plateaus: parts.used.len(),
     };
+    let uncertainty = parts.covariance.as_deref().and_then(uncertainty_from_covariance);
+    let parameter_names = super::lsq::parameter_names(super::ModelKind::Linear);
     let calibration = Calibration {
         method: parts.method,
         model: parts.model,
         output_unit: options.output_unit.clone(),
         gravity_m_s2: parts.plan.rig.gravity_m_s2(),
-        uncertainty: parts.uncertainty,
+        uncertainty,
         fit,
         plan: parts.plan.clone(),
         source: options.source.clone(),
@@ -173,8 +215,8 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
     Ok(Solution {
         calibration,
         residuals,
-        parameter_names: Vec::new(),
-        covariance: None,
+        parameter_names,
+        covariance: parts.covariance,
         warnings: parts.warnings,
         saturated: parts.saturated,
         refit_without: None,
