@@ -1,0 +1,203 @@
+//! Reading the CLI's inputs: plans, calibrations, and data files in fixed-size chunks.
+
+use crate::failure::{CliResult, Failure, InFile};
+use crate::progress::bytes_bar;
+use accelcal::Plan;
+use accelcal::formats::calibration_json::read_calibration_json;
+use accelcal::formats::imucal_json::read_imucal_json;
+use accelcal::formats::plan_toml::read_plan_toml;
+use accelcal::plan::{PRESET_NAMES, preset};
+use accelcal::solve::Calibration;
+use std::fs::File;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// Raw files are read in chunks of this size, so memory stays bounded whatever the file size.
+pub const CHUNK_BYTES: usize = 16 << 20;
+
+/// Gravity assumed for imucal files when `--gravity` is not given (imucal's examples use 9.81 m/s²).
+pub const IMUCAL_DEFAULT_GRAVITY: f64 = 9.81;
+
+/// The options every command with a plan takes.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PlanArgs {
+    /// A preset name (centrifuge12, tumble6) or a plan TOML file (see `accelcal plan show`).
+    #[arg(long, value_name = "NAME|FILE")]
+    pub plan: String,
+    /// Local gravity in m/s²; overrides the plan's.
+    #[arg(long, value_name = "M_S2")]
+    pub gravity: Option<f64>,
+}
+
+impl PlanArgs {
+    pub fn load(&self) -> CliResult<Plan> {
+        load_plan(&self.plan, self.gravity)
+    }
+}
+
+/// A preset by name, else a TOML file; then the gravity override, then validation.
+pub fn load_plan(spec: &str, gravity: Option<f64>) -> CliResult<Plan> {
+    let mut plan = match preset(spec) {
+        Some(plan) => plan,
+        None => {
+            let path = Path::new(spec);
+            if !path.exists() {
+                return Err(Failure::input(format!(
+                    "invalid --plan: \"{spec}\" is neither a preset ({}) nor a file",
+                    PRESET_NAMES.join(", ")
+                )));
+            }
+            let text = read_text(path)?;
+            read_plan_toml(&text).in_file(path)?
+        }
+    };
+    if let Some(gravity) = gravity {
+        check_gravity(gravity)?;
+        plan.rig.set_gravity_m_s2(gravity);
+    }
+    plan.validate().map_err(|error| Failure::input(format!("plan {spec}: {error}")))?;
+    Ok(plan)
+}
+
+pub fn check_gravity(gravity: f64) -> CliResult {
+    if gravity.is_finite() && gravity > 0.0 {
+        Ok(())
+    } else {
+        Err(Failure::input(format!("invalid --gravity: must be a positive number of m/s², got {gravity}")))
+    }
+}
+
+/// A calibration file: accelcal's JSON, or imucal's (recognised by its `K_a` member).
+///
+/// imucal files do not record gravity: `gravity` (from `--gravity`) or 9.81 m/s² is used.
+pub fn load_calibration(path: &Path, gravity: Option<f64>) -> CliResult<Calibration> {
+    let text = read_text(path)?;
+    if looks_like_imucal(&text) {
+        let gravity = gravity.unwrap_or(IMUCAL_DEFAULT_GRAVITY);
+        check_gravity(gravity)?;
+        let mut calibration = read_imucal_json(&text, gravity).in_file(path)?;
+        calibration.source = path.display().to_string();
+        Ok(calibration)
+    } else {
+        read_calibration_json(&text).in_file(path)
+    }
+}
+
+fn looks_like_imucal(text: &str) -> bool {
+    text.contains("\"K_a\"") && !text.contains("\"accelcal-calibration\"")
+}
+
+/// A whole small file as text (plans, calibrations, plateau tables).
+pub fn read_text(path: &Path) -> CliResult<String> {
+    let bytes = std::fs::read(path).map_err(|error| Failure::io(path, "read", error))?;
+    String::from_utf8(bytes).map_err(|error| {
+        let offset = error.utf8_error().valid_up_to();
+        let bytes = error.as_bytes();
+        let line = bytes[..offset].iter().filter(|&&b| b == b'\n').count() + 1;
+        Failure::input(format!("{}: line {line}: not valid UTF-8 text", path.display()))
+    })
+}
+
+/// What a data file holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DataKind {
+    /// A plateau table (`position,set_g,ux,uy,uz...`).
+    PlateauTable,
+    /// A raw log with a label column naming each sample's position.
+    Labelled,
+    /// A raw log: plateaus are detected and assigned.
+    Raw,
+}
+
+impl DataKind {
+    pub fn describe(self) -> &'static str {
+        match self {
+            DataKind::PlateauTable => "plateau table",
+            DataKind::Labelled => "labelled log",
+            DataKind::Raw => "raw log",
+        }
+    }
+}
+
+/// Decides from the first content line: a header starting with `position` is a plateau table; else a
+/// labelled log when `--label` is given; else a raw log.
+pub fn sniff_kind(path: &Path, label: Option<&str>) -> CliResult<DataKind> {
+    let mut file = File::open(path).map_err(|error| Failure::io(path, "open", error))?;
+    let mut head = vec![0u8; 64 << 10];
+    let mut filled = 0;
+    while filled < head.len() {
+        match file.read(&mut head[filled..]) {
+            Ok(0) => break,
+            Ok(n) => filled += n,
+            Err(error) if error.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(error) => return Err(Failure::io(path, "read", error)),
+        }
+    }
+    let text = String::from_utf8_lossy(&head[..filled]);
+    let first = text
+        .trim_start_matches('\u{feff}')
+        .lines()
+        .map(str::trim)
+        .find(|line| !line.is_empty() && !line.starts_with('#'))
+        .unwrap_or("");
+    let first_field = first
+        .split([',', ';', '\t', ' '])
+        .next()
+        .unwrap_or("")
+        .trim_matches(|c| c == '"' || c == '\'')
+        .to_ascii_lowercase();
+    Ok(if first_field == "position" {
+        DataKind::PlateauTable
+    } else if label.is_some() {
+        DataKind::Labelled
+    } else {
+        DataKind::Raw
+    })
+}
+
+/// Streams `path` in [`CHUNK_BYTES`] chunks through `each`, with a progress bar for long files.
+pub fn for_each_chunk(path: &Path, quiet: bool, mut each: impl FnMut(&[u8]) -> CliResult) -> CliResult {
+    let mut file = File::open(path).map_err(|error| Failure::io(path, "open", error))?;
+    let total = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let bar = bytes_bar(total, quiet, &file_name(path));
+    let mut buffer = vec![0u8; CHUNK_BYTES];
+    loop {
+        let mut filled = 0;
+        while filled < buffer.len() {
+            match file.read(&mut buffer[filled..]) {
+                Ok(0) => break,
+                Ok(n) => filled += n,
+                Err(error) if error.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(error) => {
+                    bar.finish_and_clear();
+                    return Err(Failure::io(path, "read", error));
+                }
+            }
+        }
+        if filled == 0 {
+            break;
+        }
+        if let Err(failure) = each(&buffer[..filled]) {
+            bar.finish_and_clear();
+            return Err(failure);
+        }
+        bar.inc(filled as u64);
+        if filled < buffer.len() {
+            break;
+        }
+    }
+    bar.finish_and_clear();
+    Ok(())
+}
+
+pub fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// `path` as given, for messages and the calibration's `source`.
+pub fn display(path: &Path) -> String {
+    path.display().to_string()
+}
+
+/// A path argument.
+pub type FilePath = PathBuf;
