@@ -7,10 +7,12 @@ use accelcal::formats::calibration_json::read_calibration_json;
 use accelcal::formats::imucal_json::read_imucal_json;
 use accelcal::formats::plan_toml::read_plan_toml;
 use accelcal::plan::{PRESET_NAMES, preset};
+use accelcal::raw::SampleBlock;
+use accelcal::raw::reader::{ColumnRef, Delimiter, RawReader, ReadOptions, ReaderHeader, TimeSource};
 use accelcal::solve::Calibration;
 use std::fs::File;
 use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Raw files are read in chunks of this size, so memory stays bounded whatever the file size.
 pub const CHUNK_BYTES: usize = 16 << 20;
@@ -199,5 +201,72 @@ pub fn display(path: &Path) -> String {
     path.display().to_string()
 }
 
-/// A path argument.
-pub type FilePath = PathBuf;
+/// How to read a raw log's columns.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ReadArgs {
+    /// The three channel columns, by header name or 1-based index (default: columns named like
+    /// ux/uy/uz, x/y/z or acc_x/acc_y/acc_z, else the last three numeric columns).
+    #[arg(long, value_name = "A,B,C")]
+    pub columns: Option<String>,
+    /// Sample rate in Hz, when the log has no time column.
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Field delimiter: comma, tab, semicolon or whitespace (default: detected).
+    #[arg(long, value_name = "NAME")]
+    pub delimiter: Option<String>,
+}
+
+impl ReadArgs {
+    pub fn options(&self, label: Option<&str>) -> CliResult<ReadOptions> {
+        let mut options = ReadOptions::default();
+        if let Some(columns) = &self.columns {
+            options.columns = ColumnRef::parse_list(columns)
+                .map_err(|error| Failure::input(format!("{error} (--columns)")))?;
+        }
+        if let Some(rate) = self.rate {
+            if !(rate.is_finite() && rate > 0.0) {
+                return Err(Failure::input(format!(
+                    "invalid --rate: must be a positive number of Hz, got {rate}"
+                )));
+            }
+            options.time = TimeSource::Rate(rate);
+        }
+        if let Some(delimiter) = &self.delimiter {
+            options.delimiter = Some(Delimiter::parse(delimiter).ok_or_else(|| {
+                Failure::input(format!(
+                    "invalid --delimiter: \"{delimiter}\" is not comma, tab, semicolon or whitespace"
+                ))
+            })?);
+        }
+        options.label = label.map(ColumnRef::parse);
+        Ok(options)
+    }
+}
+
+/// Streams a raw log through the reader (both cores natively), calling `each` with every block of
+/// samples and the reader's header. Returns the final header.
+pub fn stream_raw(
+    path: &Path,
+    options: ReadOptions,
+    quiet: bool,
+    mut each: impl FnMut(&SampleBlock, &ReaderHeader) -> CliResult,
+) -> CliResult<ReaderHeader> {
+    let mut reader = RawReader::new(options);
+    for_each_chunk(path, quiet, |chunk| {
+        let block = reader.push_parallel(chunk).in_file(path)?;
+        if !block.is_empty()
+            && let Some(header) = reader.header()
+        {
+            each(&block, header)?;
+        }
+        Ok(())
+    })?;
+    let block = reader.finish().in_file(path)?;
+    let Some(header) = reader.header().cloned() else {
+        return Err(Failure::input(format!("{}: no samples found", path.display())));
+    };
+    if !block.is_empty() {
+        each(&block, &header)?;
+    }
+    Ok(header)
+}

@@ -25,17 +25,21 @@ pub fn describe(calibration: &Calibration, warnings: &[String]) -> String {
     if !calibration.source.is_empty() {
         let _ = writeln!(text, "Data: {}", calibration.source);
     }
-    let _ = writeln!(text, "Model: U = K·a + U0{} (a in g, U in {unit})", if model.second_order.is_some() { " + K2·a²" } else { "" });
+    let _ = writeln!(
+        text,
+        "Model: U = K·a + U0{} (a in g, U in {unit})",
+        if model.second_order.is_some() { " + K2·a²" } else { "" }
+    );
 
     let _ = writeln!(text, "\nBiases ({unit})");
-    for axis in 0..3 {
+    for (axis, name) in AXIS_NAMES.iter().enumerate() {
         let sigma = uncertainty.map(|u| u.bias[axis]);
-        let _ = writeln!(text, "  U0{}  {}", AXIS_NAMES[axis], value_with_sigma(model.bias[axis], sigma));
+        let _ = writeln!(text, "  U0{name}  {}", value_with_sigma(model.bias[axis], sigma));
     }
     let _ = writeln!(text, "\nScale factors ({unit}/g)");
-    for axis in 0..3 {
+    for (axis, axis_name) in AXIS_NAMES.iter().enumerate() {
         let sigma = uncertainty.map(|u| u.matrix[axis][axis]);
-        let name = format!("k_{0}{0}", AXIS_NAMES[axis]);
+        let name = format!("k_{0}{0}", axis_name);
         let _ = writeln!(text, "  {name}  {}", value_with_sigma(model.matrix[axis][axis], sigma));
     }
     let _ = writeln!(text, "\nCross-couplings ({unit}/g; k_ab: effect of input a on output b)");
@@ -46,9 +50,9 @@ pub fn describe(calibration: &Calibration, warnings: &[String]) -> String {
     }
     if let Some(k2) = model.second_order {
         let _ = writeln!(text, "\nSecond-order coefficients ({unit}/g²)");
-        for axis in 0..3 {
+        for (axis, axis_name) in AXIS_NAMES.iter().enumerate() {
             let sigma = uncertainty.and_then(|u| u.second_order).map(|s| s[axis]);
-            let name = format!("K2{}", AXIS_NAMES[axis]);
+            let name = format!("K2{axis_name}");
             let _ = writeln!(text, "  {name}   {}", value_with_sigma(k2[axis], sigma));
         }
     }
@@ -61,7 +65,10 @@ pub fn describe(calibration: &Calibration, warnings: &[String]) -> String {
             let _ = writeln!(text, "  chi2/dof          {}", significant(chi2, 4));
         }
         None => {
-            let _ = writeln!(text, "  chi2/dof          n/a (no plateau variances or no spare degrees of freedom)");
+            let _ = writeln!(
+                text,
+                "  chi2/dof          n/a (no plateau variances or no spare degrees of freedom)"
+            );
         }
     }
     let _ = writeln!(text, "  condition number  {}", significant(fit.condition, 4));

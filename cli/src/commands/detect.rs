@@ -1,0 +1,36 @@
+//! `accelcal detect`: plateaus of a raw log, assigned to the plan; the report, and the plateau table.
+
+use crate::failure::CliResult;
+use crate::input::{PlanArgs, ReadArgs};
+use crate::output::{note, print, write_file};
+use crate::pipeline::{DetectArgs, detect_and_assign, plateau_table_text};
+use std::path::PathBuf;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The raw log.
+    #[arg(value_name = "RAW")]
+    pub raw: PathBuf,
+    #[command(flatten)]
+    pub plan: PlanArgs,
+    #[command(flatten)]
+    pub read: ReadArgs,
+    #[command(flatten)]
+    pub detect: DetectArgs,
+    /// Write the plateau table (position,set_g,ux,uy,uz,n,sx,sy,sz) to this file.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// No notes or progress on stderr.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+pub fn run(args: &Args) -> CliResult {
+    let plan = args.plan.load()?;
+    let found = detect_and_assign(&args.raw, &plan, &args.read, &args.detect, args.quiet)?;
+    if let Some(path) = &args.output {
+        write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
+        note(args.quiet, &format!("wrote {} ({} plateaus)", path.display(), found.plateaus.len()));
+    }
+    print(&found.report)
+}

@@ -1,0 +1,65 @@
+//! `accelcal export`: a calibration file (accelcal's JSON or imucal's) into other formats.
+//!
+//! The same `--imucal`, `--c-header` and `--report` flags work on `accelcal calibrate`.
+
+use crate::failure::{CliResult, Failure, Plain};
+use crate::input::load_calibration;
+use crate::output::{note, write_file};
+use accelcal::formats::calibration_json::write_calibration_json;
+use accelcal::formats::imucal_json::write_imucal_json;
+use accelcal::solve::Calibration;
+use std::path::PathBuf;
+
+/// Files a calibration can be exported to.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ExportArgs {
+    /// Write imucal's calibration JSON (K_a, R_a, b_a) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub imucal: Option<PathBuf>,
+}
+
+impl ExportArgs {
+    pub fn any(&self) -> bool {
+        self.imucal.is_some()
+    }
+
+    /// Writes every requested file.
+    pub fn write(&self, calibration: &Calibration, quiet: bool) -> CliResult {
+        if let Some(path) = &self.imucal {
+            let text = write_imucal_json(calibration).plain()?;
+            write_file(path, text.as_bytes())?;
+            note(quiet, &format!("wrote {} (imucal calibration JSON)", path.display()));
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The calibration: accelcal's JSON, or imucal's calibration JSON.
+    #[arg(value_name = "CAL.json")]
+    pub calibration: PathBuf,
+    /// Gravity (m/s²) for an imucal input, which does not record it (default 9.81).
+    #[arg(long, value_name = "M_S2")]
+    pub gravity: Option<f64>,
+    /// Write accelcal's calibration JSON to this file (e.g. to convert an imucal file).
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub exports: ExportArgs,
+    /// No notes on stderr.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+pub fn run(args: &Args) -> CliResult {
+    if args.output.is_none() && !args.exports.any() {
+        return Err(Failure::usage("export: nothing to write; give -o and/or an export flag (see --help)"));
+    }
+    let calibration = load_calibration(&args.calibration, args.gravity)?;
+    if let Some(path) = &args.output {
+        write_file(path, write_calibration_json(&calibration).as_bytes())?;
+        note(args.quiet, &format!("wrote {} (accelcal calibration JSON)", path.display()));
+    }
+    args.exports.write(&calibration, args.quiet)
+}

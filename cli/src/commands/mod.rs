@@ -1,0 +1,9 @@
+//! One module per subcommand: its clap arguments and its `run`.
+
+pub mod calibrate;
+pub mod compensate;
+pub mod detect;
+pub mod evaluate;
+pub mod export;
+pub mod plan;
+pub mod simulate;

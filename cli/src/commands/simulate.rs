@@ -1,0 +1,108 @@
+//! `accelcal simulate`: a seeded virtual sensor run through a plan into a raw log, streamed to a file.
+
+use crate::failure::{CliResult, Failure};
+use crate::input::{PlanArgs, load_calibration};
+use crate::output::{note, write_file};
+use crate::progress::count_bar;
+use accelcal::formats::truth_json::write_truth_json;
+use accelcal::raw::SampleBlock;
+use accelcal::simulate::{Simulation, SimulationConfig, csv};
+use std::fs::File;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Samples per block handed from the simulator to the writer.
+const BLOCK_SAMPLES: usize = 1 << 16;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub plan: PlanArgs,
+    /// The raw log to write (CSV: t,ux,uy,uz).
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: PathBuf,
+    /// Also write what was simulated (model, noise, where each step's hold lies) as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub truth: Option<PathBuf>,
+    /// Seed of every random draw; the same seed gives the same file.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Sample rate (Hz).
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Duration of each steady set point (s).
+    #[arg(long, value_name = "S")]
+    pub hold: Option<f64>,
+    /// White noise per channel (output unit, standard deviation).
+    #[arg(long, value_name = "STD")]
+    pub noise: Option<f64>,
+    /// Simulate this calibration's sensor instead of the paper's Table 2 sensor (with its K2).
+    #[arg(long, value_name = "CAL.json")]
+    pub sensor: Option<PathBuf>,
+    /// Leave out the second-order terms of the simulated sensor.
+    #[arg(long)]
+    pub linear: bool,
+    /// Write no time column.
+    #[arg(long)]
+    pub no_time: bool,
+    /// No notes or progress on stderr.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+pub fn run(args: &Args) -> CliResult {
+    let plan = args.plan.load()?;
+    let mut config =
+        SimulationConfig { seed: args.seed, time_column: !args.no_time, ..SimulationConfig::default() };
+    if let Some(path) = &args.sensor {
+        config.model = load_calibration(path, args.plan.gravity)?.model;
+    }
+    if args.linear {
+        config.model.second_order = None;
+    }
+    if let Some(rate) = args.rate {
+        config.rate_hz = rate;
+    }
+    if let Some(hold) = args.hold {
+        config.hold_s = hold;
+        config.rest_s = hold;
+    }
+    if let Some(noise) = args.noise {
+        config.noise_std = [noise; 3];
+    }
+    let mut simulation =
+        Simulation::new(&plan, &config).map_err(|error| Failure::input(format!("simulate: {error}")))?;
+    let total = simulation.total_samples();
+    let mut file = File::create(&args.output).map_err(|error| Failure::io(&args.output, "create", error))?;
+    let bar = count_bar(total, args.quiet, "simulating");
+    let mut out = Vec::with_capacity(BLOCK_SAMPLES * 48);
+    out.extend_from_slice(csv::header(config.time_column).as_bytes());
+    let mut block = SampleBlock::default();
+    while simulation.fill_block(&mut block, BLOCK_SAMPLES) {
+        csv::write_block(&mut out, &block, config.time_column);
+        file.write_all(&out).map_err(|error| Failure::io(&args.output, "write", error))?;
+        out.clear();
+        bar.inc(block.len() as u64);
+    }
+    file.write_all(&out)
+        .and_then(|()| file.flush())
+        .map_err(|error| Failure::io(&args.output, "write", error))?;
+    bar.finish_and_clear();
+    let truth = simulation.truth();
+    if let Some(path) = &args.truth {
+        write_file(path, write_truth_json(&truth).as_bytes())?;
+    }
+    note(
+        args.quiet,
+        &format!(
+            "wrote {}: {total} samples at {} Hz ({:.1} s), plan {}, {} steps, seed {}",
+            args.output.display(),
+            config.rate_hz,
+            total as f64 / config.rate_hz,
+            plan.name,
+            truth.segments.len(),
+            config.seed
+        ),
+    );
+    Ok(())
+}
