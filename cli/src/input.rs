@@ -27,7 +27,7 @@ pub struct PlanArgs {
     #[arg(long, value_name = "NAME|FILE")]
     pub plan: String,
     /// Local gravity in m/s²; overrides the plan's.
-    #[arg(long, value_name = "M_S2")]
+    #[arg(long, value_name = "M_S2", allow_negative_numbers = true)]
     pub gravity: Option<f64>,
 }
 

@@ -62,7 +62,7 @@ pub struct Args {
     #[arg(long, default_value = "V")]
     pub unit: String,
     /// Output rails LOW,HIGH: plateaus at or beyond them are saturated and left out.
-    #[arg(long, value_name = "LOW,HIGH")]
+    #[arg(long, value_name = "LOW,HIGH", allow_hyphen_values = true)]
     pub rails: Option<String>,
     /// Studentized residual above which a plateau is flagged as an outlier (lsq); 0 turns it off.
     #[arg(long, value_name = "T", default_value_t = 4.0)]

@@ -22,7 +22,7 @@ pub struct Args {
     #[command(flatten)]
     pub read: ReadArgs,
     /// Gravity (m/s²) for an imucal calibration, which does not record it (default 9.81).
-    #[arg(long, value_name = "M_S2")]
+    #[arg(long, value_name = "M_S2", allow_negative_numbers = true)]
     pub gravity: Option<f64>,
     /// No notes or progress on stderr.
     #[arg(long, short = 'q')]

@@ -40,7 +40,7 @@ pub struct Args {
     #[arg(value_name = "CAL.json")]
     pub calibration: PathBuf,
     /// Gravity (m/s²) for an imucal input, which does not record it (default 9.81).
-    #[arg(long, value_name = "M_S2")]
+    #[arg(long, value_name = "M_S2", allow_negative_numbers = true)]
     pub gravity: Option<f64>,
     /// Write accelcal's calibration JSON to this file (e.g. to convert an imucal file).
     #[arg(long, short = 'o', value_name = "FILE")]

@@ -22,7 +22,7 @@ pub enum PlanCommand {
         #[arg(value_name = "NAME|FILE")]
         plan: String,
         /// Local gravity in m/s²; overrides the plan's.
-        #[arg(long, value_name = "M_S2")]
+        #[arg(long, value_name = "M_S2", allow_negative_numbers = true)]
         gravity: Option<f64>,
     },
 }

@@ -1,0 +1,257 @@
+//! End-to-end checks of the `accelcal` binary: each case runs the built program with arguments in a
+//! fresh directory and states the exit code and fragments of stdout and stderr.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const IMUCAL_CAL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/imucal/example_cal.json");
+const IMUCAL_SESSION: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/imucal/annotated_session.csv");
+
+/// A scratch directory for one test, emptied first.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-tests").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[derive(Debug)]
+struct Outcome {
+    stdout: String,
+    stderr: String,
+}
+
+/// Runs `accelcal args` in `dir`; checks the exit code and that stdout and stderr contain the fragments.
+fn check(dir: &Path, args: &[&str], code: i32, stdout: &[&str], stderr: &[&str]) -> Outcome {
+    let output = Command::new(env!("CARGO_BIN_EXE_accelcal")).args(args).current_dir(dir).output().unwrap();
+    let outcome = Outcome {
+        stdout: String::from_utf8_lossy(&output.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+    };
+    assert_eq!(output.status.code(), Some(code), "accelcal {args:?}\n{outcome:#?}");
+    for fragment in stdout {
+        assert!(
+            outcome.stdout.contains(fragment),
+            "accelcal {args:?}: stdout lacks {fragment:?}\n{outcome:#?}"
+        );
+    }
+    for fragment in stderr {
+        assert!(
+            outcome.stderr.contains(fragment),
+            "accelcal {args:?}: stderr lacks {fragment:?}\n{outcome:#?}"
+        );
+    }
+    outcome
+}
+
+fn write(dir: &Path, name: &str, text: &str) {
+    std::fs::write(dir.join(name), text).unwrap();
+}
+
+fn read(dir: &Path, name: &str) -> String {
+    std::fs::read_to_string(dir.join(name)).unwrap()
+}
+
+#[test]
+fn help_on_every_command() {
+    let dir = scratch("help");
+    check(&dir, &["--help"], 0, &["calibrate", "detect", "evaluate", "compensate", "simulate", "plan"], &[]);
+    for (command, fragment) in [
+        (&["calibrate"][..], "--method"),
+        (&["detect"], "--min-duration"),
+        (&["evaluate"], "CAL.json"),
+        (&["compensate"], "OUT.csv"),
+        (&["simulate"], "--seed"),
+        (&["plan"], "show"),
+        (&["plan", "show"], "NAME|FILE"),
+        (&["plan", "list"], "List"),
+        (&["export"], "--imucal"),
+    ] {
+        let mut args = command.to_vec();
+        args.push("--help");
+        check(&dir, &args, 0, &[fragment, "Usage: accelcal"], &[]);
+    }
+    check(&dir, &["--version"], 0, &[env!("CARGO_PKG_VERSION")], &[]);
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let dir = scratch("usage");
+    for (args, fragment) in [
+        (&[][..], "Usage: accelcal <COMMAND>"),
+        (&["frobnicate"], "unrecognized subcommand 'frobnicate'"),
+        (&["calibrate"], "required arguments were not provided"),
+        (&["calibrate", "data.csv"], "--plan <NAME|FILE>"),
+        (&["calibrate", "data.csv", "--plan", "tumble6", "--method", "magic"], "invalid value 'magic'"),
+        (&["evaluate", "data.csv", "--plan", "tumble6"], "<CAL.json>"),
+        (&["simulate", "--plan", "tumble6"], "--output <FILE>"),
+        (&["simulate", "--plan", "tumble6", "-o", "x.csv", "--seed", "minus"], "invalid value 'minus'"),
+        (&["export", IMUCAL_CAL], "nothing to write"),
+    ] {
+        check(&dir, args, 2, &[], &[fragment]);
+    }
+}
+
+#[test]
+fn plans() {
+    let dir = scratch("plans");
+    check(&dir, &["plan", "list"], 0, &["centrifuge12", "tumble6", "48 steps"], &[]);
+    let shown = check(
+        &dir,
+        &["plan", "show", "centrifuge12"],
+        0,
+        &["kind = \"centrifuge\"", "radius_m = 0.5", "toward_centre = \"+X\"", "up = \"-Y\""],
+        &[],
+    );
+    // The printed preset is a plan file: edited and read back everywhere a plan is taken.
+    write(&dir, "mine.toml", &shown.stdout.replace("gravity_m_s2 = 9.797", "gravity_m_s2 = 9.8"));
+    check(&dir, &["plan", "show", "mine.toml"], 0, &["gravity_m_s2 = 9.8\n"], &[]);
+    check(&dir, &["plan", "show", "tumble6", "--gravity", "9.81"], 0, &["gravity_m_s2 = 9.81\n"], &[]);
+    // Errors name the file and the line and column, or the parameter.
+    write(&dir, "typo.toml", &shown.stdout.replacen("up = \"-Y\"", "up = \"-Q\"", 1));
+    check(&dir, &["plan", "show", "typo.toml"], 1, &[], &["typo.toml: line 13, column 6", "\"-Q\""]);
+    write(&dir, "skew.toml", &shown.stdout.replacen("up = \"-Y\"", "up = \"-X\"", 1));
+    check(&dir, &["plan", "show", "skew.toml"], 1, &[], &["skew.toml", "position 1 (1)", "not orthogonal"]);
+    write(&dir, "broken.toml", "name = \"b\"\n[rig\n");
+    check(&dir, &["plan", "show", "broken.toml"], 1, &[], &["broken.toml: line 2"]);
+    check(&dir, &["plan", "show", "nowhere"], 1, &[], &["\"nowhere\" is neither a preset"]);
+    check(&dir, &["plan", "show", "tumble6", "--gravity=-3"], 1, &[], &["invalid --gravity"]);
+}
+
+#[test]
+fn imucal_files_convert_both_ways() {
+    let dir = scratch("imucal");
+    check(
+        &dir,
+        &["export", IMUCAL_CAL, "-o", "cal.json", "--imucal", "back.json"],
+        0,
+        &[],
+        &["wrote cal.json"],
+    );
+    let calibration =
+        accelcal::formats::calibration_json::read_calibration_json(&read(&dir, "cal.json")).unwrap();
+    assert_eq!(calibration.gravity_m_s2, 9.81);
+    let again = accelcal::formats::imucal_json::read_imucal_json(&read(&dir, "back.json"), 9.81).unwrap();
+    for (a, b) in again.model.matrix.iter().flatten().zip(calibration.model.matrix.iter().flatten()) {
+        assert!((a - b).abs() <= 1e-12 * a.abs().max(1.0), "{a} vs {b}");
+    }
+    check(&dir, &["export", IMUCAL_CAL, "--gravity", "9.80665", "-o", "g.json"], 0, &[], &[]);
+    assert!(read(&dir, "g.json").contains("\"gravity_m_s2\": 9.80665"));
+}
+
+#[test]
+fn simulate_then_compensate() {
+    let dir = scratch("compensate");
+    check(
+        &dir,
+        &[
+            "simulate",
+            "--plan",
+            "tumble6",
+            "--seed",
+            "7",
+            "--hold",
+            "1",
+            "--rate",
+            "200",
+            "--linear",
+            "--truth",
+            "truth.json",
+            "-o",
+            "run.csv",
+        ],
+        0,
+        &[],
+        &["wrote run.csv", "seed 7"],
+    );
+    let log = read(&dir, "run.csv");
+    assert!(log.starts_with("t,ux,uy,uz\n"), "{}", &log[..40]);
+    assert!(read(&dir, "truth.json").contains("segments"));
+    // The same seed gives the same file.
+    check(
+        &dir,
+        &[
+            "simulate",
+            "--plan",
+            "tumble6",
+            "--seed",
+            "7",
+            "--hold",
+            "1",
+            "--rate",
+            "200",
+            "--linear",
+            "-o",
+            "again.csv",
+            "-q",
+        ],
+        0,
+        &[],
+        &[],
+    );
+    assert_eq!(read(&dir, "again.csv"), log);
+
+    // Compensating with the true sensor (written as a calibration) gives the plan's inputs back.
+    let truth = accelcal::formats::truth_json::read_truth_json(&read(&dir, "truth.json")).unwrap();
+    let mut calibration =
+        accelcal::formats::imucal_json::read_imucal_json(&std::fs::read_to_string(IMUCAL_CAL).unwrap(), 9.81)
+            .unwrap();
+    calibration.model = truth.model.clone();
+    write(&dir, "true.json", &accelcal::formats::calibration_json::write_calibration_json(&calibration));
+    check(&dir, &["compensate", "true.json", "run.csv", "-o", "g.csv"], 0, &[], &["samples compensated"]);
+    let compensated = read(&dir, "g.csv");
+    assert!(compensated.starts_with("t,ax,ay,az\n"));
+    let rows: Vec<Vec<f64>> =
+        compensated.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), log.lines().count() - 1);
+    // In the first hold (x_p: +X up) the compensated x reads about +1 g.
+    let first = &truth.segments[0];
+    let x: f64 = rows[first.start as usize..first.end as usize].iter().map(|r| r[1]).sum::<f64>()
+        / (first.end - first.start) as f64;
+    assert!((x - 1.0).abs() < 0.01, "mean x in the first hold: {x}");
+
+    // Errors name the file: a bad calibration, a malformed log line.
+    write(&dir, "not-cal.json", "{\"format\": \"something-else\", \"version\": 1}");
+    check(
+        &dir,
+        &["compensate", "not-cal.json", "run.csv", "-o", "x.csv"],
+        1,
+        &[],
+        &["not-cal.json: not an accelcal calibration"],
+    );
+    write(&dir, "cut.json", &read(&dir, "true.json")[..200]);
+    check(&dir, &["compensate", "cut.json", "run.csv", "-o", "x.csv"], 1, &[], &["cut.json: line"]);
+    let mut broken = log.clone();
+    broken.insert_str(log.find("\n0.010000").unwrap() + 1, "0.0,1.0,zebra,2.0\n");
+    write(&dir, "broken.csv", &broken);
+    check(
+        &dir,
+        &["compensate", "true.json", "broken.csv", "-o", "x.csv"],
+        1,
+        &[],
+        &["broken.csv: line 4", "column 3"],
+    );
+    check(
+        &dir,
+        &["compensate", "true.json", "missing.csv", "-o", "x.csv"],
+        1,
+        &[],
+        &["missing.csv: cannot open"],
+    );
+    check(
+        &dir,
+        &["compensate", "true.json", "run.csv", "-o", "x.csv", "--columns", "ux,uy"],
+        1,
+        &[],
+        &["columns"],
+    );
+    check(
+        &dir,
+        &["compensate", "true.json", "run.csv", "-o", "x.csv", "--rate", "0"],
+        1,
+        &[],
+        &["invalid --rate"],
+    );
+    let _ = IMUCAL_SESSION;
+}
