@@ -8,6 +8,9 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 
+/// Samples compensated between two writes of the output.
+const SLICE_SAMPLES: usize = 1 << 15;
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The calibration: accelcal's JSON, or imucal's calibration JSON.
@@ -38,11 +41,14 @@ pub fn run(args: &Args) -> CliResult {
     let mut file = BufWriter::with_capacity(1 << 20, file);
     let mut out = Vec::new();
     let header = stream_raw(&args.input, options, args.quiet, |block, _| {
-        writer
-            .write_block(block, &mut out)
-            .map_err(|error| Failure::input(format!("{}: {error}", args.input.display())))?;
-        file.write_all(&out).map_err(|error| Failure::io(&args.output, "write", error))?;
-        out.clear();
+        // Slices keep the text buffer small whatever the block size.
+        for start in (0..block.len()).step_by(SLICE_SAMPLES) {
+            writer
+                .write_rows(block, start, start + SLICE_SAMPLES, &mut out)
+                .map_err(|error| Failure::input(format!("{}: {error}", args.input.display())))?;
+            file.write_all(&out).map_err(|error| Failure::io(&args.output, "write", error))?;
+            out.clear();
+        }
         Ok(())
     })?;
     writer.finish(&mut out);

@@ -36,20 +36,33 @@ impl CompensatedCsvWriter {
     ///
     /// On error nothing of this block is kept in `out`.
     pub fn write_block(&mut self, block: &SampleBlock, out: &mut Vec<u8>) -> Result<()> {
+        self.write_rows(block, 0, block.len(), out)
+    }
+
+    /// As [`CompensatedCsvWriter::write_block`] for the samples `start..end` of `block` only, so a
+    /// caller can flush `out` between slices of a large block. Slices must come in order.
+    pub fn write_rows(
+        &mut self,
+        block: &SampleBlock,
+        start: usize,
+        end: usize,
+        out: &mut Vec<u8>,
+    ) -> Result<()> {
         let length = block.len();
         if block.channels.iter().any(|c| c.len() != length) {
             return Err(Error::data("sample block channels differ in length"));
         }
-        let has_time = block.time_s.len() == length && length > 0;
+        let end = end.min(length);
+        if start >= end {
+            return Ok(());
+        }
+        let has_time = block.time_s.len() == length;
         if !self.header_written {
-            if length == 0 {
-                return Ok(());
-            }
             out.extend_from_slice(if has_time { b"t,ax,ay,az\n" } else { b"sample,ax,ay,az\n" });
             self.header_written = true;
         }
         let rollback = out.len();
-        for i in 0..length {
+        for i in start..end {
             let u = [block.channels[0][i], block.channels[1][i], block.channels[2][i]];
             let sample = block.first_sample + i as u64;
             let a = match self.model.compensate_with_inverse(&self.inverse, u) {
@@ -70,7 +83,7 @@ impl CompensatedCsvWriter {
                 writeln!(out, "{sample},{},{},{}", a[0], a[1], a[2])
             };
         }
-        self.rows += length as u64;
+        self.rows += (end - start) as u64;
         Ok(())
     }
 
@@ -148,6 +161,22 @@ mod tests {
             }
             assert_eq!(rows[2][0], 0.002);
         }
+    }
+
+    #[test]
+    fn slices_give_the_same_text_as_whole_blocks() {
+        let calibration = calibration(Some([0.0000010, 0.0000039, 0.00000057]));
+        let inputs: Vec<[f64; 3]> = (0..10).map(|i| [i as f64, -(i as f64), 0.5]).collect();
+        let data = block(3, &inputs, &calibration.model, true);
+        let mut whole = Vec::new();
+        CompensatedCsvWriter::new(&calibration).unwrap().write_block(&data, &mut whole).unwrap();
+        let mut writer = CompensatedCsvWriter::new(&calibration).unwrap();
+        let mut sliced = Vec::new();
+        for start in (0..10).step_by(3) {
+            writer.write_rows(&data, start, start + 3, &mut sliced).unwrap();
+        }
+        assert_eq!(sliced, whole);
+        assert_eq!(writer.rows(), 10);
     }
 
     #[test]
