@@ -15,10 +15,11 @@
 //! over the rayon thread pool; its blocks are identical to those of [`RawReader::push`].
 
 mod layout;
-mod lines;
+pub(crate) mod lines;
 #[cfg(feature = "parallel")]
 mod parallel;
 
+pub(crate) use self::layout::check_encoding;
 use self::lines::{LabelTable, Layout, LineParser, Rows};
 use crate::raw::SampleBlock;
 use crate::{Error, Result};
