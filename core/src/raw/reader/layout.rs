@@ -96,9 +96,18 @@ pub(crate) struct Sniffed {
 }
 
 pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> Result<Sniffed> {
-    check_encoding(buffer)?;
-    let lines = content_lines(buffer, final_tail, super::SNIFF_LINES);
+    // Only the first SNIFF_BYTES count, and only whole lines among them, so that the decision does not
+    // depend on how the input was cut into chunks.
+    let window = &buffer[..buffer.len().min(super::SNIFF_BYTES)];
+    let lines = content_lines(window, final_tail && window.len() == buffer.len(), super::SNIFF_LINES);
+    check_encoding(&window[..lines.last().map_or(window.len(), |line| line.end)])?;
     if lines.is_empty() {
+        if window.len() == super::SNIFF_BYTES {
+            return Err(Error::Format(format!(
+                "no line break in the first {} bytes: is this a text log?",
+                super::SNIFF_BYTES
+            )));
+        }
         return Err(Error::Format("the input has no data: it is empty or holds only comments".to_string()));
     }
 
@@ -106,14 +115,23 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
     let (delimiter, delimiter_detected, split) = match options.delimiter {
         Some(delimiter) => (delimiter, false, split_all(delimiter, &lines)?),
         None => {
+            // The first delimiter that splits every line alike; failing that (a ragged row among the
+            // first lines), the one that splits most lines like the first, so the row is reported.
             let mut found = None;
+            let mut best: Option<(usize, Delimiter, Vec<Vec<Vec<u8>>>)> = None;
             for candidate in [Delimiter::Tab, Delimiter::Semicolon, Delimiter::Comma, Delimiter::Whitespace] {
                 let split = split_all(candidate, &lines)?;
                 if consistent(&split) {
                     found = Some((candidate, split));
                     break;
                 }
+                let first_count = split.first().map_or(0, Vec::len);
+                let agreeing = split.iter().filter(|fields| fields.len() == first_count).count();
+                if first_count >= 2 && best.as_ref().is_none_or(|(most, _, _)| agreeing > *most) {
+                    best = Some((agreeing, candidate, split));
+                }
             }
+            let found = found.or(best.map(|(_, candidate, split)| (candidate, split)));
             match found {
                 Some((delimiter, split)) => (delimiter, true, split),
                 None => {
@@ -245,22 +263,28 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
         match named_channels(&column_names, has_header) {
             Some((chosen, pattern)) => (chosen, format!("named like {pattern}")),
             None => {
-                let candidates: Vec<usize> = (0..field_count)
-                    .filter(|&c| numeric[c] && Some(c) != time_column && Some(c) != label)
-                    .collect();
+                let free: Vec<usize> =
+                    (0..field_count).filter(|&c| Some(c) != time_column && Some(c) != label).collect();
+                let numeric_free: Vec<usize> = free.iter().copied().filter(|&c| numeric[c]).collect();
+                // With fewer than three numeric columns, the last three columns are taken anyway, so
+                // that the first field that is not a number is reported with its line and column.
+                let (candidates, all_numeric) =
+                    if numeric_free.len() >= 3 { (numeric_free, true) } else { (free, false) };
                 if candidates.len() < 3 {
                     return Err(Error::invalid(
                         "columns",
                         format!(
-                            "no columns are named like ux/uy/uz, x/y/z or acc_x/acc_y/acc_z and only {} \
-                             numeric columns were found; the columns are: {}",
+                            "no columns are named like ux/uy/uz, x/y/z or acc_x/acc_y/acc_z, and three channel \
+                             columns are needed but there are only {}; the columns are: {}",
                             candidates.len(),
                             column_names.join(", ")
                         ),
                     ));
                 }
                 let last = &candidates[candidates.len() - 3..];
-                let reason = if has_header {
+                let reason = if !all_numeric {
+                    "the last three columns (fewer than three are numeric)"
+                } else if has_header {
                     "the last three numeric columns (none are named like ux/uy/uz, x/y/z or acc_x/acc_y/acc_z)"
                 } else {
                     "the last three numeric columns (the file has no header)"

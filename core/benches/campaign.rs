@@ -1,0 +1,123 @@
+//! Whole-file measurements on a simulated campaign log, driven by `cargo xtask bench`.
+//!
+//! Not a criterion bench: each run does one phase on one file and prints one line of figures, so that
+//! every phase gets its own process and its own peak memory. Phases:
+//!
+//! - `generate PATH MB`: simulates a centrifuge12 campaign (the paper's sensor, default timing) at a rate
+//!   high enough for a log of at least MB megabytes, and writes it as CSV.
+//! - `parse PATH THREADS`: streams the file in 16 MiB chunks through the reader, on one thread
+//!   (`RawReader::push`) or on the rayon pool (`RawReader::push_parallel`, THREADS > 1).
+//!
+//! Output lines look like `phase=parse threads=2 bytes=... seconds=... mb_per_s=... peak_rss_mib=...`.
+
+use accelcal::plan::centrifuge12;
+use accelcal::raw::reader::{RawReader, ReadOptions};
+use accelcal::simulate::{Simulation, SimulationConfig};
+use std::io::{Read, Write};
+use std::time::Instant;
+
+const CHUNK: usize = 16 << 20;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let outcome = match args.iter().map(String::as_str).collect::<Vec<_>>().as_slice() {
+        ["generate", path, megabytes] => generate(path, megabytes),
+        ["parse", path, threads] => parse(path, threads),
+        [] => {
+            println!("campaign bench: nothing to do (run it through `cargo xtask bench`)");
+            Ok(())
+        }
+        other => Err(format!("unknown arguments {other:?}; expected generate PATH MB or parse PATH THREADS")),
+    };
+    if let Err(message) = outcome {
+        eprintln!("campaign bench: {message}");
+        std::process::exit(1);
+    }
+}
+
+/// Peak resident set of this process (MiB), from /proc/self/status.
+fn peak_rss_mib() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find_map(|line| line.strip_prefix("VmHWM:"))
+        .and_then(|rest| rest.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+        .map_or(f64::NAN, |kib| kib / 1024.0)
+}
+
+fn generate(path: &str, megabytes: &str) -> Result<(), String> {
+    let target: f64 = megabytes.parse().map_err(|_| format!("bad size {megabytes:?}"))?;
+    let plan = centrifuge12();
+    let mut config = SimulationConfig::default();
+    // Bytes per sample of the CSV: measured on a short run at the default rate.
+    let probe = Simulation::new(&plan, &config).map_err(|e| e.to_string())?;
+    let samples_at_default = probe.total_samples() as f64;
+    let bytes_per_sample = 37.0;
+    let factor = (target * 1e6 / (samples_at_default * bytes_per_sample)).max(1.0);
+    config.rate_hz = (config.rate_hz * factor / 1000.0).ceil() * 1000.0;
+    let mut simulation = Simulation::new(&plan, &config).map_err(|e| e.to_string())?;
+    let file = std::fs::File::create(path).map_err(|e| format!("{path}: {e}"))?;
+    let mut file = std::io::BufWriter::with_capacity(1 << 20, file);
+    let start = Instant::now();
+    let mut text = Vec::with_capacity(CHUNK);
+    text.extend_from_slice(accelcal::simulate::csv::header(config.time_column).as_bytes());
+    let mut written = 0u64;
+    while let Some(block) = simulation.next_block(100_000) {
+        accelcal::simulate::csv::write_block(&mut text, &block, config.time_column);
+        file.write_all(&text).map_err(|e| e.to_string())?;
+        written += text.len() as u64;
+        text.clear();
+    }
+    file.flush().map_err(|e| e.to_string())?;
+    println!(
+        "phase=generate rate_hz={} samples={} bytes={written} seconds={:.2}",
+        config.rate_hz,
+        simulation.total_samples(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn parse(path: &str, threads: &str) -> Result<(), String> {
+    let threads: usize = threads.parse().map_err(|_| format!("bad thread count {threads:?}"))?;
+    let mut file = std::fs::File::open(path).map_err(|e| format!("{path}: {e}"))?;
+    let mut buffer = vec![0u8; CHUNK];
+    let mut reader = RawReader::new(ReadOptions::default());
+    let start = Instant::now();
+    let (mut bytes, mut rows, mut checksum) = (0u64, 0u64, 0.0f64);
+    loop {
+        let count = file.read(&mut buffer).map_err(|e| e.to_string())?;
+        let block = if count == 0 {
+            reader.finish()
+        } else if threads > 1 {
+            push_parallel(&mut reader, &buffer[..count])
+        } else {
+            reader.push(&buffer[..count])
+        }
+        .map_err(|e| format!("{path}: {e}"))?;
+        rows += block.len() as u64;
+        checksum += block.channels[0].last().copied().unwrap_or(0.0);
+        bytes += count as u64;
+        if count == 0 {
+            break;
+        }
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    println!(
+        "phase=parse threads={threads} bytes={bytes} rows={rows} seconds={seconds:.3} mb_per_s={:.0} \
+         peak_rss_mib={:.1} checksum={checksum:.3}",
+        bytes as f64 / 1e6 / seconds,
+        peak_rss_mib()
+    );
+    Ok(())
+}
+
+#[cfg(feature = "parallel")]
+fn push_parallel(reader: &mut RawReader, chunk: &[u8]) -> accelcal::Result<accelcal::raw::SampleBlock> {
+    reader.push_parallel(chunk)
+}
+
+#[cfg(not(feature = "parallel"))]
+fn push_parallel(reader: &mut RawReader, chunk: &[u8]) -> accelcal::Result<accelcal::raw::SampleBlock> {
+    reader.push(chunk)
+}
