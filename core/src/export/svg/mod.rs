@@ -1,0 +1,594 @@
+//! Plots as SVG strings, drawn with plotters.
+//!
+//! Every plot is a function from plain values to `Result<String>`: the same input gives the same bytes,
+//! no NaN or infinity reaches the file, and input with nothing to draw gives an [`Error`]. Text is laid
+//! out with the advance widths of an embedded DejaVu Sans subset (see [`backend`]), so the plots render
+//! on wasm32 in a Web Worker, where plotters' own text measurement would need the DOM.
+//!
+//! - [`output_vs_input`]: each channel's plateau means against the input along its own axis, with the
+//!   fitted response and the residuals.
+//! - [`residual_per_plateau`]: the residual of every plateau per channel, normalized when possible.
+//! - [`envelope`]: the raw channels' min/max envelope with the detected plateaus shaded and labelled.
+//! - [`raw_vs_compensated`]: raw output and compensated acceleration over time (the paper's Fig. 4).
+//! - [`error_comparison`]: absolute error per input for several calibrations as grouped bars (the
+//!   paper's Table 4).
+
+pub mod backend;
+mod comparison;
+mod envelope;
+mod fit;
+mod time_series;
+
+pub use comparison::{ErrorComparison, ErrorRow, error_comparison};
+pub use envelope::{EnvelopeTrace, PlateauMark, envelope};
+pub use fit::{output_vs_input, residual_per_plateau};
+pub use time_series::{TimeSeries, raw_vs_compensated};
+
+use crate::{Error, Result};
+use backend::{FontMetrics, MeasuredSvg};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Size of a plot in pixels (the SVG's width and height).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlotSize {
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Default for PlotSize {
+    fn default() -> PlotSize {
+        PlotSize { width: 960, height: 640 }
+    }
+}
+
+impl PlotSize {
+    /// Refuses sizes too small to hold axes or too large to be sensible.
+    fn checked(self) -> Result<PlotSize> {
+        if !(320..=8000).contains(&self.width) || !(240..=8000).contains(&self.height) {
+            return Err(Error::invalid(
+                "plot size",
+                format!("{}×{} px is outside 320×240 to 8000×8000", self.width, self.height),
+            ));
+        }
+        Ok(self)
+    }
+}
+
+/// Font families written into the SVG; the first is the embedded font the layout is measured with.
+pub(crate) const FONT_FAMILY: &str = "DejaVu Sans, Verdana, Arial, sans-serif";
+
+/// Okabe-Ito colours: distinguishable with the common colour-vision deficiencies.
+pub(crate) const PALETTE: [RGBColor; 7] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(120, 120, 120),
+];
+
+/// Colour of channel x, y, z.
+pub(crate) const CHANNEL_COLORS: [RGBColor; 3] = [PALETTE[0], PALETTE[1], PALETTE[2]];
+
+pub(crate) const GRID: RGBColor = RGBColor(225, 225, 225);
+pub(crate) const AXIS_TEXT: RGBColor = RGBColor(40, 40, 40);
+
+/// Nominal plotters text sizes (the SVG font size is this / 1.24).
+pub(crate) const TITLE_SIZE: f64 = 17.0 * 1.24;
+pub(crate) const LABEL_SIZE: f64 = 13.5 * 1.24;
+pub(crate) const TICK_SIZE: f64 = 12.0 * 1.24;
+
+pub(crate) type Area<'a> = DrawingArea<MeasuredSvg<'a>, Shift>;
+pub(crate) type DrawResult = std::result::Result<(), DrawingAreaErrorKind<std::io::Error>>;
+
+pub(crate) fn text(size: f64) -> TextStyle<'static> {
+    TextStyle::from((FONT_FAMILY, size).into_font()).color(&AXIS_TEXT)
+}
+
+/// Draws into a fresh SVG document of `size` and returns its text.
+///
+/// plotters writes coordinates as integers, so a NaN can only reach the file through a style value;
+/// all of those are constants here.
+pub(crate) fn render(size: PlotSize, draw: impl FnOnce(&Area<'_>) -> DrawResult) -> Result<String> {
+    let size = size.checked()?;
+    let mut buffer = String::new();
+    {
+        let root = MeasuredSvg::new(&mut buffer, (size.width, size.height)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        draw(&root).map_err(draw_error)?;
+        root.present().map_err(draw_error)?;
+    }
+    Ok(buffer)
+}
+
+fn draw_error(error: DrawingAreaErrorKind<std::io::Error>) -> Error {
+    Error::data(format!("could not draw the plot: {error}"))
+}
+
+/// Smallest and largest finite value, or `None` when there is none.
+pub(crate) fn finite_range(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
+    values.into_iter().filter(|v| v.is_finite()).fold(None, |range, v| match range {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+    })
+}
+
+/// Widens `(lo, hi)` by `fraction` of its span on each side; a zero span gets a visible one.
+pub(crate) fn padded(range: (f64, f64), fraction: f64) -> (f64, f64) {
+    let (lo, hi) = range;
+    let span = hi - lo;
+    let span = if span > 0.0 && span.is_finite() {
+        span
+    } else {
+        let scale = lo.abs().max(hi.abs());
+        if scale > 0.0 && scale.is_finite() { scale * 0.1 } else { 1.0 }
+    };
+    let pad = span * fraction;
+    let (lo, hi) = if hi > lo { (lo - pad, hi + pad) } else { (lo - span / 2.0, hi + span / 2.0) };
+    if lo.is_finite() && hi.is_finite() && hi > lo { (lo, hi) } else { (-1.0, 1.0) }
+}
+
+/// Range that always includes zero (for bars).
+pub(crate) fn with_zero(range: (f64, f64)) -> (f64, f64) {
+    (range.0.min(0.0), range.1.max(0.0))
+}
+
+/// Tick label for `value` on an axis spanning `span`: enough decimals to tell ticks apart, a real
+/// minus sign, and no "-0".
+pub(crate) fn format_tick(value: f64, span: f64) -> String {
+    if !value.is_finite() {
+        return String::new();
+    }
+    let step = (span.abs() / 8.0).max(f64::MIN_POSITIVE);
+    let mut decimals = (-step.log10().floor()).clamp(0.0, 12.0) as usize;
+    // Ticks sit on 1-2-5 steps: add decimals until the label says the value (2.5, not 2).
+    while decimals < 12 {
+        let shown: f64 = format!("{value:.decimals$}").parse().unwrap_or(value);
+        if (shown - value).abs() <= step * 0.01 {
+            break;
+        }
+        decimals += 1;
+    }
+    let magnitude = value.abs();
+    let text = if magnitude != 0.0 && (magnitude >= 1e6 || (magnitude < 1e-4 && step < 1e-4)) {
+        format!("{value:.2e}")
+    } else {
+        format!("{value:.decimals$}")
+    };
+    let text = if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        text.trim_start_matches('-').to_string()
+    } else {
+        text
+    };
+    match text.strip_prefix('-') {
+        Some(rest) => format!("−{rest}"),
+        None => text,
+    }
+}
+
+/// A unit with an SI prefix so that values of magnitude `max_abs` read as plain numbers.
+///
+/// Returns the factor to multiply values by and the unit label: 0.0021 V reads as 2.1 mV. Units that
+/// take no prefix ("counts", "g"...) get a power of ten instead: "×10⁻³ counts".
+pub(crate) fn scaled_unit(max_abs: f64, unit: &str) -> (f64, String) {
+    if !(max_abs.is_finite() && max_abs > 0.0) {
+        return (1.0, unit.to_string());
+    }
+    let exponent = (max_abs.log10() / 3.0).floor() as i32 * 3;
+    if exponent == 0 || !(-12..=12).contains(&exponent) {
+        return (1.0, unit.to_string());
+    }
+    let factor = 10f64.powi(-exponent);
+    let prefixable = matches!(unit, "V" | "A" | "m/s²" | "m/s^2");
+    if prefixable {
+        let prefix = match exponent {
+            -12 => "p",
+            -9 => "n",
+            -6 => "µ",
+            -3 => "m",
+            3 => "k",
+            6 => "M",
+            9 => "G",
+            _ => "T",
+        };
+        (factor, format!("{prefix}{unit}"))
+    } else {
+        (factor, format!("×10{} {unit}", superscript(exponent)).trim_end().to_string())
+    }
+}
+
+fn superscript(value: i32) -> String {
+    value
+        .to_string()
+        .chars()
+        .map(|c| match c {
+            '-' => '⁻',
+            '0' => '⁰',
+            '1' => '¹',
+            '2' => '²',
+            '3' => '³',
+            '4' => '⁴',
+            '5' => '⁵',
+            '6' => '⁶',
+            '7' => '⁷',
+            '8' => '⁸',
+            _ => '⁹',
+        })
+        .collect()
+}
+
+/// At most `max_chars` characters of `text`, with an ellipsis when cut.
+pub(crate) fn shortened(text: &str, max_chars: usize) -> String {
+    let text = text.trim();
+    if text.chars().count() <= max_chars {
+        return text.to_string();
+    }
+    let mut out: String = text.chars().take(max_chars.saturating_sub(1)).collect();
+    out.push('…');
+    out
+}
+
+/// How a legend entry is drawn.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Swatch {
+    Line,
+    Dot,
+    Bar,
+    Band,
+}
+
+/// Draws a one-row legend centred at `(centre_x, y)` (pixels of `area`), measured with the embedded font.
+pub(crate) fn draw_legend(
+    area: &Area<'_>,
+    centre_x: i32,
+    y: i32,
+    entries: &[(String, RGBColor, Swatch)],
+) -> DrawResult {
+    let metrics = FontMetrics::new();
+    let swatch_width = 22;
+    let gap = 18;
+    let widths: Vec<i32> = entries
+        .iter()
+        .map(|(label, _, _)| metrics.plotters_text_width(label, LABEL_SIZE).ceil() as i32 + swatch_width + 6)
+        .collect();
+    let total: i32 = widths.iter().sum::<i32>() + gap * (entries.len() as i32 - 1).max(0);
+    let mut x = centre_x - total / 2;
+    let style = text(LABEL_SIZE).pos(plotters::style::text_anchor::Pos::new(
+        plotters::style::text_anchor::HPos::Left,
+        plotters::style::text_anchor::VPos::Center,
+    ));
+    for ((label, color, swatch), width) in entries.iter().zip(widths) {
+        match swatch {
+            Swatch::Line => {
+                area.draw(&PathElement::new(vec![(x, y), (x + swatch_width, y)], color.stroke_width(2)))?
+            }
+            Swatch::Dot => area.draw(&Circle::new((x + swatch_width / 2, y), 4, color.filled()))?,
+            Swatch::Bar => {
+                area.draw(&Rectangle::new([(x + 4, y - 6), (x + swatch_width - 4, y + 6)], color.filled()))?
+            }
+            Swatch::Band => {
+                area.draw(&Rectangle::new([(x, y - 6), (x + swatch_width, y + 6)], color.mix(0.35).filled()))?
+            }
+        }
+        area.draw(&Text::new(label.clone(), (x + swatch_width + 6, y), style.clone()))?;
+        x += width + gap;
+    }
+    Ok(())
+}
+
+/// Draws `title` centred in the top `height` pixels of `area` and returns the rest.
+pub(crate) fn titled<'a>(area: &Area<'a>, title: &str, height: u32) -> (Area<'a>, Area<'a>) {
+    let (top, rest) = area.split_vertically(height);
+    let (width, _) = top.dim_in_pixel();
+    let style = text(TITLE_SIZE).pos(plotters::style::text_anchor::Pos::new(
+        plotters::style::text_anchor::HPos::Center,
+        plotters::style::text_anchor::VPos::Center,
+    ));
+    // A failed title is not worth failing the plot over; the SVG backend does not fail here.
+    let _ = top.draw(&Text::new(title.to_string(), (width as i32 / 2, height as i32 / 2), style));
+    (top, rest)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_labels_are_short_and_signed() {
+        let cases: &[(f64, f64, &str)] = &[
+            (0.0, 1.0, "0.0"),
+            (-0.0, 1.0, "0.0"),
+            (2.5, 10.0, "2.5"),
+            (-30.0, 60.0, "−30"),
+            (0.0021, 0.01, "0.0021"),
+            (2.45, 0.5, "2.45"),
+            (2.4, 0.5, "2.40"),
+            (1.5e-6, 1e-5, "1.50e-6"),
+        ];
+        for &(value, span, expected) in cases {
+            assert_eq!(format_tick(value, span), expected, "{value} on a span of {span}");
+        }
+        assert_eq!(format_tick(f64::NAN, 1.0), "");
+    }
+
+    #[test]
+    fn units_take_prefixes_or_powers_of_ten() {
+        assert_eq!(scaled_unit(0.0021, "V"), (1e3, "mV".to_string()));
+        assert_eq!(scaled_unit(2.1e-6, "V"), (1e6, "µV".to_string()));
+        assert_eq!(scaled_unit(0.5, "V"), (1e3, "mV".to_string()));
+        assert_eq!(scaled_unit(2.0, "V"), (1.0, "V".to_string()));
+        assert_eq!(scaled_unit(0.004, "counts"), (1e3, "×10⁻³ counts".to_string()));
+        assert_eq!(scaled_unit(0.0, "V"), (1.0, "V".to_string()));
+        assert_eq!(scaled_unit(f64::NAN, "V"), (1.0, "V".to_string()));
+    }
+
+    #[test]
+    fn ranges_are_finite_and_open() {
+        assert_eq!(finite_range([f64::NAN, 2.0, -1.0, f64::INFINITY]), Some((-1.0, 2.0)));
+        assert_eq!(finite_range([f64::NAN]), None);
+        let (lo, hi) = padded((3.0, 3.0), 0.05);
+        assert!(lo < 3.0 && hi > 3.0);
+        let (lo, hi) = padded((0.0, 0.0), 0.05);
+        assert!(lo < 0.0 && hi > 0.0);
+        assert_eq!(padded((0.0, 10.0), 0.1), (-1.0, 11.0));
+        assert_eq!(shortened("abcdef", 4), "abc…");
+        assert_eq!(shortened("abc", 4), "abc");
+    }
+
+    #[test]
+    fn sizes_out_of_range_are_refused() {
+        assert!(render(PlotSize { width: 10, height: 10 }, |_| Ok(())).is_err());
+        let svg = render(PlotSize::default(), |_| Ok(())).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("width=\"960\""), "{svg}");
+    }
+}
+
+#[cfg(test)]
+mod plot_tests {
+    use super::*;
+    use crate::export::test_support::{self, noise};
+    use crate::plan::centrifuge12;
+
+    /// Every plot's SVG: well formed enough, deterministic, free of NaN, with its text present.
+    fn check(name: &str, make: &dyn Fn() -> Result<String>, must_contain: &[&str]) {
+        let svg = make().unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(make().unwrap(), svg, "{name}: not deterministic");
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{name}: not an SVG document");
+        for bad in ["NaN", "inf\"", "=\"-2147483648\""] {
+            assert!(!svg.contains(bad), "{name}: contains {bad}");
+        }
+        for text in must_contain {
+            assert!(svg.contains(text), "{name}: lacks {text:?}");
+        }
+        if let Ok(dir) = std::env::var("ACCELCAL_PLOT_DIR") {
+            std::fs::write(format!("{dir}/{name}.svg"), &svg).unwrap();
+        }
+    }
+
+    pub(crate) fn envelope_trace() -> EnvelopeTrace {
+        let model = test_support::table2_model();
+        let plan = centrifuge12();
+        let mut trace = EnvelopeTrace {
+            x: Vec::new(),
+            min: Default::default(),
+            max: Default::default(),
+            x_label: "time (s)".to_string(),
+            output_unit: "V".to_string(),
+            marks: Vec::new(),
+        };
+        let mut state = 3;
+        let mut t = 0.0;
+        for (index, position) in plan.positions.iter().enumerate().take(4) {
+            let mut previous = model.output_per_element(&plan.element_inputs(position, 0.0));
+            for &set_g in &position.steps_g {
+                let level = model.output_per_element(&plan.element_inputs(position, set_g));
+                // Ramp from the previous level, then a steady plateau.
+                for k in 0..40 {
+                    let f = f64::from(k) / 40.0;
+                    trace.x.push(t);
+                    for c in 0..3 {
+                        let v = previous[c] + (level[c] - previous[c]) * f;
+                        trace.min[c].push(v - 0.01 - 0.003 * noise(&mut state).abs());
+                        trace.max[c].push(v + 0.01 + 0.003 * noise(&mut state).abs());
+                    }
+                    t += 0.5;
+                }
+                let start = t;
+                for _ in 0..120 {
+                    trace.x.push(t);
+                    for c in 0..3 {
+                        trace.min[c].push(level[c] - 0.002 - 0.001 * noise(&mut state).abs());
+                        trace.max[c].push(level[c] + 0.002 + 0.001 * noise(&mut state).abs());
+                    }
+                    t += 0.5;
+                }
+                trace.marks.push(PlateauMark {
+                    start,
+                    end: t,
+                    label: format!("{} · {} g", position.label, set_g),
+                    assigned: true,
+                });
+                previous = level;
+            }
+            let _ = index;
+        }
+        trace.marks.push(PlateauMark { start: t, end: t + 30.0, label: "?".to_string(), assigned: false });
+        for _ in 0..60 {
+            trace.x.push(t);
+            for c in 0..3 {
+                trace.min[c].push(model.bias[c] - 0.002);
+                trace.max[c].push(model.bias[c] + 0.002);
+            }
+            t += 0.5;
+        }
+        trace
+    }
+
+    pub(crate) fn time_series() -> TimeSeries {
+        let model = test_support::table2_model();
+        let plan = centrifuge12();
+        let inverse = model.inverse_matrix().unwrap();
+        let mut series = TimeSeries {
+            time: Vec::new(),
+            raw: Default::default(),
+            compensated: Default::default(),
+            output_unit: "V".to_string(),
+            time_label: "time (s)".to_string(),
+        };
+        let mut state = 11;
+        let mut t = 0.0;
+        for position in plan.positions.iter().take(2) {
+            for &set_g in &position.steps_g {
+                let u = model.output_per_element(&plan.element_inputs(position, set_g));
+                for _ in 0..300 {
+                    let raw = [
+                        u[0] + 0.002 * noise(&mut state),
+                        u[1] + 0.002 * noise(&mut state),
+                        u[2] + 0.002 * noise(&mut state),
+                    ];
+                    let a = model.compensate_with_inverse(&inverse, raw).unwrap();
+                    series.time.push(t);
+                    for c in 0..3 {
+                        series.raw[c].push(raw[c]);
+                        series.compensated[c].push(a[c]);
+                    }
+                    t += 0.1;
+                }
+            }
+        }
+        series
+    }
+
+    pub(crate) fn comparison() -> ErrorComparison {
+        // Zhang et al. (2022), Table 4.
+        let rows = [
+            (0, 27.78, 0.123, 0.021),
+            (0, 18.52, 0.074, 0.002),
+            (0, 9.26, 0.023, 0.014),
+            (0, -10.74, 0.025, 0.005),
+            (0, -21.48, 0.034, 0.004),
+            (0, -32.22, 0.058, 0.005),
+            (1, 30.36, 0.280, 0.009),
+            (1, 20.24, 0.178, 0.037),
+            (1, 10.12, 0.117, 0.046),
+            (1, -9.88, 0.062, 0.019),
+            (1, -19.76, 0.051, 0.001),
+            (1, -29.64, 0.030, 0.008),
+            (2, 30.36, 0.196, 0.001),
+            (2, 20.24, 0.139, 0.011),
+            (2, 10.12, 0.094, 0.015),
+            (2, -9.88, 0.029, 0.001),
+            (2, -19.76, 0.013, 0.003),
+            (2, -29.64, 0.086, 0.035),
+        ];
+        ErrorComparison {
+            calibrations: vec!["gravity field (Table 3)".to_string(), "centrifuge (Table 2)".to_string()],
+            rows: rows
+                .iter()
+                .map(|&(axis, input_g, gravity, centrifuge)| ErrorRow {
+                    axis,
+                    input_g,
+                    abs_error_g: vec![gravity, centrifuge],
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn every_plot_renders() {
+        let plan = centrifuge12();
+        let plateaus = test_support::plateaus(&plan);
+        let calibration = test_support::calibration();
+        let residuals = test_support::residuals(&plan, &plateaus, &calibration);
+        let size = PlotSize::default();
+        check(
+            "output_vs_input",
+            &|| output_vs_input(&plan, &plateaus, &calibration, Some(&residuals), size),
+            &["channel x", "input along z (g)", "output y (V)", "residual (µV)", "run-07.csv"],
+        );
+        check(
+            "output_vs_input_computed_residuals",
+            &|| output_vs_input(&plan, &plateaus, &calibration, None, size),
+            &["residual (µV)"],
+        );
+        check(
+            "residual_per_plateau",
+            &|| residual_per_plateau(&plan, &plateaus, &residuals, "V", size),
+            &["normalized residual (σ)", ">\n12\n</text>"],
+        );
+        let mut raw_residuals = residuals.clone();
+        raw_residuals[0].normalized = None;
+        check(
+            "residual_per_plateau_raw",
+            &|| residual_per_plateau(&plan, &plateaus, &raw_residuals, "V", size),
+            &["residual (µV)"],
+        );
+        let trace = envelope_trace();
+        check("envelope", &|| envelope(&trace, size), &["1 · 10 g", "x (V)", "time (s)"]);
+        let series = time_series();
+        check(
+            "raw_vs_compensated",
+            &|| raw_vs_compensated(&series, size),
+            &["acceleration (g)", "output (V)"],
+        );
+        let table4 = comparison();
+        check(
+            "error_comparison",
+            &|| error_comparison(&table4, size),
+            &["centrifuge (Table 2)", "absolute error (g)", "−32.22"],
+        );
+    }
+
+    #[test]
+    fn empty_or_mismatched_input_is_an_error() {
+        let plan = centrifuge12();
+        let calibration = test_support::calibration();
+        let size = PlotSize::default();
+        assert!(output_vs_input(&plan, &[], &calibration, None, size).is_err());
+        let stray = [crate::Plateau::new(40, 0.0, [1.0; 3])];
+        let message = output_vs_input(&plan, &stray, &calibration, None, size).unwrap_err().to_string();
+        assert!(message.contains("plateau 1") && message.contains("41"), "{message}");
+        let nan = [crate::Plateau::new(0, 0.0, [f64::NAN; 3])];
+        assert!(output_vs_input(&plan, &nan, &calibration, None, size).is_err());
+        assert!(residual_per_plateau(&plan, &[], &[], "V", size).is_err());
+        let mut trace = envelope_trace();
+        trace.min[1].pop();
+        assert!(envelope(&trace, size).unwrap_err().to_string().contains("channel y"));
+        let empty = EnvelopeTrace { x: vec![], ..envelope_trace() };
+        assert!(envelope(&empty, size).is_err());
+        let mut series = time_series();
+        series.compensated[2].clear();
+        assert!(raw_vs_compensated(&series, size).is_err());
+        let mut table4 = comparison();
+        table4.rows[3].abs_error_g.pop();
+        assert!(error_comparison(&table4, size).unwrap_err().to_string().contains("row 4"));
+        assert!(error_comparison(&ErrorComparison { calibrations: vec![], rows: vec![] }, size).is_err());
+    }
+
+    #[test]
+    fn non_finite_values_are_left_out() {
+        let mut trace = envelope_trace();
+        trace.min[0][5] = f64::NAN;
+        trace.max[2][9] = f64::INFINITY;
+        trace.marks.push(PlateauMark { start: f64::NAN, end: 3.0, label: "bad".into(), assigned: true });
+        let svg = envelope(&trace, PlotSize::default()).unwrap();
+        assert!(!svg.contains("NaN") && !svg.contains(">bad<"));
+        let mut series = time_series();
+        series.raw[1][3] = f64::NAN;
+        series.compensated[0][7] = f64::NEG_INFINITY;
+        assert!(!raw_vs_compensated(&series, PlotSize::default()).unwrap().contains("NaN"));
+        let mut table4 = comparison();
+        table4.rows[0].abs_error_g[0] = f64::NAN;
+        assert!(!error_comparison(&table4, PlotSize::default()).unwrap().contains("NaN"));
+    }
+
+    #[test]
+    fn user_text_is_escaped() {
+        let mut table4 = comparison();
+        table4.calibrations[0] = "<script>alert(1)</script>".to_string();
+        let svg = error_comparison(&table4, PlotSize::default()).unwrap();
+        assert!(!svg.contains("<script>") && svg.contains("&lt;script&gt;"), "{svg}");
+    }
+}
