@@ -77,15 +77,11 @@ pub fn envelope(trace: &EnvelopeTrace, size: PlotSize) -> Result<String> {
     if n == 0 {
         return Err(Error::data("the envelope is empty: there is nothing to plot"));
     }
-    for channel in 0..3 {
-        if trace.min[channel].len() != n || trace.max[channel].len() != n {
+    for ((name, min), max) in AXIS_NAMES.iter().zip(&trace.min).zip(&trace.max) {
+        if min.len() != n || max.len() != n {
             return Err(Error::invalid(
-                format!("envelope channel {}", AXIS_NAMES[channel]),
-                format!(
-                    "has {} minima and {} maxima for {n} buckets",
-                    trace.min[channel].len(),
-                    trace.max[channel].len()
-                ),
+                format!("envelope channel {name}"),
+                format!("has {} minima and {} maxima for {n} buckets", min.len(), max.len()),
             ));
         }
     }

@@ -346,6 +346,7 @@ mod tests {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod plot_tests {
     use super::*;
     use crate::export::test_support::{self, noise};

@@ -66,15 +66,11 @@ pub fn raw_vs_compensated(series: &TimeSeries, size: PlotSize) -> Result<String>
     if n == 0 {
         return Err(Error::data("the time series is empty: there is nothing to plot"));
     }
-    for channel in 0..3 {
-        if series.raw[channel].len() != n || series.compensated[channel].len() != n {
+    for ((name, raw), compensated) in AXIS_NAMES.iter().zip(&series.raw).zip(&series.compensated) {
+        if raw.len() != n || compensated.len() != n {
             return Err(Error::invalid(
-                format!("time series channel {}", AXIS_NAMES[channel]),
-                format!(
-                    "has {} raw and {} compensated samples for {n} times",
-                    series.raw[channel].len(),
-                    series.compensated[channel].len()
-                ),
+                format!("time series channel {name}"),
+                format!("has {} raw and {} compensated samples for {n} times", raw.len(), compensated.len()),
             ));
         }
     }
