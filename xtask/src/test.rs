@@ -1,7 +1,220 @@
-//! `cargo xtask test`.
+//! `cargo xtask test`: every check, in order, each step printed; the first failure stops with status 1.
+//!
+//! 1. `cargo fmt --check`, 2. clippy with `-D warnings` (native, and the wasm crate for wasm32),
+//! 3. `cargo test --workspace`, 4. the wasm API tests in headless Chromium (wasm-bindgen-test),
+//! 5. `dist/` and the browser end-to-end test (playwright-core on the system Chromium).
+//!
+//! It installs what it needs when missing: the wasm32 target, wasm-bindgen-cli at the locked version,
+//! Debian's chromium and chromium-driver (as root), and playwright-core from npm.
+//!
+//! `--only STEP` runs one step (fmt, clippy, native, wasm, e2e). `--browser-bench` runs the E2E speed
+//! measurement instead: a log of at least 300 MB, timed in the page and with the native CLI.
 
 use crate::Outcome;
+use crate::dist::{
+    build_dist, cargo, ensure_wasm_bindgen, ensure_wasm_target, output_of, repo_root, step, target_dir,
+};
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
-pub fn run(_args: &[String]) -> Outcome {
-    Err("not built yet".to_string())
+const STEPS: [&str; 5] = ["fmt", "clippy", "native", "wasm", "e2e"];
+
+/// Chromium as the tests run it: headless, as root, with no traffic of its own.
+pub const CHROMIUM: &str = "/usr/bin/chromium";
+pub const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+
+pub fn run(args: &[String]) -> Outcome {
+    let mut only: Option<String> = None;
+    let mut browser_bench = false;
+    let mut rest = args.iter();
+    while let Some(arg) = rest.next() {
+        match arg.as_str() {
+            "--only" => {
+                let value = rest.next().ok_or("--only needs a step name")?;
+                if !STEPS.contains(&value.as_str()) {
+                    return Err(format!("unknown step {value:?}; the steps are {}", STEPS.join(", ")));
+                }
+                only = Some(value.clone());
+            }
+            "--browser-bench" => browser_bench = true,
+            other => {
+                return Err(format!(
+                    "unexpected argument {other:?}; usage: cargo xtask test [--only STEP] [--browser-bench]"
+                ));
+            }
+        }
+    }
+    let root = repo_root();
+    if browser_bench {
+        return e2e(&root, true);
+    }
+    let wanted = |name: &str| only.as_deref().is_none_or(|o| o == name);
+    if wanted("fmt") {
+        step(
+            "cargo fmt --check",
+            Command::new(cargo()).current_dir(&root).args(["fmt", "--all", "--check"]),
+        )?;
+    }
+    if wanted("clippy") {
+        step(
+            "cargo clippy --all-targets -- -D warnings",
+            Command::new(cargo()).current_dir(&root).args([
+                "clippy",
+                "--workspace",
+                "--all-targets",
+                "--",
+                "-D",
+                "warnings",
+            ]),
+        )?;
+        ensure_wasm_target()?;
+        step(
+            "cargo clippy for wasm32 (accelcal-wasm)",
+            Command::new(cargo()).current_dir(&root).args([
+                "clippy",
+                "--package",
+                "accelcal-wasm",
+                "--target",
+                crate::dist::WASM_TARGET,
+                "--all-targets",
+                "--",
+                "-D",
+                "warnings",
+            ]),
+        )?;
+    }
+    if wanted("native") {
+        step(
+            "cargo test --workspace",
+            Command::new(cargo()).current_dir(&root).args(["test", "--workspace"]),
+        )?;
+    }
+    if wanted("wasm") {
+        wasm_tests(&root)?;
+    }
+    if wanted("e2e") {
+        e2e(&root, false)?;
+    }
+    println!("xtask test: all steps passed");
+    Ok(())
+}
+
+/// Installs Debian's chromium and chromium-driver when missing (as root; otherwise says what to do).
+fn ensure_chromium() -> Result<(), String> {
+    if Path::new(CHROMIUM).exists() && Path::new(CHROMEDRIVER).exists() {
+        return Ok(());
+    }
+    let root_user = output_of("id", &["-u"]).is_some_and(|id| id.trim() == "0");
+    if !root_user {
+        return Err(format!(
+            "{CHROMIUM} or {CHROMEDRIVER} is missing: install Debian's chromium and chromium-driver"
+        ));
+    }
+    step("apt-get update", Command::new("apt-get").arg("update"))?;
+    step(
+        "install chromium and chromium-driver",
+        Command::new("apt-get").env("DEBIAN_FRONTEND", "noninteractive").args([
+            "install",
+            "-y",
+            "chromium",
+            "chromium-driver",
+        ]),
+    )
+}
+
+fn wasm_tests(root: &Path) -> Result<(), String> {
+    ensure_wasm_target()?;
+    ensure_wasm_bindgen(root)?;
+    ensure_chromium()?;
+    step(
+        "wasm-bindgen-test in headless Chromium",
+        Command::new(cargo())
+            .current_dir(root)
+            .env("CHROMEDRIVER", CHROMEDRIVER)
+            .env("CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER", "wasm-bindgen-test-runner")
+            .env("WASM_BINDGEN_TEST_TIMEOUT", "120")
+            .args(["test", "--package", "accelcal-wasm", "--target", crate::dist::WASM_TARGET]),
+    )
+}
+
+/// The folder of the browser test, with playwright-core installed.
+fn e2e_folder(root: &Path) -> Result<PathBuf, String> {
+    let folder = root.join("web").join("e2e");
+    if !folder.join("node_modules").join("playwright-core").exists() {
+        let install = if folder.join("package-lock.json").exists() { "ci" } else { "install" };
+        step(
+            &format!("npm {install} (playwright-core)"),
+            Command::new("npm").current_dir(&folder).args([install, "--no-audit", "--no-fund"]),
+        )?;
+    }
+    Ok(folder)
+}
+
+/// The native CLI, built in release mode.
+fn native_cli(root: &Path) -> Result<PathBuf, String> {
+    step(
+        "build the native CLI (release)",
+        Command::new(cargo()).current_dir(root).args(["build", "--release", "--package", "accelcal-cli"]),
+    )?;
+    Ok(target_dir(root).join("release").join("accelcal"))
+}
+
+fn run_cli(cli: &Path, what: &str, args: &[&str]) -> Result<f64, String> {
+    let started = std::time::Instant::now();
+    step(what, Command::new(cli).args(args))?;
+    Ok(started.elapsed().as_secs_f64())
+}
+
+fn e2e(root: &Path, bench: bool) -> Result<(), String> {
+    ensure_chromium()?;
+    let folder = e2e_folder(root)?;
+    let dist = build_dist()?;
+    let cli = native_cli(root)?;
+    let data = target_dir(root).join("e2e-data");
+    let screens = target_dir(root).join("e2e-screens");
+    std::fs::create_dir_all(&data).map_err(|e| format!("cannot create {}: {e}", data.display()))?;
+    std::fs::create_dir_all(&screens).map_err(|e| format!("cannot create {}: {e}", screens.display()))?;
+    let text = |p: &Path| p.to_string_lossy().into_owned();
+
+    // The log the page is given, and what the native CLI makes of it.
+    let (log, cal) = if bench {
+        (data.join("bench-run.csv"), data.join("bench-native.json"))
+    } else {
+        (data.join("run.csv"), data.join("native.json"))
+    };
+    let mut simulate = vec!["simulate", "--plan", "centrifuge12", "--seed", "7", "-o"];
+    let log_text = text(&log);
+    simulate.push(&log_text);
+    if bench {
+        simulate.extend(["--rate", "2000", "--dwell", "60"]);
+    }
+    run_cli(&cli, "simulate a raw log with the native CLI", &simulate)?;
+    let cal_text = text(&cal);
+    let native_seconds = run_cli(
+        &cli,
+        "calibrate it with the native CLI",
+        &["calibrate", &log_text, "--plan", "centrifuge12", "-o", &cal_text],
+    )?;
+    let log_bytes = std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0);
+    println!("native CLI: {:.2} s for {:.1} MB", native_seconds, log_bytes as f64 / 1e6);
+
+    let url = crate::serve::spawn(dist)?;
+    step(
+        if bench {
+            "browser speed measurement (playwright-core, Chromium)"
+        } else {
+            "browser end-to-end test"
+        },
+        Command::new("node")
+            .current_dir(&folder)
+            .arg("e2e.mjs")
+            .env("E2E_BASE_URL", &url)
+            .env("E2E_CHROMIUM", CHROMIUM)
+            .env("E2E_LOG", &log)
+            .env("E2E_NATIVE_JSON", &cal)
+            .env("E2E_NATIVE_SECONDS", native_seconds.to_string())
+            .env("E2E_SCREENS", &screens)
+            .env("E2E_WORK", &data)
+            .env("E2E_MODE", if bench { "bench" } else { "full" }),
+    )
 }
