@@ -84,10 +84,10 @@ fn handle(stream: TcpStream, folder: &Path) -> std::io::Result<()> {
             if header.is_empty() {
                 break;
             }
-            if let Some((name, value)) = header.split_once(':') {
-                if name.eq_ignore_ascii_case("connection") {
-                    keep_alive = !value.trim().eq_ignore_ascii_case("close");
-                }
+            if let Some((name, value)) = header.split_once(':')
+                && name.eq_ignore_ascii_case("connection")
+            {
+                keep_alive = !value.trim().eq_ignore_ascii_case("close");
             }
         }
         let mut parts = request_line.split_whitespace();
