@@ -11,6 +11,10 @@
 
 pub mod api;
 pub mod boundary;
+pub mod compensate;
+pub mod formats;
+pub mod session;
+pub mod simulation;
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;

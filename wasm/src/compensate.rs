@@ -1,0 +1,47 @@
+//! Compensated CSV, streamed: raw-log bytes in, CSV of the compensated inputs (g) out, chunk by chunk.
+
+use crate::api::read_calibration;
+use crate::js_error;
+use crate::session::{ReadOptionsJs, read_options};
+use accelcal::export::compensated_csv;
+use accelcal::raw::reader::RawReader;
+use wasm_bindgen::prelude::*;
+
+#[wasm_bindgen(js_name = CompensatedCsvWriter)]
+#[derive(Debug)]
+pub struct CompensatedCsvWriterJs {
+    reader: RawReader,
+    writer: compensated_csv::CompensatedCsvWriter,
+}
+
+#[wasm_bindgen(js_class = CompensatedCsvWriter)]
+impl CompensatedCsvWriterJs {
+    #[wasm_bindgen(constructor)]
+    pub fn new(
+        #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "ReadOptions")] options: JsValue,
+    ) -> Result<CompensatedCsvWriterJs, JsError> {
+        let calibration = read_calibration(calibration)?;
+        let options: ReadOptionsJs = crate::from_js("read options", options)?;
+        let reader = RawReader::new(read_options(&options).map_err(js_error)?);
+        let writer = compensated_csv::CompensatedCsvWriter::new(&calibration).map_err(js_error)?;
+        Ok(CompensatedCsvWriterJs { reader, writer })
+    }
+
+    /// Feeds the next bytes of the raw log; returns the CSV rows they completed.
+    pub fn push(&mut self, chunk: &[u8]) -> Result<Vec<u8>, JsError> {
+        let block = self.reader.push(chunk).map_err(js_error)?;
+        let mut out = Vec::new();
+        self.writer.write_block(&block, &mut out).map_err(js_error)?;
+        Ok(out)
+    }
+
+    /// Ends the log; returns the last rows.
+    pub fn finish(&mut self) -> Result<Vec<u8>, JsError> {
+        let block = self.reader.finish().map_err(js_error)?;
+        let mut out = Vec::new();
+        self.writer.write_block(&block, &mut out).map_err(js_error)?;
+        self.writer.finish(&mut out);
+        Ok(out)
+    }
+}

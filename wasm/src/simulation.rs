@@ -1,0 +1,129 @@
+//! The seeded simulator as a stream of CSV bytes, for "Try the example" and the tests.
+
+use crate::boundary::{ModelJs, PlanJs};
+use crate::{from_js, js_error};
+use accelcal::formats::truth_json::write_truth_json;
+use accelcal::simulate::plateaus::{table2_model, table3_model};
+use accelcal::simulate::{Simulation, SimulationConfig, csv};
+use accelcal::{Error, SensorModel};
+use serde::Deserialize;
+use wasm_bindgen::prelude::*;
+
+/// Samples per chunk of CSV (about 1.5 MB of text at 4 columns).
+const CHUNK_SAMPLES: usize = 40_000;
+
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+struct SimulationOptionsJs {
+    plan: PlanJs,
+    /// "table2" (the default), "table3", or a model.
+    #[serde(default)]
+    model: Option<ModelChoice>,
+    #[serde(default)]
+    seed: Option<f64>,
+    #[serde(default)]
+    rate_hz: Option<f64>,
+    #[serde(default)]
+    hold_s: Option<f64>,
+    #[serde(default)]
+    noise_std: Option<[f64; 3]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum ModelChoice {
+    Named(String),
+    Model(ModelJs),
+}
+
+fn model_of(choice: Option<ModelChoice>) -> Result<SensorModel, Error> {
+    match choice {
+        None => Ok(table2_model()),
+        Some(ModelChoice::Named(name)) => match name.as_str() {
+            "table2" => Ok(table2_model()),
+            "table3" => Ok(table3_model()),
+            _ => Err(Error::invalid("model", format!("{name:?} is not table2 or table3"))),
+        },
+        Some(ModelChoice::Model(m)) => {
+            let all = m.bias.iter().chain(m.matrix.iter().flatten()).chain(m.second_order.iter().flatten());
+            if all.into_iter().any(|v| !v.is_finite()) {
+                return Err(Error::invalid("model", "every number must be finite"));
+            }
+            Ok(SensorModel { bias: m.bias, matrix: m.matrix, second_order: m.second_order })
+        }
+    }
+}
+
+/// A simulated campaign log, produced chunk by chunk as CSV bytes.
+#[wasm_bindgen(js_name = Simulation)]
+#[derive(Debug)]
+pub struct SimulationJs {
+    simulation: Simulation,
+    header_done: bool,
+    time_column: bool,
+}
+
+#[wasm_bindgen(js_class = Simulation)]
+impl SimulationJs {
+    /// `options`: the plan, the sensor ("table2" by default: Zhang et al. 2022, Table 2), seed, rate...
+    #[wasm_bindgen(constructor)]
+    pub fn new(
+        #[wasm_bindgen(unchecked_param_type = "SimulationOptions")] options: JsValue,
+    ) -> Result<SimulationJs, JsError> {
+        let options: SimulationOptionsJs = from_js("simulation options", options)?;
+        let plan = options.plan.to_core().map_err(js_error)?;
+        let mut config =
+            SimulationConfig { model: model_of(options.model).map_err(js_error)?, ..Default::default() };
+        if let Some(seed) = options.seed {
+            if !(seed.is_finite() && seed >= 0.0 && seed.fract() == 0.0 && seed <= 9.0e15) {
+                return Err(js_error(Error::invalid("seed", "must be a whole number ≥ 0")));
+            }
+            config.seed = seed as u64;
+        }
+        if let Some(rate) = options.rate_hz {
+            config.rate_hz = rate;
+        }
+        if let Some(hold) = options.hold_s {
+            config.hold_s = hold;
+        }
+        if let Some(noise) = options.noise_std {
+            config.noise_std = noise;
+        }
+        let time_column = config.time_column;
+        let simulation = Simulation::new(&plan, &config).map_err(js_error)?;
+        Ok(SimulationJs { simulation, header_done: false, time_column })
+    }
+
+    /// Samples the whole log has.
+    #[wasm_bindgen(js_name = totalSamples)]
+    pub fn total_samples(&self) -> f64 {
+        self.simulation.total_samples() as f64
+    }
+
+    /// About how many bytes of CSV the log makes (for a progress bar).
+    #[wasm_bindgen(js_name = estimatedBytes)]
+    pub fn estimated_bytes(&self) -> f64 {
+        self.simulation.total_samples() as f64 * if self.time_column { 40.0 } else { 30.0 }
+    }
+
+    /// The next chunk of CSV text, or `undefined` at the end.
+    #[wasm_bindgen(js_name = nextChunk)]
+    pub fn next_chunk(&mut self) -> Option<Vec<u8>> {
+        let mut out = Vec::new();
+        if !self.header_done {
+            out.extend_from_slice(csv::header(self.time_column).as_bytes());
+            self.header_done = true;
+        }
+        match self.simulation.next_block(CHUNK_SAMPLES) {
+            Some(block) => csv::write_block(&mut out, &block, self.time_column),
+            None if out.is_empty() => return None,
+            None => {}
+        }
+        Some(out)
+    }
+
+    /// The truth of the simulation (model, noise, true segments) as JSON text.
+    pub fn truth(&self) -> String {
+        write_truth_json(&self.simulation.truth())
+    }
+}
