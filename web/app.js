@@ -593,6 +593,7 @@ function renderDetection() {
   figure.hidden = true;
   const table = $("plateau-table");
   clear(table);
+  $("detection-empty").hidden = Boolean(dataset);
   if (!dataset) return;
   const raw = dataset.raw;
   summary.append(el("p", {}, el("strong", { text: dataset.name }), ` — plan ${dataset.plan.name}`));

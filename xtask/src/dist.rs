@@ -82,9 +82,38 @@ pub fn build_pkg(root: &Path) -> Result<(), String> {
         "generate the JS glue (wasm-bindgen --target web)",
         Command::new("wasm-bindgen").arg("--target").arg("web").arg("--out-dir").arg(&out).arg(&wasm),
     )?;
+    tighten_typescript(&out.join("accelcal_wasm.d.ts"))?;
     let size = fs::metadata(out.join("accelcal_wasm_bg.wasm")).map(|m| m.len()).unwrap_or(0);
     println!("web/pkg/accelcal_wasm_bg.wasm: {:.1} KiB", size as f64 / 1024.0);
     Ok(())
+}
+
+/// Replaces `any` in the raw export signatures wasm-bindgen writes (`InitOutput`) by `unknown`, then
+/// checks that no `any` is left in the declarations: every public type is spelled out.
+fn tighten_typescript(path: &Path) -> Result<(), String> {
+    let text = fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut out = String::with_capacity(text.len());
+    for line in text.lines() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with("readonly ") && trimmed.contains("=>") {
+            out.push_str(&line.replace(": any", ": unknown"));
+        } else {
+            out.push_str(line);
+        }
+        out.push('\n');
+    }
+    let offending: Vec<&str> = out
+        .lines()
+        .filter(|line| {
+            let code = line.trim_start();
+            !(code.starts_with('*') || code.starts_with("/*") || code.starts_with("//"))
+                && code.split(|c: char| !c.is_ascii_alphanumeric() && c != '_').any(|word| word == "any")
+        })
+        .collect();
+    if !offending.is_empty() {
+        return Err(format!("{} still has `any`:\n{}", path.display(), offending.join("\n")));
+    }
+    fs::write(path, out).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// The cargo target directory (honours `CARGO_TARGET_DIR`).
