@@ -80,6 +80,13 @@ impl SensorModel {
         let centred = [u[0] - self.bias[0], u[1] - self.bias[1], u[2] - self.bias[2]];
         let mut a = mat_vec(inverse, centred);
         let Some(k2) = self.second_order else {
+            // A non-finite bias, or an output far outside the model's range, overflows here.
+            if !a.iter().all(|v| v.is_finite()) {
+                return Err(Error::data(format!(
+                    "compensation of output ({}, {}, {}) is not a finite acceleration",
+                    u[0], u[1], u[2]
+                )));
+            }
             return Ok(a);
         };
         let k = to_matrix(&self.matrix);
