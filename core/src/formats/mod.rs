@@ -2,7 +2,7 @@
 
 pub mod calibration_json;
 pub mod imucal_json;
-pub mod plan_toml;
 pub mod permalink;
+pub mod plan_toml;
 pub mod plateau_csv;
 pub mod truth_json;

@@ -1,0 +1,133 @@
+//! Checks shared by the fuzz targets.
+//!
+//! The core promises two things on any input: it never panics, and no NaN or infinity reaches an
+//! `Ok` value. libFuzzer catches the first by itself. The functions here turn the second into a
+//! panic, so a non-finite number in any output is a finding like a crash.
+
+use accelcal::plan::{Plan, Rig};
+use accelcal::raw::SampleBlock;
+use accelcal::solve::{Calibration, Solution};
+use accelcal::{Plateau, SensorModel};
+
+/// Panics when `value` is NaN or infinite; `what` says where it was found.
+pub fn finite(what: &str, value: f64) {
+    assert!(value.is_finite(), "{what} is not finite: {value}");
+}
+
+pub fn finite_all(what: &str, values: &[f64]) {
+    for (i, &v) in values.iter().enumerate() {
+        assert!(v.is_finite(), "{what}[{i}] is not finite: {v}");
+    }
+}
+
+pub fn check_block(block: &SampleBlock) {
+    let n = block.channels[0].len();
+    for (i, channel) in block.channels.iter().enumerate() {
+        assert_eq!(channel.len(), n, "channel {i} has {} samples, channel 0 has {n}", channel.len());
+        finite_all("sample", channel);
+    }
+    assert!(block.time_s.is_empty() || block.time_s.len() == n, "time column length differs");
+    assert!(block.labels.is_empty() || block.labels.len() == n, "label column length differs");
+    finite_all("time", &block.time_s);
+}
+
+pub fn check_plateau(plateau: &Plateau) {
+    finite("plateau set point", plateau.set_g);
+    finite_all("plateau mean", &plateau.mean);
+    if let Some(std) = plateau.std {
+        finite_all("plateau std", &std);
+        for s in std {
+            assert!(s >= 0.0, "negative standard deviation {s}");
+        }
+    }
+    if let Some(span) = plateau.span {
+        assert!(span.start <= span.end, "span starts after it ends: {span:?}");
+        if let Some(t) = span.start_time_s {
+            finite("span start time", t);
+        }
+        if let Some(t) = span.end_time_s {
+            finite("span end time", t);
+        }
+    }
+}
+
+pub fn check_plan(plan: &Plan) {
+    finite("plan gravity", plan.rig.gravity_m_s2());
+    if let Rig::Centrifuge(c) = &plan.rig {
+        finite("plan radius", c.radius_m);
+        for p in &c.element_positions_m {
+            finite_all("element position", p);
+        }
+    }
+    for position in &plan.positions {
+        finite_all("plan step", &position.steps_g);
+    }
+}
+
+pub fn check_model(model: &SensorModel) {
+    finite_all("bias", &model.bias);
+    for row in &model.matrix {
+        finite_all("matrix", row);
+    }
+    if let Some(k2) = model.second_order {
+        finite_all("second order", &k2);
+    }
+}
+
+pub fn check_calibration(calibration: &Calibration) {
+    check_model(&calibration.model);
+    finite("calibration gravity", calibration.gravity_m_s2);
+    if let Some(u) = &calibration.uncertainty {
+        finite_all("uncertainty bias", &u.bias);
+        for row in &u.matrix {
+            finite_all("uncertainty matrix", row);
+        }
+        if let Some(k2) = u.second_order {
+            finite_all("uncertainty second order", &k2);
+        }
+    }
+    finite("residual rms", calibration.fit.residual_rms);
+    if let Some(chi2) = calibration.fit.chi2_dof {
+        finite("chi2/dof", chi2);
+    }
+    finite("condition", calibration.fit.condition);
+    check_plan(&calibration.plan);
+}
+
+pub fn check_solution(solution: &Solution) {
+    check_calibration(&solution.calibration);
+    for r in &solution.residuals {
+        finite_all("residual", &r.residual);
+        if let Some(n) = r.normalized {
+            finite_all("normalized residual", &n);
+        }
+    }
+    if let Some(cov) = &solution.covariance {
+        assert_eq!(cov.len(), solution.parameter_names.len(), "covariance size differs from the names");
+        for row in cov {
+            assert_eq!(row.len(), solution.parameter_names.len(), "covariance is not square");
+            finite_all("covariance", row);
+        }
+    }
+}
+
+/// Splits `data` into chunks whose sizes come from `sizes` (cycled; 0 is read as 1), so the fuzzer
+/// explores every way a stream can be cut.
+pub fn chunks<'a>(data: &'a [u8], sizes: &[u16]) -> Vec<&'a [u8]> {
+    let mut out = Vec::new();
+    let mut rest = data;
+    let mut i = 0;
+    while !rest.is_empty() {
+        let size = if sizes.is_empty() { rest.len() } else { usize::from(sizes[i % sizes.len()]).max(1) };
+        let (head, tail) = rest.split_at(size.min(rest.len()));
+        out.push(head);
+        rest = tail;
+        i += 1;
+    }
+    out
+}
+
+/// A preset plan picked by one byte.
+pub fn plan_from_byte(byte: u8) -> Plan {
+    if byte % 2 == 0 { accelcal::plan::centrifuge12() } else { accelcal::plan::tumble6() }
+}
