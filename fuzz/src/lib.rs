@@ -6,6 +6,7 @@
 
 use accelcal::plan::{Plan, Rig};
 use accelcal::raw::SampleBlock;
+use accelcal::raw::reader::{ColumnRef, Delimiter, ReadOptions, TimeSource};
 use accelcal::solve::{Calibration, Solution};
 use accelcal::{Plateau, SensorModel};
 
@@ -130,4 +131,64 @@ pub fn chunks<'a>(data: &'a [u8], sizes: &[u16]) -> Vec<&'a [u8]> {
 /// A preset plan picked by one byte.
 pub fn plan_from_byte(byte: u8) -> Plan {
     if byte % 2 == 0 { accelcal::plan::centrifuge12() } else { accelcal::plan::tumble6() }
+}
+
+/// Chunk sizes from one seed byte: a fixed size for small seeds, a repeating irregular pattern above.
+pub fn chunk_sizes(seed: u8) -> Vec<u16> {
+    match seed {
+        0 => Vec::new(),
+        1..=64 => vec![u16::from(seed)],
+        _ => {
+            let mut state = u32::from(seed).wrapping_mul(2654435761);
+            (0..7)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 17;
+                    state ^= state << 5;
+                    (state % 300) as u16 + 1
+                })
+                .collect()
+        }
+    }
+}
+
+/// Read options from two bytes, covering every knob of [`ReadOptions`].
+pub fn read_options(a: u8, b: u8) -> ReadOptions {
+    let delimiter = match a & 7 {
+        1 => Some(Delimiter::Comma),
+        2 => Some(Delimiter::Tab),
+        3 => Some(Delimiter::Semicolon),
+        4 => Some(Delimiter::Whitespace),
+        _ => None,
+    };
+    let header = match (a >> 3) & 3 {
+        1 => Some(true),
+        2 => Some(false),
+        _ => None,
+    };
+    let decimal_comma = match (a >> 5) & 3 {
+        1 => Some(true),
+        2 => Some(false),
+        _ => None,
+    };
+    let columns = match b & 3 {
+        1 => vec![ColumnRef::Index(2), ColumnRef::Index(3), ColumnRef::Index(4)],
+        2 => ["ux", "uy", "uz"].iter().map(|n| ColumnRef::Name(n.to_string())).collect(),
+        3 => vec![ColumnRef::Index(1), ColumnRef::Index(1), ColumnRef::Index(9)],
+        _ => Vec::new(),
+    };
+    let time = match (b >> 2) & 7 {
+        1 => TimeSource::Rate(100.0),
+        2 => TimeSource::None,
+        3 => TimeSource::Column(ColumnRef::Index(1)),
+        4 => TimeSource::Column(ColumnRef::Name("time_ms".to_string())),
+        5 => TimeSource::Rate(f64::MIN_POSITIVE),
+        _ => TimeSource::Auto,
+    };
+    let label = match (b >> 5) & 3 {
+        1 => Some(ColumnRef::Index(5)),
+        2 => Some(ColumnRef::Name("label".to_string())),
+        _ => None,
+    };
+    ReadOptions { delimiter, header, decimal_comma, columns, time, label }
 }
