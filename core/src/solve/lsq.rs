@@ -217,19 +217,22 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         }
     }
     if !undetermined.is_empty() {
-        let positions: Vec<&str> = {
-            let mut labels: Vec<&str> =
-                used.iter().map(|&i| plan.positions[plateaus[i].position].label.as_str()).collect();
-            labels.dedup();
-            labels
-        };
+        let mut positions: Vec<&str> = Vec::new();
+        for &i in used {
+            let label = plan.positions[plateaus[i].position].label.as_str();
+            if !positions.contains(&label) {
+                positions.push(label);
+            }
+        }
         return Err(Error::Undetermined {
             parameters: undetermined,
             reason: format!(
-                "the inputs of the {} plateaus (positions {}) do not vary independently enough to \
-                 separate them on channel {}; add positions or steps",
+                "the inputs of the {} plateaus used ({} {}) do not vary independently enough to \
+                 separate them (channel{} {}); add positions or set points",
                 used.len(),
+                if positions.len() == 1 { "position" } else { "positions" },
                 positions.join(", "),
+                if reasons.len() == 1 { "" } else { "s" },
                 reasons.join(", ")
             ),
         });
@@ -484,7 +487,10 @@ mod tests {
     fn check_undetermined(plan: &Plan, plateaus: &[Plateau], model: ModelKind, expected: &[&str]) {
         let options = SolveOptions { model, ..SolveOptions::default() };
         match solve(plan, plateaus, &options) {
-            Err(Error::Undetermined { parameters, .. }) => assert_eq!(parameters, expected),
+            Err(Error::Undetermined { parameters, reason }) => {
+                assert_eq!(parameters, expected);
+                assert!(reason.contains("add positions or set points"), "{reason}");
+            }
             other => panic!("expected undetermined {expected:?}, got {other:?}"),
         }
     }
