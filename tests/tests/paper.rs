@@ -151,6 +151,10 @@ fn table4_gravity_against_centrifuge_parameters() {
         let with_table3 = row.error[0][axis];
         let with_table2 = row.error[1][axis];
         largest_gap = largest_gap.max((with_table3 - gravity_error).abs());
+        println!(
+            "axis {} {input:>7.2} g: Table 3 {with_table3:.3} g (paper {gravity_error:.3} g), Table 2 {with_table2:.1e} g",
+            ["x", "y", "z"][axis]
+        );
         assert!(
             (with_table3 - gravity_error).abs() <= 0.07,
             "axis {axis} at {input} g: Table 3 gives {with_table3:.3} g, the paper's column {gravity_error} g"
