@@ -94,6 +94,8 @@ fn lsq_returns_table2_from_per_element_plateaus() {
     let plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
     let solution = lsq::solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
     check_model("lsq", &solution.calibration.model, &table2_model(), 1e-9, 1e-9);
+    let (bias, matrix) = model_difference(&solution.calibration.model, &table2_model());
+    println!("lsq against Table 2: bias error {bias:.1e} V, matrix error {matrix:.1e} V/g");
     assert!(solution.calibration.fit.residual_rms < 1e-12);
 }
 
@@ -105,7 +107,8 @@ fn paper_returns_table2_within_its_simplification() {
     let per_element = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
     let model = paper::solve(&plan, &per_element, &SolveOptions::default()).unwrap().calibration.model;
     check_model("paper, per-element data", &model, &table2_model(), 4e-4, 4e-6);
-    let (bias, _) = model_difference(&model, &table2_model());
+    let (bias, matrix) = model_difference(&model, &table2_model());
+    println!("paper on per-element data: bias error {bias:.2e} V, matrix error {matrix:.2e} V/g");
     assert!(bias > 1e-4, "the simplification should show on the biases, got {bias:e}");
     // With data made under the paper's own simplification it is exact.
     let simplified = plateaus_from_model(&plan, &table2_model(), Physics::PaperSimplified);
@@ -174,6 +177,8 @@ fn quadratic_lsq_recovers_the_second_order_coefficients() {
     let options = SolveOptions { model: ModelKind::Quadratic, ..SolveOptions::default() };
     let model = lsq::solve(&plan, &plateaus, &options).unwrap().calibration.model;
     check_model("quadratic lsq", &model, &truth, 1e-9, 1e-11);
+    let (bias, matrix) = model_difference(&model, &truth);
+    println!("quadratic lsq: bias error {bias:.1e} V, matrix error {matrix:.1e} V/g");
     let k2 = model.second_order.unwrap();
     for (axis, want) in second_order_paper().iter().enumerate() {
         assert!((k2[axis] / want - 1.0).abs() < 1e-6, "axis {axis}: {} vs {want}", k2[axis]);
