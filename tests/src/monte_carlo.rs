@@ -239,3 +239,90 @@ pub fn format_report(report: &MonteCarloReport) -> String {
     out.push_str(&format!("runs in which lsq flagged an outlier: {}\n", report.runs_with_outlier_flags));
     out
 }
+
+/// lsq alone on one model kind: scatter, reported uncertainty and coverage per parameter.
+#[derive(Debug, Clone)]
+pub struct LsqStats {
+    pub name: String,
+    pub truth: f64,
+    pub scatter: f64,
+    pub reported: f64,
+    pub coverage: f64,
+}
+
+/// Parameters in lsq's order for `kind` (with `k2_i` after each row when quadratic).
+pub fn parameter_vector_for(model: &SensorModel, kind: ModelKind) -> Vec<f64> {
+    let k2 = model.second_order.unwrap_or([0.0; 3]);
+    (0..3)
+        .flat_map(|c| {
+            let mut row = vec![model.bias[c], model.matrix[c][0], model.matrix[c][1], model.matrix[c][2]];
+            if kind == ModelKind::Quadratic {
+                row.push(k2[c]);
+            }
+            row
+        })
+        .collect()
+}
+
+/// Runs lsq with `kind` on data from Table 2 (plus the paper's second-order terms when quadratic).
+pub fn lsq_study(config: &MonteCarloConfig, kind: ModelKind) -> Vec<LsqStats> {
+    let plan = centrifuge12();
+    let mut truth_model = table2_model();
+    if kind == ModelKind::Quadratic {
+        truth_model.second_order = Some(accelcal::simulate::plateaus::second_order_paper());
+    }
+    let truth = parameter_vector_for(&truth_model, kind);
+    let names = lsq::parameter_names(kind);
+    let options = SolveOptions { model: kind, ..SolveOptions::default() };
+    let width = truth.len();
+    let mut estimates = vec![Vec::with_capacity(config.runs); width];
+    let mut reported_sq = vec![0.0; width];
+    let mut covered = vec![0usize; width];
+    for run in 0..config.runs {
+        let noise =
+            PlateauNoise { std: config.noise_std, count: config.count, seed: config.first_seed + run as u64 };
+        let plateaus = noisy_plateaus_from_model(&plan, &truth_model, Physics::PerElement, &noise)
+            .unwrap_or_else(|e| panic!("simulating run {run}: {e}"));
+        let fit = lsq::solve(&plan, &plateaus, &options).unwrap_or_else(|e| panic!("lsq on run {run}: {e}"));
+        let covariance = fit.covariance.as_ref().unwrap_or_else(|| panic!("no covariance on run {run}"));
+        let estimate = parameter_vector_for(&fit.calibration.model, kind);
+        for p in 0..width {
+            let sigma = covariance[p][p].sqrt();
+            estimates[p].push(estimate[p]);
+            reported_sq[p] += sigma * sigma;
+            if (estimate[p] - truth[p]).abs() <= Z95 * sigma {
+                covered[p] += 1;
+            }
+        }
+    }
+    let runs = config.runs as f64;
+    (0..width)
+        .map(|p| LsqStats {
+            name: names[p].clone(),
+            truth: truth[p],
+            scatter: mean_and_std(&estimates[p]).1,
+            reported: (reported_sq[p] / runs).sqrt(),
+            coverage: covered[p] as f64 / runs,
+        })
+        .collect()
+}
+
+/// A table of [`lsq_study`] results.
+pub fn format_lsq_study(stats: &[LsqStats], title: &str) -> String {
+    let mut out = format!(
+        "{title}\n{:<6} {:>12} {:>12} {:>12} {:>8} {:>9}\n",
+        "param", "truth", "scatter", "σ", "ratio", "cover95"
+    );
+    for s in stats {
+        out.push_str(&format!(
+            "{:<6} {:>12.5e} {:>12.3e} {:>12.3e} {:>8.3} {:>8.1}%\n",
+            s.name,
+            s.truth,
+            s.scatter,
+            s.reported,
+            s.scatter / s.reported,
+            100.0 * s.coverage
+        ));
+    }
+    out
+}

@@ -2,8 +2,10 @@
 //! against the paper's closed form. 300 seeded runs of centrifuge12 with Table 2's parameters
 //! (Zhang et al. 2022) as the truth; the benchmark `examples/monte_carlo.rs` runs more.
 
+use accelcal::solve::ModelKind;
 use accelcal_tests::monte_carlo::{
-    MonteCarloConfig, MonteCarloReport, format_report, paper_reported_standard_deviations, run,
+    MonteCarloConfig, MonteCarloReport, format_lsq_study, format_report, lsq_study,
+    paper_reported_standard_deviations, run,
 };
 use std::sync::OnceLock;
 
@@ -70,5 +72,18 @@ fn paper_reports_its_propagated_uncertainty() {
     let reported = paper_reported_standard_deviations(&report.config);
     for (p, sigma) in report.parameters.iter().zip(reported) {
         assert!((sigma / p.paper_exact - 1.0).abs() < 1e-6, "{}: {sigma:e} vs {:e}", p.name, p.paper_exact);
+    }
+}
+
+#[test]
+fn quadratic_uncertainties_are_honest_too() {
+    let config = MonteCarloConfig { runs: 300, first_seed: 10_001, ..MonteCarloConfig::default() };
+    let stats = lsq_study(&config, ModelKind::Quadratic);
+    println!("{}", format_lsq_study(&stats, "quadratic lsq, 300 runs"));
+    assert_eq!(stats.len(), 15);
+    for s in &stats {
+        let ratio = s.scatter / s.reported;
+        assert!((ratio - 1.0).abs() <= 0.15, "{}: scatter/reported = {ratio:.3}", s.name);
+        assert!((0.90..=0.99).contains(&s.coverage), "{}: coverage {:.1}%", s.name, 100.0 * s.coverage);
     }
 }
