@@ -205,7 +205,13 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         }
         match fit_channel(design, target, used.len(), variances.is_some()) {
             Ok(result) => channels.push(result),
-            Err(null_columns) => {
+            Err(ChannelFailure::NotConverged) => {
+                return Err(Error::data(format!(
+                    "the least-squares solve of channel {} did not converge",
+                    AXIS_NAMES[channel]
+                )));
+            }
+            Err(ChannelFailure::Undetermined(null_columns)) => {
                 let names = channel_parameter_names(channel, kind);
                 for column in null_columns {
                     if let Some(name) = names.get(column) {
@@ -338,14 +344,20 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
     Ok(Fit { solution, worst })
 }
 
+enum ChannelFailure {
+    /// These columns lie in the null space of the design.
+    Undetermined(Vec<usize>),
+    NotConverged,
+}
+
 /// Solves one channel's weighted problem (`design` and `target` already multiplied by √w).
-/// `rows` is the number of real equations. Fails with the undetermined columns.
+/// `rows` is the number of real equations.
 fn fit_channel(
     mut design: DMatrix<f64>,
     target: DVector<f64>,
     rows: usize,
     weighted: bool,
-) -> std::result::Result<ChannelFit, Vec<usize>> {
+) -> std::result::Result<ChannelFit, ChannelFailure> {
     let width = design.ncols();
     let mut scale = vec![1.0; width];
     for (column, s) in scale.iter_mut().enumerate() {
@@ -355,9 +367,12 @@ fn fit_channel(
             design.column_mut(column).scale_mut(1.0 / norm);
         }
     }
-    let svd = design.clone().svd(true, true);
+    // A bounded iteration count: finite input converges in far fewer sweeps.
+    let Some(svd) = design.clone().try_svd(true, true, f64::EPSILON, 10_000) else {
+        return Err(ChannelFailure::NotConverged);
+    };
     let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
-        return Err((0..width).collect());
+        return Err(ChannelFailure::NotConverged);
     };
     let sigma = &svd.singular_values;
     let sigma_max = sigma.max();
@@ -372,11 +387,11 @@ fn fit_channel(
         }
     }
     if sigma_max.is_nan() || sigma_max <= 0.0 {
-        return Err((0..width).collect());
+        return Err(ChannelFailure::Undetermined((0..width).collect()));
     }
     if !null_columns.is_empty() {
         null_columns.sort_unstable();
-        return Err(null_columns);
+        return Err(ChannelFailure::Undetermined(null_columns));
     }
     // x_scaled = V Σ⁻¹ Uᵀ b; covariance of x_scaled = V Σ⁻² Vᵀ.
     let projected = u.transpose() * &target;
