@@ -113,13 +113,16 @@ pub(crate) fn residuals(
         let predicted = model.output_per_element(&plan.element_inputs(position, plateau.set_g));
         let residual =
             [plateau.mean[0] - predicted[0], plateau.mean[1] - predicted[1], plateau.mean[2] - predicted[2]];
-        let normalized = plateau.variance_of_mean().map(|variance| {
-            [
-                residual[0] / variance[0].sqrt(),
-                residual[1] / variance[1].sqrt(),
-                residual[2] / variance[2].sqrt(),
-            ]
-        });
+        let normalized = plateau
+            .variance_of_mean()
+            .map(|variance| {
+                [
+                    residual[0] / variance[0].sqrt(),
+                    residual[1] / variance[1].sqrt(),
+                    residual[2] / variance[2].sqrt(),
+                ]
+            })
+            .filter(|n| n.iter().all(|v| v.is_finite()));
         out.push(PlateauResidual { plateau: index, residual, normalized });
     }
     out
@@ -158,6 +161,9 @@ pub(crate) fn propagate(jacobian: &[Vec<f64>], plateaus: &[Plateau]) -> Option<V
             continue;
         }
         let variance = plateau.variance_of_mean()?;
+        if !variance.iter().all(|v| v.is_finite()) {
+            return None;
+        }
         variances[3 * index..3 * index + 3].copy_from_slice(&variance);
     }
     let size = jacobian.len();
