@@ -36,7 +36,8 @@
 //! flagged, where `e` is the weighted residual, `h` the leverage and `s` the scatter of the other
 //! rows (external studentization; with known weights `s` is at least 1, so a fit that agrees with its
 //! variances is judged by them). The fit is repeated without the worst one until none is left (at
-//! most a quarter of the plateaus), and the repeated fit is returned in [`Solution::refit_without`].
+//! most a quarter of the plateaus, and at most 32), and the repeated fit is returned in
+//! [`Solution::refit_without`].
 //! The main result keeps every usable plateau. With 48 plateaus × 3 channels of pure white noise a
 //! threshold of 4 flags about one run in a hundred.
 
@@ -51,6 +52,8 @@ use nalgebra::{DMatrix, DVector};
 const RANK_TOLERANCE: f64 = 1e-10;
 /// Null-space components above this name a parameter as undetermined.
 const NULL_COMPONENT: f64 = 1e-6;
+/// At most this many plateaus (and at most a quarter of them) are left out as outliers.
+const MAX_OUTLIER_REMOVALS: usize = 32;
 
 /// Names of the unknowns of output row `channel`.
 pub fn channel_parameter_names(channel: usize, model: ModelKind) -> Vec<String> {
@@ -84,7 +87,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     let Some(threshold) = options.outlier_threshold.filter(|t| t.is_finite() && *t > 0.0) else {
         return Ok(solution);
     };
-    let max_removals = used.len() / 4;
+    let max_removals = (used.len() / 4).min(MAX_OUTLIER_REMOVALS);
     let mut current_used = used;
     let mut worst = first.worst;
     let mut excluded = Vec::new();
@@ -93,7 +96,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     while let Some((index, value)) = worst.filter(|&(_, t)| t > threshold) {
         if excluded.len() >= max_removals {
             solution.warnings.push(format!(
-                "{} more plateaus look like outliers; stopped after leaving out {}",
+                "{} and maybe more still look like outliers; stopped after leaving out {} plateaus",
                 describe(plan, index, &plateaus[index]),
                 excluded.len()
             ));
@@ -125,6 +128,14 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     }
     if let Some(mut refit_solution) = refit {
         refit_solution.saturated = solution.saturated.clone();
+        solution.warnings.push(format!(
+            "the fit without the {} outlier plateau{} has residual RMS {:.3e} (with them {:.3e}); both \
+             results are reported",
+            excluded.len(),
+            if excluded.len() == 1 { "" } else { "s" },
+            refit_solution.calibration.fit.residual_rms,
+            solution.calibration.fit.residual_rms
+        ));
         solution.refit_without = Some(Box::new(Refit { excluded, studentized, solution: refit_solution }));
     }
     Ok(solution)
