@@ -635,6 +635,14 @@ mod tests {
         assert_eq!(refit.solution.calibration.fit.plateaus, 47);
         let off = SolveOptions { outlier_threshold: None, ..SolveOptions::default() };
         assert!(solve(&plan, &plateaus, &off).unwrap().refit_without.is_none());
+        // Without deviations and counts the residual scatter sets the scale; the bump still shows.
+        for p in &mut plateaus {
+            p.std = None;
+            p.count = None;
+        }
+        let unweighted = solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
+        assert_eq!(unweighted.refit_without.as_ref().map(|r| r.excluded.clone()), Some(vec![22]));
+        assert!(unweighted.calibration.fit.chi2_dof.is_none());
     }
 
     #[test]
