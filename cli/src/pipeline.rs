@@ -1,33 +1,76 @@
 //! From a data file to the plateau table the solvers take: a plateau table is read as it is, a
-//! labelled log is averaged per label, a raw log is streamed through plateau detection and the
+//! labelled log is averaged per label, a raw log is streamed once through plateau detection and the
 //! plateaus assigned to the plan's steps.
 
-use crate::failure::{CliResult, Failure};
-use crate::input::{DataKind, ReadArgs, read_text, sniff_kind};
+use crate::failure::{CliResult, Failure, InFile};
+use crate::input::{DataKind, ReadArgs, read_text, sniff_kind, stream_raw};
+use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
+use accelcal::raw::assign::{AssignOptions, assign};
+use accelcal::raw::detect::{DetectOptions, Detector};
+use accelcal::raw::labelled::LabelAverager;
 use accelcal::{Plan, Plateau};
+use std::fmt::Write;
 use std::path::Path;
 
-/// Thresholds of the plateau detector; every one has a default that suits simulated and real runs.
+/// Thresholds of the plateau detector and the assignment; each has a default that suits simulated
+/// campaigns and imucal's real session.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct DetectArgs {
-    /// Shortest steady segment kept as a plateau (s, or samples without time).
+    /// Shortest plateau kept, after trimming (s).
     #[arg(long, value_name = "S")]
     pub min_duration: Option<f64>,
-    /// Noise level per channel (output unit, standard deviation) instead of the estimate from the data.
+    /// Noise standard deviation per channel (output unit) instead of the estimate from the data.
     #[arg(long, value_name = "STD")]
     pub noise: Option<f64>,
-    /// Time trimmed at both ends of each plateau (s).
+    /// Settling time cut from both ends of each plateau (s).
     #[arg(long, value_name = "S")]
     pub settle: Option<f64>,
+    /// Samples must stay within this many noise σ of the plateau mean.
+    #[arg(long, value_name = "K")]
+    pub band: Option<f64>,
+    /// Largest difference (g) between a plateau and the step it is assigned to.
+    #[arg(long, value_name = "G")]
+    pub max_error: Option<f64>,
+    /// Gravity plans: largest tilt (degrees) of a plateau from its axis.
+    #[arg(long, value_name = "DEG")]
+    pub max_tilt: Option<f64>,
+}
+
+impl DetectArgs {
+    fn detect_options(&self, rate: Option<f64>) -> DetectOptions {
+        let mut options = DetectOptions { rate_hz: rate, ..DetectOptions::default() };
+        if let Some(value) = self.min_duration {
+            options.min_duration_s = value;
+        }
+        if let Some(value) = self.noise {
+            options.noise = Some([value; 3]);
+        }
+        if let Some(value) = self.settle {
+            options.trim_s = value;
+        }
+        if let Some(value) = self.band {
+            options.band_k = value;
+        }
+        options
+    }
+
+    fn assign_options(&self) -> AssignOptions {
+        let mut options = AssignOptions::default();
+        if let Some(value) = self.max_error {
+            options.max_error_g = value;
+        }
+        if let Some(value) = self.max_tilt {
+            options.max_tilt_deg = value;
+        }
+        options
+    }
 }
 
 /// The plateaus of a data file, and text describing how they were found.
 #[derive(Debug)]
 pub struct Plateaus {
-    #[allow(dead_code)]
-    pub kind: DataKind,
     pub plateaus: Vec<Plateau>,
-    /// What was read and chosen (columns, assignment report...), for stderr or stdout.
+    /// What was read and chosen (columns, assignment report...).
     pub report: String,
 }
 
@@ -40,12 +83,16 @@ pub fn plateaus_of(
     detect: &DetectArgs,
     quiet: bool,
 ) -> CliResult<Plateaus> {
-    let kind = sniff_kind(path, label)?;
-    match kind {
+    match sniff_kind(path, label)? {
         DataKind::PlateauTable => {
             let plateaus = read_plateau_table(path, plan)?;
-            let report = format!("{}: {}, {} plateaus\n", path.display(), kind.describe(), plateaus.len());
-            Ok(Plateaus { kind, plateaus, report })
+            let report = format!(
+                "{}: {}, {} plateaus\n",
+                path.display(),
+                DataKind::PlateauTable.describe(),
+                plateaus.len()
+            );
+            Ok(Plateaus { plateaus, report })
         }
         DataKind::Labelled => labelled(path, plan, read, label.unwrap_or_default(), quiet),
         DataKind::Raw => detect_and_assign(path, plan, read, detect, quiet),
@@ -53,14 +100,21 @@ pub fn plateaus_of(
 }
 
 pub fn read_plateau_table(path: &Path, plan: &Plan) -> CliResult<Vec<Plateau>> {
-    let _text = read_text(path)?;
-    let _ = plan;
-    Err(Failure::input(format!("{}: plateau tables cannot be read by this build yet", path.display())))
+    let text = read_text(path)?;
+    read_plateau_csv(text.as_bytes(), plan).in_file(path)
 }
 
 fn labelled(path: &Path, plan: &Plan, read: &ReadArgs, label: &str, quiet: bool) -> CliResult<Plateaus> {
-    let _ = (plan, read, label, quiet);
-    Err(Failure::input(format!("{}: labelled logs cannot be read by this build yet", path.display())))
+    let mut averager = LabelAverager::new();
+    let header =
+        stream_raw(path, read.options(Some(label))?, quiet, |block, _| averager.push(block).in_file(path))?;
+    let averaged = averager.finish(plan, &header.labels).in_file(path)?;
+    let mut report = format!("{}: {}\n{}", path.display(), DataKind::Labelled.describe(), header.describe());
+    let _ = writeln!(report, "{} plateaus from {} labels", averaged.plateaus.len(), header.labels.len());
+    for note in &averaged.notes {
+        let _ = writeln!(report, "note: {note}");
+    }
+    Ok(Plateaus { plateaus: averaged.plateaus, report })
 }
 
 /// A raw log: detection and assignment in one streaming pass.
@@ -71,12 +125,42 @@ pub fn detect_and_assign(
     detect: &DetectArgs,
     quiet: bool,
 ) -> CliResult<Plateaus> {
-    let _ = (plan, read, detect, quiet);
-    Err(Failure::input(format!("{}: plateau detection is not in this build yet", path.display())))
+    let options = detect.detect_options(read.rate);
+    let mut detector =
+        Detector::new(options).map_err(|error| Failure::input(format!("detection: {error}")))?;
+    let header = stream_raw(path, read.options(None)?, quiet, |block, _| detector.push(block).in_file(path))?;
+    let detection = detector.finish().in_file(path)?;
+    let assignment = assign(plan, &detection.plateaus, &detect.assign_options()).in_file(path)?;
+    let mut report = format!("{}: {}\n{}", path.display(), DataKind::Raw.describe(), header.describe());
+    let noise = detection.noise;
+    let _ = writeln!(
+        report,
+        "{} samples{}; noise {} {:.3e}, {:.3e}, {:.3e}",
+        detection.samples,
+        detection.rate_hz.map(|r| format!(" at {r} Hz")).unwrap_or_default(),
+        if detection.noise_estimated { "estimated" } else { "given" },
+        noise[0],
+        noise[1],
+        noise[2]
+    );
+    let _ = writeln!(
+        report,
+        "{} plateaus detected, {} rejected by the detector",
+        detection.plateaus.len(),
+        detection.rejected.len()
+    );
+    for rejected in &detection.rejected {
+        let _ = writeln!(
+            report,
+            "  rejected samples {}..{}: {}",
+            rejected.plateau.start, rejected.plateau.end, rejected.reason
+        );
+    }
+    report.push_str(&assignment.report());
+    Ok(Plateaus { plateaus: assignment.plateaus(), report })
 }
 
 /// The plateau table CSV of `plateaus`.
 pub fn plateau_table_text(plan: &Plan, plateaus: &[Plateau]) -> CliResult<String> {
-    let _ = (plan, plateaus);
-    Err(Failure::input("writing plateau tables is not in this build yet"))
+    Ok(write_plateau_csv(plan, plateaus))
 }

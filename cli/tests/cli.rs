@@ -255,3 +255,274 @@ fn simulate_then_compensate() {
     );
     let _ = IMUCAL_SESSION;
 }
+
+/// Table 2 of Zhang et al. (2022): biases (V) and K (V/g, row = output axis).
+fn table2() -> accelcal::SensorModel {
+    accelcal::SensorModel::linear(
+        [2.44773, 2.50304, 2.48719],
+        [[0.02202, -0.00032, -0.00013], [-0.00069, 0.04365, 0.00048], [-0.00127, -0.00059, 0.04367]],
+    )
+}
+
+/// A plateau table of `plan` made from `model` with per-element inputs, with n and std columns.
+fn plateau_table(plan: &accelcal::Plan, model: &accelcal::SensorModel) -> String {
+    let mut text = String::from("position,set_g,ux,uy,uz,n,sx,sy,sz\n");
+    for position in &plan.positions {
+        for &set_g in &position.steps_g {
+            let u = model.output_per_element(&plan.element_inputs(position, set_g));
+            text.push_str(&format!(
+                "{},{set_g},{},{},{},1000,0.0002,0.0002,0.0002\n",
+                position.label, u[0], u[1], u[2]
+            ));
+        }
+    }
+    text
+}
+
+fn read_calibration(dir: &Path, name: &str) -> accelcal::solve::Calibration {
+    accelcal::formats::calibration_json::read_calibration_json(&read(dir, name)).unwrap()
+}
+
+#[test]
+fn calibrate_and_evaluate_plateau_tables() {
+    let dir = scratch("tables");
+    let plan = accelcal::plan::centrifuge12();
+    write(&dir, "table.csv", &plateau_table(&plan, &table2()));
+    let report = check(
+        &dir,
+        &["calibrate", "table.csv", "--plan", "centrifuge12", "-o", "lsq.json"],
+        0,
+        &[
+            "Biases (V)",
+            "U0x",
+            "Scale factors (V/g)",
+            "k_xx",
+            "Cross-couplings",
+            "k_yx",
+            "±",
+            "condition number",
+        ],
+        &["wrote lsq.json"],
+    );
+    assert!(report.stdout.contains("+0.02202"), "{}", report.stdout);
+    let lsq = read_calibration(&dir, "lsq.json");
+    let truth = table2();
+    for (a, b) in lsq.model.matrix.iter().flatten().zip(truth.matrix.iter().flatten()) {
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+    assert_eq!(lsq.source, "table.csv");
+    assert_eq!(lsq.fit.plateaus, 48);
+    // --json prints exactly what -o writes.
+    let json = check(
+        &dir,
+        &["calibrate", "table.csv", "--plan", "centrifuge12", "--json"],
+        0,
+        &["\"accelcal-calibration\""],
+        &[],
+    );
+    assert_eq!(json.stdout, read(&dir, "lsq.json"));
+    let paper = check(
+        &dir,
+        &["calibrate", "table.csv", "--plan", "centrifuge12", "--method", "paper", "--json", "-q"],
+        0,
+        &[],
+        &[],
+    );
+    let paper = accelcal::formats::calibration_json::read_calibration_json(&paper.stdout).unwrap();
+    assert_eq!(paper.method, accelcal::solve::Method::Paper);
+    write(&dir, "paper.json", &accelcal::formats::calibration_json::write_calibration_json(&paper));
+    check(
+        &dir,
+        &["evaluate", "table.csv", "--plan", "centrifuge12", "lsq.json", "paper.json"],
+        0,
+        &["[1] lsq.json", "[2] paper.json", "position", "max", "rms"],
+        &[],
+    );
+    check(
+        &dir,
+        &["calibrate", "table.csv", "--plan", "centrifuge12", "--model", "quadratic", "--json"],
+        0,
+        &["\"quadratic\""],
+        &[],
+    );
+
+    // Bad tables name the file and line; undetermined parameters are named.
+    let mut bad = plateau_table(&plan, &table2());
+    bad = bad.replacen("\n2,0,", "\n2,zero,", 1);
+    write(&dir, "bad.csv", &bad);
+    check(&dir, &["calibrate", "bad.csv", "--plan", "centrifuge12"], 1, &[], &["bad.csv: line 6"]);
+    let few: String = plateau_table(&plan, &table2()).lines().take(9).map(|l| format!("{l}\n")).collect();
+    write(&dir, "few.csv", &few);
+    check(
+        &dir,
+        &["calibrate", "few.csv", "--plan", "centrifuge12"],
+        1,
+        &[],
+        &["few.csv", "cannot determine"],
+    );
+    check(&dir, &["calibrate", "table.csv", "--plan", "tumble6"], 1, &[], &["table.csv"]);
+    check(
+        &dir,
+        &["evaluate", "table.csv", "--plan", "centrifuge12", "missing.json"],
+        1,
+        &[],
+        &["missing.json: cannot read"],
+    );
+}
+
+#[test]
+fn labelled_imucal_session_matches_imucal() {
+    let dir = scratch("labelled");
+    let out = check(
+        &dir,
+        &[
+            "calibrate",
+            IMUCAL_SESSION,
+            "--plan",
+            "tumble6",
+            "--gravity",
+            "9.81",
+            "--method",
+            "ferraris",
+            "--label",
+            "part",
+            "--columns",
+            "acc_x,acc_y,acc_z",
+            "--unit",
+            "a.u.",
+            "--json",
+        ],
+        0,
+        &["\"ferraris\""],
+        &[],
+    );
+    let ours = accelcal::formats::calibration_json::read_calibration_json(&out.stdout).unwrap();
+    let imucal =
+        accelcal::formats::imucal_json::read_imucal_json(&std::fs::read_to_string(IMUCAL_CAL).unwrap(), 9.81)
+            .unwrap();
+    for (a, b) in ours.model.matrix.iter().flatten().zip(imucal.model.matrix.iter().flatten()) {
+        assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} vs {b}");
+    }
+    for (a, b) in ours.model.bias.iter().zip(imucal.model.bias) {
+        assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} vs {b}");
+    }
+    check(
+        &dir,
+        &[
+            "calibrate",
+            IMUCAL_SESSION,
+            "--plan",
+            "tumble6",
+            "--label",
+            "nope",
+            "--columns",
+            "acc_x,acc_y,acc_z",
+        ],
+        1,
+        &[],
+        &["annotated_session.csv", "nope"],
+    );
+    check(
+        &dir,
+        &[
+            "calibrate",
+            IMUCAL_SESSION,
+            "--plan",
+            "tumble6",
+            "--label",
+            "part",
+            "--columns",
+            "acc_x,acc_y,acc_q",
+        ],
+        1,
+        &[],
+        &["annotated_session.csv", "acc_q"],
+    );
+}
+
+#[test]
+fn raw_logs_detect_assign_and_calibrate() {
+    let dir = scratch("raw");
+    check(
+        &dir,
+        &[
+            "simulate",
+            "--plan",
+            "centrifuge12",
+            "--seed",
+            "5",
+            "--rate",
+            "250",
+            "--truth",
+            "truth.json",
+            "-o",
+            "run.csv",
+            "-q",
+        ],
+        0,
+        &[],
+        &[],
+    );
+    let detected = check(
+        &dir,
+        &["detect", "run.csv", "--plan", "centrifuge12", "-o", "plateaus.csv"],
+        0,
+        &["48 of 48 steps"],
+        &["wrote plateaus.csv (48 plateaus)"],
+    );
+    assert!(detected.stdout.contains("channels: ux, uy, uz"), "{}", detected.stdout);
+    assert!(read(&dir, "plateaus.csv").starts_with("position,"));
+    // The plateau table and the raw log give the same calibration.
+    check(
+        &dir,
+        &[
+            "calibrate",
+            "plateaus.csv",
+            "--plan",
+            "centrifuge12",
+            "--model",
+            "quadratic",
+            "-o",
+            "table.json",
+            "-q",
+        ],
+        0,
+        &[],
+        &[],
+    );
+    check(
+        &dir,
+        &["calibrate", "run.csv", "--plan", "centrifuge12", "--model", "quadratic", "-o", "raw.json", "-q"],
+        0,
+        &["K2x"],
+        &[],
+    );
+    let from_table = read_calibration(&dir, "table.json");
+    let from_raw = read_calibration(&dir, "raw.json");
+    assert_eq!(from_table.model.bias, from_raw.model.bias);
+    // Within its reported uncertainty of the simulated truth.
+    let truth = accelcal::formats::truth_json::read_truth_json(&read(&dir, "truth.json")).unwrap();
+    let sigma = from_raw.uncertainty.as_ref().unwrap();
+    for axis in 0..3 {
+        let error = (from_raw.model.bias[axis] - truth.model.bias[axis]).abs();
+        assert!(error < 5.0 * sigma.bias[axis], "bias {axis}: error {error}, sigma {}", sigma.bias[axis]);
+    }
+    check(&dir, &["compensate", "raw.json", "run.csv", "-o", "g.csv", "-q"], 0, &[], &[]);
+    check(&dir, &["evaluate", "run.csv", "--plan", "centrifuge12", "raw.json", "-q"], 0, &["max"], &[]);
+
+    check(&dir, &["simulate", "--plan", "tumble6", "--seed", "2", "-o", "tumble.csv", "-q"], 0, &[], &[]);
+    check(
+        &dir,
+        &["calibrate", "tumble.csv", "--plan", "tumble6", "--method", "ferraris"],
+        0,
+        &["Biases"],
+        &["6 of 6 steps"],
+    );
+    check(
+        &dir,
+        &["detect", "tumble.csv", "--plan", "tumble6", "--min-duration=-1"],
+        1,
+        &[],
+        &["min duration"],
+    );
+}

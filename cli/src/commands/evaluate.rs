@@ -1,9 +1,14 @@
-//! `accelcal evaluate`: compensated inputs and errors of one or more calibrations (the paper's Table 4).
+//! `accelcal evaluate`: compensated inputs and errors of one or more calibrations, side by side, in
+//! the layout of the paper's Table 4, with the largest and RMS error per axis and per calibration.
 
 use crate::failure::{CliResult, Failure};
-use crate::input::{PlanArgs, ReadArgs, load_calibration};
-use crate::output::note;
+use crate::input::{PlanArgs, ReadArgs, file_name, load_calibration};
+use crate::output::{note, print};
 use crate::pipeline::{DetectArgs, plateaus_of};
+use accelcal::AXIS_NAMES;
+use accelcal::evaluate::{Evaluation, evaluate};
+use accelcal::{Plan, solve::Calibration};
+use std::fmt::Write;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -34,9 +39,69 @@ pub fn run(args: &Args) -> CliResult {
         .calibrations
         .iter()
         .map(|path| load_calibration(path, args.plan.gravity))
-        .collect::<CliResult<Vec<_>>>()?;
+        .collect::<CliResult<Vec<Calibration>>>()?;
     let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
     note(args.quiet, &found.report);
-    let _ = calibrations;
-    Err(Failure::input("evaluate is not in this build yet"))
+    let references: Vec<&Calibration> = calibrations.iter().collect();
+    let evaluation = evaluate(&plan, &found.plateaus, &references)
+        .map_err(|error| Failure::input(format!("{}: {error}", args.data.display())))?;
+    let names: Vec<String> = args.calibrations.iter().map(|p| file_name(p)).collect();
+    print(&table(&evaluation, &plan, &names))
+}
+
+/// One row per plateau: position, set point, the reference input, then per calibration the
+/// compensated value and the absolute error on each axis (g).
+pub fn table(evaluation: &Evaluation, plan: &Plan, names: &[String]) -> String {
+    let mut text = String::new();
+    let _ = writeln!(text, "Compensated acceleration and absolute error (g), plan {}", plan.name);
+    for (index, name) in names.iter().enumerate() {
+        let _ = writeln!(text, "  [{}] {name}", index + 1);
+    }
+    let _ = write!(text, "\n{:>8} {:>6} {:>4} {:>10}", "position", "set_g", "axis", "input");
+    for index in 0..names.len() {
+        let _ =
+            write!(text, " {:>12} {:>10}", format!("[{}] a", index + 1), format!("[{}] |err|", index + 1));
+    }
+    text.push('\n');
+    for row in &evaluation.rows {
+        let label = plan.positions.get(row.position).map_or("?", |p| p.label.as_str());
+        for (axis, axis_name) in AXIS_NAMES.iter().enumerate() {
+            let marker = if row.active_axis == Some(axis) { "*" } else { " " };
+            let (label, set) = if axis == 0 {
+                (label.to_string(), format!("{}", row.set_g))
+            } else {
+                (String::new(), String::new())
+            };
+            let _ = write!(text, "{label:>8} {set:>6} {axis_name:>3}{marker} {:>10.5}", row.input[axis]);
+            for (compensated, error) in row.compensated.iter().zip(&row.error) {
+                let _ = write!(text, " {:>12.6} {:>10.6}", compensated[axis], error[axis]);
+            }
+            text.push('\n');
+        }
+    }
+    let _ = writeln!(text, "\n(* the axis toward the centre, as in the paper's Table 4)\n");
+    let _ =
+        writeln!(text, "{:<6} {:>12} {:>12} {:>12} {:>12} {:>14}", "", "x", "y", "z", "all", "active axis");
+    for (index, summary) in evaluation.summaries.iter().enumerate() {
+        let _ = writeln!(
+            text,
+            "[{}] max {:>12.6} {:>12.6} {:>12.6} {:>12.6} {:>14.6}",
+            index + 1,
+            summary.max[0],
+            summary.max[1],
+            summary.max[2],
+            summary.max_all,
+            summary.max_active
+        );
+        let _ = writeln!(
+            text,
+            "[{}] rms {:>12.6} {:>12.6} {:>12.6} {:>12.6}",
+            index + 1,
+            summary.rms[0],
+            summary.rms[1],
+            summary.rms[2],
+            summary.rms_all
+        );
+    }
+    text
 }

@@ -5,6 +5,7 @@
 use crate::failure::{CliResult, Failure, Plain};
 use crate::input::load_calibration;
 use crate::output::{note, write_file};
+use accelcal::export::c_header::write_c_header;
 use accelcal::formats::calibration_json::write_calibration_json;
 use accelcal::formats::imucal_json::write_imucal_json;
 use accelcal::solve::Calibration;
@@ -16,11 +17,14 @@ pub struct ExportArgs {
     /// Write imucal's calibration JSON (K_a, R_a, b_a) to this file.
     #[arg(long, value_name = "FILE")]
     pub imucal: Option<PathBuf>,
+    /// Write a C header with the compensation constants (K⁻¹, U0, K2) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub c_header: Option<PathBuf>,
 }
 
 impl ExportArgs {
     pub fn any(&self) -> bool {
-        self.imucal.is_some()
+        self.imucal.is_some() || self.c_header.is_some()
     }
 
     /// Writes every requested file.
@@ -29,6 +33,11 @@ impl ExportArgs {
             let text = write_imucal_json(calibration).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (imucal calibration JSON)", path.display()));
+        }
+        if let Some(path) = &self.c_header {
+            let text = write_c_header(calibration).plain()?;
+            write_file(path, text.as_bytes())?;
+            note(quiet, &format!("wrote {} (C header)", path.display()));
         }
         Ok(())
     }
