@@ -74,6 +74,29 @@ pub struct Plateaus {
     pub report: String,
 }
 
+impl Plateaus {
+    /// The report without the per-step and per-plateau lines, except missing steps.
+    pub fn summary(&self) -> String {
+        let mut text = String::new();
+        let mut left_out = 0;
+        for line in self.report.lines() {
+            let detail = line.starts_with("  position")
+                || line.starts_with("  unused")
+                || line.starts_with("  rejected");
+            if detail && !line.contains("MISSING") {
+                left_out += 1;
+            } else {
+                text.push_str(line);
+                text.push('\n');
+            }
+        }
+        if left_out > 0 {
+            text.push_str("(`accelcal detect` prints the full assignment report)\n");
+        }
+        text
+    }
+}
+
 /// Reads any data file into plateaus for `plan`.
 pub fn plateaus_of(
     path: &Path,
@@ -137,7 +160,7 @@ pub fn detect_and_assign(
         report,
         "{} samples{}; noise {} {:.3e}, {:.3e}, {:.3e}",
         detection.samples,
-        detection.rate_hz.map(|r| format!(" at {r} Hz")).unwrap_or_default(),
+        detection.rate_hz.map(|r| format!(" at {} Hz", trimmed(r, 3))).unwrap_or_default(),
         if detection.noise_estimated { "estimated" } else { "given" },
         noise[0],
         noise[1],
@@ -163,4 +186,10 @@ pub fn detect_and_assign(
 /// The plateau table CSV of `plateaus`.
 pub fn plateau_table_text(plan: &Plan, plateaus: &[Plateau]) -> CliResult<String> {
     Ok(write_plateau_csv(plan, plateaus))
+}
+
+/// `value` with at most `decimals` decimals, trailing zeros dropped.
+fn trimmed(value: f64, decimals: usize) -> String {
+    let text = format!("{value:.decimals$}");
+    if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.').to_string() } else { text }
 }

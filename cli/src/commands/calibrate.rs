@@ -110,7 +110,7 @@ pub fn run(args: &Args) -> CliResult {
         return Err(Failure::input("invalid --outlier-threshold: must be ≥ 0"));
     }
     let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
-    note(args.quiet || args.json, &found.report);
+    note(args.quiet || args.json, &found.summary());
     if let Some(path) = &args.save_plateaus {
         write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
     }

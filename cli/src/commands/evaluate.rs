@@ -41,7 +41,7 @@ pub fn run(args: &Args) -> CliResult {
         .map(|path| load_calibration(path, args.plan.gravity))
         .collect::<CliResult<Vec<Calibration>>>()?;
     let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
-    note(args.quiet, &found.report);
+    note(args.quiet, &found.summary());
     let references: Vec<&Calibration> = calibrations.iter().collect();
     let evaluation = evaluate(&plan, &found.plateaus, &references)
         .map_err(|error| Failure::input(format!("{}: {error}", args.data.display())))?;
