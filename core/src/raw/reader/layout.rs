@@ -300,7 +300,9 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
     }
 
     let (data_start, lines_before_data) = if has_header { (lines[0].end, lines[0].line_no) } else { (0, 0) };
-    let layout = Layout { delimiter, decimal_comma, field_count, channels, time, label };
+    // Half the shortest sniffed data row: rows are rarely much shorter than the first ones.
+    let min_line_bytes = lines[usize::from(has_header)..].iter().map(|l| l.text.len() + 1).min().unwrap_or(2) / 2;
+    let layout = Layout { delimiter, decimal_comma, field_count, channels, time, label, min_line_bytes };
     let header = ReaderHeader {
         delimiter,
         delimiter_detected,

@@ -20,6 +20,8 @@ pub(crate) struct Layout {
     pub time: Option<(usize, f64)>,
     /// 0-based field index of the label column.
     pub label: Option<usize>,
+    /// A lower estimate of the bytes in one data row, to size buffers (from the sniffed lines).
+    pub min_line_bytes: usize,
 }
 
 /// Rows parsed from one region, columnar.
@@ -33,6 +35,18 @@ pub(crate) struct Rows {
 impl Rows {
     pub fn len(&self) -> usize {
         self.channels[0].len()
+    }
+
+    pub fn reserve(&mut self, additional: usize, time: bool, labels: bool) {
+        if time {
+            self.time_s.reserve(additional);
+        }
+        for channel in &mut self.channels {
+            channel.reserve(additional);
+        }
+        if labels {
+            self.labels.reserve(additional);
+        }
     }
 
     pub fn append(&mut self, other: &mut Rows) {
@@ -201,13 +215,14 @@ impl LineParser {
     }
 
     /// Parses field `index` of the line last split as a finite number.
+    #[inline]
     pub fn number(&mut self, index: usize, decimal_comma: bool, line_no: u64) -> Result<f64> {
         let start = if index == 0 { 0 } else { self.ends.get(index - 1).copied().unwrap_or(0) };
         let end = self.ends.get(index).copied().unwrap_or(start);
         let text = self.output.get(start..end).unwrap_or(&[]).trim_ascii();
         match parse_number(text, decimal_comma, &mut self.scratch) {
             Ok(value) => Ok(value),
-            Err(problem) => Err(Error::parse(line_no, Some(index as u64 + 1), problem.message(text))),
+            Err(problem) => Err(number_error(line_no, index, problem, text)),
         }
     }
 
@@ -225,6 +240,9 @@ impl LineParser {
         let mut line_no = first_line;
         let mut start = 0;
         let mut lines = 0;
+        // Room for the rows up front: growing four vectors while parsing costs page faults and copies.
+        let expected_rows = region.len() / layout.min_line_bytes.max(1) + 1;
+        rows.reserve(expected_rows, layout.time.is_some(), layout.label.is_some());
         while start < region.len() {
             let end = match memchr::memchr(b'\n', &region[start..]) {
                 Some(offset) => start + offset + 1,
@@ -285,6 +303,12 @@ impl LineParser {
     }
 }
 
+#[cold]
+#[inline(never)]
+fn number_error(line_no: u64, index: usize, problem: NumberProblem, text: &[u8]) -> Error {
+    Error::parse(line_no, Some(index as u64 + 1), problem.message(text))
+}
+
 /// True for a line that holds only whitespace, or whose first non-blank byte is `#`.
 pub(crate) fn is_blank_or_comment(line: &[u8]) -> bool {
     match line.iter().find(|b| !b.is_ascii_whitespace()) {
@@ -311,6 +335,7 @@ impl NumberProblem {
 }
 
 /// Parses trimmed `text` as a finite number; `decimal_comma` reads `1,5` as 1.5.
+#[inline]
 pub(crate) fn parse_number(
     text: &[u8],
     decimal_comma: bool,

@@ -37,6 +37,8 @@ pub(crate) fn parse_region(
             Ok((part_rows, part_labels, lines))
         })
         .collect();
+    let total: usize = results.iter().map(|r| r.as_ref().map_or(0, |(part, _, _)| part.len())).sum();
+    rows.reserve(total, layout.time.is_some(), layout.label.is_some());
     let mut lines_before = 0;
     for result in results {
         match result {
