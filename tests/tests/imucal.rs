@@ -89,8 +89,8 @@ fn ferraris_reproduces_imucal() {
     let (bias, per_g) = imucal_expected();
     for i in 0..3 {
         check_close(&format!("bias[{i}]"), model.bias[i], bias[i]);
-        for j in 0..3 {
-            check_close(&format!("matrix[{i}][{j}]"), model.matrix[i][j], per_g[i][j]);
+        for (j, expected) in per_g[i].iter().enumerate() {
+            check_close(&format!("matrix[{i}][{j}]"), model.matrix[i][j], *expected);
         }
     }
     assert_eq!(solution.calibration.gravity_m_s2, IMUCAL_GRAVITY);

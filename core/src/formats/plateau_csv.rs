@@ -264,7 +264,7 @@ mod tests {
     #[test]
     fn round_trips_bit_for_bit() {
         let plan = centrifuge12();
-        let awkward = [0.1 + 0.2, -0.0, 1e-300, 123456789.123456789, f64::MIN_POSITIVE, 1e300, -2.5e-7];
+        let awkward = [0.1 + 0.2, -0.0, 1e-300, 123_456_789.123_456_79, f64::MIN_POSITIVE, 1e300, -2.5e-7];
         let mut plateaus = Vec::new();
         for (k, position) in plan.positions.iter().enumerate() {
             for &set_g in &position.steps_g {

@@ -12,27 +12,34 @@ use crate::raw::SampleBlock;
 use crate::raw::reader::{RawReader, ReadOptions, ReaderHeader};
 use crate::{Error, Plan, Plateau, Result, Vec3};
 
-/// Running count, mean and sum of squared deviations of three channels (Welford's method).
+/// Running count, mean and variance of three channels.
+///
+/// The mean is a compensated (Neumaier) sum divided by the count, exact for integer ADC counts; the
+/// variance uses Welford's update of the sum of squared deviations.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RunningStats {
     pub count: u64,
-    pub mean: Vec3,
+    sum: Vec3,
+    compensation: Vec3,
+    /// Welford's running mean, the centre of `m2`.
+    running_mean: Vec3,
     /// Sum of squared deviations from the mean, per channel.
-    pub m2: Vec3,
+    m2: Vec3,
 }
 
 impl RunningStats {
     pub fn push(&mut self, value: Vec3) {
         self.count += 1;
         let n = self.count as f64;
-        for ((mean, m2), x) in self.mean.iter_mut().zip(self.m2.iter_mut()).zip(value) {
-            let delta = x - *mean;
-            *mean += delta / n;
-            *m2 += delta * (x - *mean);
+        for (axis, x) in value.into_iter().enumerate() {
+            add_compensated(&mut self.sum[axis], &mut self.compensation[axis], x);
+            let delta = x - self.running_mean[axis];
+            self.running_mean[axis] += delta / n;
+            self.m2[axis] += delta * (x - self.running_mean[axis]);
         }
     }
 
-    /// Combines two sets of samples (Chan et al.'s pairwise update).
+    /// Combines two sets of samples (Chan et al.'s pairwise update for the variance).
     pub fn merge(&mut self, other: &RunningStats) {
         if other.count == 0 {
             return;
@@ -44,11 +51,22 @@ impl RunningStats {
         let (na, nb) = (self.count as f64, other.count as f64);
         let n = na + nb;
         for axis in 0..3 {
-            let delta = other.mean[axis] - self.mean[axis];
-            self.mean[axis] += delta * nb / n;
+            add_compensated(&mut self.sum[axis], &mut self.compensation[axis], other.sum[axis]);
+            add_compensated(&mut self.sum[axis], &mut self.compensation[axis], other.compensation[axis]);
+            let delta = other.running_mean[axis] - self.running_mean[axis];
+            self.running_mean[axis] += delta * nb / n;
             self.m2[axis] += other.m2[axis] + delta * delta * na * nb / n;
         }
         self.count += other.count;
+    }
+
+    /// Mean per channel (0 without samples).
+    pub fn mean(&self) -> Vec3 {
+        if self.count == 0 {
+            return [0.0; 3];
+        }
+        let n = self.count as f64;
+        std::array::from_fn(|axis| (self.sum[axis] + self.compensation[axis]) / n)
     }
 
     /// Sample standard deviation per channel; `None` below two samples.
@@ -59,6 +77,17 @@ impl RunningStats {
         let n = (self.count - 1) as f64;
         Some(self.m2.map(|m2| (m2.max(0.0) / n).sqrt()))
     }
+}
+
+/// Neumaier's compensated addition: `sum + compensation` carries the rounding lost by `sum`.
+fn add_compensated(sum: &mut f64, compensation: &mut f64, value: f64) {
+    let total = *sum + value;
+    if sum.abs() >= value.abs() {
+        *compensation += (*sum - total) + value;
+    } else {
+        *compensation += (value - total) + *sum;
+    }
+    *sum = total;
 }
 
 /// Statistics of one label, with the range of samples it covers.
@@ -205,7 +234,7 @@ impl LabelAverager {
             plateaus.push(Plateau {
                 position,
                 set_g,
-                mean: stats.stats.mean,
+                mean: stats.stats.mean(),
                 std: stats.stats.std(),
                 count: Some(stats.stats.count),
                 span: stats.span(),
@@ -298,7 +327,7 @@ mod tests {
             let mean = values.iter().map(|v| v[axis]).sum::<f64>() / n;
             let var = values.iter().map(|v| (v[axis] - mean).powi(2)).sum::<f64>() / (n - 1.0);
             for stats in [all, a] {
-                assert!((stats.mean[axis] - mean).abs() <= 1e-12 * mean.abs().max(1.0));
+                assert!((stats.mean()[axis] - mean).abs() <= 1e-12 * mean.abs().max(1.0));
                 assert!((stats.std().unwrap()[axis] - var.sqrt()).abs() <= 1e-9 * var.sqrt().max(1.0));
             }
         }

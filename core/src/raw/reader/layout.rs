@@ -61,8 +61,11 @@ pub(crate) fn check_encoding(buffer: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// The fields of each sampled line.
+type SplitLines = Vec<Vec<Vec<u8>>>;
+
 /// Splits every sampled line with `delimiter`; `None` when the line counts disagree or are below 2.
-fn split_all(delimiter: Delimiter, lines: &[SniffedLine]) -> Result<Vec<Vec<Vec<u8>>>> {
+fn split_all(delimiter: Delimiter, lines: &[SniffedLine]) -> Result<SplitLines> {
     let mut parser = LineParser::new(delimiter);
     let mut split = Vec::with_capacity(lines.len());
     for line in lines {
@@ -118,7 +121,7 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
             // The first delimiter that splits every line alike; failing that (a ragged row among the
             // first lines), the one that splits most lines like the first, so the row is reported.
             let mut found = None;
-            let mut best: Option<(usize, Delimiter, Vec<Vec<Vec<u8>>>)> = None;
+            let mut best: Option<(usize, Delimiter, SplitLines)> = None;
             for candidate in [Delimiter::Tab, Delimiter::Semicolon, Delimiter::Comma, Delimiter::Whitespace] {
                 let split = split_all(candidate, &lines)?;
                 if consistent(&split) {
@@ -301,7 +304,8 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
 
     let (data_start, lines_before_data) = if has_header { (lines[0].end, lines[0].line_no) } else { (0, 0) };
     // Half the shortest sniffed data row: rows are rarely much shorter than the first ones.
-    let min_line_bytes = lines[usize::from(has_header)..].iter().map(|l| l.text.len() + 1).min().unwrap_or(2) / 2;
+    let min_line_bytes =
+        lines[usize::from(has_header)..].iter().map(|l| l.text.len() + 1).min().unwrap_or(2) / 2;
     let layout = Layout { delimiter, decimal_comma, field_count, channels, time, label, min_line_bytes };
     let header = ReaderHeader {
         delimiter,
