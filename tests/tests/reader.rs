@@ -362,6 +362,38 @@ fn never_panics_on_arbitrary_bytes() {
     }
 }
 
+#[test]
+fn sniffing_does_not_depend_on_chunks() {
+    // Long comment lines push the first data rows past the sniffer's byte window.
+    let comment = format!("# {}\n", "c".repeat(100_000));
+    let mut text = comment.repeat(12);
+    text.push_str("t,x,y,z\n");
+    for i in 0..100 {
+        text.push_str(&format!("{i},{i},1,2\n"));
+    }
+    let expected = read_pieces(&options(), &[text.as_bytes()]);
+    assert!(
+        expected.as_ref().is_err_and(|e| e.to_string().contains("no complete data line")),
+        "{expected:?}"
+    );
+    for max in [1000, 65_536, 700_000] {
+        let mut pieces = Vec::new();
+        let mut rest = text.as_bytes();
+        while !rest.is_empty() {
+            let (piece, tail) = rest.split_at(max.min(rest.len()));
+            pieces.push(piece);
+            rest = tail;
+        }
+        assert_eq!(read_pieces(&options(), &pieces), expected, "chunks of {max}");
+    }
+    // Fewer comments: the sniffer sees the header and the rows, in any chunking.
+    let short = text[comment.len() * 8..].to_string();
+    let (header, block) = read_pieces(&options(), &[short.as_bytes()]).unwrap();
+    assert_eq!((header.channel_names(), block.len()), (["x", "y", "z"], 100));
+    let (_, chunked) = read_random_chunks(&options(), short.as_bytes(), 5, 3000);
+    assert_eq!(chunked, block);
+}
+
 /// Reads `bytes` in chunks whose sizes come from a seeded generator.
 fn read_random_chunks(
     options: &ReadOptions,

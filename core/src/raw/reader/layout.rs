@@ -107,7 +107,8 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
     if lines.is_empty() {
         if window.len() == super::SNIFF_BYTES {
             return Err(Error::Format(format!(
-                "no line break in the first {} bytes: is this a text log?",
+                "no complete data line in the first {} bytes (only comments, blank lines or one unfinished \
+                 line): is this a text log?",
                 super::SNIFF_BYTES
             )));
         }
