@@ -480,3 +480,35 @@ fn parallel_path_equals_single_path() {
     assert_eq!(parallel, single);
     assert_eq!(single, accelcal::Error::parse(bad_line, Some(4), "expected a number, found \"x\""));
 }
+
+#[test]
+fn chunking_does_not_change_detected_plateaus() {
+    use accelcal::raw::detect::{DetectOptions, Detector};
+    let bytes = campaign_log();
+    let detect = |pieces: &[&[u8]], parallel: bool| {
+        let mut reader = RawReader::new(ReadOptions::default());
+        let mut detector = Detector::new(DetectOptions::default()).unwrap();
+        for piece in pieces {
+            let block = if parallel { reader.push_parallel(piece) } else { reader.push(piece) };
+            detector.push(&block.unwrap()).unwrap();
+        }
+        detector.push(&reader.finish().unwrap()).unwrap();
+        detector.finish().unwrap()
+    };
+    let whole = detect(&[&bytes], false);
+    assert!(whole.plateaus.len() >= 48, "at least the 48 steps: {}", whole.plateaus.len());
+    let mut state = 77u64;
+    let mut pieces = Vec::new();
+    let mut rest = bytes.as_slice();
+    while !rest.is_empty() {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let (piece, tail) = rest.split_at(((1 + state % 300_000) as usize).min(rest.len()));
+        pieces.push(piece);
+        rest = tail;
+    }
+    assert_eq!(detect(&pieces, false), whole, "random chunks");
+    let big: Vec<&[u8]> = bytes.chunks(1 << 20).collect();
+    assert_eq!(detect(&big, true), whole, "parallel path in 1 MiB chunks");
+}
