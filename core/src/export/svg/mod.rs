@@ -349,7 +349,7 @@ mod tests {
 #[allow(clippy::needless_range_loop)]
 mod plot_tests {
     use super::*;
-    use crate::export::test_support::{self, noise};
+    use crate::export::test_support::{self, comparison, envelope_trace, time_series};
     use crate::plan::centrifuge12;
 
     /// Every plot's SVG: well formed enough, deterministic, free of NaN, with its text present.
@@ -365,135 +365,6 @@ mod plot_tests {
         }
         if let Ok(dir) = std::env::var("ACCELCAL_PLOT_DIR") {
             std::fs::write(format!("{dir}/{name}.svg"), &svg).unwrap();
-        }
-    }
-
-    pub(crate) fn envelope_trace() -> EnvelopeTrace {
-        let model = test_support::table2_model();
-        let plan = centrifuge12();
-        let mut trace = EnvelopeTrace {
-            x: Vec::new(),
-            min: Default::default(),
-            max: Default::default(),
-            x_label: "time (s)".to_string(),
-            output_unit: "V".to_string(),
-            marks: Vec::new(),
-        };
-        let mut state = 3;
-        let mut t = 0.0;
-        for (index, position) in plan.positions.iter().enumerate().take(4) {
-            let mut previous = model.output_per_element(&plan.element_inputs(position, 0.0));
-            for &set_g in &position.steps_g {
-                let level = model.output_per_element(&plan.element_inputs(position, set_g));
-                // Ramp from the previous level, then a steady plateau.
-                for k in 0..40 {
-                    let f = f64::from(k) / 40.0;
-                    trace.x.push(t);
-                    for c in 0..3 {
-                        let v = previous[c] + (level[c] - previous[c]) * f;
-                        trace.min[c].push(v - 0.01 - 0.003 * noise(&mut state).abs());
-                        trace.max[c].push(v + 0.01 + 0.003 * noise(&mut state).abs());
-                    }
-                    t += 0.5;
-                }
-                let start = t;
-                for _ in 0..120 {
-                    trace.x.push(t);
-                    for c in 0..3 {
-                        trace.min[c].push(level[c] - 0.002 - 0.001 * noise(&mut state).abs());
-                        trace.max[c].push(level[c] + 0.002 + 0.001 * noise(&mut state).abs());
-                    }
-                    t += 0.5;
-                }
-                trace.marks.push(PlateauMark {
-                    start,
-                    end: t,
-                    label: format!("{} · {} g", position.label, set_g),
-                    assigned: true,
-                });
-                previous = level;
-            }
-            let _ = index;
-        }
-        trace.marks.push(PlateauMark { start: t, end: t + 30.0, label: "?".to_string(), assigned: false });
-        for _ in 0..60 {
-            trace.x.push(t);
-            for c in 0..3 {
-                trace.min[c].push(model.bias[c] - 0.002);
-                trace.max[c].push(model.bias[c] + 0.002);
-            }
-            t += 0.5;
-        }
-        trace
-    }
-
-    pub(crate) fn time_series() -> TimeSeries {
-        let model = test_support::table2_model();
-        let plan = centrifuge12();
-        let inverse = model.inverse_matrix().unwrap();
-        let mut series = TimeSeries {
-            time: Vec::new(),
-            raw: Default::default(),
-            compensated: Default::default(),
-            output_unit: "V".to_string(),
-            time_label: "time (s)".to_string(),
-        };
-        let mut state = 11;
-        let mut t = 0.0;
-        for position in plan.positions.iter().take(2) {
-            for &set_g in &position.steps_g {
-                let u = model.output_per_element(&plan.element_inputs(position, set_g));
-                for _ in 0..300 {
-                    let raw = [
-                        u[0] + 0.002 * noise(&mut state),
-                        u[1] + 0.002 * noise(&mut state),
-                        u[2] + 0.002 * noise(&mut state),
-                    ];
-                    let a = model.compensate_with_inverse(&inverse, raw).unwrap();
-                    series.time.push(t);
-                    for c in 0..3 {
-                        series.raw[c].push(raw[c]);
-                        series.compensated[c].push(a[c]);
-                    }
-                    t += 0.1;
-                }
-            }
-        }
-        series
-    }
-
-    pub(crate) fn comparison() -> ErrorComparison {
-        // Zhang et al. (2022), Table 4.
-        let rows = [
-            (0, 27.78, 0.123, 0.021),
-            (0, 18.52, 0.074, 0.002),
-            (0, 9.26, 0.023, 0.014),
-            (0, -10.74, 0.025, 0.005),
-            (0, -21.48, 0.034, 0.004),
-            (0, -32.22, 0.058, 0.005),
-            (1, 30.36, 0.280, 0.009),
-            (1, 20.24, 0.178, 0.037),
-            (1, 10.12, 0.117, 0.046),
-            (1, -9.88, 0.062, 0.019),
-            (1, -19.76, 0.051, 0.001),
-            (1, -29.64, 0.030, 0.008),
-            (2, 30.36, 0.196, 0.001),
-            (2, 20.24, 0.139, 0.011),
-            (2, 10.12, 0.094, 0.015),
-            (2, -9.88, 0.029, 0.001),
-            (2, -19.76, 0.013, 0.003),
-            (2, -29.64, 0.086, 0.035),
-        ];
-        ErrorComparison {
-            calibrations: vec!["gravity field (Table 3)".to_string(), "centrifuge (Table 2)".to_string()],
-            rows: rows
-                .iter()
-                .map(|&(axis, input_g, gravity, centrifuge)| ErrorRow {
-                    axis,
-                    input_g,
-                    abs_error_g: vec![gravity, centrifuge],
-                })
-                .collect(),
         }
     }
 
