@@ -253,13 +253,13 @@ fn write_parameter_table(out: &mut String, c: &Calibration, unit: &str) -> std::
             "<tr><td class=\"l\">{group} <b>{name}</b></td><td>{value}</td><td>{sigma}</td><td class=\"l\">{unit}</td></tr>"
         )
     };
-    for i in 0..3 {
-        let name = format!("U0{}", AXIS_NAMES[i]);
+    for (i, axis) in AXIS_NAMES.iter().enumerate() {
+        let name = format!("U0{axis}");
         row("bias", &name, m.bias[i], u.map(|u| u.bias[i]), unit)?;
     }
     let per_g = format!("{unit}/g");
-    for i in 0..3 {
-        let name = format!("k_{0}{0}", AXIS_NAMES[i]);
+    for (i, axis) in AXIS_NAMES.iter().enumerate() {
+        let name = format!("k_{axis}{axis}");
         row("scale factor", &name, m.matrix[i][i], u.map(|u| u.matrix[i][i]), &per_g)?;
     }
     // Table 2's order: k_yx, k_zx, k_xy, k_zy, k_xz, k_yz (input axis first, output axis second).
@@ -269,8 +269,8 @@ fn write_parameter_table(out: &mut String, c: &Calibration, unit: &str) -> std::
     }
     if let Some(k2) = m.second_order {
         let per_g2 = format!("{unit}/g²");
-        for i in 0..3 {
-            let name = format!("k2_{}", AXIS_NAMES[i]);
+        for (i, axis) in AXIS_NAMES.iter().enumerate() {
+            let name = format!("k2_{axis}");
             let sigma = u.and_then(|u| u.second_order).map(|s| s[i]);
             row("second order", &name, k2[i], sigma, &per_g2)?;
         }
