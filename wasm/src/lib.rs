@@ -106,6 +106,97 @@ export interface SolveOptions { method?: MethodName; model?: ModelName; outputUn
 
 export interface PlateauResidual { plateau: number; residual: Vec3; normalized: Vec3 | null }
 
+export interface SimulationOptions {
+  plan: Plan;
+  /** "table2" (default: Zhang et al. 2022, Table 2), "table3", or a model. */
+  model?: "table2" | "table3" | Model;
+  seed?: number;
+  rateHz?: number;
+  holdS?: number;
+  noiseStd?: Vec3;
+}
+
+export interface ReadOptions {
+  /** Three column names or 1-based indexes for x, y, z; null for the automatic choice. */
+  columns?: string[] | null;
+  /** Sample rate when the log has no time column. */
+  rateHz?: number | null;
+  delimiter?: "comma" | "tab" | "semicolon" | "whitespace" | null;
+  /** A column whose text labels each sample (labelled logs). */
+  label?: string | null;
+  /** The time column, by name or 1-based index. */
+  time?: string | null;
+}
+
+export interface DetectOptions {
+  /** Steadiness threshold in multiples of the noise. */
+  threshold?: number | null;
+  /** Shortest plateau (s). */
+  minDurationS?: number | null;
+}
+
+export interface RawSessionOptions { plan: Plan; read?: ReadOptions; detect?: DetectOptions }
+
+export interface ReaderInfo {
+  delimiter: string;
+  hasHeader: boolean;
+  /** Column names from the file (or "column 1"...). */
+  columns: string[];
+  /** The columns used as x, y, z. */
+  chosen: string[];
+  reason: string;
+  time: string;
+  labels: string[];
+  description: string;
+}
+
+export interface DetectedPlateau {
+  start: number;
+  end: number;
+  startTimeS: number | null;
+  endTimeS: number | null;
+  mean: Vec3;
+  std: Vec3;
+  count: number;
+  /** The plan position and step it was assigned to, or null for an extra plateau. */
+  position: number | null;
+  setG: number | null;
+  label: string | null;
+}
+
+/** Min, mean and max of each channel per time bucket. */
+export interface Envelope {
+  time: Float64Array;
+  min: [Float64Array, Float64Array, Float64Array];
+  mean: [Float64Array, Float64Array, Float64Array];
+  max: [Float64Array, Float64Array, Float64Array];
+}
+
+/** Evenly spaced samples of the whole log. */
+export interface Preview { time: Float64Array; channels: [Float64Array, Float64Array, Float64Array] }
+
+export interface RawResult {
+  header: ReaderInfo | null;
+  samples: number;
+  bytes: number;
+  /** The plateau table assigned to the plan's steps, what the solvers take. */
+  plateaus: Plateau[];
+  detected: DetectedPlateau[];
+  /** Plan steps with no plateau, in words. */
+  missing: string[];
+  /** Plateaus that match no step, in words. */
+  extra: string[];
+  report: string[];
+  noise: Vec3 | null;
+  envelope: Envelope | null;
+  preview: Preview;
+}
+
+export interface EvaluationError { absolute: number; error: Vec3 }
+export interface EvaluationRow { label: string; position: number; setG: number; input: Vec3; errors: EvaluationError[] }
+export interface EvaluationSummary { name: string; maxAbsolute: number; rmsAbsolute: number }
+export interface Evaluation { rows: EvaluationRow[]; summaries: EvaluationSummary[] }
+
 export interface Solution {
   calibration: Calibration;
   residuals: PlateauResidual[];

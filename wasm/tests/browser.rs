@@ -1,18 +1,149 @@
-//! The wasm API in a real browser (headless Chromium through chromedriver).
+//! The wasm API in a real browser (headless Chromium through chromedriver): `cargo xtask test` runs it.
 #![cfg(target_arch = "wasm32")]
 
-use accelcal_wasm::api;
-use wasm_bindgen::JsValue;
+use accelcal_wasm::{api, compensate, formats, session, simulation};
+use js_sys::{Error as JsErrorObject, Reflect};
+use wasm_bindgen::{JsCast, JsError, JsValue};
 use wasm_bindgen_test::*;
 
 wasm_bindgen_test_configure!(run_in_browser);
 
-#[wasm_bindgen_test]
-fn presets_round_trip() {
-    for name in api::plan_preset_names() {
-        let plan = api::plan_preset(&name).unwrap_or_else(|_| panic!("preset {name}"));
-        let back = api::validate_plan(plan).unwrap_or_else(|_| panic!("validate {name}"));
-        let name_back = js_sys::Reflect::get(&back, &JsValue::from_str("name")).unwrap();
-        assert_eq!(name_back.as_string().as_deref(), Some(name.as_str()));
+fn get(value: &JsValue, key: &str) -> JsValue {
+    Reflect::get(value, &JsValue::from_str(key)).unwrap_or(JsValue::UNDEFINED)
+}
+
+fn number_at(value: &JsValue, path: &[&str], index: &[u32]) -> f64 {
+    let mut v = value.clone();
+    for key in path {
+        v = get(&v, key);
     }
+    for i in index {
+        v = Reflect::get_u32(&v, *i).unwrap_or(JsValue::UNDEFINED);
+    }
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+/// The failure is a JS `Error` whose message contains `needle`.
+fn check_error<T: std::fmt::Debug>(result: Result<T, JsError>, needle: &str) {
+    let error = JsValue::from(result.expect_err("expected an error"));
+    let error: JsErrorObject = error.dyn_into().expect("a JS Error object");
+    let message = String::from(error.message());
+    assert!(message.contains(needle), "message {message:?} lacks {needle:?}");
+}
+
+fn plan(name: &str) -> JsValue {
+    api::plan_preset(name).expect("preset")
+}
+
+fn object(json: &str) -> JsValue {
+    js_sys::JSON::parse(json).expect("JSON")
+}
+
+fn simulated_log(seed: u32) -> Vec<Vec<u8>> {
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
+    Reflect::set(&options, &"seed".into(), &JsValue::from(seed)).unwrap();
+    // A short, slow log: debug-built wasm is slow and a test must not hold the page for long.
+    Reflect::set(&options, &"rateHz".into(), &JsValue::from(100.0)).unwrap();
+    let mut simulation = simulation::SimulationJs::new(options.into()).expect("simulation");
+    let mut chunks = Vec::new();
+    while let Some(chunk) = simulation.next_chunk() {
+        chunks.push(chunk);
+    }
+    chunks
+}
+
+#[wasm_bindgen_test]
+fn presets_round_trip_through_validation_and_toml() {
+    for name in api::plan_preset_names() {
+        let preset = plan(&name);
+        let back = api::validate_plan(preset.clone()).expect("validate");
+        assert_eq!(get(&back, "name").as_string().as_deref(), Some(name.as_str()));
+        let toml = formats::plan_to_toml(preset).expect("toml");
+        let again = formats::plan_from_toml(&toml).expect("from toml");
+        assert_eq!(js_sys::JSON::stringify(&again).unwrap(), js_sys::JSON::stringify(&back).unwrap());
+    }
+}
+
+#[wasm_bindgen_test]
+fn bad_inputs_are_js_errors_with_the_core_message() {
+    check_error(api::plan_preset("nope"), "no preset plan");
+    let mut bad = js_sys::JSON::stringify(&plan("centrifuge12")).unwrap().as_string().unwrap();
+    bad = bad.replace("\"radiusM\":0.5", "\"radiusM\":-1");
+    check_error(api::validate_plan(object(&bad)), "radius");
+    check_error(api::validate_plan(JsValue::from_str("not a plan")), "plan");
+    check_error(api::validate_plan(JsValue::NULL), "plan");
+    check_error(formats::plan_from_toml("name = ["), "line");
+    check_error(formats::calibration_from_json("{\"format\": \"something-else\"}"), "format");
+    check_error(formats::calibration_from_json("\u{0}\u{1}garbage"), "");
+    check_error(api::paper_calibration("table9"), "table2 or table3");
+}
+
+#[wasm_bindgen_test]
+fn calibration_json_round_trips_exactly() {
+    let calibration = api::paper_calibration("table3").expect("table 3");
+    let json = formats::calibration_to_json(calibration.clone()).expect("to json");
+    let back = formats::calibration_from_json(&json).expect("from json");
+    for (row, column) in [(0, 0), (0, 1), (1, 2), (2, 2)] {
+        let a = number_at(&calibration, &["model", "matrix"], &[row, column]);
+        let b = number_at(&back, &["model", "matrix"], &[row, column]);
+        assert_eq!(a.to_bits(), b.to_bits());
+    }
+    // Table 3 of Zhang et al. (2022): k_xx of the gravity-field calibration is 0.02203 V/g (row x, column x).
+    let k_xx = number_at(&back, &["model", "matrix"], &[0, 0]);
+    assert!((k_xx - 0.022).abs() < 1e-3, "k_xx {k_xx}");
+    let imucal = formats::imucal_to_json(back.clone()).expect("imucal");
+    let from_imucal = formats::imucal_from_json(&imucal, plan("tumble6")).expect("imucal back");
+    let a = number_at(&back, &["model", "bias"], &[1]);
+    let b = number_at(&from_imucal, &["model", "bias"], &[1]);
+    assert!((a - b).abs() <= 1e-12 * a.abs(), "{a} vs {b}");
+}
+
+#[wasm_bindgen_test]
+fn the_simulator_streams_a_csv_log_the_reader_reads() {
+    let chunks = simulated_log(3);
+    assert!(chunks.len() >= 2, "{} chunks", chunks.len());
+    let head = String::from_utf8_lossy(&chunks[0][..40]).into_owned();
+    assert!(head.starts_with("t,ux,uy,uz\n"), "{head}");
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
+    let mut session = session::RawSession::new(options.into()).expect("session");
+    let mut samples = 0.0;
+    for chunk in &chunks {
+        samples = session.push(chunk).expect("push");
+    }
+    let rows: usize = chunks.iter().map(|c| c.iter().filter(|&&b| b == b'\n').count()).sum();
+    assert_eq!(samples as usize, rows - 1, "samples vs data rows");
+}
+
+#[wasm_bindgen_test]
+fn garbage_never_panics_the_session() {
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
+    let mut session = session::RawSession::new(options.into()).expect("session");
+    let garbage: Vec<u8> = (0..200_000u32).map(|i| (i.wrapping_mul(2654435761) >> 13) as u8).collect();
+    let pushed = session.push(&garbage);
+    let finished = session.finish();
+    assert!(pushed.is_err() || finished.is_err(), "garbage gave a result");
+    check_error(session::RawSession::new(JsValue::from(42)), "session options");
+}
+
+#[wasm_bindgen_test]
+fn compensation_inverts_the_model() {
+    // A log from the Table 2 sensor compensated with the Table 2 calibration reads back about 1 g at rest.
+    let calibration = api::paper_calibration("table2").expect("table 2");
+    let chunks = simulated_log(5);
+    let mut writer =
+        compensate::CompensatedCsvWriterJs::new(calibration, js_sys::Object::new().into()).expect("w");
+    let mut out = Vec::new();
+    for chunk in &chunks {
+        out.extend(writer.push(chunk).expect("push"));
+    }
+    out.extend(writer.finish().expect("finish"));
+    let text = String::from_utf8(out).expect("utf-8");
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,ax,ay,az"));
+    let first: Vec<f64> = lines.next().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let magnitude = (first[1] * first[1] + first[2] * first[2] + first[3] * first[3]).sqrt();
+    assert!((magnitude - 1.0).abs() < 0.05, "|a| at rest = {magnitude}");
 }
