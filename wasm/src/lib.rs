@@ -12,6 +12,7 @@
 pub mod api;
 pub mod boundary;
 pub mod compensate;
+pub mod exports;
 pub mod formats;
 pub mod session;
 pub mod simulation;
@@ -129,10 +130,14 @@ export interface ReadOptions {
 }
 
 export interface DetectOptions {
-  /** Steadiness threshold in multiples of the noise. */
-  threshold?: number | null;
+  /** Samples must stay within this many σ of the plateau mean. */
+  band?: number | null;
   /** Shortest plateau (s). */
   minDurationS?: number | null;
+  /** Noise standard deviation (output unit) instead of the estimate. */
+  noise?: number | null;
+  /** Time cut from both ends of each plateau (s). */
+  settleS?: number | null;
 }
 
 export interface RawSessionOptions { plan: Plan; read?: ReadOptions; detect?: DetectOptions }
@@ -164,11 +169,12 @@ export interface DetectedPlateau {
   label: string | null;
 }
 
-/** Min, mean and max of each channel per time bucket. */
+/** Min and max of each channel per bucket of samples. */
 export interface Envelope {
+  /** Start of each bucket: seconds when timeIsSeconds, else the sample number. */
   time: Float64Array;
+  timeIsSeconds: boolean;
   min: [Float64Array, Float64Array, Float64Array];
-  mean: [Float64Array, Float64Array, Float64Array];
   max: [Float64Array, Float64Array, Float64Array];
 }
 
@@ -188,13 +194,28 @@ export interface RawResult {
   extra: string[];
   report: string[];
   noise: Vec3 | null;
+  /** True for a labelled log (averaged per label, no detection). */
+  labelled: boolean;
   envelope: Envelope | null;
   preview: Preview;
 }
 
-export interface EvaluationError { absolute: number; error: Vec3 }
-export interface EvaluationRow { label: string; position: number; setG: number; input: Vec3; errors: EvaluationError[] }
-export interface EvaluationSummary { name: string; maxAbsolute: number; rmsAbsolute: number }
+export interface EvaluationError {
+  /** |error| on the active (radial) axis as the paper's Table 4 reports it; the largest component without one. */
+  absolute: number;
+  error: Vec3;
+  compensated: Vec3;
+}
+export interface EvaluationRow {
+  label: string;
+  position: number;
+  setG: number;
+  activeAxis: number | null;
+  input: Vec3;
+  /** One per calibration, in the order given. */
+  errors: EvaluationError[];
+}
+export interface EvaluationSummary { maxAbsolute: number; rmsAbsolute: number; max: Vec3; rms: Vec3 }
 export interface Evaluation { rows: EvaluationRow[]; summaries: EvaluationSummary[] }
 
 export interface Solution {

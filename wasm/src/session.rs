@@ -5,12 +5,18 @@
 //! samples, evenly spaced) for the raw-versus-compensated plot.
 
 use crate::boundary::PlanJs;
+use crate::boundary::{PlateauJs, plateaus_from_core};
 use crate::{from_js, js_error};
 use accelcal::raw::SampleBlock;
+use accelcal::raw::assign::{AssignOptions, Assignment, assign};
+use accelcal::raw::detect::{DetectOptions, Detection, Detector};
+use accelcal::raw::envelope::Envelope;
+use accelcal::raw::labelled::LabelAverager;
 use accelcal::raw::reader::{ColumnRef, RawReader, ReadOptions, ReaderHeader, TimeSource};
-use accelcal::{Error, Plan, Result};
+use accelcal::{Error, Plan, Result, Vec3};
 use js_sys::{Float64Array, Object, Reflect};
 use serde::{Deserialize, Serialize};
+use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
 
 /// Samples kept for the preview plot.
@@ -62,10 +68,37 @@ pub fn read_options(options: &ReadOptionsJs) -> Result<ReadOptions> {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct DetectOptionsJs {
+    /// Samples must stay within this many σ of the plateau mean (`band_k`).
     #[serde(default)]
-    pub threshold: Option<f64>,
+    pub band: Option<f64>,
     #[serde(default)]
     pub min_duration_s: Option<f64>,
+    /// Noise standard deviation (output unit), the same on every channel, instead of the estimate.
+    #[serde(default)]
+    pub noise: Option<f64>,
+    /// Time cut from both ends of each plateau (s).
+    #[serde(default)]
+    pub settle_s: Option<f64>,
+}
+
+/// The core's detector options from the page's; every unset value keeps the core's default, as the
+/// CLI does.
+pub fn detect_options(options: &DetectOptionsJs, rate_hz: Option<f64>) -> DetectOptions {
+    let mut detect = DetectOptions::default();
+    if let Some(band) = options.band {
+        detect.band_k = band;
+    }
+    if let Some(min) = options.min_duration_s {
+        detect.min_duration_s = min;
+    }
+    if let Some(noise) = options.noise {
+        detect.noise = Some([noise; 3]);
+    }
+    if let Some(settle) = options.settle_s {
+        detect.trim_s = settle;
+    }
+    detect.rate_hz = rate_hz;
+    detect
 }
 
 #[derive(Debug, Deserialize)]
@@ -162,10 +195,48 @@ impl Preview {
 pub struct RawSession {
     plan: Plan,
     reader: RawReader,
+    sink: Sink,
     preview: Preview,
     samples: u64,
     bytes: f64,
     failed: bool,
+}
+
+/// Where the samples go: plateau detection, or averaging per label for labelled logs.
+#[derive(Debug)]
+enum Sink {
+    Detect(Option<Detector>),
+    Labelled(LabelAverager),
+}
+
+#[derive(Debug, Serialize)]
+#[serde(rename_all = "camelCase")]
+struct DetectedJs {
+    start: f64,
+    end: f64,
+    start_time_s: Option<f64>,
+    end_time_s: Option<f64>,
+    mean: Vec3,
+    std: Vec3,
+    count: f64,
+    position: Option<usize>,
+    set_g: Option<f64>,
+    label: Option<String>,
+}
+
+#[derive(Debug, Serialize)]
+#[serde(rename_all = "camelCase")]
+struct SummaryJs {
+    header: Option<HeaderJs>,
+    samples: f64,
+    bytes: f64,
+    plateaus: Vec<PlateauJs>,
+    detected: Vec<DetectedJs>,
+    missing: Vec<String>,
+    extra: Vec<String>,
+    report: Vec<String>,
+    noise: Option<Vec3>,
+    labelled: bool,
 }
 
 #[wasm_bindgen]
@@ -178,9 +249,16 @@ impl RawSession {
         let options: SessionOptionsJs = from_js("session options", options)?;
         let plan = options.plan.to_core().map_err(js_error)?;
         let read = read_options(&options.read).map_err(js_error)?;
+        let sink = if read.label.is_some() {
+            Sink::Labelled(LabelAverager::new())
+        } else {
+            let detect = detect_options(&options.detect, options.read.rate_hz);
+            Sink::Detect(Some(Detector::new(detect).map_err(js_error)?))
+        };
         Ok(RawSession {
             plan,
             reader: RawReader::new(read),
+            sink,
             preview: Preview::new(),
             samples: 0,
             bytes: 0.0,
@@ -191,43 +269,77 @@ impl RawSession {
     /// Feeds the next bytes of the log; returns the samples read so far.
     pub fn push(&mut self, chunk: &[u8]) -> Result<f64, JsError> {
         if self.failed {
-            return Err(js_error("the session already failed; start a new one"));
+            return Err(js_error("the session already failed or finished; start a new one"));
         }
-        let block = match self.reader.push(chunk) {
-            Ok(block) => block,
-            Err(error) => {
-                self.failed = true;
-                return Err(js_error(error));
-            }
-        };
+        let block = self.reader.push(chunk);
+        let taken = block.and_then(|block| self.take(block));
+        if let Err(error) = taken {
+            self.failed = true;
+            return Err(js_error(error));
+        }
         self.bytes += chunk.len() as f64;
-        self.take(block);
         Ok(self.samples as f64)
     }
 
-    /// Ends the log and returns detection, assignment and the envelope.
+    /// Ends the log and returns detection, assignment and the envelope (or the labelled averages).
     #[wasm_bindgen(unchecked_return_type = "RawResult")]
     pub fn finish(&mut self) -> Result<JsValue, JsError> {
         if self.failed {
-            return Err(js_error("the session already failed; start a new one"));
+            return Err(js_error("the session already failed or finished; start a new one"));
         }
+        self.failed = true;
         let block = self.reader.finish().map_err(js_error)?;
-        self.take(block);
-        let header = self.reader.header().map(HeaderJs::from_core);
-        let _ = &self.plan;
-        let result = Object::new();
-        set(&result, "header", crate::to_js(&header)?)?;
-        set(&result, "samples", JsValue::from_f64(self.samples as f64))?;
-        set(&result, "bytes", JsValue::from_f64(self.bytes))?;
-        set(&result, "preview", self.preview_js()?)?;
-        Err(js_error("plateau detection is not available in this build"))
+        self.take(block).map_err(js_error)?;
+        let header = self.reader.header().cloned();
+        let mut summary = SummaryJs {
+            header: header.as_ref().map(HeaderJs::from_core),
+            samples: self.samples as f64,
+            bytes: self.bytes,
+            plateaus: Vec::new(),
+            detected: Vec::new(),
+            missing: Vec::new(),
+            extra: Vec::new(),
+            report: Vec::new(),
+            noise: None,
+            labelled: false,
+        };
+        let mut envelope = JsValue::NULL;
+        match &mut self.sink {
+            Sink::Labelled(averager) => {
+                let names = header.map(|h| h.labels).unwrap_or_default();
+                let labelled = averager.finish(&self.plan, &names).map_err(js_error)?;
+                summary.plateaus = plateaus_from_core(&self.plan, &labelled.plateaus);
+                summary.report = labelled.notes;
+                summary.labelled = true;
+            }
+            Sink::Detect(detector) => {
+                let detector = detector.take().ok_or_else(|| js_error("the session already finished"))?;
+                let detection = detector.finish().map_err(js_error)?;
+                let assignment =
+                    assign(&self.plan, &detection.plateaus, &AssignOptions::default()).map_err(js_error)?;
+                describe_assignment(&self.plan, &detection, &assignment, &mut summary);
+                envelope = envelope_js(&detection.envelope)?;
+            }
+        }
+        let object: Object = crate::to_js(&summary)?.unchecked_into();
+        set(&object, "envelope", envelope)?;
+        set(&object, "preview", self.preview_js()?)?;
+        Ok(object.into())
     }
 }
 
 impl RawSession {
-    fn take(&mut self, block: SampleBlock) {
+    fn take(&mut self, block: SampleBlock) -> Result<()> {
+        if block.is_empty() {
+            return Ok(());
+        }
         self.samples += block.len() as u64;
         self.preview.push(&block);
+        match &mut self.sink {
+            Sink::Detect(Some(detector)) => detector.push(&block),
+            Sink::Detect(None) => Err(Error::data("the session already finished")),
+            Sink::Labelled(averager) => averager.push(&block),
+        }
     }
 
     fn preview_js(&self) -> Result<JsValue, JsError> {
@@ -240,6 +352,82 @@ impl RawSession {
         set(&preview, "channels", channels.into())?;
         Ok(preview.into())
     }
+}
+
+fn describe_assignment(plan: &Plan, detection: &Detection, assignment: &Assignment, summary: &mut SummaryJs) {
+    summary.plateaus = plateaus_from_core(plan, &assignment.plateaus());
+    summary.noise = Some(detection.noise);
+    let mut step_of = vec![None; detection.plateaus.len()];
+    for step in &assignment.steps {
+        if let Some(index) = step.plateau
+            && let Some(slot) = step_of.get_mut(index)
+        {
+            *slot = Some(step);
+        }
+    }
+    summary.detected = detection
+        .plateaus
+        .iter()
+        .zip(&step_of)
+        .map(|(p, step)| DetectedJs {
+            start: p.start as f64,
+            end: p.end as f64,
+            start_time_s: p.start_time_s,
+            end_time_s: p.end_time_s,
+            mean: p.mean,
+            std: p.std,
+            count: p.count as f64,
+            position: step.map(|s| s.position),
+            set_g: step.map(|s| s.set_g),
+            label: step.map(|s| s.label.clone()),
+        })
+        .collect();
+    summary.missing =
+        assignment.missing().map(|s| format!("position {} at {} g", s.label, s.set_g)).collect();
+    summary.extra = assignment
+        .unused
+        .iter()
+        .map(|u| match detection.plateaus.get(u.index) {
+            Some(p) => match (p.start_time_s, p.end_time_s) {
+                (Some(a), Some(b)) => format!("{a:.1}–{b:.1} s: {}", u.reason),
+                _ => format!("samples {}–{}: {}", p.start, p.end, u.reason),
+            },
+            None => u.reason.clone(),
+        })
+        .collect();
+    summary.report.push(format!(
+        "{} steady segments; noise floor {:.3e}, {:.3e}, {:.3e} ({}).",
+        detection.plateaus.len(),
+        detection.noise[0],
+        detection.noise[1],
+        detection.noise[2],
+        if detection.noise_estimated { "estimated" } else { "given" }
+    ));
+    for r in &detection.rejected {
+        summary.report.push(format!(
+            "Left out the steady segment at samples {}–{}: {}",
+            r.plateau.start, r.plateau.end, r.reason
+        ));
+    }
+}
+
+/// The envelope as `Float64Array`s: bucket start (time in s when known, else sample), min and max.
+fn envelope_js(envelope: &Envelope) -> Result<JsValue, JsError> {
+    let buckets = envelope.buckets();
+    let time: Vec<f64> = buckets.iter().map(|b| b.start_time_s.unwrap_or(b.start as f64)).collect();
+    let object = Object::new();
+    set(&object, "time", Float64Array::from(time.as_slice()).into())?;
+    set(&object, "timeIsSeconds", JsValue::from_bool(buckets.iter().all(|b| b.start_time_s.is_some())))?;
+    for (key, pick_min) in [("min", true), ("max", false)] {
+        let channels = js_sys::Array::new();
+        for axis in 0..3 {
+            let values: Vec<f64> =
+                buckets.iter().map(|b| if pick_min { b.min[axis] } else { b.max[axis] }).collect();
+            channels.push(&Float64Array::from(values.as_slice()));
+        }
+        set(&object, key, channels.into())?;
+    }
+    Ok(object.into())
 }
 
 /// Sets a property on a fresh object (cannot fail for a plain object; a failure becomes an error).
