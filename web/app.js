@@ -9,7 +9,7 @@ import init, * as wasm from "./pkg/accelcal_wasm.js";
 
 const STORAGE_KEY = "accelcal.calibrations.v1";
 const STORAGE_LIMIT = 30;
-const PERMALINK_LIMIT = 8192;
+const PERMALINK_LIMIT = 16384;
 const PLATEAU_TABLE_LIMIT = 32 * 1024 * 1024;
 const AXES = ["x", "y", "z"];
 const SIGNED_AXES = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"];
@@ -436,13 +436,20 @@ function sessionOptions() {
     return text === "" ? null : Number(text);
   };
   const columnsText = $("read-columns").value.trim();
+  const label = $("read-label").value.trim();
   return {
     plan: state.plan,
     read: {
       columns: columnsText ? columnsText.split(",").map((c) => c.trim()) : null,
       rateHz: number("read-rate"),
+      label: label || null,
     },
-    detect: { threshold: number("detect-threshold"), minDurationS: number("detect-min-duration") },
+    detect: {
+      band: number("detect-band"),
+      minDurationS: number("detect-min-duration"),
+      settleS: number("detect-settle"),
+      noise: number("detect-noise"),
+    },
   };
 }
 
@@ -605,11 +612,13 @@ function renderDetection() {
         summary.append(el("p", { class: "hint", text: `Columns in the file: ${header.columns.join(", ")}` }));
       }
     }
-    summary.append(el("p", { text: `${raw.samples.toLocaleString("en")} samples; ${raw.detected.length} steady `
-      + `segments detected; ${raw.plateaus.length} assigned to the plan's ${stepCount(dataset.plan)} steps.` }));
+    summary.append(el("p", { text: raw.labelled
+      ? `${raw.samples.toLocaleString("en")} labelled samples averaged into ${raw.plateaus.length} plateaus.`
+      : `${raw.samples.toLocaleString("en")} samples; ${raw.detected.length} steady segments detected; `
+        + `${raw.plateaus.length} assigned to the plan's ${stepCount(dataset.plan)} steps.` }));
     for (const line of raw.report) summary.append(el("p", { class: "hint", text: line }));
-    try {
-      const svg = wasm.plotDetection(dataset.plan, raw);
+    if (raw.envelope) try {
+      const svg = wasm.plotDetection(raw, $("solve-unit").value.trim() || "V");
       const host = $("envelope-plot");
       clear(host);
       host.append(svgImage(svg, "Envelope of the three channels with the detected plateaus shaded"));
@@ -744,19 +753,21 @@ function renderPlots() {
   }
   if (!item || !plateaus) return;
   const plan = item.calibration.plan;
+  const residuals = item.solution && item.plateaus ? item.solution.residuals : null;
   const makers = [
     ["fit", "Output against input per axis, with the fit and its residuals",
-      () => wasm.plotFit(plan, plateaus, item.calibration)],
-    ["residuals", "Residual per plateau", () => wasm.plotResiduals(plan, plateaus, item.calibration)],
+      () => wasm.plotFit(plan, plateaus, item.calibration, residuals)],
+    ["residuals", "Residual per plateau", () => wasm.plotResiduals(plan, plateaus, item.calibration, residuals)],
   ];
   if (state.dataset && state.dataset.raw && state.dataset.raw.preview) {
     makers.push(["time-series", "Raw and compensated time series (after the paper's Fig. 4)",
       () => wasm.plotTimeSeries(state.dataset.raw.preview, item.calibration)]);
   }
   const compared = compareItems();
-  if (compared.length >= 1) {
+  const basis = comparisonBasis();
+  if (compared.length >= 1 && basis) {
     makers.push(["errors", "Absolute error per input for every loaded calibration (the paper's Table 4 as bars)",
-      () => wasm.plotComparison(plan, plateaus, compared.map((c) => c.calibration),
+      () => wasm.plotComparison(basis.plan, basis.plateaus, compared.map((c) => c.calibration),
         compared.map((c) => c.name))]);
   }
   for (const [name, caption, make] of makers) {
@@ -774,6 +785,14 @@ function renderPlots() {
 }
 
 // ---------- compare ----------
+
+/// The plateau table calibrations are compared on: the current data set, else the shown calibration's.
+function comparisonBasis() {
+  if (state.dataset) return { plan: state.dataset.plan, plateaus: state.dataset.plateaus, name: state.dataset.name };
+  const active = activeItem();
+  if (active && active.plateaus) return { plan: active.calibration.plan, plateaus: active.plateaus, name: active.name };
+  return null;
+}
 
 function compareItems() {
   return state.calibrations.filter((c) => state.compareIds.has(c.id));
@@ -799,14 +818,13 @@ function renderCompare() {
   clear(summary);
   const plotHost = $("compare-plot");
   clear(plotHost);
-  const active = activeItem();
-  const plateaus = active ? plateausFor(active) : null;
+  const basis = comparisonBasis();
   const items = compareItems();
-  if (!active || !plateaus || items.length === 0) {
+  if (!basis || items.length === 0) {
     summary.append(el("p", { class: "hint", text: "Load or compute calibrations and a plateau table to compare." }));
     return;
   }
-  const plan = active.calibration.plan;
+  const { plan, plateaus } = basis;
   let evaluation;
   try {
     evaluation = wasm.evaluate(plan, plateaus, items.map((c) => c.calibration));
@@ -814,7 +832,7 @@ function renderCompare() {
     summary.append(el("p", { class: "error", text: messageOf(error) }));
     return;
   }
-  summary.append(el("p", { text: `Evaluated on ${plateaus.length} plateaus of ${state.dataset ? state.dataset.name : "the table"}.` }));
+  summary.append(el("p", { text: `Evaluated on the ${plateaus.length} plateaus of ${basis.name}.` }));
   const head = el("tr", {}, el("th", { scope: "col", text: "position" }), el("th", { scope: "col", text: "set (g)" }),
     el("th", { scope: "col", text: "input (g)" }));
   for (const item of items) head.append(el("th", { scope: "col", text: `|error| (g): ${item.name}` }));
@@ -831,7 +849,7 @@ function renderCompare() {
   }
   table.append(body);
   const foot = el("tfoot");
-  for (const [key, label] of [["maxAbsolute", "max |error| (g)"], ["rmsAbsolute", "RMS |error| (g)"]]) {
+  for (const [key, label] of [["maxAbsolute", "max |error| (g), active axis"], ["rmsAbsolute", "RMS |error| (g), all axes"]]) {
     const tr = el("tr", {}, el("th", { scope: "row", colspan: "3", text: label }));
     for (const s of evaluation.summaries) tr.append(el("td", { text: num(s[key], 5) }));
     foot.append(tr);
@@ -885,7 +903,20 @@ async function exportAction(kind) {
       for (const plot of state.plots) download(`${stem}.${plot.name}.svg`, plot.svg, "image/svg+xml");
       if (state.detectionSvg) download(`${stem}.detection.svg`, state.detectionSvg, "image/svg+xml");
     } else if (kind === "html-report") {
-      const report = wasm.htmlReport(item.calibration, plateausFor(item) || [], state.plots.map((p) => p.svg));
+      const compared = compareItems();
+      const basis = comparisonBasis();
+      const options = {
+        calibration: item.calibration,
+        title: `Calibration: ${item.name}`,
+        plateaus: item.plateaus || [],
+        warnings: (item.solution && item.solution.warnings) || [],
+        files: state.dataset ? [state.dataset.name] : [],
+        compare: basis && compared.length > 0 ? { plan: basis.plan, plateaus: basis.plateaus,
+          calibrations: compared.map((c) => c.calibration), names: compared.map((c) => c.name) } : null,
+      };
+      const raw = state.dataset && item.datasetName === state.dataset.name ? state.dataset.raw : null;
+      const residuals = item.solution && item.plateaus ? item.solution.residuals : null;
+      const report = wasm.htmlReport(options, raw, residuals);
       download(`${stem}.report.html`, report, "text/html");
     } else if (kind === "compensated-csv") {
       const dataset = state.dataset;

@@ -218,6 +218,17 @@ export interface EvaluationRow {
 export interface EvaluationSummary { maxAbsolute: number; rmsAbsolute: number; max: Vec3; rms: Vec3 }
 export interface Evaluation { rows: EvaluationRow[]; summaries: EvaluationSummary[] }
 
+export interface ReportOptions {
+  calibration: Calibration;
+  title?: string;
+  /** The plateau table the calibration was fitted to. */
+  plateaus?: Plateau[];
+  warnings?: string[];
+  files?: string[];
+  /** Calibrations compared on one plateau table (the paper's Table 4). */
+  compare?: { plan: Plan; plateaus: Plateau[]; calibrations: Calibration[]; names: string[] } | null;
+}
+
 export interface Solution {
   calibration: Calibration;
   residuals: PlateauResidual[];
