@@ -59,8 +59,8 @@ function setStatus(text) {
   $("app-status").textContent = text;
 }
 
-/// A number with at least six significant digits, or a dash.
-function num(value, digits = 6) {
+/// A number with seven significant digits (at least the five the paper gives), or a dash.
+function num(value, digits = 7) {
   if (value === null || value === undefined || !Number.isFinite(value)) return "–";
   if (value === 0) return "0";
   const magnitude = Math.abs(value);
@@ -629,6 +629,8 @@ function renderDetection() {
     }
     listInto($("missing-list"), raw.missing, "none");
     listInto($("extra-list"), raw.extra, "none");
+    $("missing-count").textContent = String(raw.missing.length);
+    $("extra-count").textContent = String(raw.extra.length);
   } else {
     summary.append(el("p", { text: `Plateau table with ${dataset.plateaus.length} plateaus.` }));
   }
@@ -834,13 +836,16 @@ function renderCompare() {
   }
   summary.append(el("p", { text: `Evaluated on the ${plateaus.length} plateaus of ${basis.name}.` }));
   const head = el("tr", {}, el("th", { scope: "col", text: "position" }), el("th", { scope: "col", text: "set (g)" }),
-    el("th", { scope: "col", text: "input (g)" }));
-  for (const item of items) head.append(el("th", { scope: "col", text: `|error| (g): ${item.name}` }));
+    el("th", { scope: "col", text: "input on the active axis (g)" }));
+  for (const item of items) head.append(el("th", { scope: "col", class: "wrap", text: `|error| (g): ${item.name}` }));
   table.append(el("thead", {}, head));
   const body = el("tbody");
   for (const row of evaluation.rows) {
+    const inputText = row.activeAxis === null
+      ? row.input.map((v) => num(v, 5)).join(", ")
+      : `${AXES[row.activeAxis]}: ${num(row.input[row.activeAxis], 5)}`;
     const tr = el("tr", {}, el("th", { scope: "row", text: row.label }), el("td", { text: num(row.setG, 4) }),
-      el("td", { text: row.input.map((v) => num(v, 5)).join(", ") }));
+      el("td", { text: inputText }));
     const best = Math.min(...row.errors.map((e) => e.absolute));
     for (const e of row.errors) {
       tr.append(el("td", { class: e.absolute === best ? "best" : null, text: num(e.absolute, 5) }));
