@@ -336,6 +336,12 @@ pub struct SolveOptionsJs {
     pub output_unit: Option<String>,
     #[serde(default)]
     pub source: Option<String>,
+    /// Output rails `[low, high]`: plateaus at or beyond them are saturated and left out.
+    #[serde(default)]
+    pub rails: Option<[f64; 2]>,
+    /// Studentized residual above which a plateau is refitted without (lsq); 0 turns the test off.
+    #[serde(default)]
+    pub outlier_threshold: Option<f64>,
 }
 
 impl SolveOptionsJs {
@@ -354,6 +360,18 @@ impl SolveOptionsJs {
         }
         if let Some(source) = &self.source {
             options.source = source.clone();
+        }
+        if let Some(rails) = self.rails {
+            if !(rails.iter().all(|r| r.is_finite()) && rails[0] < rails[1]) {
+                return Err(Error::invalid("rails", "must be two finite numbers, low < high"));
+            }
+            options.rails = Some(rails);
+        }
+        if let Some(threshold) = self.outlier_threshold {
+            if !(threshold.is_finite() && threshold >= 0.0) {
+                return Err(Error::invalid("outlier threshold", "must be a number ≥ 0"));
+            }
+            options.outlier_threshold = (threshold > 0.0).then_some(threshold);
         }
         Ok(options)
     }
@@ -375,6 +393,10 @@ pub struct SolutionJs {
     pub parameter_names: Vec<String>,
     pub covariance: Option<Vec<Vec<f64>>>,
     pub warnings: Vec<String>,
+    /// Plateaus left out as saturated (indices into the table given).
+    pub saturated: Vec<usize>,
+    /// Plateaus flagged as outliers by their studentized residual (the core refits without them).
+    pub outliers: Vec<usize>,
 }
 
 impl From<&Solution> for SolutionJs {
@@ -389,6 +411,8 @@ impl From<&Solution> for SolutionJs {
             parameter_names: s.parameter_names.clone(),
             covariance: s.covariance.clone(),
             warnings: s.warnings.clone(),
+            saturated: s.saturated.clone(),
+            outliers: s.refit_without.as_ref().map(|r| r.excluded.clone()).unwrap_or_default(),
         }
     }
 }

@@ -103,7 +103,16 @@ export interface Calibration {
   source: string;
 }
 
-export interface SolveOptions { method?: MethodName; model?: ModelName; outputUnit?: string; source?: string }
+export interface SolveOptions {
+  method?: MethodName;
+  model?: ModelName;
+  outputUnit?: string;
+  source?: string;
+  /** Output rails [low, high]: plateaus at or beyond them are saturated and left out. */
+  rails?: [number, number] | null;
+  /** Studentized residual above which a plateau is refitted without (lsq, default 4); 0 turns it off. */
+  outlierThreshold?: number | null;
+}
 
 export interface PlateauResidual { plateau: number; residual: Vec3; normalized: Vec3 | null }
 
@@ -235,5 +244,7 @@ export interface Solution {
   parameterNames: string[];
   covariance: number[][] | null;
   warnings: string[];
+  saturated: number[];
+  outliers: number[];
 }
 "#;
