@@ -12,6 +12,7 @@
 pub mod api;
 pub mod boundary;
 pub mod compensate;
+pub mod exports;
 pub mod formats;
 pub mod session;
 pub mod simulation;
@@ -102,9 +103,140 @@ export interface Calibration {
   source: string;
 }
 
-export interface SolveOptions { method?: MethodName; model?: ModelName; outputUnit?: string; source?: string }
+export interface SolveOptions {
+  method?: MethodName;
+  model?: ModelName;
+  outputUnit?: string;
+  source?: string;
+  /** Output rails [low, high]: plateaus at or beyond them are saturated and left out. */
+  rails?: [number, number] | null;
+  /** Studentized residual above which a plateau is refitted without (lsq, default 4); 0 turns it off. */
+  outlierThreshold?: number | null;
+}
 
 export interface PlateauResidual { plateau: number; residual: Vec3; normalized: Vec3 | null }
+
+export interface SimulationOptions {
+  plan: Plan;
+  /** "table2" (default: Zhang et al. 2022, Table 2), "table3", or a model. */
+  model?: "table2" | "table3" | Model;
+  seed?: number;
+  rateHz?: number;
+  holdS?: number;
+  noiseStd?: Vec3;
+}
+
+export interface ReadOptions {
+  /** Three column names or 1-based indexes for x, y, z; null for the automatic choice. */
+  columns?: string[] | null;
+  /** Sample rate when the log has no time column. */
+  rateHz?: number | null;
+  delimiter?: "comma" | "tab" | "semicolon" | "whitespace" | null;
+  /** A column whose text labels each sample (labelled logs). */
+  label?: string | null;
+  /** The time column, by name or 1-based index. */
+  time?: string | null;
+}
+
+export interface DetectOptions {
+  /** Samples must stay within this many σ of the plateau mean. */
+  band?: number | null;
+  /** Shortest plateau (s). */
+  minDurationS?: number | null;
+  /** Noise standard deviation (output unit) instead of the estimate. */
+  noise?: number | null;
+  /** Time cut from both ends of each plateau (s). */
+  settleS?: number | null;
+}
+
+export interface RawSessionOptions { plan: Plan; read?: ReadOptions; detect?: DetectOptions }
+
+export interface ReaderInfo {
+  delimiter: string;
+  hasHeader: boolean;
+  /** Column names from the file (or "column 1"...). */
+  columns: string[];
+  /** The columns used as x, y, z. */
+  chosen: string[];
+  reason: string;
+  time: string;
+  labels: string[];
+  description: string;
+}
+
+export interface DetectedPlateau {
+  start: number;
+  end: number;
+  startTimeS: number | null;
+  endTimeS: number | null;
+  mean: Vec3;
+  std: Vec3;
+  count: number;
+  /** The plan position and step it was assigned to, or null for an extra plateau. */
+  position: number | null;
+  setG: number | null;
+  label: string | null;
+}
+
+/** Min and max of each channel per bucket of samples. */
+export interface Envelope {
+  /** Start of each bucket: seconds when timeIsSeconds, else the sample number. */
+  time: Float64Array;
+  timeIsSeconds: boolean;
+  min: [Float64Array, Float64Array, Float64Array];
+  max: [Float64Array, Float64Array, Float64Array];
+}
+
+/** Evenly spaced samples of the whole log. */
+export interface Preview { time: Float64Array; channels: [Float64Array, Float64Array, Float64Array] }
+
+export interface RawResult {
+  header: ReaderInfo | null;
+  samples: number;
+  bytes: number;
+  /** The plateau table assigned to the plan's steps, what the solvers take. */
+  plateaus: Plateau[];
+  detected: DetectedPlateau[];
+  /** Plan steps with no plateau, in words. */
+  missing: string[];
+  /** Plateaus that match no step, in words. */
+  extra: string[];
+  report: string[];
+  noise: Vec3 | null;
+  /** True for a labelled log (averaged per label, no detection). */
+  labelled: boolean;
+  envelope: Envelope | null;
+  preview: Preview;
+}
+
+export interface EvaluationError {
+  /** |error| on the active (radial) axis as the paper's Table 4 reports it; the largest component without one. */
+  absolute: number;
+  error: Vec3;
+  compensated: Vec3;
+}
+export interface EvaluationRow {
+  label: string;
+  position: number;
+  setG: number;
+  activeAxis: number | null;
+  input: Vec3;
+  /** One per calibration, in the order given. */
+  errors: EvaluationError[];
+}
+export interface EvaluationSummary { maxAbsolute: number; rmsAbsolute: number; max: Vec3; rms: Vec3 }
+export interface Evaluation { rows: EvaluationRow[]; summaries: EvaluationSummary[] }
+
+export interface ReportOptions {
+  calibration: Calibration;
+  title?: string;
+  /** The plateau table the calibration was fitted to. */
+  plateaus?: Plateau[];
+  warnings?: string[];
+  files?: string[];
+  /** Calibrations compared on one plateau table (the paper's Table 4). */
+  compare?: { plan: Plan; plateaus: Plateau[]; calibrations: Calibration[]; names: string[] } | null;
+}
 
 export interface Solution {
   calibration: Calibration;
@@ -112,5 +244,7 @@ export interface Solution {
   parameterNames: string[];
   covariance: number[][] | null;
   warnings: string[];
+  saturated: number[];
+  outliers: number[];
 }
 "#;
