@@ -7,10 +7,12 @@
 //!   high enough for a log of at least MB megabytes, and writes it as CSV.
 //! - `parse PATH THREADS`: streams the file in 16 MiB chunks through the reader, on one thread
 //!   (`RawReader::push`) or on the rayon pool (`RawReader::push_parallel`, THREADS > 1).
+//! - `detect PATH THREADS`: the same, with every block also pushed through the plateau detector.
 //!
 //! Output lines look like `phase=parse threads=2 bytes=... seconds=... mb_per_s=... peak_rss_mib=...`.
 
 use accelcal::plan::centrifuge12;
+use accelcal::raw::detect::{DetectOptions, Detector};
 use accelcal::raw::reader::{RawReader, ReadOptions};
 use accelcal::simulate::{Simulation, SimulationConfig};
 use std::io::{Read, Write};
@@ -22,7 +24,8 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
     let outcome = match args.iter().map(String::as_str).collect::<Vec<_>>().as_slice() {
         ["generate", path, megabytes] => generate(path, megabytes),
-        ["parse", path, threads] => parse(path, threads),
+        ["parse", path, threads] => parse(path, threads, false),
+        ["detect", path, threads] => parse(path, threads, true),
         [] => {
             println!("campaign bench: nothing to do (run it through `cargo xtask bench`)");
             Ok(())
@@ -78,11 +81,12 @@ fn generate(path: &str, megabytes: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn parse(path: &str, threads: &str) -> Result<(), String> {
+fn parse(path: &str, threads: &str, detect: bool) -> Result<(), String> {
     let threads: usize = threads.parse().map_err(|_| format!("bad thread count {threads:?}"))?;
     let mut file = std::fs::File::open(path).map_err(|e| format!("{path}: {e}"))?;
     let mut buffer = vec![0u8; CHUNK];
     let mut reader = RawReader::new(ReadOptions::default());
+    let mut detector = Detector::new(DetectOptions::default()).map_err(|e| e.to_string())?;
     let start = Instant::now();
     let (mut bytes, mut rows, mut checksum) = (0u64, 0u64, 0.0f64);
     loop {
@@ -96,16 +100,21 @@ fn parse(path: &str, threads: &str) -> Result<(), String> {
         }
         .map_err(|e| format!("{path}: {e}"))?;
         rows += block.len() as u64;
+        if detect {
+            detector.push(&block).map_err(|e| e.to_string())?;
+        }
         checksum += block.channels[0].last().copied().unwrap_or(0.0);
         bytes += count as u64;
         if count == 0 {
             break;
         }
     }
+    let plateaus = if detect { detector.finish().map_err(|e| e.to_string())?.plateaus.len() } else { 0 };
     let seconds = start.elapsed().as_secs_f64();
     println!(
-        "phase=parse threads={threads} bytes={bytes} rows={rows} seconds={seconds:.3} mb_per_s={:.0} \
+        "phase={} threads={threads} plateaus={plateaus} bytes={bytes} rows={rows} seconds={seconds:.3} mb_per_s={:.0} \
          peak_rss_mib={:.1} checksum={checksum:.3}",
+        if detect { "detect" } else { "parse" },
         bytes as f64 / 1e6 / seconds,
         peak_rss_mib()
     );

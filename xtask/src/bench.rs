@@ -2,8 +2,8 @@
 //!
 //! 1. Simulates a centrifuge12 campaign once into `target/bench/campaign-<MB>mb.csv` (seeded, so the
 //!    file is the same every time; it is reused when present).
-//! 2. Parses it on one thread and on the rayon pool (the `campaign` bench of the core crate, built
-//!    with the bench profile), each in its own process.
+//! 2. Parses it, and parses and detects plateaus, on one thread and on the rayon pool (the `campaign`
+//!    bench of the core crate, built with the bench profile), each run in its own process.
 //! 3. Runs `target/release/accelcal detect` and `calibrate` on it, when the CLI has those commands.
 //!
 //! Prints MB/s (10⁶ bytes per second of wall time) and the peak resident set of each step.
@@ -14,6 +14,8 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 const DEFAULT_MB: u64 = 320;
+/// Runs of each in-process measurement; the fastest is reported (the machine may be shared).
+const RUNS: usize = 3;
 
 pub fn run(args: &[String]) -> Outcome {
     let mut size_mb = DEFAULT_MB;
@@ -43,16 +45,27 @@ pub fn run(args: &[String]) -> Outcome {
     }
     let size = std::fs::metadata(&log).map(|m| m.len()).map_err(|e| format!("{log_text}: {e}"))?;
 
-    println!("\nparse (RawReader, 16 MiB chunks):");
-    for threads in ["1", "2"] {
-        let output = campaign_bench(&root, &["parse", &log_text, threads])?;
-        let line = output.lines().find(|l| l.starts_with("phase=parse")).unwrap_or("");
-        println!(
-            "  {threads} thread{}: {:>6} MB/s   peak RSS {:>6} MiB",
-            if threads == "1" { " " } else { "s" },
-            field(line, "mb_per_s"),
-            field(line, "peak_rss_mib")
-        );
+    println!("\nin process (core crate, 16 MiB chunks; best of {RUNS} runs):");
+    for phase in ["parse", "detect"] {
+        for threads in ["1", "2"] {
+            let mut best: Option<(f64, String)> = None;
+            for _ in 0..RUNS {
+                let output = campaign_bench(&root, &[phase, &log_text, threads])?;
+                let line = output.lines().find(|l| l.starts_with("phase=")).unwrap_or("").to_string();
+                let rate: f64 = field(&line, "mb_per_s").parse().unwrap_or(0.0);
+                if best.as_ref().is_none_or(|(b, _)| rate > *b) {
+                    best = Some((rate, line));
+                }
+            }
+            let line = best.map(|(_, line)| line).unwrap_or_default();
+            let what = if phase == "parse" { "parse" } else { "parse + detect" };
+            println!(
+                "  {what:<14} {threads} thread{}: {:>6} MB/s   peak RSS {:>6} MiB",
+                if threads == "1" { " " } else { "s" },
+                field(&line, "mb_per_s"),
+                field(&line, "peak_rss_mib")
+            );
+        }
     }
 
     println!("\nCLI (target/release/accelcal):");
