@@ -13,6 +13,7 @@
 //! - [`error_comparison`]: absolute error per input for several calibrations as grouped bars (the
 //!   paper's Table 4).
 
+mod adapters;
 pub mod backend;
 mod comparison;
 mod envelope;
