@@ -180,3 +180,82 @@ fn report_and_plots_are_written_and_read_back() {
     assert_eq!(decode_permalink(&link).unwrap(), calibration);
     println!("permalink of a centrifuge12 calibration: {} bytes; report: {} bytes", link.len(), html.len());
 }
+
+/// A whole campaign: simulated log, detection, assignment, the lsq fit, evaluation against the
+/// gravity-field parameters; every plot and the report are written for people to look at.
+#[test]
+fn a_simulated_campaign_exports_everything() {
+    use accelcal::evaluate::evaluate;
+    use accelcal::export::svg::{EnvelopeTrace, TimeSeries};
+    use accelcal::raw::assign::{AssignOptions, assign};
+    use accelcal::raw::detect::{DetectOptions, detect_blocks};
+    use accelcal::simulate::plateaus::table3_model;
+    use accelcal::simulate::{Simulation, SimulationConfig};
+    use accelcal::solve::{ModelKind, SolveOptions, calibrate};
+
+    let plan = centrifuge12();
+    let config = SimulationConfig::default();
+    let mut simulation = Simulation::new(&plan, &config).unwrap();
+    let mut blocks = Vec::new();
+    while let Some(block) = simulation.next_block(65536) {
+        blocks.push(block);
+    }
+    let detection = detect_blocks(blocks.iter(), &DetectOptions::default()).unwrap();
+    let assignment = assign(&plan, &detection.plateaus, &AssignOptions::default()).unwrap();
+    let plateaus = assignment.plateaus();
+    let options = SolveOptions {
+        model: ModelKind::Quadratic,
+        source: "simulated <campaign>.csv".to_string(),
+        ..SolveOptions::default()
+    };
+    let solution = calibrate(&plan, &plateaus, &options).unwrap();
+    let mut gravity = solution.calibration.clone();
+    gravity.model = table3_model();
+    gravity.source = "Table 3".to_string();
+    let evaluation = evaluate(&plan, &plateaus, &[&gravity, &solution.calibration]).unwrap();
+    let names = vec!["gravity field (Table 3)".to_string(), "centrifuge (lsq)".to_string()];
+    let comparison = ErrorComparison::from_evaluation(&evaluation, &names).unwrap();
+    let trace =
+        EnvelopeTrace::from_detection(&detection.envelope, &detection.plateaus, Some(&assignment), "V");
+    let series = TimeSeries::from_block(&blocks[0], &solution.calibration).unwrap();
+
+    let dir = output_dir("campaign");
+    let size = PlotSize::default();
+    let calibration = &solution.calibration;
+    let plots = [
+        (
+            "output_vs_input",
+            svg::output_vs_input(&plan, &plateaus, calibration, Some(&solution.residuals), size),
+        ),
+        ("residual_per_plateau", svg::residual_per_plateau(&plan, &plateaus, &solution.residuals, "V", size)),
+        ("envelope", svg::envelope(&trace, size)),
+        ("raw_vs_compensated", svg::raw_vs_compensated(&series, size)),
+        ("error_comparison", svg::error_comparison(&comparison, size)),
+    ];
+    for (name, svg) in plots {
+        let svg = svg.unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!svg.contains("NaN"), "{name}");
+        std::fs::write(dir.join(format!("{name}.svg")), svg).unwrap();
+    }
+    // Every step of the plan was found and is labelled in the envelope.
+    assert_eq!(assignment.missing().count(), 0);
+    assert!(trace.marks.iter().filter(|m| m.assigned).count() >= plan.step_count());
+    let files = vec!["simulated <campaign>.csv".to_string()];
+    let report = Report {
+        plateaus: &plateaus,
+        residuals: Some(&solution.residuals),
+        warnings: &solution.warnings,
+        files: &files,
+        comparison: Some(&comparison),
+        envelope: Some(&trace),
+        time_series: Some(&series),
+        ..Report::new(calibration)
+    };
+    let html = html_report(&report).unwrap();
+    assert!(!html.contains("<campaign>"), "user text reached the page unescaped");
+    std::fs::write(dir.join("report.html"), &html).unwrap();
+    let back = read_calibration_json(extract_calibration_json(&html).unwrap()).unwrap();
+    assert_eq!(&back, calibration);
+    std::fs::write(dir.join("calibration.h"), write_c_header(calibration).unwrap()).unwrap();
+    assert_eq!(&decode_permalink(&encode_permalink(calibration)).unwrap(), calibration);
+}
