@@ -70,10 +70,12 @@ const nativeParameters = parametersOf(native);
 const args = [
   "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic", "--no-first-run",
   "--disable-background-networking", "--disable-component-update", "--disable-sync",
-  `--user-data-dir=${mkdtempSync(join(tmpdir(), "accelcal-chromium-"))}`,
 ];
-const browser = await chromium.launch({ executablePath: env("E2E_CHROMIUM"), args });
-const context = await browser.newContext({ viewport: { width: 1280, height: 900 }, acceptDownloads: true });
+// A fresh profile each run.
+const context = await chromium.launchPersistentContext(mkdtempSync(join(tmpdir(), "accelcal-chromium-")), {
+  executablePath: env("E2E_CHROMIUM"), args, viewport: { width: 1280, height: 900 }, acceptDownloads: true,
+});
+const browser = { close: () => context.close() };
 const outside = [];
 await context.route("**/*", (route) => {
   const url = new URL(route.request().url());
@@ -179,7 +181,8 @@ check("biases equal the native CLI's to 5 significant digits",
   bias.every((b, i) => significantEqual(b, nativeParameters.bias[i], 5)), `${bias} vs ${nativeParameters.bias}`);
 await shot(page, "02-results");
 await tab(page, "detection");
-check("the detection plot is shown", await page.$eval("#envelope-plot img", (img) => img.complete && img.naturalWidth > 0));
+check("the detection plot is shown", await page.$$eval("#envelope-plot img",
+  (images) => images.length === 1 && images[0].complete && images[0].naturalWidth > 0));
 await shot(page, "03-detection");
 
 // 3. Plots.

@@ -10,6 +10,8 @@
 //! `--only STEP` runs one step (fmt, clippy, native, wasm, e2e). `--browser-bench` runs the E2E speed
 //! measurement instead: a log of at least 300 MB, timed in the page and with the native CLI.
 
+mod native;
+
 use crate::Outcome;
 use crate::dist::{
     build_dist, cargo, ensure_wasm_bindgen, ensure_wasm_target, output_of, repo_root, step, target_dir,
@@ -159,44 +161,49 @@ fn native_cli(root: &Path) -> Result<PathBuf, String> {
     Ok(target_dir(root).join("release").join("accelcal"))
 }
 
-fn run_cli(cli: &Path, what: &str, args: &[&str]) -> Result<f64, String> {
-    let started = std::time::Instant::now();
-    step(what, Command::new(cli).args(args))?;
-    Ok(started.elapsed().as_secs_f64())
-}
-
 fn e2e(root: &Path, bench: bool) -> Result<(), String> {
     ensure_chromium()?;
     let folder = e2e_folder(root)?;
     let dist = build_dist()?;
-    let cli = native_cli(root)?;
     let data = target_dir(root).join("e2e-data");
     let screens = target_dir(root).join("e2e-screens");
     std::fs::create_dir_all(&data).map_err(|e| format!("cannot create {}: {e}", data.display()))?;
     std::fs::create_dir_all(&screens).map_err(|e| format!("cannot create {}: {e}", screens.display()))?;
-    let text = |p: &Path| p.to_string_lossy().into_owned();
 
-    // The log the page is given, and what the native CLI makes of it.
+    // The log the page is given, and what the native pipeline makes of it.
     let (log, cal) = if bench {
         (data.join("bench-run.csv"), data.join("bench-native.json"))
     } else {
         (data.join("run.csv"), data.join("native.json"))
     };
-    let mut simulate = vec!["simulate", "--plan", "centrifuge12", "--seed", "7", "-o"];
-    let log_text = text(&log);
-    simulate.push(&log_text);
-    if bench {
-        simulate.extend(["--rate", "2000", "--dwell", "60"]);
-    }
-    run_cli(&cli, "simulate a raw log with the native CLI", &simulate)?;
-    let cal_text = text(&cal);
-    let native_seconds = run_cli(
-        &cli,
-        "calibrate it with the native CLI",
-        &["calibrate", &log_text, "--plan", "centrifuge12", "-o", &cal_text],
-    )?;
-    let log_bytes = std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0);
-    println!("native CLI: {:.2} s for {:.1} MB", native_seconds, log_bytes as f64 / 1e6);
+    println!("==> simulate a raw log natively");
+    let log_bytes = if bench {
+        // About 300 MB: twelve positions at 2 kHz with long holds.
+        native::simulate_log(&log, 7, 2000.0, 60.0)?
+    } else {
+        native::simulate_log(&log, 7, 1000.0, 8.0)?
+    };
+    println!("{}: {:.1} MB", log.display(), log_bytes as f64 / 1e6);
+    let native_seconds = if bench {
+        let cli = native_cli(root)?;
+        let started = std::time::Instant::now();
+        step(
+            "calibrate it with the native CLI (release)",
+            Command::new(&cli).args([
+                "calibrate",
+                &log.to_string_lossy(),
+                "--plan",
+                "centrifuge12",
+                "-o",
+                &cal.to_string_lossy(),
+            ]),
+        )?;
+        started.elapsed().as_secs_f64()
+    } else {
+        println!("==> calibrate it natively (reader, detection, assignment, lsq)");
+        native::calibrate_log(&log, &cal)?
+    };
+    println!("native: {:.2} s for {:.1} MB", native_seconds, log_bytes as f64 / 1e6);
 
     let url = crate::serve::spawn(dist)?;
     step(
