@@ -7,7 +7,10 @@ use accelcal::raw::assign::{AssignOptions, Assignment, assign};
 use accelcal::raw::detect::{DetectOptions, Detection, detect_blocks};
 use accelcal::raw::reader::{ColumnRef, RawReader, ReadOptions, TimeSource};
 use accelcal::simulate::{Simulation, SimulationConfig, Truth};
+use accelcal::solve::{Method, ModelKind, SolveOptions, calibrate};
+use accelcal::{AXIS_NAMES, SensorModel};
 
+const IMUCAL_CAL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/example_cal.json");
 const IMUCAL_SESSION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/annotated_session.csv");
 /// imucal's session is sampled at 204.8 Hz (imucal's README).
 const IMUCAL_RATE_HZ: f64 = 204.8;
@@ -52,8 +55,11 @@ fn check_against_truth(plan: &Plan, truth: &Truth, detection: &Detection, assign
         assert_eq!((step.position, step.set_g), (segment.position, segment.set_g));
         let index = step.plateau.unwrap_or_else(|| panic!("{}", assignment.report()));
         let plateau = &detection.plateaus[index];
+        // A slow approach to the final attitude at the end of a handling cannot be told from the
+        // plateau until it exceeds the noise; allow 5 % of the plateau outside the hold.
+        let inside = plateau.end.min(segment.end).saturating_sub(plateau.start.max(segment.start));
         assert!(
-            plateau.start >= segment.start && plateau.end <= segment.end,
+            inside * 20 >= (plateau.end - plateau.start) * 19,
             "position {} at {} g: plateau {}..{} outside the hold {}..{}",
             step.label,
             step.set_g,
@@ -66,11 +72,14 @@ fn check_against_truth(plan: &Plan, truth: &Truth, detection: &Detection, assign
         let hold = segment.end - segment.start;
         assert!(plateau.count * 10 >= hold * 8, "only {} of {hold} samples", plateau.count);
     }
-    // No plateau that lies inside a true hold is left unused.
+    // No plateau that lies mostly inside a true hold is left unused.
     for unused in &assignment.unused {
         let p = &detection.plateaus[unused.index];
         assert!(
-            !truth.segments.iter().any(|s| p.start >= s.start && p.end <= s.end),
+            !truth.segments.iter().any(|s| {
+                let inside = p.end.min(s.end).saturating_sub(p.start.max(s.start));
+                inside * 2 > p.end - p.start
+            }),
             "plateau {} inside a step's hold was not used: {}",
             unused.index,
             unused.reason
@@ -97,6 +106,37 @@ fn simulated_centrifuge_campaign() {
     let table = assignment.plateaus();
     assert_eq!(table.len(), 48);
     assert!(table.iter().all(|p| p.span.is_some() && p.std.is_some() && p.count.is_some()));
+
+    // The quadratic lsq fit on the detected plateaus lands within 4σ of the simulated sensor.
+    let options = SolveOptions { model: ModelKind::Quadratic, ..Default::default() };
+    let solution = calibrate(&plan, &table, &options).unwrap();
+    let worst = check_within_uncertainty(&solution.calibration, &truth.model, 4.0);
+    println!("lsq on detected plateaus: worst parameter {worst:.2} σ from the truth");
+}
+
+/// Each parameter within `k` of its reported standard uncertainty; returns the worst |error|/σ.
+fn check_within_uncertainty(calibration: &accelcal::solve::Calibration, truth: &SensorModel, k: f64) -> f64 {
+    let fit = &calibration.model;
+    let sigma = calibration.uncertainty.as_ref().expect("lsq reports uncertainties");
+    let mut worst: f64 = 0.0;
+    let mut check = |name: String, value: f64, expected: f64, s: f64| {
+        assert!(s > 0.0 && s.is_finite(), "{name}: σ = {s}");
+        let z = (value - expected).abs() / s;
+        assert!(z <= k, "{name}: {value} vs truth {expected}, {z:.1} σ (σ = {s:.3e})");
+        worst = worst.max(z);
+    };
+    for i in 0..3 {
+        check(format!("U0{}", AXIS_NAMES[i]), fit.bias[i], truth.bias[i], sigma.bias[i]);
+        for j in 0..3 {
+            check(format!("K[{i}][{j}]"), fit.matrix[i][j], truth.matrix[i][j], sigma.matrix[i][j]);
+        }
+        let (Some(k2), Some(true_k2), Some(s2)) = (fit.second_order, truth.second_order, sigma.second_order)
+        else {
+            panic!("quadratic fit without second-order terms");
+        };
+        check(format!("K2{}", AXIS_NAMES[i]), k2[i], true_k2[i], s2[i]);
+    }
+    worst
 }
 
 #[test]
@@ -171,6 +211,48 @@ fn imucal_session_by_gravity_direction() {
         assert!(span.iter().all(|&l| l == step.label), "{} got samples labelled {:?}", step.label, span[0]);
         assert!(plateau.count >= 400, "{} samples", plateau.count);
     }
+
+    // ferraris on the detected plateaus against imucal's own result on the labelled ones.
+    let options =
+        SolveOptions { method: Method::Ferraris, output_unit: "counts".to_string(), ..Default::default() };
+    let mut plan = plan;
+    plan.rig.set_gravity_m_s2(9.81);
+    let solution = calibrate(&plan, &assignment.plateaus(), &options).unwrap();
+    let model = &solution.calibration.model;
+    let (bias, matrix) = imucal_reference();
+    let mut worst_bias: f64 = 0.0;
+    let mut worst_matrix: f64 = 0.0;
+    for i in 0..3 {
+        worst_bias = worst_bias.max((model.bias[i] - bias[i]).abs());
+        for j in 0..3 {
+            worst_matrix = worst_matrix.max((model.matrix[i][j] - matrix[i][j]).abs());
+        }
+    }
+    // Relative to 1 g of output (about 2050 counts).
+    let scale = (matrix[0][0] + matrix[1][1] + matrix[2][2]) / 3.0;
+    println!(
+        "ferraris on detected plateaus vs imucal's example_cal.json: bias within {worst_bias:.2} counts \
+         ({:.2e} g), matrix within {worst_matrix:.2} counts/g ({:.2e} of scale)",
+        worst_bias / scale,
+        worst_matrix / scale
+    );
+    assert!(worst_bias < 0.6, "bias differs by {worst_bias} counts");
+    assert!(worst_matrix / scale < 5e-4, "matrix differs by {worst_matrix} counts/g");
+}
+
+/// imucal's example_cal.json: bias b_a and the output-per-g matrix K_a·R_a·9.81 (its README).
+fn imucal_reference() -> ([f64; 3], [[f64; 3]; 3]) {
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(IMUCAL_CAL).unwrap()).unwrap();
+    let get = |name: &str, i: usize, j: usize| json[name][i][j].as_f64().unwrap();
+    let mut matrix = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            matrix[i][j] = (0..3).map(|k| get("K_a", i, k) * get("R_a", k, j)).sum::<f64>() * 9.81;
+        }
+    }
+    let bias = [0, 1, 2].map(|i| json["b_a"][i].as_f64().unwrap());
+    (bias, matrix)
 }
 
 #[test]
@@ -193,5 +275,35 @@ fn chunking_does_not_change_plateaus() {
     for size in [1, 31, 32, 33, 4096] {
         let (blocks, _) = simulate(&plan, &config, size);
         assert_eq!(detect_blocks(&blocks, &DetectOptions::default()).unwrap(), expected, "blocks of {size}");
+    }
+}
+
+#[test]
+fn simulated_campaigns_over_seeds_and_rates() {
+    // Different handling paths, vibration levels and rates; every step is found each time.
+    let plan = plan::centrifuge12();
+    for (seed, rate) in [(30, 1000.0), (41, 200.0), (42, 300.0), (43, 2500.0)] {
+        let config = SimulationConfig {
+            seed,
+            rate_hz: rate,
+            vibration_g: 0.25 * (seed % 4) as f64,
+            hold_s: 6.0,
+            ..Default::default()
+        };
+        let (blocks, truth) = simulate(&plan, &config, 4096);
+        let detection = detect_blocks(&blocks, &DetectOptions::default()).unwrap();
+        let assignment = assign(&plan, &detection.plateaus, &AssignOptions::default()).unwrap();
+        check_against_truth(&plan, &truth, &detection, &assignment);
+        let options = SolveOptions { model: ModelKind::Quadratic, ..Default::default() };
+        let solution = calibrate(&plan, &assignment.plateaus(), &options).unwrap();
+        check_within_uncertainty(&solution.calibration, &truth.model, 4.0);
+    }
+    let plan = plan::tumble6();
+    for seed in 50..56 {
+        let config = SimulationConfig { seed, hold_s: 5.0, ..Default::default() };
+        let (blocks, truth) = simulate(&plan, &config, 4096);
+        let detection = detect_blocks(&blocks, &DetectOptions::default()).unwrap();
+        let assignment = assign(&plan, &detection.plateaus, &AssignOptions::default()).unwrap();
+        check_against_truth(&plan, &truth, &detection, &assignment);
     }
 }
