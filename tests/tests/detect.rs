@@ -68,9 +68,10 @@ fn check_against_truth(plan: &Plan, truth: &Truth, detection: &Detection, assign
             segment.start,
             segment.end
         );
-        // Trimmed at both ends but most of the hold kept.
+        // Trimmed by 0.5 s (in whole windows) at both ends, but the rest of the hold kept.
         let hold = segment.end - segment.start;
-        assert!(plateau.count * 10 >= hold * 8, "only {} of {hold} samples", plateau.count);
+        let lost = (1.6 * truth.rate_hz) as u64;
+        assert!(plateau.count + lost >= hold, "only {} of {hold} samples", plateau.count);
     }
     // No plateau that lies mostly inside a true hold is left unused.
     for unused in &assignment.unused {
