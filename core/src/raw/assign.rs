@@ -463,22 +463,41 @@ fn assign_in_order(plan: &Plan, detected: &[DetectedPlateau], options: &AssignOp
         if used[j].is_some() {
             continue;
         }
-        let closest = steps
-            .iter()
-            .enumerate()
-            .map(|(k, s)| (k, step_error(&model, s, plateau)))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
+        // The assigned steps just before and after this plateau.
+        let before = (0..j).rev().find_map(|i| used[i]);
+        let after = (j + 1..detected.len()).find_map(|i| used[i]);
+        let context = match (before, after) {
+            (Some(b), _) => format!("after {}", step_name(plan, &steps[b])),
+            (None, Some(a)) => format!("before {}", step_name(plan, &steps[a])),
+            (None, None) => "no step assigned around it".to_string(),
+        };
+        // The closest step, preferring those near this place in the plan when several fit.
+        let anchor = before.or(after).unwrap_or(0);
+        let closest =
+            steps.iter().enumerate().map(|(k, s)| (k, step_error(&model, s, plateau))).min_by(|a, b| {
+                let fits = |e: f64| e <= options.max_error_g;
+                fits(b.1)
+                    .cmp(&fits(a.1))
+                    .then_with(|| {
+                        if fits(a.1) && fits(b.1) {
+                            a.0.abs_diff(anchor).cmp(&b.0.abs_diff(anchor))
+                        } else {
+                            std::cmp::Ordering::Equal
+                        }
+                    })
+                    .then(a.1.total_cmp(&b.1))
+            });
         let reason = match closest {
             Some((k, e)) if e <= options.max_error_g => {
                 let taken = matches[k]
-                    .map_or(String::from("left missing"), |(other, _)| format!("took plateau {other}"));
+                    .map_or(String::from("is missing"), |(other, _)| format!("took plateau {other}"));
                 format!(
-                    "looks like {} ({e:.3} g off), which {taken}; an extra rest or a repeat out of order",
+                    "{context}: reads like {} ({e:.3} g off), which {taken}; an extra rest or pause",
                     step_name(plan, &steps[k])
                 )
             }
             Some((k, e)) => format!(
-                "matches no step: the closest is {}, {e:.2} g off (a stop during handling?)",
+                "{context}: matches no step, the closest is {} at {e:.2} g off (a stop during handling?)",
                 step_name(plan, &steps[k])
             ),
             None => "the plan has no steps".to_string(),
@@ -643,4 +662,119 @@ fn assign_by_direction(plan: &Plan, detected: &[DetectedPlateau], options: &Assi
     }
     unused.sort_by_key(|u| u.index);
     Assignment { plan_name: plan.name.clone(), steps, unused, rough_model, detected: detected.to_vec() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::{centrifuge12, tumble6};
+    use crate::simulate::paper_sensor;
+
+    /// A detected plateau reading `mean`, `count` samples long, starting at `start`.
+    fn plateau(mean: Vec3, start: u64, count: u64) -> DetectedPlateau {
+        DetectedPlateau {
+            start,
+            end: start + count,
+            start_time_s: None,
+            end_time_s: None,
+            count,
+            spikes: 0,
+            mean,
+            std: [1e-4; 3],
+            noise: [1e-4; 3],
+        }
+    }
+
+    /// One plateau per step of `plan`, in order, read through `model`; extras inserted after `extra_after`.
+    fn campaign(plan: &Plan, model: &SensorModel, extra_after: &[(usize, Vec3)]) -> Vec<DetectedPlateau> {
+        let mut out = Vec::new();
+        let mut k = 0;
+        for position in &plan.positions {
+            for &set_g in &position.steps_g {
+                let mean = model.output_per_element(&plan.element_inputs(position, set_g));
+                out.push(plateau(mean, out.len() as u64 * 1000, 500));
+                for (after, input) in extra_after {
+                    if *after == k {
+                        out.push(plateau(model.output(*input), out.len() as u64 * 1000, 300));
+                    }
+                }
+                k += 1;
+            }
+        }
+        out
+    }
+
+    fn check_order(assignment: &Assignment, expected: &[Option<usize>]) {
+        let got: Vec<Option<usize>> = assignment.steps.iter().map(|s| s.plateau).collect();
+        assert_eq!(got, expected, "{}", assignment.report());
+    }
+
+    #[test]
+    fn centrifuge_extras_and_missing_steps() {
+        let plan = centrifuge12();
+        let model = paper_sensor();
+        // A tilted stop after position 1 and a rest after position 2's last step.
+        let extras = [(3, [0.3, -0.9, 0.3]), (7, [0.0, -1.0, 0.0])];
+        let detected = campaign(&plan, &model, &extras);
+        assert_eq!(detected.len(), 50);
+        let assignment = assign(&plan, &detected, &AssignOptions::default()).unwrap();
+        let mut expected: Vec<Option<usize>> = (0..4).map(Some).collect();
+        expected.extend((5..9).map(Some));
+        expected.extend((10..50).map(Some));
+        check_order(&assignment, &expected);
+        assert_eq!(assignment.unused.iter().map(|u| u.index).collect::<Vec<_>>(), vec![4, 9]);
+        assert_eq!(assignment.plateaus().len(), 48);
+
+        // Drop position 3's 20 g plateau: that step is missing, the others unchanged.
+        let mut fewer = detected.clone();
+        fewer.remove(12);
+        let assignment = assign(&plan, &fewer, &AssignOptions::default()).unwrap();
+        let missing: Vec<(String, f64)> = assignment.missing().map(|s| (s.label.clone(), s.set_g)).collect();
+        assert_eq!(missing, vec![("3".to_string(), 20.0)], "{}", assignment.report());
+        assert!(assignment.report().contains("MISSING"));
+    }
+
+    #[test]
+    fn gravity_by_direction() {
+        let plan = tumble6();
+        let model = SensorModel::linear(
+            [10.0, -20.0, 5.0],
+            [[2000.0, 15.0, -8.0], [4.0, 2050.0, 20.0], [-6.0, 9.0, 1980.0]],
+        );
+        let reading = |a: Vec3, start: u64, count: u64| plateau(model.output(a), start, count);
+        let mut detected = vec![
+            reading([0.0, 0.0, 1.0], 0, 400),
+            reading([0.0, 0.0, -1.0], 1000, 400),
+            reading([0.5, 0.0, 0.866], 2000, 400),
+            reading([0.0, -1.0, 0.0], 3000, 400),
+            reading([0.0, 1.0, 0.0], 4000, 400),
+            reading([-1.0, 0.0, 0.0], 5000, 400),
+            reading([1.0, 0.0, 0.0], 6000, 300),
+            reading([1.0, 0.0, 0.0], 7000, 500),
+            reading([0.0, 0.0, 0.5], 8000, 400),
+        ];
+        let assignment = assign(&plan, &detected, &AssignOptions::default()).unwrap();
+        // x_p, x_a, y_p, y_a, z_p, z_a.
+        check_order(&assignment, &[Some(7), Some(5), Some(4), Some(3), Some(0), Some(1)]);
+        let reasons: Vec<(usize, &str)> =
+            assignment.unused.iter().map(|u| (u.index, u.reason.as_str())).collect();
+        assert!(
+            reasons[0].0 == 2 && reasons[0].1.starts_with("tilted: 29.") && reasons[0].1.contains("+Z"),
+            "{reasons:?}"
+        );
+        assert!(reasons[1].0 == 6 && reasons[1].1.contains("longer plateau 7"), "{reasons:?}");
+        assert!(reasons[2].0 == 8 && reasons[2].1.contains("reads 0.50"), "{reasons:?}");
+
+        let merged =
+            assign(&plan, &detected, &AssignOptions { merge_duplicates: true, ..Default::default() })
+                .unwrap();
+        assert_eq!(merged.steps[0].merged, vec![6]);
+        assert_eq!(merged.plateaus()[0].count, Some(800));
+
+        detected[0].mean[1] = f64::NAN;
+        assert!(assign(&plan, &detected, &AssignOptions::default()).is_err());
+        assert!(assign(&plan, &[], &AssignOptions { max_error_g: -1.0, ..Default::default() }).is_err());
+        let empty = assign(&plan, &[], &AssignOptions::default()).unwrap();
+        assert_eq!(empty.missing().count(), 6);
+    }
 }

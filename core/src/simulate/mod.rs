@@ -56,22 +56,17 @@ pub struct SimulationConfig {
     pub time_column: bool,
 }
 
-/// Zhang et al. (2022), Table 2 and their second-order coefficients: the centrifuge parameters of the
-/// paper's sensor (V, V/g, V/g²). Used as the default simulated sensor.
-pub fn paper_table2_model() -> SensorModel {
-    SensorModel {
-        bias: [2.44773, 2.50304, 2.48719],
-        // Row = output axis, column = input axis: row x holds k_xx, k_yx, k_zx.
-        matrix: [[0.02202, -0.00032, -0.00013], [-0.00069, 0.04365, 0.00048], [-0.00127, -0.00059, 0.04367]],
-        second_order: Some([1.0e-6, 3.9e-6, 5.7e-7]),
-    }
+/// The default simulated sensor: Zhang et al. (2022), Table 2, with the paper's second-order
+/// coefficients (section 3), in V, V/g and V/g².
+pub fn paper_sensor() -> SensorModel {
+    SensorModel { second_order: Some(plateaus::second_order_paper()), ..plateaus::table2_model() }
 }
 
 impl Default for SimulationConfig {
     /// A short centrifuge campaign with the paper's sensor, 0.2 mV of noise at 1 kHz.
     fn default() -> SimulationConfig {
         SimulationConfig {
-            model: paper_table2_model(),
+            model: paper_sensor(),
             noise_std: [0.0002; 3],
             bias_walk_per_sqrt_hour: [0.0; 3],
             rate_hz: 1000.0,
