@@ -17,6 +17,10 @@ use std::path::Path;
 /// Raw files are read in chunks of this size, so memory stays bounded whatever the file size.
 pub const CHUNK_BYTES: usize = 16 << 20;
 
+/// Each chunk is handed to the reader in pieces of this size, so the sample blocks it returns (and
+/// the parallel parser's per-thread rows) stay a few megabytes.
+pub const PUSH_BYTES: usize = 4 << 20;
+
 /// Gravity assumed for imucal files when `--gravity` is not given (imucal's examples use 9.81 m/s²).
 pub const IMUCAL_DEFAULT_GRAVITY: f64 = 9.81;
 
@@ -253,11 +257,13 @@ pub fn stream_raw(
 ) -> CliResult<ReaderHeader> {
     let mut reader = RawReader::new(options);
     for_each_chunk(path, quiet, |chunk| {
-        let block = reader.push_parallel(chunk).in_file(path)?;
-        if !block.is_empty()
-            && let Some(header) = reader.header()
-        {
-            each(&block, header)?;
+        for piece in chunk.chunks(PUSH_BYTES) {
+            let block = reader.push_parallel(piece).in_file(path)?;
+            if !block.is_empty()
+                && let Some(header) = reader.header()
+            {
+                each(&block, header)?;
+            }
         }
         Ok(())
     })?;
