@@ -36,7 +36,8 @@
 //! flagged, where `e` is the weighted residual, `h` the leverage and `s` the scatter of the other
 //! rows (external studentization; with known weights `s` is at least 1, so a fit that agrees with its
 //! variances is judged by them). The fit is repeated without the worst one until none is left (at
-//! most a quarter of the plateaus), and the repeated fit is returned in [`Solution::refit_without`].
+//! most a quarter of the plateaus, and at most 32), and the repeated fit is returned in
+//! [`Solution::refit_without`].
 //! The main result keeps every usable plateau. With 48 plateaus × 3 channels of pure white noise a
 //! threshold of 4 flags about one run in a hundred.
 
@@ -51,6 +52,8 @@ use nalgebra::{DMatrix, DVector};
 const RANK_TOLERANCE: f64 = 1e-10;
 /// Null-space components above this name a parameter as undetermined.
 const NULL_COMPONENT: f64 = 1e-6;
+/// At most this many plateaus (and at most a quarter of them) are left out as outliers.
+const MAX_OUTLIER_REMOVALS: usize = 32;
 
 /// Names of the unknowns of output row `channel`.
 pub fn channel_parameter_names(channel: usize, model: ModelKind) -> Vec<String> {
@@ -84,7 +87,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     let Some(threshold) = options.outlier_threshold.filter(|t| t.is_finite() && *t > 0.0) else {
         return Ok(solution);
     };
-    let max_removals = used.len() / 4;
+    let max_removals = (used.len() / 4).min(MAX_OUTLIER_REMOVALS);
     let mut current_used = used;
     let mut worst = first.worst;
     let mut excluded = Vec::new();
@@ -93,7 +96,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     while let Some((index, value)) = worst.filter(|&(_, t)| t > threshold) {
         if excluded.len() >= max_removals {
             solution.warnings.push(format!(
-                "{} more plateaus look like outliers; stopped after leaving out {}",
+                "{} and maybe more still look like outliers; stopped after leaving out {} plateaus",
                 describe(plan, index, &plateaus[index]),
                 excluded.len()
             ));
@@ -125,6 +128,14 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     }
     if let Some(mut refit_solution) = refit {
         refit_solution.saturated = solution.saturated.clone();
+        solution.warnings.push(format!(
+            "the fit without the {} outlier plateau{} has residual RMS {:.3e} (with them {:.3e}); both \
+             results are reported",
+            excluded.len(),
+            if excluded.len() == 1 { "" } else { "s" },
+            refit_solution.calibration.fit.residual_rms,
+            solution.calibration.fit.residual_rms
+        ));
         solution.refit_without = Some(Box::new(Refit { excluded, studentized, solution: refit_solution }));
     }
     Ok(solution)
@@ -205,7 +216,13 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         }
         match fit_channel(design, target, used.len(), variances.is_some()) {
             Ok(result) => channels.push(result),
-            Err(null_columns) => {
+            Err(ChannelFailure::NotConverged) => {
+                return Err(Error::data(format!(
+                    "the least-squares solve of channel {} did not converge",
+                    AXIS_NAMES[channel]
+                )));
+            }
+            Err(ChannelFailure::Undetermined(null_columns)) => {
                 let names = channel_parameter_names(channel, kind);
                 for column in null_columns {
                     if let Some(name) = names.get(column) {
@@ -217,19 +234,22 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         }
     }
     if !undetermined.is_empty() {
-        let positions: Vec<&str> = {
-            let mut labels: Vec<&str> =
-                used.iter().map(|&i| plan.positions[plateaus[i].position].label.as_str()).collect();
-            labels.dedup();
-            labels
-        };
+        let mut positions: Vec<&str> = Vec::new();
+        for &i in used {
+            let label = plan.positions[plateaus[i].position].label.as_str();
+            if !positions.contains(&label) {
+                positions.push(label);
+            }
+        }
         return Err(Error::Undetermined {
             parameters: undetermined,
             reason: format!(
-                "the inputs of the {} plateaus (positions {}) do not vary independently enough to \
-                 separate them on channel {}; add positions or steps",
+                "the inputs of the {} plateaus used ({} {}) do not vary independently enough to \
+                 separate them (channel{} {}); add positions or set points",
                 used.len(),
+                if positions.len() == 1 { "position" } else { "positions" },
                 positions.join(", "),
+                if reasons.len() == 1 { "" } else { "s" },
                 reasons.join(", ")
             ),
         });
@@ -335,14 +355,20 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
     Ok(Fit { solution, worst })
 }
 
+enum ChannelFailure {
+    /// These columns lie in the null space of the design.
+    Undetermined(Vec<usize>),
+    NotConverged,
+}
+
 /// Solves one channel's weighted problem (`design` and `target` already multiplied by √w).
-/// `rows` is the number of real equations. Fails with the undetermined columns.
+/// `rows` is the number of real equations.
 fn fit_channel(
     mut design: DMatrix<f64>,
     target: DVector<f64>,
     rows: usize,
     weighted: bool,
-) -> std::result::Result<ChannelFit, Vec<usize>> {
+) -> std::result::Result<ChannelFit, ChannelFailure> {
     let width = design.ncols();
     let mut scale = vec![1.0; width];
     for (column, s) in scale.iter_mut().enumerate() {
@@ -352,9 +378,12 @@ fn fit_channel(
             design.column_mut(column).scale_mut(1.0 / norm);
         }
     }
-    let svd = design.clone().svd(true, true);
+    // A bounded iteration count: finite input converges in far fewer sweeps.
+    let Some(svd) = design.clone().try_svd(true, true, f64::EPSILON, 10_000) else {
+        return Err(ChannelFailure::NotConverged);
+    };
     let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
-        return Err((0..width).collect());
+        return Err(ChannelFailure::NotConverged);
     };
     let sigma = &svd.singular_values;
     let sigma_max = sigma.max();
@@ -369,11 +398,11 @@ fn fit_channel(
         }
     }
     if sigma_max.is_nan() || sigma_max <= 0.0 {
-        return Err((0..width).collect());
+        return Err(ChannelFailure::Undetermined((0..width).collect()));
     }
     if !null_columns.is_empty() {
         null_columns.sort_unstable();
-        return Err(null_columns);
+        return Err(ChannelFailure::Undetermined(null_columns));
     }
     // x_scaled = V Σ⁻¹ Uᵀ b; covariance of x_scaled = V Σ⁻² Vᵀ.
     let projected = u.transpose() * &target;
@@ -484,7 +513,10 @@ mod tests {
     fn check_undetermined(plan: &Plan, plateaus: &[Plateau], model: ModelKind, expected: &[&str]) {
         let options = SolveOptions { model, ..SolveOptions::default() };
         match solve(plan, plateaus, &options) {
-            Err(Error::Undetermined { parameters, .. }) => assert_eq!(parameters, expected),
+            Err(Error::Undetermined { parameters, reason }) => {
+                assert_eq!(parameters, expected);
+                assert!(reason.contains("add positions or set points"), "{reason}");
+            }
             other => panic!("expected undetermined {expected:?}, got {other:?}"),
         }
     }
@@ -603,6 +635,14 @@ mod tests {
         assert_eq!(refit.solution.calibration.fit.plateaus, 47);
         let off = SolveOptions { outlier_threshold: None, ..SolveOptions::default() };
         assert!(solve(&plan, &plateaus, &off).unwrap().refit_without.is_none());
+        // Without deviations and counts the residual scatter sets the scale; the bump still shows.
+        for p in &mut plateaus {
+            p.std = None;
+            p.count = None;
+        }
+        let unweighted = solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
+        assert_eq!(unweighted.refit_without.as_ref().map(|r| r.excluded.clone()), Some(vec![22]));
+        assert!(unweighted.calibration.fit.chi2_dof.is_none());
     }
 
     #[test]
