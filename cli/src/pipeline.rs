@@ -4,9 +4,11 @@
 
 use crate::failure::{CliResult, Failure, InFile};
 use crate::input::{DataKind, ReadArgs, read_text, sniff_kind, stream_raw};
+use accelcal::export::svg::{EnvelopeTrace, PlateauMark};
 use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
-use accelcal::raw::assign::{AssignOptions, assign};
-use accelcal::raw::detect::{DetectOptions, Detector};
+use accelcal::plan::Position;
+use accelcal::raw::assign::{AssignOptions, Assignment, assign};
+use accelcal::raw::detect::{DetectOptions, DetectedPlateau, Detection, Detector};
 use accelcal::raw::labelled::LabelAverager;
 use accelcal::{Plan, Plateau};
 use std::fmt::Write;
@@ -72,6 +74,8 @@ pub struct Plateaus {
     pub plateaus: Vec<Plateau>,
     /// What was read and chosen (columns, assignment report...).
     pub report: String,
+    /// For raw logs: the channels' envelope with the plateaus marked, for the HTML report.
+    pub envelope: Option<EnvelopeTrace>,
 }
 
 impl Plateaus {
@@ -115,7 +119,7 @@ pub fn plateaus_of(
                 DataKind::PlateauTable.describe(),
                 plateaus.len()
             );
-            Ok(Plateaus { plateaus, report })
+            Ok(Plateaus { plateaus, report, envelope: None })
         }
         DataKind::Labelled => labelled(path, plan, read, label.unwrap_or_default(), quiet),
         DataKind::Raw => detect_and_assign(path, plan, read, detect, quiet),
@@ -137,7 +141,7 @@ fn labelled(path: &Path, plan: &Plan, read: &ReadArgs, label: &str, quiet: bool)
     for note in &averaged.notes {
         let _ = writeln!(report, "note: {note}");
     }
-    Ok(Plateaus { plateaus: averaged.plateaus, report })
+    Ok(Plateaus { plateaus: averaged.plateaus, report, envelope: None })
 }
 
 /// A raw log: detection and assignment in one streaming pass.
@@ -180,7 +184,52 @@ pub fn detect_and_assign(
         );
     }
     report.push_str(&assignment.report());
-    Ok(Plateaus { plateaus: assignment.plateaus(), report })
+    let envelope = envelope_trace(&detection, &assignment, &plan.positions);
+    Ok(Plateaus { plateaus: assignment.plateaus(), report, envelope: Some(envelope) })
+}
+
+/// The detector's envelope as a plot trace, in seconds when the log has times, with each detected
+/// plateau marked (grey when no step took it).
+fn envelope_trace(detection: &Detection, assignment: &Assignment, positions: &[Position]) -> EnvelopeTrace {
+    let buckets = detection.envelope.buckets();
+    let timed = !buckets.is_empty() && buckets.iter().all(|b| b.start_time_s.is_some());
+    let x =
+        buckets.iter().map(|b| if timed { b.start_time_s.unwrap_or(0.0) } else { b.start as f64 }).collect();
+    let channel =
+        |c: usize, max: bool| buckets.iter().map(|b| if max { b.max[c] } else { b.min[c] }).collect();
+    let along = |p: &DetectedPlateau| -> (f64, f64) {
+        match (timed, p.start_time_s, p.end_time_s) {
+            (true, Some(start), Some(end)) => (start, end),
+            _ => (p.start as f64, p.end as f64),
+        }
+    };
+    let mut marks = Vec::new();
+    for step in &assignment.steps {
+        if let Some(plateau) = step.plateau.and_then(|i| assignment.detected.get(i)) {
+            let (start, end) = along(plateau);
+            let label = positions.get(step.position).map_or(step.label.as_str(), |p| p.label.as_str());
+            marks.push(PlateauMark {
+                start,
+                end,
+                label: format!("{label} · {} g", trimmed(step.set_g, 3)),
+                assigned: true,
+            });
+        }
+    }
+    for unused in &assignment.unused {
+        if let Some(plateau) = assignment.detected.get(unused.index) {
+            let (start, end) = along(plateau);
+            marks.push(PlateauMark { start, end, label: String::new(), assigned: false });
+        }
+    }
+    EnvelopeTrace {
+        x,
+        min: [channel(0, false), channel(1, false), channel(2, false)],
+        max: [channel(0, true), channel(1, true), channel(2, true)],
+        x_label: if timed { "time (s)".to_string() } else { "sample".to_string() },
+        output_unit: String::new(),
+        marks,
+    }
 }
 
 /// The plateau table CSV of `plateaus`.

@@ -137,6 +137,14 @@ fn imucal_files_convert_both_ways() {
         assert!((a - b).abs() <= 1e-12 * a.abs().max(1.0), "{a} vs {b}");
     }
     check(&dir, &["export", IMUCAL_CAL, "--gravity", "9.80665", "-o", "g.json"], 0, &[], &[]);
+    check(
+        &dir,
+        &["export", "cal.json", "--report", "cal.html", "--c-header", "cal.h"],
+        0,
+        &[],
+        &["wrote cal.html"],
+    );
+    assert!(read(&dir, "cal.html").contains("accelcal-calibration"));
     assert!(read(&dir, "g.json").contains("\"gravity_m_s2\": 9.80665"));
 }
 
@@ -508,6 +516,33 @@ fn raw_logs_detect_assign_and_calibrate() {
         assert!(error < 5.0 * sigma.bias[axis], "bias {axis}: error {error}, sigma {}", sigma.bias[axis]);
     }
     check(&dir, &["compensate", "raw.json", "run.csv", "-o", "g.csv", "-q"], 0, &[], &[]);
+    // Exports on calibrate: HTML report with plots, C header, imucal JSON (linear only).
+    check(
+        &dir,
+        &[
+            "calibrate",
+            "run.csv",
+            "--plan",
+            "centrifuge12",
+            "--report",
+            "r.html",
+            "--c-header",
+            "cal.h",
+            "--imucal",
+            "im.json",
+        ],
+        0,
+        &[],
+        &["wrote r.html (HTML report)", "wrote cal.h (C header)", "wrote im.json (imucal calibration JSON)"],
+    );
+    let html = read(&dir, "r.html");
+    assert!(
+        html.contains("id=\"accelcal-calibration\"") && html.matches("<svg").count() >= 2,
+        "report lacks plots"
+    );
+    assert!(read(&dir, "cal.h").contains("accelcal_compensate"));
+    assert!(read(&dir, "im.json").contains("\"K_a\""));
+    check(&dir, &["export", "raw.json", "--imucal", "no.json"], 1, &[], &["second-order"]);
     check(&dir, &["evaluate", "run.csv", "--plan", "centrifuge12", "raw.json", "-q"], 0, &["max"], &[]);
 
     check(&dir, &["simulate", "--plan", "tumble6", "--seed", "2", "-o", "tumble.csv", "-q"], 0, &[], &[]);

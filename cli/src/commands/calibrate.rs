@@ -6,6 +6,7 @@ use crate::input::{PlanArgs, ReadArgs, display};
 use crate::output::{note, print, write_file};
 use crate::pipeline::{DetectArgs, plateau_table_text, plateaus_of};
 use crate::report::describe;
+use accelcal::export::html_report::Report;
 use accelcal::formats::calibration_json::write_calibration_json;
 use accelcal::solve::{Method, ModelKind, SolveOptions, calibrate};
 use std::path::PathBuf;
@@ -122,7 +123,23 @@ pub fn run(args: &Args) -> CliResult {
         write_file(path, json.as_bytes())?;
         note(args.quiet, &format!("wrote {}", path.display()));
     }
-    args.exports.write(calibration, args.quiet)?;
+    let files = [display(&args.data)];
+    let mut envelope = found.envelope.clone();
+    if let Some(trace) = &mut envelope {
+        trace.output_unit = calibration.output_unit.clone();
+    }
+    let report = Report {
+        calibration,
+        title: "",
+        plateaus: &found.plateaus,
+        residuals: Some(&solution.residuals),
+        warnings: &solution.warnings,
+        files: &files,
+        comparison: None,
+        envelope: envelope.as_ref(),
+        time_series: None,
+    };
+    args.exports.write(calibration, &report, args.quiet)?;
     if args.json {
         print(&json)
     } else {

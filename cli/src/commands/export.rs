@@ -3,9 +3,10 @@
 //! The same `--imucal`, `--c-header` and `--report` flags work on `accelcal calibrate`.
 
 use crate::failure::{CliResult, Failure, Plain};
-use crate::input::load_calibration;
+use crate::input::{display, load_calibration};
 use crate::output::{note, write_file};
 use accelcal::export::c_header::write_c_header;
+use accelcal::export::html_report::{Report, html_report};
 use accelcal::formats::calibration_json::write_calibration_json;
 use accelcal::formats::imucal_json::write_imucal_json;
 use accelcal::solve::Calibration;
@@ -20,19 +21,27 @@ pub struct ExportArgs {
     /// Write a C header with the compensation constants (K⁻¹, U0, K2) to this file.
     #[arg(long, value_name = "FILE")]
     pub c_header: Option<PathBuf>,
+    /// Write a self-contained HTML report (parameters, fit, plots, the calibration JSON) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
 }
 
 impl ExportArgs {
     pub fn any(&self) -> bool {
-        self.imucal.is_some() || self.c_header.is_some()
+        self.imucal.is_some() || self.c_header.is_some() || self.report.is_some()
     }
 
-    /// Writes every requested file.
-    pub fn write(&self, calibration: &Calibration, quiet: bool) -> CliResult {
+    /// Writes every requested file; `report` holds what the HTML report shows beyond the calibration.
+    pub fn write(&self, calibration: &Calibration, report: &Report<'_>, quiet: bool) -> CliResult {
         if let Some(path) = &self.imucal {
             let text = write_imucal_json(calibration).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (imucal calibration JSON)", path.display()));
+        }
+        if let Some(path) = &self.report {
+            let text = html_report(&Report { calibration, ..*report }).plain()?;
+            write_file(path, text.as_bytes())?;
+            note(quiet, &format!("wrote {} (HTML report)", path.display()));
         }
         if let Some(path) = &self.c_header {
             let text = write_c_header(calibration).plain()?;
@@ -70,5 +79,7 @@ pub fn run(args: &Args) -> CliResult {
         write_file(path, write_calibration_json(&calibration).as_bytes())?;
         note(args.quiet, &format!("wrote {} (accelcal calibration JSON)", path.display()));
     }
-    args.exports.write(&calibration, args.quiet)
+    let files = [display(&args.calibration)];
+    let report = Report { files: &files, ..Report::new(&calibration) };
+    args.exports.write(&calibration, &report, args.quiet)
 }
