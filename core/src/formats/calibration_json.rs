@@ -208,8 +208,8 @@ impl CalibrationDocument {
         {
             return Err(Error::invalid("fit.chi2_dof", format!("must be ≥ 0 or null, got {chi2}")));
         }
-        if !(fit.condition.is_finite() && fit.condition >= 1.0) {
-            return Err(Error::invalid("fit.condition", format!("must be ≥ 1, got {}", fit.condition)));
+        if !(fit.condition.is_finite() && fit.condition > 0.0) {
+            return Err(Error::invalid("fit.condition", format!("must be positive, got {}", fit.condition)));
         }
         let plan = self.plan.to_plan().map_err(prefix_plan)?;
         Ok(Calibration {
@@ -417,7 +417,7 @@ mod tests {
         check(|v| v["bias"] = json!([1, 2]), "invalid length 2");
         check(|v| v["bias"][1] = json!(null), "invalid type: null");
         check(|v| v["uncertainty"]["bias"][0] = json!(-1.0), "uncertainty.bias");
-        check(|v| v["fit"]["condition"] = json!(0.5), "fit.condition");
+        check(|v| v["fit"]["condition"] = json!(-0.5), "fit.condition");
         check(|v| v["fit"]["residual_rms"] = json!(-0.5), "fit.residual_rms");
         check(|v| v["biass"] = json!([0, 0, 0]), "unknown field `biass`");
         check(|v| v["plan"]["rig"]["radius_m"] = json!(-0.5), "invalid plan radius");
