@@ -30,7 +30,7 @@ pub struct Args {
     /// Sample rate (Hz).
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
-    /// Duration of each steady set point (s).
+    /// Duration of each steady set point and of each at-rest step (s).
     #[arg(long, value_name = "S")]
     pub hold: Option<f64>,
     /// White noise per channel (output unit, standard deviation).

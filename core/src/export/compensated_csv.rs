@@ -18,13 +18,46 @@ pub struct CompensatedCsvWriter {
     inverse: Mat3,
     header_written: bool,
     rows: u64,
+    number: NumberBuffer,
+}
+
+/// Scratch space for formatting one number.
+#[derive(Default)]
+struct NumberBuffer(zmij::Buffer);
+
+impl std::fmt::Debug for NumberBuffer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("NumberBuffer")
+    }
+}
+
+impl Clone for NumberBuffer {
+    fn clone(&self) -> NumberBuffer {
+        NumberBuffer::default()
+    }
+}
+
+/// Appends the shortest decimal that reads back to `value` (values here are finite; a non-finite
+/// time is written as `nan`/`inf` by the standard formatter).
+fn push_number(out: &mut Vec<u8>, buffer: &mut NumberBuffer, value: f64) {
+    if value.is_finite() {
+        out.extend_from_slice(buffer.0.format_finite(value).as_bytes());
+    } else {
+        let _ = write!(out, "{value}");
+    }
 }
 
 impl CompensatedCsvWriter {
     /// Fails when the calibration's `K` cannot be inverted.
     pub fn new(calibration: &Calibration) -> Result<CompensatedCsvWriter> {
         let inverse = calibration.model.inverse_matrix()?;
-        Ok(CompensatedCsvWriter { model: calibration.model.clone(), inverse, header_written: false, rows: 0 })
+        Ok(CompensatedCsvWriter {
+            model: calibration.model.clone(),
+            inverse,
+            header_written: false,
+            rows: 0,
+            number: NumberBuffer::default(),
+        })
     }
 
     /// Rows written so far.
@@ -76,12 +109,17 @@ impl CompensatedCsvWriter {
                     return Err(Error::data(format!("sample {sample}: {error}")));
                 }
             };
-            // Writing into a Vec cannot fail.
-            let _ = if has_time {
-                writeln!(out, "{},{},{},{}", block.time_s[i], a[0], a[1], a[2])
+            if has_time {
+                push_number(out, &mut self.number, block.time_s[i]);
             } else {
-                writeln!(out, "{sample},{},{},{}", a[0], a[1], a[2])
-            };
+                // Writing into a Vec cannot fail.
+                let _ = write!(out, "{sample}");
+            }
+            for value in a {
+                out.push(b',');
+                push_number(out, &mut self.number, value);
+            }
+            out.push(b'\n');
         }
         self.rows += (end - start) as u64;
         Ok(())
@@ -160,6 +198,11 @@ mod tests {
                 }
             }
             assert_eq!(rows[2][0], 0.002);
+            // Numbers read back to the very values the model gives.
+            for (row, a) in rows.iter().zip(inputs) {
+                let exact = calibration.model.compensate(calibration.model.output(a)).unwrap();
+                assert_eq!(&row[1..], &exact[..]);
+            }
         }
     }
 
