@@ -49,6 +49,7 @@ impl Rows {
         }
     }
 
+    #[cfg(feature = "parallel")]
     pub fn append(&mut self, other: &mut Rows) {
         self.time_s.append(&mut other.time_s);
         for (mine, theirs) in self.channels.iter_mut().zip(other.channels.iter_mut()) {
@@ -214,6 +215,27 @@ impl LineParser {
         self.output.get(start..end).unwrap_or(&[]).trim_ascii()
     }
 
+    /// Parses field `index` of the line last split; the problem alone on failure.
+    #[inline(always)]
+    fn value(&mut self, index: usize, decimal_comma: bool) -> std::result::Result<f64, NumberProblem> {
+        let start = if index == 0 { 0 } else { self.ends.get(index - 1).copied().unwrap_or(0) };
+        let end = self.ends.get(index).copied().unwrap_or(start);
+        let text = self.output.get(start..end).unwrap_or(&[]).trim_ascii();
+        parse_number(text, decimal_comma, &mut self.scratch)
+    }
+
+    /// The error of the first of `columns` that is not a number.
+    #[cold]
+    #[inline(never)]
+    fn first_number_error(&mut self, columns: &[usize], decimal_comma: bool, line_no: u64) -> Error {
+        for &column in columns {
+            if let Err(error) = self.number(column, decimal_comma, line_no) {
+                return error;
+            }
+        }
+        Error::data("a number failed to parse without a reason")
+    }
+
     /// Parses field `index` of the line last split as a finite number.
     #[inline]
     pub fn number(&mut self, index: usize, decimal_comma: bool, line_no: u64) -> Result<f64> {
@@ -276,12 +298,22 @@ impl LineParser {
                 format!("expected {} fields, found {count}", layout.field_count),
             ));
         }
-        let x = self.number(layout.channels[0], layout.decimal_comma, line_no)?;
-        let y = self.number(layout.channels[1], layout.decimal_comma, line_no)?;
-        let z = self.number(layout.channels[2], layout.decimal_comma, line_no)?;
+        // The hot path: small results, one error branch, the message built only on failure.
+        let decimal_comma = layout.decimal_comma;
+        let [cx, cy, cz] = layout.channels;
+        let (x, y, z) = match (
+            self.value(cx, decimal_comma),
+            self.value(cy, decimal_comma),
+            self.value(cz, decimal_comma),
+        ) {
+            (Ok(x), Ok(y), Ok(z)) => (x, y, z),
+            _ => return Err(self.first_number_error(&[cx, cy, cz], decimal_comma, line_no)),
+        };
         if let Some((column, scale)) = layout.time {
-            let t = self.number(column, layout.decimal_comma, line_no)? * scale;
-            rows.time_s.push(t);
+            match self.value(column, decimal_comma) {
+                Ok(t) => rows.time_s.push(t * scale),
+                Err(_) => return Err(self.first_number_error(&[column], decimal_comma, line_no)),
+            }
         }
         if let Some(column) = layout.label {
             let index = labels.intern(self.field(column)).map_err(|problem| match problem {
@@ -335,7 +367,7 @@ impl NumberProblem {
 }
 
 /// Parses trimmed `text` as a finite number; `decimal_comma` reads `1,5` as 1.5.
-#[inline]
+#[inline(always)]
 pub(crate) fn parse_number(
     text: &[u8],
     decimal_comma: bool,
