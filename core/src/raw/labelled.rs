@@ -160,6 +160,9 @@ impl LabelAverager {
                 "the samples carry no labels: name the label column (e.g. --label part)",
             ));
         }
+        if block.channels.iter().any(|channel| channel.len() != count) {
+            return Err(Error::invalid("block", "the three channels have different lengths"));
+        }
         let has_time = block.time_s.len() == count;
         for i in 0..count {
             let label = block.labels[i] as usize;
@@ -393,9 +396,11 @@ mod tests {
     }
 
     #[test]
-    fn unlabelled_blocks_are_refused() {
+    fn unlabelled_or_ragged_blocks_are_refused() {
         let mut averager = LabelAverager::new();
         let block = SampleBlock { channels: [vec![1.0], vec![2.0], vec![3.0]], ..SampleBlock::default() };
         assert!(averager.push(&block).is_err());
+        let ragged = SampleBlock { channels: [vec![1.0], vec![], vec![3.0]], labels: vec![0], ..block };
+        assert!(averager.push(&ragged).is_err());
     }
 }
