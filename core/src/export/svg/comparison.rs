@@ -2,10 +2,11 @@
 
 use super::backend::FontMetrics;
 use super::{
-    GRID, LABEL_SIZE, PALETTE, PlotSize, Swatch, TICK_SIZE, draw_legend, finite_range, format_tick, render,
-    shortened, text, titled,
+    GRID, LABEL_SIZE, PALETTE, PlotSize, Swatch, TICK_SIZE, draw_legend, finite_range, format_tick, log_axis,
+    render, shortened, text, tick_label, titled,
 };
 use crate::{AXIS_NAMES, Error, Result};
+use plotters::coord::ranged1d::Ranged;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -52,9 +53,14 @@ pub fn error_comparison(comparison: &ErrorComparison, size: PlotSize) -> Result<
             ));
         }
     }
-    let max = finite_range(comparison.rows.iter().flat_map(|r| r.abs_error_g.iter().map(|e| e.abs())))
-        .map_or(0.0, |r| r.1);
+    let positive = finite_range(
+        comparison.rows.iter().flat_map(|r| r.abs_error_g.iter().map(|e| e.abs())).filter(|e| *e > 0.0),
+    );
+    let max = positive.map_or(0.0, |r| r.1);
     let top = if max > 0.0 { max * 1.12 } else { 1.0 };
+    // Errors spanning more than two decades go on a logarithmic axis, so the small ones stay visible.
+    let logarithmic = positive.is_some_and(|(lo, hi)| hi > 100.0 * lo);
+    let bottom = if logarithmic { positive.map_or(0.0, |r| r.0) } else { 0.0 };
     render(size, |root| {
         let (_, body) = titled(root, "Absolute error after compensation", 40);
         let (legend, body) = body.split_vertically(30);
@@ -71,27 +77,33 @@ pub fn error_comparison(comparison: &ErrorComparison, size: PlotSize) -> Result<
         for axis in 0..3 {
             let rows: Vec<&ErrorRow> = comparison.rows.iter().filter(|r| r.axis == axis).collect();
             let groups = rows.len().max(1);
+            let (y_axis, y_step) =
+                if logarithmic { (log_axis((bottom, max)), 0.0) } else { super::rounded_axis((0.0, top), 6) };
+            let floor = if logarithmic { y_axis.range().start } else { 0.0 };
+            let ceiling = y_axis.range().end;
             let mut chart = ChartBuilder::on(&panels[axis])
                 .margin(8)
                 .margin_right(12)
                 .caption(format!("input along {}", AXIS_NAMES[axis]), text(LABEL_SIZE))
                 .x_label_area_size(62)
                 .y_label_area_size(if axis == 0 { 70 } else { 52 })
-                .build_cartesian_2d(-0.5..groups as f64 - 0.5, 0.0..top)?;
-            let y_span = top;
-            let y_format = |v: &f64| format_tick(*v, y_span);
+                .build_cartesian_2d(-0.5..groups as f64 - 0.5, y_axis)?;
+            let y_format = |v: &f64| if logarithmic { tick_label(*v, *v) } else { tick_label(*v, y_step) };
             let mut mesh = chart.configure_mesh();
             mesh.disable_x_mesh()
                 .x_labels(0)
                 .light_line_style(GRID.mix(0.5))
                 .bold_line_style(GRID)
-                .y_labels(6)
                 .y_label_formatter(&y_format)
                 .label_style(text(TICK_SIZE))
                 .axis_desc_style(text(LABEL_SIZE))
                 .x_desc("reference input (g)");
             if axis == 0 {
-                mesh.y_desc("absolute error (g)");
+                mesh.y_desc(if logarithmic {
+                    "absolute error (g, logarithmic)"
+                } else {
+                    "absolute error (g)"
+                });
             }
             mesh.draw()?;
             let width = 0.8 / count as f64;
@@ -103,7 +115,7 @@ pub fn error_comparison(comparison: &ErrorComparison, size: PlotSize) -> Result<
                     }
                     let x0 = group as f64 - 0.4 + width * k as f64;
                     chart.draw_series(std::iter::once(Rectangle::new(
-                        [(x0, 0.0), (x0 + width * 0.9, error.min(top))],
+                        [(x0, floor), (x0 + width * 0.9, error.clamp(floor, ceiling))],
                         PALETTE[k].filled(),
                     )))?;
                 }
@@ -115,7 +127,7 @@ pub fn error_comparison(comparison: &ErrorComparison, size: PlotSize) -> Result<
                 .enumerate()
                 .map(|(group, row)| {
                     let label = format_tick(row.input_g, 1.0);
-                    let (x, y) = chart.backend_coord(&(group as f64, 0.0));
+                    let (x, y) = chart.backend_coord(&(group as f64, floor));
                     let half = (metrics.plotters_text_width(&label, TICK_SIZE) / 2.0).ceil() as i32;
                     (label, x, y, half)
                 })

@@ -2,8 +2,8 @@
 
 use super::backend::FontMetrics;
 use super::{
-    CHANNEL_COLORS, GRID, LABEL_SIZE, PALETTE, PlotSize, Swatch, TICK_SIZE, draw_legend, finite_range,
-    format_tick, padded, render, shortened, text, titled,
+    CHANNEL_COLORS, GRID, LABEL_SIZE, PALETTE, PlotSize, Swatch, TICK_SIZE, axis, draw_legend, finite_range,
+    padded, render, shortened, text, tick_label, titled,
 };
 use crate::{AXIS_NAMES, Error, Result};
 use plotters::prelude::*;
@@ -33,6 +33,14 @@ pub struct EnvelopeTrace {
     pub x_label: String,
     pub output_unit: String,
     pub marks: Vec<PlateauMark>,
+}
+
+/// Rows of plateau labels above the plot.
+const LABEL_ROWS: usize = 3;
+
+/// "3 · 20 g" written as "3·20".
+fn compact_label(label: &str) -> String {
+    label.trim_end_matches(" g").replace(" · ", "·")
 }
 
 /// Buckets kept at most; longer traces are merged (min of mins, max of maxes) to this many.
@@ -108,13 +116,15 @@ pub fn envelope(trace: &EnvelopeTrace, size: PlotSize) -> Result<String> {
                 ("not in the plan".to_string(), PALETTE[6], Swatch::Band),
             ],
         )?;
-        let (label_strip, body) = body.split_vertically(40);
+        let (label_strip, body) = body.split_vertically(16 * LABEL_ROWS as u32 + 4);
         let panels = body.split_evenly((3, 1));
         let mut label_positions: Vec<(i32, i32)> = Vec::new();
         for channel in 0..3 {
             let y_range = finite_range(buckets.iter().flat_map(|b| [b.min[channel], b.max[channel]]))
                 .map_or((-1.0, 1.0), |r| padded(r, 0.08));
             let last = channel == 2;
+            let (x_axis, x_step) = axis(x_range, 8);
+            let (y_axis, y_step) = axis(y_range, 4);
             let mut chart = ChartBuilder::on(&panels[channel])
                 .margin_left(8)
                 .margin_right(16)
@@ -122,17 +132,13 @@ pub fn envelope(trace: &EnvelopeTrace, size: PlotSize) -> Result<String> {
                 .margin_bottom(if last { 4 } else { 8 })
                 .x_label_area_size(if last { 44 } else { 0 })
                 .y_label_area_size(72)
-                .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)?;
-            let x_span = x_range.1 - x_range.0;
-            let y_span = y_range.1 - y_range.0;
+                .build_cartesian_2d(x_axis, y_axis)?;
             let y_desc = format!("{} ({unit})", AXIS_NAMES[channel]);
-            let x_format = |v: &f64| format_tick(*v, x_span);
-            let y_format = |v: &f64| format_tick(*v, y_span);
+            let x_format = |v: &f64| tick_label(*v, x_step);
+            let y_format = |v: &f64| tick_label(*v, y_step);
             let mut mesh = chart.configure_mesh();
             mesh.light_line_style(GRID.mix(0.5))
                 .bold_line_style(GRID)
-                .x_labels(if last { 8 } else { 0 })
-                .y_labels(4)
                 .x_label_formatter(&x_format)
                 .y_label_formatter(&y_format)
                 .label_style(text(TICK_SIZE))
@@ -182,22 +188,43 @@ pub fn envelope(trace: &EnvelopeTrace, size: PlotSize) -> Result<String> {
                     .collect();
             }
         }
-        // Labels above the top panel, in up to two rows.
+        // Labels of assigned plateaus above the top panel, in up to three rows. When the full labels
+        // do not all fit, every label is written compactly ("3·20" for "3 · 20 g").
         let (strip_x, strip_y) = label_strip.get_base_pixel();
         let (strip_width, _) = label_strip.dim_in_pixel();
         let metrics = FontMetrics::new();
-        let style = text(TICK_SIZE).pos(Pos::new(HPos::Center, VPos::Center));
-        let mut row_edges = [i32::MIN; 2];
-        for (mark, &(left, right)) in marks.iter().zip(&label_positions) {
-            let label = shortened(&mark.label, 16);
-            let centre = (left + right) / 2;
-            let half = (metrics.plotters_text_width(&label, TICK_SIZE) / 2.0).ceil() as i32;
-            if centre - half < strip_x || centre + half > strip_x + strip_width as i32 {
-                continue;
+        let labelled: Vec<(String, i32)> = marks
+            .iter()
+            .zip(&label_positions)
+            .filter(|(mark, _)| mark.assigned)
+            .map(|(mark, &(left, right))| (shortened(&mark.label, 16), (left + right) / 2))
+            .collect();
+        let place = |labels: &[(String, i32)]| -> (usize, Vec<(String, i32, usize)>) {
+            let mut row_edges = [i32::MIN; LABEL_ROWS];
+            let mut placed = Vec::with_capacity(labels.len());
+            let mut dropped = 0;
+            for (label, centre) in labels {
+                let half = (metrics.plotters_text_width(label, TICK_SIZE) / 2.0).ceil() as i32;
+                let inside = centre - half >= strip_x && centre + half <= strip_x + strip_width as i32;
+                match (0..LABEL_ROWS).find(|&r| centre - half > row_edges[r] + 3) {
+                    Some(row) if inside => {
+                        row_edges[row] = centre + half;
+                        placed.push((label.clone(), *centre, row));
+                    }
+                    _ => dropped += 1,
+                }
             }
-            let Some(row) = (0..2).find(|&r| centre - half > row_edges[r] + 3) else { continue };
-            row_edges[row] = centre + half;
-            let y = strip_y + 11 + row as i32 * 17;
+            (dropped, placed)
+        };
+        let (dropped, mut placed) = place(&labelled);
+        if dropped > 0 {
+            let compact: Vec<(String, i32)> =
+                labelled.iter().map(|(label, centre)| (compact_label(label), *centre)).collect();
+            placed = place(&compact).1;
+        }
+        let style = text(TICK_SIZE).pos(Pos::new(HPos::Center, VPos::Center));
+        for (label, centre, row) in placed {
+            let y = strip_y + 9 + row as i32 * 16;
             root.draw(&Text::new(label, (centre, y), style.clone()))?;
         }
         Ok(())

@@ -1,8 +1,9 @@
 //! Plots of a fit: output against input per channel, and residuals per plateau.
 
 use super::{
-    AXIS_TEXT, Area, CHANNEL_COLORS, DrawResult, GRID, LABEL_SIZE, PlotSize, Swatch, TICK_SIZE, draw_legend,
-    finite_range, format_tick, padded, render, scaled_unit, shortened, text, titled, with_zero,
+    AXIS_TEXT, Area, CHANNEL_COLORS, DrawResult, GRID, LABEL_SIZE, PlotSize, Swatch, TICK_SIZE, axis,
+    draw_legend, finite_range, padded, render, rounded_axis, scaled_unit, shortened, text, tick_label,
+    titled,
 };
 use crate::solve::{Calibration, PlateauResidual};
 use crate::{AXIS_NAMES, Error, Plan, Plateau, Result, Vec3};
@@ -176,23 +177,21 @@ fn draw_scatter_panel(
     line: &[(f64, f64)],
     color: RGBColor,
 ) -> DrawResult {
+    let (x_axis, x_step) = axis(x_range, 6);
+    let (y_axis, y_step) = axis(y_range, 6);
     let mut chart = ChartBuilder::on(area)
         .margin(8)
         .margin_right(14)
         .caption(caption, text(LABEL_SIZE))
         .x_label_area_size(40)
         .y_label_area_size(62)
-        .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)?;
-    let x_span = x_range.1 - x_range.0;
-    let y_span = y_range.1 - y_range.0;
+        .build_cartesian_2d(x_axis, y_axis)?;
     chart
         .configure_mesh()
         .light_line_style(GRID.mix(0.5))
         .bold_line_style(GRID)
-        .x_labels(6)
-        .y_labels(6)
-        .x_label_formatter(&|v| format_tick(*v, x_span))
-        .y_label_formatter(&|v| format_tick(*v, y_span))
+        .x_label_formatter(&|v| tick_label(*v, x_step))
+        .y_label_formatter(&|v| tick_label(*v, y_step))
         .label_style(text(TICK_SIZE))
         .axis_desc_style(text(LABEL_SIZE))
         .x_desc(x_desc)
@@ -212,22 +211,20 @@ fn draw_residual_panel(
     points: &[(f64, f64)],
     color: RGBColor,
 ) -> DrawResult {
+    let (x_axis, x_step) = axis(x_range, 6);
+    let (y_axis, y_step) = axis(y_range, 5);
     let mut chart = ChartBuilder::on(area)
         .margin(8)
         .margin_right(14)
         .x_label_area_size(40)
         .y_label_area_size(62)
-        .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)?;
-    let x_span = x_range.1 - x_range.0;
-    let y_span = y_range.1 - y_range.0;
+        .build_cartesian_2d(x_axis, y_axis)?;
     chart
         .configure_mesh()
         .light_line_style(GRID.mix(0.5))
         .bold_line_style(GRID)
-        .x_labels(6)
-        .y_labels(5)
-        .x_label_formatter(&|v| format_tick(*v, x_span))
-        .y_label_formatter(&|v| format_tick(*v, y_span))
+        .x_label_formatter(&|v| tick_label(*v, x_step))
+        .y_label_formatter(&|v| tick_label(*v, y_step))
         .label_style(text(TICK_SIZE))
         .axis_desc_style(text(LABEL_SIZE))
         .x_desc(x_desc)
@@ -289,21 +286,21 @@ pub fn residual_per_plateau(
         let entries: Vec<(String, RGBColor, Swatch)> =
             (0..3).map(|i| (format!("channel {}", AXIS_NAMES[i]), CHANNEL_COLORS[i], Swatch::Bar)).collect();
         draw_legend(&legend, legend_width as i32 / 2, 15, &entries)?;
+        let (y_axis, y_step) = rounded_axis((-bound, bound), 8);
+        let std::ops::Range { start: y_low, end: y_high } = plotters::coord::ranged1d::Ranged::range(&y_axis);
         let mut chart = ChartBuilder::on(&body)
             .margin(10)
             .margin_right(20)
             .x_label_area_size(56)
             .y_label_area_size(70)
-            .build_cartesian_2d(-0.5..count as f64 - 0.5, with_zero((-bound, bound)).0..bound)?;
-        let span = 2.0 * bound;
+            .build_cartesian_2d(-0.5..count as f64 - 0.5, y_axis)?;
         chart
             .configure_mesh()
             .disable_x_mesh()
             .x_labels(0)
             .light_line_style(GRID.mix(0.5))
             .bold_line_style(GRID)
-            .y_labels(8)
-            .y_label_formatter(&|v| format_tick(*v, span))
+            .y_label_formatter(&|v| tick_label(*v, y_step))
             .label_style(text(TICK_SIZE))
             .axis_desc_style(text(LABEL_SIZE))
             .x_desc("plateau, grouped by plan position (steps in plan order)")
@@ -320,7 +317,7 @@ pub fn residual_per_plateau(
         for &(_, first, _) in groups.iter().skip(1) {
             let x = first as f64 - 0.5;
             chart.draw_series(std::iter::once(PathElement::new(
-                vec![(x, -bound), (x, bound)],
+                vec![(x, y_low), (x, y_high)],
                 GRID.stroke_width(1),
             )))?;
         }
@@ -347,7 +344,7 @@ pub fn residual_per_plateau(
                 }
                 let x0 = k as f64 - 0.4 + bar * channel as f64;
                 chart.draw_series(std::iter::once(Rectangle::new(
-                    [(x0, 0.0), (x0 + bar * 0.9, value.clamp(-bound, bound))],
+                    [(x0, 0.0), (x0 + bar * 0.9, value.clamp(y_low, y_high))],
                     CHANNEL_COLORS[channel].filled(),
                 )))?;
             }
@@ -360,7 +357,7 @@ pub fn residual_per_plateau(
             let label = plan.positions.get(position).map_or("?", |p| p.label.as_str());
             let label = shortened(label, 12);
             let centre = (first + last) as f64 / 2.0;
-            let (x, y) = chart.backend_coord(&(centre, -bound));
+            let (x, y) = chart.backend_coord(&(centre, y_low));
             let half = (metrics.plotters_text_width(&label, TICK_SIZE) / 2.0).ceil() as i32;
             if x - half <= right_edge + 4 {
                 continue;

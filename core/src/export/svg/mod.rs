@@ -28,6 +28,7 @@ pub use time_series::{TimeSeries, raw_vs_compensated};
 use crate::{Error, Result};
 use backend::{FontMetrics, MeasuredSvg};
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::prelude::*;
 
 /// Size of a plot in pixels (the SVG's width and height).
@@ -108,6 +109,133 @@ fn draw_error(error: DrawingAreaErrorKind<std::io::Error>) -> Error {
     Error::data(format!("could not draw the plot: {error}"))
 }
 
+/// An axis over `range` with at most about `max_ticks` labelled ticks on a 1-2-5 step, and lighter
+/// grid lines between them. Returns the axis and its tick step (for [`tick_label`]).
+///
+/// plotters chooses its own ticks for plain `f64` ranges and sometimes drops the last one; giving the
+/// ticks makes every axis show its full range.
+pub(crate) fn axis(range: (f64, f64), max_ticks: usize) -> (Ticked, f64) {
+    let (lo, hi) = range;
+    let span = hi - lo;
+    let raw = span / max_ticks.max(1) as f64;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    let (multiple, step) = [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| (m, m * magnitude))
+        .find(|&(_, step)| step >= raw)
+        .unwrap_or((10.0, 10.0 * magnitude));
+    let light_step = if multiple == 2.0 { step / 4.0 } else { step / 5.0 };
+    let points = |step: f64| -> Vec<f64> {
+        if !(step.is_finite() && step > 0.0) {
+            return Vec::new();
+        }
+        let first = (lo / step).ceil() as i64;
+        let last = (hi / step).floor() as i64;
+        if last < first || last - first > 1000 {
+            return Vec::new();
+        }
+        (first..=last).map(|k| k as f64 * step).collect()
+    };
+    let bold = points(step);
+    let light = points(light_step);
+    (Ticked { lo, hi, log: false, bold, light }, step)
+}
+
+/// As [`axis`], with the ends moved out to whole ticks (for bars, whose top tick should be labelled).
+pub(crate) fn rounded_axis(range: (f64, f64), max_ticks: usize) -> (Ticked, f64) {
+    let (_, step) = axis(range, max_ticks);
+    let lo = (range.0 / step).floor() * step;
+    let hi = (range.1 / step).ceil() * step;
+    if lo.is_finite() && hi.is_finite() && hi > lo {
+        axis((lo, hi), max_ticks)
+    } else {
+        axis(range, max_ticks)
+    }
+}
+
+/// A logarithmic axis from the power of ten below `range.0` to the one above `range.1` (both > 0),
+/// with a tick at every power of ten.
+pub(crate) fn log_axis(range: (f64, f64)) -> Ticked {
+    // Half the smallest value, so that a bar at a power of ten still shows.
+    let low = (range.0 / 2.0).max(1e-300).log10().floor().clamp(-300.0, 300.0) as i32;
+    let high = (range.1.max(1e-300).log10().ceil().clamp(-300.0, 300.0) as i32).max(low + 1);
+    let bold: Vec<f64> = (low..=high).map(|e| 10f64.powi(e)).collect();
+    let light: Vec<f64> =
+        (low..high).flat_map(|e| (2..10).map(move |m| f64::from(m) * 10f64.powi(e))).collect();
+    Ticked { lo: 10f64.powi(low), hi: 10f64.powi(high), log: true, bold, light }
+}
+
+/// A linear `f64` axis with given ticks (plotters' own `f64` axis picks its ticks itself).
+#[derive(Debug, Clone)]
+pub(crate) struct Ticked {
+    lo: f64,
+    hi: f64,
+    log: bool,
+    bold: Vec<f64>,
+    light: Vec<f64>,
+}
+
+impl Ticked {
+    #[cfg(test)]
+    fn bold_points(&self) -> &[f64] {
+        &self.bold
+    }
+}
+
+impl Ranged for Ticked {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        let (lo, hi, value) = if self.log {
+            // Zero and negative values sit at the bottom of a logarithmic axis.
+            (self.lo.log10(), self.hi.log10(), value.max(self.lo).log10())
+        } else {
+            (self.lo, self.hi, *value)
+        };
+        let span = hi - lo;
+        let pixels = f64::from(limit.1) - f64::from(limit.0);
+        if !(span > 0.0) || pixels == 0.0 {
+            return limit.1;
+        }
+        let offset = (value - lo) / span * pixels;
+        // `as` saturates, so a far-off value lands outside the plot, never wraps.
+        limit.0.saturating_add((offset + 1e-3).floor() as i32)
+    }
+
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.weight().allow_light_points() { self.light.clone() } else { self.bold.clone() }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.lo..self.hi
+    }
+}
+
+/// Label of a tick on an axis with tick step `step`: as many decimals as the step needs.
+pub(crate) fn tick_label(value: f64, step: f64) -> String {
+    if !(value.is_finite() && step.is_finite() && step > 0.0) {
+        return String::new();
+    }
+    if value != 0.0 && (value.abs() >= 1e6 || value.abs() < 1e-4) {
+        return minus(format!("{value:.1e}"));
+    }
+    let decimals = (-(step.log10().floor())).clamp(0.0, 12.0) as usize;
+    let text = format!("{value:.decimals$}");
+    if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        // Zero: "0.0" among "0.1", "0.2"; plain "0" among powers of ten.
+        return if step < 1e-4 { "0".to_string() } else { text.trim_start_matches('-').to_string() };
+    }
+    minus(text)
+}
+
+fn minus(text: String) -> String {
+    match text.strip_prefix('-') {
+        Some(rest) => format!("−{rest}"),
+        None => text,
+    }
+}
+
 /// Smallest and largest finite value, or `None` when there is none.
 pub(crate) fn finite_range(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
     values.into_iter().filter(|v| v.is_finite()).fold(None, |range, v| match range {
@@ -129,11 +257,6 @@ pub(crate) fn padded(range: (f64, f64), fraction: f64) -> (f64, f64) {
     let pad = span * fraction;
     let (lo, hi) = if hi > lo { (lo - pad, hi + pad) } else { (lo - span / 2.0, hi + span / 2.0) };
     if lo.is_finite() && hi.is_finite() && hi > lo { (lo, hi) } else { (-1.0, 1.0) }
-}
-
-/// Range that always includes zero (for bars).
-pub(crate) fn with_zero(range: (f64, f64)) -> (f64, f64) {
-    (range.0.min(0.0), range.1.max(0.0))
 }
 
 /// Tick label for `value` on an axis spanning `span`: enough decimals to tell ticks apart, a real
@@ -315,6 +438,23 @@ mod tests {
     }
 
     #[test]
+    fn axes_tick_on_1_2_5_steps_over_the_whole_range() {
+        let cases: &[((f64, f64), usize, f64, &[&str])] = &[
+            ((2.43, 3.10), 6, 0.2, &["2.6", "2.8", "3.0"]),
+            ((2.43, 3.10), 8, 0.1, &["2.5", "2.6", "2.7", "2.8", "2.9", "3.0", "3.1"]),
+            ((-35.0, 31.0), 6, 20.0, &["−20", "0", "20"]),
+            ((0.0, 0.336), 6, 0.1, &["0.0", "0.1", "0.2", "0.3"]),
+            ((-4.6e-6, 4.6e-6), 5, 2e-6, &["−4.0e-6", "−2.0e-6", "0", "2.0e-6", "4.0e-6"]),
+        ];
+        for &(range, max, step, labels) in cases {
+            let (axis, got_step) = axis(range, max);
+            assert!((got_step - step).abs() < step * 1e-9, "{range:?}: step {got_step}");
+            let shown: Vec<String> = axis.bold_points().iter().map(|v| tick_label(*v, got_step)).collect();
+            assert_eq!(shown, labels, "{range:?}");
+        }
+    }
+
+    #[test]
     fn units_take_prefixes_or_powers_of_ten() {
         assert_eq!(scaled_unit(0.0021, "V"), (1e3, "mV".to_string()));
         assert_eq!(scaled_unit(2.1e-6, "V"), (1e6, "µV".to_string()));
@@ -410,7 +550,21 @@ mod plot_tests {
         check(
             "error_comparison",
             &|| error_comparison(&table4, size),
-            &["centrifuge (Table 2)", "absolute error (g)", "−32.22"],
+            &[
+                "centrifuge (Table 2)",
+                "absolute error (g, logarithmic)",
+                "−32.22",
+                ">\n0.001\n<",
+                ">\n0.1\n<",
+            ],
+        );
+        // Errors within two decades stay on a linear axis from zero.
+        let mut close = table4.clone();
+        close.rows.retain(|r| r.abs_error_g.iter().all(|e| *e >= 0.01));
+        check(
+            "error_comparison_linear",
+            &|| error_comparison(&close, size),
+            &["absolute error (g)", ">\n0.00\n<"],
         );
     }
 

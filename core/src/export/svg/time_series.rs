@@ -1,8 +1,8 @@
 //! Raw output and compensated acceleration over time (the paper's Fig. 4).
 
 use super::{
-    CHANNEL_COLORS, DrawResult, GRID, LABEL_SIZE, PlotSize, Swatch, TICK_SIZE, draw_legend, finite_range,
-    format_tick, padded, render, shortened, text, titled,
+    CHANNEL_COLORS, DrawResult, GRID, LABEL_SIZE, PlotSize, Swatch, TICK_SIZE, axis, draw_legend,
+    finite_range, padded, render, shortened, text, tick_label, titled,
 };
 use crate::{AXIS_NAMES, Error, Result};
 use plotters::prelude::*;
@@ -110,22 +110,20 @@ fn panel(
     x_desc: Option<&str>,
 ) -> DrawResult {
     let y_range = finite_range(lines.iter().flatten().map(|p| p.1)).map_or((-1.0, 1.0), |r| padded(r, 0.06));
+    let (x_axis, x_step) = axis(x_range, 8);
+    let (y_axis, y_step) = axis(y_range, 6);
     let mut chart = ChartBuilder::on(area)
         .margin(8)
         .margin_right(16)
         .caption(caption, text(LABEL_SIZE))
         .x_label_area_size(if x_desc.is_some() { 44 } else { 26 })
         .y_label_area_size(72)
-        .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)?;
-    let x_span = x_range.1 - x_range.0;
-    let y_span = y_range.1 - y_range.0;
-    let x_format = |v: &f64| format_tick(*v, x_span);
-    let y_format = |v: &f64| format_tick(*v, y_span);
+        .build_cartesian_2d(x_axis, y_axis)?;
+    let x_format = |v: &f64| tick_label(*v, x_step);
+    let y_format = |v: &f64| tick_label(*v, y_step);
     let mut mesh = chart.configure_mesh();
     mesh.light_line_style(GRID.mix(0.5))
         .bold_line_style(GRID)
-        .x_labels(8)
-        .y_labels(6)
         .x_label_formatter(&x_format)
         .y_label_formatter(&y_format)
         .label_style(text(TICK_SIZE))
