@@ -195,7 +195,7 @@ impl Ranged for Ticked {
         };
         let span = hi - lo;
         let pixels = f64::from(limit.1) - f64::from(limit.0);
-        if !(span > 0.0) || pixels == 0.0 {
+        if span.is_nan() || span <= 0.0 || pixels == 0.0 {
             return limit.1;
         }
         let offset = (value - lo) / span * pixels;
@@ -439,7 +439,8 @@ mod tests {
 
     #[test]
     fn axes_tick_on_1_2_5_steps_over_the_whole_range() {
-        let cases: &[((f64, f64), usize, f64, &[&str])] = &[
+        type Case = ((f64, f64), usize, f64, &'static [&'static str]);
+        let cases: &[Case] = &[
             ((2.43, 3.10), 6, 0.2, &["2.6", "2.8", "3.0"]),
             ((2.43, 3.10), 8, 0.1, &["2.5", "2.6", "2.7", "2.8", "2.9", "3.0", "3.1"]),
             ((-35.0, 31.0), 6, 20.0, &["−20", "0", "20"]),
