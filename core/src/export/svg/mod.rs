@@ -620,3 +620,93 @@ mod plot_tests {
         assert!(!svg.contains("<script>") && svg.contains("&lt;script&gt;"), "{svg}");
     }
 }
+
+#[cfg(test)]
+mod robustness {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Values that stress ranges and pixel mapping.
+    fn value() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            -1e3..1e3f64,
+            Just(0.0),
+            Just(f64::NAN),
+            Just(f64::INFINITY),
+            Just(f64::NEG_INFINITY),
+            Just(1e308),
+            Just(-1e308),
+            Just(5e-324),
+            Just(1e-300),
+        ]
+    }
+
+    fn column(n: usize) -> impl Strategy<Value = Vec<f64>> {
+        proptest::collection::vec(value(), n)
+    }
+
+    fn no_nan(svg: &str) {
+        assert!(!svg.contains("NaN") && !svg.contains("inf\""), "a non-finite value reached the SVG");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        #[test]
+        fn envelope_never_panics(
+            x in column(12), lo in column(12), hi in column(12),
+            start in value(), end in value(), label in ".{0,20}",
+        ) {
+            let trace = EnvelopeTrace {
+                x,
+                min: [lo.clone(), lo.clone(), lo],
+                max: [hi.clone(), hi.clone(), hi],
+                x_label: label.clone(),
+                output_unit: label.clone(),
+                marks: vec![PlateauMark { start, end, label, assigned: true }],
+            };
+            if let Ok(svg) = envelope(&trace, PlotSize::default()) { no_nan(&svg) }
+        }
+
+        #[test]
+        fn time_series_never_panics(time in column(9), raw in column(9), compensated in column(9)) {
+            let series = TimeSeries {
+                time,
+                raw: [raw.clone(), raw.clone(), raw],
+                compensated: [compensated.clone(), compensated.clone(), compensated],
+                output_unit: "V".into(),
+                time_label: "time (s)".into(),
+            };
+            if let Ok(svg) = raw_vs_compensated(&series, PlotSize::default()) { no_nan(&svg) }
+        }
+
+        #[test]
+        fn comparison_never_panics(inputs in column(6), errors in column(12), axes in proptest::collection::vec(0usize..3, 6)) {
+            let rows = (0..6)
+                .map(|k| ErrorRow { axis: axes[k], input_g: inputs[k], abs_error_g: vec![errors[2 * k], errors[2 * k + 1]] })
+                .collect();
+            let comparison = ErrorComparison { calibrations: vec!["a".into(), "b".into()], rows };
+            if let Ok(svg) = error_comparison(&comparison, PlotSize::default()) { no_nan(&svg) }
+        }
+
+        #[test]
+        fn fit_plots_never_panic(means in column(12), bias in value(), scale in value()) {
+            let plan = crate::plan::centrifuge12();
+            let mut calibration = crate::export::test_support::calibration();
+            calibration.model.bias[0] = bias;
+            calibration.model.matrix[0][0] = scale;
+            let plateaus: Vec<crate::Plateau> = (0..4)
+                .map(|k| crate::Plateau::new(k, 10.0, [means[3 * k], means[3 * k + 1], means[3 * k + 2]]))
+                .collect();
+            if let Ok(svg) = output_vs_input(&plan, &plateaus, &calibration, None, PlotSize::default()) { no_nan(&svg) }
+            let residuals: Vec<crate::solve::PlateauResidual> = (0..4)
+                .map(|k| crate::solve::PlateauResidual {
+                    plateau: k,
+                    residual: [means[3 * k], means[3 * k + 1], means[3 * k + 2]],
+                    normalized: None,
+                })
+                .collect();
+            if let Ok(svg) = residual_per_plateau(&plan, &plateaus, &residuals, "V", PlotSize::default()) { no_nan(&svg) }
+        }
+    }
+}
