@@ -6,6 +6,7 @@ use crate::{from_js, js_error, to_js};
 use accelcal::Vec3;
 use accelcal::evaluate::evaluate as evaluate_core;
 use accelcal::export::c_header::write_c_header;
+use accelcal::formats::permalink::{decode_permalink, encode_permalink};
 use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
@@ -129,4 +130,18 @@ pub fn c_header(
     #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
 ) -> Result<String, JsError> {
     write_c_header(&read_calibration(calibration)?).map_err(js_error)
+}
+/// The calibration packed for a URL fragment (without the `#`).
+#[wasm_bindgen(js_name = permalinkEncode)]
+pub fn permalink_encode(
+    #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
+) -> Result<String, JsError> {
+    Ok(encode_permalink(&read_calibration(calibration)?))
+}
+
+/// Unpacks a URL fragment (with or without the `#`); rejects oversized or malformed ones with a message.
+#[wasm_bindgen(js_name = permalinkDecode, unchecked_return_type = "Calibration")]
+pub fn permalink_decode(fragment: &str) -> Result<JsValue, JsError> {
+    let calibration = decode_permalink(fragment.strip_prefix('#').unwrap_or(fragment)).map_err(js_error)?;
+    to_js(&CalibrationJs::from(&calibration))
 }

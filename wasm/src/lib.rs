@@ -14,6 +14,7 @@ pub mod boundary;
 pub mod compensate;
 pub mod exports;
 pub mod formats;
+pub mod plots;
 pub mod session;
 pub mod simulation;
 

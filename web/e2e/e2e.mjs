@@ -6,7 +6,7 @@
 // E2E_WORK, E2E_MODE (full | bench).
 
 import { chromium } from "playwright-core";
-import { readFileSync, writeFileSync, mkdtempSync, statSync } from "node:fs";
+import { readFileSync, writeFileSync, mkdtempSync, statSync, readdirSync, rmSync } from "node:fs";
 import { join } from "node:path";
 import { tmpdir } from "node:os";
 
@@ -66,6 +66,8 @@ function significantEqual(a, b, digits) {
 }
 
 const nativeParameters = parametersOf(native);
+// Downloads of an earlier run must not pass for this run's.
+for (const name of readdirSync(WORK)) if (name.startsWith("exported.")) rmSync(join(WORK, name));
 
 const args = [
   "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic", "--no-first-run",
@@ -142,11 +144,18 @@ async function dropAndWait(page, files, timeout) {
   return seconds;
 }
 
+/// Clicks an export button and saves what it downloads; null (and a failed check) when nothing comes.
 async function savedDownload(page, selector, name) {
-  const [download] = await Promise.all([page.waitForEvent("download"), page.click(selector)]);
-  const path = join(WORK, name);
-  await download.saveAs(path);
-  return path;
+  try {
+    const [download] = await Promise.all([page.waitForEvent("download", { timeout: 60000 }), page.click(selector)]);
+    const path = join(WORK, name);
+    await download.saveAs(path);
+    return path;
+  } catch (error) {
+    const status = await page.$eval("#export-status", (n) => n.textContent).catch(() => "");
+    check(`${name} is downloaded`, false, `${error.message.split("\n")[0]} ${status}`);
+    return null;
+  }
 }
 
 if (MODE === "bench") {
@@ -209,12 +218,17 @@ for (const [selector, name] of [["[data-export=imucal-json]", "exported.imucal.j
   ["[data-export=plateau-csv]", "exported.plateaus.csv"], ["[data-export=c-header]", "exported.h"],
   ["[data-export=html-report]", "exported.report.html"]]) {
   const path = await savedDownload(page, selector, name);
-  check(`export ${name} is not empty`, statSync(path).size > 100);
+  if (path) check(`export ${name} is not empty`, statSync(path).size > 100);
 }
-const report = readFileSync(join(WORK, "exported.report.html"), "utf8");
+const reportPath = join(WORK, "exported.report.html");
+const report = statSync(reportPath, { throwIfNoEntry: false }) ? readFileSync(reportPath, "utf8") : "";
 check("the HTML report embeds SVG plots and the calibration JSON", report.includes("<svg") && report.includes("\"bias"));
 const compensated = await savedDownload(page, "[data-export=compensated-csv]", "exported.compensated.csv");
-check("the compensated CSV has a row per sample", readFileSync(compensated, "utf8").split("\n").length > 1000);
+if (compensated) {
+  const rows = readFileSync(compensated, "utf8").split("\n").filter((l) => l.length > 0).length - 1;
+  const samples = readFileSync(LOG, "utf8").split("\n").filter((l) => l.length > 0).length - 1;
+  check("the compensated CSV has a row per sample", rows === samples, `${rows} rows, ${samples} samples`);
+}
 const permalink = await page.$eval("#permalink", (input) => input.value);
 check("a permalink is offered", permalink.startsWith(BASE) && permalink.includes("#"));
 

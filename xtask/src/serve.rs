@@ -57,8 +57,18 @@ fn serve_forever(listener: TcpListener, folder: PathBuf) {
         let Ok(stream) = stream else { continue };
         let folder = folder.clone();
         std::thread::spawn(move || {
-            if let Err(e) = handle(stream, &folder) {
-                eprintln!("serve: {e}");
+            match handle(stream, &folder) {
+                Ok(()) => {}
+                // An idle keep-alive connection timing out, or the browser going away, is normal.
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock
+                            | std::io::ErrorKind::TimedOut
+                            | std::io::ErrorKind::ConnectionReset
+                            | std::io::ErrorKind::BrokenPipe
+                    ) => {}
+                Err(e) => eprintln!("serve: {e}"),
             }
         });
     }
