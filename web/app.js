@@ -25,7 +25,6 @@ const state = {
   active: null, // id of the calibration shown in Results
   compareIds: new Set(),
   readonly: false,
-  svgUrls: [],
   plots: [], // { name, svg }
 };
 
@@ -82,15 +81,15 @@ function formatBytes(bytes) {
   return `${bytes} B`;
 }
 
+/// An <img> showing SVG text; its blob: URL is released once the image has loaded.
 function svgImage(svg, alt) {
   const url = URL.createObjectURL(new Blob([svg], { type: "image/svg+xml" }));
-  state.svgUrls.push(url);
-  return el("img", { src: url, alt, decoding: "sync" });
-}
-
-function releaseSvgUrls() {
-  for (const url of state.svgUrls) URL.revokeObjectURL(url);
-  state.svgUrls = [];
+  const image = el("img", { alt });
+  const release = () => URL.revokeObjectURL(url);
+  image.addEventListener("load", release, { once: true });
+  image.addEventListener("error", release, { once: true });
+  image.src = url;
+  return image;
 }
 
 function download(name, content, type) {
@@ -738,21 +737,12 @@ function plateausFor(item) {
 }
 
 function renderPlots() {
-  releaseSvgUrls();
   const host = $("plots");
   clear(host);
   state.plots = [];
   const item = activeItem();
   const plateaus = item ? plateausFor(item) : null;
   $("plots-empty").hidden = Boolean(item && plateaus);
-  if (state.detectionSvg && state.dataset && state.dataset.raw) {
-    // Keep the detection plot alive after the URL reset.
-    const image = $("envelope-plot").querySelector("img");
-    if (image) {
-      const fresh = svgImage(state.detectionSvg, image.alt);
-      image.replaceWith(fresh);
-    }
-  }
   if (!item || !plateaus) return;
   const plan = item.calibration.plan;
   const residuals = item.solution && item.plateaus ? item.solution.residuals : null;
