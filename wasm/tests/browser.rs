@@ -1,7 +1,7 @@
 //! The wasm API in a real browser (headless Chromium through chromedriver): `cargo xtask test` runs it.
 #![cfg(target_arch = "wasm32")]
 
-use accelcal_wasm::{api, compensate, formats, session, simulation};
+use accelcal_wasm::{api, compensate, exports, formats, session, simulation};
 use js_sys::{Error as JsErrorObject, Reflect};
 use wasm_bindgen::{JsCast, JsError, JsValue};
 use wasm_bindgen_test::*;
@@ -114,6 +114,17 @@ fn the_simulator_streams_a_csv_log_the_reader_reads() {
     }
     let rows: usize = chunks.iter().map(|c| c.iter().filter(|&&b| b == b'\n').count()).sum();
     assert_eq!(samples as usize, rows - 1, "samples vs data rows");
+    // Detection and assignment find every step of the plan, and the envelope comes as Float64Arrays.
+    let result = session.finish().expect("finish");
+    let plateaus: js_sys::Array = get(&result, "plateaus").dyn_into().expect("plateaus array");
+    let missing: js_sys::Array = get(&result, "missing").dyn_into().expect("missing array");
+    assert_eq!((plateaus.length(), missing.length()), (48, 0));
+    let envelope = get(&result, "envelope");
+    assert!(get(&envelope, "time").is_instance_of::<js_sys::Float64Array>());
+    let min = Reflect::get_u32(&get(&envelope, "min"), 2).unwrap();
+    assert!(min.is_instance_of::<js_sys::Float64Array>());
+    assert!(get(&get(&result, "preview"), "time").is_instance_of::<js_sys::Float64Array>());
+    check_error(session.push(b"1,2,3\n"), "start a new one");
 }
 
 #[wasm_bindgen_test]
@@ -146,4 +157,79 @@ fn compensation_inverts_the_model() {
     let first: Vec<f64> = lines.next().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
     let magnitude = (first[1] * first[1] + first[2] * first[2] + first[3] * first[3]).sqrt();
     assert!((magnitude - 1.0).abs() < 0.05, "|a| at rest = {magnitude}");
+}
+
+/// The reference calibrations the build script computed natively (see build.rs).
+const NATIVE: &str = include_str!(concat!(env!("OUT_DIR"), "/native_parity.txt"));
+
+fn relative(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(1e-300)
+}
+
+#[wasm_bindgen_test]
+fn native_and_wasm_give_the_same_parameters() {
+    let sections: Vec<&str> = NATIVE.split("\n=====\n").collect();
+    let mut compared = 0;
+    let mut worst: f64 = 0.0;
+    for case in sections.chunks(4).filter(|c| c.len() == 4) {
+        let (plan_name, method, table, native_json) = (case[0], case[1], case[2], case[3]);
+        let plan = plan(plan_name);
+        let plateaus = exports::read_plateau_table(table.as_bytes(), plan.clone()).expect("plateau table");
+        let native = formats::calibration_from_json(native_json).expect("native calibration");
+        let model = if get(&get(&native, "model"), "secondOrder").is_null() { "linear" } else { "quadratic" };
+        let options = object(&format!("{{\"method\": \"{method}\", \"model\": \"{model}\"}}"));
+        let solution = api::calibrate(plan, plateaus, options).expect("wasm calibrate");
+        let wasm = get(&solution, "calibration");
+        for (path, rows, columns) in [("bias", 1, 3), ("matrix", 3, 3)] {
+            for row in 0..rows {
+                for column in 0..columns {
+                    let index: Vec<u32> = if rows == 1 { vec![column] } else { vec![row, column] };
+                    let a = number_at(&native, &["model", path], &index);
+                    let b = number_at(&wasm, &["model", path], &index);
+                    assert!(a.is_finite() && b.is_finite(), "{plan_name} {method} {model} {path}");
+                    worst = worst.max(relative(a, b));
+                }
+            }
+        }
+        if model == "quadratic" {
+            for i in 0..3 {
+                let a = number_at(&native, &["model", "secondOrder"], &[i]);
+                let b = number_at(&wasm, &["model", "secondOrder"], &[i]);
+                worst = worst.max(relative(a, b));
+            }
+        }
+        compared += 1;
+    }
+    assert!(compared >= 4, "compared {compared} calibrations");
+    assert!(worst <= 1e-12, "largest relative difference {worst:e}");
+}
+
+#[wasm_bindgen_test]
+fn plots_reports_and_permalinks() {
+    let calibration = api::paper_calibration("table2").expect("table 2");
+    let plan = plan("centrifuge12");
+    let table = NATIVE.split("\n=====\n").nth(2).expect("a plateau table");
+    let plateaus = exports::read_plateau_table(table.as_bytes(), plan.clone()).expect("plateaus");
+    for svg in [
+        accelcal_wasm::plots::plot_fit(plan.clone(), plateaus.clone(), calibration.clone(), JsValue::NULL),
+        accelcal_wasm::plots::plot_residuals(
+            plan.clone(),
+            plateaus.clone(),
+            calibration.clone(),
+            JsValue::NULL,
+        ),
+    ] {
+        let svg = svg.expect("plot");
+        assert!(svg.starts_with("<svg") || svg.contains("<svg"), "{}", &svg[..60.min(svg.len())]);
+    }
+    let fragment = exports::permalink_encode(calibration.clone()).expect("encode");
+    let back = exports::permalink_decode(&format!("#{fragment}")).expect("decode");
+    for i in 0..3 {
+        let a = number_at(&calibration, &["model", "bias"], &[i]);
+        assert_eq!(a.to_bits(), number_at(&back, &["model", "bias"], &[i]).to_bits());
+    }
+    check_error(exports::permalink_decode(&"A".repeat(100_000)), "");
+    check_error(exports::permalink_decode("c1.%%%"), "");
+    let header = exports::c_header(calibration).expect("C header");
+    assert!(header.contains("static const double"));
 }
