@@ -62,11 +62,26 @@ fn header_columns(parser: &LineParser, count: usize, line_no: u64) -> Result<Col
     Ok(Columns { required, count: found[5], std, total: count })
 }
 
+/// The delimiter of a table, from its header: a tab or a semicolon when it has one, else a comma.
+fn table_delimiter(bytes: &[u8]) -> Delimiter {
+    let header = bytes.split(|&b| b == b'\n').find(|line| !is_blank_or_comment(line)).unwrap_or_default();
+    if header.contains(&b'\t') {
+        Delimiter::Tab
+    } else if header.contains(&b';') {
+        Delimiter::Semicolon
+    } else {
+        Delimiter::Comma
+    }
+}
+
 /// Reads a plateau table for `plan`.
 pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
     let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
     crate::raw::reader::check_encoding(bytes)?;
-    let mut parser = LineParser::new(Delimiter::Comma);
+    let delimiter = table_delimiter(bytes);
+    // Decimal commas only where the delimiter is not a comma, as in raw logs.
+    let decimal_comma = delimiter != Delimiter::Comma;
+    let mut parser = LineParser::new(delimiter);
     let mut scratch = Vec::new();
     let mut columns: Option<Columns> = None;
     let mut plateaus = Vec::new();
@@ -75,7 +90,7 @@ pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
         if is_blank_or_comment(line) {
             continue;
         }
-        let count = parser.split(Delimiter::Comma, line, line_no)?;
+        let count = parser.split(delimiter, line, line_no)?;
         let Some(columns) = columns.as_ref() else {
             columns = Some(header_columns(&parser, count, line_no)?);
             continue;
@@ -89,7 +104,7 @@ pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
         }
         let column_no = |index: usize| Some(index as u64 + 1);
         let mut number = |index: usize| -> Result<f64> {
-            parse_number(parser.field(index), false, &mut scratch).map_err(|problem| {
+            parse_number(parser.field(index), decimal_comma, &mut scratch).map_err(|problem| {
                 Error::parse(line_no, column_no(index), problem.message(parser.field(index)))
             })
         };
