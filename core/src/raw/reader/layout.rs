@@ -103,10 +103,13 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
     check_encoding(&window[..lines.last().map_or(window.len(), |line| line.end)])?;
     if lines.is_empty() {
         if window.len() == super::SNIFF_BYTES {
-            return Err(Error::Format(format!(
-                "no line break in the first {} bytes: is this a text log?",
-                super::SNIFF_BYTES
-            )));
+            // Blank and comment lines may come first; the unbroken line is the one after them.
+            let line = memchr::memchr_iter(b'\n', window).count() as u64 + 1;
+            return Err(Error::parse(
+                line,
+                None,
+                format!("no line break in the first {} bytes: is this a text log?", super::SNIFF_BYTES),
+            ));
         }
         return Err(Error::Format("the input has no data: it is empty or holds only comments".to_string()));
     }
