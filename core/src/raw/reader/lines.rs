@@ -26,6 +26,8 @@ pub(crate) struct Layout {
 #[derive(Debug, Default)]
 pub(crate) struct Rows {
     pub time_s: Vec<f64>,
+    /// Line number of the first row with a time (for the time check across parallel parts).
+    pub first_time_line: Option<u64>,
     pub channels: [Vec<f64>; 3],
     pub labels: Vec<u32>,
 }
@@ -36,6 +38,9 @@ impl Rows {
     }
 
     pub fn append(&mut self, other: &mut Rows) {
+        if self.first_time_line.is_none() {
+            self.first_time_line = other.first_time_line;
+        }
         self.time_s.append(&mut other.time_s);
         for (mine, theirs) in self.channels.iter_mut().zip(other.channels.iter_mut()) {
             mine.append(theirs);
@@ -98,6 +103,8 @@ pub(crate) struct LineParser {
     output: Vec<u8>,
     ends: Vec<usize>,
     scratch: Vec<u8>,
+    /// Time of the last row parsed (s): the time column must not decrease.
+    last_time: Option<f64>,
 }
 
 impl LineParser {
@@ -113,7 +120,17 @@ impl LineParser {
             .delimiter(separator)
             .terminator(csv_core::Terminator::Any(b'\n'))
             .build();
-        LineParser { csv, output: vec![0; 256], ends: vec![0; 32], scratch: Vec::new() }
+        LineParser { csv, output: vec![0; 256], ends: vec![0; 32], scratch: Vec::new(), last_time: None }
+    }
+
+    /// Time of the last row parsed, if any.
+    pub fn last_time(&self) -> Option<f64> {
+        self.last_time
+    }
+
+    /// Continues after rows parsed elsewhere (the parallel path), whose last time was `time`.
+    pub fn set_last_time(&mut self, time: Option<f64>) {
+        self.last_time = time;
     }
 
     /// Splits one line (with or without its final `\n`) into fields; returns their count.
@@ -263,6 +280,15 @@ impl LineParser {
         let z = self.number(layout.channels[2], layout.decimal_comma, line_no)?;
         if let Some((column, scale)) = layout.time {
             let t = self.number(column, layout.decimal_comma, line_no)? * scale;
+            if let Some(previous) = self.last_time
+                && t < previous
+            {
+                return Err(time_goes_back(line_no, column, previous, t));
+            }
+            self.last_time = Some(t);
+            if rows.first_time_line.is_none() {
+                rows.first_time_line = Some(line_no);
+            }
             rows.time_s.push(t);
         }
         if let Some(column) = layout.label {
@@ -283,6 +309,15 @@ impl LineParser {
         rows.channels[2].push(z);
         Ok(())
     }
+}
+
+/// The error for a time that is earlier than the row before (`column` 0-based).
+pub(crate) fn time_goes_back(line_no: u64, column: usize, previous: f64, time: f64) -> Error {
+    Error::parse(
+        line_no,
+        Some(column as u64 + 1),
+        format!("the time goes back from {previous} s to {time} s; times must not decrease"),
+    )
 }
 
 /// True for a line that holds only whitespace, or whose first non-blank byte is `#`.

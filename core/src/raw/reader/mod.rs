@@ -394,8 +394,21 @@ impl RawReader {
         };
         #[cfg(feature = "parallel")]
         if parallel {
-            let lines = parallel::parse_region(layout, region, self.lines_done + 1, rows, &mut self.labels)?;
+            let previous_time = self.parser.as_ref().and_then(|p| p.last_time());
+            let lines = parallel::parse_region(
+                layout,
+                region,
+                self.lines_done + 1,
+                rows,
+                &mut self.labels,
+                previous_time,
+            )?;
             self.lines_done += lines;
+            if let Some(&time) = rows.time_s.last() {
+                self.parser
+                    .get_or_insert_with(|| LineParser::new(layout.delimiter))
+                    .set_last_time(Some(time));
+            }
             return Ok(());
         }
         let _ = parallel;

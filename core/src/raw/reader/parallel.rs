@@ -19,10 +19,12 @@ pub(crate) fn parse_region(
     first_line: u64,
     rows: &mut Rows,
     labels: &mut LabelTable,
+    previous_time: Option<f64>,
 ) -> Result<u64> {
     let threads = rayon::current_num_threads().max(1);
     if threads == 1 || region.len() < MIN_PARALLEL_BYTES {
         let mut parser = LineParser::new(layout.delimiter);
+        parser.set_last_time(previous_time);
         return parser.parse_region(layout, region, first_line, rows, labels);
     }
     let parts = split_at_lines(region, threads);
@@ -55,6 +57,18 @@ pub(crate) fn parse_region(
                     for label in &mut part_rows.labels {
                         *label = renumber.get(*label as usize).copied().unwrap_or(*label);
                     }
+                }
+                // Each part checked its own times; the check across the cut is made here.
+                let before = rows.time_s.last().copied().or(previous_time);
+                if let (Some(previous), Some(&first), Some((column, _))) =
+                    (before, part_rows.time_s.first(), layout.time)
+                    && first < previous
+                {
+                    let line = part_rows.first_time_line.unwrap_or(1) + first_line - 1 + lines_before;
+                    return Err(super::lines::time_goes_back(line, column, previous, first));
+                }
+                if let Some(line) = part_rows.first_time_line.as_mut() {
+                    *line += first_line - 1 + lines_before;
                 }
                 rows.append(&mut part_rows);
                 lines_before += lines;
