@@ -103,6 +103,13 @@ pub fn check_solution(solution: &Solution) {
             finite_all("normalized residual", &n);
         }
     }
+    for w in &solution.warnings {
+        assert!(!w.contains("NaN") && !w.contains("inf"), "a warning shows a non-finite number: {w}");
+    }
+    if let Some(refit) = &solution.refit_without {
+        finite_all("studentized residual", &refit.studentized);
+        check_solution(&refit.solution);
+    }
     if let Some(cov) = &solution.covariance {
         assert_eq!(cov.len(), solution.parameter_names.len(), "covariance size differs from the names");
         for row in cov {
@@ -191,4 +198,15 @@ pub fn read_options(a: u8, b: u8) -> ReadOptions {
         _ => None,
     };
     ReadOptions { delimiter, header, decimal_comma, columns, time, label }
+}
+
+/// Runs the solver (method and model picked by `pick`) and checks its solution when it gives one.
+pub fn solve_all(plan: &Plan, plateaus: &[Plateau], pick: u8) {
+    use accelcal::solve::{Method, ModelKind, SolveOptions, calibrate};
+    let method = Method::ALL[usize::from(pick / 2) % Method::ALL.len()];
+    let model = if pick & 0x40 != 0 { ModelKind::Quadratic } else { ModelKind::Linear };
+    let options = SolveOptions { method, model, ..SolveOptions::default() };
+    if let Ok(solution) = calibrate(plan, plateaus, &options) {
+        check_solution(&solution);
+    }
 }

@@ -1,0 +1,280 @@
+//! The bad-input corpus through the core API.
+//!
+//! `tests/data/bad/cases.json` lists every case: a file, how to read it (`kind`), the plan and
+//! solver, and the expected outcome. A rejected case must give an `Error` whose text holds each of
+//! `core_messages` (the line and column, or the parameter). An accepted case must give a finite
+//! calibration, and a harmless variant (`"expect": "same"`) exactly the calibration of its reference.
+//! The same manifest drives the CLI check (cli/tests/bad_inputs.rs) and the browser's.
+
+use accelcal::formats::calibration_json::read_calibration_json;
+use accelcal::formats::imucal_json::read_imucal_json;
+use accelcal::formats::plan_toml::read_plan_toml;
+use accelcal::formats::plateau_csv::read_plateau_csv;
+use accelcal::raw::assign::{AssignOptions, assign};
+use accelcal::raw::detect::{DetectOptions, Detector};
+use accelcal::raw::reader::{ColumnRef, RawReader, ReadOptions};
+use accelcal::solve::{Calibration, Method, SolveOptions, calibrate};
+use accelcal::{Error, Plan, Result};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+const BAD: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/bad");
+
+/// Chunk size used to stream raw logs, small enough that every file is cut many times.
+const CHUNK: usize = 4093;
+
+#[derive(Debug)]
+struct Case {
+    name: String,
+    kind: String,
+    file: String,
+    expect: String,
+    same_as: Option<String>,
+    plan: Option<String>,
+    method: Option<String>,
+    columns: Option<String>,
+    rails: Option<[f64; 2]>,
+    data: Option<String>,
+    core_messages: Vec<String>,
+    generate: Option<(u8, usize)>,
+}
+
+fn text_field(value: &Value, key: &str) -> Option<String> {
+    value.get(key).and_then(Value::as_str).map(str::to_string)
+}
+
+fn load_cases() -> Vec<Case> {
+    let path = Path::new(BAD).join("cases.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let doc: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(doc["format"], "accelcal-bad-inputs");
+    assert_eq!(doc["version"], 1);
+    let cases = doc["cases"].as_array().unwrap_or_else(|| panic!("cases.json has no cases array"));
+    cases
+        .iter()
+        .map(|c| Case {
+            name: text_field(c, "name").unwrap_or_default(),
+            kind: text_field(c, "kind").unwrap_or_default(),
+            file: text_field(c, "file").unwrap_or_default(),
+            expect: text_field(c, "expect").unwrap_or_default(),
+            same_as: text_field(c, "same_as"),
+            plan: text_field(c, "plan"),
+            method: text_field(c, "method"),
+            columns: text_field(c, "columns"),
+            rails: c
+                .get("rails")
+                .and_then(Value::as_array)
+                .map(|r| [r[0].as_f64().unwrap_or(f64::NAN), r[1].as_f64().unwrap_or(f64::NAN)]),
+            data: text_field(c, "data"),
+            core_messages: c["core_messages"]
+                .as_array()
+                .map(|m| m.iter().filter_map(Value::as_str).map(str::to_string).collect())
+                .unwrap_or_default(),
+            generate: c.get("generate").map(|g| {
+                let byte = g["byte"].as_str().and_then(|s| s.bytes().next()).unwrap_or(b'7');
+                (byte, g["count"].as_u64().unwrap_or(0) as usize)
+            }),
+        })
+        .collect()
+}
+
+fn path_of(file: &str) -> PathBuf {
+    Path::new(BAD).join(file)
+}
+
+/// The bytes of a case: the committed file, or the generated one.
+fn bytes_of(case: &Case) -> Vec<u8> {
+    if let Some((byte, count)) = case.generate {
+        return vec![byte; count];
+    }
+    std::fs::read(path_of(&case.file)).unwrap_or_else(|e| panic!("{}: {e}", case.file))
+}
+
+fn text(bytes: &[u8]) -> Result<&str> {
+    std::str::from_utf8(bytes).map_err(|e| Error::Format(format!("not UTF-8 text: {e}")))
+}
+
+fn load_plan(spec: &str) -> Result<Plan> {
+    match accelcal::plan::preset(spec) {
+        Some(plan) => Ok(plan),
+        None => {
+            let bytes = std::fs::read(path_of(spec)).map_err(|e| Error::Format(e.to_string()))?;
+            let plan = read_plan_toml(text(&bytes)?)?;
+            plan.validate()?;
+            Ok(plan)
+        }
+    }
+}
+
+fn solve_options(case: &Case) -> SolveOptions {
+    let method = case.method.as_deref().and_then(Method::parse).unwrap_or(Method::Lsq);
+    SolveOptions { method, rails: case.rails, source: case.file.clone(), ..SolveOptions::default() }
+}
+
+/// A raw log streamed in chunks through the reader, the detector and the assignment.
+fn raw_plateaus(bytes: &[u8], plan: &Plan, case: &Case) -> Result<Vec<accelcal::Plateau>> {
+    let mut options = ReadOptions::default();
+    if let Some(columns) = &case.columns {
+        options.columns = ColumnRef::parse_list(columns)?;
+    }
+    let mut reader = RawReader::new(options);
+    let mut detector = Detector::new(DetectOptions::default())?;
+    for chunk in bytes.chunks(CHUNK) {
+        let block = reader.push(chunk)?;
+        detector.push(&block)?;
+    }
+    let block = reader.finish()?;
+    detector.push(&block)?;
+    let detection = detector.finish()?;
+    let assignment = assign(plan, &detection.plateaus, &AssignOptions::default())?;
+    Ok(assignment.plateaus())
+}
+
+/// Runs a case through the core. `Ok(Some(_))` for a calibration, `Ok(None)` for a file that only
+/// needs to read (a calibration to apply).
+fn run(case: &Case) -> Result<Option<Calibration>> {
+    let bytes = bytes_of(case);
+    match case.kind.as_str() {
+        "raw" | "plateau" => {
+            let plan = load_plan(case.plan.as_deref().unwrap_or("centrifuge12"))?;
+            let plateaus = if case.kind == "raw" {
+                raw_plateaus(&bytes, &plan, case)?
+            } else {
+                read_plateau_csv(&bytes, &plan)?
+            };
+            Ok(Some(calibrate(&plan, &plateaus, &solve_options(case))?.calibration))
+        }
+        "plan" => {
+            let plan = read_plan_toml(text(&bytes)?)?;
+            plan.validate()?;
+            let data = case.data.as_deref().unwrap_or("plateau_clean.csv");
+            let table = std::fs::read(path_of(data)).map_err(|e| Error::Format(e.to_string()))?;
+            let plateaus = read_plateau_csv(&table, &plan)?;
+            Ok(Some(calibrate(&plan, &plateaus, &solve_options(case))?.calibration))
+        }
+        "calibration" | "imucal" => {
+            let text = text(&bytes)?;
+            let calibration = if case.kind == "imucal" {
+                read_imucal_json(text, 9.81)?
+            } else {
+                read_calibration_json(text)?
+            };
+            calibration.model.inverse_matrix()?;
+            check_finite(&calibration).map_err(Error::data)?;
+            Ok(None)
+        }
+        other => Err(Error::Format(format!("unknown kind {other:?} in cases.json"))),
+    }
+}
+
+/// Every number of a calibration is finite.
+fn check_finite(c: &Calibration) -> std::result::Result<(), String> {
+    let mut values: Vec<f64> = c.model.bias.to_vec();
+    values.extend(c.model.matrix.iter().flatten());
+    values.extend(c.model.second_order.iter().flatten());
+    if let Some(u) = &c.uncertainty {
+        values.extend(u.bias);
+        values.extend(u.matrix.iter().flatten());
+        values.extend(u.second_order.iter().flatten());
+    }
+    values.extend([c.gravity_m_s2, c.fit.residual_rms, c.fit.condition]);
+    values.extend(c.fit.chi2_dof);
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(format!("the calibration holds {v}")),
+        None => Ok(()),
+    }
+}
+
+/// The parts of a calibration a harmless change of the file must not touch (all but `source`).
+fn comparable(c: &Calibration) -> Calibration {
+    Calibration { source: String::new(), ..c.clone() }
+}
+
+/// One case: `Err` says how it failed its expectation.
+fn check(
+    case: &Case,
+    results: &BTreeMap<String, Result<Option<Calibration>>>,
+) -> std::result::Result<(), String> {
+    let outcome = results.get(&case.name).ok_or("not run")?;
+    match (case.expect.as_str(), outcome) {
+        ("reject", Err(error)) => {
+            let message = error.to_string();
+            for fragment in &case.core_messages {
+                if !message.to_lowercase().contains(&fragment.to_lowercase()) {
+                    return Err(format!("the error {message:?} does not mention {fragment:?}"));
+                }
+            }
+            Ok(())
+        }
+        ("reject", Ok(_)) => Err("accepted, expected a rejection".to_string()),
+        ("accept" | "same", Err(error)) => Err(format!("rejected: {error}")),
+        ("accept", Ok(calibration)) => calibration.as_ref().map_or(Ok(()), check_finite),
+        ("same", Ok(calibration)) => {
+            let reference = case.same_as.as_deref().ok_or("no same_as")?;
+            let Some(Ok(expected)) = results.get(reference) else {
+                return Err(format!("its reference {reference} did not give a calibration"));
+            };
+            match (calibration, expected) {
+                (Some(got), Some(want)) if comparable(got) == comparable(want) => Ok(()),
+                (Some(got), Some(want)) => Err(format!(
+                    "differs from {reference}: bias {:?} vs {:?}, matrix {:?} vs {:?}",
+                    got.model.bias, want.model.bias, got.model.matrix, want.model.matrix
+                )),
+                _ => Err("no calibration to compare".to_string()),
+            }
+        }
+        (other, _) => Err(format!("unknown expectation {other:?}")),
+    }
+}
+
+#[test]
+fn every_case_gives_its_expected_outcome() {
+    let cases = load_cases();
+    let results: BTreeMap<String, Result<Option<Calibration>>> =
+        cases.iter().map(|case| (case.name.clone(), run(case))).collect();
+    let failures: Vec<String> = cases
+        .iter()
+        .filter_map(|case| {
+            check(case, &results).err().map(|why| format!("{} ({}): {why}", case.name, case.file))
+        })
+        .collect();
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases failed:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn the_corpus_is_large_and_every_file_is_listed() {
+    let cases = load_cases();
+    let rejects = cases.iter().filter(|c| c.expect == "reject").count();
+    assert!(rejects >= 30, "only {rejects} rejected cases");
+    for case in &cases {
+        assert!(
+            case.generate.is_some() || path_of(&case.file).is_file(),
+            "{}: no file {}",
+            case.name,
+            case.file
+        );
+        if let Some(reference) = &case.same_as {
+            assert!(cases.iter().any(|c| &c.name == reference), "{}: no case {reference}", case.name);
+        }
+    }
+    // Every committed data file is used by some case (the manifest and README are not data).
+    for entry in std::fs::read_dir(BAD).unwrap_or_else(|e| panic!("{BAD}: {e}")) {
+        let name = entry.map(|e| e.file_name().to_string_lossy().into_owned()).unwrap_or_default();
+        if name == "cases.json" || name == "README.md" {
+            continue;
+        }
+        let used = cases.iter().any(|c| {
+            c.file == name
+                || c.data.as_deref() == Some(name.as_str())
+                || c.plan.as_deref() == Some(name.as_str())
+        });
+        assert!(used, "{name} is in tests/data/bad but no case uses it");
+    }
+}
