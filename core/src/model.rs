@@ -59,7 +59,9 @@ impl SensorModel {
             return Err(Error::invalid("matrix", format!("is singular (condition number {condition:.3e})")));
         }
         match k.try_inverse() {
-            Some(inverse) => Ok(from_matrix(&inverse)),
+            // Entries near the top of the float range overflow the determinant: no usable inverse.
+            Some(inverse) if inverse.iter().all(|v| v.is_finite()) => Ok(from_matrix(&inverse)),
+            Some(_) => Err(Error::invalid("matrix", "has no finite inverse (its entries are too large)")),
             None => Err(Error::invalid("matrix", "is singular")),
         }
     }
