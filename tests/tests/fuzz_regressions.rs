@@ -29,3 +29,19 @@ fn compensation_that_overflows_is_refused() {
     check_compensation_is_finite_or_refused(&model, [1e308, 0.0, 0.0]);
     assert!(model.compensate([1e308, 0.0, 0.0]).is_err());
 }
+
+#[test]
+fn a_matrix_whose_inverse_overflows_is_refused() {
+    // Found by the `compensate` target: entries near 4e146 overflow the determinant, and the inverse
+    // came back with NaN although the condition number looked fine.
+    let big = 3.7921287488073793e146;
+    let model = SensorModel::linear(
+        [5.257442546410731e83, 5.256633473081384e83, 5.256633473081297e83],
+        [[3.79212865167117e146, big, big], [big, big, big], [big, 3.792128369223124e146, big]],
+    );
+    match model.inverse_matrix() {
+        Ok(inverse) => assert!(inverse.iter().flatten().all(|v| v.is_finite()), "inverse {inverse:?}"),
+        Err(e) => assert!(e.to_string().contains("matrix"), "{e}"),
+    }
+    check_compensation_is_finite_or_refused(&model, [big, big, 5.256633473081384e83]);
+}
