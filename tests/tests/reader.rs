@@ -362,6 +362,38 @@ fn never_panics_on_arbitrary_bytes() {
     }
 }
 
+#[test]
+fn sniffing_does_not_depend_on_chunks() {
+    // Long comment lines push the first data rows past the sniffer's byte window.
+    let comment = format!("# {}\n", "c".repeat(100_000));
+    let mut text = comment.repeat(12);
+    text.push_str("t,x,y,z\n");
+    for i in 0..100 {
+        text.push_str(&format!("{i},{i},1,2\n"));
+    }
+    let expected = read_pieces(&options(), &[text.as_bytes()]);
+    assert!(
+        expected.as_ref().is_err_and(|e| e.to_string().contains("no complete data line")),
+        "{expected:?}"
+    );
+    for max in [1000, 65_536, 700_000] {
+        let mut pieces = Vec::new();
+        let mut rest = text.as_bytes();
+        while !rest.is_empty() {
+            let (piece, tail) = rest.split_at(max.min(rest.len()));
+            pieces.push(piece);
+            rest = tail;
+        }
+        assert_eq!(read_pieces(&options(), &pieces), expected, "chunks of {max}");
+    }
+    // Fewer comments: the sniffer sees the header and the rows, in any chunking.
+    let short = text[comment.len() * 8..].to_string();
+    let (header, block) = read_pieces(&options(), &[short.as_bytes()]).unwrap();
+    assert_eq!((header.channel_names(), block.len()), (["x", "y", "z"], 100));
+    let (_, chunked) = read_random_chunks(&options(), short.as_bytes(), 5, 3000);
+    assert_eq!(chunked, block);
+}
+
 /// Reads `bytes` in chunks whose sizes come from a seeded generator.
 fn read_random_chunks(
     options: &ReadOptions,
@@ -447,4 +479,36 @@ fn parallel_path_equals_single_path() {
     let parallel = reader.push_parallel(&broken).unwrap_err();
     assert_eq!(parallel, single);
     assert_eq!(single, accelcal::Error::parse(bad_line, Some(4), "expected a number, found \"x\""));
+}
+
+#[test]
+fn chunking_does_not_change_detected_plateaus() {
+    use accelcal::raw::detect::{DetectOptions, Detector};
+    let bytes = campaign_log();
+    let detect = |pieces: &[&[u8]], parallel: bool| {
+        let mut reader = RawReader::new(ReadOptions::default());
+        let mut detector = Detector::new(DetectOptions::default()).unwrap();
+        for piece in pieces {
+            let block = if parallel { reader.push_parallel(piece) } else { reader.push(piece) };
+            detector.push(&block.unwrap()).unwrap();
+        }
+        detector.push(&reader.finish().unwrap()).unwrap();
+        detector.finish().unwrap()
+    };
+    let whole = detect(&[&bytes], false);
+    assert!(whole.plateaus.len() >= 48, "at least the 48 steps: {}", whole.plateaus.len());
+    let mut state = 77u64;
+    let mut pieces = Vec::new();
+    let mut rest = bytes.as_slice();
+    while !rest.is_empty() {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let (piece, tail) = rest.split_at(((1 + state % 300_000) as usize).min(rest.len()));
+        pieces.push(piece);
+        rest = tail;
+    }
+    assert_eq!(detect(&pieces, false), whole, "random chunks");
+    let big: Vec<&[u8]> = bytes.chunks(1 << 20).collect();
+    assert_eq!(detect(&big, true), whole, "parallel path in 1 MiB chunks");
 }
