@@ -28,6 +28,8 @@ pub(crate) struct Layout {
 #[derive(Debug, Default)]
 pub(crate) struct Rows {
     pub time_s: Vec<f64>,
+    /// Line number of the first row with a time (for the time check across parallel parts).
+    pub first_time_line: Option<u64>,
     pub channels: [Vec<f64>; 3],
     pub labels: Vec<u32>,
 }
@@ -51,6 +53,9 @@ impl Rows {
 
     #[cfg(feature = "parallel")]
     pub fn append(&mut self, other: &mut Rows) {
+        if self.first_time_line.is_none() {
+            self.first_time_line = other.first_time_line;
+        }
         self.time_s.append(&mut other.time_s);
         for (mine, theirs) in self.channels.iter_mut().zip(other.channels.iter_mut()) {
             mine.append(theirs);
@@ -113,6 +118,8 @@ pub(crate) struct LineParser {
     output: Vec<u8>,
     ends: Vec<usize>,
     scratch: Vec<u8>,
+    /// Time of the last row parsed (s): the time column must not decrease.
+    last_time: Option<f64>,
 }
 
 impl LineParser {
@@ -128,7 +135,17 @@ impl LineParser {
             .delimiter(separator)
             .terminator(csv_core::Terminator::Any(b'\n'))
             .build();
-        LineParser { csv, output: vec![0; 256], ends: vec![0; 32], scratch: Vec::new() }
+        LineParser { csv, output: vec![0; 256], ends: vec![0; 32], scratch: Vec::new(), last_time: None }
+    }
+
+    /// Time of the last row parsed, if any.
+    pub fn last_time(&self) -> Option<f64> {
+        self.last_time
+    }
+
+    /// Continues after rows parsed elsewhere (the parallel path), whose last time was `time`.
+    pub fn set_last_time(&mut self, time: Option<f64>) {
+        self.last_time = time;
     }
 
     /// Splits one line (with or without its final `\n`) into fields; returns their count.
@@ -310,10 +327,20 @@ impl LineParser {
             _ => return Err(self.first_number_error(&[cx, cy, cz], decimal_comma, line_no)),
         };
         if let Some((column, scale)) = layout.time {
-            match self.value(column, decimal_comma) {
-                Ok(t) => rows.time_s.push(t * scale),
+            let t = match self.value(column, decimal_comma) {
+                Ok(t) => t * scale,
                 Err(_) => return Err(self.first_number_error(&[column], decimal_comma, line_no)),
+            };
+            if let Some(previous) = self.last_time
+                && t < previous
+            {
+                return Err(time_goes_back(line_no, column, previous, t));
             }
+            self.last_time = Some(t);
+            if rows.first_time_line.is_none() {
+                rows.first_time_line = Some(line_no);
+            }
+            rows.time_s.push(t);
         }
         if let Some(column) = layout.label {
             let index = labels.intern(self.field(column)).map_err(|problem| match problem {
@@ -333,6 +360,15 @@ impl LineParser {
         rows.channels[2].push(z);
         Ok(())
     }
+}
+
+/// The error for a time that is earlier than the row before (`column` 0-based).
+pub(crate) fn time_goes_back(line_no: u64, column: usize, previous: f64, time: f64) -> Error {
+    Error::parse(
+        line_no,
+        Some(column as u64 + 1),
+        format!("the time goes back from {previous} s to {time} s; times must not decrease"),
+    )
 }
 
 #[cold]
