@@ -28,6 +28,8 @@ pub(crate) struct Layout {
 #[derive(Debug, Default)]
 pub(crate) struct Rows {
     pub time_s: Vec<f64>,
+    /// Line number of the first row with a time (for the time check across parallel parts).
+    pub first_time_line: Option<u64>,
     pub channels: [Vec<f64>; 3],
     pub labels: Vec<u32>,
 }
@@ -49,7 +51,11 @@ impl Rows {
         }
     }
 
+    #[cfg(feature = "parallel")]
     pub fn append(&mut self, other: &mut Rows) {
+        if self.first_time_line.is_none() {
+            self.first_time_line = other.first_time_line;
+        }
         self.time_s.append(&mut other.time_s);
         for (mine, theirs) in self.channels.iter_mut().zip(other.channels.iter_mut()) {
             mine.append(theirs);
@@ -112,6 +118,8 @@ pub(crate) struct LineParser {
     output: Vec<u8>,
     ends: Vec<usize>,
     scratch: Vec<u8>,
+    /// Time of the last row parsed (s): the time column must not decrease.
+    last_time: Option<f64>,
 }
 
 impl LineParser {
@@ -127,7 +135,17 @@ impl LineParser {
             .delimiter(separator)
             .terminator(csv_core::Terminator::Any(b'\n'))
             .build();
-        LineParser { csv, output: vec![0; 256], ends: vec![0; 32], scratch: Vec::new() }
+        LineParser { csv, output: vec![0; 256], ends: vec![0; 32], scratch: Vec::new(), last_time: None }
+    }
+
+    /// Time of the last row parsed, if any.
+    pub fn last_time(&self) -> Option<f64> {
+        self.last_time
+    }
+
+    /// Continues after rows parsed elsewhere (the parallel path), whose last time was `time`.
+    pub fn set_last_time(&mut self, time: Option<f64>) {
+        self.last_time = time;
     }
 
     /// Splits one line (with or without its final `\n`) into fields; returns their count.
@@ -214,6 +232,27 @@ impl LineParser {
         self.output.get(start..end).unwrap_or(&[]).trim_ascii()
     }
 
+    /// Parses field `index` of the line last split; the problem alone on failure.
+    #[inline(always)]
+    fn value(&mut self, index: usize, decimal_comma: bool) -> std::result::Result<f64, NumberProblem> {
+        let start = if index == 0 { 0 } else { self.ends.get(index - 1).copied().unwrap_or(0) };
+        let end = self.ends.get(index).copied().unwrap_or(start);
+        let text = self.output.get(start..end).unwrap_or(&[]).trim_ascii();
+        parse_number(text, decimal_comma, &mut self.scratch)
+    }
+
+    /// The error of the first of `columns` that is not a number.
+    #[cold]
+    #[inline(never)]
+    fn first_number_error(&mut self, columns: &[usize], decimal_comma: bool, line_no: u64) -> Error {
+        for &column in columns {
+            if let Err(error) = self.number(column, decimal_comma, line_no) {
+                return error;
+            }
+        }
+        Error::data("a number failed to parse without a reason")
+    }
+
     /// Parses field `index` of the line last split as a finite number.
     #[inline]
     pub fn number(&mut self, index: usize, decimal_comma: bool, line_no: u64) -> Result<f64> {
@@ -276,11 +315,31 @@ impl LineParser {
                 format!("expected {} fields, found {count}", layout.field_count),
             ));
         }
-        let x = self.number(layout.channels[0], layout.decimal_comma, line_no)?;
-        let y = self.number(layout.channels[1], layout.decimal_comma, line_no)?;
-        let z = self.number(layout.channels[2], layout.decimal_comma, line_no)?;
+        // The hot path: small results, one error branch, the message built only on failure.
+        let decimal_comma = layout.decimal_comma;
+        let [cx, cy, cz] = layout.channels;
+        let (x, y, z) = match (
+            self.value(cx, decimal_comma),
+            self.value(cy, decimal_comma),
+            self.value(cz, decimal_comma),
+        ) {
+            (Ok(x), Ok(y), Ok(z)) => (x, y, z),
+            _ => return Err(self.first_number_error(&[cx, cy, cz], decimal_comma, line_no)),
+        };
         if let Some((column, scale)) = layout.time {
-            let t = self.number(column, layout.decimal_comma, line_no)? * scale;
+            let t = match self.value(column, decimal_comma) {
+                Ok(t) => t * scale,
+                Err(_) => return Err(self.first_number_error(&[column], decimal_comma, line_no)),
+            };
+            if let Some(previous) = self.last_time
+                && t < previous
+            {
+                return Err(time_goes_back(line_no, column, previous, t));
+            }
+            self.last_time = Some(t);
+            if rows.first_time_line.is_none() {
+                rows.first_time_line = Some(line_no);
+            }
             rows.time_s.push(t);
         }
         if let Some(column) = layout.label {
@@ -301,6 +360,15 @@ impl LineParser {
         rows.channels[2].push(z);
         Ok(())
     }
+}
+
+/// The error for a time that is earlier than the row before (`column` 0-based).
+pub(crate) fn time_goes_back(line_no: u64, column: usize, previous: f64, time: f64) -> Error {
+    Error::parse(
+        line_no,
+        Some(column as u64 + 1),
+        format!("the time goes back from {previous} s to {time} s; times must not decrease"),
+    )
 }
 
 #[cold]
@@ -335,7 +403,7 @@ impl NumberProblem {
 }
 
 /// Parses trimmed `text` as a finite number; `decimal_comma` reads `1,5` as 1.5.
-#[inline]
+#[inline(always)]
 pub(crate) fn parse_number(
     text: &[u8],
     decimal_comma: bool,
