@@ -44,6 +44,8 @@ const FLOOR_QUANTILE: f64 = 0.2;
 const FLOOR_QUANTILE_Z: f64 = -0.841_621_233_572_914_2;
 /// The floor is refreshed every this many windows.
 const FLOOR_REFRESH_WINDOWS: u64 = 64;
+/// Largest window accepted (samples).
+const MAX_WINDOW: usize = 1 << 20;
 /// Samples handled at a time inside a block (about 100 KB of channel data).
 const CACHE_PIECE: usize = 4096;
 /// A window may start a segment when its standard deviation is at most this times its difference noise.
@@ -130,8 +132,14 @@ impl DetectOptions {
                 positive("noise", value)?;
             }
         }
-        if self.window < 4 {
-            return Err(Error::invalid("window", format!("must be at least 4 samples, got {}", self.window)));
+        if !(4..=MAX_WINDOW).contains(&self.window) {
+            return Err(Error::invalid(
+                "window",
+                format!("must be 4 to {MAX_WINDOW} samples, got {}", self.window),
+            ));
+        }
+        if self.spike_run > MAX_WINDOW {
+            return Err(Error::invalid("spike run", format!("must be at most {MAX_WINDOW} samples")));
         }
         Ok(())
     }
@@ -1054,5 +1062,66 @@ mod tests {
         let empty = Detector::new(DetectOptions::default()).unwrap().finish().unwrap();
         assert!(empty.plateaus.is_empty());
         assert!(empty.noise.iter().all(|n| n.is_finite()));
+    }
+}
+
+#[cfg(test)]
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn finite(v: &Vec3) -> bool {
+        v.iter().all(|x| x.is_finite())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+        /// Any finite samples, in any blocks, give finite plateaus and the same result whatever the split.
+        #[test]
+        fn never_panics_and_ignores_blocks(
+            levels in proptest::collection::vec((-1e6f64..1e6, 1usize..400), 1..12),
+            noise in 0.0f64..10.0,
+            split in 1usize..700,
+            window in 4usize..64,
+        ) {
+            let mut block = SampleBlock::default();
+            let mut state = 12345u64;
+            for (level, len) in &levels {
+                for _ in 0..*len {
+                    for c in 0..3 {
+                        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                        let unit = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                        block.channels[c].push(level * (c as f64 + 1.0) + noise * unit);
+                    }
+                }
+            }
+            let options = DetectOptions { window, warmup_samples: 300, min_samples: 8, ..Default::default() };
+            let whole = detect_blocks([&block], &options).unwrap();
+            let mut detector = Detector::new(options.clone()).unwrap();
+            let mut start = 0;
+            while start < block.len() {
+                let end = (start + split).min(block.len());
+                let piece = SampleBlock {
+                    first_sample: start as u64,
+                    time_s: vec![],
+                    channels: [
+                        block.channels[0][start..end].to_vec(),
+                        block.channels[1][start..end].to_vec(),
+                        block.channels[2][start..end].to_vec(),
+                    ],
+                    labels: vec![],
+                };
+                detector.push(&piece).unwrap();
+                start = end;
+            }
+            let pieces = detector.finish().unwrap();
+            prop_assert_eq!(&pieces, &whole);
+            prop_assert!(finite(&whole.noise));
+            for p in whole.plateaus.iter().chain(whole.rejected.iter().map(|r| &r.plateau)) {
+                prop_assert!(finite(&p.mean) && finite(&p.std) && finite(&p.noise));
+                prop_assert!(p.start < p.end && p.end <= block.len() as u64 && p.count <= p.end - p.start);
+            }
+        }
     }
 }

@@ -21,6 +21,8 @@ use std::f64::consts::{PI, TAU};
 
 /// Mixes the seed into the stream of the noise so it differs from the stream of the schedule.
 const NOISE_STREAM: u64 = 0x9E37_79B9_7F4A_7C15;
+/// Longest log made (samples): far beyond any real campaign, and exact in f64 times.
+const MAX_SAMPLES: f64 = 1e13;
 /// Sinusoids per axis in a vibration burst.
 const VIBRATION_TONES: usize = 3;
 
@@ -176,6 +178,15 @@ impl Simulation {
             && model.second_order.as_ref().is_none_or(finite))
         {
             return Err(Error::invalid("model", "contains a value that is not finite"));
+        }
+        let per_position =
+            config.hold_s.max(config.rest_s) * 8.0 + config.ramp_s * 8.0 + config.pause_s + config.handling_s;
+        let estimate = per_position * config.rate_hz * plan.step_count().max(plan.positions.len()) as f64;
+        if !(estimate.is_finite() && estimate < MAX_SAMPLES) {
+            return Err(Error::invalid(
+                "durations",
+                format!("make a log of about {estimate:.3e} samples, more than {MAX_SAMPLES:.0e}"),
+            ));
         }
         if config.hold_s * config.rate_hz < 1.0 {
             return Err(Error::invalid("hold", "is shorter than one sample"));
@@ -516,5 +527,7 @@ mod tests {
         assert_eq!(simulation.truth().segments.len(), 6);
         assert!(Simulation::new(&plan, &SimulationConfig { rate_hz: 0.0, ..short_config() }).is_err());
         assert!(Simulation::new(&plan, &SimulationConfig { ramp_s: f64::NAN, ..short_config() }).is_err());
+        assert!(Simulation::new(&plan, &SimulationConfig { rate_hz: 1e300, ..short_config() }).is_err());
+        assert!(Simulation::new(&plan, &SimulationConfig { handling_s: 1e200, ..short_config() }).is_err());
     }
 }
