@@ -1,12 +1,13 @@
 //! Plateau detection and assignment on simulated campaigns and on imucal's recorded session.
 
 use accelcal::Plan;
+use accelcal::formats::truth_json::{read_truth_json, write_truth_json};
 use accelcal::plan;
 use accelcal::raw::SampleBlock;
 use accelcal::raw::assign::{AssignOptions, Assignment, assign};
 use accelcal::raw::detect::{DetectOptions, Detection, detect_blocks};
 use accelcal::raw::reader::{ColumnRef, RawReader, ReadOptions, TimeSource};
-use accelcal::simulate::{Simulation, SimulationConfig, Truth};
+use accelcal::simulate::{Simulation, SimulationConfig, Truth, csv};
 use accelcal::solve::{Method, ModelKind, SolveOptions, calibrate};
 use accelcal::{AXIS_NAMES, SensorModel};
 
@@ -307,4 +308,36 @@ fn simulated_campaigns_over_seeds_and_rates() {
         let assignment = assign(&plan, &detection.plateaus, &AssignOptions::default()).unwrap();
         check_against_truth(&plan, &truth, &detection, &assignment);
     }
+}
+
+#[test]
+fn simulated_csv_through_the_reader() {
+    // The CSV text and truth JSON a user would get, read back as a user's file would be.
+    let plan = plan::centrifuge12();
+    let config = SimulationConfig { seed: 8, rate_hz: 400.0, ..Default::default() };
+    let (blocks, truth) = simulate(&plan, &config, 1000);
+    let mut bytes = csv::header(true).as_bytes().to_vec();
+    for block in &blocks {
+        csv::write_block(&mut bytes, block, true);
+    }
+    let (again, _) = simulate(&plan, &config, 333);
+    let mut bytes_again = csv::header(true).as_bytes().to_vec();
+    for block in &again {
+        csv::write_block(&mut bytes_again, block, true);
+    }
+    assert_eq!(bytes, bytes_again, "same seed, same bytes");
+    let truth = read_truth_json(&write_truth_json(&truth)).unwrap();
+
+    let mut reader = RawReader::new(ReadOptions::default());
+    let mut detector = accelcal::raw::detect::Detector::new(DetectOptions::default()).unwrap();
+    for chunk in bytes.chunks(100_000) {
+        detector.push(&reader.push(chunk).unwrap()).unwrap();
+    }
+    detector.push(&reader.finish().unwrap()).unwrap();
+    let header = reader.header().unwrap();
+    assert_eq!(header.channel_names(), ["ux", "uy", "uz"]);
+    let detection = detector.finish().unwrap();
+    assert!((detection.rate_hz.unwrap() - 400.0).abs() < 1e-6);
+    let assignment = assign(&plan, &detection.plateaus, &AssignOptions::default()).unwrap();
+    check_against_truth(&plan, &truth, &detection, &assignment);
 }
