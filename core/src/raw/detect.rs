@@ -95,7 +95,7 @@ impl Default for DetectOptions {
             trim_s: 0.5,
             spike_run: 3,
             spike_windows: 1,
-            max_noise_ratio: 4.0,
+            max_noise_ratio: 6.0,
             rate_hz: None,
             warmup_samples: 8192,
             envelope_buckets: DEFAULT_BUCKETS,
@@ -558,10 +558,11 @@ impl Detector {
         }
     }
 
-    /// Noise used for the tests of the open segment.
+    /// Noise used for the tests of the open segment: the floor, or the segment's own difference noise
+    /// when larger (a rig that vibrates at speed).
     fn segment_sigma(&self, segment: &OpenSegment) -> Vec3 {
         let mut sigma = self.floor;
-        if segment.own_diffs >= 4 * self.options.window as u64 {
+        if segment.own_diffs > 0 {
             for (c, value) in sigma.iter_mut().enumerate() {
                 let own = (segment.own_diff2[c] / (2.0 * segment.own_diffs as f64)).sqrt();
                 *value = value.max(own);
@@ -1123,5 +1124,38 @@ mod properties {
                 prop_assert!(p.start < p.end && p.end <= block.len() as u64 && p.count <= p.end - p.start);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod noise_levels {
+    use super::*;
+
+    /// Plateaus whose noise grows with the level (a rig that vibrates at speed): all found up to
+    /// `max_noise_ratio` times the quietest; a segment of much louder noise is not a plateau.
+    #[test]
+    fn louder_plateaus() {
+        let factors = [1.0, 2.0, 5.0, 1.0, 20.0, 1.0];
+        let mut block = SampleBlock::default();
+        let mut state = 99u64;
+        let mut uniform = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for (k, factor) in factors.iter().enumerate() {
+            for _ in 0..3000 {
+                for c in 0..3 {
+                    // Uniform noise of standard deviation 0.01·factor.
+                    block.channels[c].push(k as f64 + 0.01 * factor * 12f64.sqrt() * uniform());
+                }
+            }
+        }
+        let options = DetectOptions { rate_hz: Some(1000.0), ..Default::default() };
+        let detection = detect_blocks([&block], &options).unwrap();
+        let levels: Vec<i64> = detection.plateaus.iter().map(|p| p.mean[0].round() as i64).collect();
+        assert_eq!(levels, vec![0, 1, 2, 3, 5]);
+        // The loud segment never starts a plateau: its windows are not quiet.
+        assert!(detection.rejected.iter().all(|r| r.reason.contains("vibration")));
+        assert!((detection.plateaus[2].std[1] / 0.05 - 1.0).abs() < 0.1);
     }
 }
