@@ -521,6 +521,24 @@ mod tests {
     }
 
     #[test]
+    fn bias_walk_moves_the_holds() {
+        let plan = tumble6();
+        let quiet = SimulationConfig { noise_std: [0.0; 3], hold_s: 100.0, ..short_config() };
+        let walking = SimulationConfig { bias_walk_per_sqrt_hour: [0.01, 0.0, 0.0], ..quiet.clone() };
+        let steady = collect(&plan, &quiet, 1000);
+        let drifted = collect(&plan, &walking, 1000);
+        // Over the first hold (5000 samples, 100 s) the x channel wanders, y and z do not.
+        let spread = |values: &[f64], channel: usize| {
+            let hold: Vec<f64> = values.chunks(3).take(5000).map(|s| s[channel]).collect();
+            hold.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                - hold.iter().cloned().fold(f64::INFINITY, f64::min)
+        };
+        assert_eq!(spread(&steady, 0), 0.0);
+        assert!(spread(&drifted, 0) > 1e-4, "{}", spread(&drifted, 0));
+        assert_eq!(spread(&drifted, 1), 0.0);
+    }
+
+    #[test]
     fn gravity_plan_and_bad_config() {
         let plan = tumble6();
         let simulation = Simulation::new(&plan, &short_config()).unwrap();
