@@ -207,6 +207,7 @@ pub fn display(path: &Path) -> String {
 
 /// How to read a raw log's columns.
 #[derive(Debug, Clone, Default, clap::Args)]
+#[command(next_help_heading = "Reading logs")]
 pub struct ReadArgs {
     /// The three channel columns, by header name or 1-based index (default: columns named like
     /// ux/uy/uz, x/y/z or acc_x/acc_y/acc_z, else the last three numeric columns).

@@ -17,6 +17,7 @@ use std::path::Path;
 /// Thresholds of the plateau detector and the assignment; each has a default that suits simulated
 /// campaigns and imucal's real session.
 #[derive(Debug, Clone, Default, clap::Args)]
+#[command(next_help_heading = "Plateau detection")]
 pub struct DetectArgs {
     /// Shortest plateau kept, after trimming (s).
     #[arg(long, value_name = "S")]

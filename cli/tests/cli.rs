@@ -329,6 +329,17 @@ fn calibrate_and_evaluate_plateau_tables() {
         &[],
     );
     assert_eq!(json.stdout, read(&dir, "lsq.json"));
+    // The saved plateau table gives the same calibration again.
+    check(
+        &dir,
+        &["calibrate", "table.csv", "--plan", "centrifuge12", "--save-plateaus", "saved.csv", "-q"],
+        0,
+        &[],
+        &[],
+    );
+    let again = check(&dir, &["calibrate", "saved.csv", "--plan", "centrifuge12", "--json"], 0, &[], &[]);
+    let again = accelcal::formats::calibration_json::read_calibration_json(&again.stdout).unwrap();
+    assert_eq!(again.model, lsq.model);
     let paper = check(
         &dir,
         &["calibrate", "table.csv", "--plan", "centrifuge12", "--method", "paper", "--json", "-q"],

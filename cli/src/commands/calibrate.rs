@@ -55,10 +55,6 @@ pub struct Args {
     /// Column naming each sample's position (a labelled log).
     #[arg(long, value_name = "COL")]
     pub label: Option<String>,
-    #[command(flatten)]
-    pub read: ReadArgs,
-    #[command(flatten)]
-    pub detect: DetectArgs,
     /// Unit of the output channels, stored in the calibration.
     #[arg(long, default_value = "V")]
     pub unit: String,
@@ -77,11 +73,15 @@ pub struct Args {
     /// Also write the plateau table that was fitted.
     #[arg(long, value_name = "FILE")]
     pub save_plateaus: Option<PathBuf>,
-    #[command(flatten)]
-    pub exports: ExportArgs,
     /// No notes or progress on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+    #[command(flatten)]
+    pub read: ReadArgs,
+    #[command(flatten)]
+    pub detect: DetectArgs,
+    #[command(flatten)]
+    pub exports: ExportArgs,
 }
 
 fn parse_rails(text: &str) -> CliResult<[f64; 2]> {

@@ -22,14 +22,14 @@ pub struct Args {
     /// Where to write `t,ax,ay,az` (g).
     #[arg(long, short = 'o', value_name = "OUT.csv")]
     pub output: PathBuf,
-    #[command(flatten)]
-    pub read: ReadArgs,
     /// Gravity (m/s²) for an imucal calibration, which does not record it (default 9.81).
     #[arg(long, value_name = "M_S2", allow_negative_numbers = true)]
     pub gravity: Option<f64>,
     /// No notes or progress on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+    #[command(flatten)]
+    pub read: ReadArgs,
 }
 
 pub fn run(args: &Args) -> CliResult {

@@ -13,16 +13,16 @@ pub struct Args {
     pub raw: PathBuf,
     #[command(flatten)]
     pub plan: PlanArgs,
-    #[command(flatten)]
-    pub read: ReadArgs,
-    #[command(flatten)]
-    pub detect: DetectArgs,
     /// Write the plateau table (position,set_g,ux,uy,uz,n,sx,sy,sz) to this file.
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// No notes or progress on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+    #[command(flatten)]
+    pub read: ReadArgs,
+    #[command(flatten)]
+    pub detect: DetectArgs,
 }
 
 pub fn run(args: &Args) -> CliResult {

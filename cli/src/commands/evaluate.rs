@@ -24,13 +24,13 @@ pub struct Args {
     /// Column naming each sample's position (a labelled log).
     #[arg(long, value_name = "COL")]
     pub label: Option<String>,
+    /// No notes or progress on stderr.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
     #[command(flatten)]
     pub read: ReadArgs,
     #[command(flatten)]
     pub detect: DetectArgs,
-    /// No notes or progress on stderr.
-    #[arg(long, short = 'q')]
-    pub quiet: bool,
 }
 
 pub fn run(args: &Args) -> CliResult {

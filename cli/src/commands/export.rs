@@ -14,6 +14,7 @@ use std::path::PathBuf;
 
 /// Files a calibration can be exported to.
 #[derive(Debug, Clone, Default, clap::Args)]
+#[command(next_help_heading = "Exports")]
 pub struct ExportArgs {
     /// Write imucal's calibration JSON (K_a, R_a, b_a) to this file.
     #[arg(long, value_name = "FILE")]
@@ -63,11 +64,11 @@ pub struct Args {
     /// Write accelcal's calibration JSON to this file (e.g. to convert an imucal file).
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<PathBuf>,
-    #[command(flatten)]
-    pub exports: ExportArgs,
     /// No notes on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+    #[command(flatten)]
+    pub exports: ExportArgs,
 }
 
 pub fn run(args: &Args) -> CliResult {
