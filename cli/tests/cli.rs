@@ -352,11 +352,37 @@ fn calibrate_and_evaluate_plateau_tables() {
     write(&dir, "paper.json", &accelcal::formats::calibration_json::write_calibration_json(&paper));
     check(
         &dir,
-        &["evaluate", "table.csv", "--plan", "centrifuge12", "lsq.json", "paper.json"],
+        &[
+            "evaluate",
+            "table.csv",
+            "--plan",
+            "centrifuge12",
+            "lsq.json",
+            "paper.json",
+            "--report",
+            "eval.html",
+        ],
         0,
         &["[1] lsq.json", "[2] paper.json", "position", "max", "rms"],
+        &["wrote eval.html"],
+    );
+    assert!(read(&dir, "eval.html").contains("<svg"));
+    // The summary lines carry the figures of the core's evaluation.
+    let plateaus =
+        accelcal::formats::plateau_csv::read_plateau_csv(read(&dir, "table.csv").as_bytes(), &plan).unwrap();
+    let evaluation = accelcal::evaluate::evaluate(&plan, &plateaus, &[&lsq, &paper]).unwrap();
+    let printed = check(
+        &dir,
+        &["evaluate", "table.csv", "--plan", "centrifuge12", "lsq.json", "paper.json", "-q"],
+        0,
+        &[],
         &[],
     );
+    for (index, summary) in evaluation.summaries.iter().enumerate() {
+        let line = format!("[{}] max {:>12.6}", index + 1, summary.max[0]);
+        assert!(printed.stdout.contains(&line), "{line:?} not in\n{}", printed.stdout);
+        assert!(printed.stdout.contains(&format!("{:>14.6}", summary.max_active)));
+    }
     check(
         &dir,
         &["calibrate", "table.csv", "--plan", "centrifuge12", "--model", "quadratic", "--json"],

@@ -1,12 +1,14 @@
 //! `accelcal evaluate`: compensated inputs and errors of one or more calibrations, side by side, in
 //! the layout of the paper's Table 4, with the largest and RMS error per axis and per calibration.
 
-use crate::failure::{CliResult, Failure};
-use crate::input::{PlanArgs, ReadArgs, file_name, load_calibration};
-use crate::output::{note, print};
+use crate::failure::{CliResult, Failure, Plain};
+use crate::input::{PlanArgs, ReadArgs, display, file_name, load_calibration};
+use crate::output::{note, print, write_file};
 use crate::pipeline::{DetectArgs, plateaus_of};
 use accelcal::AXIS_NAMES;
 use accelcal::evaluate::{Evaluation, evaluate};
+use accelcal::export::html_report::{Report, html_report};
+use accelcal::export::svg::{ErrorComparison, ErrorRow};
 use accelcal::{Plan, solve::Calibration};
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -24,6 +26,9 @@ pub struct Args {
     /// Column naming each sample's position (a labelled log).
     #[arg(long, value_name = "COL")]
     pub label: Option<String>,
+    /// Also write an HTML report of the first calibration with the error comparison plot and table.
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
     /// No notes or progress on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
@@ -46,7 +51,40 @@ pub fn run(args: &Args) -> CliResult {
     let evaluation = evaluate(&plan, &found.plateaus, &references)
         .map_err(|error| Failure::input(format!("{}: {error}", args.data.display())))?;
     let names: Vec<String> = args.calibrations.iter().map(|p| file_name(p)).collect();
+    if let (Some(path), Some(first)) = (&args.report, calibrations.first()) {
+        let comparison = comparison(&evaluation, &names);
+        let files: Vec<String> =
+            std::iter::once(&args.data).chain(&args.calibrations).map(|p| display(p)).collect();
+        let report = Report {
+            plateaus: &found.plateaus,
+            files: &files,
+            comparison: Some(&comparison),
+            ..Report::new(first)
+        };
+        write_file(path, html_report(&report).plain()?.as_bytes())?;
+        note(args.quiet, &format!("wrote {} (HTML report)", path.display()));
+    }
     print(&table(&evaluation, &plan, &names))
+}
+
+/// The errors on each row's main axis (toward the centre, or the axis with the largest input), for
+/// the comparison plot.
+fn comparison(evaluation: &Evaluation, names: &[String]) -> ErrorComparison {
+    let rows = evaluation
+        .rows
+        .iter()
+        .map(|row| {
+            let axis = row.active_axis.unwrap_or_else(|| {
+                (0..3).max_by(|&a, &b| row.input[a].abs().total_cmp(&row.input[b].abs())).unwrap_or(0)
+            });
+            ErrorRow {
+                axis,
+                input_g: row.input[axis],
+                abs_error_g: row.error.iter().map(|e| e[axis]).collect(),
+            }
+        })
+        .collect();
+    ErrorComparison { calibrations: names.to_vec(), rows }
 }
 
 /// One row per plateau: position, set point, the reference input, then per calibration the
