@@ -248,32 +248,69 @@ impl ReadArgs {
     }
 }
 
-/// Streams a raw log through the reader (both cores natively), calling `each` with every block of
-/// samples and the reader's header. Returns the final header.
+/// Sample blocks parsed ahead of the consumer at most.
+const BLOCKS_IN_FLIGHT: usize = 2;
+
+/// Streams a raw log through the reader (parsing on all cores natively) and hands every block of
+/// samples, in order, to `each` on a second thread, so that detection or compensation of one block
+/// overlaps the parsing of the next. Returns the reader's final header.
+///
+/// An error of `each` stops the reading; it is reported before a later error of the reader.
 pub fn stream_raw(
     path: &Path,
     options: ReadOptions,
     quiet: bool,
-    mut each: impl FnMut(&SampleBlock, &ReaderHeader) -> CliResult,
+    each: impl FnMut(&SampleBlock) -> CliResult + Send,
+) -> CliResult<ReaderHeader> {
+    let (sender, receiver) = std::sync::mpsc::sync_channel::<SampleBlock>(BLOCKS_IN_FLIGHT);
+    std::thread::scope(|scope| {
+        let consumer = scope.spawn(move || -> CliResult {
+            let mut each = each;
+            for block in receiver {
+                each(&block)?;
+            }
+            Ok(())
+        });
+        let produced = produce_blocks(path, options, quiet, &sender);
+        drop(sender);
+        let consumed = consumer.join().unwrap_or_else(|_| {
+            Err(Failure::input(format!("{}: internal error while processing", path.display())))
+        });
+        consumed?;
+        produced
+    })
+}
+
+/// The reading half of [`stream_raw`]: stops quietly when the consumer has hung up.
+fn produce_blocks(
+    path: &Path,
+    options: ReadOptions,
+    quiet: bool,
+    sender: &std::sync::mpsc::SyncSender<SampleBlock>,
 ) -> CliResult<ReaderHeader> {
     let mut reader = RawReader::new(options);
+    let mut consumer_gone = false;
     for_each_chunk(path, quiet, |chunk| {
         for piece in chunk.chunks(PUSH_BYTES) {
             let block = reader.push_parallel(piece).in_file(path)?;
-            if !block.is_empty()
-                && let Some(header) = reader.header()
-            {
-                each(&block, header)?;
+            if !block.is_empty() && sender.send(block).is_err() {
+                consumer_gone = true;
+                // The consumer's own error is what gets reported.
+                return Err(Failure::input(String::new()));
             }
         }
         Ok(())
-    })?;
+    })
+    .or_else(|failure| if consumer_gone { Ok(()) } else { Err(failure) })?;
+    if consumer_gone {
+        return Err(Failure::input(String::new()));
+    }
     let block = reader.finish().in_file(path)?;
     let Some(header) = reader.header().cloned() else {
         return Err(Failure::input(format!("{}: no samples found", path.display())));
     };
     if !block.is_empty() {
-        each(&block, &header)?;
+        let _ = sender.send(block);
     }
     Ok(header)
 }

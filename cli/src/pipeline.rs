@@ -135,7 +135,7 @@ pub fn read_plateau_table(path: &Path, plan: &Plan) -> CliResult<Vec<Plateau>> {
 fn labelled(path: &Path, plan: &Plan, read: &ReadArgs, label: &str, quiet: bool) -> CliResult<Plateaus> {
     let mut averager = LabelAverager::new();
     let header =
-        stream_raw(path, read.options(Some(label))?, quiet, |block, _| averager.push(block).in_file(path))?;
+        stream_raw(path, read.options(Some(label))?, quiet, |block| averager.push(block).in_file(path))?;
     let averaged = averager.finish(plan, &header.labels).in_file(path)?;
     let mut report = format!("{}: {}\n{}", path.display(), DataKind::Labelled.describe(), header.describe());
     let _ = writeln!(report, "{} plateaus from {} labels", averaged.plateaus.len(), header.labels.len());
@@ -156,7 +156,7 @@ pub fn detect_and_assign(
     let options = detect.detect_options(read.rate);
     let mut detector =
         Detector::new(options).map_err(|error| Failure::input(format!("detection: {error}")))?;
-    let header = stream_raw(path, read.options(None)?, quiet, |block, _| detector.push(block).in_file(path))?;
+    let header = stream_raw(path, read.options(None)?, quiet, |block| detector.push(block).in_file(path))?;
     let detection = detector.finish().in_file(path)?;
     let assignment = assign(plan, &detection.plateaus, &detect.assign_options()).in_file(path)?;
     let mut report = format!("{}: {}\n{}", path.display(), DataKind::Raw.describe(), header.describe());

@@ -517,6 +517,18 @@ fn raw_logs_detect_assign_and_calibrate() {
     );
     assert!(detected.stdout.contains("channels: ux, uy, uz"), "{}", detected.stdout);
     assert!(read(&dir, "plateaus.csv").starts_with("position,"));
+    // The streamed, threaded path gives the plateaus of the core run on the whole file at once.
+    {
+        use accelcal::raw::{assign, detect, reader};
+        let plan = accelcal::plan::centrifuge12();
+        let bytes = std::fs::read(dir.join("run.csv")).unwrap();
+        let (_, block) = reader::read_all(reader::ReadOptions::default(), &bytes).unwrap();
+        let detection = detect::detect_blocks([&block], &detect::DetectOptions::default()).unwrap();
+        let assignment =
+            assign::assign(&plan, &detection.plateaus, &assign::AssignOptions::default()).unwrap();
+        let table = accelcal::formats::plateau_csv::write_plateau_csv(&plan, &assignment.plateaus());
+        assert_eq!(read(&dir, "plateaus.csv"), table);
+    }
     // The plateau table and the raw log give the same calibration.
     check(
         &dir,

@@ -40,7 +40,7 @@ pub fn run(args: &Args) -> CliResult {
     let file = File::create(&args.output).map_err(|error| Failure::io(&args.output, "create", error))?;
     let mut file = BufWriter::with_capacity(1 << 20, file);
     let mut out = Vec::new();
-    let header = stream_raw(&args.input, options, args.quiet, |block, _| {
+    let header = stream_raw(&args.input, options, args.quiet, |block| {
         // Slices keep the text buffer small whatever the block size.
         for start in (0..block.len()).step_by(SLICE_SAMPLES) {
             writer
