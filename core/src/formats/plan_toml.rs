@@ -245,11 +245,21 @@ fn check_rates(name: &str, field: &str, rates: &[f64]) -> Result<()> {
     Ok(())
 }
 
-/// The plan as TOML text, in the layout shown in the module documentation.
+/// Comment lines at the top of written plans: what the fields mean.
+const PLAN_FILE_HELP: &str = "\
+# accelcal test plan. [rig] kind: \"centrifuge\" or \"gravity_field\"; radius_m: nominal radius R0 (m);
+# gravity_m_s2: 1 g; element_positions_m: x, y, z sensing elements from the mount centre (m, sensor frame).
+# Each [[positions]]: label; toward_centre: sensor axis pointing at the spin axis (centrifuge only);
+# up = \"-Y\" or down = \"+Y\"; steps_g: set points in g at R0, or omega_rad_s = [...] or rpm = [...].
+
+";
+
+/// The plan as TOML text, in the layout shown in the module documentation, after a comment that
+/// explains the fields.
 pub fn write_plan_toml(plan: &Plan) -> String {
     let document = PlanDocument::from_plan(plan);
     match toml::to_string(&document) {
-        Ok(text) => text,
+        Ok(text) => format!("{PLAN_FILE_HELP}{text}"),
         // The document holds only strings, numbers and arrays, which TOML always represents.
         Err(error) => format!("# cannot write this plan as TOML: {error}\n"),
     }
@@ -311,7 +321,8 @@ mod tests {
         assert!(text.contains("up = \"-Y\""), "{text}");
         let tumble = write_plan_toml(&preset("tumble6").unwrap());
         assert!(tumble.contains("kind = \"gravity_field\""), "{tumble}");
-        assert!(!tumble.contains("radius_m"), "{tumble}");
+        assert!(!tumble.lines().any(|l| l.starts_with("radius_m")), "{tumble}");
+        assert!(text.lines().any(|l| l.starts_with("radius_m = 0.5")), "{text}");
     }
 
     const HEAD: &str = "name = \"t\"\n[rig]\nkind = \"centrifuge\"\nradius_m = 0.5\ngravity_m_s2 = 9.797\n";
