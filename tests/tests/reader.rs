@@ -233,6 +233,14 @@ x,y,z (named like x/y/z); time from the given rate, 4 Hz; comma
 7 8 9 t=0.5",
     );
     check(
+        b"t,a,b,c\n0,1,2,3\n9,4,5,6\n",
+        ReadOptions { time: TimeSource::Rate(2.0), ..options() },
+        "
+a,b,c (the last three numeric columns (none are named like ux/uy/uz, x/y/z or acc_x/acc_y/acc_z)); time from the given rate, 2 Hz; comma
+1 2 3 t=0
+4 5 6 t=0.5",
+    );
+    check(
         b"clock,x,y,z\n10,1,2,3\n",
         ReadOptions { time: TimeSource::Column(ColumnRef::Name("clock".into())), ..options() },
         "

@@ -246,6 +246,8 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
         }
     };
     let time_column = time.map(|(column, _)| column);
+    // A column named like a time is no default channel, even when the time comes from a rate.
+    let named_time = |c: usize| has_header && time_scale(&column_names[c]).is_some();
 
     // Channels.
     let (channels, channel_reason) = if !options.columns.is_empty() {
@@ -267,8 +269,9 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
         match named_channels(&column_names, has_header) {
             Some((chosen, pattern)) => (chosen, format!("named like {pattern}")),
             None => {
-                let free: Vec<usize> =
-                    (0..field_count).filter(|&c| Some(c) != time_column && Some(c) != label).collect();
+                let free: Vec<usize> = (0..field_count)
+                    .filter(|&c| Some(c) != time_column && Some(c) != label && !named_time(c))
+                    .collect();
                 let numeric_free: Vec<usize> = free.iter().copied().filter(|&c| numeric[c]).collect();
                 // With fewer than three numeric columns, the last three columns are taken anyway, so
                 // that the first field that is not a number is reported with its line and column.

@@ -11,6 +11,14 @@
 //! by fast-float2. The layout (delimiter, header, columns) is sniffed from the first lines unless the
 //! [`ReadOptions`] fix it; [`ReaderHeader`] says what was chosen and why.
 //!
+//! One line is one row: a line break always ends a row, even inside quotes, so that a chunk can be
+//! cut at any line end. Fields may be quoted (`"1.5"`, `"acc x"`); an unterminated quote ends with
+//! its line. A row must have as many fields as the first row (or the header); numbers must be finite
+//! (`NaN`, `inf` and `1e999` are errors naming their line and column). The state between pushes is
+//! the unfinished last line (at most [`MAX_LINE_BYTES`]) and, before the layout is known, at most
+//! [`SNIFF_BYTES`] of sniffed lines; the sniffer decides only from whole lines within those bytes, so
+//! its decision does not depend on where the chunks were cut.
+//!
 //! With the `parallel` feature, [`RawReader::push_parallel`] splits a large chunk at line boundaries
 //! over the rayon thread pool; its blocks are identical to those of [`RawReader::push`].
 
