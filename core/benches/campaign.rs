@@ -7,7 +7,9 @@
 //!   high enough for a log of at least MB megabytes, and writes it as CSV.
 //! - `parse PATH THREADS`: streams the file in 16 MiB chunks through the reader, on one thread
 //!   (`RawReader::push`) or on the rayon pool (`RawReader::push_parallel`, THREADS > 1).
-//! - `detect PATH THREADS`: the same, with every block also pushed through the plateau detector.
+//! - `detect PATH THREADS`: the same, with every block also pushed through the plateau detector; with
+//!   THREADS > 1 the detector works on one chunk's block while the next chunk is parsed
+//!   (`RawReader::push_parallel_alongside`).
 //!
 //! Output lines look like `phase=parse threads=2 bytes=... seconds=... mb_per_s=... peak_rss_mib=...`.
 
@@ -89,10 +91,22 @@ fn parse(path: &str, threads: &str, detect: bool) -> Result<(), String> {
     let mut detector = Detector::new(DetectOptions::default()).map_err(|e| e.to_string())?;
     let start = Instant::now();
     let (mut bytes, mut rows, mut checksum) = (0u64, 0u64, 0.0f64);
+    // With threads > 1 and detection, the block of one chunk is detected while the next is parsed.
+    let mut previous: Option<accelcal::raw::SampleBlock> = None;
     loop {
         let count = file.read(&mut buffer).map_err(|e| e.to_string())?;
         let block = if count == 0 {
             reader.finish()
+        } else if threads > 1 && detect {
+            let pending = previous.take();
+            let detector = &mut detector;
+            let (block, detected) =
+                push_parallel_alongside(&mut reader, &buffer[..count], move || match pending {
+                    Some(block) => detector.push(&block),
+                    None => Ok(()),
+                });
+            detected.map_err(|e| e.to_string())?;
+            block
         } else if threads > 1 {
             push_parallel(&mut reader, &buffer[..count])
         } else {
@@ -100,11 +114,18 @@ fn parse(path: &str, threads: &str, detect: bool) -> Result<(), String> {
         }
         .map_err(|e| format!("{path}: {e}"))?;
         rows += block.len() as u64;
-        if detect {
-            detector.push(&block).map_err(|e| e.to_string())?;
-        }
         checksum += block.channels[0].last().copied().unwrap_or(0.0);
         bytes += count as u64;
+        if detect {
+            if threads > 1 && count > 0 {
+                previous = Some(block);
+            } else {
+                if let Some(earlier) = previous.take() {
+                    detector.push(&earlier).map_err(|e| e.to_string())?;
+                }
+                detector.push(&block).map_err(|e| e.to_string())?;
+            }
+        }
         if count == 0 {
             break;
         }
@@ -124,6 +145,25 @@ fn parse(path: &str, threads: &str, detect: bool) -> Result<(), String> {
 #[cfg(feature = "parallel")]
 fn push_parallel(reader: &mut RawReader, chunk: &[u8]) -> accelcal::Result<accelcal::raw::SampleBlock> {
     reader.push_parallel(chunk)
+}
+
+#[cfg(feature = "parallel")]
+fn push_parallel_alongside<R: Send>(
+    reader: &mut RawReader,
+    chunk: &[u8],
+    work: impl FnOnce() -> R + Send,
+) -> (accelcal::Result<accelcal::raw::SampleBlock>, R) {
+    reader.push_parallel_alongside(chunk, work)
+}
+
+#[cfg(not(feature = "parallel"))]
+fn push_parallel_alongside<R: Send>(
+    reader: &mut RawReader,
+    chunk: &[u8],
+    work: impl FnOnce() -> R + Send,
+) -> (accelcal::Result<accelcal::raw::SampleBlock>, R) {
+    let result = work();
+    (reader.push(chunk), result)
 }
 
 #[cfg(not(feature = "parallel"))]

@@ -519,4 +519,22 @@ fn chunking_does_not_change_detected_plateaus() {
     assert_eq!(detect(&pieces, false), whole, "random chunks");
     let big: Vec<&[u8]> = bytes.chunks(1 << 20).collect();
     assert_eq!(detect(&big, true), whole, "parallel path in 1 MiB chunks");
+
+    // Detection of one chunk's block overlapped with parsing the next.
+    let mut reader = RawReader::new(ReadOptions::default());
+    let mut detector = Detector::new(DetectOptions::default()).unwrap();
+    let mut previous: Option<SampleBlock> = None;
+    for piece in &big {
+        let pending = previous.take();
+        let detector = &mut detector;
+        let (block, detected) = reader.push_parallel_alongside(piece, move || match pending {
+            Some(block) => detector.push(&block),
+            None => Ok(()),
+        });
+        detected.unwrap();
+        previous = Some(block.unwrap());
+    }
+    detector.push(&previous.unwrap()).unwrap();
+    detector.push(&reader.finish().unwrap()).unwrap();
+    assert_eq!(detector.finish().unwrap(), whole, "parsing alongside detection");
 }

@@ -439,6 +439,18 @@ impl RawReader {
     pub fn push_parallel(&mut self, chunk: &[u8]) -> Result<SampleBlock> {
         self.guarded(|reader| reader.push_inner(chunk, true))
     }
+
+    /// [`RawReader::push_parallel`] while `work` runs on the same thread pool.
+    ///
+    /// Lets a caller overlap the next stage with parsing: push chunk `k + 1` while `work` handles the
+    /// block of chunk `k` (plateau detection, say), so that no core waits for the other.
+    pub fn push_parallel_alongside<R: Send>(
+        &mut self,
+        chunk: &[u8],
+        work: impl FnOnce() -> R + Send,
+    ) -> (Result<SampleBlock>, R) {
+        rayon::join(|| self.push_parallel(chunk), work)
+    }
 }
 
 /// Reads a whole in-memory log: `push` then `finish`, the blocks joined.
