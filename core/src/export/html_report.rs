@@ -60,16 +60,17 @@ pub const CALIBRATION_JSON_ID: &str = "accelcal-calibration";
 
 /// The report as one HTML document.
 ///
-/// Fails only when a plot cannot be drawn from the given data (for example mismatched lengths); plots
-/// with nothing to draw are left out.
+/// A plot that cannot be drawn from the given data (mismatched lengths, nothing finite...) is replaced
+/// by a note saying why, so the report itself is always made; the `Result` is kept for the inputs a
+/// later version may refuse.
 pub fn html_report(report: &Report<'_>) -> Result<String> {
     let calibration = report.calibration;
-    let mut plots: Vec<(&str, String)> = Vec::new();
+    let mut plots: Vec<(&str, Result<String>)> = Vec::new();
     let size = PlotSize::default();
     if !report.plateaus.is_empty() {
         plots.push((
             "Output vs input",
-            svg::output_vs_input(&calibration.plan, report.plateaus, calibration, report.residuals, size)?,
+            svg::output_vs_input(&calibration.plan, report.plateaus, calibration, report.residuals, size),
         ));
         let computed;
         let residuals = match report.residuals {
@@ -87,17 +88,17 @@ pub fn html_report(report: &Report<'_>) -> Result<String> {
                 residuals,
                 &calibration.output_unit,
                 size,
-            )?,
+            ),
         ));
     }
     if let Some(trace) = report.envelope {
-        plots.push(("Detected plateaus", svg::envelope(trace, size)?));
+        plots.push(("Detected plateaus", svg::envelope(trace, size)));
     }
     if let Some(series) = report.time_series {
-        plots.push(("Before and after compensation", svg::raw_vs_compensated(series, size)?));
+        plots.push(("Before and after compensation", svg::raw_vs_compensated(series, size)));
     }
     if let Some(comparison) = report.comparison {
-        plots.push(("Absolute error after compensation", svg::error_comparison(comparison, size)?));
+        plots.push(("Absolute error after compensation", svg::error_comparison(comparison, size)));
     }
     let mut out = String::with_capacity(256 * 1024);
     // Writing to a String cannot fail.
@@ -140,7 +141,11 @@ svg{max-width:100%;height:auto}\
 .warn{background:#fff6e0;border-left:4px solid #e69f00;padding:6px 10px;margin:6px 0}\
 footer{margin-top:40px;color:#777;font-size:.85em}";
 
-fn write_document(out: &mut String, report: &Report<'_>, plots: &[(&str, String)]) -> std::fmt::Result {
+fn write_document(
+    out: &mut String,
+    report: &Report<'_>,
+    plots: &[(&str, Result<String>)],
+) -> std::fmt::Result {
     let c = report.calibration;
     let unit = escape(&c.output_unit);
     let title = if report.title.trim().is_empty() {
@@ -216,11 +221,20 @@ fn write_document(out: &mut String, report: &Report<'_>, plots: &[(&str, String)
     if !plots.is_empty() {
         writeln!(out, "<h2>Plots</h2>")?;
         for (caption, svg) in plots {
-            // The SVG comes from this crate's plot functions, which escape their text; the plot carries
-            // its own title, so the caption only labels the figure for assistive technology.
-            writeln!(out, "<figure aria-label=\"{caption}\">")?;
-            writeln!(out, "{}", svg.trim())?;
-            writeln!(out, "</figure>")?;
+            match svg {
+                // The SVG comes from this crate's plot functions, which escape their text; the plot
+                // carries its own title, so the caption only labels the figure for assistive technology.
+                Ok(svg) => {
+                    writeln!(out, "<figure aria-label=\"{caption}\">")?;
+                    writeln!(out, "{}", svg.trim())?;
+                    writeln!(out, "</figure>")?;
+                }
+                Err(error) => writeln!(
+                    out,
+                    "<p class=\"warn\">The plot “{caption}” could not be drawn: {}</p>",
+                    escape(&error.to_string())
+                )?,
+            }
         }
     }
     writeln!(out, "<h2>Calibration JSON</h2>")?;
@@ -617,6 +631,19 @@ mod tests {
         assert!(html.contains("url(data:font/ttf;base64,"));
         assert!(html.contains("<td class=\"l\">1</td>") && html.contains("Residual x (µV)"));
         let _ = centrifuge12();
+    }
+
+    #[test]
+    fn a_plot_that_cannot_be_drawn_becomes_a_note() {
+        let calibration = test_support::calibration();
+        let stray = [crate::Plateau::new(99, 0.0, [1.0; 3])];
+        let mut trace = test_support::envelope_trace();
+        trace.max[0].clear();
+        let report = Report { plateaus: &stray, envelope: Some(&trace), ..Report::new(&calibration) };
+        let html = html_report(&report).unwrap();
+        assert!(html.contains("The plot “Output vs input” could not be drawn: invalid plateau 1"), "{html}");
+        assert!(html.contains("The plot “Detected plateaus” could not be drawn: invalid envelope channel x"));
+        assert!(read_calibration_json(extract_calibration_json(&html).unwrap()).is_ok());
     }
 
     #[test]
