@@ -61,7 +61,7 @@ pub fn error_comparison(comparison: &ErrorComparison, size: PlotSize) -> Result<
     // Errors spanning more than two decades go on a logarithmic axis, so the small ones stay visible.
     let logarithmic = positive.is_some_and(|(lo, hi)| hi > 100.0 * lo);
     let bottom = if logarithmic { positive.map_or(0.0, |r| r.0) } else { 0.0 };
-    render(size, |root| {
+    render(size, "Absolute error after compensation", |root| {
         let (_, body) = titled(root, "Absolute error after compensation", 40);
         let (legend, body) = body.split_vertically(30);
         let (legend_width, _) = legend.dim_in_pixel();

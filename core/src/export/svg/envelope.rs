@@ -102,7 +102,7 @@ pub fn envelope(trace: &EnvelopeTrace, size: PlotSize) -> Result<String> {
     let x_range = if x_range.1 > x_range.0 { x_range } else { padded(x_range, 0.05) };
     let unit = trace.output_unit.as_str();
     let x_label = shortened(&trace.x_label, 40);
-    render(size, |root| {
+    render(size, "Raw channels and detected plateaus", |root| {
         let (_, body) = titled(root, "Raw channels and detected plateaus", 40);
         let (legend, body) = body.split_vertically(30);
         let (legend_width, _) = legend.dim_in_pixel();

@@ -93,7 +93,7 @@ pub fn output_vs_input(
         calibration.model_kind().name()
     );
     let fit_label = if model.second_order.is_some() { "fit: U0 + k·a + k2·a²" } else { "fit: U0 + k·a" };
-    render(size, |root| {
+    render(size, &title, |root| {
         let (_, body) = titled(root, &title, 40);
         let (legend, body) = body.split_vertically(30);
         let (legend_width, _) = legend.dim_in_pixel();
@@ -279,7 +279,7 @@ pub fn residual_per_plateau(
     let title = format!("Residual per plateau — {}", shortened(&plan.name, 40));
     let y_desc =
         if normalized { "normalized residual (σ)".to_string() } else { format!("residual ({unit})") };
-    render(size, |root| {
+    render(size, &title, |root| {
         let (_, body) = titled(root, &title, 40);
         let (legend, body) = body.split_vertically(30);
         let (legend_width, _) = legend.dim_in_pixel();

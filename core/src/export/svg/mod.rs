@@ -93,7 +93,14 @@ pub(crate) fn text(size: f64) -> TextStyle<'static> {
 ///
 /// plotters writes coordinates as integers, so a NaN can only reach the file through a style value;
 /// all of those are constants here.
-pub(crate) fn render(size: PlotSize, draw: impl FnOnce(&Area<'_>) -> DrawResult) -> Result<String> {
+///
+/// The document gets `role="img"` and a `<title>` with `title`, which screen readers announce and
+/// browsers show as a tooltip.
+pub(crate) fn render(
+    size: PlotSize,
+    title: &str,
+    draw: impl FnOnce(&Area<'_>) -> DrawResult,
+) -> Result<String> {
     let size = size.checked()?;
     let mut buffer = String::new();
     {
@@ -102,7 +109,30 @@ pub(crate) fn render(size: PlotSize, draw: impl FnOnce(&Area<'_>) -> DrawResult)
         draw(&root).map_err(draw_error)?;
         root.present().map_err(draw_error)?;
     }
-    Ok(buffer)
+    // The opening tag ends at the first '>' (an ASCII byte, so the split is on a character boundary).
+    let opening = buffer.find('>').and_then(|end| Some((buffer.get(5..=end)?, buffer.get(end + 1..)?)));
+    match opening {
+        Some((attributes, rest)) if buffer.starts_with("<svg ") => {
+            Ok(format!("<svg role=\"img\" {attributes}<title>{}</title>{rest}", xml_escape(title)))
+        }
+        _ => Ok(buffer),
+    }
+}
+
+/// Escapes text for XML content and attribute values.
+pub(crate) fn xml_escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            c if c.is_control() => out.push(' '),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 fn draw_error(error: DrawingAreaErrorKind<std::io::Error>) -> Error {
@@ -481,9 +511,10 @@ mod tests {
 
     #[test]
     fn sizes_out_of_range_are_refused() {
-        assert!(render(PlotSize { width: 10, height: 10 }, |_| Ok(())).is_err());
-        let svg = render(PlotSize::default(), |_| Ok(())).unwrap();
-        assert!(svg.starts_with("<svg") && svg.contains("width=\"960\""), "{svg}");
+        assert!(render(PlotSize { width: 10, height: 10 }, "", |_| Ok(())).is_err());
+        let svg = render(PlotSize::default(), "a <b> & c", |_| Ok(())).unwrap();
+        assert!(svg.starts_with("<svg role=\"img\" ") && svg.contains("width=\"960\""), "{svg}");
+        assert!(svg.contains("svg\"><title>a &lt;b&gt; &amp; c</title>\n<rect"), "{svg}");
     }
 }
 

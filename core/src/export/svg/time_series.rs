@@ -81,7 +81,7 @@ pub fn raw_vs_compensated(series: &TimeSeries, size: PlotSize) -> Result<String>
         .ok_or_else(|| Error::data("the time series has no finite sample to plot"))?;
     let x_range = if x_range.1 > x_range.0 { x_range } else { padded(x_range, 0.05) };
     let time_label = shortened(&series.time_label, 40);
-    render(size, |root| {
+    render(size, "Before and after compensation", |root| {
         let (_, body) = titled(root, "Before and after compensation", 40);
         let (legend, body) = body.split_vertically(30);
         let (legend_width, _) = legend.dim_in_pixel();
