@@ -741,3 +741,32 @@ mod robustness {
         }
     }
 }
+
+#[cfg(test)]
+mod gravity_field {
+    use super::*;
+    use crate::export::test_support;
+    use crate::plan::tumble6;
+    use crate::simulate::plateaus::{Physics, plateaus_from_model};
+
+    #[test]
+    fn a_tumble_plan_plots_its_six_positions() {
+        let plan = tumble6();
+        let mut calibration = test_support::calibration();
+        calibration.plan = plan.clone();
+        calibration.model.second_order = None;
+        let plateaus = plateaus_from_model(&plan, &calibration.model, Physics::PerElement);
+        let size = PlotSize::default();
+        let fit = output_vs_input(&plan, &plateaus, &calibration, None, size).unwrap();
+        let residuals = test_support::residuals(&plan, &plateaus, &calibration);
+        let bars = residual_per_plateau(&plan, &plateaus, &residuals, "V", size).unwrap();
+        for label in ["x_p", "x_a", "z_a"] {
+            assert!(bars.contains(&format!(">\n{label}\n</text>")), "{label} missing");
+        }
+        assert!(fit.contains("input along x (g)") && fit.contains("fit: U0 + k·a"));
+        if let Ok(dir) = std::env::var("ACCELCAL_PLOT_DIR") {
+            std::fs::write(format!("{dir}/tumble_fit.svg"), &fit).unwrap();
+            std::fs::write(format!("{dir}/tumble_residuals.svg"), &bars).unwrap();
+        }
+    }
+}
