@@ -202,6 +202,36 @@ impl DrawingBackend for MeasuredSvg<'_> {
 mod tests {
     use super::*;
 
+    /// plotters APIs that measure text through its font module (the DOM on wasm32) instead of the
+    /// backend. The plots must not use them; this keeps a later change from bringing one back.
+    #[test]
+    fn plots_measure_text_only_through_the_backend() {
+        let sources = [
+            ("mod.rs", include_str!("mod.rs")),
+            ("fit.rs", include_str!("fit.rs")),
+            ("envelope.rs", include_str!("envelope.rs")),
+            ("time_series.rs", include_str!("time_series.rs")),
+            ("comparison.rs", include_str!("comparison.rs")),
+            ("adapters.rs", include_str!("adapters.rs")),
+        ];
+        let forbidden = [
+            concat!("MultiLine", "Text"),
+            concat!("configure_series", "_labels"),
+            concat!("box", "_size("),
+            concat!("layout", "_box("),
+            concat!("estimate_", "dimension"),
+            concat!("Pie", "::new"),
+        ];
+        for (file, source) in sources {
+            for name in forbidden {
+                assert!(
+                    !source.contains(name),
+                    "{file} uses {name}, which measures text through the DOM on wasm32"
+                );
+            }
+        }
+    }
+
     #[test]
     fn embedded_font_parses_and_measures_proportionally() {
         let metrics = FontMetrics::new();
