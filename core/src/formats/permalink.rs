@@ -178,7 +178,42 @@ mod tests {
         assert!(decode_permalink(&encode_permalink(&calibration)).is_err());
     }
 
+    /// Finite values of every kind: tiny, huge, subnormal, negative zero, awkward decimals.
+    fn finite() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            proptest::num::f64::NORMAL | proptest::num::f64::SUBNORMAL | proptest::num::f64::ZERO,
+            -10.0..10.0f64,
+        ]
+    }
+
     proptest! {
+        #[test]
+        fn random_calibrations_round_trip_bit_for_bit(
+            bias in proptest::array::uniform3(finite()),
+            off_diagonal in proptest::array::uniform6(-0.01..0.01f64),
+            scale in proptest::array::uniform3(0.001..1000.0f64),
+            k2 in proptest::option::of(proptest::array::uniform3(finite())),
+            rms in 0.0..1.0f64,
+        ) {
+            let mut calibration = sample();
+            calibration.model.bias = bias;
+            let [a, b, c, d, e, f] = off_diagonal;
+            calibration.model.matrix = [
+                [scale[0], a * scale[0], b * scale[0]],
+                [c * scale[1], scale[1], d * scale[1]],
+                [e * scale[2], f * scale[2], scale[2]],
+            ];
+            calibration.model.second_order = k2;
+            calibration.fit.residual_rms = rms;
+            let back = decode_permalink(&encode_permalink(&calibration)).unwrap();
+            prop_assert_eq!(write_calibration_json(&back), write_calibration_json(&calibration));
+            let bits = |m: &SensorModel| -> Vec<u64> {
+                m.bias.iter().chain(m.matrix.as_flattened()).chain(m.second_order.iter().flatten())
+                    .map(|v| v.to_bits()).collect()
+            };
+            prop_assert_eq!(bits(&back.model), bits(&calibration.model));
+        }
+
         #[test]
         fn arbitrary_text_never_panics(text in ".{0,300}") {
             let _ = decode_permalink(&text);
