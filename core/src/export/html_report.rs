@@ -138,6 +138,8 @@ th{background:#f4f4f4;font-weight:600}td.l,th.l{text-align:left}\
 .scroll{overflow-x:auto}\
 figure{margin:16px 0}figcaption{color:#555;font-size:.9em}\
 svg{max-width:100%;height:auto}\
+details{margin:6px 0 12px}summary{cursor:pointer;color:#444}\
+table.paper td{padding:4px 12px;vertical-align:top}.sigma{color:#666;font-size:.92em}\
 .warn{background:#fff6e0;border-left:4px solid #e69f00;padding:6px 10px;margin:6px 0}\
 footer{margin-top:40px;color:#777;font-size:.85em}";
 
@@ -194,7 +196,10 @@ fn write_document(
         if c.model.second_order.is_some() { " + K2∘a²" } else { "" },
         exact(c.gravity_m_s2)
     )?;
+    write_paper_layout(out, c, &unit)?;
+    writeln!(out, "<details><summary>Every parameter with its uncertainty</summary>")?;
     write_parameter_table(out, c, &unit)?;
+    writeln!(out, "</details>")?;
     write_matrices(out, c, &unit)?;
 
     writeln!(out, "<h2>Fit</h2>")?;
@@ -250,6 +255,52 @@ fn write_document(
     writeln!(out, "</body>")?;
     writeln!(out, "</html>")?;
     Ok(())
+}
+
+/// The layout of the paper's Table 2: one row per output axis with its bias, scale factor and the two
+/// cross-couplings onto it (Zhang et al. 2022, Table 2), plus the second-order term when fitted.
+fn write_paper_layout(out: &mut String, c: &Calibration, unit: &str) -> std::fmt::Result {
+    let m = &c.model;
+    let u = c.uncertainty.as_ref();
+    let cell = |name: &str, value: f64, sigma: Option<f64>| -> String {
+        let (value, sigma) = value_and_sigma(value, sigma);
+        if sigma == "—" {
+            format!("{name} = {value}")
+        } else {
+            format!("{name} = {value}<br><span class=\"sigma\">± {sigma}</span>")
+        }
+    };
+    let quadratic = m.second_order.is_some();
+    write!(
+        out,
+        "<div class=\"scroll\"><table class=\"num paper\"><thead><tr><th class=\"l\">Axis</th>\
+         <th class=\"l\">Bias ({unit})</th><th class=\"l\">Scale factor ({unit}/g)</th>\
+         <th class=\"l\" colspan=\"2\">Cross-coupling ({unit}/g)</th>"
+    )?;
+    if quadratic {
+        write!(out, "<th class=\"l\">Second order ({unit}/g²)</th>")?;
+    }
+    writeln!(out, "</tr></thead><tbody>")?;
+    for (output, axis) in AXIS_NAMES.iter().enumerate() {
+        let inputs: Vec<usize> = (0..3).filter(|&i| i != output).collect();
+        write!(
+            out,
+            "<tr><th class=\"l\">{axis}</th><td class=\"l\">{}</td><td class=\"l\">{}</td>",
+            cell(&format!("U0{axis}"), m.bias[output], u.map(|u| u.bias[output])),
+            cell(&format!("k_{axis}{axis}"), m.matrix[output][output], u.map(|u| u.matrix[output][output])),
+        )?;
+        for input in inputs {
+            let name = format!("k_{}{axis}", AXIS_NAMES[input]);
+            let text = cell(&name, m.matrix[output][input], u.map(|u| u.matrix[output][input]));
+            write!(out, "<td class=\"l\">{text}</td>")?;
+        }
+        if let Some(k2) = m.second_order {
+            let sigma = u.and_then(|u| u.second_order).map(|s| s[output]);
+            write!(out, "<td class=\"l\">{}</td>", cell(&format!("k2_{axis}"), k2[output], sigma))?;
+        }
+        writeln!(out, "</tr>")?;
+    }
+    writeln!(out, "</tbody></table></div>")
 }
 
 fn write_parameter_table(out: &mut String, c: &Calibration, unit: &str) -> std::fmt::Result {
@@ -644,6 +695,28 @@ mod tests {
         assert!(html.contains("The plot “Output vs input” could not be drawn: invalid plateau 1"), "{html}");
         assert!(html.contains("The plot “Detected plateaus” could not be drawn: invalid envelope channel x"));
         assert!(read_calibration_json(extract_calibration_json(&html).unwrap()).is_ok());
+    }
+
+    #[test]
+    fn parameters_follow_the_papers_table_2_layout() {
+        let calibration = test_support::calibration();
+        let html = html_report(&Report::new(&calibration)).unwrap();
+        // Row x: U0x, k_xx, then k_yx and k_zx (the effects of inputs y and z on output x).
+        let sigma = |s: &str| format!("<br><span class=\"sigma\">± {s}</span></td>");
+        let row = format!(
+            "<tr><th class=\"l\">x</th><td class=\"l\">U0x = 2.447730{}<td class=\"l\">k_xx = 0.0220200{}\
+             <td class=\"l\">k_yx = −0.000320000{}<td class=\"l\">k_zx = −0.000130000{}",
+            sigma("0.000011"),
+            sigma("0.0000021"),
+            sigma("0.0000030"),
+            sigma("0.0000031")
+        );
+        let start = html.find("<tr><th class=\"l\">x</th>").unwrap_or(0);
+        assert!(html.contains(&row), "{}", &html[start..(start + 700).min(html.len())]);
+        assert!(html.contains(&format!(
+            "<td class=\"l\">k2_z = 5.70000×10<sup>−7</sup>{}",
+            sigma("4.2×10<sup>−8</sup>")
+        )));
     }
 
     #[test]
