@@ -78,12 +78,9 @@ fn write_header(
         " *   a: specific force along the sensor axes x, y, z (g); U: the three outputs ({unit})."
     )?;
     writeln!(out, " *   K is row-major: row = output axis, column = input axis (K[0][1] is k_yx).")?;
-    writeln!(
-        out,
-        " * Fit: residual RMS {} {unit}, {} plateaus",
-        number(calibration.fit.residual_rms),
-        calibration.fit.plateaus
-    )?;
+    let rms = calibration.fit.residual_rms;
+    let rms = if rms.is_finite() { format!("{rms} {unit}") } else { "not available".to_string() };
+    writeln!(out, " * Fit: residual RMS {rms}, {} plateaus", calibration.fit.plateaus)?;
     writeln!(out, " */")?;
     writeln!(out, "#ifndef {guard}")?;
     writeln!(out, "#define {guard}")?;
@@ -259,5 +256,9 @@ mod tests {
         let mut calibration = test_support::calibration();
         calibration.model.bias[0] = f64::NAN;
         assert!(write_c_header(&calibration).unwrap_err().to_string().contains("bias"));
+        let mut calibration = test_support::calibration();
+        calibration.fit.residual_rms = f64::NAN;
+        let header = write_c_header(&calibration).unwrap();
+        assert!(!header.contains("NaN") && header.contains("residual RMS not available"));
     }
 }
