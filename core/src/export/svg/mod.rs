@@ -11,7 +11,13 @@
 //! - [`envelope`]: the raw channels' min/max envelope with the detected plateaus shaded and labelled.
 //! - [`raw_vs_compensated`]: raw output and compensated acceleration over time (the paper's Fig. 4).
 //! - [`error_comparison`]: absolute error per input for several calibrations as grouped bars (the
-//!   paper's Table 4).
+//!   paper's Table 4), on a logarithmic axis when the errors span more than two decades.
+//!
+//! The inputs are small structs of plain arrays; [`EnvelopeTrace::from_detection`],
+//! [`ErrorComparison::from_evaluation`] and [`TimeSeries::from_block`] make them from the core's
+//! detection, evaluation and sample blocks. Axes tick on 1-2-5 steps over their whole range, labels that
+//! would collide are staggered or thinned using the measured text widths, and every document carries
+//! `role="img"` and a `<title>`.
 
 mod adapters;
 pub mod backend;
