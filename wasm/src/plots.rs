@@ -193,8 +193,8 @@ fn time_series(preview: &JsValue, calibration: &Calibration) -> Result<TimeSerie
     }
     let inverse = calibration.model.inverse_matrix().map_err(js_error)?;
     let mut compensated: [Vec<f64>; 3] = Default::default();
-    for i in 0..time.len() {
-        let u = [raw[0][i], raw[1][i], raw[2][i]];
+    for ((x, y), z) in raw[0].iter().zip(&raw[1]).zip(&raw[2]) {
+        let u = [*x, *y, *z];
         let a = calibration.model.compensate_with_inverse(&inverse, u).unwrap_or([f64::NAN; 3]);
         for axis in 0..3 {
             compensated[axis].push(a[axis]);

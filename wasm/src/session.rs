@@ -157,12 +157,12 @@ impl Preview {
         let has_time = block.time_s.len() == block.len();
         for i in 0..block.len() {
             let sample = block.first_sample + i as u64;
-            if sample % self.stride != 0 {
+            if !sample.is_multiple_of(self.stride) {
                 continue;
             }
             if self.channels[0].len() >= PREVIEW_POINTS {
                 self.halve();
-                if sample % self.stride != 0 {
+                if !sample.is_multiple_of(self.stride) {
                     continue;
                 }
             }
@@ -205,7 +205,7 @@ pub struct RawSession {
 /// Where the samples go: plateau detection, or averaging per label for labelled logs.
 #[derive(Debug)]
 enum Sink {
-    Detect(Option<Detector>),
+    Detect(Option<Box<Detector>>),
     Labelled(LabelAverager),
 }
 
@@ -253,7 +253,7 @@ impl RawSession {
             Sink::Labelled(LabelAverager::new())
         } else {
             let detect = detect_options(&options.detect, options.read.rate_hz);
-            Sink::Detect(Some(Detector::new(detect).map_err(js_error)?))
+            Sink::Detect(Some(Box::new(Detector::new(detect).map_err(js_error)?)))
         };
         Ok(RawSession {
             plan,
