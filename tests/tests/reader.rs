@@ -233,6 +233,14 @@ x,y,z (named like x/y/z); time from the given rate, 4 Hz; comma
 7 8 9 t=0.5",
     );
     check(
+        b"t,a,b,c\n0,1,2,3\n9,4,5,6\n",
+        ReadOptions { time: TimeSource::Rate(2.0), ..options() },
+        "
+a,b,c (the last three numeric columns (none are named like ux/uy/uz, x/y/z or acc_x/acc_y/acc_z)); time from the given rate, 2 Hz; comma
+1 2 3 t=0
+4 5 6 t=0.5",
+    );
+    check(
         b"clock,x,y,z\n10,1,2,3\n",
         ReadOptions { time: TimeSource::Column(ColumnRef::Name("clock".into())), ..options() },
         "
@@ -511,4 +519,22 @@ fn chunking_does_not_change_detected_plateaus() {
     assert_eq!(detect(&pieces, false), whole, "random chunks");
     let big: Vec<&[u8]> = bytes.chunks(1 << 20).collect();
     assert_eq!(detect(&big, true), whole, "parallel path in 1 MiB chunks");
+
+    // Detection of one chunk's block overlapped with parsing the next.
+    let mut reader = RawReader::new(ReadOptions::default());
+    let mut detector = Detector::new(DetectOptions::default()).unwrap();
+    let mut previous: Option<SampleBlock> = None;
+    for piece in &big {
+        let pending = previous.take();
+        let detector = &mut detector;
+        let (block, detected) = reader.push_parallel_alongside(piece, move || match pending {
+            Some(block) => detector.push(&block),
+            None => Ok(()),
+        });
+        detected.unwrap();
+        previous = Some(block.unwrap());
+    }
+    detector.push(&previous.unwrap()).unwrap();
+    detector.push(&reader.finish().unwrap()).unwrap();
+    assert_eq!(detector.finish().unwrap(), whole, "parsing alongside detection");
 }

@@ -11,7 +11,13 @@
 //! - [`envelope`]: the raw channels' min/max envelope with the detected plateaus shaded and labelled.
 //! - [`raw_vs_compensated`]: raw output and compensated acceleration over time (the paper's Fig. 4).
 //! - [`error_comparison`]: absolute error per input for several calibrations as grouped bars (the
-//!   paper's Table 4).
+//!   paper's Table 4), on a logarithmic axis when the errors span more than two decades.
+//!
+//! The inputs are small structs of plain arrays; [`EnvelopeTrace::from_detection`],
+//! [`ErrorComparison::from_evaluation`] and [`TimeSeries::from_block`] make them from the core's
+//! detection, evaluation and sample blocks. Axes tick on 1-2-5 steps over their whole range, labels that
+//! would collide are staggered or thinned using the measured text widths, and every document carries
+//! `role="img"` and a `<title>`.
 
 mod adapters;
 pub mod backend;
@@ -93,7 +99,14 @@ pub(crate) fn text(size: f64) -> TextStyle<'static> {
 ///
 /// plotters writes coordinates as integers, so a NaN can only reach the file through a style value;
 /// all of those are constants here.
-pub(crate) fn render(size: PlotSize, draw: impl FnOnce(&Area<'_>) -> DrawResult) -> Result<String> {
+///
+/// The document gets `role="img"` and a `<title>` with `title`, which screen readers announce and
+/// browsers show as a tooltip.
+pub(crate) fn render(
+    size: PlotSize,
+    title: &str,
+    draw: impl FnOnce(&Area<'_>) -> DrawResult,
+) -> Result<String> {
     let size = size.checked()?;
     let mut buffer = String::new();
     {
@@ -102,7 +115,30 @@ pub(crate) fn render(size: PlotSize, draw: impl FnOnce(&Area<'_>) -> DrawResult)
         draw(&root).map_err(draw_error)?;
         root.present().map_err(draw_error)?;
     }
-    Ok(buffer)
+    // The opening tag ends at the first '>' (an ASCII byte, so the split is on a character boundary).
+    let opening = buffer.find('>').and_then(|end| Some((buffer.get(5..=end)?, buffer.get(end + 1..)?)));
+    match opening {
+        Some((attributes, rest)) if buffer.starts_with("<svg ") => {
+            Ok(format!("<svg role=\"img\" {attributes}<title>{}</title>{rest}", xml_escape(title)))
+        }
+        _ => Ok(buffer),
+    }
+}
+
+/// Escapes text for XML content and attribute values.
+pub(crate) fn xml_escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            c if c.is_control() => out.push(' '),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 fn draw_error(error: DrawingAreaErrorKind<std::io::Error>) -> Error {
@@ -481,9 +517,10 @@ mod tests {
 
     #[test]
     fn sizes_out_of_range_are_refused() {
-        assert!(render(PlotSize { width: 10, height: 10 }, |_| Ok(())).is_err());
-        let svg = render(PlotSize::default(), |_| Ok(())).unwrap();
-        assert!(svg.starts_with("<svg") && svg.contains("width=\"960\""), "{svg}");
+        assert!(render(PlotSize { width: 10, height: 10 }, "", |_| Ok(())).is_err());
+        let svg = render(PlotSize::default(), "a <b> & c", |_| Ok(())).unwrap();
+        assert!(svg.starts_with("<svg role=\"img\" ") && svg.contains("width=\"960\""), "{svg}");
+        assert!(svg.contains("svg\"><title>a &lt;b&gt; &amp; c</title>\n<rect"), "{svg}");
     }
 }
 
@@ -707,6 +744,35 @@ mod robustness {
                 })
                 .collect();
             if let Ok(svg) = residual_per_plateau(&plan, &plateaus, &residuals, "V", PlotSize::default()) { no_nan(&svg) }
+        }
+    }
+}
+
+#[cfg(test)]
+mod gravity_field {
+    use super::*;
+    use crate::export::test_support;
+    use crate::plan::tumble6;
+    use crate::simulate::plateaus::{Physics, plateaus_from_model};
+
+    #[test]
+    fn a_tumble_plan_plots_its_six_positions() {
+        let plan = tumble6();
+        let mut calibration = test_support::calibration();
+        calibration.plan = plan.clone();
+        calibration.model.second_order = None;
+        let plateaus = plateaus_from_model(&plan, &calibration.model, Physics::PerElement);
+        let size = PlotSize::default();
+        let fit = output_vs_input(&plan, &plateaus, &calibration, None, size).unwrap();
+        let residuals = test_support::residuals(&plan, &plateaus, &calibration);
+        let bars = residual_per_plateau(&plan, &plateaus, &residuals, "V", size).unwrap();
+        for label in ["x_p", "x_a", "z_a"] {
+            assert!(bars.contains(&format!(">\n{label}\n</text>")), "{label} missing");
+        }
+        assert!(fit.contains("input along x (g)") && fit.contains("fit: U0 + k·a"));
+        if let Ok(dir) = std::env::var("ACCELCAL_PLOT_DIR") {
+            std::fs::write(format!("{dir}/tumble_fit.svg"), &fit).unwrap();
+            std::fs::write(format!("{dir}/tumble_residuals.svg"), &bars).unwrap();
         }
     }
 }
