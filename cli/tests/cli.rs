@@ -219,6 +219,14 @@ fn simulate_then_compensate() {
         / (first.end - first.start) as f64;
     assert!((x - 1.0).abs() < 0.01, "mean x in the first hold: {x}");
 
+    // A sample the quadratic model cannot invert is an error naming the file and the sample.
+    let mut folded = calibration.clone();
+    folded.model.second_order = Some([-0.01, 0.0, 0.0]);
+    write(&dir, "folded.json", &accelcal::formats::calibration_json::write_calibration_json(&folded));
+    let failed =
+        check(&dir, &["compensate", "folded.json", "run.csv", "-o", "x.csv"], 1, &[], &["run.csv: sample "]);
+    assert!(failed.stderr.contains("did not converge") || failed.stderr.contains("singular"), "{failed:?}");
+
     // Errors name the file: a bad calibration, a malformed log line.
     write(&dir, "not-cal.json", "{\"format\": \"something-else\", \"version\": 1}");
     check(
