@@ -180,7 +180,20 @@ pub fn detect_and_assign(
         );
     }
     report.push_str(&assignment.report());
-    Ok(Plateaus { plateaus: assignment.plateaus(), report })
+    let plateaus = assignment.plateaus();
+    if plateaus.is_empty() {
+        // Say why here: with --json or --quiet the report above is not shown.
+        let first = assignment.unused.first().map(|u| format!(" (plateau {}: {})", u.index, u.reason));
+        return Err(Failure::input(format!(
+            "{}: no plateau matches a step of plan {}: {} detected, none assigned{}; `accelcal detect` \
+             prints the full report",
+            path.display(),
+            plan.name,
+            detection.plateaus.len(),
+            first.unwrap_or_default()
+        )));
+    }
+    Ok(Plateaus { plateaus, report })
 }
 
 /// The plateau table CSV of `plateaus`.
