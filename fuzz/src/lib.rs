@@ -210,3 +210,10 @@ pub fn solve_all(plan: &Plan, plateaus: &[Plateau], pick: u8) {
         check_solution(&solution);
     }
 }
+
+/// Bytes packed as a permalink's payload: raw DEFLATE, then unpadded base64url.
+pub fn pack_link(bytes: &[u8]) -> String {
+    use base64::Engine;
+    let deflated = miniz_oxide::deflate::compress_to_vec(bytes, 6);
+    base64::engine::general_purpose::URL_SAFE_NO_PAD.encode(deflated)
+}

@@ -1,0 +1,145 @@
+//! The bad-input corpus through the `accelcal` binary.
+//!
+//! Every case of `tests/data/bad/cases.json` runs with its `args` (`{file}` is the case's file,
+//! `{dir}` the corpus folder, `{out}` a scratch output file). The exit code must be the listed one;
+//! stderr (or, for an accepted run, anything printed) must hold every fragment of `messages` (the file
+//! name and the line and column, or the parameter) and no panic; stdout must hold no NaN or infinity. A harmless variant must print the
+//! same calibration JSON as its reference, apart from the `source` it names.
+
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BAD: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/bad");
+const SCRATCH: &str = env!("CARGO_TARGET_TMPDIR");
+
+#[derive(Debug)]
+struct Run {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+}
+
+fn strings(value: &Value) -> Vec<String> {
+    value
+        .as_array()
+        .map(|a| a.iter().filter_map(Value::as_str).map(str::to_string).collect())
+        .unwrap_or_default()
+}
+
+/// The file a case reads: committed, or generated into the scratch folder.
+fn file_of(case: &Value) -> PathBuf {
+    let name = case["file"].as_str().unwrap_or_default();
+    match case.get("generate") {
+        Some(generate) => {
+            let byte = generate["byte"].as_str().and_then(|s| s.bytes().next()).unwrap_or(b'7');
+            let count = generate["count"].as_u64().unwrap_or(0) as usize;
+            let path = Path::new(SCRATCH).join(name);
+            std::fs::write(&path, vec![byte; count]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            path
+        }
+        None => Path::new(BAD).join(name),
+    }
+}
+
+fn run(case: &Value) -> Run {
+    let name = case["name"].as_str().unwrap_or_default();
+    let file = file_of(case);
+    let out = Path::new(SCRATCH).join(format!("{name}.out"));
+    let args: Vec<String> = strings(&case["args"])
+        .iter()
+        .map(|a| {
+            a.replace("{file}", &file.to_string_lossy())
+                .replace("{dir}", BAD)
+                .replace("{out}", &out.to_string_lossy())
+        })
+        .collect();
+    let output = Command::new(env!("CARGO_BIN_EXE_accelcal"))
+        .args(&args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run accelcal: {e}"));
+    let mut stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+    if let Ok(written) = std::fs::read_to_string(&out) {
+        stdout.push_str(&written);
+        let _ = std::fs::remove_file(&out);
+    }
+    Run { code: output.status.code(), stdout, stderr: String::from_utf8_lossy(&output.stderr).into_owned() }
+}
+
+/// A NaN or infinity written as a number: `NaN`, `nan`, `inf`, `-inf`, `Infinity` as a whole word.
+fn has_non_finite(text: &str) -> bool {
+    text.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .any(|word| matches!(word.to_ascii_lowercase().as_str(), "nan" | "inf" | "infinity"))
+}
+
+/// The calibration JSON of a run without the member that names the input file.
+fn calibration_of(run: &Run) -> Option<Value> {
+    let mut json: Value = serde_json::from_str(&run.stdout).ok()?;
+    json.as_object_mut()?.remove("source");
+    Some(json)
+}
+
+fn check(case: &Value, runs: &BTreeMap<String, Run>) -> Result<(), String> {
+    let name = case["name"].as_str().unwrap_or_default();
+    let run = runs.get(name).ok_or("not run")?;
+    let expected = case["exit"].as_i64().map(|c| c as i32);
+    if run.code != expected {
+        return Err(format!("exit {:?}, expected {expected:?}; stderr: {}", run.code, run.stderr.trim()));
+    }
+    if run.stderr.contains("panicked") {
+        return Err(format!("panicked: {}", run.stderr.trim()));
+    }
+    if has_non_finite(&run.stdout) {
+        return Err("a NaN or infinity in the output".to_string());
+    }
+    // A rejection explains itself on stderr; an accepted run's warnings may be in its report.
+    let said = if run.code == Some(0) { format!("{}{}", run.stdout, run.stderr) } else { run.stderr.clone() };
+    let said = said.to_lowercase();
+    for fragment in strings(&case["messages"]) {
+        if !said.contains(&fragment.to_lowercase()) {
+            return Err(format!("the output does not mention {fragment:?}: {}", run.stderr.trim()));
+        }
+    }
+    if case["expect"] == "same" {
+        let reference = case["same_as"].as_str().ok_or("no same_as")?;
+        let want =
+            runs.get(reference).and_then(calibration_of).ok_or("its reference printed no calibration")?;
+        let got = calibration_of(run).ok_or("printed no calibration JSON")?;
+        if got != want {
+            return Err(format!("prints a different calibration than {reference}"));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn every_case_exits_and_explains_as_listed() {
+    let path = Path::new(BAD).join("cases.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let doc: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let cases = doc["cases"].as_array().cloned().unwrap_or_default();
+    assert!(cases.len() >= 30, "only {} cases", cases.len());
+    let runs: BTreeMap<String, Run> =
+        cases.iter().map(|c| (c["name"].as_str().unwrap_or_default().to_string(), run(c))).collect();
+    let failures: Vec<String> = cases
+        .iter()
+        .filter_map(|c| {
+            check(c, &runs).err().map(|why| format!("{}: {why}", c["name"].as_str().unwrap_or("?")))
+        })
+        .collect();
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases failed:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn non_finite_words_are_spotted() {
+    assert!(has_non_finite("\"bias\": [NaN, 1.0]"));
+    assert!(has_non_finite("x = -inf"));
+    assert!(!has_non_finite("information, infer, 1e-5"));
+}
