@@ -138,11 +138,13 @@ impl LineParser {
     }
 
     /// Time of the last row parsed, if any.
+    #[cfg(feature = "parallel")]
     pub fn last_time(&self) -> Option<f64> {
         self.last_time
     }
 
     /// Continues after rows parsed elsewhere (the parallel path), whose last time was `time`.
+    #[cfg(feature = "parallel")]
     pub fn set_last_time(&mut self, time: Option<f64>) {
         self.last_time = time;
     }

@@ -348,7 +348,9 @@ impl RawReader {
         }
         while let Some(offset) = memchr::memchr(b'\n', &self.pending[self.sniff_scanned..]) {
             let start = self.sniff_scanned;
-            if !lines::is_blank_or_comment(&self.pending[start..start + offset]) {
+            // The sniffer drops a byte order mark first; count the first line as it will see it.
+            let from = if start == 0 && self.pending.starts_with(b"\xef\xbb\xbf") { 3 } else { start };
+            if !lines::is_blank_or_comment(&self.pending[from..start + offset]) {
                 self.sniff_content += 1;
             }
             self.sniff_scanned = start + offset + 1;
