@@ -45,3 +45,51 @@ fn a_matrix_whose_inverse_overflows_is_refused() {
     }
     check_compensation_is_finite_or_refused(&model, [big, big, 5.256633473081384e83]);
 }
+
+/// Reads `data` in one piece and in chunks of `size`: both must give the same samples or error.
+fn check_chunking_does_not_matter(data: &[u8], size: usize) {
+    use accelcal::raw::reader::{RawReader, ReadOptions, append_block, read_all};
+    let whole = read_all(ReadOptions::default(), data).map(|(_, block)| block);
+    let mut reader = RawReader::new(ReadOptions::default());
+    let mut chunked = Ok(accelcal::raw::SampleBlock::default());
+    for chunk in data.chunks(size) {
+        match (reader.push(chunk), chunked.as_mut()) {
+            (Ok(block), Ok(all)) => append_block(all, block),
+            (Err(e), _) => {
+                chunked = Err(e);
+                break;
+            }
+            _ => {}
+        }
+    }
+    if let Ok(all) = chunked.as_mut() {
+        match reader.finish() {
+            Ok(block) => append_block(all, block),
+            Err(e) => chunked = Err(e),
+        }
+    }
+    match (&whole, &chunked) {
+        (Ok(a), Ok(b)) => assert_eq!(a, b, "chunks of {size} changed the samples"),
+        (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "chunks of {size} changed the error"),
+        _ => panic!("chunks of {size}: one piece gave {whole:?}, chunks gave {chunked:?}"),
+    }
+}
+
+#[test]
+fn a_byte_order_mark_before_a_comment_does_not_make_chunking_matter() {
+    // Found by the `raw_reader` target: the sniffer counted "BOM # comment" as a content line while
+    // the input streamed in, but as a comment when it came in one piece, so it looked at one line
+    // less (here the line with a NUL byte) and reported a different error.
+    let mut data = b"\xef\xbb\xbf# logger export\r\ntime;ux;uy;uz\r\n".to_vec();
+    for i in 0..70 {
+        let row = match i {
+            17 => "0,170;2,494;2,518;2,518;2,518\r\n".to_string(),
+            62 => "0,620;2,5\0;2,5;2,5\r\n".to_string(),
+            _ => format!("0,{i:03};2,5;2,5;2,5\r\n"),
+        };
+        data.extend_from_slice(row.as_bytes());
+    }
+    for size in [1, 2, 3, 17, 100, 4096] {
+        check_chunking_does_not_matter(&data, size);
+    }
+}
