@@ -185,8 +185,21 @@ pub fn detect_and_assign(
         );
     }
     report.push_str(&assignment.report());
+    let plateaus = assignment.plateaus();
+    if plateaus.is_empty() {
+        // Say why here: with --json or --quiet the report above is not shown.
+        let first = assignment.unused.first().map(|u| format!(" (plateau {}: {})", u.index, u.reason));
+        return Err(Failure::input(format!(
+            "{}: no plateau matches a step of plan {}: {} detected, none assigned{}; `accelcal detect` \
+             prints the full report",
+            path.display(),
+            plan.name,
+            detection.plateaus.len(),
+            first.unwrap_or_default()
+        )));
+    }
     let envelope = envelope_trace(&detection, &assignment, &plan.positions);
-    Ok(Plateaus { plateaus: assignment.plateaus(), report, envelope: Some(envelope) })
+    Ok(Plateaus { plateaus, report, envelope: Some(envelope) })
 }
 
 /// The detector's envelope as a plot trace, in seconds when the log has times, with each detected
