@@ -123,7 +123,9 @@ pub fn envelope(trace: &EnvelopeTrace, size: PlotSize) -> Result<String> {
             let y_range = finite_range(buckets.iter().flat_map(|b| [b.min[channel], b.max[channel]]))
                 .map_or((-1.0, 1.0), |r| padded(r, 0.08));
             let last = channel == 2;
+            // Plateau shading marks the time axis already; light grid lines would only stripe it.
             let (x_axis, x_step) = axis(x_range, 8);
+            let x_axis = x_axis.without_light_lines();
             let (y_axis, y_step) = axis(y_range, 4);
             let mut chart = ChartBuilder::on(&panels[channel])
                 .margin_left(8)

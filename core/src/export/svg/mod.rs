@@ -212,6 +212,12 @@ pub(crate) struct Ticked {
 }
 
 impl Ticked {
+    /// The same axis with grid lines at the labelled ticks only.
+    pub(crate) fn without_light_lines(mut self) -> Ticked {
+        self.light.clear();
+        self
+    }
+
     #[cfg(test)]
     fn bold_points(&self) -> &[f64] {
         &self.bold
