@@ -10,8 +10,6 @@
 //! `--only STEP` runs one step (fmt, clippy, native, wasm, e2e). `--browser-bench` runs the E2E speed
 //! measurement instead: a log of at least 300 MB, timed in the page and with the native CLI.
 
-mod native;
-
 use crate::Outcome;
 use crate::dist::{
     build_dist, cargo, ensure_wasm_bindgen, ensure_wasm_target, output_of, repo_root, step, target_dir,
@@ -176,34 +174,35 @@ fn e2e(root: &Path, bench: bool) -> Result<(), String> {
     } else {
         (data.join("run.csv"), data.join("native.json"))
     };
-    println!("==> simulate a raw log natively");
-    let log_bytes = if bench {
-        // About 300 MB: twelve positions at 2 kHz with long holds.
-        native::simulate_log(&log, 7, 2000.0, 60.0)?
-    } else {
-        native::simulate_log(&log, 7, 1000.0, 8.0)?
-    };
-    println!("{}: {:.1} MB", log.display(), log_bytes as f64 / 1e6);
-    let native_seconds = if bench {
-        let cli = native_cli(root)?;
-        let started = std::time::Instant::now();
-        step(
-            "calibrate it with the native CLI (release)",
-            Command::new(&cli).args([
-                "calibrate",
-                &log.to_string_lossy(),
-                "--plan",
-                "centrifuge12",
-                "-o",
-                &cal.to_string_lossy(),
-            ]),
-        )?;
-        started.elapsed().as_secs_f64()
-    } else {
-        println!("==> calibrate it natively (reader, detection, assignment, lsq)");
-        native::calibrate_log(&log, &cal)?
-    };
-    println!("native: {:.2} s for {:.1} MB", native_seconds, log_bytes as f64 / 1e6);
+    let cli = native_cli(root)?;
+    let mut simulate = vec!["simulate".to_string(), "--plan".into(), "centrifuge12".into(), "--seed".into()];
+    simulate.extend(["7".to_string(), "-o".into(), log.to_string_lossy().into_owned(), "--quiet".into()]);
+    if bench {
+        // About 300 MB: twelve positions at 2.5 kHz with one-minute holds.
+        simulate.extend(["--rate".to_string(), "2500".into(), "--hold".into(), "60".into()]);
+    }
+    step("simulate a raw log with the native CLI", Command::new(&cli).args(&simulate))?;
+    let log_bytes = std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0);
+    let started = std::time::Instant::now();
+    step(
+        "calibrate it with the native CLI",
+        Command::new(&cli).args([
+            "calibrate",
+            &log.to_string_lossy(),
+            "--plan",
+            "centrifuge12",
+            "--quiet",
+            "-o",
+            &cal.to_string_lossy(),
+        ]),
+    )?;
+    let native_seconds = started.elapsed().as_secs_f64();
+    println!(
+        "native CLI: {:.2} s for {:.1} MB ({:.1} MB/s)",
+        native_seconds,
+        log_bytes as f64 / 1e6,
+        log_bytes as f64 / 1e6 / native_seconds.max(1e-9)
+    );
 
     let url = crate::serve::spawn(dist)?;
     step(
