@@ -120,6 +120,8 @@ function showTab(name) {
     button.tabIndex = selected ? 0 : -1;
     $(`view-${tab}`).hidden = !selected;
   }
+  if (name === "plots") ensurePlots();
+  if (name === "compare") renderCompareBars();
 }
 
 function setupTabs() {
@@ -577,10 +579,19 @@ function addCalibration(calibration, solution, name, origin) {
 
 function selectCalibration(id) {
   state.active = id;
+  state.plotsStale = true;
   renderResults();
-  renderPlots();
+  if (!$("view-plots").hidden) ensurePlots();
   renderCompare();
   renderExport();
+}
+
+/// Plots are drawn when first needed (the Plots tab, an export), not with every result.
+function ensurePlots() {
+  if (state.plotsStale) {
+    state.plotsStale = false;
+    renderPlots();
+  }
 }
 
 function activeItem() {
@@ -799,8 +810,10 @@ function renderCompare() {
     box.addEventListener("change", () => {
       if (box.checked) state.compareIds.add(item.id);
       else state.compareIds.delete(item.id);
+      state.plotsStale = true;
       renderCompare();
-      renderPlots();
+      renderCompareBars();
+      if (!$("view-plots").hidden) ensurePlots();
     });
     choices.append(el("li", {}, box, " ", el("label", { for: `compare-${item.id}`, text: item.name })));
   }
@@ -850,8 +863,25 @@ function renderCompare() {
     foot.append(tr);
   }
   table.append(foot);
-  const bars = state.plots.find((p) => p.name === "errors");
-  if (bars) plotHost.append(svgImage(bars.svg, "Absolute error per input, grouped by calibration"));
+  state.compareBarsStale = true;
+  if (!$("view-compare").hidden) renderCompareBars();
+}
+
+/// The grouped-bar plot under the comparison table, drawn when the Compare tab is shown.
+function renderCompareBars() {
+  if (!state.compareBarsStale) return;
+  state.compareBarsStale = false;
+  const host = $("compare-plot");
+  clear(host);
+  const basis = comparisonBasis();
+  const items = compareItems();
+  if (!basis || items.length === 0) return;
+  try {
+    const svg = wasm.plotComparison(basis.plan, basis.plateaus, items.map((c) => c.calibration), items.map((c) => c.name));
+    host.append(svgImage(svg, "Absolute error per input, grouped by calibration"));
+  } catch (error) {
+    host.append(el("p", { class: "error", text: messageOf(error) }));
+  }
 }
 
 // ---------- export and share ----------
@@ -895,6 +925,7 @@ async function exportAction(kind) {
     } else if (kind === "c-header") {
       download(`${stem}.h`, wasm.cHeader(item.calibration), "text/x-c");
     } else if (kind === "svg") {
+      ensurePlots();
       for (const plot of state.plots) download(`${stem}.${plot.name}.svg`, plot.svg, "image/svg+xml");
       if (state.detectionSvg) download(`${stem}.detection.svg`, state.detectionSvg, "image/svg+xml");
     } else if (kind === "html-report") {
