@@ -22,14 +22,14 @@ pub struct Args {
     /// Where to write `t,ax,ay,az` (g).
     #[arg(long, short = 'o', value_name = "OUT.csv")]
     pub output: PathBuf,
-    #[command(flatten)]
-    pub read: ReadArgs,
     /// Gravity (m/s²) for an imucal calibration, which does not record it (default 9.81).
     #[arg(long, value_name = "M_S2", allow_negative_numbers = true)]
     pub gravity: Option<f64>,
     /// No notes or progress on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+    #[command(flatten)]
+    pub read: ReadArgs,
 }
 
 pub fn run(args: &Args) -> CliResult {
@@ -40,7 +40,7 @@ pub fn run(args: &Args) -> CliResult {
     let file = File::create(&args.output).map_err(|error| Failure::io(&args.output, "create", error))?;
     let mut file = BufWriter::with_capacity(1 << 20, file);
     let mut out = Vec::new();
-    let header = stream_raw(&args.input, options, args.quiet, |block, _| {
+    let header = stream_raw(&args.input, options, args.quiet, |block| {
         // Slices keep the text buffer small whatever the block size.
         for start in (0..block.len()).step_by(SLICE_SAMPLES) {
             writer
