@@ -17,6 +17,7 @@ use std::path::Path;
 /// Thresholds of the plateau detector and the assignment; each has a default that suits simulated
 /// campaigns and imucal's real session.
 #[derive(Debug, Clone, Default, clap::Args)]
+#[command(next_help_heading = "Plateau detection")]
 pub struct DetectArgs {
     /// Shortest plateau kept, after trimming (s).
     #[arg(long, value_name = "S")]
@@ -147,7 +148,7 @@ pub fn read_plateau_table(path: &Path, plan: &Plan) -> CliResult<Vec<Plateau>> {
 fn labelled(path: &Path, plan: &Plan, read: &ReadArgs, label: &str, quiet: bool) -> CliResult<Plateaus> {
     let mut averager = LabelAverager::new();
     let header =
-        stream_raw(path, read.options(Some(label))?, quiet, |block, _| averager.push(block).in_file(path))?;
+        stream_raw(path, read.options(Some(label))?, quiet, |block| averager.push(block).in_file(path))?;
     let averaged = averager.finish(plan, &header.labels).in_file(path)?;
     let mut report = format!("{}: {}\n{}", path.display(), DataKind::Labelled.describe(), header.describe());
     let _ = writeln!(report, "{} plateaus from {} labels", averaged.plateaus.len(), header.labels.len());
@@ -168,7 +169,7 @@ pub fn detect_and_assign(
     let options = detect.detect_options(read.rate);
     let mut detector =
         Detector::new(options).map_err(|error| Failure::input(format!("detection: {error}")))?;
-    let header = stream_raw(path, read.options(None)?, quiet, |block, _| detector.push(block).in_file(path))?;
+    let header = stream_raw(path, read.options(None)?, quiet, |block| detector.push(block).in_file(path))?;
     let detection = detector.finish().in_file(path)?;
     let assignment = assign(plan, &detection.plateaus, &detect.assign_options()).in_file(path)?;
     let mut report = format!("{}: {}\n{}", path.display(), DataKind::Raw.describe(), header.describe());
