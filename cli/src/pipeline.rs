@@ -17,6 +17,7 @@ use std::path::Path;
 /// Thresholds of the plateau detector and the assignment; each has a default that suits simulated
 /// campaigns and imucal's real session.
 #[derive(Debug, Clone, Default, clap::Args)]
+#[command(next_help_heading = "Plateau detection")]
 pub struct DetectArgs {
     /// Shortest plateau kept, after trimming (s).
     #[arg(long, value_name = "S")]
@@ -122,7 +123,20 @@ pub fn plateaus_of(
             Ok(Plateaus { plateaus, report, envelope: None })
         }
         DataKind::Labelled => labelled(path, plan, read, label.unwrap_or_default(), quiet),
-        DataKind::Raw => detect_and_assign(path, plan, read, detect, quiet),
+        DataKind::Raw => {
+            let found = detect_and_assign(path, plan, read, detect, quiet)?;
+            if found.plateaus.is_empty() {
+                // Say why in the error: with --json or --quiet the report is not shown.
+                let first = found.report.lines().map(str::trim).find(|line| line.starts_with("unused"));
+                return Err(Failure::input(format!(
+                    "{}: no plateau matches a step of plan {}{}; `accelcal detect` prints the full report",
+                    path.display(),
+                    plan.name,
+                    first.map(|line| format!(" (first {line})")).unwrap_or_default()
+                )));
+            }
+            Ok(found)
+        }
     }
 }
 
@@ -134,7 +148,7 @@ pub fn read_plateau_table(path: &Path, plan: &Plan) -> CliResult<Vec<Plateau>> {
 fn labelled(path: &Path, plan: &Plan, read: &ReadArgs, label: &str, quiet: bool) -> CliResult<Plateaus> {
     let mut averager = LabelAverager::new();
     let header =
-        stream_raw(path, read.options(Some(label))?, quiet, |block, _| averager.push(block).in_file(path))?;
+        stream_raw(path, read.options(Some(label))?, quiet, |block| averager.push(block).in_file(path))?;
     let averaged = averager.finish(plan, &header.labels).in_file(path)?;
     let mut report = format!("{}: {}\n{}", path.display(), DataKind::Labelled.describe(), header.describe());
     let _ = writeln!(report, "{} plateaus from {} labels", averaged.plateaus.len(), header.labels.len());
@@ -155,7 +169,7 @@ pub fn detect_and_assign(
     let options = detect.detect_options(read.rate);
     let mut detector =
         Detector::new(options).map_err(|error| Failure::input(format!("detection: {error}")))?;
-    let header = stream_raw(path, read.options(None)?, quiet, |block, _| detector.push(block).in_file(path))?;
+    let header = stream_raw(path, read.options(None)?, quiet, |block| detector.push(block).in_file(path))?;
     let detection = detector.finish().in_file(path)?;
     let assignment = assign(plan, &detection.plateaus, &detect.assign_options()).in_file(path)?;
     let mut report = format!("{}: {}\n{}", path.display(), DataKind::Raw.describe(), header.describe());

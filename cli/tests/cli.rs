@@ -109,9 +109,9 @@ fn plans() {
     check(&dir, &["plan", "show", "mine.toml"], 0, &["gravity_m_s2 = 9.8\n"], &[]);
     check(&dir, &["plan", "show", "tumble6", "--gravity", "9.81"], 0, &["gravity_m_s2 = 9.81\n"], &[]);
     // Errors name the file and the line and column, or the parameter.
-    write(&dir, "typo.toml", &shown.stdout.replacen("up = \"-Y\"", "up = \"-Q\"", 1));
-    check(&dir, &["plan", "show", "typo.toml"], 1, &[], &["typo.toml: line 13, column 6", "\"-Q\""]);
-    write(&dir, "skew.toml", &shown.stdout.replacen("up = \"-Y\"", "up = \"-X\"", 1));
+    write(&dir, "typo.toml", &shown.stdout.replacen("\nup = \"-Y\"", "\nup = \"-Q\"", 1));
+    check(&dir, &["plan", "show", "typo.toml"], 1, &[], &["typo.toml: line 18, column 6", "\"-Q\""]);
+    write(&dir, "skew.toml", &shown.stdout.replacen("\nup = \"-Y\"", "\nup = \"-X\"", 1));
     check(&dir, &["plan", "show", "skew.toml"], 1, &[], &["skew.toml", "position 1 (1)", "not orthogonal"]);
     write(&dir, "broken.toml", "name = \"b\"\n[rig\n");
     check(&dir, &["plan", "show", "broken.toml"], 1, &[], &["broken.toml: line 2"]);
@@ -218,6 +218,14 @@ fn simulate_then_compensate() {
     let x: f64 = rows[first.start as usize..first.end as usize].iter().map(|r| r[1]).sum::<f64>()
         / (first.end - first.start) as f64;
     assert!((x - 1.0).abs() < 0.01, "mean x in the first hold: {x}");
+
+    // A sample the quadratic model cannot invert is an error naming the file and the sample.
+    let mut folded = calibration.clone();
+    folded.model.second_order = Some([-0.01, 0.0, 0.0]);
+    write(&dir, "folded.json", &accelcal::formats::calibration_json::write_calibration_json(&folded));
+    let failed =
+        check(&dir, &["compensate", "folded.json", "run.csv", "-o", "x.csv"], 1, &[], &["run.csv: sample "]);
+    assert!(failed.stderr.contains("did not converge") || failed.stderr.contains("singular"), "{failed:?}");
 
     // Errors name the file: a bad calibration, a malformed log line.
     write(&dir, "not-cal.json", "{\"format\": \"something-else\", \"version\": 1}");
@@ -329,6 +337,17 @@ fn calibrate_and_evaluate_plateau_tables() {
         &[],
     );
     assert_eq!(json.stdout, read(&dir, "lsq.json"));
+    // The saved plateau table gives the same calibration again.
+    check(
+        &dir,
+        &["calibrate", "table.csv", "--plan", "centrifuge12", "--save-plateaus", "saved.csv", "-q"],
+        0,
+        &[],
+        &[],
+    );
+    let again = check(&dir, &["calibrate", "saved.csv", "--plan", "centrifuge12", "--json"], 0, &[], &[]);
+    let again = accelcal::formats::calibration_json::read_calibration_json(&again.stdout).unwrap();
+    assert_eq!(again.model, lsq.model);
     let paper = check(
         &dir,
         &["calibrate", "table.csv", "--plan", "centrifuge12", "--method", "paper", "--json", "-q"],
@@ -341,11 +360,37 @@ fn calibrate_and_evaluate_plateau_tables() {
     write(&dir, "paper.json", &accelcal::formats::calibration_json::write_calibration_json(&paper));
     check(
         &dir,
-        &["evaluate", "table.csv", "--plan", "centrifuge12", "lsq.json", "paper.json"],
+        &[
+            "evaluate",
+            "table.csv",
+            "--plan",
+            "centrifuge12",
+            "lsq.json",
+            "paper.json",
+            "--report",
+            "eval.html",
+        ],
         0,
         &["[1] lsq.json", "[2] paper.json", "position", "max", "rms"],
+        &["wrote eval.html"],
+    );
+    assert!(read(&dir, "eval.html").contains("<svg"));
+    // The summary lines carry the figures of the core's evaluation.
+    let plateaus =
+        accelcal::formats::plateau_csv::read_plateau_csv(read(&dir, "table.csv").as_bytes(), &plan).unwrap();
+    let evaluation = accelcal::evaluate::evaluate(&plan, &plateaus, &[&lsq, &paper]).unwrap();
+    let printed = check(
+        &dir,
+        &["evaluate", "table.csv", "--plan", "centrifuge12", "lsq.json", "paper.json", "-q"],
+        0,
+        &[],
         &[],
     );
+    for (index, summary) in evaluation.summaries.iter().enumerate() {
+        let line = format!("[{}] max {:>12.6}", index + 1, summary.max[0]);
+        assert!(printed.stdout.contains(&line), "{line:?} not in\n{}", printed.stdout);
+        assert!(printed.stdout.contains(&format!("{:>14.6}", summary.max_active)));
+    }
     check(
         &dir,
         &["calibrate", "table.csv", "--plan", "centrifuge12", "--model", "quadratic", "--json"],
@@ -480,6 +525,18 @@ fn raw_logs_detect_assign_and_calibrate() {
     );
     assert!(detected.stdout.contains("channels: ux, uy, uz"), "{}", detected.stdout);
     assert!(read(&dir, "plateaus.csv").starts_with("position,"));
+    // The streamed, threaded path gives the plateaus of the core run on the whole file at once.
+    {
+        use accelcal::raw::{assign, detect, reader};
+        let plan = accelcal::plan::centrifuge12();
+        let bytes = std::fs::read(dir.join("run.csv")).unwrap();
+        let (_, block) = reader::read_all(reader::ReadOptions::default(), &bytes).unwrap();
+        let detection = detect::detect_blocks([&block], &detect::DetectOptions::default()).unwrap();
+        let assignment =
+            assign::assign(&plan, &detection.plateaus, &assign::AssignOptions::default()).unwrap();
+        let table = accelcal::formats::plateau_csv::write_plateau_csv(&plan, &assignment.plateaus());
+        assert_eq!(read(&dir, "plateaus.csv"), table);
+    }
     // The plateau table and the raw log give the same calibration.
     check(
         &dir,

@@ -11,6 +11,14 @@
 //! by fast-float2. The layout (delimiter, header, columns) is sniffed from the first lines unless the
 //! [`ReadOptions`] fix it; [`ReaderHeader`] says what was chosen and why.
 //!
+//! One line is one row: a line break always ends a row, even inside quotes, so that a chunk can be
+//! cut at any line end. Fields may be quoted (`"1.5"`, `"acc x"`); an unterminated quote ends with
+//! its line. A row must have as many fields as the first row (or the header); numbers must be finite
+//! (`NaN`, `inf` and `1e999` are errors naming their line and column). The state between pushes is
+//! the unfinished last line (at most [`MAX_LINE_BYTES`]) and, before the layout is known, at most
+//! [`SNIFF_BYTES`] of sniffed lines; the sniffer decides only from whole lines within those bytes, so
+//! its decision does not depend on where the chunks were cut.
+//!
 //! With the `parallel` feature, [`RawReader::push_parallel`] splits a large chunk at line boundaries
 //! over the rayon thread pool; its blocks are identical to those of [`RawReader::push`].
 
@@ -348,7 +356,9 @@ impl RawReader {
         }
         while let Some(offset) = memchr::memchr(b'\n', &self.pending[self.sniff_scanned..]) {
             let start = self.sniff_scanned;
-            if !lines::is_blank_or_comment(&self.pending[start..start + offset]) {
+            // The sniffer drops a byte order mark first; count the first line as it will see it.
+            let from = if start == 0 && self.pending.starts_with(b"\xef\xbb\xbf") { 3 } else { start };
+            if !lines::is_blank_or_comment(&self.pending[from..start + offset]) {
                 self.sniff_content += 1;
             }
             self.sniff_scanned = start + offset + 1;
@@ -443,6 +453,18 @@ impl RawReader {
     /// Meant for large chunks (megabytes); the blocks equal those of `push` for any input.
     pub fn push_parallel(&mut self, chunk: &[u8]) -> Result<SampleBlock> {
         self.guarded(|reader| reader.push_inner(chunk, true))
+    }
+
+    /// [`RawReader::push_parallel`] while `work` runs on the same thread pool.
+    ///
+    /// Lets a caller overlap the next stage with parsing: push chunk `k + 1` while `work` handles the
+    /// block of chunk `k` (plateau detection, say), so that no core waits for the other.
+    pub fn push_parallel_alongside<R: Send>(
+        &mut self,
+        chunk: &[u8],
+        work: impl FnOnce() -> R + Send,
+    ) -> (Result<SampleBlock>, R) {
+        rayon::join(|| self.push_parallel(chunk), work)
     }
 }
 
