@@ -1,5 +1,8 @@
 //! Plateau detection and assignment on simulated campaigns and on imucal's recorded session.
 
+// Loops over the three channels read best with an index.
+#![allow(clippy::needless_range_loop)]
+
 use accelcal::Plan;
 use accelcal::formats::truth_json::{read_truth_json, write_truth_json};
 use accelcal::plan;
