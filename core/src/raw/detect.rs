@@ -9,7 +9,8 @@
 //!   `√(Σ(x[i+1]−x[i])² / 2(n−1))`, which slow changes such as ramps hardly move. The floor is a low
 //!   quantile (20 %) of those estimates over all windows seen so far, kept in a log-spaced histogram and
 //!   corrected for the spread of a single window's estimate. The first `warmup_samples` samples are
-//!   buffered to seed it, then replayed. `DetectOptions::noise` replaces the estimate.
+//!   buffered to seed it, then replayed. On a quantised channel the floor is at least half the smallest
+//!   non-zero step. `DetectOptions::noise` replaces the estimate.
 //! - **Plateaus.** A segment starts with a quiet, stationary window: its difference noise is at most
 //!   `max_noise_ratio` times the floor and its standard deviation at most 1.5 times its difference noise
 //!   (a trend inflates the latter, not the former). Later windows join when (a) every sample lies within
