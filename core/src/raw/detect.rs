@@ -45,6 +45,8 @@ const FLOOR_QUANTILE: f64 = 0.2;
 const FLOOR_QUANTILE_Z: f64 = -0.841_621_233_572_914_2;
 /// The floor is refreshed every this many windows.
 const FLOOR_REFRESH_WINDOWS: u64 = 64;
+/// The end trim holds at most this many windows, which bounds the memory of a huge `trim_s`.
+const MAX_TRIM_WINDOWS: u64 = 1 << 16;
 /// Largest window accepted (samples).
 const MAX_WINDOW: usize = 1 << 20;
 /// Samples handled at a time inside a block (about 100 KB of channel data).
@@ -68,7 +70,7 @@ pub struct DetectOptions {
     pub min_duration_s: f64,
     /// Minimum number of samples of a plateau after trimming.
     pub min_samples: u64,
-    /// Settling time cut from each end of a plateau (s).
+    /// Settling time cut from each end of a plateau (s); at most 65536 windows.
     pub trim_s: f64,
     /// Longest run of out-of-band samples treated as a spike.
     pub spike_run: usize,
@@ -486,7 +488,7 @@ impl Detector {
                 let min = (self.options.min_duration_s * rate).round() as u64;
                 self.min_samples = self.options.min_samples.max(min).max(2);
                 let trim = (self.options.trim_s * rate).ceil() as u64;
-                self.trim_windows = trim.div_ceil(window as u64);
+                self.trim_windows = trim.div_ceil(window as u64).min(MAX_TRIM_WINDOWS);
             }
             None => {
                 self.min_samples = self.options.min_samples.max(2);
