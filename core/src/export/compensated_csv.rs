@@ -102,11 +102,13 @@ impl CompensatedCsvWriter {
                 Ok(a) if a.iter().all(|v| v.is_finite()) => a,
                 Ok(_) => {
                     out.truncate(rollback);
-                    return Err(Error::data(format!("sample {sample}: the compensated value overflows")));
+                    return Err(Error::data(format!(
+                        "sample {sample} (counted from 0): the compensated value overflows"
+                    )));
                 }
                 Err(error) => {
                     out.truncate(rollback);
-                    return Err(Error::data(format!("sample {sample}: {error}")));
+                    return Err(Error::data(format!("sample {sample} (counted from 0): {error}")));
                 }
             };
             if has_time {
