@@ -123,7 +123,20 @@ pub fn plateaus_of(
             Ok(Plateaus { plateaus, report, envelope: None })
         }
         DataKind::Labelled => labelled(path, plan, read, label.unwrap_or_default(), quiet),
-        DataKind::Raw => detect_and_assign(path, plan, read, detect, quiet),
+        DataKind::Raw => {
+            let found = detect_and_assign(path, plan, read, detect, quiet)?;
+            if found.plateaus.is_empty() {
+                // Say why in the error: with --json or --quiet the report is not shown.
+                let first = found.report.lines().map(str::trim).find(|line| line.starts_with("unused"));
+                return Err(Failure::input(format!(
+                    "{}: no plateau matches a step of plan {}{}; `accelcal detect` prints the full report",
+                    path.display(),
+                    plan.name,
+                    first.map(|line| format!(" (first {line})")).unwrap_or_default()
+                )));
+            }
+            Ok(found)
+        }
     }
 }
 
@@ -185,21 +198,8 @@ pub fn detect_and_assign(
         );
     }
     report.push_str(&assignment.report());
-    let plateaus = assignment.plateaus();
-    if plateaus.is_empty() {
-        // Say why here: with --json or --quiet the report above is not shown.
-        let first = assignment.unused.first().map(|u| format!(" (plateau {}: {})", u.index, u.reason));
-        return Err(Failure::input(format!(
-            "{}: no plateau matches a step of plan {}: {} detected, none assigned{}; `accelcal detect` \
-             prints the full report",
-            path.display(),
-            plan.name,
-            detection.plateaus.len(),
-            first.unwrap_or_default()
-        )));
-    }
     let envelope = envelope_trace(&detection, &assignment, &plan.positions);
-    Ok(Plateaus { plateaus, report, envelope: Some(envelope) })
+    Ok(Plateaus { plateaus: assignment.plateaus(), report, envelope: Some(envelope) })
 }
 
 /// The detector's envelope as a plot trace, in seconds when the log has times, with each detected
