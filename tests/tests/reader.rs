@@ -444,17 +444,21 @@ fn imucal_session_in_random_chunks_and_in_parallel() {
     assert_eq!(reader.header().unwrap(), &header);
 }
 
-/// A simulated campaign log of a few megabytes (the paper's sensor, noise, ramps, handling).
+/// A simulated campaign log of a few megabytes (the paper's sensor, noise, ramps, handling), made once.
 fn campaign_log() -> Vec<u8> {
     use accelcal::simulate::{Simulation, SimulationConfig, csv};
-    let config =
-        SimulationConfig { hold_s: 2.0, rest_s: 2.0, handling_s: 3.0, ..SimulationConfig::default() };
-    let mut simulation = Simulation::new(&accelcal::plan::centrifuge12(), &config).unwrap();
-    let mut text = csv::header(true).as_bytes().to_vec();
-    while let Some(block) = simulation.next_block(10_000) {
-        csv::write_block(&mut text, &block, true);
-    }
-    text
+    static LOG: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    let log = LOG.get_or_init(|| {
+        let config =
+            SimulationConfig { hold_s: 2.0, rest_s: 2.0, handling_s: 3.0, ..SimulationConfig::default() };
+        let mut simulation = Simulation::new(&accelcal::plan::centrifuge12(), &config).unwrap();
+        let mut text = csv::header(true).as_bytes().to_vec();
+        while let Some(block) = simulation.next_block(10_000) {
+            csv::write_block(&mut text, &block, true);
+        }
+        text
+    });
+    log.clone()
 }
 
 #[test]
