@@ -60,6 +60,14 @@ fn check(input: &[u8], options: ReadOptions, expected: &str) {
     }
     let bytes: Vec<&[u8]> = input.chunks(1).collect();
     assert_eq!(read_pieces(&options, &bytes), whole, "byte by byte");
+    // Every block, empty or not, starts where the previous one ended.
+    let mut reader = RawReader::new(options.clone());
+    let mut next_sample = 0;
+    for piece in &bytes {
+        let Ok(block) = reader.push(piece) else { return };
+        assert_eq!(block.first_sample, next_sample);
+        next_sample += block.len() as u64;
+    }
 }
 
 fn options() -> ReadOptions {

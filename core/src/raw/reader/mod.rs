@@ -298,7 +298,7 @@ impl RawReader {
         if self.layout.is_none() {
             self.pending.extend_from_slice(chunk);
             if !self.ready_to_sniff() {
-                return Ok(SampleBlock::default());
+                return Ok(self.block(Rows::default()));
             }
             self.sniff(false)?;
             // Parse the complete lines of the sniffed buffer.
@@ -315,7 +315,7 @@ impl RawReader {
                 None => {
                     self.pending.extend_from_slice(chunk);
                     self.check_pending()?;
-                    return Ok(SampleBlock::default());
+                    return Ok(self.block(Rows::default()));
                 }
                 Some(at) => {
                     let mut line = std::mem::take(&mut self.pending);
