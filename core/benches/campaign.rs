@@ -50,6 +50,17 @@ fn peak_rss_mib() -> f64 {
         .map_or(f64::NAN, |kib| kib / 1024.0)
 }
 
+/// CPU time (user + system, s) of this process so far, from /proc/self/stat (in clock ticks of 1/100 s).
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the command name, which is in parentheses and may hold spaces.
+    let after = stat.rsplit_once(')').map_or("", |(_, rest)| rest);
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name.
+    (ticks(11) + ticks(12)) / 100.0
+}
+
 fn generate(path: &str, megabytes: &str) -> Result<(), String> {
     let target: f64 = megabytes.parse().map_err(|_| format!("bad size {megabytes:?}"))?;
     let plan = centrifuge12();
@@ -90,6 +101,7 @@ fn parse(path: &str, threads: &str, detect: bool) -> Result<(), String> {
     let mut reader = RawReader::new(ReadOptions::default());
     let mut detector = Detector::new(DetectOptions::default()).map_err(|e| e.to_string())?;
     let start = Instant::now();
+    let cpu_start = cpu_seconds();
     let (mut bytes, mut rows, mut checksum) = (0u64, 0u64, 0.0f64);
     // With threads > 1 and detection, the block of one chunk is detected while the next is parsed.
     let mut previous: Option<accelcal::raw::SampleBlock> = None;
@@ -132,11 +144,13 @@ fn parse(path: &str, threads: &str, detect: bool) -> Result<(), String> {
     }
     let plateaus = if detect { detector.finish().map_err(|e| e.to_string())?.plateaus.len() } else { 0 };
     let seconds = start.elapsed().as_secs_f64();
+    let cpu = cpu_seconds() - cpu_start;
     println!(
         "phase={} threads={threads} plateaus={plateaus} bytes={bytes} rows={rows} seconds={seconds:.3} mb_per_s={:.0} \
-         peak_rss_mib={:.1} checksum={checksum:.3}",
+         cpu_seconds={cpu:.2} mb_per_cpu_s={:.0} peak_rss_mib={:.1} checksum={checksum:.3}",
         if detect { "detect" } else { "parse" },
         bytes as f64 / 1e6 / seconds,
+        bytes as f64 / 1e6 / cpu,
         peak_rss_mib()
     );
     Ok(())

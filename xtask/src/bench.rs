@@ -6,7 +6,8 @@
 //!    bench of the core crate, built with the bench profile), each run in its own process.
 //! 3. Runs `target/release/accelcal detect` and `calibrate` on it, when the CLI has those commands.
 //!
-//! Prints MB/s (10⁶ bytes per second of wall time) and the peak resident set of each step.
+//! Prints MB/s (10⁶ bytes per second of wall time) and the peak resident set of each step; for the
+//! in-process steps also MB per CPU second, which a busy machine disturbs less than wall time.
 
 use crate::Outcome;
 use std::path::{Path, PathBuf};
@@ -60,10 +61,11 @@ pub fn run(args: &[String]) -> Outcome {
             let line = best.map(|(_, line)| line).unwrap_or_default();
             let what = if phase == "parse" { "parse" } else { "parse + detect" };
             println!(
-                "  {what:<14} {threads} thread{}: {:>6} MB/s   peak RSS {:>6} MiB",
+                "  {what:<14} {threads} thread{}: {:>6} MB/s   peak RSS {:>6} MiB   ({} MB per CPU second)",
                 if threads == "1" { " " } else { "s" },
                 field(&line, "mb_per_s"),
-                field(&line, "peak_rss_mib")
+                field(&line, "peak_rss_mib"),
+                field(&line, "mb_per_cpu_s")
             );
         }
     }
