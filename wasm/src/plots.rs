@@ -178,9 +178,9 @@ fn envelope_trace(raw: &JsValue, output_unit: &str) -> Result<Option<EnvelopeTra
 #[wasm_bindgen(js_name = plotDetection)]
 pub fn plot_detection(
     #[wasm_bindgen(unchecked_param_type = "RawResult")] raw: JsValue,
-    output_unit: &str,
+    unit: &str,
 ) -> Result<String, JsError> {
-    let trace = envelope_trace(&raw, output_unit)?
+    let trace = envelope_trace(&raw, unit)?
         .ok_or_else(|| js_error("this log has no envelope (a labelled log is not scanned for plateaus)"))?;
     svg::envelope(&trace, size()).map_err(js_error)
 }

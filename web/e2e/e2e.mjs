@@ -282,7 +282,18 @@ await hostile.click("#tab-detection");
 await shot(hostile, "07-hostile-file");
 await hostile.close();
 
-// 7. The example: simulation, detection, results, comparison with a gravity-field calibration.
+// 7. Cancel stops a running parse and says so next to the file.
+const cancelling = await openPage(BASE, "cancel");
+await cancelling.setInputFiles("#file-input", LOG);
+await cancelling.click("#file-list li button:not([hidden])", { timeout: 10000 });
+await cancelling.waitForFunction(() => document.querySelector("#file-list .file-meta").textContent.includes("cancelled"),
+  null, { timeout: 10000 }).catch(() => {});
+const cancelledMeta = await cancelling.$eval("#file-list .file-meta", (n) => n.textContent);
+check("cancel stops the parse", cancelledMeta.includes("cancelled"), cancelledMeta);
+check("a cancelled parse gives no results", await cancelling.$eval("#results", (n) => n.hidden));
+await cancelling.close();
+
+// 8. The example: simulation, detection, results, comparison with a gravity-field calibration.
 const example = await openPage(BASE, "example");
 await example.click("#example");
 await example.waitForFunction(() => /Example ready|failed/.test(document.getElementById("app-status").textContent),
@@ -302,7 +313,7 @@ await tab(example, "plots");
 await example.waitForFunction(() => [...document.querySelectorAll("#plots img")].every((i) => i.complete));
 await shot(example, "11-example-plots");
 
-// 8. Stored calibrations are listed after a reload.
+// 9. Stored calibrations are listed after a reload.
 await example.reload();
 await example.waitForSelector("body[data-ready=true]");
 const saved = await example.$$eval("#saved-list li button", (b) => b.length);
