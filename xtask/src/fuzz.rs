@@ -61,7 +61,7 @@ pub fn run(args: &[String]) -> Outcome {
             "{:<18} {:>12} {:>10} {:>8} {:>9}  {}",
             r.target,
             r.execs.map_or("?".to_string(), |v| v.to_string()),
-            r.execs.map_or("?".to_string(), |v| (v / seconds.max(1)).to_string()),
+            r.execs_per_s.map_or("?".to_string(), |v| v.to_string()),
             r.corpus,
             r.findings.len(),
             if r.success { "ok" } else { "CRASH" },
@@ -81,6 +81,7 @@ pub fn run(args: &[String]) -> Outcome {
 struct Report {
     target: String,
     execs: Option<u64>,
+    execs_per_s: Option<u64>,
     corpus: usize,
     findings: Vec<PathBuf>,
     success: bool,
@@ -125,6 +126,7 @@ fn run_target(root: &Path, fuzz_dir: &Path, target: &str, seconds: u64) -> Resul
     Ok(Report {
         target: target.to_string(),
         execs: final_stat(&text, "stat::number_of_executed_units:"),
+        execs_per_s: final_stat(&text, "stat::average_exec_per_sec:"),
         corpus: files_in(&corpus).len(),
         findings,
         success: status.success(),
