@@ -2,7 +2,7 @@
 #![no_main]
 
 use accelcal::SensorModel;
-use accelcal_fuzz::{finite_all, check_model};
+use accelcal_fuzz::{check_model, finite_all};
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 

@@ -5,10 +5,12 @@
 //! assigned table and the solution.
 #![no_main]
 
-use accelcal::raw::detect::{DetectOptions, Detector};
 use accelcal::raw::assign::{AssignOptions, assign};
+use accelcal::raw::detect::{DetectOptions, Detector};
 use accelcal::raw::reader::{RawReader, ReadOptions};
-use accelcal_fuzz::{check_block, check_plateau, chunk_sizes, chunks, finite, finite_all, plan_from_byte, solve_all};
+use accelcal_fuzz::{
+    check_block, check_plateau, chunk_sizes, chunks, finite, finite_all, plan_from_byte, solve_all,
+};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|input: &[u8]| {

@@ -19,7 +19,10 @@ fuzz_target!(|data: &[u8]| {
     };
     for plateau in &plateaus {
         check_plateau(plateau);
-        assert!(plan.step_index(plateau.position, plateau.set_g).is_some(), "plateau off the plan: {plateau:?}");
+        assert!(
+            plan.step_index(plateau.position, plateau.set_g).is_some(),
+            "plateau off the plan: {plateau:?}"
+        );
     }
     let written = write_plateau_csv(&plan, &plateaus);
     match read_plateau_csv(written.as_bytes(), &plan) {
