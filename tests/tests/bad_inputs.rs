@@ -12,6 +12,7 @@ use accelcal::formats::plan_toml::read_plan_toml;
 use accelcal::formats::plateau_csv::read_plateau_csv;
 use accelcal::raw::assign::{AssignOptions, assign};
 use accelcal::raw::detect::{DetectOptions, Detector};
+use accelcal::raw::labelled::LabelAverager;
 use accelcal::raw::reader::{ColumnRef, RawReader, ReadOptions};
 use accelcal::solve::{Calibration, Method, SolveOptions, calibrate};
 use accelcal::{Error, Plan, Result};
@@ -34,6 +35,7 @@ struct Case {
     plan: Option<String>,
     method: Option<String>,
     columns: Option<String>,
+    label: Option<String>,
     rails: Option<[f64; 2]>,
     data: Option<String>,
     core_messages: Vec<String>,
@@ -62,6 +64,7 @@ fn load_cases() -> Vec<Case> {
             plan: text_field(c, "plan"),
             method: text_field(c, "method"),
             columns: text_field(c, "columns"),
+            label: text_field(c, "label"),
             rails: c
                 .get("rails")
                 .and_then(Value::as_array)
@@ -131,17 +134,31 @@ fn raw_plateaus(bytes: &[u8], plan: &Plan, case: &Case) -> Result<Vec<accelcal::
     Ok(assignment.plateaus())
 }
 
+/// A labelled log streamed through the reader and averaged per label.
+fn labelled_plateaus(bytes: &[u8], plan: &Plan, case: &Case) -> Result<Vec<accelcal::Plateau>> {
+    let options =
+        ReadOptions { label: case.label.as_deref().map(ColumnRef::parse), ..ReadOptions::default() };
+    let mut reader = RawReader::new(options);
+    let mut averager = LabelAverager::new();
+    for chunk in bytes.chunks(CHUNK) {
+        averager.push(&reader.push(chunk)?)?;
+    }
+    averager.push(&reader.finish()?)?;
+    let names = reader.header().map(|h| h.labels.clone()).unwrap_or_default();
+    Ok(averager.finish(plan, &names)?.plateaus)
+}
+
 /// Runs a case through the core. `Ok(Some(_))` for a calibration, `Ok(None)` for a file that only
 /// needs to read (a calibration to apply).
 fn run(case: &Case) -> Result<Option<Calibration>> {
     let bytes = bytes_of(case);
     match case.kind.as_str() {
-        "raw" | "plateau" => {
+        "raw" | "labelled" | "plateau" => {
             let plan = load_plan(case.plan.as_deref().unwrap_or("centrifuge12"))?;
-            let plateaus = if case.kind == "raw" {
-                raw_plateaus(&bytes, &plan, case)?
-            } else {
-                read_plateau_csv(&bytes, &plan)?
+            let plateaus = match case.kind.as_str() {
+                "raw" => raw_plateaus(&bytes, &plan, case)?,
+                "labelled" => labelled_plateaus(&bytes, &plan, case)?,
+                _ => read_plateau_csv(&bytes, &plan)?,
             };
             Ok(Some(calibrate(&plan, &plateaus, &solve_options(case))?.calibration))
         }
