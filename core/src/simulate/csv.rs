@@ -29,21 +29,33 @@ pub fn push_fixed(out: &mut Vec<u8>, value: f64) {
     if negative && integer != 0 {
         out.push(b'-');
     }
-    let mut digits = [0u8; 24];
-    let mut length = 0;
-    // At least DECIMALS + 1 digits so that 0.000001 prints its leading zeros.
-    while integer > 0 || length <= DECIMALS as usize {
-        digits[length] = b'0' + (integer % 10) as u8;
-        integer /= 10;
-        length += 1;
+    // Digits from the right, two at a time; at least DECIMALS + 1 so that 0.000001 keeps its zeros.
+    let mut digits = [b'0'; 24];
+    let mut position = digits.len();
+    while integer >= 100 {
+        let pair = (integer % 100) as usize * 2;
+        integer /= 100;
+        position -= 2;
+        digits[position..position + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
     }
-    for index in (0..length).rev() {
-        out.push(digits[index]);
-        if index == DECIMALS as usize {
-            out.push(b'.');
-        }
+    if integer >= 10 {
+        let pair = integer as usize * 2;
+        position -= 2;
+        digits[position..position + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
+    } else {
+        position -= 1;
+        digits[position] = b'0' + integer as u8;
     }
+    let start = position.min(digits.len() - DECIMALS as usize - 1);
+    let point = digits.len() - DECIMALS as usize;
+    out.extend_from_slice(&digits[start..point]);
+    out.push(b'.');
+    out.extend_from_slice(&digits[point..]);
 }
+
+/// "00" to "99", for printing two digits at a time.
+const PAIRS: &[u8; 200] = b"00010203040506070809101112131415161718192021222324252627282930313233343536373839\
+404142434445464748495051525354555657585960616263646566676869707172737475767778798081828384858687888990919293949596979899";
 
 /// Appends the rows of `block`: `t,ux,uy,uz` when it has times and `time_column` is set.
 pub fn write_block(out: &mut Vec<u8>, block: &SampleBlock, time_column: bool) {
@@ -88,6 +100,22 @@ mod tests {
         check(1234.567891, "1234.567891");
         check(-0.0000006, "-0.000001");
         check(1e13, "10000000000000.000000");
+    }
+
+    #[test]
+    fn agrees_with_format_on_many_values() {
+        let mut state = 1u64;
+        for _ in 0..20_000 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let magnitude = 10f64.powi((state >> 60) as i32 - 3);
+            let k = ((state >> 11) % 2_000_000_000) as i64 - 1_000_000_000;
+            let value = (k as f64 * magnitude).round() / 1e6;
+            let mut out = Vec::new();
+            push_fixed(&mut out, value);
+            let expected = format!("{value:.6}");
+            let expected = if expected == "-0.000000" { "0.000000".to_string() } else { expected };
+            assert_eq!(String::from_utf8(out).unwrap(), expected);
+        }
     }
 
     #[test]
