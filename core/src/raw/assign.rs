@@ -10,7 +10,10 @@
 //!   position. The first model comes from the spread of each channel: its range over the plateaus
 //!   against the range of its element's input over the steps gives the scale, the midpoints the bias.
 //!   The alignment is then repeated twice with a model fitted by least squares to the steps matched so
-//!   far (per channel: bias and a row of `K`, with per-element inputs).
+//!   far (per channel: bias and a row of `K`, with per-element inputs). When steps stay missing, the
+//!   log may cover only part of the plan: the same is tried with the ranges of every contiguous run of
+//!   positions, and the run that matches most steps wins. A log of one or two positions can be
+//!   ambiguous (the same readings fit another pair of positions when the bias is unknown).
 //! - **Gravity-field plans** need no order: each plateau's mean, with a bias estimate removed and each
 //!   channel divided by its scale estimate, is a vector in g that should be about 1 g long and point
 //!   along one axis. The bias and scale come from the extremes of each channel and are refined with the
@@ -37,6 +40,10 @@ const MISSING_COST: f64 = 2.0;
 const SKIP_INSIDE_COST: f64 = 0.3;
 /// Cost of skipping a plateau between positions (handling stops, rests).
 const SKIP_BETWEEN_COST: f64 = 0.01;
+/// A channel's input must vary by more than this (g) over the steps to give a scale.
+const MIN_INPUT_RANGE_G: f64 = 0.5;
+/// Relative weight of the pull toward the prior in the refits.
+const RIDGE: f64 = 1e-9;
 /// The first alignment, with the rough model, accepts this many times `max_error_g`.
 const FIRST_PASS_FACTOR: f64 = 4.0;
 
@@ -282,10 +289,18 @@ fn step_error(model: &SensorModel, step: &Step, plateau: &DetectedPlateau) -> f6
     if worst.is_finite() { worst } else { f64::INFINITY }
 }
 
-/// Scale and bias per channel from the ranges of outputs and inputs; no cross-coupling.
-fn range_model(steps: &[Step], detected: &[DetectedPlateau]) -> SensorModel {
+/// Scale and bias per channel from the ranges of outputs and inputs over the steps of positions
+/// `positions` (the part of the plan the log is assumed to cover); no cross-coupling. A channel whose
+/// input does not vary there takes the mean scale of the others. `None` when no channel varies.
+fn range_model(
+    steps: &[Step],
+    detected: &[DetectedPlateau],
+    positions: std::ops::RangeInclusive<usize>,
+) -> Option<SensorModel> {
     let mut bias = [0.0; 3];
     let mut matrix = [[0.0; 3]; 3];
+    let mut determined = [false; 3];
+    let mut spans = [(0.0, 0.0, 0.0); 3];
     for c in 0..3 {
         let (mut u_min, mut u_max) = (f64::INFINITY, f64::NEG_INFINITY);
         for p in detected {
@@ -293,22 +308,40 @@ fn range_model(steps: &[Step], detected: &[DetectedPlateau]) -> SensorModel {
             u_max = u_max.max(p.mean[c]);
         }
         let (mut a_min, mut a_max) = (f64::INFINITY, f64::NEG_INFINITY);
-        for s in steps {
+        for s in steps.iter().filter(|s| positions.contains(&s.position)) {
             a_min = a_min.min(s.inputs[c][c]);
             a_max = a_max.max(s.inputs[c][c]);
         }
+        if !(u_min.is_finite() && a_min.is_finite()) {
+            return None;
+        }
         let input_range = a_max - a_min;
         let output_range = u_max - u_min;
-        let scale = if input_range > 0.0 && output_range > 0.0 { output_range / input_range } else { 1.0 };
-        matrix[c][c] = scale;
-        bias[c] = if u_min.is_finite() { 0.5 * (u_max + u_min) - scale * 0.5 * (a_max + a_min) } else { 0.0 };
+        if input_range > MIN_INPUT_RANGE_G && output_range > 0.0 {
+            matrix[c][c] = output_range / input_range;
+            determined[c] = true;
+        }
+        spans[c] = (0.5 * (u_max + u_min), 0.5 * (a_max + a_min), 0.0);
     }
-    SensorModel::linear(bias, matrix)
+    let known: Vec<f64> = (0..3).filter(|&c| determined[c]).map(|c| matrix[c][c]).collect();
+    if known.is_empty() {
+        return None;
+    }
+    let typical = known.iter().sum::<f64>() / known.len() as f64;
+    for c in 0..3 {
+        if !determined[c] {
+            matrix[c][c] = typical;
+        }
+        bias[c] = spans[c].0 - matrix[c][c] * spans[c].1;
+    }
+    Some(SensorModel::linear(bias, matrix))
 }
 
-/// Least squares per channel: `u_c = U0_c + K_c · a_c` over the matched pairs; `None` if degenerate.
-fn fit_linear(pairs: &[(&Step, &DetectedPlateau)]) -> Option<SensorModel> {
-    if pairs.len() < 4 {
+/// Least squares per channel, `u_c = U0_c + K_c · a_c` over the matched pairs, with a slight pull of
+/// `K` toward `prior` so that inputs that never vary leave their terms at the prior instead of making
+/// the system singular. `None` if the fit is degenerate or gives a scale that is not positive.
+fn fit_linear(pairs: &[(&Step, &DetectedPlateau)], prior: &SensorModel) -> Option<SensorModel> {
+    if pairs.len() < 2 {
         return None;
     }
     let mut bias = [0.0; 3];
@@ -321,6 +354,11 @@ fn fit_linear(pairs: &[(&Step, &DetectedPlateau)]) -> Option<SensorModel> {
             let row = Vector4::new(1.0, a[0], a[1], a[2]);
             normal += row * row.transpose();
             rhs += row * plateau.mean[c];
+        }
+        let weight = RIDGE * (normal[(1, 1)] + normal[(2, 2)] + normal[(3, 3)]).max(1.0);
+        for k in 0..3 {
+            normal[(1 + k, 1 + k)] += weight;
+            rhs[1 + k] += weight * prior.matrix[c][k];
         }
         let solution = normal.lu().solve(&rhs)?;
         if !solution.iter().all(|v| v.is_finite()) || solution[1 + c] <= 0.0 {
@@ -421,22 +459,75 @@ fn step_name(plan: &Plan, step: &Step) -> String {
     format!("position {label} at {} g", format_g(step.set_g))
 }
 
-fn assign_in_order(plan: &Plan, detected: &[DetectedPlateau], options: &AssignOptions) -> Assignment {
-    let steps = plan_steps(plan);
-    let mut model = range_model(&steps, detected);
-    let mut matches = align(&steps, detected, &model, FIRST_PASS_FACTOR * options.max_error_g);
+/// One alignment with the rough model at a wide tolerance, then two with fitted models.
+fn align_and_refine(
+    steps: &[Step],
+    detected: &[DetectedPlateau],
+    rough: SensorModel,
+    options: &AssignOptions,
+) -> (Vec<Option<(usize, f64)>>, SensorModel) {
+    let mut model = rough;
+    let mut matches = align(steps, detected, &model, FIRST_PASS_FACTOR * options.max_error_g);
     for _ in 0..2 {
         let pairs: Vec<(&Step, &DetectedPlateau)> = steps
             .iter()
             .zip(&matches)
             .filter_map(|(s, m)| m.and_then(|(j, _)| detected.get(j).map(|p| (s, p))))
             .collect();
-        let Some(fitted) = fit_linear(&pairs) else {
+        let Some(fitted) = fit_linear(&pairs, &model) else {
             break;
         };
         model = fitted;
-        matches = align(&steps, detected, &model, options.max_error_g);
+        matches = align(steps, detected, &model, options.max_error_g);
     }
+    (matches, model)
+}
+
+fn assign_in_order(plan: &Plan, detected: &[DetectedPlateau], options: &AssignOptions) -> Assignment {
+    let steps = plan_steps(plan);
+    let last = plan.positions.len().saturating_sub(1);
+    // First assume the log covers the whole plan; if steps are left missing, try every contiguous run
+    // of positions (a log that starts late or stops early) and keep the hypothesis matching most.
+    let mut best: Option<(Vec<Option<(usize, f64)>>, SensorModel)> = None;
+    let score = |matches: &[Option<(usize, f64)>]| {
+        let found = matches.iter().filter(|m| m.is_some()).count();
+        let error: f64 = matches.iter().flatten().map(|m| m.1).sum();
+        (found, error)
+    };
+    // In order of preference (ties keep the earlier): the whole plan, a log that stopped early, one that
+    // started late, then any other run.
+    let mut hypotheses = vec![(0, last)];
+    hypotheses.extend((0..last).rev().map(|b| (0, b)));
+    hypotheses.extend((1..=last).map(|a| (a, last)));
+    hypotheses.extend((1..last).flat_map(|a| (a..last).map(move |b| (a, b))));
+    for (first, final_position) in hypotheses {
+        if let Some((matches, _)) = &best
+            && matches.iter().all(|m| m.is_some())
+        {
+            break;
+        }
+        let Some(rough) = range_model(&steps, detected, first..=final_position) else {
+            continue;
+        };
+        let candidate = align_and_refine(&steps, detected, rough, options);
+        let better = match &best {
+            None => true,
+            Some((matches, _)) => {
+                let (found, error) = score(&candidate.0);
+                let (best_found, best_error) = score(matches);
+                found > best_found || (found == best_found && error < best_error)
+            }
+        };
+        if better {
+            best = Some(candidate);
+        }
+    }
+    let (matches, model) = best.unwrap_or_else(|| {
+        (
+            vec![None; steps.len()],
+            SensorModel::linear([0.0; 3], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+        )
+    });
     let mut used = vec![None; detected.len()];
     let step_assignments: Vec<StepAssignment> = steps
         .iter()
@@ -732,6 +823,19 @@ mod tests {
         let missing: Vec<(String, f64)> = assignment.missing().map(|s| (s.label.clone(), s.set_g)).collect();
         assert_eq!(missing, vec![("3".to_string(), 20.0)], "{}", assignment.report());
         assert!(assignment.report().contains("MISSING"));
+    }
+
+    #[test]
+    fn a_log_that_stopped_early() {
+        let plan = centrifuge12();
+        let detected = campaign(&plan, &paper_sensor(), &[]);
+        for positions in [3, 4, 6, 9] {
+            let part = &detected[..positions * 4];
+            let assignment = assign(&plan, part, &AssignOptions::default()).unwrap();
+            let mut expected: Vec<Option<usize>> = (0..positions * 4).map(Some).collect();
+            expected.resize(48, None);
+            check_order(&assignment, &expected);
+        }
     }
 
     #[test]
