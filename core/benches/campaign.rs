@@ -5,10 +5,11 @@
 //!
 //! - `generate PATH MB`: simulates a centrifuge12 campaign (the paper's sensor, default timing) at a rate
 //!   high enough for a log of at least MB megabytes, and writes it as CSV.
-//! - `parse PATH THREADS`: streams the file in 16 MiB chunks through the reader, on one thread
-//!   (`RawReader::push`) or on the rayon pool (`RawReader::push_parallel`, THREADS > 1).
+//! - `parse PATH THREADS`: reads the file in 16 MiB chunks and pushes them to the reader in 4 MiB
+//!   pieces, on one thread (`RawReader::push`) or on the rayon pool (`RawReader::push_parallel`,
+//!   THREADS > 1).
 //! - `detect PATH THREADS`: the same, with every block also pushed through the plateau detector; with
-//!   THREADS > 1 the detector works on one chunk's block while the next chunk is parsed
+//!   THREADS > 1 the detector works on one piece's block while the next piece is parsed
 //!   (`RawReader::push_parallel_alongside`).
 //!
 //! Output lines look like `phase=parse threads=2 bytes=... seconds=... mb_per_s=... peak_rss_mib=...`.
@@ -20,7 +21,9 @@ use accelcal::simulate::{Simulation, SimulationConfig};
 use std::io::{Read, Write};
 use std::time::Instant;
 
+/// Bytes read from the file at a time, and pushed to the reader at a time (as the CLI does).
 const CHUNK: usize = 16 << 20;
+const PUSH: usize = 4 << 20;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
@@ -103,42 +106,48 @@ fn parse(path: &str, threads: &str, detect: bool) -> Result<(), String> {
     let start = Instant::now();
     let cpu_start = cpu_seconds();
     let (mut bytes, mut rows, mut checksum) = (0u64, 0u64, 0.0f64);
-    // With threads > 1 and detection, the block of one chunk is detected while the next is parsed.
+    // With threads > 1 and detection, the block of one piece is detected while the next is parsed.
     let mut previous: Option<accelcal::raw::SampleBlock> = None;
     loop {
         let count = file.read(&mut buffer).map_err(|e| e.to_string())?;
-        let block = if count == 0 {
-            reader.finish()
-        } else if threads > 1 && detect {
-            let pending = previous.take();
-            let detector = &mut detector;
-            let (block, detected) =
-                push_parallel_alongside(&mut reader, &buffer[..count], move || match pending {
+        bytes += count as u64;
+        // Each read is pushed in pieces, as the CLI does, so blocks stay a few megabytes.
+        for piece in buffer[..count].chunks(PUSH) {
+            let block = if threads > 1 && detect {
+                let pending = previous.take();
+                let detector = &mut detector;
+                let (block, detected) = push_parallel_alongside(&mut reader, piece, move || match pending {
                     Some(block) => detector.push(&block),
                     None => Ok(()),
                 });
-            detected.map_err(|e| e.to_string())?;
-            block
-        } else if threads > 1 {
-            push_parallel(&mut reader, &buffer[..count])
-        } else {
-            reader.push(&buffer[..count])
-        }
-        .map_err(|e| format!("{path}: {e}"))?;
-        rows += block.len() as u64;
-        checksum += block.channels[0].last().copied().unwrap_or(0.0);
-        bytes += count as u64;
-        if detect {
-            if threads > 1 && count > 0 {
-                previous = Some(block);
+                detected.map_err(|e| e.to_string())?;
+                block
+            } else if threads > 1 {
+                push_parallel(&mut reader, piece)
             } else {
+                reader.push(piece)
+            }
+            .map_err(|e| format!("{path}: {e}"))?;
+            rows += block.len() as u64;
+            checksum += block.channels[0].last().copied().unwrap_or(0.0);
+            if detect {
+                if threads > 1 {
+                    previous = Some(block);
+                } else {
+                    detector.push(&block).map_err(|e| e.to_string())?;
+                }
+            }
+        }
+        if count == 0 {
+            let block = reader.finish().map_err(|e| format!("{path}: {e}"))?;
+            rows += block.len() as u64;
+            checksum += block.channels[0].last().copied().unwrap_or(0.0);
+            if detect {
                 if let Some(earlier) = previous.take() {
                     detector.push(&earlier).map_err(|e| e.to_string())?;
                 }
                 detector.push(&block).map_err(|e| e.to_string())?;
             }
-        }
-        if count == 0 {
             break;
         }
     }
