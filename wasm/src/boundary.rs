@@ -416,3 +416,76 @@ impl From<&Solution> for SolutionJs {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use accelcal::plan::{PRESET_NAMES, preset};
+
+    #[test]
+    fn presets_survive_the_boundary() {
+        for name in PRESET_NAMES {
+            let plan = preset(name).unwrap();
+            assert_eq!(PlanJs::from(&plan).to_core().unwrap(), plan);
+        }
+    }
+
+    /// The plateau row converts, or fails with a message containing `needle`.
+    fn check(plateau: PlateauJs, needle: &str) {
+        let plan = preset("centrifuge12").unwrap();
+        match plateau.to_core(&plan, 4) {
+            Ok(p) => assert!(needle.is_empty(), "accepted {p:?}"),
+            Err(error) => {
+                let message = error.to_string();
+                assert!(!needle.is_empty() && message.contains(needle), "{message:?} lacks {needle:?}");
+                assert!(message.contains("plateau 5"), "{message:?} does not name the row");
+            }
+        }
+    }
+
+    fn row() -> PlateauJs {
+        PlateauJs {
+            position: 2,
+            label: String::new(),
+            set_g: 10.0,
+            mean: [2.4, 2.5, 2.6],
+            std: Some([1e-4; 3]),
+            count: Some(1000.0),
+            span: Some(SpanJs { start: 10.0, end: 20.0, start_time_s: None, end_time_s: None }),
+        }
+    }
+
+    #[test]
+    fn plateau_rows_are_checked() {
+        check(row(), "");
+        check(PlateauJs { position: 12, ..row() }, "outside the plan");
+        check(PlateauJs { mean: [f64::NAN, 0.0, 0.0], ..row() }, "finite");
+        check(PlateauJs { std: Some([0.0, f64::INFINITY, 0.0]), ..row() }, "finite");
+        check(PlateauJs { set_g: f64::NEG_INFINITY, ..row() }, "finite");
+        check(PlateauJs { count: Some(2.5), ..row() }, "whole number");
+        check(PlateauJs { count: Some(-1.0), ..row() }, "whole number");
+        let backwards = SpanJs { start: 20.0, end: 10.0, start_time_s: None, end_time_s: None };
+        check(PlateauJs { span: Some(backwards), ..row() }, "start ≤ end");
+    }
+
+    #[test]
+    fn plans_and_options_name_the_bad_value() {
+        let mut plan = PlanJs::from(&preset("centrifuge12").unwrap());
+        plan.positions[3].up = "W".to_string();
+        assert!(plan.to_core().unwrap_err().to_string().contains("position 4 up"));
+        let mut plan = PlanJs::from(&preset("tumble6").unwrap());
+        plan.rig = RigJs::GravityField { gravity_m_s2: f64::NAN };
+        assert!(plan.to_core().unwrap_err().to_string().contains("gravity"));
+        let options = SolveOptionsJs {
+            method: Some("magic".to_string()),
+            model: None,
+            output_unit: None,
+            source: None,
+            rails: None,
+            outlier_threshold: None,
+        };
+        assert!(options.to_core().unwrap_err().to_string().contains("method"));
+        let options = SolveOptionsJs { method: None, rails: Some([1.0, 0.0]), ..options };
+        assert!(options.to_core().unwrap_err().to_string().contains("rails"));
+    }
+}
