@@ -611,6 +611,7 @@ function renderDetection() {
   const table = $("plateau-table");
   clear(table);
   $("detection-empty").hidden = Boolean(dataset);
+  $("detection-details").hidden = !dataset;
   if (!dataset) return;
   const raw = dataset.raw;
   summary.append(el("p", {}, el("strong", { text: dataset.name }), ` — plan ${dataset.plan.name}`));
