@@ -233,3 +233,31 @@ fn plots_reports_and_permalinks() {
     let header = exports::c_header(calibration).expect("C header");
     assert!(header.contains("static const double"));
 }
+
+#[wasm_bindgen_test]
+fn labelled_logs_are_averaged_per_label() {
+    let mut text = String::from("part,acc_x,acc_y,acc_z\n");
+    let labels = ["x_p", "x_a", "y_p", "y_a", "z_p", "z_a"];
+    for (index, label) in labels.iter().enumerate() {
+        for sample in 0..50 {
+            let wiggle = if sample % 2 == 0 { 1e-4 } else { -1e-4 };
+            text.push_str(&format!("{label},{},{},2.5\n", 2.0 + index as f64 * 0.1 + wiggle, 2.5 - wiggle));
+        }
+    }
+    let options = object("{\"read\": {\"label\": \"part\"}}");
+    Reflect::set(&options, &"plan".into(), &plan("tumble6")).unwrap();
+    let mut session = session::RawSession::new(options).expect("session");
+    let bytes = text.as_bytes();
+    // Cut the log mid-line: the reader joins the pieces.
+    session.push(&bytes[..1000]).expect("first part");
+    session.push(&bytes[1000..]).expect("second part");
+    let result = session.finish().expect("finish");
+    assert_eq!(get(&result, "labelled").as_bool(), Some(true));
+    assert!(get(&result, "envelope").is_null());
+    let plateaus: js_sys::Array = get(&result, "plateaus").dyn_into().expect("plateaus");
+    assert_eq!(plateaus.length(), 6);
+    let third = plateaus.get(2);
+    let mean_x = number_at(&third, &["mean"], &[0]);
+    assert!((mean_x - 2.2).abs() < 1e-9, "mean x of y_p {mean_x}");
+    assert_eq!(number_at(&third, &["count"], &[]), 50.0);
+}
