@@ -33,10 +33,13 @@ fn file_of(case: &Value) -> PathBuf {
     let name = case["file"].as_str().unwrap_or_default();
     match case.get("generate") {
         Some(generate) => {
+            let prefix = generate["prefix"].as_str().unwrap_or_default();
             let byte = generate["byte"].as_str().and_then(|s| s.bytes().next()).unwrap_or(b'7');
             let count = generate["count"].as_u64().unwrap_or(0) as usize;
+            let mut bytes = prefix.as_bytes().to_vec();
+            bytes.resize(prefix.len() + count, byte);
             let path = Path::new(SCRATCH).join(name);
-            std::fs::write(&path, vec![byte; count]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            std::fs::write(&path, bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             path
         }
         None => Path::new(BAD).join(name),
@@ -118,7 +121,12 @@ fn every_case_exits_and_explains_as_listed() {
     let path = Path::new(BAD).join("cases.json");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let doc: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let cases = doc["cases"].as_array().cloned().unwrap_or_default();
+    let all = doc["cases"].as_array().cloned().unwrap_or_default();
+    // Permalinks are a browser input: the CLI has no command for them, every other kind has args.
+    let (cases, browser_only): (Vec<Value>, Vec<Value>) =
+        all.into_iter().partition(|c| c["kind"] != "permalink");
+    assert!(browser_only.iter().all(|c| strings(&c["args"]).is_empty()), "a permalink case has CLI args");
+    assert!(cases.iter().all(|c| !strings(&c["args"]).is_empty()), "a case has no CLI args");
     assert!(cases.len() >= 30, "only {} cases", cases.len());
     let runs: BTreeMap<String, Run> =
         cases.iter().map(|c| (c["name"].as_str().unwrap_or_default().to_string(), run(c))).collect();

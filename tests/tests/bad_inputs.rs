@@ -8,6 +8,7 @@
 
 use accelcal::formats::calibration_json::read_calibration_json;
 use accelcal::formats::imucal_json::read_imucal_json;
+use accelcal::formats::permalink::decode_permalink;
 use accelcal::formats::plan_toml::read_plan_toml;
 use accelcal::formats::plateau_csv::read_plateau_csv;
 use accelcal::raw::assign::{AssignOptions, assign};
@@ -39,7 +40,7 @@ struct Case {
     rails: Option<[f64; 2]>,
     data: Option<String>,
     core_messages: Vec<String>,
-    generate: Option<(u8, usize)>,
+    generate: Option<(String, u8, usize)>,
 }
 
 fn text_field(value: &Value, key: &str) -> Option<String> {
@@ -75,8 +76,9 @@ fn load_cases() -> Vec<Case> {
                 .map(|m| m.iter().filter_map(Value::as_str).map(str::to_string).collect())
                 .unwrap_or_default(),
             generate: c.get("generate").map(|g| {
+                let prefix = g["prefix"].as_str().unwrap_or_default().to_string();
                 let byte = g["byte"].as_str().and_then(|s| s.bytes().next()).unwrap_or(b'7');
-                (byte, g["count"].as_u64().unwrap_or(0) as usize)
+                (prefix, byte, g["count"].as_u64().unwrap_or(0) as usize)
             }),
         })
         .collect()
@@ -88,8 +90,10 @@ fn path_of(file: &str) -> PathBuf {
 
 /// The bytes of a case: the committed file, or the generated one.
 fn bytes_of(case: &Case) -> Vec<u8> {
-    if let Some((byte, count)) = case.generate {
-        return vec![byte; count];
+    if let Some((prefix, byte, count)) = &case.generate {
+        let mut bytes = prefix.as_bytes().to_vec();
+        bytes.resize(prefix.len() + count, *byte);
+        return bytes;
     }
     std::fs::read(path_of(&case.file)).unwrap_or_else(|e| panic!("{}: {e}", case.file))
 }
@@ -180,6 +184,11 @@ fn run(case: &Case) -> Result<Option<Calibration>> {
             calibration.model.inverse_matrix()?;
             check_finite(&calibration).map_err(Error::data)?;
             Ok(None)
+        }
+        "permalink" => {
+            let calibration = decode_permalink(text(&bytes)?)?;
+            check_finite(&calibration).map_err(Error::data)?;
+            Ok(Some(calibration))
         }
         other => Err(Error::Format(format!("unknown kind {other:?} in cases.json"))),
     }
