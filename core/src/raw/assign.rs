@@ -541,9 +541,21 @@ fn assign_by_direction(plan: &Plan, detected: &[DetectedPlateau], options: &Assi
             lo = lo.min(p.mean[c]);
             hi = hi.max(p.mean[c]);
         }
-        if lo.is_finite() && hi > lo {
+        if lo.is_finite() && hi >= lo {
             bias[c] = 0.5 * (hi + lo);
             scale[c] = 0.5 * (hi - lo);
+        }
+    }
+    // A channel whose axis was never turned up or down (missing positions), or that is stuck, spans
+    // only its noise; its tiny range would make every plateau look tilted towards it. Borrow the
+    // widest channel's scale.
+    let widest = scale.iter().fold(0.0f64, |m, &s| m.max(s));
+    for s in &mut scale {
+        if *s < 0.2 * widest {
+            *s = widest;
+        }
+        if !(s.is_finite() && *s > 0.0) {
+            *s = 1.0;
         }
     }
     // Refine with the plateaus that point along an axis: those on another axis read the bias, those
