@@ -40,6 +40,9 @@ const MISSING_COST: f64 = 2.0;
 const SKIP_INSIDE_COST: f64 = 0.3;
 /// Cost of skipping a plateau between positions (handling stops, rests).
 const SKIP_BETWEEN_COST: f64 = 0.01;
+/// The plateau (index, error in g) taken by each step, in plan order.
+type Matches = Vec<Option<(usize, f64)>>;
+
 /// A channel's input must vary by more than this (g) over the steps to give a scale.
 const MIN_INPUT_RANGE_G: f64 = 0.5;
 /// Relative weight of the pull toward the prior in the refits.
@@ -465,7 +468,7 @@ fn align_and_refine(
     detected: &[DetectedPlateau],
     rough: SensorModel,
     options: &AssignOptions,
-) -> (Vec<Option<(usize, f64)>>, SensorModel) {
+) -> (Matches, SensorModel) {
     let mut model = rough;
     let mut matches = align(steps, detected, &model, FIRST_PASS_FACTOR * options.max_error_g);
     for _ in 0..2 {
@@ -488,7 +491,7 @@ fn assign_in_order(plan: &Plan, detected: &[DetectedPlateau], options: &AssignOp
     let last = plan.positions.len().saturating_sub(1);
     // First assume the log covers the whole plan; if steps are left missing, try every contiguous run
     // of positions (a log that starts late or stops early) and keep the hypothesis matching most.
-    let mut best: Option<(Vec<Option<(usize, f64)>>, SensorModel)> = None;
+    let mut best: Option<(Matches, SensorModel)> = None;
     let score = |matches: &[Option<(usize, f64)>]| {
         let found = matches.iter().filter(|m| m.is_some()).count();
         let error: f64 = matches.iter().flatten().map(|m| m.1).sum();
