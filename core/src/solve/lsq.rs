@@ -141,10 +141,22 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     Ok(solution)
 }
 
+/// χ² and degrees of freedom of one weighted fit (`None` when the plateaus carry no variances).
+pub(crate) fn fit_chi2(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    used: &[usize],
+    options: &SolveOptions,
+) -> Result<Option<(f64, usize)>> {
+    Ok(fit(plan, plateaus, used, options)?.chi2)
+}
+
 /// One fit and the worst studentized residual (plateau index, value) when it can be judged.
 struct Fit {
     solution: Solution,
     worst: Option<(usize, f64)>,
+    /// χ² and degrees of freedom when the fit is weighted.
+    chi2: Option<(f64, usize)>,
 }
 
 struct ChannelFit {
@@ -297,7 +309,7 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
             "no spare degrees of freedom and no plateau variances: the uncertainties are unknown".to_string(),
         );
     }
-    let uncertainty = have_covariance.then(|| {
+    let mut uncertainty = have_covariance.then(|| {
         let sd = |i: usize| covariance[i][i].max(0.0).sqrt();
         let mut u = Uncertainty { bias: [0.0; 3], matrix: [[0.0; 3]; 3], second_order: None };
         let mut k2 = [0.0; 3];
@@ -315,6 +327,16 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         u
     });
 
+    if weighted && have_covariance {
+        support::inflate_when_misfit(
+            chi2,
+            dof,
+            kind,
+            Some(&mut covariance),
+            uncertainty.as_mut(),
+            &mut warnings,
+        );
+    }
     let residuals: Vec<PlateauResidual> = support::residuals(plan, &model, plateaus, used);
     let mut worst: Option<(usize, f64)> = None;
     for (row, &index) in used.iter().enumerate() {
@@ -352,7 +374,7 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         saturated: Vec::new(),
         refit_without: None,
     };
-    Ok(Fit { solution, worst })
+    Ok(Fit { solution, worst, chi2: (weighted && dof > 0).then_some((chi2, dof)) })
 }
 
 enum ChannelFailure {

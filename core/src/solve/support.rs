@@ -206,7 +206,22 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
         condition: if condition.is_finite() { condition } else { f64::MAX },
         plateaus: parts.used.len(),
     };
-    let uncertainty = parts.covariance.as_deref().and_then(uncertainty_from_covariance);
+    let mut covariance = parts.covariance;
+    let mut warnings = parts.warnings;
+    let mut uncertainty = covariance.as_deref().and_then(uncertainty_from_covariance);
+    // A closed form does not minimise χ², so its own residuals do not follow the χ² law. Whether a
+    // linear model fits these plateaus at all is asked of the least-squares fit of the same plateaus.
+    let chi2 = covariance.as_ref().and_then(|_| linear_chi2(parts.plan, parts.plateaus, &parts.used));
+    if let Some((chi2, dof)) = chi2 {
+        inflate_when_misfit(
+            chi2,
+            dof,
+            super::ModelKind::Linear,
+            covariance.as_mut(),
+            uncertainty.as_mut(),
+            &mut warnings,
+        );
+    }
     let parameter_names = super::lsq::parameter_names(super::ModelKind::Linear);
     let calibration = Calibration {
         method: parts.method,
@@ -222,9 +237,87 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
         calibration,
         residuals,
         parameter_names,
-        covariance: parts.covariance,
-        warnings: parts.warnings,
+        covariance,
+        warnings,
         saturated: parts.saturated,
         refit_without: None,
     })
+}
+
+/// Upper 99.9% point of the standard normal distribution.
+const Z_999: f64 = 3.090_232_306;
+
+/// The 99.9% quantile of the χ² distribution with `dof` degrees of freedom, by the Wilson–Hilferty
+/// cube-root approximation (Wilson and Hilferty 1931): `k·(1 − 2/(9k) + z·√(2/(9k)))³`. Within
+/// about 1% of the exact quantile from 3 degrees of freedom up, and conservative below.
+pub(crate) fn chi2_quantile_999(dof: usize) -> f64 {
+    let k = dof.max(1) as f64;
+    let c = 2.0 / (9.0 * k);
+    k * (1.0 - c + Z_999 * c.sqrt()).powi(3)
+}
+
+/// The scale factor for the uncertainties when the χ² of a weighted fit is too large for its
+/// degrees of freedom, or `None` when it passes.
+///
+/// The test rejects χ² above its 99.9% quantile; a model that fits trips it about once in a
+/// thousand fits. The factor is the Birge ratio √(χ²/dof).
+pub(crate) fn birge_ratio(chi2: f64, dof: usize) -> Option<f64> {
+    if dof == 0 || !chi2.is_finite() || chi2 <= chi2_quantile_999(dof) {
+        return None;
+    }
+    let ratio = (chi2 / dof as f64).sqrt();
+    (ratio.is_finite() && ratio > 1.0).then_some(ratio)
+}
+
+/// Scales `covariance` and `uncertainty` by the Birge ratio when χ² fails its test, and says so.
+pub(crate) fn inflate_when_misfit(
+    chi2: f64,
+    dof: usize,
+    model: super::ModelKind,
+    covariance: Option<&mut Vec<Vec<f64>>>,
+    uncertainty: Option<&mut Uncertainty>,
+    warnings: &mut Vec<String>,
+) {
+    let Some(ratio) = birge_ratio(chi2, dof) else { return };
+    let chi2_dof = chi2 / dof as f64;
+    let hint = match model {
+        super::ModelKind::Linear => {
+            "; if the sensor has a second-order response fit `--model quadratic` (lsq), otherwise look for \
+             drifting or mislabelled plateaus"
+        }
+        super::ModelKind::Quadratic => {
+            "; look for drifting or mislabelled plateaus, or standard deviations that understate the noise"
+        }
+    };
+    warnings.push(format!(
+        "the model does not fit the data: χ²/dof = {chi2_dof:.4} over {dof} degrees of freedom (above \
+         its 99.9% limit of {:.3}); the uncertainties and covariance were multiplied by √(χ²/dof) = \
+         {ratio:.4} (Birge ratio){hint}",
+        chi2_quantile_999(dof) / dof as f64
+    ));
+    if let Some(covariance) = covariance {
+        let factor = ratio * ratio;
+        for value in covariance.iter_mut().flatten() {
+            *value *= factor;
+        }
+    }
+    if let Some(u) = uncertainty {
+        for value in u.bias.iter_mut().chain(u.matrix.iter_mut().flatten()) {
+            *value *= ratio;
+        }
+        if let Some(k2) = u.second_order.as_mut() {
+            for value in k2.iter_mut() {
+                *value *= ratio;
+            }
+        }
+    }
+}
+
+/// χ² and degrees of freedom of the weighted linear least-squares fit of the plateaus in `used`,
+/// when they carry variances.
+pub(crate) fn linear_chi2(plan: &Plan, plateaus: &[Plateau], used: &[usize]) -> Option<(f64, usize)> {
+    let options =
+        SolveOptions { model: super::ModelKind::Linear, outlier_threshold: None, ..Default::default() };
+    let fit = super::lsq::fit_chi2(plan, plateaus, used, &options).ok()?;
+    fit.filter(|(chi2, dof)| chi2.is_finite() && *dof > 0)
 }

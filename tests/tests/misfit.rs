@@ -1,0 +1,89 @@
+//! A model that does not fit its data: χ² test, warning and Birge-ratio inflation of the
+//! uncertainties. The data are centrifuge12 plateaus of the paper's sensor with its second-order
+//! terms (Zhang et al. 2022, Table 2 and section 3), 8000 samples per plateau as in the default
+//! simulation (8 s at 1 kHz, 0.2 mV of noise).
+
+use accelcal::plan::{centrifuge12, tumble6};
+use accelcal::simulate::paper_sensor;
+use accelcal::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
+use accelcal::solve::{Method, ModelKind, SolveOptions, calibrate};
+use accelcal::{Plan, Plateau, SensorModel};
+
+fn noisy(plan: &Plan, model: &SensorModel, seed: u64) -> Vec<Plateau> {
+    let noise = PlateauNoise { std: [2e-4; 3], count: 8000, seed };
+    noisy_plateaus_from_model(plan, model, Physics::PerElement, &noise).unwrap()
+}
+
+fn misfit_warning(warnings: &[String]) -> Option<&String> {
+    warnings.iter().find(|w| w.contains("does not fit"))
+}
+
+/// Solves and checks: whether the misfit warning appears, and the largest |estimate − truth|/σ over
+/// the scale factors and cross-couplings.
+fn check(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    truth: &SensorModel,
+    method: Method,
+    model: ModelKind,
+    warned: bool,
+) -> f64 {
+    let options = SolveOptions { method, model, outlier_threshold: None, ..SolveOptions::default() };
+    let solution = calibrate(plan, plateaus, &options).unwrap();
+    let warning = misfit_warning(&solution.warnings);
+    assert_eq!(warning.is_some(), warned, "{method} {model:?}: {:?}", solution.warnings);
+    // The closed forms take the test from the linear least-squares fit of the same plateaus.
+    let chi2_dof = solution.calibration.fit.chi2_dof.unwrap_or(f64::NAN);
+    assert_eq!(chi2_dof.is_nan(), method != Method::Lsq);
+    if let Some(text) = warning {
+        if method == Method::Lsq {
+            assert!(text.contains(&format!("{chi2_dof:.4}")), "{text}");
+        }
+        assert!(text.contains("Birge"), "{text}");
+        assert_eq!(text.contains("--model quadratic"), model == ModelKind::Linear, "{text}");
+    }
+    let u = solution.calibration.uncertainty.as_ref().unwrap();
+    let covariance = solution.covariance.as_ref().unwrap();
+    let names = &solution.parameter_names;
+    let k_xx = names.iter().position(|n| n == "k_xx").unwrap();
+    assert!((covariance[k_xx][k_xx].sqrt() / u.matrix[0][0] - 1.0).abs() < 1e-12);
+    let mut worst: f64 = 0.0;
+    for i in 0..3 {
+        for j in 0..3 {
+            let z = (solution.calibration.model.matrix[i][j] - truth.matrix[i][j]).abs() / u.matrix[i][j];
+            worst = worst.max(z);
+        }
+    }
+    println!("{method} {model:?}: χ²/dof {chi2_dof:.3}, worst |error|/σ {worst:.2}");
+    worst
+}
+
+#[test]
+fn a_linear_fit_of_second_order_data_is_flagged_and_inflated() {
+    let plan = centrifuge12();
+    let truth = paper_sensor();
+    for seed in 1..=5 {
+        let plateaus = noisy(&plan, &truth, seed);
+        let worst = check(&plan, &plateaus, &truth, Method::Lsq, ModelKind::Linear, true);
+        assert!(worst < 3.5, "seed {seed}: the truth is {worst:.1}σ away after inflation");
+        check(&plan, &plateaus, &truth, Method::Paper, ModelKind::Linear, true);
+        let worst = check(&plan, &plateaus, &truth, Method::Lsq, ModelKind::Quadratic, false);
+        assert!(worst < 4.5, "seed {seed}: quadratic fit {worst:.1}σ away");
+    }
+}
+
+#[test]
+fn a_model_that_fits_is_not_flagged() {
+    let plan = centrifuge12();
+    let truth = table2_model();
+    for seed in 1..=5 {
+        let plateaus = noisy(&plan, &truth, seed);
+        check(&plan, &plateaus, &truth, Method::Lsq, ModelKind::Linear, false);
+    }
+    let tumble = tumble6();
+    for seed in 1..=5 {
+        let plateaus = noisy(&tumble, &truth, seed);
+        check(&tumble, &plateaus, &truth, Method::Lsq, ModelKind::Linear, false);
+        check(&tumble, &plateaus, &truth, Method::Ferraris, ModelKind::Linear, false);
+    }
+}
