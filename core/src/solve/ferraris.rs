@@ -42,7 +42,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
         ));
     }
     support::validate_plateaus(plan, plateaus)?;
-    let (screened, saturated, warnings) = support::screen_saturated(plan, plateaus, options);
+    let (screened, saturated, warnings) = support::screen_saturated(plan, plateaus, options)?;
 
     // Mean per label, and how the parameters depend on each plateau mean (lsq's order:
     // U0x, k_xx, k_yx, k_zx, U0y, ...).

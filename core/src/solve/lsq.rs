@@ -73,10 +73,7 @@ pub fn parameter_names(model: ModelKind) -> Vec<String> {
 pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Result<Solution> {
     plan.validate()?;
     support::validate_plateaus(plan, plateaus)?;
-    let (used, saturated, saturation_warnings) = support::screen_saturated(plan, plateaus, options);
-    if used.is_empty() {
-        return Err(Error::data("every plateau is saturated: nothing is left to fit"));
-    }
+    let (used, saturated, saturation_warnings) = support::screen_saturated(plan, plateaus, options)?;
     let first = fit(plan, plateaus, &used, options)?;
     let mut solution = first.solution;
     solution.saturated = saturated;
@@ -628,6 +625,8 @@ mod tests {
             noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
         // Position 1 at 30 g clipped at a 5 V rail on x; position 2 at 30 g stuck flat on z.
         plateaus[3].mean[0] = 5.0;
+        let highest_z = plateaus.iter().map(|p| p.mean[2]).fold(f64::NEG_INFINITY, f64::max);
+        plateaus[7].mean[2] = highest_z;
         plateaus[7].std = Some([1e-3, 1e-3, 0.0]);
         let options = SolveOptions { rails: Some([0.0, 5.0]), ..SolveOptions::default() };
         let solution = solve(&plan, &plateaus, &options).unwrap();
@@ -636,6 +635,52 @@ mod tests {
         assert!(solution.warnings[0].contains("high rail"), "{:?}", solution.warnings);
         assert!(solution.warnings[1].contains("flat"));
         assert!(max_difference(&solution.calibration.model, &table2_model()) < 1e-4);
+    }
+
+    #[test]
+    fn clipping_is_found_without_rails() {
+        let plan = centrifuge12();
+        let noise = PlateauNoise { std: [1e-3, 1e-3, 1e-3], count: 1000, seed: 6 };
+        let mut plateaus =
+            noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
+        // Position 1 at 30 g pinned flat at the top of x; position 5 at 10 g flat on y but mid-range
+        // (not pinned): only the first is saturated.
+        let highest_x = plateaus.iter().map(|p| p.mean[0]).fold(f64::NEG_INFINITY, f64::max);
+        plateaus[3].mean[0] = highest_x + 0.01;
+        plateaus[3].std = Some([0.0, 1e-3, 1e-3]);
+        plateaus[17].std = Some([1e-3, 0.0, 1e-3]);
+        let solution = solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
+        assert_eq!(solution.saturated, vec![3]);
+        assert!(solution.warnings[0].contains("plateau 4 (position 1, 30 g) left out as saturated"));
+        assert!(solution.warnings[0].contains("pinned at the highest mean"), "{:?}", solution.warnings);
+    }
+
+    #[test]
+    fn zero_deviations_everywhere_mean_unknown_noise() {
+        let plan = centrifuge12();
+        let mut plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+        for p in &mut plateaus {
+            p.std = Some([0.0; 3]);
+            p.count = Some(500);
+        }
+        let solution = solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
+        assert!(solution.saturated.is_empty());
+        assert!(max_difference(&solution.calibration.model, &table2_model()) < 1e-12);
+        assert!(solution.calibration.fit.chi2_dof.is_none());
+        assert!(solution.warnings.iter().any(|w| w.contains("noise unknown")), "{:?}", solution.warnings);
+    }
+
+    #[test]
+    fn an_all_saturated_table_names_the_plateaus() {
+        let plan = centrifuge12();
+        let plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+        let options = SolveOptions { rails: Some([0.5, 0.6]), ..SolveOptions::default() };
+        let message = solve(&plan, &plateaus, &options).unwrap_err().to_string();
+        assert!(message.contains("every plateau is saturated"), "{message}");
+        assert!(message.contains("plateau 1 (position 1, 0 g): channel x sits at the"), "{message}");
+        assert!(message.contains("plateau 4 (position 1, 30 g)"), "{message}");
+        assert!(!message.contains("plateau 5 "), "{message}");
+        assert!(message.ends_with("and 44 more"), "{message}");
     }
 
     #[test]

@@ -220,7 +220,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     }
     check_layout(plan)?;
     support::validate_plateaus(plan, plateaus)?;
-    let (used, saturated, mut warnings) = support::screen_saturated(plan, plateaus, options);
+    let (used, saturated, mut warnings) = support::screen_saturated(plan, plateaus, options)?;
     let lines = fit_lines(plan, plateaus, &used)?;
     let mut k = [0.0; 13];
     let mut b = [0.0; 13];

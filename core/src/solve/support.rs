@@ -50,11 +50,37 @@ pub(crate) fn validate_plateaus(plan: &Plan, plateaus: &[Plateau]) -> Result<()>
     Ok(())
 }
 
+/// What the whole table says about each channel, for telling clipping from missing noise figures.
+struct ChannelSpread {
+    /// Some plateau shows a positive standard deviation on the channel.
+    dithers: [bool; 3],
+    lowest: [f64; 3],
+    highest: [f64; 3],
+}
+
+fn channel_spread(plateaus: &[Plateau]) -> ChannelSpread {
+    let mut spread =
+        ChannelSpread { dithers: [false; 3], lowest: [f64::INFINITY; 3], highest: [f64::NEG_INFINITY; 3] };
+    for plateau in plateaus {
+        for axis in 0..3 {
+            if plateau.std.is_some_and(|s| s[axis] > 0.0) {
+                spread.dithers[axis] = true;
+            }
+            spread.lowest[axis] = spread.lowest[axis].min(plateau.mean[axis]);
+            spread.highest[axis] = spread.highest[axis].max(plateau.mean[axis]);
+        }
+    }
+    spread
+}
+
 /// Why a plateau looks saturated, or `None`.
 ///
-/// A channel is saturated when its mean sits at or beyond a rail, or when it did not move at all
-/// over more than one sample (a standard deviation of exactly zero: real converters always dither).
-pub(crate) fn saturation(plateau: &Plateau, rails: Option<[f64; 2]>) -> Option<String> {
+/// A channel is saturated when its mean sits at or beyond a rail. Without rails, a channel is taken
+/// as clipped when it did not move at all over more than one sample (a standard deviation of exactly
+/// zero: real converters dither) while other plateaus of the same channel do move, and its mean is
+/// the highest or lowest of that channel over the table (pinned at an extreme). A table in which no
+/// plateau of a channel moves is noise-free or lacks noise figures, and is not saturated.
+fn saturation(plateau: &Plateau, rails: Option<[f64; 2]>, spread: &ChannelSpread) -> Option<String> {
     for axis in 0..3 {
         let mean = plateau.mean[axis];
         if let Some([low, high]) = rails {
@@ -68,9 +94,18 @@ pub(crate) fn saturation(plateau: &Plateau, rails: Option<[f64; 2]>) -> Option<S
         if let (Some(std), Some(count)) = (plateau.std, plateau.count)
             && count > 1
             && std[axis] == 0.0
+            && spread.dithers[axis]
         {
+            let extreme = if mean >= spread.highest[axis] {
+                "highest"
+            } else if mean <= spread.lowest[axis] {
+                "lowest"
+            } else {
+                continue;
+            };
             return Some(format!(
-                "channel {} is flat (standard deviation 0 over {count} samples)",
+                "channel {} is flat (standard deviation 0 over {count} samples while other plateaus \
+                 dither) and pinned at the {extreme} mean of that channel ({mean})",
                 AXIS_NAMES[axis]
             ));
         }
@@ -78,25 +113,52 @@ pub(crate) fn saturation(plateau: &Plateau, rails: Option<[f64; 2]>) -> Option<S
     None
 }
 
-/// Plateaus to use, and warnings for the saturated ones left out.
+/// How many saturated plateaus the error for an all-saturated table names.
+const LISTED_SATURATED: usize = 4;
+
+/// Plateaus to use, the saturated ones left out, and warnings. An error naming the first few
+/// saturated plateaus and why when none is left.
 pub(crate) fn screen_saturated(
     plan: &Plan,
     plateaus: &[Plateau],
     options: &SolveOptions,
-) -> (Vec<usize>, Vec<usize>, Vec<String>) {
+) -> Result<(Vec<usize>, Vec<usize>, Vec<String>)> {
+    let spread = channel_spread(plateaus);
     let mut used = Vec::new();
     let mut saturated = Vec::new();
     let mut warnings = Vec::new();
+    let mut reasons = Vec::new();
     for (index, plateau) in plateaus.iter().enumerate() {
-        match saturation(plateau, options.rails) {
+        match saturation(plateau, options.rails, &spread) {
             Some(reason) => {
                 warnings.push(format!("{} left out as saturated: {reason}", describe(plan, index, plateau)));
+                if reasons.len() < LISTED_SATURATED {
+                    reasons.push(format!("{}: {reason}", describe(plan, index, plateau)));
+                }
                 saturated.push(index);
             }
             None => used.push(index),
         }
     }
-    (used, saturated, warnings)
+    if used.is_empty() && !plateaus.is_empty() {
+        let more = saturated.len().saturating_sub(reasons.len());
+        return Err(Error::data(format!(
+            "every plateau is saturated, nothing is left to fit: {}{}",
+            reasons.join("; "),
+            if more > 0 { format!("; and {more} more") } else { String::new() }
+        )));
+    }
+    let with_counts: Vec<&Plateau> =
+        plateaus.iter().filter(|p| p.std.is_some() && p.count.is_some_and(|n| n > 1)).collect();
+    if !with_counts.is_empty() && with_counts.iter().all(|p| p.std.is_some_and(|s| s == [0.0; 3])) {
+        warnings.push(
+            "every plateau has a standard deviation of 0: taken as noise unknown, not as \
+             saturation: the plateaus are weighted equally (lsq takes its uncertainties from the scatter \
+             of the residuals)"
+                .to_string(),
+        );
+    }
+    Ok((used, saturated, warnings))
 }
 
 /// Measured minus predicted mean with per-element inputs, for the plateaus in `used`.
