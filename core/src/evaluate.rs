@@ -1,17 +1,43 @@
 //! Evaluation in the style of the paper's Table 4: compensated input and absolute error per plateau.
 //!
 //! Each plateau's mean output is compensated with every calibration given, and compared with the
-//! plateau's known input. The reference input is the one the paper uses: the specific force at the
-//! active (radial) element, e.g. (27.78, −1, 0) g for position 1 at 30 g (Zhang et al. 2022,
-//! Table 1 and Table 4). Along each axis this equals that axis' own element's input, since the elements
-//! differ only in their radial component, which lies along the active axis. In the gravity field the
-//! input is the up direction.
+//! plateau's known input.
+//!
+//! # Per-element inputs
+//!
+//! On a centrifuge the three sensing elements sit at different radii, so they sense different
+//! centripetal inputs (they differ only along the radial axis). [`evaluate`] compensates with that
+//! geometry ([`Compensation::PerElement`]): it finds the input at the active (radial) element that,
+//! with each element's offset from [`Plan::element_inputs`], reproduces all three outputs. The truth
+//! of axis `i` is element `i`'s own input along `i`. With the true model the error is then zero on
+//! every axis; a plain `K⁻¹(U − U0)` would leave the cross-coupling of each off-axis channel times
+//! its element's extra radial input (up to about 0.08 g on centrifuge12 with Table 2's parameters,
+//! Zhang et al. 2022), hiding the active-axis figure of a few mg.
+//!
+//! [`Compensation::Plain`] is what `compensate` does to a stream (one input for all three channels)
+//! against the input at the active element, the paper's own reference (Table 1's 27.78 g for the x
+//! element at 0.463 m; Table 4).
+//!
+//! # Active axis
+//!
+//! The axis Table 4 reports: on a centrifuge the one pointing at the spin axis, in the gravity field
+//! the one pointing up or down.
 //!
 //! Summaries give, per calibration, the largest and the RMS absolute error per axis and over all
-//! axes.
+//! axes, and the same for the active axis of each row (overall and split by which axis is active).
 
 use crate::solve::Calibration;
-use crate::{AXIS_NAMES, Error, Plan, Plateau, Result, Vec3};
+use crate::{AXIS_NAMES, Error, Mat3, Plan, Plateau, Result, SensorModel, Vec3};
+
+/// How outputs are turned back into inputs for the comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Compensation {
+    /// Each channel read at its own element's location (see the module documentation).
+    #[default]
+    PerElement,
+    /// One input for all three channels, as `compensate` does to a stream.
+    Plain,
+}
 
 /// One plateau compared with every calibration.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,9 +47,11 @@ pub struct EvaluationRow {
     /// Index into `plan.positions`.
     pub position: usize,
     pub set_g: f64,
-    /// The axis pointing at the spin axis (the one Table 4 reports), if any.
+    /// The axis Table 4 reports: toward the spin axis on a centrifuge, the vertical one in the gravity
+    /// field.
     pub active_axis: Option<usize>,
-    /// Reference input (g).
+    /// True input (g): component `i` is element `i`'s own input along `i`. It equals the input at the
+    /// active element, since the elements differ only along the radial axis.
     pub input: Vec3,
     /// Compensated acceleration (g), one per calibration.
     pub compensated: Vec<Vec3>,
@@ -45,6 +73,15 @@ pub struct EvaluationSummary {
     /// Largest absolute error on the active axis of each row (g): Table 4's figure. Zero without
     /// rows that have an active axis.
     pub max_active: f64,
+    /// RMS of the active-axis errors (g); zero without rows that have an active axis.
+    pub rms_active: f64,
+    /// Largest active-axis error per axis, over the rows where that axis is active (g): Table 4's
+    /// x, y and z blocks.
+    pub max_active_by_axis: Vec3,
+    /// RMS of the same (g).
+    pub rms_active_by_axis: Vec3,
+    /// Rows in which each axis is active.
+    pub active_rows: [usize; 3],
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -54,7 +91,7 @@ pub struct Evaluation {
     pub summaries: Vec<EvaluationSummary>,
 }
 
-/// The reference input of a plateau (see the module documentation).
+/// The input at the active element of a plateau (Table 4's reference, see the module documentation).
 pub fn reference_input(plan: &Plan, position: usize, set_g: f64) -> Option<Vec3> {
     let pos = plan.positions.get(position)?;
     let inputs = plan.element_inputs(pos, set_g);
@@ -64,7 +101,54 @@ pub fn reference_input(plan: &Plan, position: usize, set_g: f64) -> Option<Vec3>
     })
 }
 
+/// The active axis of a position: toward the spin axis, or else the one pointing up.
+pub fn active_axis(plan: &Plan, position: usize) -> Option<usize> {
+    let pos = plan.positions.get(position)?;
+    Some(pos.toward_centre.map_or(pos.up.axis, |t| t.axis))
+}
+
+/// Iterations of the per-element compensation; a linear model needs two, a quadratic a few more.
+const MAX_ITERATIONS: usize = 50;
+
+/// The input at element `reference` given the outputs `u`, when element `i` senses that input plus
+/// `offsets[i]`.
+fn compensate_per_element(model: &SensorModel, inverse: &Mat3, u: Vec3, offsets: &[Vec3; 3]) -> Result<Vec3> {
+    let mut a = model.compensate_with_inverse(inverse, u)?;
+    if offsets.iter().all(|o| o.iter().all(|v| *v == 0.0)) {
+        return Ok(a);
+    }
+    for _ in 0..MAX_ITERATIONS {
+        let shifted = [0, 1, 2].map(|i| [a[0] + offsets[i][0], a[1] + offsets[i][1], a[2] + offsets[i][2]]);
+        let per_element = model.output_per_element(&shifted);
+        let shared = model.output(a);
+        let corrected = [0, 1, 2].map(|i| u[i] - (per_element[i] - shared[i]));
+        let next = model.compensate_with_inverse(inverse, corrected)?;
+        let step = (0..3).map(|i| (next[i] - a[i]).abs()).fold(0.0, f64::max);
+        let size = next.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        a = next;
+        if step <= 1e-13 * size {
+            return Ok(a);
+        }
+    }
+    // A quadratic term so strong that the iteration does not settle: keep the last estimate.
+    if a.iter().all(|v| v.is_finite()) {
+        Ok(a)
+    } else {
+        Err(Error::data("the per-element compensation is not finite"))
+    }
+}
+
+/// [`evaluate_with`] with [`Compensation::PerElement`].
 pub fn evaluate(plan: &Plan, plateaus: &[Plateau], calibrations: &[&Calibration]) -> Result<Evaluation> {
+    evaluate_with(plan, plateaus, calibrations, Compensation::PerElement)
+}
+
+pub fn evaluate_with(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    calibrations: &[&Calibration],
+    compensation: Compensation,
+) -> Result<Evaluation> {
     plan.validate()?;
     if calibrations.is_empty() {
         return Err(Error::invalid("calibrations", "give at least one calibration to evaluate"));
@@ -81,7 +165,11 @@ pub fn evaluate(plan: &Plan, plateaus: &[Plateau], calibrations: &[&Calibration]
     let mut rows = Vec::with_capacity(plateaus.len());
     for (index, plateau) in plateaus.iter().enumerate() {
         let name = format!("plateau {}", index + 1);
-        let Some(input) = reference_input(plan, plateau.position, plateau.set_g) else {
+        let (Some(position), Some(reference), Some(active)) = (
+            plan.positions.get(plateau.position),
+            reference_input(plan, plateau.position, plateau.set_g),
+            active_axis(plan, plateau.position),
+        ) else {
             return Err(Error::invalid(
                 name,
                 format!("names position {} but the plan has {}", plateau.position + 1, plan.positions.len()),
@@ -90,12 +178,18 @@ pub fn evaluate(plan: &Plan, plateaus: &[Plateau], calibrations: &[&Calibration]
         if !(plateau.set_g.is_finite() && plateau.set_g >= 0.0) {
             return Err(Error::invalid(name, format!("has a set point of {} g", plateau.set_g)));
         }
+        let inputs = plan.element_inputs(position, plateau.set_g);
+        let (input, offsets) = match compensation {
+            Compensation::PerElement => (
+                [inputs[0][0], inputs[1][1], inputs[2][2]],
+                [0, 1, 2].map(|i| [0, 1, 2].map(|k| inputs[i][k] - reference[k])),
+            ),
+            Compensation::Plain => (reference, [[0.0; 3]; 3]),
+        };
         let mut compensated = Vec::with_capacity(calibrations.len());
         let mut error = Vec::with_capacity(calibrations.len());
         for (calibration, inverse) in calibrations.iter().zip(&inverses) {
-            let a = calibration
-                .model
-                .compensate_with_inverse(inverse, plateau.mean)
+            let a = compensate_per_element(&calibration.model, inverse, plateau.mean, &offsets)
                 .map_err(|e| Error::invalid(name.clone(), e.to_string()))?;
             error.push([(a[0] - input[0]).abs(), (a[1] - input[1]).abs(), (a[2] - input[2]).abs()]);
             compensated.push(a);
@@ -104,7 +198,7 @@ pub fn evaluate(plan: &Plan, plateaus: &[Plateau], calibrations: &[&Calibration]
             plateau: index,
             position: plateau.position,
             set_g: plateau.set_g,
-            active_axis: plan.positions[plateau.position].toward_centre.map(|t| t.axis),
+            active_axis: Some(active),
             input,
             compensated,
             error,
@@ -117,25 +211,35 @@ pub fn evaluate(plan: &Plan, plateaus: &[Plateau], calibrations: &[&Calibration]
 fn summarize(rows: &[EvaluationRow], calibration: usize) -> EvaluationSummary {
     let mut max = [0.0f64; 3];
     let mut sum = [0.0; 3];
-    let mut max_active = 0.0f64;
+    let mut max_by_axis = [0.0f64; 3];
+    let mut sum_by_axis = [0.0; 3];
+    let mut active_rows = [0usize; 3];
     for row in rows {
         let Some(error) = row.error.get(calibration) else { continue };
         for axis in 0..3 {
             max[axis] = max[axis].max(error[axis]);
             sum[axis] += error[axis] * error[axis];
         }
-        if let Some(active) = row.active_axis {
-            max_active = max_active.max(error[active]);
+        if let Some(active) = row.active_axis.filter(|a| *a < 3) {
+            max_by_axis[active] = max_by_axis[active].max(error[active]);
+            sum_by_axis[active] += error[active] * error[active];
+            active_rows[active] += 1;
         }
     }
     let n = rows.len().max(1) as f64;
     let rms = [(sum[0] / n).sqrt(), (sum[1] / n).sqrt(), (sum[2] / n).sqrt()];
+    let rms_active_by_axis = [0, 1, 2].map(|a| (sum_by_axis[a] / active_rows[a].max(1) as f64).sqrt());
+    let active_total = active_rows.iter().sum::<usize>().max(1) as f64;
     EvaluationSummary {
         max,
         rms,
         max_all: max[0].max(max[1]).max(max[2]),
         rms_all: ((sum[0] + sum[1] + sum[2]) / (3.0 * n)).sqrt(),
-        max_active,
+        max_active: max_by_axis[0].max(max_by_axis[1]).max(max_by_axis[2]),
+        rms_active: (sum_by_axis.iter().sum::<f64>() / active_total).sqrt(),
+        max_active_by_axis: max_by_axis,
+        rms_active_by_axis,
+        active_rows,
     }
 }
 
@@ -148,7 +252,7 @@ pub fn format_table(evaluation: &Evaluation, plan: &Plan, names: &[&str]) -> Str
     out.push('\n');
     for row in &evaluation.rows {
         let label = plan.positions.get(row.position).map(|p| p.label.as_str()).unwrap_or("?");
-        let axis = row.active_axis.unwrap_or(0);
+        let axis = row.active_axis.filter(|a| *a < 3).unwrap_or(0);
         out.push_str(&format!(
             "{label:>8}  {:>5}  {:>4}  {:>7.3}",
             row.set_g, AXIS_NAMES[axis], row.input[axis]
@@ -158,13 +262,34 @@ pub fn format_table(evaluation: &Evaluation, plan: &Plan, names: &[&str]) -> Str
         }
         out.push('\n');
     }
+    out.push_str("\nactive axis      ");
+    for name in names {
+        out.push_str(&format!("  {name:>12}"));
+    }
+    out.push('\n');
+    for axis in 0..3 {
+        out.push_str(&format!("{:>4} max (g)     ", AXIS_NAMES[axis]));
+        for summary in &evaluation.summaries {
+            out.push_str(&format!("  {:>12.6}", summary.max_active_by_axis[axis]));
+        }
+        out.push('\n');
+    }
+    out.push_str(" all max (g)     ");
+    for summary in &evaluation.summaries {
+        out.push_str(&format!("  {:>12.6}", summary.max_active));
+    }
+    out.push_str("\n all rms (g)     ");
+    for summary in &evaluation.summaries {
+        out.push_str(&format!("  {:>12.6}", summary.rms_active));
+    }
+    out.push('\n');
     out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::centrifuge12;
+    use crate::plan::{centrifuge12, tumble6};
     use crate::simulate::plateaus::{Physics, plateaus_from_model, table2_model, table3_model};
     use crate::solve::{FitSummary, Method};
 
@@ -186,14 +311,69 @@ mod tests {
         let plan = centrifuge12();
         let plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PaperSimplified);
         let (own, other) = (calibration(table2_model()), calibration(table3_model()));
-        let evaluation = evaluate(&plan, &plateaus, &[&own, &other]).unwrap();
+        let evaluation = evaluate_with(&plan, &plateaus, &[&own, &other], Compensation::Plain).unwrap();
         assert_eq!(evaluation.rows.len(), 48);
         assert_eq!(evaluation.rows[3].input, [30.0 * 0.463 / 0.5, -1.0, 0.0]);
         assert!(evaluation.summaries[0].max_all < 1e-12);
         assert!(evaluation.summaries[1].max_active > 0.05);
         assert!(evaluation.summaries[1].rms_all <= evaluation.summaries[1].max_all);
         let table = format_table(&evaluation, &plan, &["table 2", "table 3"]);
-        assert_eq!(table.lines().count(), 49);
+        assert_eq!(table.lines().count(), 49 + 7);
+        assert!(table.contains(&format!("{:>12.6}", evaluation.summaries[1].max_active)), "{table}");
+    }
+
+    fn check_perfect(
+        plan: &Plan,
+        truth: crate::SensorModel,
+        compensation: Compensation,
+        largest: f64,
+    ) -> f64 {
+        let plateaus = plateaus_from_model(plan, &truth, Physics::PerElement);
+        let evaluation = evaluate_with(plan, &plateaus, &[&calibration(truth)], compensation).unwrap();
+        let summary = &evaluation.summaries[0];
+        assert!(summary.max_all <= largest, "{compensation:?}: {summary:?}");
+        summary.max_all
+    }
+
+    #[test]
+    fn per_element_compensation_leaves_no_error_with_the_true_model() {
+        let plan = centrifuge12();
+        check_perfect(&plan, table2_model(), Compensation::PerElement, 1e-12);
+        let mut quadratic = table2_model();
+        quadratic.second_order = Some(crate::simulate::plateaus::second_order_paper());
+        check_perfect(&plan, quadratic, Compensation::PerElement, 1e-10);
+        // Plain compensation leaves the element geometry on the off-axis channels.
+        let plain = check_perfect(&plan, table2_model(), Compensation::Plain, 0.2);
+        assert!(plain > 0.05, "{plain}");
+        check_perfect(&tumble6(), table3_model(), Compensation::PerElement, 1e-12);
+    }
+
+    #[test]
+    fn active_axis_summary_per_axis() {
+        let plan = centrifuge12();
+        let plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+        let (own, other) = (calibration(table2_model()), calibration(table3_model()));
+        let evaluation = evaluate(&plan, &plateaus, &[&own, &other]).unwrap();
+        let summary = &evaluation.summaries[1];
+        assert_eq!(summary.active_rows, [16, 16, 16]);
+        assert!(summary.max_active_by_axis.iter().all(|e| *e > 0.01), "{summary:?}");
+        assert_eq!(summary.max_active, summary.max_active_by_axis.iter().fold(0.0, |m, v| v.max(m)));
+        assert!(summary.rms_active <= summary.max_active && summary.rms_active > 0.0);
+        assert!(evaluation.summaries[0].max_active < 1e-12);
+    }
+
+    #[test]
+    fn gravity_plans_report_the_vertical_axis() {
+        let plan = tumble6();
+        let plateaus = plateaus_from_model(&plan, &table3_model(), Physics::PerElement);
+        let (own, other) = (calibration(table3_model()), calibration(table2_model()));
+        let evaluation = evaluate(&plan, &plateaus, &[&own, &other]).unwrap();
+        let axes: Vec<Option<usize>> = evaluation.rows.iter().map(|r| r.active_axis).collect();
+        assert_eq!(axes, [Some(0), Some(0), Some(1), Some(1), Some(2), Some(2)]);
+        assert_eq!(evaluation.rows[1].input, [-1.0, 0.0, 0.0]);
+        assert!(evaluation.summaries[0].max_active < 1e-12);
+        assert!(evaluation.summaries[1].max_active > 1e-3, "{:?}", evaluation.summaries[1]);
+        assert_eq!(evaluation.summaries[1].active_rows, [2, 2, 2]);
     }
 
     #[test]

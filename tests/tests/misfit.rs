@@ -87,3 +87,19 @@ fn a_model_that_fits_is_not_flagged() {
         check(&tumble, &plateaus, &truth, Method::Ferraris, ModelKind::Linear, false);
     }
 }
+
+#[test]
+fn the_test_rarely_trips_when_the_model_fits() {
+    let plan = centrifuge12();
+    let truth = table2_model();
+    let options = SolveOptions { outlier_threshold: None, ..SolveOptions::default() };
+    let mut tripped = 0;
+    for seed in 100..400 {
+        let solution = calibrate(&plan, &noisy(&plan, &truth, seed), &options).unwrap();
+        if misfit_warning(&solution.warnings).is_some() {
+            tripped += 1;
+        }
+    }
+    // The test's false-alarm rate is 0.1%: about 0.3 in 300 fits.
+    assert!(tripped <= 2, "tripped in {tripped} of 300 fits");
+}

@@ -1,7 +1,7 @@
 //! Checks against Zhang et al. 2022 ("Calibration method for high range accelerometer"), Tables 1-4
 //! and the second-order coefficients of section 3, as numbers in `data/paper/tables.json`.
 
-use accelcal::evaluate::evaluate;
+use accelcal::evaluate::{Compensation, evaluate_with};
 use accelcal::plan::{centrifuge12, element_radius};
 use accelcal::simulate::plateaus::{
     Physics, plateaus_from_model, second_order_paper, table2_model, table3_model,
@@ -146,7 +146,8 @@ fn table4_gravity_against_centrifuge_parameters() {
     }
     let gravity = calibration(table3_model());
     let centrifuge = calibration(table2_model());
-    let evaluation = evaluate(&plan, &chosen, &[&gravity, &centrifuge]).unwrap();
+    // The paper's data and its compensation both take one input for all three elements.
+    let evaluation = evaluate_with(&plan, &chosen, &[&gravity, &centrifuge], Compensation::Plain).unwrap();
     let mut largest_gap: f64 = 0.0;
     for (row, &(axis, input, gravity_error)) in evaluation.rows.iter().zip(&expected) {
         assert_eq!(row.active_axis, Some(axis));

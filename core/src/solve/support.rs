@@ -77,9 +77,10 @@ fn channel_spread(plateaus: &[Plateau]) -> ChannelSpread {
 ///
 /// A channel is saturated when its mean sits at or beyond a rail. Without rails, a channel is taken
 /// as clipped when it did not move at all over more than one sample (a standard deviation of exactly
-/// zero: real converters dither) while other plateaus of the same channel do move, and its mean is
-/// the highest or lowest of that channel over the table (pinned at an extreme). A table in which no
-/// plateau of a channel moves is noise-free or lacks noise figures, and is not saturated.
+/// zero: real converters dither) while other plateaus or channels of the table do move, and its
+/// mean is the highest or lowest of that channel over the table (pinned at an extreme; a channel
+/// stuck in every plateau is both). A table in which nothing moves at all is noise-free or lacks
+/// noise figures, and is not saturated.
 fn saturation(plateau: &Plateau, rails: Option<[f64; 2]>, spread: &ChannelSpread) -> Option<String> {
     for axis in 0..3 {
         let mean = plateau.mean[axis];
@@ -94,7 +95,7 @@ fn saturation(plateau: &Plateau, rails: Option<[f64; 2]>, spread: &ChannelSpread
         if let (Some(std), Some(count)) = (plateau.std, plateau.count)
             && count > 1
             && std[axis] == 0.0
-            && spread.dithers[axis]
+            && spread.dithers.iter().any(|d| *d)
         {
             let extreme = if mean >= spread.highest[axis] {
                 "highest"
@@ -104,8 +105,8 @@ fn saturation(plateau: &Plateau, rails: Option<[f64; 2]>, spread: &ChannelSpread
                 continue;
             };
             return Some(format!(
-                "channel {} is flat (standard deviation 0 over {count} samples while other plateaus \
-                 dither) and pinned at the {extreme} mean of that channel ({mean})",
+                "channel {} is flat (standard deviation 0 over {count} samples while the rest of the \
+                 table dithers) and pinned at the {extreme} mean of that channel ({mean})",
                 AXIS_NAMES[axis]
             ));
         }
