@@ -267,8 +267,8 @@ pub fn format_table(evaluation: &Evaluation, plan: &Plan, names: &[&str]) -> Str
         out.push_str(&format!("  {name:>12}"));
     }
     out.push('\n');
-    for axis in 0..3 {
-        out.push_str(&format!("{:>4} max (g)     ", AXIS_NAMES[axis]));
+    for (axis, axis_name) in AXIS_NAMES.iter().enumerate() {
+        out.push_str(&format!("{axis_name:>4} max (g)     "));
         for summary in &evaluation.summaries {
             out.push_str(&format!("  {:>12.6}", summary.max_active_by_axis[axis]));
         }

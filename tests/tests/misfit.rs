@@ -37,7 +37,9 @@ fn check(
     assert_eq!(chi2_dof.is_nan(), method != Method::Lsq);
     if let Some(text) = warning {
         if method == Method::Lsq {
-            assert!(text.contains(&format!("{chi2_dof:.4}")), "{text}");
+            assert!(text.contains(&format!("{chi2_dof:.4} over")), "{text}");
+        } else {
+            assert!(text.contains("of the linear least-squares fit of the same plateaus"), "{text}");
         }
         assert!(text.contains("Birge"), "{text}");
         assert_eq!(text.contains("--model quadratic"), model == ModelKind::Linear, "{text}");

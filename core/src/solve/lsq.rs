@@ -25,6 +25,14 @@
 //! with those variances. Without them the weights are one and the covariance is scaled by the
 //! residual variance of its channel.
 //!
+//! A weighted fit whose χ² lies above the 99.9% quantile of its degrees of freedom (Wilson–Hilferty
+//! approximation) does not fit its data, e.g. a linear model of a sensor with second-order terms.
+//! Then a warning says so and the covariance is multiplied by χ²/dof (the uncertainties by the
+//! Birge ratio √(χ²/dof)), so that they cover the misfit. A fit that agrees with its variances trips
+//! the test about once in a thousand runs. The closed forms ([`crate::solve::paper`],
+//! [`crate::solve::ferraris`]) take the same test from the linear least-squares fit of their
+//! plateaus.
+//!
 //! The solve uses the SVD of the weighted design with its columns scaled to unit length; its
 //! condition number is reported. A design of lower rank is refused with [`Error::Undetermined`]
 //! naming the parameters that lie in its null space.
@@ -329,6 +337,7 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
             chi2,
             dof,
             kind,
+            false,
             Some(&mut covariance),
             uncertainty.as_mut(),
             &mut warnings,

@@ -149,8 +149,10 @@ pub struct SolveOptions {
     pub output_unit: String,
     pub source: String,
     /// Output rails `[low, high]` (output unit): a plateau whose mean on any channel is at or beyond
-    /// a rail is saturated and left out with a warning. Plateaus with a standard deviation of exactly
-    /// zero over more than one sample are saturated whatever the rails.
+    /// a rail is saturated and left out with a warning. Whatever the rails, a plateau whose channel has
+    /// a standard deviation of exactly zero over more than one sample, while the rest of the table
+    /// dithers, and whose mean on that channel is the channel's highest or lowest, is saturated too
+    /// (clipping). A table with zero deviations everywhere is taken as noise unknown (unit weights).
     pub rails: Option<[f64; 2]>,
     /// A plateau whose studentized residual exceeds this on any channel is flagged as an outlier and
     /// the fit repeated without it (lsq). `None` turns the test off.

@@ -280,6 +280,7 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
             chi2,
             dof,
             super::ModelKind::Linear,
+            true,
             covariance.as_mut(),
             uncertainty.as_mut(),
             &mut warnings,
@@ -337,6 +338,7 @@ pub(crate) fn inflate_when_misfit(
     chi2: f64,
     dof: usize,
     model: super::ModelKind,
+    closed_form: bool,
     covariance: Option<&mut Vec<Vec<f64>>>,
     uncertainty: Option<&mut Uncertainty>,
     warnings: &mut Vec<String>,
@@ -352,8 +354,9 @@ pub(crate) fn inflate_when_misfit(
             "; look for drifting or mislabelled plateaus, or standard deviations that understate the noise"
         }
     };
+    let whose = if closed_form { " (of the linear least-squares fit of the same plateaus)" } else { "" };
     warnings.push(format!(
-        "the model does not fit the data: χ²/dof = {chi2_dof:.4} over {dof} degrees of freedom (above \
+        "the model does not fit the data: χ²/dof = {chi2_dof:.4}{whose} over {dof} degrees of freedom (above \
          its 99.9% limit of {:.3}); the uncertainties and covariance were multiplied by √(χ²/dof) = \
          {ratio:.4} (Birge ratio){hint}",
         chi2_quantile_999(dof) / dof as f64
