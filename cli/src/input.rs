@@ -1,5 +1,6 @@
 //! Reading the CLI's inputs: plans, calibrations, and data files in fixed-size chunks.
 
+use crate::checks::positive;
 use crate::failure::{CliResult, Failure, InFile};
 use crate::progress::bytes_bar;
 use accelcal::Plan;
@@ -66,11 +67,7 @@ pub fn load_plan(spec: &str, gravity: Option<f64>) -> CliResult<Plan> {
 }
 
 pub fn check_gravity(gravity: f64) -> CliResult {
-    if gravity.is_finite() && gravity > 0.0 {
-        Ok(())
-    } else {
-        Err(Failure::input(format!("invalid --gravity: must be a positive number of m/s², got {gravity}")))
-    }
+    positive("--gravity", gravity, "m/s²")
 }
 
 /// A calibration file: accelcal's JSON, or imucal's (recognised by its `K_a` member).
@@ -214,7 +211,7 @@ pub struct ReadArgs {
     #[arg(long, value_name = "A,B,C")]
     pub columns: Option<String>,
     /// Sample rate in Hz, when the log has no time column.
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// Field delimiter: comma, tab, semicolon or whitespace (default: detected).
     #[arg(long, value_name = "NAME")]
@@ -222,6 +219,11 @@ pub struct ReadArgs {
 }
 
 impl ReadArgs {
+    /// The numeric flags within their domain, checked before any file is read.
+    pub fn validate(&self) -> CliResult {
+        self.rate.map_or(Ok(()), |rate| positive("--rate", rate, "Hz"))
+    }
+
     pub fn options(&self, label: Option<&str>) -> CliResult<ReadOptions> {
         let mut options = ReadOptions::default();
         if let Some(columns) = &self.columns {
@@ -229,11 +231,7 @@ impl ReadArgs {
                 .map_err(|error| Failure::input(format!("{error} (--columns)")))?;
         }
         if let Some(rate) = self.rate {
-            if !(rate.is_finite() && rate > 0.0) {
-                return Err(Failure::input(format!(
-                    "invalid --rate: must be a positive number of Hz, got {rate}"
-                )));
-            }
+            positive("--rate", rate, "Hz")?;
             options.time = TimeSource::Rate(rate);
         }
         if let Some(delimiter) = &self.delimiter {

@@ -4,6 +4,7 @@
 //! Exit codes: 0 success, 1 bad input (the message names the file and the line and column, or the
 //! parameter), 2 usage.
 
+mod checks;
 mod commands;
 mod failure;
 mod input;

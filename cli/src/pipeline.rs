@@ -2,6 +2,7 @@
 //! labelled log is averaged per label, a raw log is streamed once through plateau detection and the
 //! plateaus assigned to the plan's steps.
 
+use crate::checks::{above_up_to, each_given, non_negative, positive, with_flags};
 use crate::failure::{CliResult, Failure, InFile};
 use crate::input::{DataKind, ReadArgs, read_text, sniff_kind, stream_raw};
 use accelcal::export::svg::{EnvelopeTrace, PlateauMark};
@@ -20,26 +21,49 @@ use std::path::Path;
 #[command(next_help_heading = "Plateau detection")]
 pub struct DetectArgs {
     /// Shortest plateau kept, after trimming (s).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub min_duration: Option<f64>,
     /// Noise standard deviation per channel (output unit) instead of the estimate from the data.
-    #[arg(long, value_name = "STD")]
+    #[arg(long, value_name = "STD", allow_negative_numbers = true)]
     pub noise: Option<f64>,
     /// Settling time cut from both ends of each plateau (s).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub settle: Option<f64>,
     /// Samples must stay within this many noise σ of the plateau mean.
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", allow_negative_numbers = true)]
     pub band: Option<f64>,
     /// Largest difference (g) between a plateau and the step it is assigned to.
-    #[arg(long, value_name = "G")]
+    #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub max_error: Option<f64>,
-    /// Gravity plans: largest tilt (degrees) of a plateau from its axis.
-    #[arg(long, value_name = "DEG")]
+    /// Gravity plans: largest tilt (degrees, in (0, 90]) of a plateau from its axis.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub max_tilt: Option<f64>,
 }
 
+/// Core names of detection and assignment options, and the flags that set them.
+const DETECT_FLAGS: [(&str, &str); 7] = [
+    ("min duration", "--min-duration"),
+    ("noise", "--noise"),
+    ("trim", "--settle"),
+    ("band k", "--band"),
+    ("rate", "--rate"),
+    ("max error", "--max-error"),
+    ("max tilt", "--max-tilt"),
+];
+
 impl DetectArgs {
+    /// Every given flag within its domain, checked before any file is read.
+    pub fn validate(&self) -> CliResult {
+        each_given(&[("--min-duration", self.min_duration), ("--settle", self.settle)], |flag, value| {
+            non_negative(flag, value, "s")
+        })?;
+        each_given(&[("--noise", self.noise), ("--band", self.band)], |flag, value| positive(flag, value, ""))?;
+        each_given(&[("--max-error", self.max_error)], |flag, value| positive(flag, value, "g"))?;
+        each_given(&[("--max-tilt", self.max_tilt)], |flag, value| {
+            above_up_to(flag, value, 0.0, 90.0, "degrees")
+        })
+    }
+
     fn detect_options(&self, rate: Option<f64>) -> DetectOptions {
         let mut options = DetectOptions { rate_hz: rate, ..DetectOptions::default() };
         if let Some(value) = self.min_duration {
@@ -166,12 +190,16 @@ pub fn detect_and_assign(
     detect: &DetectArgs,
     quiet: bool,
 ) -> CliResult<Plateaus> {
+    detect.validate()?;
     let options = detect.detect_options(read.rate);
     let mut detector =
-        Detector::new(options).map_err(|error| Failure::input(format!("detection: {error}")))?;
+        Detector::new(options).map_err(|error| with_flags(error, &DETECT_FLAGS, "detection: "))?;
     let header = stream_raw(path, read.options(None)?, quiet, |block| detector.push(block).in_file(path))?;
     let detection = detector.finish().in_file(path)?;
-    let assignment = assign(plan, &detection.plateaus, &detect.assign_options()).in_file(path)?;
+    let assignment = assign(plan, &detection.plateaus, &detect.assign_options()).map_err(|error| match error {
+        accelcal::Error::InvalidParameter { .. } => with_flags(error, &DETECT_FLAGS, ""),
+        other => Failure::in_file(path, other),
+    })?;
     let mut report = format!("{}: {}\n{}", path.display(), DataKind::Raw.describe(), header.describe());
     let noise = detection.noise;
     let _ = writeln!(
@@ -253,6 +281,9 @@ pub fn plateau_table_text(plan: &Plan, plateaus: &[Plateau]) -> CliResult<String
 
 /// `value` with at most `decimals` decimals, trailing zeros dropped.
 fn trimmed(value: f64, decimals: usize) -> String {
+    if value.is_finite() && value.abs() >= 1e6 {
+        return crate::checks::number(value);
+    }
     let text = format!("{value:.decimals$}");
     if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.').to_string() } else { text }
 }

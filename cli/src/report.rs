@@ -1,6 +1,7 @@
 //! Calibration parameters as text, in the layout of the paper's Table 2: biases, scale factors,
 //! cross-couplings (and second-order terms), each with its standard uncertainty and unit.
 
+use crate::checks::number;
 use accelcal::AXIS_NAMES;
 use accelcal::solve::Calibration;
 use std::fmt::Write;
@@ -20,7 +21,7 @@ pub fn describe(calibration: &Calibration, warnings: &[String]) -> String {
         calibration.method,
         calibration.model_kind().name(),
         calibration.plan.name,
-        calibration.gravity_m_s2
+        number(calibration.gravity_m_s2)
     );
     if !calibration.source.is_empty() {
         let _ = writeln!(text, "Data: {}", calibration.source);
@@ -81,9 +82,16 @@ pub fn describe(calibration: &Calibration, warnings: &[String]) -> String {
     text
 }
 
-/// `value ± sigma`, with the value rounded to two significant digits of sigma.
+/// `value ± sigma`, with the value rounded to two significant digits of sigma; in scientific
+/// notation when the value is very large or very small.
 pub fn value_with_sigma(value: f64, sigma: Option<f64>) -> String {
+    let magnitude = value.abs();
+    let extreme = value != 0.0 && !(1e-4..1e6).contains(&magnitude);
     match sigma {
+        Some(sigma) if sigma.is_finite() && sigma > 0.0 && extreme => {
+            let digits = (magnitude.log10().floor() - sigma.log10().floor()) as i32 + 1;
+            format!("{value:>+14.prec$e} ± {sigma:.2e}", prec = digits.clamp(1, 15) as usize)
+        }
         Some(sigma) if sigma.is_finite() && sigma > 0.0 => {
             let decimals = (1 - sigma.log10().floor() as i32).clamp(0, 15) as usize;
             format!("{value:>+14.decimals$} ± {sigma:.2e}")
@@ -116,5 +124,7 @@ mod tests {
         assert_eq!(significant(1234567.0, 3), "1.23e6");
         assert_eq!(value_with_sigma(2.4477312, Some(0.0000123)), "     +2.447731 ± 1.23e-5");
         assert_eq!(value_with_sigma(0.02202, None).trim(), "0.02202000");
+        assert_eq!(value_with_sigma(2.4477312e300, Some(1.23e295)).trim(), "+2.447731e300 ± 1.23e295");
+        assert_eq!(value_with_sigma(-3.5e-9, Some(2.0e-12)).trim(), "-3.5000e-9 ± 2.00e-12");
     }
 }

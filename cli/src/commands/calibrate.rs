@@ -1,6 +1,7 @@
 //! `accelcal calibrate`: data in, calibration out, printed in the paper's layout.
 
 use crate::commands::export::ExportArgs;
+use crate::checks::non_negative;
 use crate::failure::{CliResult, Failure};
 use crate::input::{PlanArgs, ReadArgs, display};
 use crate::output::{note, print, write_file};
@@ -62,7 +63,7 @@ pub struct Args {
     #[arg(long, value_name = "LOW,HIGH", allow_hyphen_values = true)]
     pub rails: Option<String>,
     /// Studentized residual above which a plateau is flagged as an outlier (lsq); 0 turns it off.
-    #[arg(long, value_name = "T", default_value_t = 4.0)]
+    #[arg(long, value_name = "T", default_value_t = 4.0, allow_negative_numbers = true)]
     pub outlier_threshold: f64,
     /// Write the calibration JSON to this file.
     #[arg(long, short = 'o', value_name = "FILE")]
@@ -95,6 +96,9 @@ fn parse_rails(text: &str) -> CliResult<[f64; 2]> {
 }
 
 pub fn run(args: &Args) -> CliResult {
+    non_negative("--outlier-threshold", args.outlier_threshold, "")?;
+    args.read.validate()?;
+    args.detect.validate()?;
     let plan = args.plan.load()?;
     let options = SolveOptions {
         method: args.method.method(),
@@ -107,9 +111,6 @@ pub fn run(args: &Args) -> CliResult {
         rails: args.rails.as_deref().map(parse_rails).transpose()?,
         outlier_threshold: (args.outlier_threshold > 0.0).then_some(args.outlier_threshold),
     };
-    if !(args.outlier_threshold.is_finite() && args.outlier_threshold >= 0.0) {
-        return Err(Failure::input("invalid --outlier-threshold: must be ≥ 0"));
-    }
     let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
     note(args.quiet || args.json, &found.summary());
     if let Some(path) = &args.save_plateaus {

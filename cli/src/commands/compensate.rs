@@ -1,7 +1,7 @@
 //! `accelcal compensate`: a raw log of any size through a calibration into inputs in g, streamed.
 
 use crate::failure::{CliResult, Failure};
-use crate::input::{ReadArgs, load_calibration, stream_raw};
+use crate::input::{ReadArgs, check_gravity, load_calibration, stream_raw};
 use crate::output::note;
 use accelcal::export::compensated_csv::CompensatedCsvWriter;
 use std::fs::File;
@@ -33,6 +33,10 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> CliResult {
+    if let Some(gravity) = args.gravity {
+        check_gravity(gravity)?;
+    }
+    args.read.validate()?;
     let calibration = load_calibration(&args.calibration, args.gravity)?;
     let mut writer = CompensatedCsvWriter::new(&calibration)
         .map_err(|error| Failure::input(format!("{}: {error}", args.calibration.display())))?;

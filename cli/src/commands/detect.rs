@@ -26,6 +26,8 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> CliResult {
+    args.read.validate()?;
+    args.detect.validate()?;
     let plan = args.plan.load()?;
     let found = detect_and_assign(&args.raw, &plan, &args.read, &args.detect, args.quiet)?;
     if let Some(path) = &args.output {

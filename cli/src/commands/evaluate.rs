@@ -1,6 +1,7 @@
 //! `accelcal evaluate`: compensated inputs and errors of one or more calibrations, side by side, in
 //! the layout of the paper's Table 4, with the largest and RMS error per axis and per calibration.
 
+use crate::checks::{fixed, number};
 use crate::failure::{CliResult, Failure, Plain};
 use crate::input::{PlanArgs, ReadArgs, display, file_name, load_calibration};
 use crate::output::{note, print, write_file};
@@ -39,6 +40,8 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> CliResult {
+    args.read.validate()?;
+    args.detect.validate()?;
     let plan = args.plan.load()?;
     let calibrations = args
         .calibrations
@@ -106,13 +109,13 @@ pub fn table(evaluation: &Evaluation, plan: &Plan, names: &[String]) -> String {
         for (axis, axis_name) in AXIS_NAMES.iter().enumerate() {
             let marker = if row.active_axis == Some(axis) { "*" } else { " " };
             let (label, set) = if axis == 0 {
-                (label.to_string(), format!("{}", row.set_g))
+                (label.to_string(), number(row.set_g))
             } else {
                 (String::new(), String::new())
             };
-            let _ = write!(text, "{label:>8} {set:>6} {axis_name:>3}{marker} {:>10.5}", row.input[axis]);
+            let _ = write!(text, "{label:>8} {set:>6} {axis_name:>3}{marker} {}", fixed(row.input[axis], 10, 5));
             for (compensated, error) in row.compensated.iter().zip(&row.error) {
-                let _ = write!(text, " {:>12.6} {:>10.6}", compensated[axis], error[axis]);
+                let _ = write!(text, " {} {}", fixed(compensated[axis], 12, 6), fixed(error[axis], 10, 6));
             }
             text.push('\n');
         }
@@ -123,22 +126,22 @@ pub fn table(evaluation: &Evaluation, plan: &Plan, names: &[String]) -> String {
     for (index, summary) in evaluation.summaries.iter().enumerate() {
         let _ = writeln!(
             text,
-            "[{}] max {:>12.6} {:>12.6} {:>12.6} {:>12.6} {:>14.6}",
+            "[{}] max {} {} {} {} {}",
             index + 1,
-            summary.max[0],
-            summary.max[1],
-            summary.max[2],
-            summary.max_all,
-            summary.max_active
+            fixed(summary.max[0], 12, 6),
+            fixed(summary.max[1], 12, 6),
+            fixed(summary.max[2], 12, 6),
+            fixed(summary.max_all, 12, 6),
+            fixed(summary.max_active, 14, 6)
         );
         let _ = writeln!(
             text,
-            "[{}] rms {:>12.6} {:>12.6} {:>12.6} {:>12.6}",
+            "[{}] rms {} {} {} {}",
             index + 1,
-            summary.rms[0],
-            summary.rms[1],
-            summary.rms[2],
-            summary.rms_all
+            fixed(summary.rms[0], 12, 6),
+            fixed(summary.rms[1], 12, 6),
+            fixed(summary.rms[2], 12, 6),
+            fixed(summary.rms_all, 12, 6)
         );
     }
     text

@@ -3,7 +3,7 @@
 //! The same `--imucal`, `--c-header` and `--report` flags work on `accelcal calibrate`.
 
 use crate::failure::{CliResult, Failure, Plain};
-use crate::input::{display, load_calibration};
+use crate::input::{check_gravity, display, load_calibration};
 use crate::output::{note, write_file};
 use accelcal::export::c_header::write_c_header;
 use accelcal::export::html_report::{Report, html_report};
@@ -74,6 +74,9 @@ pub struct Args {
 pub fn run(args: &Args) -> CliResult {
     if args.output.is_none() && !args.exports.any() {
         return Err(Failure::usage("export: nothing to write; give -o and/or an export flag (see --help)"));
+    }
+    if let Some(gravity) = args.gravity {
+        check_gravity(gravity)?;
     }
     let calibration = load_calibration(&args.calibration, args.gravity)?;
     if let Some(path) = &args.output {

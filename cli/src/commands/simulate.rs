@@ -1,5 +1,6 @@
 //! `accelcal simulate`: a seeded virtual sensor run through a plan into a raw log, streamed to a file.
 
+use crate::checks::{each_given, non_negative, number, positive, with_flags};
 use crate::failure::{CliResult, Failure};
 use crate::input::{PlanArgs, load_calibration};
 use crate::output::{note, write_file};
@@ -28,13 +29,13 @@ pub struct Args {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Sample rate (Hz).
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// Duration of each steady set point and of each at-rest step (s).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub hold: Option<f64>,
     /// White noise per channel (output unit, standard deviation).
-    #[arg(long, value_name = "STD")]
+    #[arg(long, value_name = "STD", allow_negative_numbers = true)]
     pub noise: Option<f64>,
     /// Simulate this calibration's sensor instead of the paper's Table 2 sensor (with its K2).
     #[arg(long, value_name = "CAL.json")]
@@ -50,7 +51,19 @@ pub struct Args {
     pub quiet: bool,
 }
 
+/// Core names of simulation parameters, and the flags that set them.
+const SIMULATE_FLAGS: [(&str, &str); 5] = [
+    ("rate", "--rate"),
+    ("hold", "--hold"),
+    ("rest", "--hold"),
+    ("noise", "--noise"),
+    ("durations", "--hold and --rate"),
+];
+
 pub fn run(args: &Args) -> CliResult {
+    each_given(&[("--rate", args.rate)], |flag, value| positive(flag, value, "Hz"))?;
+    each_given(&[("--hold", args.hold)], |flag, value| positive(flag, value, "s"))?;
+    each_given(&[("--noise", args.noise)], |flag, value| non_negative(flag, value, ""))?;
     let plan = args.plan.load()?;
     let mut config =
         SimulationConfig { seed: args.seed, time_column: !args.no_time, ..SimulationConfig::default() };
@@ -71,7 +84,7 @@ pub fn run(args: &Args) -> CliResult {
         config.noise_std = [noise; 3];
     }
     let mut simulation =
-        Simulation::new(&plan, &config).map_err(|error| Failure::input(format!("simulate: {error}")))?;
+        Simulation::new(&plan, &config).map_err(|error| with_flags(error, &SIMULATE_FLAGS, "simulate: "))?;
     let total = simulation.total_samples();
     let mut file = File::create(&args.output).map_err(|error| Failure::io(&args.output, "create", error))?;
     let bar = count_bar(total, args.quiet, "simulating");
@@ -97,7 +110,7 @@ pub fn run(args: &Args) -> CliResult {
         &format!(
             "wrote {}: {total} samples at {} Hz ({:.1} s), plan {}, {} steps, seed {}",
             args.output.display(),
-            config.rate_hz,
+            number(config.rate_hz),
             total as f64 / config.rate_hz,
             plan.name,
             truth.segments.len(),
