@@ -7,7 +7,7 @@ use crate::failure::{CliResult, Failure, InFile};
 use crate::input::{DataKind, ReadArgs, read_text, sniff_kind, stream_raw};
 use accelcal::export::svg::{EnvelopeTrace, PlateauMark};
 use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
-use accelcal::plan::Position;
+use accelcal::plan::{Position, Rig};
 use accelcal::raw::assign::{AssignOptions, Assignment, assign};
 use accelcal::raw::detect::{DetectOptions, DetectedPlateau, Detection, Detector};
 use accelcal::raw::labelled::LabelAverager;
@@ -101,6 +101,8 @@ pub struct Plateaus {
     pub report: String,
     /// For raw logs: the channels' envelope with the plateaus marked, for the HTML report.
     pub envelope: Option<EnvelopeTrace>,
+    /// Doubts about the data that do not stop the run (shown on stderr and in the report).
+    pub warnings: Vec<String>,
 }
 
 impl Plateaus {
@@ -112,6 +114,10 @@ impl Plateaus {
             let detail = line.starts_with("  position")
                 || line.starts_with("  unused")
                 || line.starts_with("  rejected");
+            if line.starts_with("warning: ") {
+                // Printed by [`Plateaus::warn`], also under --json.
+                continue;
+            }
             if detail && !line.contains("MISSING") {
                 left_out += 1;
             } else {
@@ -123,6 +129,13 @@ impl Plateaus {
             text.push_str("(`accelcal detect` prints the full assignment report)\n");
         }
         text
+    }
+
+    /// Prints the warnings on stderr unless quiet.
+    pub fn warn(&self, quiet: bool) {
+        for warning in &self.warnings {
+            crate::output::note(quiet, &format!("accelcal: warning: {warning}"));
+        }
     }
 }
 
@@ -144,7 +157,7 @@ pub fn plateaus_of(
                 DataKind::PlateauTable.describe(),
                 plateaus.len()
             );
-            Ok(Plateaus { plateaus, report, envelope: None })
+            Ok(Plateaus { plateaus, report, envelope: None, warnings: Vec::new() })
         }
         DataKind::Labelled => labelled(path, plan, read, label.unwrap_or_default(), quiet),
         DataKind::Raw => {
@@ -179,7 +192,7 @@ fn labelled(path: &Path, plan: &Plan, read: &ReadArgs, label: &str, quiet: bool)
     for note in &averaged.notes {
         let _ = writeln!(report, "note: {note}");
     }
-    Ok(Plateaus { plateaus: averaged.plateaus, report, envelope: None })
+    Ok(Plateaus { plateaus: averaged.plateaus, report, envelope: None, warnings: Vec::new() })
 }
 
 /// A raw log: detection and assignment in one streaming pass.
@@ -226,8 +239,49 @@ pub fn detect_and_assign(
         );
     }
     report.push_str(&assignment.report());
+    let mut warnings = Vec::new();
+    if let Rig::GravityField { .. } = plan.rig {
+        warnings.extend(accelerated_plateaus(&assignment, &plan.name));
+    }
+    for warning in &warnings {
+        let _ = writeln!(report, "warning: {warning}");
+    }
     let envelope = envelope_trace(&detection, &assignment, &plan.positions);
-    Ok(Plateaus { plateaus: assignment.plateaus(), report, envelope: Some(envelope) })
+    Ok(Plateaus { plateaus: assignment.plateaus(), report, envelope: Some(envelope), warnings })
+}
+
+/// Share of the detected plateaus that may read far from 1 g before a gravity-field plan is doubted.
+const ACCELERATED_SHARE: f64 = 0.25;
+
+/// Readings this far (g) from 1 g, under the assignment's rough model, are not static positions.
+const STATIC_TOLERANCE_G: f64 = 0.15;
+
+/// A gravity-field plan expects every steady plateau to read about 1 g (the sensor at rest, in any
+/// attitude). Many steady plateaus far from 1 g mean the sensor was accelerated, as on a centrifuge:
+/// the 1 g scale the assignment inferred, and so the fit, are then likely wrong.
+fn accelerated_plateaus(assignment: &Assignment, plan_name: &str) -> Option<String> {
+    let lengths: Vec<f64> = assignment
+        .detected
+        .iter()
+        .filter_map(|p| assignment.rough_model.compensate(p.mean).ok())
+        .map(|a| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt())
+        .filter(|length| length.is_finite())
+        .collect();
+    let far: Vec<f64> = lengths.iter().copied().filter(|l| (l - 1.0).abs() > STATIC_TOLERANCE_G).collect();
+    if far.len() < 3 || (far.len() as f64) < ACCELERATED_SHARE * lengths.len() as f64 {
+        return None;
+    }
+    let low = far.iter().copied().fold(f64::INFINITY, f64::min);
+    let high = far.iter().copied().fold(0.0, f64::max);
+    Some(format!(
+        "{} of {} steady plateaus read far from 1 g ({:.2} g to {:.2} g on the assignment's rough scale): \
+         a sensor at rest reads 1 g, so this log looks accelerated (a centrifuge run?), and plan {plan_name} \
+         expects static positions only; the fitted scale factors are likely wrong; check --plan",
+        far.len(),
+        lengths.len(),
+        low,
+        high
+    ))
 }
 
 /// The detector's envelope as a plot trace, in seconds when the log has times, with each detected

@@ -113,12 +113,14 @@ pub fn run(args: &Args) -> CliResult {
     };
     let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
     note(args.quiet || args.json, &found.summary());
+    found.warn(args.quiet);
     if let Some(path) = &args.save_plateaus {
         write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
     }
     let solution = calibrate(&plan, &found.plateaus, &options)
         .map_err(|error| Failure::input(format!("{}: {error}", args.data.display())))?;
     let calibration = &solution.calibration;
+    let warnings: Vec<String> = found.warnings.iter().chain(&solution.warnings).cloned().collect();
     let json = write_calibration_json(calibration);
     if let Some(path) = &args.output {
         write_file(path, json.as_bytes())?;
@@ -134,7 +136,7 @@ pub fn run(args: &Args) -> CliResult {
         title: "",
         plateaus: &found.plateaus,
         residuals: Some(&solution.residuals),
-        warnings: &solution.warnings,
+        warnings: &warnings,
         files: &files,
         comparison: None,
         envelope: envelope.as_ref(),
@@ -144,7 +146,7 @@ pub fn run(args: &Args) -> CliResult {
     if args.json {
         print(&json)
     } else {
-        let mut text = describe(calibration, &solution.warnings);
+        let mut text = describe(calibration, &warnings);
         if let Some(refit) = &solution.refit_without {
             text.push_str(&format!(
                 "\nA refit without the flagged plateaus ({}) gives:\n\n",

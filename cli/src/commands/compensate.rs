@@ -1,6 +1,9 @@
 //! `accelcal compensate`: a raw log of any size through a calibration into inputs in g, streamed.
 
 use crate::failure::{CliResult, Failure};
+use accelcal::raw::reader::{RawReader, ReadOptions};
+use std::io::{BufRead, Read};
+use std::path::Path;
 use crate::input::{ReadArgs, check_gravity, load_calibration, stream_raw};
 use crate::output::note;
 use accelcal::export::compensated_csv::CompensatedCsvWriter;
@@ -41,20 +44,36 @@ pub fn run(args: &Args) -> CliResult {
     let mut writer = CompensatedCsvWriter::new(&calibration)
         .map_err(|error| Failure::input(format!("{}: {error}", args.calibration.display())))?;
     let options = args.read.options(None)?;
+    let reading = options.clone();
+    // The first sample that cannot be compensated (0-based) and why.
+    let mut failed: Option<(u64, String)> = None;
     let file = File::create(&args.output).map_err(|error| Failure::io(&args.output, "create", error))?;
     let mut file = BufWriter::with_capacity(1 << 20, file);
     let mut out = Vec::new();
-    let header = stream_raw(&args.input, options, args.quiet, |block| {
+    let streamed = stream_raw(&args.input, options, args.quiet, |block| {
         // Slices keep the text buffer small whatever the block size.
         for start in (0..block.len()).step_by(SLICE_SAMPLES) {
-            writer
-                .write_rows(block, start, start + SLICE_SAMPLES, &mut out)
-                .map_err(|error| Failure::input(format!("{}: {error}", args.input.display())))?;
+            writer.write_rows(block, start, start + SLICE_SAMPLES, &mut out).map_err(|error| {
+                let message = error.to_string();
+                match split_sample(&message) {
+                    Some((sample, reason)) => failed = Some((sample, reason.to_string())),
+                    None => failed = Some((u64::MAX, message)),
+                }
+                Failure::input(String::new())
+            })?;
             file.write_all(&out).map_err(|error| Failure::io(&args.output, "write", error))?;
             out.clear();
         }
         Ok(())
-    })?;
+    });
+    let header = match (streamed, failed) {
+        (Ok(header), None) => header,
+        (_, Some((sample, reason))) => {
+            drop(file);
+            return Err(Failure::input(sample_failure(&args.input, &reading, sample, &reason)));
+        }
+        (Err(failure), None) => return Err(failure),
+    };
     writer.finish(&mut out);
     file.write_all(&out)
         .and_then(|()| file.flush())
@@ -73,4 +92,66 @@ pub fn run(args: &Args) -> CliResult {
         ),
     );
     Ok(())
+}
+
+/// The core's `sample N (counted from 0): reason` as `(N, reason)`.
+fn split_sample(message: &str) -> Option<(u64, &str)> {
+    let rest = message.strip_prefix("sample ")?;
+    let (number, reason) = rest.split_once(" (counted from 0): ")?;
+    Some((number.parse().ok()?, reason))
+}
+
+/// `path: sample N (counting from 1), line L: reason`; the line is left out when it cannot be found.
+fn sample_failure(path: &Path, options: &ReadOptions, sample: u64, reason: &str) -> String {
+    if sample == u64::MAX {
+        return format!("{}: {reason}", path.display());
+    }
+    let line = line_of_sample(path, options, sample).map(|line| format!(", line {line}")).unwrap_or_default();
+    format!("{}: sample {} (counting from 1){line}: {reason}", path.display(), sample + 1)
+}
+
+/// The 1-based line of the 0-based data row `sample`, counted as the reader counts: every line
+/// break ends a line, blank and `#` comment lines hold no row, and a header line holds none.
+fn line_of_sample(path: &Path, options: &ReadOptions, sample: u64) -> Option<u64> {
+    let mut file = File::open(path).ok()?;
+    let has_header = {
+        let mut head = Vec::new();
+        Read::take(&mut file, 2 << 20).read_to_end(&mut head).ok()?;
+        let mut reader = RawReader::new(options.clone());
+        reader.push(&head).ok()?;
+        if reader.header().is_none() {
+            reader.finish().ok()?;
+        }
+        reader.header()?.has_header
+    };
+    let file = File::open(path).ok()?;
+    let mut lines = std::io::BufReader::with_capacity(1 << 20, file).split(b'\n');
+    let mut rows_ahead = sample + u64::from(has_header);
+    let mut number = 0u64;
+    while let Some(Ok(mut line)) = lines.next() {
+        number += 1;
+        if number == 1 && line.starts_with(b"\xef\xbb\xbf") {
+            line.drain(..3);
+        }
+        let blank_or_comment = line.iter().find(|b| !b.is_ascii_whitespace()).is_none_or(|&b| b == b'#');
+        if blank_or_comment {
+            continue;
+        }
+        if rows_ahead == 0 {
+            return Some(number);
+        }
+        rows_ahead -= 1;
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_sample;
+
+    #[test]
+    fn core_sample_messages_are_split() {
+        assert_eq!(split_sample("sample 41 (counted from 0): singular"), Some((41, "singular")));
+        assert_eq!(split_sample("the matrix is singular"), None);
+    }
 }

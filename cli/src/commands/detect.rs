@@ -30,6 +30,7 @@ pub fn run(args: &Args) -> CliResult {
     args.detect.validate()?;
     let plan = args.plan.load()?;
     let found = detect_and_assign(&args.raw, &plan, &args.read, &args.detect, args.quiet)?;
+    found.warn(args.quiet);
     if let Some(path) = &args.output {
         write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
         note(args.quiet, &format!("wrote {} ({} plateaus)", path.display(), found.plateaus.len()));
