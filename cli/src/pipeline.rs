@@ -57,7 +57,9 @@ impl DetectArgs {
         each_given(&[("--min-duration", self.min_duration), ("--settle", self.settle)], |flag, value| {
             non_negative(flag, value, "s")
         })?;
-        each_given(&[("--noise", self.noise), ("--band", self.band)], |flag, value| positive(flag, value, ""))?;
+        each_given(&[("--noise", self.noise), ("--band", self.band)], |flag, value| {
+            positive(flag, value, "")
+        })?;
         each_given(&[("--max-error", self.max_error)], |flag, value| positive(flag, value, "g"))?;
         each_given(&[("--max-tilt", self.max_tilt)], |flag, value| {
             above_up_to(flag, value, 0.0, 90.0, "degrees")
@@ -209,10 +211,11 @@ pub fn detect_and_assign(
         Detector::new(options).map_err(|error| with_flags(error, &DETECT_FLAGS, "detection: "))?;
     let header = stream_raw(path, read.options(None)?, quiet, |block| detector.push(block).in_file(path))?;
     let detection = detector.finish().in_file(path)?;
-    let assignment = assign(plan, &detection.plateaus, &detect.assign_options()).map_err(|error| match error {
-        accelcal::Error::InvalidParameter { .. } => with_flags(error, &DETECT_FLAGS, ""),
-        other => Failure::in_file(path, other),
-    })?;
+    let assignment =
+        assign(plan, &detection.plateaus, &detect.assign_options()).map_err(|error| match error {
+            accelcal::Error::InvalidParameter { .. } => with_flags(error, &DETECT_FLAGS, ""),
+            other => Failure::in_file(path, other),
+        })?;
     let mut report = format!("{}: {}\n{}", path.display(), DataKind::Raw.describe(), header.describe());
     let noise = detection.noise;
     let _ = writeln!(

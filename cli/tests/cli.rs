@@ -615,6 +615,163 @@ fn raw_logs_detect_assign_and_calibrate() {
         &["detect", "tumble.csv", "--plan", "tumble6", "--min-duration=-1"],
         1,
         &[],
-        &["min duration"],
+        &["invalid --min-duration: must be ≥ 0 s, got -1"],
+    );
+
+    // A static log under a gravity-field plan draws no doubt; a centrifuge log does, on stderr
+    // and in the report's warnings, also with --json.
+    let tumble = check(&dir, &["detect", "tumble.csv", "--plan", "tumble6"], 0, &[], &[]);
+    assert!(!tumble.stderr.contains("warning") && !tumble.stdout.contains("warning"), "{tumble:#?}");
+    let accelerated =
+        "this log looks accelerated (a centrifuge run?), and plan tumble6 expects static positions";
+    let doubted = check(
+        &dir,
+        &["calibrate", "run.csv", "--plan", "tumble6"],
+        0,
+        &["Warnings", accelerated],
+        &["accelcal: warning: ", accelerated],
+    );
+    assert!(doubted.stderr.contains("steady plateaus read far from 1 g"), "{doubted:#?}");
+    check(
+        &dir,
+        &["calibrate", "run.csv", "--plan", "tumble6", "--json"],
+        0,
+        &["\"accelcal-calibration\""],
+        &[accelerated],
+    );
+    check(&dir, &["detect", "run.csv", "--plan", "tumble6"], 0, &[accelerated], &[accelerated]);
+    let quiet = check(&dir, &["calibrate", "run.csv", "--plan", "tumble6", "-q", "--json"], 0, &[], &[]);
+    assert!(quiet.stderr.is_empty(), "{quiet:#?}");
+
+    // A centrifuge calibration against a gravity-field one of the same sensor: simulate the tumble
+    // with the centrifuge calibration as the sensor, calibrate it, evaluate both on the centrifuge log.
+    check(
+        &dir,
+        &["simulate", "--plan", "tumble6", "--sensor", "raw.json", "--seed", "3", "-o", "same.csv", "-q"],
+        0,
+        &[],
+        &[],
+    );
+    check(
+        &dir,
+        &["calibrate", "same.csv", "--plan", "tumble6", "--method", "ferraris", "-o", "tumble.json", "-q"],
+        0,
+        &[],
+        &[],
+    );
+    let tumble_cal = read_calibration(&dir, "tumble.json");
+    for axis in 0..3 {
+        let (a, b) = (tumble_cal.model.matrix[axis][axis], from_raw.model.matrix[axis][axis]);
+        assert!((a - b).abs() < 0.01 * b.abs(), "scale {axis}: tumble {a}, centrifuge {b}");
+    }
+    check(
+        &dir,
+        &["evaluate", "run.csv", "--plan", "centrifuge12", "raw.json", "tumble.json", "-q"],
+        0,
+        &["[1] raw.json", "[2] tumble.json", "[2] max"],
+        &[],
+    );
+}
+
+/// A number out of its flag's domain is bad input (exit 1) naming the flag as typed and the range;
+/// a value that is not a number is a usage error (exit 2). Checked before any file is read.
+#[test]
+fn numeric_flags_are_checked_at_the_edge() {
+    let dir = scratch("flags");
+    let plan = accelcal::plan::centrifuge12();
+    write(&dir, "table.csv", &plateau_table(&plan, &table2()));
+    write(
+        &dir,
+        "cal.json",
+        &accelcal::formats::calibration_json::write_calibration_json(
+            &accelcal::solve::calibrate(
+                &plan,
+                &accelcal::formats::plateau_csv::read_plateau_csv(read(&dir, "table.csv").as_bytes(), &plan)
+                    .unwrap(),
+                &accelcal::solve::SolveOptions::default(),
+            )
+            .unwrap()
+            .calibration,
+        ),
+    );
+    let calibrate = ["calibrate", "missing.csv", "--plan", "tumble6"];
+    let detect = ["detect", "missing.csv", "--plan", "tumble6"];
+    let simulate = ["simulate", "--plan", "tumble6", "-o", "sim.csv"];
+    let compensate = ["compensate", "cal.json", "missing.csv", "-o", "out.csv"];
+    for (command, flag, value, message) in [
+        (&calibrate[..], "--settle", "-1", "invalid --settle: must be ≥ 0 s, got -1"),
+        (&calibrate, "--min-duration", "-0.5", "invalid --min-duration: must be ≥ 0 s, got -0.5"),
+        (&calibrate, "--noise", "-1", "invalid --noise: must be > 0, got -1"),
+        (&calibrate, "--band", "0", "invalid --band: must be > 0, got 0"),
+        (&calibrate, "--rate", "-5", "invalid --rate: must be > 0 Hz, got -5"),
+        (&calibrate, "--gravity", "-1", "invalid --gravity: must be > 0 m/s², got -1"),
+        (&calibrate, "--gravity", "nan", "invalid --gravity: must be > 0 m/s², got NaN"),
+        (&calibrate, "--max-error", "0", "invalid --max-error: must be > 0 g, got 0"),
+        (&calibrate, "--max-tilt", "200", "invalid --max-tilt: must be in (0, 90] degrees, got 200"),
+        (&calibrate, "--max-tilt", "0", "invalid --max-tilt: must be in (0, 90] degrees, got 0"),
+        (&calibrate, "--outlier-threshold", "-1", "invalid --outlier-threshold: must be ≥ 0, got -1"),
+        (&detect, "--settle", "inf", "invalid --settle: must be ≥ 0 s, got inf"),
+        (&detect, "--max-tilt", "90.5", "invalid --max-tilt"),
+        (&detect, "--rate", "0", "invalid --rate: must be > 0 Hz, got 0"),
+        (&simulate, "--rate", "-5", "invalid --rate: must be > 0 Hz, got -5"),
+        (&simulate, "--hold", "0", "invalid --hold: must be > 0 s, got 0"),
+        (&simulate, "--noise", "-1", "invalid --noise: must be ≥ 0, got -1"),
+        (&simulate, "--gravity", "1e-400", "invalid --gravity: must be > 0 m/s², got 0"),
+        (&compensate, "--gravity", "-2", "invalid --gravity: must be > 0 m/s², got -2"),
+        (&compensate, "--rate", "-5", "invalid --rate: must be > 0 Hz, got -5"),
+        (&["export", "cal.json", "-o", "x.json"], "--gravity", "0", "invalid --gravity"),
+        (&["evaluate", "table.csv", "cal.json", "--plan", "centrifuge12"], "--band", "-3", "invalid --band"),
+    ] {
+        let mut args = command.to_vec();
+        args.extend([flag, value]);
+        check(&dir, &args, 1, &[], &[message]);
+        // The same with `--flag=value`.
+        let joined = format!("{flag}={value}");
+        let mut args = command.to_vec();
+        args.push(&joined);
+        check(&dir, &args, 1, &[], &[message]);
+    }
+    // Only the core knows this limit; its message is given under the flag.
+    check(
+        &dir,
+        &[&simulate[..], &["--hold", "0.001", "--rate", "200"]].concat(),
+        1,
+        &[],
+        &["invalid --hold: "],
+    );
+    for (command, flag, value) in [
+        (&calibrate[..], "--noise", "abc"),
+        (&calibrate, "--max-tilt", "ten"),
+        (&detect, "--settle", "1s"),
+        (&simulate, "--rate", "fast"),
+        (&compensate, "--gravity", "g"),
+    ] {
+        let mut args = command.to_vec();
+        args.extend([flag, value]);
+        check(&dir, &args, 2, &[], &[&format!("invalid value '{value}' for '{flag}")]);
+    }
+}
+
+/// Numbers in human output keep a sensible length whatever their size.
+#[test]
+fn extreme_numbers_print_short() {
+    let dir = scratch("extreme");
+    let plan = accelcal::plan::tumble6();
+    write(&dir, "tumble.csv", &plateau_table(&plan, &table2()));
+    let report = check(
+        &dir,
+        &["calibrate", "tumble.csv", "--plan", "tumble6", "--gravity", "1e308"],
+        0,
+        &["g = 1e308 m/s²", "k_xx"],
+        &[],
+    );
+    let longest = report.stdout.lines().map(|l| l.chars().count()).max().unwrap_or(0);
+    assert!(longest < 160, "a line of {longest} characters:\n{}", report.stdout);
+    check(
+        &dir,
+        &["calibrate", "tumble.csv", "--plan", "tumble6", "--gravity", "9.80665"],
+        0,
+        &["g = 9.80665 m/s²"],
+        &[],
     );
 }

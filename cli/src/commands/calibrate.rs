@@ -1,7 +1,7 @@
 //! `accelcal calibrate`: data in, calibration out, printed in the paper's layout.
 
-use crate::commands::export::ExportArgs;
 use crate::checks::non_negative;
+use crate::commands::export::ExportArgs;
 use crate::failure::{CliResult, Failure};
 use crate::input::{PlanArgs, ReadArgs, display};
 use crate::output::{note, print, write_file};

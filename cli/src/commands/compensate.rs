@@ -1,14 +1,14 @@
 //! `accelcal compensate`: a raw log of any size through a calibration into inputs in g, streamed.
 
 use crate::failure::{CliResult, Failure};
-use accelcal::raw::reader::{RawReader, ReadOptions};
-use std::io::{BufRead, Read};
-use std::path::Path;
 use crate::input::{ReadArgs, check_gravity, load_calibration, stream_raw};
 use crate::output::note;
 use accelcal::export::compensated_csv::CompensatedCsvWriter;
+use accelcal::raw::reader::{RawReader, ReadOptions};
 use std::fs::File;
+use std::io::{BufRead, Read};
 use std::io::{BufWriter, Write};
+use std::path::Path;
 use std::path::PathBuf;
 
 /// Samples compensated between two writes of the output.

@@ -114,7 +114,8 @@ pub fn table(evaluation: &Evaluation, plan: &Plan, names: &[String]) -> String {
             } else {
                 (String::new(), String::new())
             };
-            let _ = write!(text, "{label:>8} {set:>6} {axis_name:>3}{marker} {}", fixed(row.input[axis], 10, 5));
+            let _ =
+                write!(text, "{label:>8} {set:>6} {axis_name:>3}{marker} {}", fixed(row.input[axis], 10, 5));
             for (compensated, error) in row.compensated.iter().zip(&row.error) {
                 let _ = write!(text, " {} {}", fixed(compensated[axis], 12, 6), fixed(error[axis], 10, 6));
             }
