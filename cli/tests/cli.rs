@@ -223,9 +223,33 @@ fn simulate_then_compensate() {
     let mut folded = calibration.clone();
     folded.model.second_order = Some([-0.01, 0.0, 0.0]);
     write(&dir, "folded.json", &accelcal::formats::calibration_json::write_calibration_json(&folded));
-    let failed =
-        check(&dir, &["compensate", "folded.json", "run.csv", "-o", "x.csv"], 1, &[], &["run.csv: sample "]);
+    let failed = check(
+        &dir,
+        &["compensate", "folded.json", "run.csv", "-o", "x.csv"],
+        1,
+        &[],
+        &["run.csv: sample 1 (counting from 1), line 2: "],
+    );
     assert!(failed.stderr.contains("did not converge") || failed.stderr.contains("singular"), "{failed:?}");
+    // Comment, blank and header lines are counted in the line, not in the sample. The fold of
+    // x = 0.02202·a − 0.01·a² + U0 is 0.0121 V above U0: x = U0 − 0.022 inverts, U0 + 0.022 does not.
+    let low = truth.model.bias[0] - 0.022;
+    let high = truth.model.bias[0] + 0.022;
+    let rest = "2.5030,2.4872";
+    write(
+        &dir,
+        "commented.csv",
+        &format!(
+            "# logger v1\n\nt,ux,uy,uz\n0.0,{low},{rest}\n# a note\n0.1,{low},{rest}\n\n0.2,{high},{rest}\n0.3,{low},{rest}\n"
+        ),
+    );
+    check(
+        &dir,
+        &["compensate", "folded.json", "commented.csv", "-o", "x.csv"],
+        1,
+        &[],
+        &["commented.csv: sample 3 (counting from 1), line 8: "],
+    );
 
     // Errors name the file: a bad calibration, a malformed log line.
     write(&dir, "not-cal.json", "{\"format\": \"something-else\", \"version\": 1}");
