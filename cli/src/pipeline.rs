@@ -20,19 +20,19 @@ use std::path::Path;
 #[derive(Debug, Clone, Default, clap::Args)]
 #[command(next_help_heading = "Plateau detection")]
 pub struct DetectArgs {
-    /// Shortest plateau kept, after trimming (s).
+    /// Shortest plateau kept, after trimming (s, ≥ 0).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub min_duration: Option<f64>,
-    /// Noise standard deviation per channel (output unit) instead of the estimate from the data.
+    /// Noise standard deviation per channel (output unit, > 0) instead of the estimate from the data.
     #[arg(long, value_name = "STD", allow_negative_numbers = true)]
     pub noise: Option<f64>,
-    /// Settling time cut from both ends of each plateau (s).
+    /// Settling time cut from both ends of each plateau (s, ≥ 0).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub settle: Option<f64>,
-    /// Samples must stay within this many noise σ of the plateau mean.
+    /// Samples must stay within this many noise σ of the plateau mean (> 0).
     #[arg(long, value_name = "K", allow_negative_numbers = true)]
     pub band: Option<f64>,
-    /// Largest difference (g) between a plateau and the step it is assigned to.
+    /// Largest difference (g, > 0) between a plateau and the step it is assigned to.
     #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub max_error: Option<f64>,
     /// Gravity plans: largest tilt (degrees, in (0, 90]) of a plateau from its axis.

@@ -28,13 +28,13 @@ pub struct Args {
     /// Seed of every random draw; the same seed gives the same file.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Sample rate (Hz).
+    /// Sample rate (Hz, > 0).
     #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub rate: Option<f64>,
-    /// Duration of each steady set point and of each at-rest step (s).
+    /// Duration of each steady set point and of each at-rest step (s, > 0).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub hold: Option<f64>,
-    /// White noise per channel (output unit, standard deviation).
+    /// White noise per channel (output unit, standard deviation, ≥ 0).
     #[arg(long, value_name = "STD", allow_negative_numbers = true)]
     pub noise: Option<f64>,
     /// Simulate this calibration's sensor instead of the paper's Table 2 sensor (with its K2).
