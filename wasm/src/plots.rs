@@ -263,7 +263,9 @@ pub fn plot_comparison(
     if names.len() != calibrations.len() {
         return Err(js_error(Error::invalid("names", "one name per calibration")));
     }
-    svg::error_comparison(&comparison(&plan, &plateaus, &calibrations, names)?, size()).map_err(js_error)
+    // Wide: three panels of up to sixteen labelled groups each.
+    let wide = PlotSize { width: 1400, height: 640 };
+    svg::error_comparison(&comparison(&plan, &plateaus, &calibrations, names)?, wide).map_err(js_error)
 }
 
 #[derive(Debug, Deserialize)]
