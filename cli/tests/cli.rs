@@ -740,6 +740,13 @@ fn numeric_flags_are_checked_at_the_edge() {
         (&simulate, "--rate", "-5", "invalid --rate: must be > 0 Hz, got -5"),
         (&simulate, "--hold", "0", "invalid --hold: must be > 0 s, got 0"),
         (&simulate, "--noise", "-1", "invalid --noise: must be ≥ 0, got -1"),
+        (
+            &simulate,
+            "--seed",
+            "-1",
+            "invalid --seed: must be an integer from 0 to 18446744073709551615, got -1",
+        ),
+        (&simulate, "--seed", "18446744073709551616", "invalid --seed"),
         (&simulate, "--gravity", "1e-400", "invalid --gravity: must be > 0 m/s², got 0"),
         (&compensate, "--gravity", "-2", "invalid --gravity: must be > 0 m/s², got -2"),
         (&compensate, "--rate", "-5", "invalid --rate: must be > 0 Hz, got -5"),

@@ -25,9 +25,9 @@ pub struct Args {
     /// Also write what was simulated (model, noise, where each step's hold lies) as JSON.
     #[arg(long, value_name = "FILE")]
     pub truth: Option<PathBuf>,
-    /// Seed of every random draw; the same seed gives the same file.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    /// Seed of every random draw (0 to 2^64 − 1); the same seed gives the same file.
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    pub seed: i128,
     /// Sample rate (Hz, > 0).
     #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub rate: Option<f64>,
@@ -64,9 +64,15 @@ pub fn run(args: &Args) -> CliResult {
     each_given(&[("--rate", args.rate)], |flag, value| positive(flag, value, "Hz"))?;
     each_given(&[("--hold", args.hold)], |flag, value| positive(flag, value, "s"))?;
     each_given(&[("--noise", args.noise)], |flag, value| non_negative(flag, value, ""))?;
+    let seed = u64::try_from(args.seed).map_err(|_| {
+        Failure::input(format!(
+            "invalid --seed: must be an integer from 0 to {}, got {}",
+            u64::MAX,
+            args.seed
+        ))
+    })?;
     let plan = args.plan.load()?;
-    let mut config =
-        SimulationConfig { seed: args.seed, time_column: !args.no_time, ..SimulationConfig::default() };
+    let mut config = SimulationConfig { seed, time_column: !args.no_time, ..SimulationConfig::default() };
     if let Some(path) = &args.sensor {
         config.model = load_calibration(path, args.plan.gravity)?.model;
     }
