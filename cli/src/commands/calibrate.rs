@@ -1,5 +1,6 @@
 //! `accelcal calibrate`: data in, calibration out, printed in the paper's layout.
 
+use crate::checks::non_negative;
 use crate::commands::export::ExportArgs;
 use crate::failure::{CliResult, Failure};
 use crate::input::{PlanArgs, ReadArgs, display};
@@ -62,7 +63,7 @@ pub struct Args {
     #[arg(long, value_name = "LOW,HIGH", allow_hyphen_values = true)]
     pub rails: Option<String>,
     /// Studentized residual above which a plateau is flagged as an outlier (lsq); 0 turns it off.
-    #[arg(long, value_name = "T", default_value_t = 4.0)]
+    #[arg(long, value_name = "T", default_value_t = 4.0, allow_negative_numbers = true)]
     pub outlier_threshold: f64,
     /// Write the calibration JSON to this file.
     #[arg(long, short = 'o', value_name = "FILE")]
@@ -95,6 +96,9 @@ fn parse_rails(text: &str) -> CliResult<[f64; 2]> {
 }
 
 pub fn run(args: &Args) -> CliResult {
+    non_negative("--outlier-threshold", args.outlier_threshold, "")?;
+    args.read.validate()?;
+    args.detect.validate()?;
     let plan = args.plan.load()?;
     let options = SolveOptions {
         method: args.method.method(),
@@ -107,17 +111,16 @@ pub fn run(args: &Args) -> CliResult {
         rails: args.rails.as_deref().map(parse_rails).transpose()?,
         outlier_threshold: (args.outlier_threshold > 0.0).then_some(args.outlier_threshold),
     };
-    if !(args.outlier_threshold.is_finite() && args.outlier_threshold >= 0.0) {
-        return Err(Failure::input("invalid --outlier-threshold: must be ≥ 0"));
-    }
     let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
     note(args.quiet || args.json, &found.summary());
+    found.warn(args.quiet);
     if let Some(path) = &args.save_plateaus {
         write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
     }
     let solution = calibrate(&plan, &found.plateaus, &options)
         .map_err(|error| Failure::input(format!("{}: {error}", args.data.display())))?;
     let calibration = &solution.calibration;
+    let warnings: Vec<String> = found.warnings.iter().chain(&solution.warnings).cloned().collect();
     let json = write_calibration_json(calibration);
     if let Some(path) = &args.output {
         write_file(path, json.as_bytes())?;
@@ -133,7 +136,7 @@ pub fn run(args: &Args) -> CliResult {
         title: "",
         plateaus: &found.plateaus,
         residuals: Some(&solution.residuals),
-        warnings: &solution.warnings,
+        warnings: &warnings,
         files: &files,
         comparison: None,
         envelope: envelope.as_ref(),
@@ -143,7 +146,7 @@ pub fn run(args: &Args) -> CliResult {
     if args.json {
         print(&json)
     } else {
-        let mut text = describe(calibration, &solution.warnings);
+        let mut text = describe(calibration, &warnings);
         if let Some(refit) = &solution.refit_without {
             text.push_str(&format!(
                 "\nA refit without the flagged plateaus ({}) gives:\n\n",
