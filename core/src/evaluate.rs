@@ -11,8 +11,8 @@
 //! with each element's offset from [`Plan::element_inputs`], reproduces all three outputs. The truth
 //! of axis `i` is element `i`'s own input along `i`. With the true model the error is then zero on
 //! every axis; a plain `K⁻¹(U − U0)` would leave the cross-coupling of each off-axis channel times
-//! its element's extra radial input (up to about 0.08 g on centrifuge12 with Table 2's parameters,
-//! Zhang et al. 2022), hiding the active-axis figure of a few mg.
+//! its element's extra radial input (about 0.065 g at 30 g on centrifuge12 with Table 2's parameters,
+//! Zhang et al. 2022), hiding an active-axis error below 1 mg.
 //!
 //! [`Compensation::Plain`] is what `compensate` does to a stream (one input for all three channels)
 //! against the input at the active element, the paper's own reference (Table 1's 27.78 g for the x
