@@ -37,7 +37,8 @@ fn check(
     assert_eq!(chi2_dof.is_nan(), method != Method::Lsq);
     if let Some(text) = warning {
         if method == Method::Lsq {
-            assert!(text.contains(&format!("{chi2_dof:.4} over")), "{text}");
+            assert!(text.contains("channel x: χ²/dof = "), "{text}");
+            assert!(chi2_dof > 100.0, "{chi2_dof}");
         } else {
             assert!(text.contains("of the linear least-squares fit of the same plateaus"), "{text}");
         }
@@ -102,6 +103,6 @@ fn the_test_rarely_trips_when_the_model_fits() {
             tripped += 1;
         }
     }
-    // The test's false-alarm rate is 0.1%: about 0.3 in 300 fits.
-    assert!(tripped <= 2, "tripped in {tripped} of 300 fits");
+    // Three tests at a false-alarm rate of 0.1% each: about 0.9 trips in 300 fits.
+    assert!(tripped <= 4, "tripped in {tripped} of 300 fits");
 }

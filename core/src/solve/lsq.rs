@@ -27,9 +27,10 @@
 //!
 //! A weighted fit whose χ² lies above the 99.9% quantile of its degrees of freedom (Wilson–Hilferty
 //! approximation) does not fit its data, e.g. a linear model of a sensor with second-order terms.
-//! Then a warning says so and the covariance is multiplied by χ²/dof (the uncertainties by the
-//! Birge ratio √(χ²/dof)), so that they cover the misfit. A fit that agrees with its variances trips
-//! the test about once in a thousand runs. The closed forms ([`crate::solve::paper`],
+//! The test is made per channel (the channels share no parameters). A failing channel gets a warning
+//! and its covariance is multiplied by its χ²/dof (its uncertainties by the Birge ratio √(χ²/dof)), so
+//! that they cover the misfit. A fit that agrees with its variances trips one of the three tests
+//! about three times in a thousand runs. The closed forms ([`crate::solve::paper`],
 //! [`crate::solve::ferraris`]) take the same test from the linear least-squares fit of their
 //! plateaus.
 //!
@@ -152,7 +153,7 @@ pub(crate) fn fit_chi2(
     plateaus: &[Plateau],
     used: &[usize],
     options: &SolveOptions,
-) -> Result<Option<(f64, usize)>> {
+) -> Result<Option<support::ChannelChi2>> {
     Ok(fit(plan, plateaus, used, options)?.chi2)
 }
 
@@ -160,8 +161,8 @@ pub(crate) fn fit_chi2(
 struct Fit {
     solution: Solution,
     worst: Option<(usize, f64)>,
-    /// χ² and degrees of freedom when the fit is weighted.
-    chi2: Option<(f64, usize)>,
+    /// χ² and degrees of freedom per channel when the fit is weighted.
+    chi2: Option<support::ChannelChi2>,
 }
 
 struct ChannelFit {
@@ -332,10 +333,11 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         u
     });
 
+    let channel_chi2: support::ChannelChi2 =
+        [0, 1, 2].map(|c| channels.get(c).map_or((0.0, 0), |result| (result.chi2, result.dof)));
     if weighted && have_covariance {
         support::inflate_when_misfit(
-            chi2,
-            dof,
+            &channel_chi2,
             kind,
             false,
             Some(&mut covariance),
@@ -380,7 +382,7 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         saturated: Vec::new(),
         refit_without: None,
     };
-    Ok(Fit { solution, worst, chi2: (weighted && dof > 0).then_some((chi2, dof)) })
+    Ok(Fit { solution, worst, chi2: (weighted && dof > 0).then_some(channel_chi2) })
 }
 
 enum ChannelFailure {

@@ -275,10 +275,9 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
     // A closed form does not minimise χ², so its own residuals do not follow the χ² law. Whether a
     // linear model fits these plateaus at all is asked of the least-squares fit of the same plateaus.
     let chi2 = covariance.as_ref().and_then(|_| linear_chi2(parts.plan, parts.plateaus, &parts.used));
-    if let Some((chi2, dof)) = chi2 {
+    if let Some(tests) = chi2 {
         inflate_when_misfit(
-            chi2,
-            dof,
+            &tests,
             super::ModelKind::Linear,
             true,
             covariance.as_mut(),
@@ -333,18 +332,37 @@ pub(crate) fn birge_ratio(chi2: f64, dof: usize) -> Option<f64> {
     (ratio.is_finite() && ratio > 1.0).then_some(ratio)
 }
 
-/// Scales `covariance` and `uncertainty` by the Birge ratio when χ² fails its test, and says so.
+/// χ² and degrees of freedom of each channel's weighted fit.
+pub(crate) type ChannelChi2 = [(f64, usize); 3];
+
+/// Scales the covariance and uncertainties of each channel whose χ² fails its test by that
+/// channel's Birge ratio, and says so. The parameters of output row `c` are entries
+/// `c·width .. (c+1)·width` of the covariance (lsq's order); a covariance entry between two rows is
+/// scaled by both ratios.
 pub(crate) fn inflate_when_misfit(
-    chi2: f64,
-    dof: usize,
+    tests: &ChannelChi2,
     model: super::ModelKind,
     closed_form: bool,
     covariance: Option<&mut Vec<Vec<f64>>>,
     uncertainty: Option<&mut Uncertainty>,
     warnings: &mut Vec<String>,
 ) {
-    let Some(ratio) = birge_ratio(chi2, dof) else { return };
-    let chi2_dof = chi2 / dof as f64;
+    let ratios = tests.map(|(chi2, dof)| birge_ratio(chi2, dof));
+    if ratios.iter().all(Option::is_none) {
+        return;
+    }
+    let mut failing = Vec::new();
+    for (axis, ((chi2, dof), ratio)) in tests.iter().zip(&ratios).enumerate() {
+        if let Some(ratio) = ratio {
+            failing.push(format!(
+                "channel {}: χ²/dof = {:.4} over {dof} degrees of freedom (99.9% limit {:.3}), uncertainties \
+                 ×{ratio:.4}",
+                AXIS_NAMES[axis],
+                chi2 / *dof as f64,
+                chi2_quantile_999(*dof) / *dof as f64
+            ));
+        }
+    }
     let hint = match model {
         super::ModelKind::Linear => {
             "; if the sensor has a second-order response fit `--model quadratic` (lsq), otherwise look for \
@@ -354,26 +372,30 @@ pub(crate) fn inflate_when_misfit(
             "; look for drifting or mislabelled plateaus, or standard deviations that understate the noise"
         }
     };
-    let whose = if closed_form { " (of the linear least-squares fit of the same plateaus)" } else { "" };
+    let whose = if closed_form { " (χ² of the linear least-squares fit of the same plateaus)" } else { "" };
     warnings.push(format!(
-        "the model does not fit the data: χ²/dof = {chi2_dof:.4}{whose} over {dof} degrees of freedom (above \
-         its 99.9% limit of {:.3}); the uncertainties and covariance were multiplied by √(χ²/dof) = \
-         {ratio:.4} (Birge ratio){hint}",
-        chi2_quantile_999(dof) / dof as f64
+        "the model does not fit the data{whose}: {}; the uncertainties and covariance of those channels \
+         were multiplied by √(χ²/dof) (Birge ratio){hint}",
+        failing.join("; ")
     ));
+    let factor = ratios.map(|r| r.unwrap_or(1.0));
     if let Some(covariance) = covariance {
-        let factor = ratio * ratio;
-        for value in covariance.iter_mut().flatten() {
-            *value *= factor;
+        let width = (covariance.len() / 3).max(1);
+        for (p, row) in covariance.iter_mut().enumerate() {
+            for (q, value) in row.iter_mut().enumerate() {
+                let (a, b) = (factor.get(p / width).copied(), factor.get(q / width).copied());
+                *value *= a.unwrap_or(1.0) * b.unwrap_or(1.0);
+            }
         }
     }
     if let Some(u) = uncertainty {
-        for value in u.bias.iter_mut().chain(u.matrix.iter_mut().flatten()) {
-            *value *= ratio;
-        }
-        if let Some(k2) = u.second_order.as_mut() {
-            for value in k2.iter_mut() {
+        for (axis, ratio) in factor.iter().enumerate() {
+            u.bias[axis] *= ratio;
+            for value in u.matrix[axis].iter_mut() {
                 *value *= ratio;
+            }
+            if let Some(k2) = u.second_order.as_mut() {
+                k2[axis] *= ratio;
             }
         }
     }
@@ -381,9 +403,9 @@ pub(crate) fn inflate_when_misfit(
 
 /// χ² and degrees of freedom of the weighted linear least-squares fit of the plateaus in `used`,
 /// when they carry variances.
-pub(crate) fn linear_chi2(plan: &Plan, plateaus: &[Plateau], used: &[usize]) -> Option<(f64, usize)> {
+pub(crate) fn linear_chi2(plan: &Plan, plateaus: &[Plateau], used: &[usize]) -> Option<ChannelChi2> {
     let options =
         SolveOptions { model: super::ModelKind::Linear, outlier_threshold: None, ..Default::default() };
     let fit = super::lsq::fit_chi2(plan, plateaus, used, &options).ok()?;
-    fit.filter(|(chi2, dof)| chi2.is_finite() && *dof > 0)
+    fit.filter(|tests| tests.iter().all(|(chi2, dof)| chi2.is_finite() && *dof > 0))
 }
