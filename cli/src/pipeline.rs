@@ -2,11 +2,12 @@
 //! labelled log is averaged per label, a raw log is streamed once through plateau detection and the
 //! plateaus assigned to the plan's steps.
 
+use crate::checks::{above_up_to, each_given, non_negative, positive, with_flags};
 use crate::failure::{CliResult, Failure, InFile};
 use crate::input::{DataKind, ReadArgs, read_text, sniff_kind, stream_raw};
 use accelcal::export::svg::{EnvelopeTrace, PlateauMark};
 use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
-use accelcal::plan::Position;
+use accelcal::plan::{Position, Rig};
 use accelcal::raw::assign::{AssignOptions, Assignment, assign};
 use accelcal::raw::detect::{DetectOptions, DetectedPlateau, Detection, Detector};
 use accelcal::raw::labelled::LabelAverager;
@@ -19,27 +20,52 @@ use std::path::Path;
 #[derive(Debug, Clone, Default, clap::Args)]
 #[command(next_help_heading = "Plateau detection")]
 pub struct DetectArgs {
-    /// Shortest plateau kept, after trimming (s).
-    #[arg(long, value_name = "S")]
+    /// Shortest plateau kept, after trimming (s, ≥ 0).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub min_duration: Option<f64>,
-    /// Noise standard deviation per channel (output unit) instead of the estimate from the data.
-    #[arg(long, value_name = "STD")]
+    /// Noise standard deviation per channel (output unit, > 0) instead of the estimate from the data.
+    #[arg(long, value_name = "STD", allow_negative_numbers = true)]
     pub noise: Option<f64>,
-    /// Settling time cut from both ends of each plateau (s).
-    #[arg(long, value_name = "S")]
+    /// Settling time cut from both ends of each plateau (s, ≥ 0).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub settle: Option<f64>,
-    /// Samples must stay within this many noise σ of the plateau mean.
-    #[arg(long, value_name = "K")]
+    /// Samples must stay within this many noise σ of the plateau mean (> 0).
+    #[arg(long, value_name = "K", allow_negative_numbers = true)]
     pub band: Option<f64>,
-    /// Largest difference (g) between a plateau and the step it is assigned to.
-    #[arg(long, value_name = "G")]
+    /// Largest difference (g, > 0) between a plateau and the step it is assigned to.
+    #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub max_error: Option<f64>,
-    /// Gravity plans: largest tilt (degrees) of a plateau from its axis.
-    #[arg(long, value_name = "DEG")]
+    /// Gravity plans: largest tilt (degrees, in (0, 90]) of a plateau from its axis.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub max_tilt: Option<f64>,
 }
 
+/// Core names of detection and assignment options, and the flags that set them.
+const DETECT_FLAGS: [(&str, &str); 7] = [
+    ("min duration", "--min-duration"),
+    ("noise", "--noise"),
+    ("trim", "--settle"),
+    ("band k", "--band"),
+    ("rate", "--rate"),
+    ("max error", "--max-error"),
+    ("max tilt", "--max-tilt"),
+];
+
 impl DetectArgs {
+    /// Every given flag within its domain, checked before any file is read.
+    pub fn validate(&self) -> CliResult {
+        each_given(&[("--min-duration", self.min_duration), ("--settle", self.settle)], |flag, value| {
+            non_negative(flag, value, "s")
+        })?;
+        each_given(&[("--noise", self.noise), ("--band", self.band)], |flag, value| {
+            positive(flag, value, "")
+        })?;
+        each_given(&[("--max-error", self.max_error)], |flag, value| positive(flag, value, "g"))?;
+        each_given(&[("--max-tilt", self.max_tilt)], |flag, value| {
+            above_up_to(flag, value, 0.0, 90.0, "degrees")
+        })
+    }
+
     fn detect_options(&self, rate: Option<f64>) -> DetectOptions {
         let mut options = DetectOptions { rate_hz: rate, ..DetectOptions::default() };
         if let Some(value) = self.min_duration {
@@ -77,6 +103,8 @@ pub struct Plateaus {
     pub report: String,
     /// For raw logs: the channels' envelope with the plateaus marked, for the HTML report.
     pub envelope: Option<EnvelopeTrace>,
+    /// Doubts about the data that do not stop the run (shown on stderr and in the report).
+    pub warnings: Vec<String>,
 }
 
 impl Plateaus {
@@ -88,6 +116,10 @@ impl Plateaus {
             let detail = line.starts_with("  position")
                 || line.starts_with("  unused")
                 || line.starts_with("  rejected");
+            if line.starts_with("warning: ") {
+                // Printed by [`Plateaus::warn`], also under --json.
+                continue;
+            }
             if detail && !line.contains("MISSING") {
                 left_out += 1;
             } else {
@@ -99,6 +131,13 @@ impl Plateaus {
             text.push_str("(`accelcal detect` prints the full assignment report)\n");
         }
         text
+    }
+
+    /// Prints the warnings on stderr unless quiet.
+    pub fn warn(&self, quiet: bool) {
+        for warning in &self.warnings {
+            crate::output::note(quiet, &format!("accelcal: warning: {warning}"));
+        }
     }
 }
 
@@ -120,7 +159,7 @@ pub fn plateaus_of(
                 DataKind::PlateauTable.describe(),
                 plateaus.len()
             );
-            Ok(Plateaus { plateaus, report, envelope: None })
+            Ok(Plateaus { plateaus, report, envelope: None, warnings: Vec::new() })
         }
         DataKind::Labelled => labelled(path, plan, read, label.unwrap_or_default(), quiet),
         DataKind::Raw => {
@@ -155,7 +194,7 @@ fn labelled(path: &Path, plan: &Plan, read: &ReadArgs, label: &str, quiet: bool)
     for note in &averaged.notes {
         let _ = writeln!(report, "note: {note}");
     }
-    Ok(Plateaus { plateaus: averaged.plateaus, report, envelope: None })
+    Ok(Plateaus { plateaus: averaged.plateaus, report, envelope: None, warnings: Vec::new() })
 }
 
 /// A raw log: detection and assignment in one streaming pass.
@@ -166,12 +205,17 @@ pub fn detect_and_assign(
     detect: &DetectArgs,
     quiet: bool,
 ) -> CliResult<Plateaus> {
+    detect.validate()?;
     let options = detect.detect_options(read.rate);
     let mut detector =
-        Detector::new(options).map_err(|error| Failure::input(format!("detection: {error}")))?;
+        Detector::new(options).map_err(|error| with_flags(error, &DETECT_FLAGS, "detection: "))?;
     let header = stream_raw(path, read.options(None)?, quiet, |block| detector.push(block).in_file(path))?;
     let detection = detector.finish().in_file(path)?;
-    let assignment = assign(plan, &detection.plateaus, &detect.assign_options()).in_file(path)?;
+    let assignment =
+        assign(plan, &detection.plateaus, &detect.assign_options()).map_err(|error| match error {
+            accelcal::Error::InvalidParameter { .. } => with_flags(error, &DETECT_FLAGS, ""),
+            other => Failure::in_file(path, other),
+        })?;
     let mut report = format!("{}: {}\n{}", path.display(), DataKind::Raw.describe(), header.describe());
     let noise = detection.noise;
     let _ = writeln!(
@@ -198,8 +242,49 @@ pub fn detect_and_assign(
         );
     }
     report.push_str(&assignment.report());
+    let mut warnings = Vec::new();
+    if let Rig::GravityField { .. } = plan.rig {
+        warnings.extend(accelerated_plateaus(&assignment, &plan.name));
+    }
+    for warning in &warnings {
+        let _ = writeln!(report, "warning: {warning}");
+    }
     let envelope = envelope_trace(&detection, &assignment, &plan.positions);
-    Ok(Plateaus { plateaus: assignment.plateaus(), report, envelope: Some(envelope) })
+    Ok(Plateaus { plateaus: assignment.plateaus(), report, envelope: Some(envelope), warnings })
+}
+
+/// Share of the detected plateaus that may read far from 1 g before a gravity-field plan is doubted.
+const ACCELERATED_SHARE: f64 = 0.25;
+
+/// Readings this far (g) from 1 g, under the assignment's rough model, are not static positions.
+const STATIC_TOLERANCE_G: f64 = 0.15;
+
+/// A gravity-field plan expects every steady plateau to read about 1 g (the sensor at rest, in any
+/// attitude). Many steady plateaus far from 1 g mean the sensor was accelerated, as on a centrifuge:
+/// the 1 g scale the assignment inferred, and so the fit, are then likely wrong.
+fn accelerated_plateaus(assignment: &Assignment, plan_name: &str) -> Option<String> {
+    let lengths: Vec<f64> = assignment
+        .detected
+        .iter()
+        .filter_map(|p| assignment.rough_model.compensate(p.mean).ok())
+        .map(|a| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt())
+        .filter(|length| length.is_finite())
+        .collect();
+    let far: Vec<f64> = lengths.iter().copied().filter(|l| (l - 1.0).abs() > STATIC_TOLERANCE_G).collect();
+    if far.len() < 3 || (far.len() as f64) < ACCELERATED_SHARE * lengths.len() as f64 {
+        return None;
+    }
+    let low = far.iter().copied().fold(f64::INFINITY, f64::min);
+    let high = far.iter().copied().fold(0.0, f64::max);
+    Some(format!(
+        "{} of {} steady plateaus read far from 1 g ({:.2} g to {:.2} g on the assignment's rough scale): \
+         a sensor at rest reads 1 g, so this log looks accelerated (a centrifuge run?), and plan {plan_name} \
+         expects static positions only; the fitted scale factors are likely wrong; check --plan",
+        far.len(),
+        lengths.len(),
+        low,
+        high
+    ))
 }
 
 /// The detector's envelope as a plot trace, in seconds when the log has times, with each detected
@@ -253,6 +338,9 @@ pub fn plateau_table_text(plan: &Plan, plateaus: &[Plateau]) -> CliResult<String
 
 /// `value` with at most `decimals` decimals, trailing zeros dropped.
 fn trimmed(value: f64, decimals: usize) -> String {
+    if value.is_finite() && value.abs() >= 1e6 {
+        return crate::checks::number(value);
+    }
     let text = format!("{value:.decimals$}");
     if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.').to_string() } else { text }
 }
