@@ -5,6 +5,9 @@
 //! as plateau CSV (numbers that read back bit for bit); the outputs are the calibration JSON of each
 //! method and model. Everything lands in `OUT_DIR/native_parity.txt`, which `tests/browser.rs`
 //! includes. The build script runs on the host, so these numbers are the native ones.
+//!
+//! It also lists the files of the bad-input corpus (`tests/data/bad/`) as `include_bytes!` entries in
+//! `OUT_DIR/bad_inputs.rs`, so `tests/bad_inputs.rs` carries every case file into the browser.
 
 use accelcal::formats::calibration_json::write_calibration_json;
 use accelcal::formats::plateau_csv::write_plateau_csv;
@@ -47,6 +50,33 @@ fn main() {
     }
     assert!(cases >= 4, "only {cases} native reference calibrations");
     let path = std::path::Path::new(&std::env::var("OUT_DIR").unwrap_or_default()).join("native_parity.txt");
+    if let Err(error) = std::fs::write(&path, out) {
+        panic!("cannot write {}: {error}", path.display());
+    }
+    write_bad_input_list();
+}
+
+/// Writes `BAD_FILES: &[(&str, &[u8])]`, every file of `tests/data/bad/` by name. A missing folder gives
+/// an empty list, which the test reports as missing case files.
+fn write_bad_input_list() {
+    let folder = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/bad");
+    println!("cargo:rerun-if-changed={}", folder.display());
+    let mut files: Vec<(String, std::path::PathBuf)> = std::fs::read_dir(&folder)
+        .map(|entries| {
+            entries
+                .filter_map(|entry| entry.ok())
+                .filter(|entry| entry.path().is_file())
+                .map(|entry| (entry.file_name().to_string_lossy().into_owned(), entry.path()))
+                .collect()
+        })
+        .unwrap_or_default();
+    files.sort();
+    let mut out = String::from("pub const BAD_FILES: &[(&str, &[u8])] = &[\n");
+    for (name, path) in &files {
+        let _ = writeln!(out, "    ({name:?}, include_bytes!({:?})),", path.display().to_string());
+    }
+    out.push_str("];\n");
+    let path = std::path::Path::new(&std::env::var("OUT_DIR").unwrap_or_default()).join("bad_inputs.rs");
     if let Err(error) = std::fs::write(&path, out) {
         panic!("cannot write {}: {error}", path.display());
     }

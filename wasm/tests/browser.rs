@@ -75,7 +75,7 @@ fn bad_inputs_are_js_errors_with_the_core_message() {
     check_error(api::validate_plan(JsValue::NULL), "plan");
     check_error(formats::plan_from_toml("name = ["), "line");
     check_error(formats::calibration_from_json("{\"format\": \"something-else\"}"), "format");
-    check_error(formats::calibration_from_json("\u{0}\u{1}garbage"), "");
+    check_error(formats::calibration_from_json("\u{0}\u{1}garbage"), "line 1, column 1");
     check_error(api::paper_calibration("table9"), "table2 or table3");
 }
 
@@ -228,8 +228,8 @@ fn plots_reports_and_permalinks() {
         let a = number_at(&calibration, &["model", "bias"], &[i]);
         assert_eq!(a.to_bits(), number_at(&back, &["model", "bias"], &[i]).to_bits());
     }
-    check_error(exports::permalink_decode(&"A".repeat(100_000)), "");
-    check_error(exports::permalink_decode("c1.%%%"), "");
+    check_error(exports::permalink_decode(&"A".repeat(100_000)), "at most 16384");
+    check_error(exports::permalink_decode("c1.%%%"), "not base64url");
     let header = exports::c_header(calibration).expect("C header");
     assert!(header.contains("static const double"));
 }
