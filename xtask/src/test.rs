@@ -8,7 +8,8 @@
 //! Debian's chromium and chromium-driver (as root), and playwright-core from npm.
 //!
 //! `--only STEP` runs one step (fmt, clippy, native, wasm, e2e). `--browser-bench` runs the E2E speed
-//! measurement instead: a log of at least 300 MB, timed in the page and with the native CLI.
+//! measurement instead: a log of at least 300 MB, timed in the page and with the native CLI;
+//! `--hold S` sets its hold per step (60 s by default; 220 s gives a log of about 1 GB).
 
 use crate::Outcome;
 use crate::dist::{
@@ -26,6 +27,7 @@ pub const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
 pub fn run(args: &[String]) -> Outcome {
     let mut only: Option<String> = None;
     let mut browser_bench = false;
+    let mut bench_hold_s = 60.0_f64;
     let mut rest = args.iter();
     while let Some(arg) = rest.next() {
         match arg.as_str() {
@@ -37,16 +39,23 @@ pub fn run(args: &[String]) -> Outcome {
                 only = Some(value.clone());
             }
             "--browser-bench" => browser_bench = true,
+            "--hold" => {
+                let value = rest.next().ok_or("--hold needs seconds")?;
+                bench_hold_s =
+                    value.parse::<f64>().ok().filter(|h| h.is_finite() && *h > 0.0).ok_or_else(|| {
+                        format!("--hold: expected a positive number of seconds, got {value:?}")
+                    })?;
+            }
             other => {
                 return Err(format!(
-                    "unexpected argument {other:?}; usage: cargo xtask test [--only STEP] [--browser-bench]"
+                    "unexpected argument {other:?}; usage: cargo xtask test [--only STEP] [--browser-bench [--hold S]]"
                 ));
             }
         }
     }
     let root = repo_root();
     if browser_bench {
-        return e2e(&root, true);
+        return e2e(&root, true, bench_hold_s);
     }
     let wanted = |name: &str| only.as_deref().is_none_or(|o| o == name);
     if wanted("fmt") {
@@ -93,7 +102,7 @@ pub fn run(args: &[String]) -> Outcome {
         wasm_tests(&root)?;
     }
     if wanted("e2e") {
-        e2e(&root, false)?;
+        e2e(&root, false, bench_hold_s)?;
     }
     println!("xtask test: all steps passed");
     Ok(())
@@ -159,7 +168,8 @@ fn native_cli(root: &Path) -> Result<PathBuf, String> {
     Ok(target_dir(root).join("release").join("accelcal"))
 }
 
-fn e2e(root: &Path, bench: bool) -> Result<(), String> {
+/// `hold_s` is the hold per step of the speed measurement's log (60 s gives about 300 MB).
+fn e2e(root: &Path, bench: bool, hold_s: f64) -> Result<(), String> {
     ensure_chromium()?;
     let folder = e2e_folder(root)?;
     let dist = build_dist()?;
@@ -178,8 +188,8 @@ fn e2e(root: &Path, bench: bool) -> Result<(), String> {
     let mut simulate = vec!["simulate".to_string(), "--plan".into(), "centrifuge12".into(), "--seed".into()];
     simulate.extend(["7".to_string(), "-o".into(), log.to_string_lossy().into_owned(), "--quiet".into()]);
     if bench {
-        // About 300 MB: twelve positions at 2.5 kHz with one-minute holds.
-        simulate.extend(["--rate".to_string(), "2500".into(), "--hold".into(), "60".into()]);
+        // About 300 MB with one-minute holds: twelve positions at 2.5 kHz.
+        simulate.extend(["--rate".to_string(), "2500".into(), "--hold".into(), hold_s.to_string()]);
     }
     step("simulate a raw log with the native CLI", Command::new(&cli).args(&simulate))?;
     let log_bytes = std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0);
