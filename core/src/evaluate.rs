@@ -59,6 +59,15 @@ pub struct EvaluationRow {
     pub error: Vec<Vec3>,
 }
 
+impl EvaluationRow {
+    /// The axis a comparison shows for this row: the active axis, or else the one with the largest input.
+    pub fn main_axis(&self) -> usize {
+        self.active_axis.filter(|a| *a < 3).unwrap_or_else(|| {
+            (0..3).max_by(|&a, &b| self.input[a].abs().total_cmp(&self.input[b].abs())).unwrap_or(0)
+        })
+    }
+}
+
 /// Error statistics of one calibration over all rows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EvaluationSummary {

@@ -78,9 +78,7 @@ fn comparison(evaluation: &Evaluation, names: &[String]) -> ErrorComparison {
         .rows
         .iter()
         .map(|row| {
-            let axis = row.active_axis.unwrap_or_else(|| {
-                (0..3).max_by(|&a, &b| row.input[a].abs().total_cmp(&row.input[b].abs())).unwrap_or(0)
-            });
+            let axis = row.main_axis();
             ErrorRow {
                 axis,
                 input_g: row.input[axis],

@@ -86,9 +86,7 @@ impl ErrorComparison {
         }
         let mut rows: Vec<ErrorRow> = Vec::new();
         for row in &evaluation.rows {
-            let axis = row.active_axis.unwrap_or_else(|| {
-                (0..3).max_by(|&a, &b| row.input[a].abs().total_cmp(&row.input[b].abs())).unwrap_or(0)
-            });
+            let axis = row.main_axis();
             let Some(&input_g) = row.input.get(axis) else { continue };
             if !(input_g.is_finite() && input_g.abs() >= MIN_INPUT_G) || row.error.len() != count {
                 continue;
