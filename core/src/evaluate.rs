@@ -5,14 +5,15 @@
 //!
 //! # Per-element inputs
 //!
-//! On a centrifuge the three sensing elements sit at different radii, so they sense different
-//! centripetal inputs (they differ only along the radial axis). [`evaluate`] compensates with that
-//! geometry ([`Compensation::PerElement`]): it finds the input at the active (radial) element that,
-//! with each element's offset from [`Plan::element_inputs`], reproduces all three outputs. The truth
-//! of axis `i` is element `i`'s own input along `i`. With the true model the error is then zero on
-//! every axis; a plain `K⁻¹(U − U0)` would leave the cross-coupling of each off-axis channel times
-//! its element's extra radial input (about 0.065 g at 30 g on centrifuge12 with Table 2's parameters,
-//! Zhang et al. 2022), hiding an active-axis error below 1 mg.
+//! On a centrifuge the three sensing elements sit at different places on the arm, so they sense
+//! different specific forces (radially, from their radii, and across the radius, from the horizontal
+//! part of their offsets). [`evaluate`] compensates with that geometry ([`Compensation::PerElement`]):
+//! it finds the input at the active (radial) element that, with each element's difference from it
+//! ([`Plan::plateau_inputs`]), reproduces all three outputs. The truth is the active element's input
+//! vector. With the true model the error is then zero on every axis; a plain `K⁻¹(U − U0)` would
+//! leave the cross-coupling of each off-axis channel times its element's extra input (about 0.065 g
+//! at 30 g on centrifuge12 with Table 2's parameters, Zhang et al. 2022), hiding an active-axis error
+//! below 1 mg.
 //!
 //! [`Compensation::Plain`] is what `compensate` does to a stream (one input for all three channels)
 //! against the input at the active element, the paper's own reference (Table 1's 27.78 g for the x
@@ -50,8 +51,7 @@ pub struct EvaluationRow {
     /// The axis Table 4 reports: toward the spin axis on a centrifuge, the vertical one in the gravity
     /// field.
     pub active_axis: Option<usize>,
-    /// True input (g): component `i` is element `i`'s own input along `i`. It equals the input at the
-    /// active element, since the elements differ only along the radial axis.
+    /// True input (g): the specific force at the active element (see the module documentation).
     pub input: Vec3,
     /// Compensated acceleration (g), one per calibration.
     pub compensated: Vec<Vec3>,
@@ -174,7 +174,7 @@ pub fn evaluate_with(
     let mut rows = Vec::with_capacity(plateaus.len());
     for (index, plateau) in plateaus.iter().enumerate() {
         let name = format!("plateau {}", index + 1);
-        let (Some(position), Some(reference), Some(active)) = (
+        let (Some(_), Some(reference), Some(active)) = (
             plan.positions.get(plateau.position),
             reference_input(plan, plateau.position, plateau.set_g),
             active_axis(plan, plateau.position),
@@ -187,12 +187,11 @@ pub fn evaluate_with(
         if !(plateau.set_g.is_finite() && plateau.set_g >= 0.0) {
             return Err(Error::invalid(name, format!("has a set point of {} g", plateau.set_g)));
         }
-        let inputs = plan.element_inputs(position, plateau.set_g);
+        let inputs = plan.plateau_inputs(plateau);
         let (input, offsets) = match compensation {
-            Compensation::PerElement => (
-                [inputs[0][0], inputs[1][1], inputs[2][2]],
-                [0, 1, 2].map(|i| [0, 1, 2].map(|k| inputs[i][k] - reference[k])),
-            ),
+            Compensation::PerElement => {
+                (reference, [0, 1, 2].map(|i| [0, 1, 2].map(|k| inputs[i][k] - reference[k])))
+            }
             Compensation::Plain => (reference, [[0.0; 3]; 3]),
         };
         let mut compensated = Vec::with_capacity(calibrations.len());
@@ -351,9 +350,11 @@ mod tests {
         let mut quadratic = table2_model();
         quadratic.second_order = Some(crate::simulate::plateaus::second_order_paper());
         check_perfect(&plan, quadratic, Compensation::PerElement, 1e-10);
-        // Plain compensation leaves the element geometry on the off-axis channels.
-        let plain = check_perfect(&plan, table2_model(), Compensation::Plain, 0.2);
-        assert!(plain > 0.05, "{plain}");
+        // Plain compensation leaves the element geometry on the off-axis channels: in positions 7, 8,
+        // 11 and 12 the x element, 0.037 m across the radius, senses −0.074·30 g = −2.22 g along x
+        // that the active element does not.
+        let plain = check_perfect(&plan, table2_model(), Compensation::Plain, 2.23);
+        assert!(plain > 2.2, "{plain}");
         check_perfect(&tumble6(), table3_model(), Compensation::PerElement, 1e-12);
     }
 

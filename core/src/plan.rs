@@ -222,25 +222,57 @@ impl Plan {
 
     /// Specific force (g, sensor frame) at each sensing element in `position` at set point `set_g`.
     ///
-    /// On a centrifuge element `i` sits at radius `r_i = R0 − ê_in·p_i` and senses
-    /// `(ω² r_i / g)·ê_in + ê_up` with `ω² = set·g/R0`; the tangential input is zero at steady speed.
-    /// In the gravity field every element senses `ê_up`.
+    /// The rate is the nominal one of the set point, `ω² = set·g/R0`; see [`Plan::element_inputs_at_rate`].
     pub fn element_inputs(&self, position: &Position, set_g: f64) -> [Vec3; 3] {
+        let omega_squared = match &self.rig {
+            Rig::Centrifuge(c) => set_g * c.gravity_m_s2 / c.radius_m,
+            Rig::GravityField { .. } => 0.0,
+        };
+        self.element_inputs_at_rate(position, omega_squared)
+    }
+
+    /// Specific force (g, sensor frame) at each sensing element in `position` turning at `ω²`
+    /// (rad²/s²).
+    ///
+    /// On a centrifuge turning at constant ω about a vertical axis, element `i` at offset `p_i` from
+    /// the mount centre senses `ω²·(R0·ê_in − p_h)/g + ê_up`, where `p_h = p_i − (p_i·ê_up)·ê_up` is
+    /// the horizontal part of its offset (the part along the spin axis does not turn). Its radial
+    /// part is `ω²·(R0 − ê_in·p_i)/g`, the paper's Table 1; the rest, `−ω²·p_t/g` across the radius,
+    /// is what the paper's closed form never meets. Not modelled: Coriolis (zero for a fixed element),
+    /// the angular acceleration while the speed changes (plateaus are at constant speed), arm stretch
+    /// and spindle wobble. In the gravity field every element senses `ê_up`.
+    pub fn element_inputs_at_rate(&self, position: &Position, omega_squared: f64) -> [Vec3; 3] {
         let up = position.up.unit();
         match (&self.rig, position.toward_centre) {
             (Rig::Centrifuge(c), Some(toward)) => {
                 let inward = toward.unit();
+                let per_g = omega_squared / c.gravity_m_s2;
                 let mut inputs = [[0.0; 3]; 3];
                 for (element, input) in inputs.iter_mut().enumerate() {
-                    let radius = element_radius(c, toward, element);
-                    let centripetal_g = set_g * radius / c.radius_m;
+                    let p = c.element_positions_m[element];
+                    let along_up = dot(p, up);
                     for k in 0..3 {
-                        input[k] = centripetal_g * inward[k] + up[k];
+                        let horizontal = p[k] - along_up * up[k];
+                        input[k] = per_g * (c.radius_m * inward[k] - horizontal) + up[k];
                     }
                 }
                 inputs
             }
             _ => [up, up, up],
+        }
+    }
+
+    /// Specific force (g, sensor frame) at each element for a plateau: at the plateau's measured rate
+    /// when the log carried one, else at its set point's nominal rate.
+    pub fn plateau_inputs(&self, plateau: &crate::Plateau) -> [Vec3; 3] {
+        let Some(position) = self.positions.get(plateau.position) else {
+            return [[0.0; 3]; 3];
+        };
+        match plateau.omega_rad_s {
+            Some(omega) if matches!(self.rig, Rig::Centrifuge(_)) => {
+                self.element_inputs_at_rate(position, omega * omega)
+            }
+            _ => self.element_inputs(position, plateau.set_g),
         }
     }
 
@@ -263,6 +295,10 @@ impl Plan {
             Rig::GravityField { .. } => None,
         }
     }
+}
+
+fn dot(a: Vec3, b: Vec3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// Radius (m) of sensing element `element` when `toward` points at the spin axis.

@@ -29,11 +29,14 @@ pub struct Plateau {
     pub count: Option<u64>,
     /// The segment of the raw log, when detected from one.
     pub span: Option<SampleSpan>,
+    /// The rig's measured mean angular rate (rad/s) over the plateau, when the log carried one. The
+    /// inputs then follow from it, and the set point serves only to assign the plateau.
+    pub omega_rad_s: Option<f64>,
 }
 
 impl Plateau {
     pub fn new(position: usize, set_g: f64, mean: Vec3) -> Plateau {
-        Plateau { position, set_g, mean, std: None, count: None, span: None }
+        Plateau { position, set_g, mean, std: None, count: None, span: None, omega_rad_s: None }
     }
 
     /// Variance of the mean per channel (`s²/n`), when both are known and positive.

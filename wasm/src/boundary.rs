@@ -197,6 +197,7 @@ impl PlateauJs {
             std: self.std,
             count,
             span,
+            omega_rad_s: None,
         })
     }
 }

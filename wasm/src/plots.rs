@@ -78,8 +78,8 @@ fn model_residuals(plan: &Plan, plateaus: &[Plateau], calibration: &Calibration)
         .iter()
         .enumerate()
         .filter_map(|(index, p)| {
-            let position = plan.positions.get(p.position)?;
-            let predicted = calibration.model.output_per_element(&plan.element_inputs(position, p.set_g));
+            plan.positions.get(p.position)?;
+            let predicted = calibration.model.output_per_element(&plan.plateau_inputs(p));
             let residual = [p.mean[0] - predicted[0], p.mean[1] - predicted[1], p.mean[2] - predicted[2]];
             Some(PlateauResidual { plateau: index, residual, normalized: None })
         })

@@ -111,10 +111,8 @@ fn computed_residuals(calibration: &Calibration, plateaus: &[Plateau]) -> Vec<Pl
         .iter()
         .enumerate()
         .filter_map(|(index, plateau)| {
-            let position = calibration.plan.positions.get(plateau.position)?;
-            let predicted = calibration
-                .model
-                .output_per_element(&calibration.plan.element_inputs(position, plateau.set_g));
+            calibration.plan.positions.get(plateau.position)?;
+            let predicted = calibration.model.output_per_element(&calibration.plan.plateau_inputs(plateau));
             let m = plateau.mean;
             Some(PlateauResidual {
                 plateau: index,

@@ -77,9 +77,7 @@ pub(crate) mod test_support {
             .iter()
             .enumerate()
             .map(|(index, p)| {
-                let predicted = calibration
-                    .model
-                    .output_per_element(&plan.element_inputs(&plan.positions[p.position], p.set_g));
+                let predicted = calibration.model.output_per_element(&plan.plateau_inputs(p));
                 let residual = [p.mean[0] - predicted[0], p.mean[1] - predicted[1], p.mean[2] - predicted[2]];
                 let sigma = 1e-3 / (1000f64).sqrt();
                 PlateauResidual {

@@ -175,7 +175,7 @@ pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
                 ),
             ));
         }
-        plateaus.push(Plateau { position, set_g, mean, std, count, span: None });
+        plateaus.push(Plateau { position, set_g, mean, std, count, span: None, omega_rad_s: None });
     }
     if columns.is_none() {
         return Err(Error::Format(format!(

@@ -139,6 +139,7 @@ impl Assignment {
                         start_time_s: combined.start_time_s,
                         end_time_s: combined.end_time_s,
                     }),
+                    omega_rad_s: None,
                 })
             })
             .collect()

@@ -241,6 +241,7 @@ impl LabelAverager {
                 std: stats.stats.std(),
                 count: Some(stats.stats.count),
                 span: stats.span(),
+                omega_rad_s: None,
             });
         }
         if !missing.is_empty() {

@@ -195,8 +195,7 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
     let mut inputs = Vec::with_capacity(used.len());
     for &index in used {
         let plateau = &plateaus[index];
-        let position = &plan.positions[plateau.position];
-        inputs.push(plan.element_inputs(position, plateau.set_g));
+        inputs.push(plan.plateau_inputs(plateau));
     }
 
     let mut channels = Vec::with_capacity(3);
@@ -581,12 +580,14 @@ mod tests {
         let plan = centrifuge12();
         let all = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
         let first: Vec<Plateau> = all.iter().filter(|p| p.position == 0).cloned().collect();
-        // One position: y is always −1 g (inseparable from the bias), z always 0.
+        // One position: y is always −1 g (inseparable from the bias), z always 0 at the x and y
+        // elements; the z element, offset across the radius, senses a z input proportional to its x
+        // input, so k_xz and k_zz cannot be told apart either.
         check_undetermined(
             &plan,
             &first,
             ModelKind::Linear,
-            &["U0x", "k_yx", "k_zx", "U0y", "k_yy", "k_zy", "U0z", "k_yz", "k_zz"],
+            &["U0x", "k_yx", "k_zx", "U0y", "k_yy", "k_zy", "U0z", "k_xz", "k_yz", "k_zz"],
         );
         // At rest only: the three gravity inputs sum to −1 g, like minus the bias column.
         let rest: Vec<Plateau> = all.iter().filter(|p| p.set_g == 0.0).cloned().collect();

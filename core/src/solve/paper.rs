@@ -137,8 +137,8 @@ fn fit_lines(plan: &Plan, plateaus: &[Plateau], used: &[usize]) -> Result<Vec<Li
                 .filter_map(|&i| Some((i, plateaus.get(i)?)))
                 .filter(|(_, p)| p.position / 2 == pair)
                 .filter_map(|(i, p)| {
-                    let position = plan.positions.get(p.position)?;
-                    let input = plan.element_inputs(position, p.set_g)[active][active];
+                    plan.positions.get(p.position)?;
+                    let input = plan.plateau_inputs(p)[active][active];
                     Some((i, input, p.mean[channel]))
                 })
                 .collect();

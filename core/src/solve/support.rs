@@ -172,8 +172,8 @@ pub(crate) fn residuals(
     let mut out = Vec::with_capacity(used.len());
     for &index in used {
         let Some(plateau) = plateaus.get(index) else { continue };
-        let Some(position) = plan.positions.get(plateau.position) else { continue };
-        let predicted = model.output_per_element(&plan.element_inputs(position, plateau.set_g));
+        let Some(_) = plan.positions.get(plateau.position) else { continue };
+        let predicted = model.output_per_element(&plan.plateau_inputs(plateau));
         let residual =
             [plateau.mean[0] - predicted[0], plateau.mean[1] - predicted[1], plateau.mean[2] - predicted[2]];
         let normalized = plateau

@@ -31,7 +31,7 @@ fn fit_points(
     }
     let mut points = Vec::with_capacity(plateaus.len());
     for (index, plateau) in plateaus.iter().enumerate() {
-        let Some(position) = plan.positions.get(plateau.position) else {
+        let Some(_) = plan.positions.get(plateau.position) else {
             return Err(Error::invalid(
                 format!("plateau {}", index + 1),
                 format!(
@@ -41,7 +41,7 @@ fn fit_points(
                 ),
             ));
         };
-        let inputs = plan.element_inputs(position, plateau.set_g);
+        let inputs = plan.plateau_inputs(plateau);
         let given = residuals.and_then(|all| all.iter().find(|r| r.plateau == index));
         let residual = match given {
             Some(r) => r.residual,
