@@ -33,7 +33,7 @@ fn main() {
         };
         for method in methods {
             for model in [ModelKind::Linear, ModelKind::Quadratic] {
-                let options = SolveOptions { method, model, ..SolveOptions::default() };
+                let options = SolveOptions { method, ..SolveOptions::default() }.with_model(model);
                 // Combinations a solver refuses (too few positions for K2...) are simply not compared.
                 let Ok(solution) = calibrate(&plan, &plateaus, &options) else { continue };
                 let _ = write!(

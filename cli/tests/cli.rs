@@ -597,6 +597,15 @@ fn raw_logs_detect_assign_and_calibrate() {
         assert!(error < 5.0 * sigma.bias[axis], "bias {axis}: error {error}, sigma {}", sigma.bias[axis]);
     }
     check(&dir, &["compensate", "raw.json", "run.csv", "-o", "g.csv", "-q"], 0, &[], &[]);
+    // With no --model the second-order terms of the simulated sensor are found: imucal's format,
+    // linear only, is refused with the reason.
+    check(
+        &dir,
+        &["calibrate", "run.csv", "--plan", "centrifuge12", "--imucal", "im.json", "-q"],
+        1,
+        &[],
+        &["imucal's format has no second-order terms"],
+    );
     // Exports on calibrate: HTML report with plots, C header, imucal JSON (linear only).
     check(
         &dir,
@@ -605,6 +614,8 @@ fn raw_logs_detect_assign_and_calibrate() {
             "run.csv",
             "--plan",
             "centrifuge12",
+            "--model",
+            "linear",
             "--report",
             "r.html",
             "--c-header",

@@ -39,7 +39,7 @@ fn run_pipeline(bytes: &[u8], parallel: bool) -> usize {
     let detection = detector.finish().unwrap_or_else(|e| panic!("{e}"));
     let assignment =
         assign(&plan, &detection.plateaus, &AssignOptions::default()).unwrap_or_else(|e| panic!("{e}"));
-    let options = SolveOptions { model: ModelKind::Quadratic, ..Default::default() };
+    let options = SolveOptions::default().with_model(ModelKind::Quadratic);
     let solution = calibrate(&plan, &assignment.plateaus(), &options).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(solution.calibration.fit.plateaus, 48);
     solution.calibration.fit.plateaus

@@ -106,9 +106,13 @@ pub fn check_solution(solution: &Solution) {
     for w in &solution.warnings {
         assert!(!w.contains("NaN") && !w.contains("inf"), "a warning shows a non-finite number: {w}");
     }
-    if let Some(refit) = &solution.refit_without {
-        finite_all("studentized residual", &refit.studentized);
-        check_solution(&refit.solution);
+    for excluded in &solution.calibration.fit.excluded {
+        if let accelcal::solve::ExclusionReason::Outlier { studentized } = excluded.reason {
+            finite_all("studentized residual", &[studentized]);
+        }
+    }
+    if let Some(bias) = &solution.closed_form_bias {
+        finite_all("closed-form bias", bias);
     }
     if let Some(cov) = &solution.covariance {
         assert_eq!(cov.len(), solution.parameter_names.len(), "covariance size differs from the names");

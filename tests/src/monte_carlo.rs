@@ -80,8 +80,7 @@ fn mean_and_std(values: &[f64]) -> (f64, f64) {
     (mean, variance.sqrt())
 }
 
-/// The standard uncertainties paper reports on noise-free plateaus that carry the configured
-/// deviations (its propagated covariance).
+/// The paper method's reported standard deviations without its closed-form bias: the noise part.
 pub fn paper_reported_standard_deviations(config: &MonteCarloConfig) -> Vec<f64> {
     let plan = centrifuge12();
     let mut plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
@@ -90,8 +89,10 @@ pub fn paper_reported_standard_deviations(config: &MonteCarloConfig) -> Vec<f64>
         plateau.count = Some(config.count);
     }
     let solution = paper::solve(&plan, &plateaus, &SolveOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    // The reported variance is the noise's plus the square of the closed form's own bias.
+    let bias = solution.closed_form_bias.unwrap_or_else(|| panic!("paper gave no closed-form bias"));
     let covariance = solution.covariance.unwrap_or_else(|| panic!("paper gave no covariance"));
-    (0..covariance.len()).map(|p| covariance[p][p].sqrt()).collect()
+    (0..covariance.len()).map(|p| (covariance[p][p] - bias[p] * bias[p]).max(0.0).sqrt()).collect()
 }
 
 /// Exact standard deviations of lsq and paper under the configured noise, per parameter.
@@ -157,7 +158,7 @@ pub fn run(config: &MonteCarloConfig) -> MonteCarloReport {
         let fit = lsq::solve(&plan, &plateaus, &options).unwrap_or_else(|e| panic!("lsq on run {run}: {e}"));
         let closed =
             paper::solve(&plan, &plateaus, &options).unwrap_or_else(|e| panic!("paper on run {run}: {e}"));
-        if fit.refit_without.is_some() {
+        if !fit.calibration.fit.excluded.is_empty() {
             flagged += 1;
         }
         let covariance =
@@ -273,7 +274,7 @@ pub fn lsq_study(config: &MonteCarloConfig, kind: ModelKind) -> Vec<LsqStats> {
     }
     let truth = parameter_vector_for(&truth_model, kind);
     let names = lsq::parameter_names(kind);
-    let options = SolveOptions { model: kind, ..SolveOptions::default() };
+    let options = SolveOptions::default().with_model(kind);
     let width = truth.len();
     let mut estimates = vec![Vec::with_capacity(config.runs); width];
     let mut reported_sq = vec![0.0; width];

@@ -113,7 +113,7 @@ fn simulated_centrifuge_campaign() {
     assert!(table.iter().all(|p| p.span.is_some() && p.std.is_some() && p.count.is_some()));
 
     // The quadratic lsq fit on the detected plateaus lands within 4σ of the simulated sensor.
-    let options = SolveOptions { model: ModelKind::Quadratic, ..Default::default() };
+    let options = SolveOptions::default().with_model(ModelKind::Quadratic);
     let solution = calibrate(&plan, &table, &options).unwrap();
     let worst = check_within_uncertainty(&solution.calibration, &truth.model, 4.0);
     println!("lsq on detected plateaus: worst parameter {worst:.2} σ from the truth");
@@ -299,7 +299,7 @@ fn simulated_campaigns_over_seeds_and_rates() {
         let detection = detect_blocks(&blocks, &DetectOptions::default()).unwrap();
         let assignment = assign(&plan, &detection.plateaus, &AssignOptions::default()).unwrap();
         check_against_truth(&plan, &truth, &detection, &assignment);
-        let options = SolveOptions { model: ModelKind::Quadratic, ..Default::default() };
+        let options = SolveOptions::default().with_model(ModelKind::Quadratic);
         let solution = calibrate(&plan, &assignment.plateaus(), &options).unwrap();
         check_within_uncertainty(&solution.calibration, &truth.model, 4.0);
     }

@@ -27,9 +27,16 @@ fn paper_calibration() -> Calibration {
             matrix: [[2.5e-6; 3]; 3],
             second_order: Some([4e-8; 3]),
         }),
-        fit: FitSummary { residual_rms: 3.1e-5, chi2_dof: Some(1.02), condition: 2.03, plateaus: 48 },
+        fit: FitSummary {
+            residual_rms: 3.1e-5,
+            chi2_dof: Some(1.02),
+            condition: 2.03,
+            plateaus: 48,
+            ..FitSummary::default()
+        },
         plan: centrifuge12(),
         source: "simulated from Table 2".to_string(),
+        warnings: Vec::new(),
     }
 }
 
@@ -204,7 +211,7 @@ fn a_simulated_campaign_exports_everything() {
     let assignment = assign(&plan, &detection.plateaus, &AssignOptions::default()).unwrap();
     let plateaus = assignment.plateaus();
     let options = SolveOptions {
-        model: ModelKind::Quadratic,
+        model: accelcal::solve::ModelChoice::Fixed(ModelKind::Quadratic),
         source: "simulated <campaign>.csv".to_string(),
         ..SolveOptions::default()
     };

@@ -28,7 +28,8 @@ fn check(
     model: ModelKind,
     warned: bool,
 ) -> f64 {
-    let options = SolveOptions { method, model, outlier_threshold: None, ..SolveOptions::default() };
+    let options =
+        SolveOptions { method, outlier_threshold: None, ..SolveOptions::default() }.with_model(model);
     let solution = calibrate(plan, plateaus, &options).unwrap();
     let warning = misfit_warning(&solution.warnings);
     assert_eq!(warning.is_some(), warned, "{method} {model:?}: {:?}", solution.warnings);

@@ -36,9 +36,16 @@ fn calibration(model: SensorModel) -> Calibration {
         output_unit: "V".to_string(),
         gravity_m_s2: 9.797,
         uncertainty: None,
-        fit: FitSummary { residual_rms: 0.0, chi2_dof: None, condition: 1.0, plateaus: 0 },
+        fit: FitSummary {
+            residual_rms: 0.0,
+            chi2_dof: None,
+            condition: 1.0,
+            plateaus: 0,
+            ..FitSummary::default()
+        },
         plan: centrifuge12(),
         source: "Zhang et al. 2022".to_string(),
+        warnings: Vec::new(),
     }
 }
 
@@ -175,7 +182,7 @@ fn quadratic_lsq_recovers_the_second_order_coefficients() {
     let mut truth = table2_model();
     truth.second_order = Some(second_order_paper());
     let plateaus = plateaus_from_model(&plan, &truth, Physics::PerElement);
-    let options = SolveOptions { model: ModelKind::Quadratic, ..SolveOptions::default() };
+    let options = SolveOptions::default().with_model(ModelKind::Quadratic);
     let model = lsq::solve(&plan, &plateaus, &options).unwrap().calibration.model;
     check_model("quadratic lsq", &model, &truth, 1e-9, 1e-11);
     let (bias, matrix) = model_difference(&model, &truth);

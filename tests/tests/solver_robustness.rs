@@ -71,8 +71,9 @@ fn check_finite(solution: &Solution) -> Result<(), TestCaseError> {
     numbers.push(c.fit.condition);
     numbers.extend(c.fit.chi2_dof);
     prop_assert!(numbers.iter().all(|v| v.is_finite()), "{} gave a non-finite number", c.method);
-    if let Some(refit) = &solution.refit_without {
-        check_finite(&refit.solution)?;
+    numbers.extend(solution.closed_form_bias.iter().flatten());
+    if let Some(selection) = &c.fit.model_selection {
+        numbers.extend(selection.statistic);
     }
     Ok(())
 }
@@ -84,7 +85,7 @@ proptest! {
     fn never_nan_never_panic((plan, plateaus) in cases(), quadratic in any::<bool>()) {
         let model = if quadratic { ModelKind::Quadratic } else { ModelKind::Linear };
         for method in Method::ALL {
-            let options = SolveOptions { method, model, rails: Some([-4.0, 4.5]), ..SolveOptions::default() };
+            let options = SolveOptions { method, rails: Some([-4.0, 4.5]), ..SolveOptions::default() }.with_model(model);
             if let Ok(solution) = calibrate(&plan, &plateaus, &options) {
                 check_finite(&solution)?;
                 if let Ok(evaluation) = evaluate(&plan, &plateaus, &[&solution.calibration]) {

@@ -103,6 +103,7 @@ pub fn paper_calibration(name: &str) -> Result<JsValue, JsError> {
             chi2_dof: None,
             condition: accelcal::model::condition_number(&model.matrix),
             plateaus: 0,
+            ..FitSummary::default()
         },
         model,
         output_unit: "V".to_string(),
@@ -110,6 +111,7 @@ pub fn paper_calibration(name: &str) -> Result<JsValue, JsError> {
         uncertainty: None,
         plan,
         source: source.to_string(),
+        warnings: Vec::new(),
     };
     to_js(&CalibrationJs::from(&calibration))
 }

@@ -6,7 +6,7 @@
 
 use accelcal::plan::{Centrifuge, Position, Rig, SignedAxis};
 use accelcal::plateau::SampleSpan;
-use accelcal::solve::{Calibration, FitSummary, Method, ModelKind, Solution, SolveOptions, Uncertainty};
+use accelcal::solve::{Calibration, FitSummary, Method, ModelChoice, Solution, SolveOptions, Uncertainty};
 use accelcal::{Error, Mat3, Plan, Plateau, Result, SensorModel, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -236,6 +236,95 @@ pub struct FitJs {
     pub chi2_dof: Option<f64>,
     pub condition: f64,
     pub plateaus: usize,
+    /// Whether the model passes its χ² test; null when it cannot be tested.
+    #[serde(default)]
+    pub adequate: Option<bool>,
+    /// What the uncertainties rest on (the core's names).
+    #[serde(default)]
+    pub uncertainty_basis: Option<String>,
+    #[serde(default)]
+    pub model_selection: Option<ModelSelectionJs>,
+    #[serde(default)]
+    pub excluded: Vec<ExclusionJs>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct ModelSelectionJs {
+    pub criterion: String,
+    #[serde(default)]
+    pub linear_chi2_dof: Option<f64>,
+    #[serde(default)]
+    pub quadratic_chi2_dof: Option<f64>,
+    pub statistic: Vec3,
+    #[serde(default)]
+    pub threshold: Option<Vec3>,
+    pub chosen: String,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct ExclusionJs {
+    /// Index into the plateau table given.
+    pub plateau: usize,
+    /// Position index (0-based) and set point.
+    pub position: usize,
+    pub set_g: f64,
+    /// "saturated", "by hand" or "outlier".
+    pub kind: String,
+    pub reason: String,
+}
+
+impl FitJs {
+    fn from_core(fit: &FitSummary) -> FitJs {
+        FitJs {
+            residual_rms: fit.residual_rms,
+            chi2_dof: fit.chi2_dof,
+            condition: fit.condition,
+            plateaus: fit.plateaus,
+            adequate: fit.adequate,
+            uncertainty_basis: Some(fit.uncertainty_basis.name().to_string()),
+            model_selection: fit.model_selection.as_ref().map(|m| ModelSelectionJs {
+                criterion: m.criterion.name().to_string(),
+                linear_chi2_dof: m.linear_chi2_dof,
+                quadratic_chi2_dof: m.quadratic_chi2_dof,
+                statistic: m.statistic,
+                threshold: m.threshold,
+                chosen: m.chosen.name().to_string(),
+            }),
+            excluded: fit
+                .excluded
+                .iter()
+                .map(|e| ExclusionJs {
+                    plateau: e.plateau,
+                    position: e.position,
+                    set_g: e.set_g,
+                    kind: e.reason.kind().to_string(),
+                    reason: e.reason.describe(),
+                })
+                .collect(),
+        }
+    }
+
+    /// The fit summary; the model selection and exclusions are records of how it was made and do
+    /// not come back from the page.
+    fn to_core(&self) -> Result<FitSummary> {
+        let uncertainty_basis = match &self.uncertainty_basis {
+            Some(text) => accelcal::solve::UncertaintyBasis::parse(text).ok_or_else(|| {
+                Error::invalid("fit.uncertaintyBasis", format!("{text:?} is not a known basis"))
+            })?,
+            None => accelcal::solve::UncertaintyBasis::Unknown,
+        };
+        Ok(FitSummary {
+            residual_rms: self.residual_rms,
+            chi2_dof: self.chi2_dof,
+            condition: self.condition,
+            plateaus: self.plateaus,
+            adequate: self.adequate,
+            uncertainty_basis,
+            ..FitSummary::default()
+        })
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -251,6 +340,8 @@ pub struct CalibrationJs {
     pub plan: PlanJs,
     #[serde(default)]
     pub source: String,
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 impl From<&Calibration> for CalibrationJs {
@@ -265,14 +356,10 @@ impl From<&Calibration> for CalibrationJs {
                 matrix: u.matrix,
                 second_order: u.second_order,
             }),
-            fit: FitJs {
-                residual_rms: c.fit.residual_rms,
-                chi2_dof: c.fit.chi2_dof,
-                condition: c.fit.condition,
-                plateaus: c.fit.plateaus,
-            },
+            fit: FitJs::from_core(&c.fit),
             plan: PlanJs::from(&c.plan),
             source: c.source.clone(),
+            warnings: c.warnings.clone(),
         }
     }
 }
@@ -314,14 +401,10 @@ impl CalibrationJs {
                 matrix: u.matrix,
                 second_order: u.second_order,
             }),
-            fit: FitSummary {
-                residual_rms: self.fit.residual_rms,
-                chi2_dof: self.fit.chi2_dof,
-                condition: self.fit.condition,
-                plateaus: self.fit.plateaus,
-            },
+            fit: self.fit.to_core()?,
             plan,
             source: self.source.clone(),
+            warnings: self.warnings.clone(),
         })
     }
 }
@@ -347,14 +430,15 @@ pub struct SolveOptionsJs {
 
 impl SolveOptionsJs {
     pub fn to_core(&self) -> Result<SolveOptions> {
-        let mut options = SolveOptions::default();
+        let mut options = SolveOptions { model: ModelChoice::Auto, ..SolveOptions::default() };
         if let Some(text) = &self.method {
             options.method = Method::parse(text)
                 .ok_or_else(|| Error::invalid("method", format!("{text:?} is not lsq, paper or ferraris")))?;
         }
         if let Some(text) = &self.model {
-            options.model = ModelKind::parse(text)
-                .ok_or_else(|| Error::invalid("model", format!("{text:?} is not linear or quadratic")))?;
+            options.model = ModelChoice::parse(text).ok_or_else(|| {
+                Error::invalid("model", format!("{text:?} is not auto, linear or quadratic"))
+            })?;
         }
         if let Some(unit) = &self.output_unit {
             options.output_unit = unit.clone();
@@ -396,7 +480,7 @@ pub struct SolutionJs {
     pub warnings: Vec<String>,
     /// Plateaus left out as saturated (indices into the table given).
     pub saturated: Vec<usize>,
-    /// Plateaus flagged as outliers by their studentized residual (the core refits without them).
+    /// Plateaus left out as outliers (leaving them out made the χ² test pass).
     pub outliers: Vec<usize>,
 }
 
@@ -413,7 +497,14 @@ impl From<&Solution> for SolutionJs {
             covariance: s.covariance.clone(),
             warnings: s.warnings.clone(),
             saturated: s.saturated.clone(),
-            outliers: s.refit_without.as_ref().map(|r| r.excluded.clone()).unwrap_or_default(),
+            outliers: s
+                .calibration
+                .fit
+                .excluded
+                .iter()
+                .filter(|e| matches!(e.reason, accelcal::solve::ExclusionReason::Outlier { .. }))
+                .map(|e| e.plateau)
+                .collect(),
         }
     }
 }

@@ -9,7 +9,7 @@ use crate::pipeline::{DetectArgs, plateau_table_text, plateaus_of};
 use crate::report::describe;
 use accelcal::export::html_report::Report;
 use accelcal::formats::calibration_json::write_calibration_json;
-use accelcal::solve::{Method, ModelKind, SolveOptions, calibrate};
+use accelcal::solve::{Method, ModelChoice, ModelKind, SolveOptions, calibrate};
 use std::path::PathBuf;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -34,6 +34,8 @@ impl MethodArg {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ModelArg {
+    /// Fit both and choose: F test on Δχ² at 99.9% with plateau variances, BIC without.
+    Auto,
     /// U = K·a + U0.
     Linear,
     /// U = K·a + U0 + K2·a² (own-axis second order).
@@ -50,9 +52,16 @@ pub struct Args {
     /// Solver.
     #[arg(long, value_enum, default_value_t = MethodArg::Lsq)]
     pub method: MethodArg,
-    /// Error model.
-    #[arg(long, value_enum, default_value_t = ModelArg::Linear)]
+    /// Error model (lsq); the closed forms are linear.
+    #[arg(long, value_enum, default_value_t = ModelArg::Auto)]
     pub model: ModelArg,
+    /// Leave out a plateau by hand: its position (label or number) and set point, e.g. 6:20.
+    /// Repeatable; recorded in the calibration.
+    #[arg(long, value_name = "POSITION:STEP")]
+    pub exclude: Vec<String>,
+    /// Accept an exactly determined fit (no spare degree of freedom); its uncertainty is unknown.
+    #[arg(long)]
+    pub allow_exact: bool,
     /// Column naming each sample's position (a labelled log).
     #[arg(long, value_name = "COL")]
     pub label: Option<String>,
@@ -62,7 +71,8 @@ pub struct Args {
     /// Output rails LOW,HIGH: plateaus at or beyond them are saturated and left out.
     #[arg(long, value_name = "LOW,HIGH", allow_hyphen_values = true)]
     pub rails: Option<String>,
-    /// Studentized residual above which a plateau is flagged as an outlier (lsq); 0 turns it off.
+    /// When the model fails its χ² test, a plateau whose studentized residual exceeds this is left
+    /// out if that alone makes the test pass (lsq, at most two); 0 turns the search off.
     #[arg(long, value_name = "T", default_value_t = 4.0, allow_negative_numbers = true)]
     pub outlier_threshold: f64,
     /// Write the calibration JSON to this file.
@@ -95,6 +105,31 @@ fn parse_rails(text: &str) -> CliResult<[f64; 2]> {
     }
 }
 
+/// `POSITION:STEP` of `--exclude`: a position label or 1-based number, and a set point in g.
+fn parse_exclude(plan: &accelcal::Plan, text: &str) -> CliResult<(usize, f64)> {
+    let bad = |why: String| Failure::input(format!("invalid --exclude {text:?}: {why}"));
+    let (position, step) =
+        text.rsplit_once(':').ok_or_else(|| bad("expected POSITION:STEP, e.g. 6:20".to_string()))?;
+    let index = plan
+        .position_index(position)
+        .ok_or_else(|| bad(format!("plan {} has no position {position:?}", plan.name)))?;
+    let set_g = step
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite() && *v >= 0.0)
+        .ok_or_else(|| bad(format!("the step {step:?} is not a set point in g (≥ 0)")))?;
+    if plan.step_index(index, set_g).is_none() {
+        return Err(bad(format!(
+            "position {} of plan {} has no step at {set_g} g (its steps: {})",
+            plan.positions[index].label,
+            plan.name,
+            plan.positions[index].steps_g.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(", ")
+        )));
+    }
+    Ok((index, set_g))
+}
+
 pub fn run(args: &Args) -> CliResult {
     non_negative("--outlier-threshold", args.outlier_threshold, "")?;
     args.read.validate()?;
@@ -102,14 +137,17 @@ pub fn run(args: &Args) -> CliResult {
     let plan = args.plan.load()?;
     let options = SolveOptions {
         method: args.method.method(),
-        model: match args.model {
-            ModelArg::Linear => ModelKind::Linear,
-            ModelArg::Quadratic => ModelKind::Quadratic,
+        model: match (args.method, args.model) {
+            (MethodArg::Lsq, ModelArg::Auto) => ModelChoice::Auto,
+            (_, ModelArg::Auto | ModelArg::Linear) => ModelChoice::Fixed(ModelKind::Linear),
+            (_, ModelArg::Quadratic) => ModelChoice::Fixed(ModelKind::Quadratic),
         },
         output_unit: args.unit.clone(),
         source: display(&args.data),
         rails: args.rails.as_deref().map(parse_rails).transpose()?,
         outlier_threshold: (args.outlier_threshold > 0.0).then_some(args.outlier_threshold),
+        exclude: args.exclude.iter().map(|text| parse_exclude(&plan, text)).collect::<CliResult<_>>()?,
+        allow_exact: args.allow_exact,
     };
     let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
     note(args.quiet || args.json, &found.summary());
@@ -117,10 +155,11 @@ pub fn run(args: &Args) -> CliResult {
     if let Some(path) = &args.save_plateaus {
         write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
     }
-    let solution = calibrate(&plan, &found.plateaus, &options)
+    let mut solution = calibrate(&plan, &found.plateaus, &options)
         .map_err(|error| Failure::input(format!("{}: {error}", args.data.display())))?;
-    let calibration = &solution.calibration;
     let warnings: Vec<String> = found.warnings.iter().chain(&solution.warnings).cloned().collect();
+    solution.calibration.warnings = warnings.clone();
+    let calibration = &solution.calibration;
     let json = write_calibration_json(calibration);
     if let Some(path) = &args.output {
         write_file(path, json.as_bytes())?;
@@ -143,17 +182,5 @@ pub fn run(args: &Args) -> CliResult {
         time_series: None,
     };
     args.exports.write(calibration, &report, args.quiet)?;
-    if args.json {
-        print(&json)
-    } else {
-        let mut text = describe(calibration, &warnings);
-        if let Some(refit) = &solution.refit_without {
-            text.push_str(&format!(
-                "\nA refit without the flagged plateaus ({}) gives:\n\n",
-                refit.excluded.iter().map(|i| (i + 1).to_string()).collect::<Vec<_>>().join(", ")
-            ));
-            text.push_str(&describe(&refit.solution.calibration, &refit.solution.warnings));
-        }
-        print(&text)
-    }
+    if args.json { print(&json) } else { print(&describe(calibration, &warnings)) }
 }

@@ -155,9 +155,16 @@ mod tests {
             output_unit: "V".to_string(),
             gravity_m_s2: 9.797,
             uncertainty: None,
-            fit: FitSummary { residual_rms: 0.0, chi2_dof: None, condition: 2.0, plateaus: 48 },
+            fit: FitSummary {
+                residual_rms: 0.0,
+                chi2_dof: None,
+                condition: 2.0,
+                plateaus: 48,
+                ..FitSummary::default()
+            },
             plan: centrifuge12(),
             source: String::new(),
+            warnings: Vec::new(),
         }
     }
 

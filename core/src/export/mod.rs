@@ -66,9 +66,16 @@ pub(crate) mod test_support {
                 matrix: [[2.1e-6, 3.0e-6, 3.1e-6], [3.2e-6, 2.2e-6, 3.0e-6], [3.3e-6, 3.1e-6, 2.3e-6]],
                 second_order: Some([4.0e-8, 4.1e-8, 4.2e-8]),
             }),
-            fit: FitSummary { residual_rms: 1.15e-4, chi2_dof: Some(1.04), condition: 412.5, plateaus: 48 },
+            fit: FitSummary {
+                residual_rms: 1.15e-4,
+                chi2_dof: Some(1.04),
+                condition: 412.5,
+                plateaus: 48,
+                ..FitSummary::default()
+            },
             plan,
             source: "run-07.csv".to_string(),
+            warnings: Vec::new(),
         }
     }
 

@@ -46,7 +46,10 @@
 use crate::error::{Error, Result};
 use crate::formats::plan_toml::PlanDocument;
 use crate::model::SensorModel;
-use crate::solve::{Calibration, FitSummary, Method, ModelKind, Uncertainty};
+use crate::solve::{
+    Calibration, Exclusion, ExclusionReason, FitSummary, Method, ModelKind, ModelSelection,
+    SelectionCriterion, Uncertainty, UncertaintyBasis,
+};
 use crate::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -86,6 +89,52 @@ pub struct FitDocument {
     pub chi2_dof: Option<f64>,
     pub condition: f64,
     pub plateaus: usize,
+    /// Whether the model passes its χ² test; null when it cannot be tested.
+    #[serde(default)]
+    pub adequate: Option<bool>,
+    /// What the uncertainties rest on: "plateau variances", "plateau variances scaled for misfit",
+    /// "residual scatter" or "unknown".
+    #[serde(default)]
+    pub uncertainty_basis: Option<String>,
+    #[serde(default)]
+    pub model_selection: Option<ModelSelectionDocument>,
+    #[serde(default)]
+    pub excluded: Vec<ExclusionDocument>,
+}
+
+/// `"fit.model_selection"`: both candidate fits and the choice.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSelectionDocument {
+    /// "F test" or "BIC".
+    pub criterion: String,
+    #[serde(default)]
+    pub linear_chi2_dof: Option<f64>,
+    #[serde(default)]
+    pub quadratic_chi2_dof: Option<f64>,
+    /// Per channel: F statistic, or BIC(linear) − BIC(quadratic).
+    pub statistic: Vec3,
+    /// The F test's 99.9% critical values; null for BIC.
+    #[serde(default)]
+    pub threshold: Option<Vec3>,
+    /// "linear" or "quadratic".
+    pub chosen: String,
+}
+
+/// One entry of `"fit.excluded"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExclusionDocument {
+    /// The position's label and the set point (g).
+    pub position: String,
+    pub set_g: f64,
+    /// "saturated", "by hand" or "outlier".
+    pub kind: String,
+    /// In words.
+    pub reason: String,
+    /// For outliers, the studentized residual.
+    #[serde(default)]
+    pub studentized: Option<f64>,
 }
 
 /// The whole calibration document, member for member.
@@ -107,6 +156,9 @@ pub struct CalibrationDocument {
     pub plan: PlanDocument,
     #[serde(default)]
     pub source: String,
+    /// Every warning given when the calibration was made.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 /// Only the members that say what the file is, read before anything else.
@@ -143,9 +195,39 @@ impl CalibrationDocument {
                 chi2_dof: calibration.fit.chi2_dof,
                 condition: calibration.fit.condition,
                 plateaus: calibration.fit.plateaus,
+                adequate: calibration.fit.adequate,
+                uncertainty_basis: Some(calibration.fit.uncertainty_basis.name().to_string()),
+                model_selection: calibration.fit.model_selection.as_ref().map(|m| ModelSelectionDocument {
+                    criterion: m.criterion.name().to_string(),
+                    linear_chi2_dof: m.linear_chi2_dof,
+                    quadratic_chi2_dof: m.quadratic_chi2_dof,
+                    statistic: m.statistic,
+                    threshold: m.threshold,
+                    chosen: m.chosen.name().to_string(),
+                }),
+                excluded: calibration
+                    .fit
+                    .excluded
+                    .iter()
+                    .map(|e| ExclusionDocument {
+                        position: calibration
+                            .plan
+                            .positions
+                            .get(e.position)
+                            .map_or_else(|| (e.position + 1).to_string(), |p| p.label.clone()),
+                        set_g: e.set_g,
+                        kind: e.reason.kind().to_string(),
+                        reason: e.reason.describe(),
+                        studentized: match e.reason {
+                            ExclusionReason::Outlier { studentized } => Some(studentized),
+                            _ => None,
+                        },
+                    })
+                    .collect(),
             },
             plan: PlanDocument::from_plan(&calibration.plan),
             source: calibration.source.clone(),
+            warnings: calibration.warnings.clone(),
         }
     }
 
@@ -212,6 +294,68 @@ impl CalibrationDocument {
             return Err(Error::invalid("fit.condition", format!("must be positive, got {}", fit.condition)));
         }
         let plan = self.plan.to_plan().map_err(prefix_plan)?;
+        let uncertainty_basis = match &fit.uncertainty_basis {
+            Some(text) => UncertaintyBasis::parse(text).ok_or_else(|| {
+                Error::invalid(
+                    "fit.uncertainty_basis",
+                    format!(
+                        "\"{text}\" is not one of \"plateau variances\", \"plateau variances scaled for \
+                         misfit\", \"residual scatter\", \"unknown\""
+                    ),
+                )
+            })?,
+            None if uncertainty.is_some() => UncertaintyBasis::PlateauVariances,
+            None => UncertaintyBasis::Unknown,
+        };
+        let model_selection = match &fit.model_selection {
+            None => None,
+            Some(m) => {
+                let criterion = SelectionCriterion::parse(&m.criterion).ok_or_else(|| {
+                    Error::invalid(
+                        "fit.model_selection.criterion",
+                        format!("\"{}\" is not \"F test\" or \"BIC\"", m.criterion),
+                    )
+                })?;
+                let chosen = ModelKind::parse(&m.chosen).ok_or_else(|| {
+                    Error::invalid(
+                        "fit.model_selection.chosen",
+                        format!("\"{}\" is not one of linear, quadratic", m.chosen),
+                    )
+                })?;
+                check_finite("fit.model_selection.statistic", &m.statistic)?;
+                Some(ModelSelection {
+                    criterion,
+                    linear_chi2_dof: m.linear_chi2_dof.filter(|v| v.is_finite()),
+                    quadratic_chi2_dof: m.quadratic_chi2_dof.filter(|v| v.is_finite()),
+                    statistic: m.statistic,
+                    threshold: m.threshold,
+                    chosen,
+                })
+            }
+        };
+        let mut excluded = Vec::with_capacity(fit.excluded.len());
+        for (index, e) in fit.excluded.iter().enumerate() {
+            let name = format!("fit.excluded[{index}]");
+            let position = plan.position_index(&e.position).ok_or_else(|| {
+                Error::invalid(&name, format!("names no position of the plan: {:?}", e.position))
+            })?;
+            let reason = match (e.kind.as_str(), e.studentized) {
+                ("saturated", _) => ExclusionReason::Saturated(e.reason.clone()),
+                ("by hand", _) => ExclusionReason::ByHand,
+                ("outlier", Some(studentized)) if studentized.is_finite() => {
+                    ExclusionReason::Outlier { studentized }
+                }
+                (kind, _) => {
+                    return Err(Error::invalid(
+                        &name,
+                        format!(
+                            "kind \"{kind}\" is not saturated, by hand, or outlier with its studentized residual"
+                        ),
+                    ));
+                }
+            };
+            excluded.push(Exclusion { plateau: index, position, set_g: e.set_g, reason });
+        }
         Ok(Calibration {
             method,
             model,
@@ -223,9 +367,14 @@ impl CalibrationDocument {
                 chi2_dof: fit.chi2_dof,
                 condition: fit.condition,
                 plateaus: fit.plateaus,
+                adequate: fit.adequate,
+                uncertainty_basis,
+                model_selection,
+                excluded,
             },
             plan,
             source: self.source.clone(),
+            warnings: self.warnings.clone(),
         })
     }
 }
@@ -346,9 +495,11 @@ mod tests {
                 chi2_dof: Some(0.987654321),
                 condition: 3.25,
                 plateaus: 48,
+                ..FitSummary::default()
             },
             plan: centrifuge12(),
             source: "run \"1\".csv".to_string(),
+            warnings: Vec::new(),
         }
     }
 

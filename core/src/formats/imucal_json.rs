@@ -179,6 +179,7 @@ pub fn read_imucal_json(text: &str, gravity_m_s2: f64) -> Result<Calibration> {
             chi2_dof: None,
             condition: condition_number(&model.matrix),
             plateaus: 0,
+            ..FitSummary::default()
         },
         model,
         output_unit: document.from_acc_unit.clone(),
@@ -189,6 +190,7 @@ pub fn read_imucal_json(text: &str, gravity_m_s2: f64) -> Result<Calibration> {
             Some(comment) if !comment.trim().is_empty() => format!("imucal {}: {comment}", document.cal_type),
             _ => format!("imucal {} calibration", document.cal_type),
         },
+        warnings: Vec::new(),
     })
 }
 

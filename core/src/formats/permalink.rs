@@ -109,9 +109,16 @@ mod tests {
             output_unit: "V".to_string(),
             gravity_m_s2: 9.797,
             uncertainty: None,
-            fit: FitSummary { residual_rms: 1.25e-5, chi2_dof: Some(0.97), condition: 3.5, plateaus: 48 },
+            fit: FitSummary {
+                residual_rms: 1.25e-5,
+                chi2_dof: Some(0.97),
+                condition: 3.5,
+                plateaus: 48,
+                ..FitSummary::default()
+            },
             plan,
             source: "run <07>.csv #1 ü".to_string(),
+            warnings: Vec::new(),
         }
     }
 

@@ -14,7 +14,7 @@
 //! Several plateaus in one position are averaged. Only static (0 g) plateaus are used.
 
 use crate::solve::support::{self, ClosedForm};
-use crate::solve::{Method, ModelKind, Solution, SolveOptions};
+use crate::solve::{Method, ModelChoice, ModelKind, Solution, SolveOptions};
 use crate::{Error, Plan, Plateau, Result, SensorModel};
 
 /// The six labels, in the order +X, −X, +Y, −Y, +Z, −Z up.
@@ -22,7 +22,7 @@ pub const LABELS: [&str; 6] = ["x_p", "x_a", "y_p", "y_a", "z_p", "z_a"];
 
 pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Result<Solution> {
     plan.validate()?;
-    if options.model == ModelKind::Quadratic {
+    if options.model == ModelChoice::Fixed(ModelKind::Quadratic) {
         return Err(Error::invalid(
             "model",
             "the ferraris closed form is linear only; use the lsq method for a quadratic model",
@@ -42,7 +42,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
         ));
     }
     support::validate_plateaus(plan, plateaus)?;
-    let (screened, saturated, warnings) = support::screen_saturated(plan, plateaus, options)?;
+    let support::Screened { used: screened, excluded, warnings } = support::screen(plan, plateaus, options)?;
 
     // Mean per label, and how the parameters depend on each plateau mean (lsq's order:
     // U0x, k_xx, k_yx, k_zx, U0y, ...).
@@ -97,7 +97,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     }
     let covariance = support::propagate(&jacobian, plateaus);
     support::closed_form_solution(
-        ClosedForm { method: Method::Ferraris, model, plan, plateaus, used, saturated, warnings, covariance },
+        ClosedForm { method: Method::Ferraris, model, plan, plateaus, used, excluded, warnings, covariance },
         options,
     )
 }

@@ -52,17 +52,18 @@
 
 use crate::solve::support::{self, describe};
 use crate::solve::{
-    Calibration, FitSummary, Method, ModelKind, PlateauResidual, Refit, Solution, SolveOptions, Uncertainty,
+    Calibration, ExclusionReason, FitSummary, Method, ModelChoice, ModelKind, ModelSelection,
+    PlateauResidual, SelectionCriterion, Solution, SolveOptions, Uncertainty, UncertaintyBasis,
 };
-use crate::{AXIS_NAMES, Error, Plan, Plateau, Result, SensorModel};
+use crate::{AXIS_NAMES, Error, Plan, Plateau, Result, SensorModel, Vec3};
 use nalgebra::{DMatrix, DVector};
 
 /// Singular values below this fraction of the largest mark a rank-deficient design.
 const RANK_TOLERANCE: f64 = 1e-10;
 /// Null-space components above this name a parameter as undetermined.
 const NULL_COMPONENT: f64 = 1e-6;
-/// At most this many plateaus (and at most a quarter of them) are left out as outliers.
-const MAX_OUTLIER_REMOVALS: usize = 32;
+/// At most this many plateaus are left out as outliers.
+const MAX_OUTLIER_REMOVALS: usize = 2;
 
 /// Names of the unknowns of output row `channel`.
 pub fn channel_parameter_names(channel: usize, model: ModelKind) -> Vec<String> {
@@ -82,69 +83,344 @@ pub fn parameter_names(model: ModelKind) -> Vec<String> {
 pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Result<Solution> {
     plan.validate()?;
     support::validate_plateaus(plan, plateaus)?;
-    let (used, saturated, saturation_warnings) = support::screen_saturated(plan, plateaus, options)?;
-    let first = fit(plan, plateaus, &used, options)?;
-    let mut solution = first.solution;
-    solution.saturated = saturated;
-    let mut warnings = saturation_warnings;
-    warnings.append(&mut solution.warnings);
-    solution.warnings = warnings;
-
-    let Some(threshold) = options.outlier_threshold.filter(|t| t.is_finite() && *t > 0.0) else {
-        return Ok(solution);
+    let screened = support::screen(plan, plateaus, options)?;
+    let saturated = screened.saturated();
+    let mut used = screened.used;
+    let mut excluded = screened.excluded;
+    let mut warnings = screened.warnings;
+    let (kind, selection) = match options.model {
+        ModelChoice::Fixed(kind) => (kind, None),
+        ModelChoice::Auto => {
+            let (kind, selection) = select_model(plan, plateaus, &used, options)?;
+            (kind, Some(selection))
+        }
     };
-    let max_removals = (used.len() / 4).min(MAX_OUTLIER_REMOVALS);
-    let mut current_used = used;
-    let mut worst = first.worst;
-    let mut excluded = Vec::new();
-    let mut studentized = Vec::new();
-    let mut refit: Option<Solution> = None;
-    while let Some((index, value)) = worst.filter(|&(_, t)| t > threshold) {
-        if excluded.len() >= max_removals {
-            solution.warnings.push(format!(
-                "{} and maybe more still look like outliers; stopped after leaving out {} plateaus",
-                describe(plan, index, &plateaus[index]),
-                excluded.len()
-            ));
-            break;
-        }
-        let trial: Vec<usize> = current_used.iter().copied().filter(|&i| i != index).collect();
-        match fit(plan, plateaus, &trial, options) {
-            Ok(next) => {
-                solution.warnings.push(format!(
-                    "{} is an outlier (studentized residual {value:.1} > {threshold}); the fit was \
-                     repeated without it",
+    let mut current = fit(plan, plateaus, &used, kind, options)?;
+    if current.exact && !options.allow_exact {
+        return Err(exact_error(plan, plateaus, &used, kind));
+    }
+    let failing = |fit: &Fit| fit.chi2.is_some_and(|tests| !support::passes(&tests));
+    if failing(&current) {
+        if let Some(term) = missing_term(plan, plateaus, &used, kind, &current) {
+            warnings.push(term);
+        } else if let Some(threshold) = options.outlier_threshold.filter(|t| t.is_finite() && *t > 0.0)
+            && let Some((removed, next)) =
+                remove_outliers(plan, plateaus, &used, kind, options, &current, threshold)
+        {
+            for &(index, studentized) in &removed {
+                warnings.push(format!(
+                    "{} left out as an outlier: studentized residual {studentized:.1} > {threshold}, and \
+                     without it the model passes its χ² test",
                     describe(plan, index, &plateaus[index])
                 ));
-                excluded.push(index);
-                studentized.push(value);
-                current_used = trial;
-                worst = next.worst;
-                refit = Some(next.solution);
+                excluded.push(support::exclusion(plateaus, index, ExclusionReason::Outlier { studentized }));
             }
-            Err(error) => {
-                solution.warnings.push(format!(
-                    "{} looks like an outlier (studentized residual {value:.1} > {threshold}) but the \
-                     fit cannot do without it: {error}",
-                    describe(plan, index, &plateaus[index])
-                ));
-                break;
-            }
+            used.retain(|i| !removed.iter().any(|(r, _)| r == i));
+            current = next;
         }
     }
-    if let Some(mut refit_solution) = refit {
-        refit_solution.saturated = solution.saturated.clone();
-        solution.warnings.push(format!(
-            "the fit without the {} outlier plateau{} has residual RMS {:.3e} (with them {:.3e}); both \
-             results are reported",
-            excluded.len(),
-            if excluded.len() == 1 { "" } else { "s" },
-            refit_solution.calibration.fit.residual_rms,
-            solution.calibration.fit.residual_rms
-        ));
-        solution.refit_without = Some(Box::new(Refit { excluded, studentized, solution: refit_solution }));
+    let mut solution = current.solution;
+    solution.saturated = saturated;
+    let fit_summary = &mut solution.calibration.fit;
+    fit_summary.model_selection = selection;
+    fit_summary.excluded = excluded;
+    let weighted = current.chi2.is_some();
+    if current.exact {
+        fit_summary.uncertainty_basis = UncertaintyBasis::Unknown;
+        solution.calibration.uncertainty = None;
+        solution.covariance = None;
+        warnings.push(
+            "the fit is exactly determined (no spare degree of freedom): nothing checks it and its \
+             uncertainty is unknown"
+                .to_string(),
+        );
+    } else if let Some(tests) = current.chi2 {
+        let adequate = support::passes(&tests);
+        fit_summary.adequate = Some(adequate);
+        fit_summary.uncertainty_basis = UncertaintyBasis::PlateauVariances;
+        if !adequate {
+            fit_summary.uncertainty_basis = UncertaintyBasis::ScaledForMisfit;
+            support::inflate_when_misfit(
+                &tests,
+                kind,
+                false,
+                solution.covariance.as_mut(),
+                solution.calibration.uncertainty.as_mut(),
+                &mut warnings,
+            );
+        }
+    } else if !weighted {
+        fit_summary.uncertainty_basis = UncertaintyBasis::ResidualScatter;
+        warnings.push(
+            "the plateaus carry no standard deviations and counts: whether the model fits cannot be \
+             tested, and the uncertainties come from the scatter of the residuals"
+                .to_string(),
+        );
     }
+    warnings.append(&mut solution.warnings);
+    solution.set_warnings(warnings);
     Ok(solution)
+}
+
+/// The error for an exactly determined fit.
+fn exact_error(plan: &Plan, plateaus: &[Plateau], used: &[usize], kind: ModelKind) -> Error {
+    let width = if kind == ModelKind::Quadratic { 5 } else { 4 };
+    let mut positions: Vec<&str> = Vec::new();
+    for &i in used {
+        let label = plan.positions[plateaus[i].position].label.as_str();
+        if !positions.contains(&label) {
+            positions.push(label);
+        }
+    }
+    Error::data(format!(
+        "the {} fit is exactly determined: {} plateaus (positions {}) for {width} unknowns per channel leave \
+         no degree of freedom, so nothing checks the result and its uncertainty is unknown; add positions or \
+         set points, or accept it with the allow-exact option",
+        kind.name(),
+        used.len(),
+        positions.join(", ")
+    ))
+}
+
+/// Fits both models and chooses: with plateau variances by the nested-model F test per channel at
+/// 99.9% (quadratic when any channel's second-order term is significant), without them by the
+/// lower BIC summed over the channels. A quadratic fit that cannot be made (too few distinct inputs)
+/// leaves the linear model.
+fn select_model(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    used: &[usize],
+    options: &SolveOptions,
+) -> Result<(ModelKind, ModelSelection)> {
+    let linear = fit(plan, plateaus, used, ModelKind::Linear, options)?;
+    let quadratic = fit(plan, plateaus, used, ModelKind::Quadratic, options).ok().filter(|q| !q.exact);
+    let chi2_dof = |fit: &Fit| fit.chi2.map(|t| support::total_chi2_dof(&t));
+    let Some(quadratic) = quadratic else {
+        let selection = ModelSelection {
+            criterion: if linear.chi2.is_some() {
+                SelectionCriterion::FTest
+            } else {
+                SelectionCriterion::Bic
+            },
+            linear_chi2_dof: chi2_dof(&linear),
+            quadratic_chi2_dof: None,
+            statistic: [0.0; 3],
+            threshold: None,
+            chosen: ModelKind::Linear,
+        };
+        return Ok((ModelKind::Linear, selection));
+    };
+    if let (Some(lin), Some(quad)) = (linear.chi2, quadratic.chi2) {
+        let mut statistic = [0.0; 3];
+        let mut threshold = [0.0; 3];
+        let mut significant = false;
+        for c in 0..3 {
+            let ((chi2_lin, _), (chi2_quad, dof_quad)) = (lin[c], quad[c]);
+            let critical = support::f_quantile_999(1, dof_quad);
+            let f = if chi2_quad > 0.0 && dof_quad > 0 {
+                ((chi2_lin - chi2_quad).max(0.0) / (chi2_quad / dof_quad as f64)).min(f64::MAX)
+            } else {
+                0.0
+            };
+            statistic[c] = f;
+            threshold[c] = critical;
+            significant |= f > critical;
+        }
+        let chosen = if significant { ModelKind::Quadratic } else { ModelKind::Linear };
+        return Ok((
+            chosen,
+            ModelSelection {
+                criterion: SelectionCriterion::FTest,
+                linear_chi2_dof: chi2_dof(&linear),
+                quadratic_chi2_dof: chi2_dof(&quadratic),
+                statistic,
+                threshold: Some(threshold),
+                chosen,
+            },
+        ));
+    }
+    // BIC = N·ln(RSS/N) + p·ln N per channel. Residuals at rounding level say nothing: linear.
+    let n = used.len() as f64;
+    let statistic: Vec3 = std::array::from_fn(|c| {
+        let (rss_lin, rss_quad) = (linear.rss[c], quadratic.rss[c]);
+        if rss_lin <= linear.rounding[c] || rss_quad <= 0.0 {
+            0.0
+        } else {
+            (n * (rss_lin / n).ln() + 4.0 * n.ln()) - (n * (rss_quad / n).ln() + 5.0 * n.ln())
+        }
+    });
+    let chosen = if statistic.iter().sum::<f64>() > 0.0 { ModelKind::Quadratic } else { ModelKind::Linear };
+    Ok((
+        chosen,
+        ModelSelection {
+            criterion: SelectionCriterion::Bic,
+            linear_chi2_dof: None,
+            quadratic_chi2_dof: None,
+            statistic,
+            threshold: None,
+            chosen,
+        },
+    ))
+}
+
+/// Regressors that a misfitting model may lack, and how a warning names them.
+const CANDIDATE_TERMS: [(&str, &str); 3] = [
+    ("a²", "a second-order term (own-axis input squared)"),
+    ("a³", "a third-order term (own-axis input cubed)"),
+    ("set²", "a term in the square of the set point (arm stretch, or a rate error)"),
+];
+
+/// When the residuals of a failing channel follow a smooth term of the input, the model is wrong and
+/// no plateau is an outlier: a warning naming the term.
+fn missing_term(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    used: &[usize],
+    kind: ModelKind,
+    current: &Fit,
+) -> Option<String> {
+    let tests = current.chi2?;
+    let mut found = Vec::new();
+    for (channel, &(chi2, dof)) in tests.iter().enumerate() {
+        if support::birge_ratio(chi2, dof).is_none() || dof < 2 {
+            continue;
+        }
+        let mut best: Option<(usize, f64)> = None;
+        for (term, _) in CANDIDATE_TERMS.iter().enumerate() {
+            if term == 0 && kind == ModelKind::Quadratic {
+                continue;
+            }
+            let Some(extended) = chi2_with_term(plan, plateaus, used, kind, channel, term) else { continue };
+            let drop = chi2 - extended;
+            let f = drop / (extended / (dof - 1) as f64).max(f64::MIN_POSITIVE);
+            // Significant, and it explains at least half of the excess over the degrees of freedom.
+            if f > support::f_quantile_999(1, dof - 1)
+                && drop >= 0.5 * (chi2 - dof as f64)
+                && best.is_none_or(|(_, d)| drop > d)
+            {
+                best = Some((term, drop));
+            }
+        }
+        if let Some((term, _)) = best {
+            found.push((channel, term));
+        }
+    }
+    if found.is_empty() {
+        return None;
+    }
+    let described: Vec<String> = found
+        .iter()
+        .map(|&(channel, term)| format!("channel {}: {}", AXIS_NAMES[channel], CANDIDATE_TERMS[term].1))
+        .collect();
+    let hint = if kind == ModelKind::Linear && found.iter().any(|&(_, t)| t == 0) {
+        "fit the quadratic model (model auto or quadratic)"
+    } else {
+        "the model lacks that term; check the rig (radius, rate) or the sensor's range"
+    };
+    Some(format!(
+        "the residuals of the {} model follow a smooth term of the input ({}): this is a model problem, not \
+         outliers, so no plateau was left out; {hint}",
+        kind.name(),
+        described.join("; ")
+    ))
+}
+
+/// χ² of one channel's weighted fit with one candidate term added as a column.
+fn chi2_with_term(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    used: &[usize],
+    kind: ModelKind,
+    channel: usize,
+    term: usize,
+) -> Option<f64> {
+    let width = if kind == ModelKind::Quadratic { 6 } else { 5 };
+    if used.len() <= width {
+        return None;
+    }
+    let mut design = DMatrix::<f64>::zeros(used.len(), width);
+    let mut target = DVector::<f64>::zeros(used.len());
+    for (row, &index) in used.iter().enumerate() {
+        let plateau = &plateaus[index];
+        let variance = plateau.variance_of_mean()?[channel];
+        let root = variance.recip().sqrt();
+        let a = plan.plateau_inputs(plateau)[channel];
+        let own = a[channel];
+        let extra = match term {
+            0 => own * own,
+            1 => own * own * own,
+            _ => plateau.set_g * plateau.set_g,
+        };
+        let mut columns = vec![1.0, a[0], a[1], a[2]];
+        if kind == ModelKind::Quadratic {
+            columns.push(own * own);
+        }
+        columns.push(extra);
+        for (column, value) in columns.iter().enumerate() {
+            design[(row, column)] = root * value;
+        }
+        target[row] = root * plateau.mean[channel];
+    }
+    for mut column in design.column_iter_mut() {
+        let norm = column.norm();
+        if norm > 0.0 && norm.is_finite() {
+            column /= norm;
+        }
+    }
+    let svd = design.clone().try_svd(true, true, f64::EPSILON, 10_000)?;
+    let max = svd.singular_values.max();
+    if svd.singular_values.min() <= RANK_TOLERANCE * max {
+        return None;
+    }
+    let solution = svd.solve(&target, 0.0).ok()?;
+    let residual = target - design * solution;
+    let chi2 = residual.norm_squared();
+    chi2.is_finite().then_some(chi2)
+}
+
+/// When one or two plateaus stand out (studentized residual above `threshold`) and leaving them
+/// out makes the χ² test pass, the plateaus (with their studentized residuals) and the fit without
+/// them. Never a whole position or a whole set-point level.
+fn remove_outliers(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    used: &[usize],
+    kind: ModelKind,
+    options: &SolveOptions,
+    current: &Fit,
+    threshold: f64,
+) -> Option<(Vec<(usize, f64)>, Fit)> {
+    let mut removed: Vec<(usize, f64)> = Vec::new();
+    let mut trial_used = used.to_vec();
+    let mut worst = current.worst;
+    while removed.len() < MAX_OUTLIER_REMOVALS {
+        let (index, value) = worst.filter(|&(_, t)| t > threshold)?;
+        trial_used.retain(|&i| i != index);
+        removed.push((index, value));
+        if !keeps_every_group(plateaus, used, &trial_used) {
+            return None;
+        }
+        let next = fit(plan, plateaus, &trial_used, kind, options).ok()?;
+        if next.exact {
+            return None;
+        }
+        if next.chi2.is_some_and(|tests| support::passes(&tests)) {
+            return Some((removed, next));
+        }
+        worst = next.worst;
+    }
+    None
+}
+
+/// Every position and every set-point level of `before` keeps a plateau in `after`.
+fn keeps_every_group(plateaus: &[Plateau], before: &[usize], after: &[usize]) -> bool {
+    before.iter().all(|&i| {
+        let p = &plateaus[i];
+        after.iter().any(|&j| plateaus[j].position == p.position)
+            && after
+                .iter()
+                .any(|&j| (plateaus[j].set_g - p.set_g).abs() <= crate::plan::SET_POINT_TOLERANCE_G)
+    })
 }
 
 /// χ² and degrees of freedom of one weighted fit (`None` when the plateaus carry no variances).
@@ -152,17 +428,25 @@ pub(crate) fn fit_chi2(
     plan: &Plan,
     plateaus: &[Plateau],
     used: &[usize],
+    kind: ModelKind,
     options: &SolveOptions,
 ) -> Result<Option<support::ChannelChi2>> {
-    Ok(fit(plan, plateaus, used, options)?.chi2)
+    Ok(fit(plan, plateaus, used, kind, options)?.chi2)
 }
 
-/// One fit and the worst studentized residual (plateau index, value) when it can be judged.
+/// One fit, before any misfit handling.
 struct Fit {
     solution: Solution,
+    /// The worst studentized residual (plateau index, value) when it can be judged.
     worst: Option<(usize, f64)>,
-    /// χ² and degrees of freedom per channel when the fit is weighted.
+    /// χ² and degrees of freedom per channel when the fit is weighted and has spare degrees of freedom.
     chi2: Option<support::ChannelChi2>,
+    /// Residual sum of squares (weighted when the fit is) per channel.
+    rss: Vec3,
+    /// What a residual sum of squares at rounding level is, per channel.
+    rounding: Vec3,
+    /// Some channel has no spare degree of freedom.
+    exact: bool,
 }
 
 struct ChannelFit {
@@ -171,13 +455,20 @@ struct ChannelFit {
     covariance: Option<DMatrix<f64>>,
     chi2: f64,
     dof: usize,
+    /// A residual sum of squares at rounding level of the targets.
+    rounding: f64,
     condition: f64,
     /// Externally studentized residual per row, when it can be computed.
     studentized: Vec<Option<f64>>,
 }
 
-fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions) -> Result<Fit> {
-    let kind = options.model;
+fn fit(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    used: &[usize],
+    kind: ModelKind,
+    options: &SolveOptions,
+) -> Result<Fit> {
     // Variances so small that their inverse overflows count as unknown.
     let usable = |p: &Plateau| {
         p.variance_of_mean().filter(|v| v.iter().all(|x| x.is_normal() && x.recip().is_finite()))
@@ -309,12 +600,8 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         return Err(Error::data("the least-squares solution is not finite (the data overflow)"));
     }
     let weighted = variances.is_some();
-    if !have_covariance {
-        warnings.push(
-            "no spare degrees of freedom and no plateau variances: the uncertainties are unknown".to_string(),
-        );
-    }
-    let mut uncertainty = have_covariance.then(|| {
+    let exact = channels.iter().any(|c| c.dof == 0);
+    let uncertainty = have_covariance.then(|| {
         let sd = |i: usize| covariance[i][i].max(0.0).sqrt();
         let mut u = Uncertainty { bias: [0.0; 3], matrix: [[0.0; 3]; 3], second_order: None };
         let mut k2 = [0.0; 3];
@@ -334,16 +621,8 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
 
     let channel_chi2: support::ChannelChi2 =
         [0, 1, 2].map(|c| channels.get(c).map_or((0.0, 0), |result| (result.chi2, result.dof)));
-    if weighted && have_covariance {
-        support::inflate_when_misfit(
-            &channel_chi2,
-            kind,
-            false,
-            Some(&mut covariance),
-            uncertainty.as_mut(),
-            &mut warnings,
-        );
-    }
+    let rss = [0, 1, 2].map(|c| channels.get(c).map_or(0.0, |result| result.chi2));
+    let rounding = [0, 1, 2].map(|c| channels.get(c).map_or(0.0, |result| result.rounding));
     let residuals: Vec<PlateauResidual> = support::residuals(plan, &model, plateaus, used);
     let mut worst: Option<(usize, f64)> = None;
     for (row, &index) in used.iter().enumerate() {
@@ -361,6 +640,7 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         chi2_dof: (weighted && dof > 0).then(|| chi2 / dof as f64),
         condition,
         plateaus: used.len(),
+        ..FitSummary::default()
     };
     let calibration = Calibration {
         method: Method::Lsq,
@@ -371,17 +651,19 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         fit,
         plan: plan.clone(),
         source: options.source.clone(),
+        warnings: warnings.clone(),
     };
     let solution = Solution {
         calibration,
         residuals,
-        parameter_names: parameter_names(options.model),
+        parameter_names: parameter_names(kind),
         covariance: have_covariance.then_some(covariance),
         warnings,
         saturated: Vec::new(),
-        refit_without: None,
+        closed_form_bias: None,
     };
-    Ok(Fit { solution, worst, chi2: (weighted && dof > 0).then_some(channel_chi2) })
+    let chi2 = (weighted && !exact).then_some(channel_chi2);
+    Ok(Fit { solution, worst, chi2, rss, rounding, exact })
 }
 
 enum ChannelFailure {
@@ -511,6 +793,7 @@ fn fit_channel(
         covariance,
         chi2,
         dof,
+        rounding,
         condition: if condition.is_finite() { condition } else { f64::MAX },
         studentized,
     })
@@ -540,7 +823,7 @@ mod tests {
     }
 
     fn check_undetermined(plan: &Plan, plateaus: &[Plateau], model: ModelKind, expected: &[&str]) {
-        let options = SolveOptions { model, ..SolveOptions::default() };
+        let options = SolveOptions::default().with_model(model);
         match solve(plan, plateaus, &options) {
             Err(Error::Undetermined { parameters, reason }) => {
                 assert_eq!(parameters, expected);
@@ -559,7 +842,7 @@ mod tests {
         assert_eq!(solution.parameter_names.len(), 12);
         assert_eq!(solution.parameter_names[2], "k_yx");
         assert!(solution.calibration.fit.chi2_dof.is_none());
-        assert!(solution.refit_without.is_none());
+        assert!(solution.calibration.fit.excluded.is_empty());
         assert!(solution.calibration.fit.condition > 1.0 && solution.calibration.fit.condition < 100.0);
     }
 
@@ -569,7 +852,7 @@ mod tests {
         let mut truth = table2_model();
         truth.second_order = Some(second_order_paper());
         let plateaus = plateaus_from_model(&plan, &truth, Physics::PerElement);
-        let options = SolveOptions { model: ModelKind::Quadratic, ..SolveOptions::default() };
+        let options = SolveOptions::default().with_model(ModelKind::Quadratic);
         let solution = solve(&plan, &plateaus, &options).unwrap();
         assert!(max_difference(&solution.calibration.model, &truth) < 1e-11);
         assert_eq!(solution.parameter_names.len(), 15);
@@ -621,12 +904,38 @@ mod tests {
         let solution = solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
         let chi2 = solution.calibration.fit.chi2_dof.unwrap();
         assert!(chi2 > 0.5 && chi2 < 1.6, "chi2/dof {chi2}");
-        let u = solution.calibration.uncertainty.as_ref().unwrap();
-        assert!(u.matrix[0][0] > 1e-7 && u.matrix[0][0] < 1e-5);
+        assert_eq!(solution.calibration.fit.adequate, Some(true));
+        assert_eq!(solution.calibration.fit.uncertainty_basis, UncertaintyBasis::PlateauVariances);
         let covariance = solution.covariance.as_ref().unwrap();
-        assert!((covariance[1][1].sqrt() - u.matrix[0][0]).abs() < 1e-18);
         assert_eq!(covariance[0][4], 0.0);
         assert!(solution.residuals.iter().all(|r| r.normalized.is_some()));
+        // The reported σ against the scatter of the estimates over independent noise draws: the
+        // scatter of 400 estimates is within about 7% (2σ) of the true σ.
+        let runs = 400;
+        let mut estimates = vec![Vec::new(); 12];
+        let mut reported = [0.0; 12];
+        for seed in 0..runs as u64 {
+            let noise = PlateauNoise { std: [1e-3, 1e-3, 1e-3], count: 1000, seed: 100 + seed };
+            let plateaus =
+                noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
+            let solution =
+                solve(&plan, &plateaus, &SolveOptions { outlier_threshold: None, ..Default::default() })
+                    .unwrap();
+            let m = &solution.calibration.model;
+            let values: Vec<f64> =
+                (0..3).flat_map(|c| [m.bias[c], m.matrix[c][0], m.matrix[c][1], m.matrix[c][2]]).collect();
+            let covariance = solution.covariance.unwrap();
+            for (p, value) in values.into_iter().enumerate() {
+                estimates[p].push(value);
+                reported[p] += covariance[p][p].sqrt() / runs as f64;
+            }
+        }
+        for (p, values) in estimates.iter().enumerate() {
+            let mean = values.iter().sum::<f64>() / runs as f64;
+            let scatter = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (runs - 1) as f64).sqrt();
+            let ratio = scatter / reported[p];
+            assert!((0.88..1.12).contains(&ratio), "parameter {p}: scatter/σ = {ratio}");
+        }
     }
 
     #[test]
@@ -696,32 +1005,117 @@ mod tests {
     }
 
     #[test]
-    fn an_outlier_is_flagged_and_the_fit_repeated() {
+    fn an_outlier_is_left_out_only_when_that_makes_the_test_pass() {
         let plan = centrifuge12();
         let noise = PlateauNoise { std: [1e-3, 1e-3, 1e-3], count: 1000, seed: 5 };
         let mut plateaus =
             noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
         // A bump during position 6 at 20 g: 2 mV on y, about 60 standard deviations of the mean.
         plateaus[22].mean[1] += 2e-3;
-        let solution = solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
-        let refit = solution.refit_without.as_ref().expect("a refit");
-        assert_eq!(refit.excluded, vec![22]);
-        assert!(refit.studentized[0] > 4.0);
-        assert!(solution.warnings.iter().any(|w| w.contains("plateau 23 (position 6, 20 g)")));
-        let before = max_difference(&solution.calibration.model, &table2_model());
-        let after = max_difference(&refit.solution.calibration.model, &table2_model());
-        assert!(after < before / 3.0, "before {before}, after {after}");
-        assert_eq!(refit.solution.calibration.fit.plateaus, 47);
         let off = SolveOptions { outlier_threshold: None, ..SolveOptions::default() };
-        assert!(solve(&plan, &plateaus, &off).unwrap().refit_without.is_none());
-        // Without deviations and counts the residual scatter sets the scale; the bump still shows.
+        let with_it = solve(&plan, &plateaus, &off).unwrap();
+        assert_eq!(with_it.calibration.fit.adequate, Some(false));
+        assert_eq!(with_it.calibration.fit.uncertainty_basis, UncertaintyBasis::ScaledForMisfit);
+        let solution = solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
+        let fit = &solution.calibration.fit;
+        assert_eq!(fit.excluded.len(), 1);
+        assert_eq!(fit.excluded[0].plateau, 22);
+        assert!(
+            matches!(fit.excluded[0].reason, ExclusionReason::Outlier { studentized } if studentized > 4.0)
+        );
+        assert_eq!(fit.adequate, Some(true));
+        assert_eq!(fit.plateaus, 47);
+        assert!(
+            solution
+                .warnings
+                .iter()
+                .any(|w| w.contains("plateau 23 (position 6, 20 g) left out as an outlier"))
+        );
+        let before = max_difference(&with_it.calibration.model, &table2_model());
+        let after = max_difference(&solution.calibration.model, &table2_model());
+        assert!(after < before / 3.0, "before {before}, after {after}");
+        // Without deviations and counts there is no χ² test, so nothing is left out.
         for p in &mut plateaus {
             p.std = None;
             p.count = None;
         }
         let unweighted = solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
-        assert_eq!(unweighted.refit_without.as_ref().map(|r| r.excluded.clone()), Some(vec![22]));
-        assert!(unweighted.calibration.fit.chi2_dof.is_none());
+        assert!(unweighted.calibration.fit.excluded.is_empty());
+        assert_eq!(unweighted.calibration.fit.adequate, None);
+        assert_eq!(unweighted.calibration.fit.uncertainty_basis, UncertaintyBasis::ResidualScatter);
+        assert!(
+            unweighted.warnings.iter().any(|w| w.contains("cannot be tested")),
+            "{:?}",
+            unweighted.warnings
+        );
+    }
+
+    #[test]
+    fn a_missing_second_order_term_is_named_and_nothing_removed() {
+        let plan = centrifuge12();
+        let mut truth = table2_model();
+        truth.second_order = Some(second_order_paper());
+        let noise = PlateauNoise { std: [1.5e-3, 1.5e-3, 1.5e-3], count: 1000, seed: 8 };
+        let plateaus = noisy_plateaus_from_model(&plan, &truth, Physics::PerElement, &noise).unwrap();
+        let linear = solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
+        assert!(linear.calibration.fit.excluded.is_empty());
+        assert_eq!(linear.calibration.fit.adequate, Some(false));
+        assert!(
+            linear.warnings.iter().any(|w| w.contains("second-order term") && w.contains("not outliers")),
+            "{:?}",
+            linear.warnings
+        );
+        let auto = SolveOptions { model: ModelChoice::Auto, ..SolveOptions::default() };
+        let chosen = solve(&plan, &plateaus, &auto).unwrap();
+        let selection = chosen.calibration.fit.model_selection.as_ref().unwrap();
+        assert_eq!(selection.chosen, ModelKind::Quadratic);
+        assert_eq!(selection.criterion, SelectionCriterion::FTest);
+        assert_eq!(chosen.calibration.model_kind(), ModelKind::Quadratic);
+        assert_eq!(chosen.calibration.fit.adequate, Some(true));
+        assert_eq!(chosen.calibration.fit.plateaus, 48);
+        // A linear sensor stays linear.
+        let plateaus =
+            noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
+        let chosen = solve(&plan, &plateaus, &auto).unwrap();
+        assert_eq!(chosen.calibration.model_kind(), ModelKind::Linear);
+    }
+
+    #[test]
+    fn an_exactly_determined_fit_is_refused_unless_allowed() {
+        let plan = tumble6();
+        let plateaus: Vec<Plateau> = plateaus_from_model(&plan, &table2_model(), Physics::PerElement)
+            .into_iter()
+            .filter(|p| p.position != 1 && p.position != 3)
+            .collect();
+        let noisy: Vec<Plateau> = plateaus
+            .into_iter()
+            .map(|mut p| {
+                p.std = Some([1e-3; 3]);
+                p.count = Some(100);
+                p
+            })
+            .collect();
+        let message = solve(&plan, &noisy, &SolveOptions::default()).unwrap_err().to_string();
+        assert!(message.contains("exactly determined") && message.contains("allow-exact"), "{message}");
+        let allowed = SolveOptions { allow_exact: true, ..SolveOptions::default() };
+        let solution = solve(&plan, &noisy, &allowed).unwrap();
+        assert!(solution.calibration.uncertainty.is_none());
+        assert_eq!(solution.calibration.fit.uncertainty_basis, UncertaintyBasis::Unknown);
+        assert!(solution.warnings.iter().any(|w| w.contains("uncertainty is unknown")));
+    }
+
+    #[test]
+    fn exclusions_by_hand_are_recorded() {
+        let plan = centrifuge12();
+        let plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+        let options = SolveOptions { exclude: vec![(5, 20.0)], ..SolveOptions::default() };
+        let solution = solve(&plan, &plateaus, &options).unwrap();
+        assert_eq!(solution.calibration.fit.plateaus, 47);
+        assert_eq!(solution.calibration.fit.excluded[0].reason, ExclusionReason::ByHand);
+        assert_eq!(solution.calibration.fit.excluded[0].position, 5);
+        let wrong = SolveOptions { exclude: vec![(5, 25.0)], ..SolveOptions::default() };
+        let message = solve(&plan, &plateaus, &wrong).unwrap_err().to_string();
+        assert!(message.contains("exclude") && message.contains("position 6 at 25 g"), "{message}");
     }
 
     #[test]

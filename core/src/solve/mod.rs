@@ -79,6 +79,143 @@ pub struct FitSummary {
     pub condition: f64,
     /// Plateaus used.
     pub plateaus: usize,
+    /// Whether the model passes its χ² test on every channel: `None` when it cannot be tested (no
+    /// plateau variances, or no spare degrees of freedom).
+    pub adequate: Option<bool>,
+    /// What the standard uncertainties rest on.
+    pub uncertainty_basis: UncertaintyBasis,
+    /// The linear-versus-quadratic choice, when the model was chosen from the data.
+    pub model_selection: Option<ModelSelection>,
+    /// Plateaus left out of the fit, each with its reason.
+    pub excluded: Vec<Exclusion>,
+}
+
+impl Default for FitSummary {
+    fn default() -> FitSummary {
+        FitSummary {
+            residual_rms: 0.0,
+            chi2_dof: None,
+            condition: 1.0,
+            plateaus: 0,
+            adequate: None,
+            uncertainty_basis: UncertaintyBasis::Unknown,
+            model_selection: None,
+            excluded: Vec::new(),
+        }
+    }
+}
+
+/// What a fit's standard uncertainties rest on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UncertaintyBasis {
+    /// The plateaus' own variances (`s²/n`), checked by the χ² test.
+    PlateauVariances,
+    /// The plateaus' variances, scaled by the Birge ratio of a model that fails its χ² test.
+    ScaledForMisfit,
+    /// The scatter of the residuals (no plateau variances): misfit cannot be tested.
+    ResidualScatter,
+    /// Not known: an exactly determined fit, or a method that gives none.
+    Unknown,
+}
+
+impl UncertaintyBasis {
+    pub fn name(self) -> &'static str {
+        match self {
+            UncertaintyBasis::PlateauVariances => "plateau variances",
+            UncertaintyBasis::ScaledForMisfit => "plateau variances scaled for misfit",
+            UncertaintyBasis::ResidualScatter => "residual scatter",
+            UncertaintyBasis::Unknown => "unknown",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<UncertaintyBasis> {
+        [
+            UncertaintyBasis::PlateauVariances,
+            UncertaintyBasis::ScaledForMisfit,
+            UncertaintyBasis::ResidualScatter,
+            UncertaintyBasis::Unknown,
+        ]
+        .into_iter()
+        .find(|b| b.name() == text)
+    }
+}
+
+/// How the model was chosen between linear and quadratic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SelectionCriterion {
+    /// Nested-model F test on Δχ² per channel at 99.9% (plateaus with variances).
+    FTest,
+    /// Bayesian information criterion summed over the channels (no plateau variances).
+    Bic,
+}
+
+impl SelectionCriterion {
+    pub fn name(self) -> &'static str {
+        match self {
+            SelectionCriterion::FTest => "F test",
+            SelectionCriterion::Bic => "BIC",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<SelectionCriterion> {
+        [SelectionCriterion::FTest, SelectionCriterion::Bic].into_iter().find(|c| c.name() == text)
+    }
+}
+
+/// Both candidate fits and the choice between them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelSelection {
+    pub criterion: SelectionCriterion,
+    /// χ²/dof of the linear and the quadratic fit (with variances), or their residual RMS (without).
+    pub linear_chi2_dof: Option<f64>,
+    pub quadratic_chi2_dof: Option<f64>,
+    /// Per channel: the F statistic (F test) or BIC(linear) − BIC(quadratic) (BIC).
+    pub statistic: Vec3,
+    /// The F test's 99.9% critical value per channel; `None` for BIC (the lower BIC wins).
+    pub threshold: Option<Vec3>,
+    pub chosen: ModelKind,
+}
+
+/// A plateau left out of a fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exclusion {
+    /// Index into the plateau slice given to the solver.
+    pub plateau: usize,
+    /// Its position index and set point, so the record stands without the table.
+    pub position: usize,
+    pub set_g: f64,
+    pub reason: ExclusionReason,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ExclusionReason {
+    /// At or beyond an output rail, or clipped.
+    Saturated(String),
+    /// Asked for by the user (`--exclude`).
+    ByHand,
+    /// Its studentized residual, and the χ² test passing without it.
+    Outlier { studentized: f64 },
+}
+
+impl ExclusionReason {
+    /// Short machine name for files.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ExclusionReason::Saturated(_) => "saturated",
+            ExclusionReason::ByHand => "by hand",
+            ExclusionReason::Outlier { .. } => "outlier",
+        }
+    }
+
+    pub fn describe(&self) -> String {
+        match self {
+            ExclusionReason::Saturated(why) => format!("saturated: {why}"),
+            ExclusionReason::ByHand => "excluded by hand".to_string(),
+            ExclusionReason::Outlier { studentized } => {
+                format!("outlier: studentized residual {studentized:.1}, and the χ² test passes without it")
+            }
+        }
+    }
 }
 
 /// The result of a calibration: what the calibration JSON stores.
@@ -95,6 +232,8 @@ pub struct Calibration {
     pub plan: Plan,
     /// Where the data came from (file name, "simulated"...).
     pub source: String,
+    /// Everything the user was warned about when this calibration was made.
+    pub warnings: Vec<String>,
 }
 
 impl Calibration {
@@ -122,30 +261,53 @@ pub struct Solution {
     pub parameter_names: Vec<String>,
     /// Covariance of the parameters (row-major, `parameter_names.len()` square), when computed.
     pub covariance: Option<Vec<Vec<f64>>>,
-    /// Notes for the user (plateaus left out, simplifications...).
+    /// Notes for the user (plateaus left out, simplifications...); the same as
+    /// `calibration.warnings`.
     pub warnings: Vec<String>,
     /// Plateaus (indices into the solver's slice) left out as saturated, see [`SolveOptions::rails`].
     pub saturated: Vec<usize>,
-    /// When some plateaus were flagged as outliers: the fit repeated without them. The main result
-    /// keeps every usable plateau; this one is what the warnings recommend.
-    pub refit_without: Option<Box<Refit>>,
+    /// The paper method's own systematic error per parameter (covariance order): the closed form run
+    /// on noise-free plateaus of the least-squares model of the same data, minus that model.
+    pub closed_form_bias: Option<Vec<f64>>,
 }
 
-/// A fit repeated without plateaus flagged as outliers.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Refit {
-    /// Plateaus (indices into the solver's slice) left out, in the order they were flagged.
-    pub excluded: Vec<usize>,
-    /// Their studentized residuals (largest over the channels) when they were flagged.
-    pub studentized: Vec<f64>,
-    pub solution: Solution,
+impl Solution {
+    /// Sets the warnings of the solution and of its calibration together.
+    pub(crate) fn set_warnings(&mut self, warnings: Vec<String>) {
+        self.calibration.warnings = warnings.clone();
+        self.warnings = warnings;
+    }
+}
+
+/// Which model the least-squares fit uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelChoice {
+    /// Fit both and choose from the data (F test with variances, BIC without).
+    Auto,
+    Fixed(ModelKind),
+}
+
+impl ModelChoice {
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelChoice::Auto => "auto",
+            ModelChoice::Fixed(kind) => kind.name(),
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<ModelChoice> {
+        if text == "auto" {
+            return Some(ModelChoice::Auto);
+        }
+        ModelKind::parse(text).map(ModelChoice::Fixed)
+    }
 }
 
 /// Options shared by the solvers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolveOptions {
     pub method: Method,
-    pub model: ModelKind,
+    pub model: ModelChoice,
     pub output_unit: String,
     pub source: String,
     /// Output rails `[low, high]` (output unit): a plateau whose mean on any channel is at or beyond
@@ -154,20 +316,34 @@ pub struct SolveOptions {
     /// dithers, and whose mean on that channel is the channel's highest or lowest, is saturated too
     /// (clipping). A table with zero deviations everywhere is taken as noise unknown (unit weights).
     pub rails: Option<[f64; 2]>,
-    /// A plateau whose studentized residual exceeds this on any channel is flagged as an outlier and
-    /// the fit repeated without it (lsq). `None` turns the test off.
+    /// When a weighted fit fails its χ² test, a plateau whose studentized residual exceeds this is
+    /// a candidate outlier (lsq); it is left out only when that makes the test pass. `None` turns
+    /// the search off.
     pub outlier_threshold: Option<f64>,
+    /// Plateaus to leave out, by position index and set point (`--exclude POSITION:STEP`).
+    pub exclude: Vec<(usize, f64)>,
+    /// Accept an exactly determined fit (no spare degree of freedom); its uncertainty is unknown.
+    pub allow_exact: bool,
+}
+
+impl SolveOptions {
+    /// The options with the model fixed (closed forms are linear).
+    pub fn with_model(self, model: ModelKind) -> SolveOptions {
+        SolveOptions { model: ModelChoice::Fixed(model), ..self }
+    }
 }
 
 impl Default for SolveOptions {
     fn default() -> SolveOptions {
         SolveOptions {
             method: Method::Lsq,
-            model: ModelKind::Linear,
+            model: ModelChoice::Fixed(ModelKind::Linear),
             output_unit: "V".to_string(),
             source: String::new(),
             rails: None,
             outlier_threshold: Some(4.0),
+            exclude: Vec::new(),
+            allow_exact: false,
         }
     }
 }

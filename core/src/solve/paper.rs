@@ -36,11 +36,13 @@
 //! # Uncertainty
 //!
 //! When every plateau carries a standard deviation and count, the covariance is propagated exactly
-//! through the (linear) estimator, in lsq's parameter order. It describes the noise only, not the
-//! bias of the simplification above.
+//! through the (linear) estimator, in lsq's parameter order. The simplification's bias on the data
+//! at hand is then estimated and added in quadrature: the closed form is run on noise-free plateaus
+//! made from the linear least-squares model of the same plateaus (each element's own input), and
+//! its difference from that model is [`crate::solve::Solution::closed_form_bias`].
 
 use crate::solve::support::{self, ClosedForm};
-use crate::solve::{Method, ModelKind, Solution, SolveOptions};
+use crate::solve::{Method, ModelChoice, ModelKind, Solution, SolveOptions};
 use crate::{Error, Plan, Plateau, Result, SensorModel};
 
 /// Checks that `plan` has the twelve positions of the paper, in its order.
@@ -212,7 +214,7 @@ pub fn model_from_lines(k: &[f64; 13], b: &[f64; 13]) -> SensorModel {
 
 pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Result<Solution> {
     plan.validate()?;
-    if options.model == ModelKind::Quadratic {
+    if options.model == ModelChoice::Fixed(ModelKind::Quadratic) {
         return Err(Error::invalid(
             "model",
             "the paper's closed form is linear only; use the lsq method for a quadratic model",
@@ -220,7 +222,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     }
     check_layout(plan)?;
     support::validate_plateaus(plan, plateaus)?;
-    let (used, saturated, mut warnings) = support::screen_saturated(plan, plateaus, options)?;
+    let support::Screened { used, excluded, mut warnings } = support::screen(plan, plateaus, options)?;
     let lines = fit_lines(plan, plateaus, &used)?;
     let mut k = [0.0; 13];
     let mut b = [0.0; 13];
@@ -229,16 +231,76 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
         b[index + 1] = line.b;
     }
     let model = model_from_lines(&k, &b);
-    let covariance = covariance(&lines, plateaus);
+    let mut covariance = covariance(&lines, plateaus);
     warnings.push(
         "paper method: both lines of a pair use the active element's input (the paper's simplification); \
          lsq uses each element's own input"
             .to_string(),
     );
-    support::closed_form_solution(
-        ClosedForm { method: Method::Paper, model, plan, plateaus, used, saturated, warnings, covariance },
+    let bias = closed_form_bias(plan, plateaus, &used, options);
+    if let Some(bias) = &bias {
+        if let Some(covariance) = covariance.as_mut() {
+            for (p, value) in bias.iter().enumerate() {
+                covariance[p][p] += value * value;
+            }
+        }
+        let names = super::lsq::parameter_names(ModelKind::Linear);
+        if let Some((p, value)) = bias.iter().enumerate().max_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
+            warnings.push(format!(
+                "paper method: its simplification biases the result on these plateaus (the closed form run on \
+                 the least-squares model's noise-free plateaus), by up to {value:.3e} on {}; the bias is added \
+                 to each parameter's uncertainty",
+                names[p]
+            ));
+        }
+    }
+    let mut solution = support::closed_form_solution(
+        ClosedForm { method: Method::Paper, model, plan, plateaus, used, excluded, warnings, covariance },
         options,
-    )
+    )?;
+    solution.closed_form_bias = bias.map(|b| b.to_vec());
+    Ok(solution)
+}
+
+/// The closed form's own systematic error on these plateaus, per parameter in lsq's order: the
+/// closed form run on the noise-free plateaus of the linear least-squares model of the same data,
+/// minus that model. `None` when the least-squares fit cannot be made.
+fn closed_form_bias(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    used: &[usize],
+    options: &SolveOptions,
+) -> Option<[f64; 12]> {
+    let lsq_options = SolveOptions {
+        outlier_threshold: None,
+        allow_exact: true,
+        exclude: Vec::new(),
+        rails: None,
+        ..options.clone()
+    }
+    .with_model(ModelKind::Linear);
+    let subset: Vec<Plateau> = used.iter().map(|&i| plateaus[i].clone()).collect();
+    let reference = super::lsq::solve(plan, &subset, &lsq_options).ok()?.calibration.model;
+    let ideal: Vec<Plateau> = subset
+        .iter()
+        .map(|p| {
+            let mut q = p.clone();
+            q.mean = reference.output_per_element(&plan.plateau_inputs(p));
+            q
+        })
+        .collect();
+    let all: Vec<usize> = (0..ideal.len()).collect();
+    let lines = fit_lines(plan, &ideal, &all).ok()?;
+    let mut k = [0.0; 13];
+    let mut b = [0.0; 13];
+    for (index, line) in lines.iter().enumerate() {
+        k[index + 1] = line.k;
+        b[index + 1] = line.b;
+    }
+    let closed = parameter_vector(&model_from_lines(&k, &b));
+    let truth = parameter_vector(&reference);
+    let bias: [f64; 12] = std::array::from_fn(|p| closed[p] - truth[p]);
+    bias.iter().all(|v| v.is_finite()).then_some(bias)
 }
 
 #[cfg(test)]
@@ -279,6 +341,27 @@ mod tests {
         // The largest errors are on U0z and k_xz (matrix[2][0]).
         assert_eq!((model.bias[2] - table2_model().bias[2]).abs(), bias);
         assert_eq!((model.matrix[2][0] - table2_model().matrix[2][0]).abs(), matrix);
+    }
+
+    #[test]
+    fn its_own_bias_is_estimated_and_covered() {
+        use crate::simulate::plateaus::{PlateauNoise, noisy_plateaus_from_model};
+        let plan = centrifuge12();
+        let truth = table2_model();
+        // Low noise: the simplification's 3.2e-4 V on U0z is hundreds of noise σ.
+        let noise = PlateauNoise { std: [1e-5; 3], count: 1000, seed: 11 };
+        let plateaus = noisy_plateaus_from_model(&plan, &truth, Physics::PerElement, &noise).unwrap();
+        let solution = solve(&plan, &plateaus, &SolveOptions::default()).unwrap();
+        let bias = solution.closed_form_bias.as_ref().unwrap();
+        let error = solution.calibration.model.bias[2] - truth.bias[2];
+        assert!((bias[8] - error).abs() < 1e-6, "estimated {} vs actual {error}", bias[8]);
+        let u = solution.calibration.uncertainty.as_ref().unwrap();
+        assert!(
+            error.abs() <= 1.01 * u.bias[2] && u.bias[2] < 2.0 * error.abs(),
+            "{error} vs u {}",
+            u.bias[2]
+        );
+        assert!(solution.warnings.iter().any(|w| w.contains("U0z")), "{:?}", solution.warnings);
     }
 
     #[test]

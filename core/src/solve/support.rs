@@ -1,6 +1,9 @@
 //! Checks and helpers shared by the solvers: plateau validation, saturation, residuals.
 
-use crate::solve::{Calibration, FitSummary, Method, PlateauResidual, Solution, SolveOptions, Uncertainty};
+use crate::solve::{
+    Calibration, Exclusion, ExclusionReason, FitSummary, Method, PlateauResidual, Solution, SolveOptions,
+    Uncertainty, UncertaintyBasis,
+};
 use crate::{AXIS_NAMES, Error, Plan, Plateau, Result, SensorModel};
 
 /// "plateau 5 (position 2, 10 g)": how messages name a plateau (1-based).
@@ -117,13 +120,77 @@ fn saturation(plateau: &Plateau, rails: Option<[f64; 2]>, spread: &ChannelSpread
 /// How many saturated plateaus the error for an all-saturated table names.
 const LISTED_SATURATED: usize = 4;
 
+/// The plateaus a solver uses, and those it leaves out.
+pub(crate) struct Screened {
+    pub used: Vec<usize>,
+    /// Saturated and excluded by hand, in table order.
+    pub excluded: Vec<Exclusion>,
+    pub warnings: Vec<String>,
+}
+
+impl Screened {
+    /// Indices of the plateaus left out as saturated.
+    pub fn saturated(&self) -> Vec<usize> {
+        self.excluded
+            .iter()
+            .filter(|e| matches!(e.reason, ExclusionReason::Saturated(_)))
+            .map(|e| e.plateau)
+            .collect()
+    }
+}
+
+/// The record of a plateau left out.
+pub(crate) fn exclusion(plateaus: &[Plateau], index: usize, reason: ExclusionReason) -> Exclusion {
+    let (position, set_g) = plateaus.get(index).map_or((0, 0.0), |p| (p.position, p.set_g));
+    Exclusion { plateau: index, position, set_g, reason }
+}
+
+/// Plateaus to use: the saturated ones and those excluded by hand left out, with warnings. An error
+/// naming the first few saturated plateaus and why when none is left, and one naming an exclusion
+/// that matches no plateau.
+pub(crate) fn screen(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Result<Screened> {
+    for &(position, set_g) in &options.exclude {
+        let matches = plateaus
+            .iter()
+            .any(|p| p.position == position && (p.set_g - set_g).abs() <= crate::plan::SET_POINT_TOLERANCE_G);
+        if !matches {
+            let label = plan.positions.get(position).map_or("?", |p| p.label.as_str());
+            return Err(Error::invalid(
+                "exclude",
+                format!("no plateau of position {label} at {set_g} g in the data of plan {}", plan.name),
+            ));
+        }
+    }
+    let (used, saturated, mut warnings) = screen_saturated(plan, plateaus, options)?;
+    let mut excluded: Vec<Exclusion> = saturated;
+    let mut kept = Vec::with_capacity(used.len());
+    for index in used {
+        let plateau = &plateaus[index];
+        let by_hand = options.exclude.iter().any(|&(position, set_g)| {
+            plateau.position == position
+                && (plateau.set_g - set_g).abs() <= crate::plan::SET_POINT_TOLERANCE_G
+        });
+        if by_hand {
+            warnings.push(format!("{} left out by hand", describe(plan, index, plateau)));
+            excluded.push(exclusion(plateaus, index, ExclusionReason::ByHand));
+        } else {
+            kept.push(index);
+        }
+    }
+    if kept.is_empty() {
+        return Err(Error::data("every plateau is excluded, nothing is left to fit"));
+    }
+    excluded.sort_by_key(|e| e.plateau);
+    Ok(Screened { used: kept, excluded, warnings })
+}
+
 /// Plateaus to use, the saturated ones left out, and warnings. An error naming the first few
 /// saturated plateaus and why when none is left.
-pub(crate) fn screen_saturated(
+fn screen_saturated(
     plan: &Plan,
     plateaus: &[Plateau],
     options: &SolveOptions,
-) -> Result<(Vec<usize>, Vec<usize>, Vec<String>)> {
+) -> Result<(Vec<usize>, Vec<Exclusion>, Vec<String>)> {
     let spread = channel_spread(plateaus);
     let mut used = Vec::new();
     let mut saturated = Vec::new();
@@ -136,7 +203,7 @@ pub(crate) fn screen_saturated(
                 if reasons.len() < LISTED_SATURATED {
                     reasons.push(format!("{}: {reason}", describe(plan, index, plateau)));
                 }
-                saturated.push(index);
+                saturated.push(exclusion(plateaus, index, ExclusionReason::Saturated(reason)));
             }
             None => used.push(index),
         }
@@ -207,7 +274,7 @@ pub(crate) struct ClosedForm<'a> {
     pub plan: &'a Plan,
     pub plateaus: &'a [Plateau],
     pub used: Vec<usize>,
-    pub saturated: Vec<usize>,
+    pub excluded: Vec<Exclusion>,
     pub warnings: Vec<String>,
     /// Covariance in lsq's linear parameter order (`U0x, k_xx, k_yx, k_zx, U0y, ...`), when known.
     pub covariance: Option<Vec<Vec<f64>>>,
@@ -263,19 +330,37 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
     }
     let residuals = residuals(parts.plan, &parts.model, parts.plateaus, &parts.used);
     let condition = crate::model::condition_number(&parts.model.matrix);
-    let fit = FitSummary {
+    let mut covariance = parts.covariance;
+    let mut warnings = parts.warnings;
+    let mut uncertainty = covariance.as_deref().and_then(uncertainty_from_covariance);
+    let saturated = parts
+        .excluded
+        .iter()
+        .filter(|e| matches!(e.reason, ExclusionReason::Saturated(_)))
+        .map(|e| e.plateau)
+        .collect();
+    let mut fit = FitSummary {
         residual_rms: residual_rms(&residuals),
         chi2_dof: None,
         condition: if condition.is_finite() { condition } else { f64::MAX },
         plateaus: parts.used.len(),
+        uncertainty_basis: if uncertainty.is_some() {
+            UncertaintyBasis::PlateauVariances
+        } else {
+            UncertaintyBasis::Unknown
+        },
+        excluded: parts.excluded,
+        ..FitSummary::default()
     };
-    let mut covariance = parts.covariance;
-    let mut warnings = parts.warnings;
-    let mut uncertainty = covariance.as_deref().and_then(uncertainty_from_covariance);
     // A closed form does not minimise χ², so its own residuals do not follow the χ² law. Whether a
     // linear model fits these plateaus at all is asked of the least-squares fit of the same plateaus.
     let chi2 = covariance.as_ref().and_then(|_| linear_chi2(parts.plan, parts.plateaus, &parts.used));
     if let Some(tests) = chi2 {
+        let adequate = passes(&tests);
+        fit.adequate = Some(adequate);
+        if !adequate {
+            fit.uncertainty_basis = UncertaintyBasis::ScaledForMisfit;
+        }
         inflate_when_misfit(
             &tests,
             super::ModelKind::Linear,
@@ -295,6 +380,7 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
         fit,
         plan: parts.plan.clone(),
         source: options.source.clone(),
+        warnings: warnings.clone(),
     };
     Ok(Solution {
         calibration,
@@ -302,8 +388,8 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
         parameter_names,
         covariance,
         warnings,
-        saturated: parts.saturated,
-        refit_without: None,
+        saturated,
+        closed_form_bias: None,
     })
 }
 
@@ -334,6 +420,30 @@ pub(crate) fn birge_ratio(chi2: f64, dof: usize) -> Option<f64> {
 
 /// χ² and degrees of freedom of each channel's weighted fit.
 pub(crate) type ChannelChi2 = [(f64, usize); 3];
+
+/// Every channel passes its χ² test at 99.9%.
+pub(crate) fn passes(tests: &ChannelChi2) -> bool {
+    tests.iter().all(|&(chi2, dof)| birge_ratio(chi2, dof).is_none())
+}
+
+/// χ²/dof over all channels together.
+pub(crate) fn total_chi2_dof(tests: &ChannelChi2) -> f64 {
+    let chi2: f64 = tests.iter().map(|t| t.0).sum();
+    let dof: usize = tests.iter().map(|t| t.1).sum();
+    chi2 / dof.max(1) as f64
+}
+
+/// The 99.9% quantile of Fisher's F distribution with `d1` and `d2` degrees of freedom (statrs).
+pub(crate) fn f_quantile_999(d1: usize, d2: usize) -> f64 {
+    use statrs::distribution::{ContinuousCDF, FisherSnedecor};
+    match FisherSnedecor::new(d1.max(1) as f64, d2.max(1) as f64) {
+        Ok(f) => {
+            let q = f.inverse_cdf(0.999);
+            if q.is_finite() { q } else { f64::MAX }
+        }
+        Err(_) => f64::MAX,
+    }
+}
 
 /// Scales the covariance and uncertainties of each channel whose χ² fails its test by that
 /// channel's Birge ratio, and says so. The parameters of output row `c` are entries
@@ -404,8 +514,7 @@ pub(crate) fn inflate_when_misfit(
 /// χ² and degrees of freedom of the weighted linear least-squares fit of the plateaus in `used`,
 /// when they carry variances.
 pub(crate) fn linear_chi2(plan: &Plan, plateaus: &[Plateau], used: &[usize]) -> Option<ChannelChi2> {
-    let options =
-        SolveOptions { model: super::ModelKind::Linear, outlier_threshold: None, ..Default::default() };
-    let fit = super::lsq::fit_chi2(plan, plateaus, used, &options).ok()?;
+    let options = SolveOptions { outlier_threshold: None, ..Default::default() };
+    let fit = super::lsq::fit_chi2(plan, plateaus, used, super::ModelKind::Linear, &options).ok()?;
     fit.filter(|tests| tests.iter().all(|(chi2, dof)| chi2.is_finite() && *dof > 0))
 }
