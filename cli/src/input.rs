@@ -219,6 +219,21 @@ pub struct ReadArgs {
 }
 
 impl ReadArgs {
+    /// The flags given, for refusing those that have no effect on an input.
+    pub fn given(&self) -> Vec<&'static str> {
+        let mut flags = Vec::new();
+        if self.columns.is_some() {
+            flags.push("--columns");
+        }
+        if self.rate.is_some() {
+            flags.push("--rate");
+        }
+        if self.delimiter.is_some() {
+            flags.push("--delimiter");
+        }
+        flags
+    }
+
     /// The numeric flags within their domain, checked before any file is read.
     pub fn validate(&self) -> CliResult {
         self.rate.map_or(Ok(()), |rate| positive("--rate", rate, "Hz"))
@@ -260,6 +275,16 @@ pub fn stream_raw(
     quiet: bool,
     each: impl FnMut(&SampleBlock) -> CliResult + Send,
 ) -> CliResult<ReaderHeader> {
+    stream_reader(path, RawReader::new(options), quiet, each)
+}
+
+/// [`stream_raw`] with a reader made elsewhere (the reading half of a core session).
+pub fn stream_reader(
+    path: &Path,
+    reader: RawReader,
+    quiet: bool,
+    each: impl FnMut(&SampleBlock) -> CliResult + Send,
+) -> CliResult<ReaderHeader> {
     let (sender, receiver) = std::sync::mpsc::sync_channel::<SampleBlock>(BLOCKS_IN_FLIGHT);
     std::thread::scope(|scope| {
         let consumer = scope.spawn(move || -> CliResult {
@@ -269,7 +294,7 @@ pub fn stream_raw(
             }
             Ok(())
         });
-        let produced = produce_blocks(path, options, quiet, &sender);
+        let produced = produce_blocks(path, reader, quiet, &sender);
         drop(sender);
         let consumed = consumer.join().unwrap_or_else(|_| {
             Err(Failure::input(format!("{}: internal error while processing", path.display())))
@@ -282,11 +307,10 @@ pub fn stream_raw(
 /// The reading half of [`stream_raw`]: stops quietly when the consumer has hung up.
 fn produce_blocks(
     path: &Path,
-    options: ReadOptions,
+    mut reader: RawReader,
     quiet: bool,
     sender: &std::sync::mpsc::SyncSender<SampleBlock>,
 ) -> CliResult<ReaderHeader> {
-    let mut reader = RawReader::new(options);
     let mut consumer_gone = false;
     for_each_chunk(path, quiet, |chunk| {
         for piece in chunk.chunks(PUSH_BYTES) {

@@ -4,15 +4,14 @@
 
 use crate::checks::{above_up_to, each_given, non_negative, positive, with_flags};
 use crate::failure::{CliResult, Failure, InFile};
-use crate::input::{DataKind, ReadArgs, read_text, sniff_kind, stream_raw};
+use crate::input::{DataKind, ReadArgs, read_text, sniff_kind, stream_reader};
 use accelcal::export::svg::{EnvelopeTrace, PlateauMark};
 use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
-use accelcal::plan::{Position, Rig};
-use accelcal::raw::assign::{AssignOptions, Assignment, assign};
-use accelcal::raw::detect::{DetectOptions, DetectedPlateau, Detection, Detector};
-use accelcal::raw::labelled::LabelAverager;
+use accelcal::plan::Position;
+use accelcal::raw::assign::{AssignOptions, Assignment};
+use accelcal::raw::detect::{DetectOptions, DetectedPlateau, Detection};
+use accelcal::session::{Session, SessionOptions};
 use accelcal::{Plan, Plateau};
-use std::fmt::Write;
 use std::path::Path;
 
 /// Thresholds of the plateau detector and the assignment; each has a default that suits simulated
@@ -38,6 +37,10 @@ pub struct DetectArgs {
     /// Gravity plans: largest tilt (degrees, in (0, 90]) of a plateau from its axis.
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub max_tilt: Option<f64>,
+    /// Calibrate on the plateaus found even when missing steps leave a parameter without
+    /// redundancy (recorded in the calibration's warnings).
+    #[arg(long)]
+    pub allow_partial: bool,
 }
 
 /// Core names of detection and assignment options, and the flags that set them.
@@ -52,6 +55,24 @@ const DETECT_FLAGS: [(&str, &str); 7] = [
 ];
 
 impl DetectArgs {
+    /// The flags given, for refusing those that have no effect on an input.
+    pub fn given(&self) -> Vec<&'static str> {
+        let values = [
+            ("--min-duration", self.min_duration),
+            ("--noise", self.noise),
+            ("--settle", self.settle),
+            ("--band", self.band),
+            ("--max-error", self.max_error),
+            ("--max-tilt", self.max_tilt),
+        ];
+        let mut flags: Vec<&'static str> =
+            values.iter().filter(|(_, v)| v.is_some()).map(|(f, _)| *f).collect();
+        if self.allow_partial {
+            flags.push("--allow-partial");
+        }
+        flags
+    }
+
     /// Every given flag within its domain, checked before any file is read.
     pub fn validate(&self) -> CliResult {
         each_given(&[("--min-duration", self.min_duration), ("--settle", self.settle)], |flag, value| {
@@ -101,42 +122,34 @@ pub struct Plateaus {
     pub plateaus: Vec<Plateau>,
     /// What was read and chosen (columns, assignment report...).
     pub report: String,
+    /// The report without per-step detail.
+    pub summary: String,
     /// For raw logs: the channels' envelope with the plateaus marked, for the HTML report.
     pub envelope: Option<EnvelopeTrace>,
     /// Doubts about the data that do not stop the run (shown on stderr and in the report).
     pub warnings: Vec<String>,
+    /// Why the log does not fit its plan, when it does not (the core session's refusal).
+    pub refusal: Option<String>,
 }
 
 impl Plateaus {
     /// The report without the per-step and per-plateau lines, except missing steps.
     pub fn summary(&self) -> String {
-        let mut text = String::new();
-        let mut left_out = 0;
-        for line in self.report.lines() {
-            let detail = line.starts_with("  position")
-                || line.starts_with("  unused")
-                || line.starts_with("  rejected");
-            if line.starts_with("warning: ") {
-                // Printed by [`Plateaus::warn`], also under --json.
-                continue;
-            }
-            if detail && !line.contains("MISSING") {
-                left_out += 1;
-            } else {
-                text.push_str(line);
-                text.push('\n');
-            }
-        }
-        if left_out > 0 {
-            text.push_str("(`accelcal detect` prints the full assignment report)\n");
-        }
-        text
+        self.summary.clone()
     }
 
     /// Prints the warnings on stderr unless quiet.
     pub fn warn(&self, quiet: bool) {
         for warning in &self.warnings {
             crate::output::note(quiet, &format!("accelcal: warning: {warning}"));
+        }
+    }
+
+    /// An error when the log does not fit its plan.
+    pub fn accept(&self, path: &Path) -> CliResult {
+        match &self.refusal {
+            Some(message) => Err(Failure::input(format!("{}: {message}", path.display()))),
+            None => Ok(()),
         }
     }
 }
@@ -150,7 +163,9 @@ pub fn plateaus_of(
     detect: &DetectArgs,
     quiet: bool,
 ) -> CliResult<Plateaus> {
-    match sniff_kind(path, label)? {
+    let kind = sniff_kind(path, label)?;
+    refuse_unused_flags(kind, read, detect)?;
+    match kind {
         DataKind::PlateauTable => {
             let plateaus = read_plateau_table(path, plan)?;
             let report = format!(
@@ -159,23 +174,36 @@ pub fn plateaus_of(
                 DataKind::PlateauTable.describe(),
                 plateaus.len()
             );
-            Ok(Plateaus { plateaus, report, envelope: None, warnings: Vec::new() })
+            Ok(Plateaus {
+                plateaus,
+                summary: report.clone(),
+                report,
+                envelope: None,
+                warnings: Vec::new(),
+                refusal: None,
+            })
         }
-        DataKind::Labelled => labelled(path, plan, read, label.unwrap_or_default(), quiet),
-        DataKind::Raw => {
-            let found = detect_and_assign(path, plan, read, detect, quiet)?;
-            if found.plateaus.is_empty() {
-                // Say why in the error: with --json or --quiet the report is not shown.
-                let first = found.report.lines().map(str::trim).find(|line| line.starts_with("unused"));
-                return Err(Failure::input(format!(
-                    "{}: no plateau matches a step of plan {}{}; `accelcal detect` prints the full report",
-                    path.display(),
-                    plan.name,
-                    first.map(|line| format!(" (first {line})")).unwrap_or_default()
-                )));
-            }
-            Ok(found)
-        }
+        DataKind::Labelled | DataKind::Raw => run_session(path, plan, read, label, detect, quiet),
+    }
+}
+
+/// A flag that does nothing for this kind of input is an error naming it.
+fn refuse_unused_flags(kind: DataKind, read: &ReadArgs, detect: &DetectArgs) -> CliResult {
+    let unused: Vec<&str> = match kind {
+        DataKind::PlateauTable => read.given().into_iter().chain(detect.given()).collect(),
+        // Samples are averaged per label: nothing is detected or assigned.
+        DataKind::Labelled => detect.given(),
+        DataKind::Raw => Vec::new(),
+    };
+    match unused.as_slice() {
+        [] => Ok(()),
+        flags => Err(Failure::input(format!(
+            "{} ha{} no effect on a {}; leave {} out",
+            flags.join(", "),
+            if flags.len() == 1 { "s" } else { "ve" },
+            kind.describe(),
+            if flags.len() == 1 { "it" } else { "them" }
+        ))),
     }
 }
 
@@ -184,17 +212,41 @@ pub fn read_plateau_table(path: &Path, plan: &Plan) -> CliResult<Vec<Plateau>> {
     read_plateau_csv(text.as_bytes(), plan).in_file(path)
 }
 
-fn labelled(path: &Path, plan: &Plan, read: &ReadArgs, label: &str, quiet: bool) -> CliResult<Plateaus> {
-    let mut averager = LabelAverager::new();
-    let header =
-        stream_raw(path, read.options(Some(label))?, quiet, |block| averager.push(block).in_file(path))?;
-    let averaged = averager.finish(plan, &header.labels).in_file(path)?;
-    let mut report = format!("{}: {}\n{}", path.display(), DataKind::Labelled.describe(), header.describe());
-    let _ = writeln!(report, "{} plateaus from {} labels", averaged.plateaus.len(), header.labels.len());
-    for note in &averaged.notes {
-        let _ = writeln!(report, "note: {note}");
-    }
-    Ok(Plateaus { plateaus: averaged.plateaus, report, envelope: None, warnings: Vec::new() })
+/// A raw or labelled log through the core's session: read on one thread, analysed on another.
+fn run_session(
+    path: &Path,
+    plan: &Plan,
+    read: &ReadArgs,
+    label: Option<&str>,
+    detect: &DetectArgs,
+    quiet: bool,
+) -> CliResult<Plateaus> {
+    detect.validate()?;
+    let options = SessionOptions {
+        read: read.options(label)?,
+        detect: detect.detect_options(read.rate),
+        assign: detect.assign_options(),
+        allow_partial: detect.allow_partial,
+    };
+    let session =
+        Session::new(plan.clone(), options).map_err(|error| with_flags(error, &DETECT_FLAGS, ""))?;
+    let (reader, mut analysis) = session.into_parts();
+    let header = stream_reader(path, reader, quiet, |block| analysis.push_block(block).in_file(path))?;
+    let result = analysis.finish(Some(header)).in_file(path)?;
+    let kind = if result.assignment.is_some() { DataKind::Raw } else { DataKind::Labelled };
+    let heading = format!("{}: {}\n", path.display(), kind.describe());
+    let envelope = match (&result.detection, &result.assignment) {
+        (Some(detection), Some(assignment)) => Some(envelope_trace(detection, assignment, &plan.positions)),
+        _ => None,
+    };
+    Ok(Plateaus {
+        report: format!("{heading}{}", result.report()),
+        summary: format!("{heading}{}", result.summary()),
+        warnings: result.warnings(),
+        refusal: result.refusal().map(|e| e.to_string()),
+        plateaus: result.plateaus,
+        envelope,
+    })
 }
 
 /// A raw log: detection and assignment in one streaming pass.
@@ -205,86 +257,8 @@ pub fn detect_and_assign(
     detect: &DetectArgs,
     quiet: bool,
 ) -> CliResult<Plateaus> {
-    detect.validate()?;
-    let options = detect.detect_options(read.rate);
-    let mut detector =
-        Detector::new(options).map_err(|error| with_flags(error, &DETECT_FLAGS, "detection: "))?;
-    let header = stream_raw(path, read.options(None)?, quiet, |block| detector.push(block).in_file(path))?;
-    let detection = detector.finish().in_file(path)?;
-    let assignment =
-        assign(plan, &detection.plateaus, &detect.assign_options()).map_err(|error| match error {
-            accelcal::Error::InvalidParameter { .. } => with_flags(error, &DETECT_FLAGS, ""),
-            other => Failure::in_file(path, other),
-        })?;
-    let mut report = format!("{}: {}\n{}", path.display(), DataKind::Raw.describe(), header.describe());
-    let noise = detection.noise;
-    let _ = writeln!(
-        report,
-        "{} samples{}; noise {} {:.3e}, {:.3e}, {:.3e}",
-        detection.samples,
-        detection.rate_hz.map(|r| format!(" at {} Hz", trimmed(r, 3))).unwrap_or_default(),
-        if detection.noise_estimated { "estimated" } else { "given" },
-        noise[0],
-        noise[1],
-        noise[2]
-    );
-    let _ = writeln!(
-        report,
-        "{} plateaus detected, {} rejected by the detector",
-        detection.plateaus.len(),
-        detection.rejected.len()
-    );
-    for rejected in &detection.rejected {
-        let _ = writeln!(
-            report,
-            "  rejected samples {}..{}: {}",
-            rejected.plateau.start, rejected.plateau.end, rejected.reason
-        );
-    }
-    report.push_str(&assignment.report());
-    let mut warnings = Vec::new();
-    if let Rig::GravityField { .. } = plan.rig {
-        warnings.extend(accelerated_plateaus(&assignment, &plan.name));
-    }
-    for warning in &warnings {
-        let _ = writeln!(report, "warning: {warning}");
-    }
-    let envelope = envelope_trace(&detection, &assignment, &plan.positions);
-    Ok(Plateaus { plateaus: assignment.plateaus(), report, envelope: Some(envelope), warnings })
-}
-
-/// Share of the detected plateaus that may read far from 1 g before a gravity-field plan is doubted.
-const ACCELERATED_SHARE: f64 = 0.25;
-
-/// Readings this far (g) from 1 g, under the assignment's rough model, are not static positions.
-const STATIC_TOLERANCE_G: f64 = 0.15;
-
-/// A gravity-field plan expects every steady plateau to read about 1 g (the sensor at rest, in any
-/// attitude). Many steady plateaus far from 1 g mean the sensor was accelerated, as on a centrifuge:
-/// the 1 g scale the assignment inferred, and so the fit, are then likely wrong.
-fn accelerated_plateaus(assignment: &Assignment, plan_name: &str) -> Option<String> {
-    let lengths: Vec<f64> = assignment
-        .detected
-        .iter()
-        .filter_map(|p| assignment.rough_model.compensate(p.mean).ok())
-        .map(|a| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt())
-        .filter(|length| length.is_finite())
-        .collect();
-    let far: Vec<f64> = lengths.iter().copied().filter(|l| (l - 1.0).abs() > STATIC_TOLERANCE_G).collect();
-    if far.len() < 3 || (far.len() as f64) < ACCELERATED_SHARE * lengths.len() as f64 {
-        return None;
-    }
-    let low = far.iter().copied().fold(f64::INFINITY, f64::min);
-    let high = far.iter().copied().fold(0.0, f64::max);
-    Some(format!(
-        "{} of {} steady plateaus read far from 1 g ({:.2} g to {:.2} g on the assignment's rough scale): \
-         a sensor at rest reads 1 g, so this log looks accelerated (a centrifuge run?), and plan {plan_name} \
-         expects static positions only; the fitted scale factors are likely wrong; check --plan",
-        far.len(),
-        lengths.len(),
-        low,
-        high
-    ))
+    refuse_unused_flags(DataKind::Raw, read, detect)?;
+    run_session(path, plan, read, None, detect, quiet)
 }
 
 /// The detector's envelope as a plot trace, in seconds when the log has times, with each detected

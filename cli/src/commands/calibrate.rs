@@ -152,6 +152,7 @@ pub fn run(args: &Args) -> CliResult {
     let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
     note(args.quiet || args.json, &found.summary());
     found.warn(args.quiet);
+    found.accept(&args.data)?;
     if let Some(path) = &args.save_plateaus {
         write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
     }

@@ -31,9 +31,12 @@ pub fn run(args: &Args) -> CliResult {
     let plan = args.plan.load()?;
     let found = detect_and_assign(&args.raw, &plan, &args.read, &args.detect, args.quiet)?;
     found.warn(args.quiet);
+    // The report is printed even when the log does not fit its plan: it shows what was found.
+    print(&found.report)?;
+    found.accept(&args.raw)?;
     if let Some(path) = &args.output {
         write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
         note(args.quiet, &format!("wrote {} ({} plateaus)", path.display(), found.plateaus.len()));
     }
-    print(&found.report)
+    Ok(())
 }

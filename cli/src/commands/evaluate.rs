@@ -51,6 +51,7 @@ pub fn run(args: &Args) -> CliResult {
     let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
     note(args.quiet, &found.summary());
     found.warn(args.quiet);
+    found.accept(&args.data)?;
     let references: Vec<&Calibration> = calibrations.iter().collect();
     let evaluation = evaluate(&plan, &found.plateaus, &references)
         .map_err(|error| Failure::input(format!("{}: {error}", args.data.display())))?;

@@ -141,6 +141,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
         if !adequate {
             fit_summary.uncertainty_basis = UncertaintyBasis::ScaledForMisfit;
             support::inflate_when_misfit(
+                &plan.rig,
                 &tests,
                 kind,
                 false,

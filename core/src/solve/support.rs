@@ -362,6 +362,7 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
             fit.uncertainty_basis = UncertaintyBasis::ScaledForMisfit;
         }
         inflate_when_misfit(
+            &parts.plan.rig,
             &tests,
             super::ModelKind::Linear,
             true,
@@ -450,6 +451,7 @@ pub(crate) fn f_quantile_999(d1: usize, d2: usize) -> f64 {
 /// `c·width .. (c+1)·width` of the covariance (lsq's order); a covariance entry between two rows is
 /// scaled by both ratios.
 pub(crate) fn inflate_when_misfit(
+    plan_rig: &crate::plan::Rig,
     tests: &ChannelChi2,
     model: super::ModelKind,
     closed_form: bool,
@@ -473,7 +475,13 @@ pub(crate) fn inflate_when_misfit(
             ));
         }
     }
+    let gravity_field = !matches!(plan_rig, crate::plan::Rig::Centrifuge(_));
     let hint = match model {
+        _ if gravity_field => {
+            "; in the gravity field this usually means a mount that is not exactly the plan's orientation (a \
+             tilted position reads less than 1 g on its axis) or plateau deviations that understate the noise of \
+             their means (drift); for orientations of your own use --plan free"
+        }
         super::ModelKind::Linear => {
             "; if the sensor has a second-order response fit `--model quadratic` (lsq), otherwise look for \
              drifting or mislabelled plateaus"

@@ -1,0 +1,681 @@
+//! The workflow from a raw or labelled log to a calibration, owned by the core so that every front
+//! end (the CLI, the page's worker, the benches, the fuzz targets) runs the same steps and says the
+//! same things.
+//!
+//! A [`Session`] takes the log's bytes chunk by chunk ([`Session::push`]) and, at
+//! [`Session::finish`], gives a [`SessionResult`]: the reader's header, the detection and assignment
+//! (or the per-label averages), the plateau table, and structured [`Finding`]s. A finding of
+//! [`Severity::Error`] is a refusal: the log does not fit its plan, and [`SessionResult::refusal`]
+//! says what was found and what to try. [`calibrate`] then runs the solver on the plateaus, unless
+//! the session refused.
+//!
+//! Front ends that read on one thread and detect on another split the session
+//! ([`Session::into_parts`]) and feed the [`Analysis`] the reader's blocks themselves.
+//!
+//! # Checks that the log fits its plan
+//!
+//! - **Scale of the plateaus.** Each detected plateau's mean, with each channel centred on the
+//!   midpoint of its extremes and divided by its half-range, is a rough acceleration in units of the
+//!   largest input. Static positions in the gravity field all read about the same length (within
+//!   √3, whatever the orientations); a centrifuge campaign's rests read about 1/30 of its fastest
+//!   steps. A centrifuge plan that meets only plateaus of one length, or a gravity plan that meets
+//!   lengths spread by more than 2.5, is refused. A centrifuge run that turned one axis only has one
+//!   wide channel and two narrow ones; its lengths may spread little, so a centrifuge plan also asks
+//!   for channel ranges within a factor of 4 before it calls a log static.
+//! - **Redundancy.** With steps missing, the plateaus that remain must still determine every
+//!   parameter with redundancy: the per-channel design of the linear model is full rank, has spare
+//!   degrees of freedom, and no plateau has leverage 1 (alone deciding a parameter). Otherwise the log
+//!   is refused (with `allow_partial`, the fit runs on what is there and the gap is a warning).
+//! - **Orientations.** On a gravity plan, plateaus more than the tilt limit from every orientation of
+//!   the plan, when they are a quarter of the plateaus or more, mean a session in other orientations.
+
+use crate::plan::{Plan, Rig};
+use crate::plateau::Plateau;
+use crate::raw::SampleBlock;
+use crate::raw::assign::{AssignOptions, Assignment, assign};
+use crate::raw::detect::{DetectOptions, Detection, Detector};
+use crate::raw::labelled::LabelAverager;
+use crate::raw::reader::{RawReader, ReadOptions, ReaderHeader};
+use crate::solve::{Solution, SolveOptions};
+use crate::{Error, Result};
+use nalgebra::DMatrix;
+use std::fmt::Write;
+
+/// How bad a finding is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Severity {
+    /// For the record.
+    Note,
+    /// The result stands, but the user should know.
+    Warning,
+    /// The log does not fit its plan: no calibration is made.
+    Error,
+}
+
+impl Severity {
+    pub fn name(self) -> &'static str {
+        match self {
+            Severity::Note => "note",
+            Severity::Warning => "warning",
+            Severity::Error => "error",
+        }
+    }
+}
+
+/// What a finding is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FindingKind {
+    /// A centrifuge plan met only plateaus of one length (static positions).
+    GravitySessionOnCentrifugePlan,
+    /// A gravity-field plan met plateaus of very different lengths (an accelerated log).
+    AcceleratedLogOnGravityPlan,
+    /// Plateaus far from every orientation of a gravity plan.
+    OffPlanOrientations,
+    /// Steps of the plan without a plateau.
+    MissingSteps,
+    /// No plateau matches a step of the plan.
+    NoPlateaus,
+    /// A detected steady segment that the detector left out.
+    RejectedSegment,
+    /// A channel that never moves: saturated or disconnected.
+    FlatChannel,
+}
+
+impl FindingKind {
+    /// A stable machine name for files and the page.
+    pub fn name(self) -> &'static str {
+        match self {
+            FindingKind::GravitySessionOnCentrifugePlan => "gravity-session-on-centrifuge-plan",
+            FindingKind::AcceleratedLogOnGravityPlan => "accelerated-log-on-gravity-plan",
+            FindingKind::OffPlanOrientations => "off-plan-orientations",
+            FindingKind::MissingSteps => "missing-steps",
+            FindingKind::NoPlateaus => "no-plateaus",
+            FindingKind::RejectedSegment => "rejected-segment",
+            FindingKind::FlatChannel => "flat-channel",
+        }
+    }
+}
+
+/// Something the session found about the log, with the plateaus (indices into the detected
+/// plateaus) it concerns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Finding {
+    pub kind: FindingKind,
+    pub severity: Severity,
+    pub message: String,
+    pub plateaus: Vec<usize>,
+}
+
+/// Everything a session needs besides the bytes.
+#[derive(Debug, Clone)]
+pub struct SessionOptions {
+    pub read: ReadOptions,
+    pub detect: DetectOptions,
+    pub assign: AssignOptions,
+    /// Calibrate on the plateaus that are there when steps are missing, with a warning.
+    pub allow_partial: bool,
+}
+
+impl Default for SessionOptions {
+    fn default() -> SessionOptions {
+        SessionOptions {
+            read: ReadOptions::default(),
+            detect: DetectOptions::default(),
+            assign: AssignOptions::default(),
+            allow_partial: false,
+        }
+    }
+}
+
+/// What consumes the samples: plateau detection, or per-label averages.
+#[derive(Debug)]
+enum Sink {
+    Detect(Box<Detector>),
+    Labelled(LabelAverager),
+}
+
+/// The sample-consuming half of a session.
+#[derive(Debug)]
+pub struct Analysis {
+    plan: Plan,
+    sink: Sink,
+    assign: AssignOptions,
+    allow_partial: bool,
+    samples: u64,
+}
+
+/// A streaming session over one log.
+#[derive(Debug)]
+pub struct Session {
+    reader: RawReader,
+    analysis: Analysis,
+}
+
+impl Session {
+    /// Checks the plan and every option once; a value out of its domain is an error naming it.
+    pub fn new(plan: Plan, options: SessionOptions) -> Result<Session> {
+        plan.validate()?;
+        check_assign_options(&options.assign)?;
+        let sink = if options.read.label.is_some() {
+            Sink::Labelled(LabelAverager::new())
+        } else {
+            Sink::Detect(Box::new(Detector::new(options.detect.clone())?))
+        };
+        Ok(Session {
+            reader: RawReader::new(options.read),
+            analysis: Analysis {
+                plan,
+                sink,
+                assign: options.assign,
+                allow_partial: options.allow_partial,
+                samples: 0,
+            },
+        })
+    }
+
+    /// Feeds the next bytes of the log.
+    pub fn push(&mut self, bytes: &[u8]) -> Result<()> {
+        let block = self.reader.push(bytes)?;
+        self.analysis.push_block(&block)
+    }
+
+    /// Samples read so far.
+    pub fn samples(&self) -> u64 {
+        self.analysis.samples
+    }
+
+    /// The reader's header, once the first data line has been read.
+    pub fn header(&self) -> Option<&ReaderHeader> {
+        self.reader.header()
+    }
+
+    /// Ends the log.
+    pub fn finish(mut self) -> Result<SessionResult> {
+        let block = self.reader.finish()?;
+        self.analysis.push_block(&block)?;
+        let header = self.reader.header().cloned();
+        self.analysis.finish(header)
+    }
+
+    /// The reader and the analysis, for a front end that reads on its own thread.
+    pub fn into_parts(self) -> (RawReader, Analysis) {
+        (self.reader, self.analysis)
+    }
+}
+
+impl Analysis {
+    /// Takes one block of samples from the reader.
+    pub fn push_block(&mut self, block: &SampleBlock) -> Result<()> {
+        if block.is_empty() {
+            return Ok(());
+        }
+        self.samples += block.len() as u64;
+        match &mut self.sink {
+            Sink::Detect(detector) => detector.push(block),
+            Sink::Labelled(averager) => averager.push(block),
+        }
+    }
+
+    /// Samples taken so far.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// Detection and assignment (or the label averages) and the checks; `header` is the reader's.
+    pub fn finish(self, header: Option<ReaderHeader>) -> Result<SessionResult> {
+        let plan = self.plan;
+        match self.sink {
+            Sink::Labelled(averager) => {
+                let names = header.as_ref().map(|h| h.labels.clone()).unwrap_or_default();
+                let averaged = averager.finish(&plan, &names)?;
+                Ok(SessionResult {
+                    plan,
+                    header,
+                    samples: self.samples,
+                    detection: None,
+                    assignment: None,
+                    plateaus: averaged.plateaus,
+                    notes: averaged.notes,
+                    findings: Vec::new(),
+                })
+            }
+            Sink::Detect(detector) => {
+                let detection = detector.finish()?;
+                let assignment = assign(&plan, &detection.plateaus, &self.assign)?;
+                let plateaus = assignment.plateaus();
+                let mut findings = Vec::new();
+                for (index, rejected) in detection.rejected.iter().enumerate() {
+                    findings.push(Finding {
+                        kind: FindingKind::RejectedSegment,
+                        severity: Severity::Note,
+                        message: format!(
+                            "the steady segment at samples {}..{} was left out: {}",
+                            rejected.plateau.start, rejected.plateau.end, rejected.reason
+                        ),
+                        plateaus: vec![index],
+                    });
+                }
+                findings.extend(check_plan_fit(&plan, &assignment, &plateaus, self.allow_partial));
+                Ok(SessionResult {
+                    plan,
+                    header,
+                    samples: self.samples,
+                    detection: Some(detection),
+                    assignment: Some(assignment),
+                    plateaus,
+                    notes: Vec::new(),
+                    findings,
+                })
+            }
+        }
+    }
+}
+
+fn check_assign_options(options: &AssignOptions) -> Result<()> {
+    if !(options.max_error_g.is_finite() && options.max_error_g > 0.0 && options.max_error_g <= 1e3) {
+        return Err(Error::invalid(
+            "max error",
+            format!("must be in (0, 1000] g, got {}", options.max_error_g),
+        ));
+    }
+    if !(options.max_tilt_deg.is_finite() && options.max_tilt_deg > 0.0 && options.max_tilt_deg <= 90.0) {
+        return Err(Error::invalid(
+            "max tilt",
+            format!("must be in (0, 90] degrees, got {}", options.max_tilt_deg),
+        ));
+    }
+    if !(options.max_magnitude_error_g.is_finite() && options.max_magnitude_error_g > 0.0) {
+        return Err(Error::invalid(
+            "max magnitude error",
+            format!("must be a positive number of g, got {}", options.max_magnitude_error_g),
+        ));
+    }
+    Ok(())
+}
+
+/// What a session found in one log.
+#[derive(Debug, Clone)]
+pub struct SessionResult {
+    pub plan: Plan,
+    pub header: Option<ReaderHeader>,
+    pub samples: u64,
+    /// Raw logs: the detector's result.
+    pub detection: Option<Detection>,
+    /// Raw logs: which plateau went to which step.
+    pub assignment: Option<Assignment>,
+    /// The plateau table for the solvers.
+    pub plateaus: Vec<Plateau>,
+    /// Labelled logs: notes of the averaging.
+    pub notes: Vec<String>,
+    pub findings: Vec<Finding>,
+}
+
+impl SessionResult {
+    /// The first finding of [`Severity::Error`], as the error a front end reports.
+    pub fn refusal(&self) -> Option<Error> {
+        self.findings.iter().find(|f| f.severity == Severity::Error).map(|f| Error::data(f.message.clone()))
+    }
+
+    /// The messages of the findings of [`Severity::Warning`].
+    pub fn warnings(&self) -> Vec<String> {
+        self.findings.iter().filter(|f| f.severity == Severity::Warning).map(|f| f.message.clone()).collect()
+    }
+
+    /// The full report: what was read, detected and assigned, and every finding.
+    pub fn report(&self) -> String {
+        let mut text = String::new();
+        if let Some(header) = &self.header {
+            text.push_str(&header.describe());
+        }
+        if let Some(detection) = &self.detection {
+            let noise = detection.noise;
+            let _ = writeln!(
+                text,
+                "{} samples{}; noise {} {:.3e}, {:.3e}, {:.3e}",
+                detection.samples,
+                detection.rate_hz.map(|r| format!(" at {} Hz", trimmed(r, 3))).unwrap_or_default(),
+                if detection.noise_estimated { "estimated" } else { "given" },
+                noise[0],
+                noise[1],
+                noise[2]
+            );
+            let _ = writeln!(
+                text,
+                "{} plateaus detected, {} rejected by the detector",
+                detection.plateaus.len(),
+                detection.rejected.len()
+            );
+            for rejected in &detection.rejected {
+                let _ = writeln!(
+                    text,
+                    "  rejected samples {}..{}: {}",
+                    rejected.plateau.start, rejected.plateau.end, rejected.reason
+                );
+            }
+        }
+        if let Some(assignment) = &self.assignment {
+            text.push_str(&assignment.report());
+        } else {
+            let _ = writeln!(text, "{} plateaus from {} samples", self.plateaus.len(), self.samples);
+            for note in &self.notes {
+                let _ = writeln!(text, "note: {note}");
+            }
+        }
+        for finding in self.findings.iter().filter(|f| f.severity > Severity::Note) {
+            let _ = writeln!(text, "{}: {}", finding.severity.name(), finding.message);
+        }
+        text
+    }
+
+    /// The report without the per-step and per-plateau lines, except missing steps.
+    pub fn summary(&self) -> String {
+        let mut text = String::new();
+        let mut left_out = 0;
+        for line in self.report().lines() {
+            if line.starts_with("warning: ") || line.starts_with("error: ") {
+                continue;
+            }
+            let detail = line.starts_with("  position")
+                || line.starts_with("  unused")
+                || line.starts_with("  rejected");
+            if detail && !line.contains("MISSING") {
+                left_out += 1;
+            } else {
+                text.push_str(line);
+                text.push('\n');
+            }
+        }
+        if left_out > 0 {
+            text.push_str("(`accelcal detect` prints the full assignment report)\n");
+        }
+        text
+    }
+}
+
+/// Calibrates the session's plateaus, unless the session refused the log. The solution's warnings
+/// begin with the session's.
+pub fn calibrate(result: &SessionResult, options: &SolveOptions) -> Result<Solution> {
+    if let Some(refusal) = result.refusal() {
+        return Err(refusal);
+    }
+    let mut solution = crate::solve::calibrate(&result.plan, &result.plateaus, options)?;
+    let mut warnings = result.warnings();
+    warnings.append(&mut solution.warnings);
+    solution.set_warnings(warnings);
+    Ok(solution)
+}
+
+/// A gravity plan doubts a log whose plateau lengths spread by more than this factor.
+const ACCELERATED_SPREAD: f64 = 2.5;
+/// A centrifuge plan doubts a log whose plateau lengths spread by less than this factor.
+const STATIC_SPREAD: f64 = 2.0;
+/// Channel ranges further apart than this factor mean that one axis was accelerated.
+const RANGE_SPREAD: f64 = 4.0;
+/// Share of off-orientation plateaus that makes a gravity plan doubt a log.
+const OFF_ORIENTATION_SHARE: f64 = 0.25;
+/// Leverage this close to 1 means a plateau alone decides a parameter.
+const FULL_LEVERAGE: f64 = 1.0 - 1e-6;
+
+/// How the detected plateau means spread (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spread {
+    /// Longest over shortest rough length of the plateau means.
+    pub lengths: f64,
+    /// Widest over narrowest channel range of the plateau means.
+    pub ranges: f64,
+}
+
+impl Spread {
+    /// Every plateau reads about the same magnitude, on channels of like ranges: static positions.
+    pub fn looks_static(self) -> bool {
+        self.lengths < STATIC_SPREAD && self.ranges < RANGE_SPREAD
+    }
+
+    /// Magnitudes far apart: an accelerated log. (Channel ranges alone say nothing here: a gravity
+    /// session in which one axis is never vertical has one narrow channel.)
+    pub fn looks_accelerated(self) -> bool {
+        self.lengths > ACCELERATED_SPREAD
+    }
+}
+
+/// The spread of the detected plateau means; `None` with fewer than three or a channel that never
+/// moves.
+pub fn plateau_spread(assignment: &Assignment) -> Option<Spread> {
+    let means: Vec<[f64; 3]> = assignment.detected.iter().map(|p| p.mean).collect();
+    if means.len() < 3 {
+        return None;
+    }
+    let mut low = [f64::INFINITY; 3];
+    let mut high = [f64::NEG_INFINITY; 3];
+    for m in &means {
+        for c in 0..3 {
+            low[c] = low[c].min(m[c]);
+            high[c] = high[c].max(m[c]);
+        }
+    }
+    let half: [f64; 3] = std::array::from_fn(|c| (high[c] - low[c]) / 2.0);
+    if half.iter().any(|h| !(h.is_finite() && *h > 0.0)) {
+        return None;
+    }
+    let lengths: Vec<f64> = means
+        .iter()
+        .map(|m| (0..3).map(|c| ((m[c] - (high[c] + low[c]) / 2.0) / half[c]).powi(2)).sum::<f64>().sqrt())
+        .collect();
+    let shortest = lengths.iter().copied().fold(f64::INFINITY, f64::min);
+    let longest = lengths.iter().copied().fold(0.0, f64::max);
+    let widest = half.iter().copied().fold(0.0, f64::max);
+    let narrowest = half.iter().copied().fold(f64::INFINITY, f64::min);
+    let spread = Spread { lengths: longest / shortest.max(1e-12), ranges: widest / narrowest };
+    (spread.lengths.is_finite() && spread.ranges.is_finite()).then_some(spread)
+}
+
+/// The checks of the module documentation.
+fn check_plan_fit(
+    plan: &Plan,
+    assignment: &Assignment,
+    plateaus: &[Plateau],
+    allow_partial: bool,
+) -> Vec<Finding> {
+    let mut findings = Vec::new();
+    let total = assignment.steps.len();
+    let missing: Vec<String> =
+        assignment.missing().map(|s| format!("{} at {} g", s.label, trimmed(s.set_g, 3))).collect();
+    let found = total - missing.len();
+    let detected = assignment.detected.len();
+    let spread = plateau_spread(assignment);
+    let centrifuge = matches!(plan.rig, Rig::Centrifuge(_));
+    if let Some(finding) = flat_channel(assignment) {
+        findings.push(finding);
+        return findings;
+    }
+    if plateaus.is_empty() {
+        let first = assignment.unused.first().map(|u| format!("; first unused plateau: {}", u.reason));
+        findings.push(Finding {
+            kind: FindingKind::NoPlateaus,
+            severity: Severity::Error,
+            message: format!(
+                "no plateau matches a step of plan {} ({detected} detected{})",
+                plan.name,
+                first.unwrap_or_default()
+            ),
+            plateaus: Vec::new(),
+        });
+        return findings;
+    }
+    if centrifuge && let Some(spread) = spread.filter(|s| s.looks_static()) {
+        findings.push(Finding {
+            kind: FindingKind::GravitySessionOnCentrifugePlan,
+            severity: Severity::Error,
+            message: format!(
+                "{} of {total} steps of {} are missing and every plateau reads about the same magnitude (the \
+                 {detected} plateaus' lengths differ by a factor of {:.2} at most; a centrifuge run spreads \
+                 them by about its largest set point): this looks like a gravity-field session; try --plan \
+                 tumble6, or --plan free for arbitrary orientations",
+                missing.len(),
+                plan.name,
+                spread.lengths
+            ),
+            plateaus: (0..detected).collect(),
+        });
+        return findings;
+    }
+    if !centrifuge && let Some(spread) = spread.filter(|s| s.looks_accelerated()) {
+        findings.push(Finding {
+            kind: FindingKind::AcceleratedLogOnGravityPlan,
+            severity: Severity::Error,
+            message: format!(
+                "the {detected} plateaus' lengths differ by a factor of {:.1}, but a sensor at rest reads 1 g in \
+                 every attitude: this log looks accelerated (a centrifuge run?) and plan {} expects static \
+                 positions only; try a centrifuge plan such as --plan centrifuge12",
+                spread.lengths,
+                plan.name
+            ),
+            plateaus: (0..detected).collect(),
+        });
+        return findings;
+    }
+    if !centrifuge {
+        let tilted: Vec<usize> =
+            assignment.unused.iter().filter(|u| u.reason.starts_with("tilted")).map(|u| u.index).collect();
+        if !tilted.is_empty() && tilted.len() as f64 >= OFF_ORIENTATION_SHARE * detected as f64 {
+            // With every step found, the others are stops while handling: for the record only.
+            let severity = match (missing.is_empty(), allow_partial) {
+                (true, _) => Severity::Note,
+                (false, true) => Severity::Warning,
+                (false, false) => Severity::Error,
+            };
+            findings.push(Finding {
+                kind: FindingKind::OffPlanOrientations,
+                severity,
+                message: format!(
+                    "{} of the {detected} plateaus are more than the tilt limit from every orientation of plan {}{}: \
+                     this looks like a session in other orientations (hand-held?); try --plan free",
+                    tilted.len(),
+                    plan.name,
+                    if missing.is_empty() {
+                        String::new()
+                    } else {
+                        format!(", and {} of its {total} steps are missing ({})", missing.len(), missing.join(", "))
+                    }
+                ),
+                plateaus: tilted,
+            });
+            if severity == Severity::Error {
+                return findings;
+            }
+        }
+    }
+    if !missing.is_empty() {
+        let redundancy = redundancy_gap(plan, plateaus);
+        let listed = if missing.len() > 6 {
+            format!("{}, and {} more", missing[..6].join(", "), missing.len() - 6)
+        } else {
+            missing.join(", ")
+        };
+        let (severity, tail) = match (&redundancy, allow_partial) {
+            (None, _) => (
+                Severity::Warning,
+                "the plateaus found still determine every parameter with redundancy".to_string(),
+            ),
+            (Some(gap), true) => {
+                (Severity::Warning, format!("{gap}; calibrating on what is there, as allowed"))
+            }
+            (Some(gap), false) => (
+                Severity::Error,
+                format!(
+                    "{gap}; check that the log and the plan belong together (--plan), or calibrate on what is there \
+                     with --allow-partial"
+                ),
+            ),
+        };
+        findings.push(Finding {
+            kind: FindingKind::MissingSteps,
+            severity,
+            message: format!(
+                "{} of {total} steps of {} are missing ({listed}); {found} found: {tail}",
+                missing.len(),
+                plan.name
+            ),
+            plateaus: Vec::new(),
+        });
+    }
+    findings
+}
+
+/// A channel that does not move at all in any detected plateau (standard deviation exactly 0 while
+/// another channel dithers) is stuck at a rail or disconnected: nothing can be calibrated on it.
+fn flat_channel(assignment: &Assignment) -> Option<Finding> {
+    let detected = &assignment.detected;
+    if detected.len() < 2 || !detected.iter().any(|p| p.std.iter().any(|s| *s > 0.0)) {
+        return None;
+    }
+    let channel = (0..3).find(|&c| detected.iter().all(|p| p.std[c] == 0.0 && p.count > 1))?;
+    let value = detected[0].mean[channel];
+    Some(Finding {
+        kind: FindingKind::FlatChannel,
+        severity: Severity::Error,
+        message: format!(
+            "channel {} is flat in all {} plateaus (standard deviation 0, first reading {value}) while the others \
+             dither: it is saturated at a rail or disconnected, so no calibration can be made",
+            crate::AXIS_NAMES[channel],
+            detected.len()
+        ),
+        plateaus: (0..detected.len()).collect(),
+    })
+}
+
+/// Why the plateaus do not determine the linear model with redundancy, or `None` when they do.
+fn redundancy_gap(plan: &Plan, plateaus: &[Plateau]) -> Option<String> {
+    let rows = plateaus.len();
+    if rows <= 4 {
+        return Some(format!("{rows} plateaus cannot determine 4 unknowns per channel with any to spare"));
+    }
+    for channel in 0..3 {
+        let mut design = DMatrix::<f64>::zeros(rows, 4);
+        for (row, plateau) in plateaus.iter().enumerate() {
+            let a = plan.plateau_inputs(plateau)[channel];
+            design[(row, 0)] = 1.0;
+            design[(row, 1)] = a[0];
+            design[(row, 2)] = a[1];
+            design[(row, 3)] = a[2];
+        }
+        for mut column in design.column_iter_mut() {
+            let norm = column.norm();
+            if norm > 0.0 {
+                column /= norm;
+            }
+        }
+        let Some(svd) = design.try_svd(true, false, f64::EPSILON, 10_000) else {
+            return Some("the design of the fit cannot be decomposed".to_string());
+        };
+        let sigma = &svd.singular_values;
+        if sigma.min() <= 1e-10 * sigma.max() {
+            return Some(format!(
+                "the inputs of channel {} do not vary enough to determine its bias and scale factors",
+                crate::AXIS_NAMES[channel]
+            ));
+        }
+        let u = svd.u?;
+        for row in 0..rows {
+            if u.row(row).norm_squared() >= FULL_LEVERAGE {
+                let label = plan.positions.get(plateaus[row].position).map_or("?", |p| p.label.as_str());
+                return Some(format!(
+                    "the plateau of position {label} at {} g alone decides a parameter of channel {} (nothing \
+                     checks it)",
+                    trimmed(plateaus[row].set_g, 3),
+                    crate::AXIS_NAMES[channel]
+                ));
+            }
+        }
+    }
+    None
+}
+
+/// `value` with at most `decimals` decimals, trailing zeros dropped.
+pub fn trimmed(value: f64, decimals: usize) -> String {
+    if !value.is_finite() || value.abs() >= 1e6 {
+        return format!("{value:e}");
+    }
+    let text = format!("{value:.decimals$}");
+    if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.').to_string() } else { text }
+}
