@@ -107,24 +107,13 @@ pub struct Finding {
 }
 
 /// Everything a session needs besides the bytes.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct SessionOptions {
     pub read: ReadOptions,
     pub detect: DetectOptions,
     pub assign: AssignOptions,
     /// Calibrate on the plateaus that are there when steps are missing, with a warning.
     pub allow_partial: bool,
-}
-
-impl Default for SessionOptions {
-    fn default() -> SessionOptions {
-        SessionOptions {
-            read: ReadOptions::default(),
-            detect: DetectOptions::default(),
-            assign: AssignOptions::default(),
-            allow_partial: false,
-        }
-    }
 }
 
 /// What consumes the samples: plateau detection, or per-label averages.
@@ -656,13 +645,13 @@ fn redundancy_gap(plan: &Plan, plateaus: &[Plateau]) -> Option<String> {
             ));
         }
         let u = svd.u?;
-        for row in 0..rows {
+        for (row, plateau) in plateaus.iter().enumerate() {
             if u.row(row).norm_squared() >= FULL_LEVERAGE {
-                let label = plan.positions.get(plateaus[row].position).map_or("?", |p| p.label.as_str());
+                let label = plan.positions.get(plateau.position).map_or("?", |p| p.label.as_str());
                 return Some(format!(
                     "the plateau of position {label} at {} g alone decides a parameter of channel {} (nothing \
                      checks it)",
-                    trimmed(plateaus[row].set_g, 3),
+                    trimmed(plateau.set_g, 3),
                     crate::AXIS_NAMES[channel]
                 ));
             }
