@@ -1,0 +1,95 @@
+//! Raw centrifuge12 campaigns from the independent generator (`accelcal_tests::rig_sim`: ramps with
+//! the tangential term, handling with vibration, 2 mV of noise) through the core pipeline as the CLI
+//! wires it: raw reader → plateau detection → assignment → least squares.
+
+use accelcal::plan::centrifuge12;
+use accelcal::raw::assign::{AssignOptions, assign};
+use accelcal::raw::detect::{DetectOptions, Detector};
+use accelcal::raw::reader::{ReadOptions, read_all};
+use accelcal::solve::{ModelKind, Solution, SolveOptions, calibrate};
+use accelcal_tests::rig_sim::{Campaign, CampaignTruth, campaign_csv};
+
+/// Bias and scale-factor accuracy the issue asks for (V, V/g).
+const BIAS_TOLERANCE_V: f64 = 1e-4;
+const MATRIX_TOLERANCE_V_PER_G: f64 = 5e-6;
+
+/// The log through the pipeline, fitted with `model`; the solution and the number of plateaus given
+/// to the solver.
+fn pipeline(log: &str, model: ModelKind) -> (Solution, usize) {
+    let plan = centrifuge12();
+    let (_, block) = read_all(ReadOptions::default(), log.as_bytes()).unwrap();
+    let mut detector = Detector::new(DetectOptions::default()).unwrap();
+    detector.push(&block).unwrap();
+    let detection = detector.finish().unwrap();
+    let assignment = assign(&plan, &detection.plateaus, &AssignOptions::default()).unwrap();
+    let plateaus = assignment.plateaus();
+    let options = SolveOptions { model, ..SolveOptions::default() };
+    (calibrate(&plan, &plateaus, &options).unwrap(), plateaus.len())
+}
+
+/// Largest errors of bias, matrix and (when fitted) second-order terms against the truth.
+fn errors(solution: &Solution, truth: &CampaignTruth) -> (f64, f64, f64) {
+    let model = &solution.calibration.model;
+    let mut bias: f64 = 0.0;
+    let mut matrix: f64 = 0.0;
+    let mut k2: f64 = 0.0;
+    for i in 0..3 {
+        bias = bias.max((model.bias[i] - truth.sensor.bias[i]).abs());
+        for j in 0..3 {
+            matrix = matrix.max((model.matrix[i][j] - truth.sensor.k[i][j]).abs());
+        }
+        if let Some(second) = model.second_order {
+            k2 = k2.max((second[i] - truth.sensor.k2[i]).abs());
+        }
+    }
+    (bias, matrix, k2)
+}
+
+fn check(second_order: bool, model: ModelKind, seed: u64) {
+    let campaign = Campaign::paper(second_order, seed);
+    let (log, truth) = campaign_csv(&campaign);
+    assert_eq!(truth.holds.len(), 48);
+    let (solution, used) = pipeline(&log, model);
+    let (bias, matrix, k2) = errors(&solution, &truth);
+    let fit = &solution.calibration.fit;
+    println!(
+        "seed {seed}, K2 {second_order}, {model:?}: {} samples, {used} plateaus assigned, {} fitted, \
+         bias error {bias:.2e} V, matrix error {matrix:.2e} V/g, K2 error {k2:.1e} V/g², χ²/dof {:?}, refit \
+         without {:?}, warnings {:?}",
+        truth.samples,
+        fit.plateaus,
+        fit.chi2_dof,
+        solution.refit_without.as_ref().map(|r| r.excluded.clone()),
+        solution.warnings
+    );
+    assert_eq!(used, 48, "every step of centrifuge12 assigned");
+    assert_eq!(fit.plateaus, 48, "every plateau in the fit");
+    assert!(bias <= BIAS_TOLERANCE_V, "bias error {bias:e} V");
+    assert!(matrix <= MATRIX_TOLERANCE_V_PER_G, "matrix error {matrix:e} V/g");
+}
+
+// Over seeds 1-8 the errors were at most 2.3e-5 V and 1.8e-6 V/g with either sensor (about 2σ of the
+// fit under 2 mV of noise and 1250 samples per plateau).
+
+#[test]
+fn a_second_order_sensor_fitted_with_the_quadratic_model() {
+    check(true, ModelKind::Quadratic, 1);
+}
+
+#[test]
+fn a_linear_sensor_fitted_with_the_linear_model() {
+    check(false, ModelKind::Linear, 2);
+}
+
+/// The tolerance can see a dropped term: the paper's K2 (1e-6 V/g² on x, about 1 mV at 32 g) fitted
+/// with the linear model moves the biases by about 4e-4 V.
+#[test]
+fn the_linear_model_on_a_second_order_sensor_misses_the_tolerance() {
+    let campaign = Campaign::paper(true, 3);
+    let (log, truth) = campaign_csv(&campaign);
+    let (solution, used) = pipeline(&log, ModelKind::Linear);
+    let (bias, matrix, _) = errors(&solution, &truth);
+    println!("linear fit of a second-order sensor: bias error {bias:.2e} V, matrix error {matrix:.2e} V/g");
+    assert_eq!(used, 48);
+    assert!(bias > 3.0 * BIAS_TOLERANCE_V, "bias error {bias:e} V");
+}
