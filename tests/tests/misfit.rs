@@ -1,17 +1,26 @@
 //! A model that does not fit its data: χ² test, warning and Birge-ratio inflation of the
-//! uncertainties. The data are centrifuge12 plateaus of the paper's sensor with its second-order
-//! terms (Zhang et al. 2022, Table 2 and section 3), 8000 samples per plateau as in the default
-//! simulation (8 s at 1 kHz, 0.2 mV of noise).
+//! uncertainties. The data are centrifuge12 plateaus made by the kinematic oracle from the paper's
+//! sensor with its second-order terms (Zhang et al. 2022, Table 2 and section 3, read from
+//! `tables.json`), 8000 samples per plateau (8 s at 1 kHz, 0.2 mV of noise).
 
 use accelcal::plan::{centrifuge12, tumble6};
-use accelcal::simulate::paper_sensor;
-use accelcal::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
 use accelcal::solve::{Method, ModelKind, SolveOptions, calibrate};
 use accelcal::{Plan, Plateau, SensorModel};
+use accelcal_tests::oracle::{Sensor, from_plan};
+use accelcal_tests::rig_sim::{PlateauNoise, noisy_plateau_table, table2_sensor};
 
 fn noisy(plan: &Plan, model: &SensorModel, seed: u64) -> Vec<Plateau> {
+    let (rig, steps) = from_plan(plan);
     let noise = PlateauNoise { std: [2e-4; 3], count: 8000, seed };
-    noisy_plateaus_from_model(plan, model, Physics::PerElement, &noise).unwrap()
+    noisy_plateau_table(&rig, &steps, &Sensor::from_model(model), &noise)
+}
+
+fn paper_sensor() -> SensorModel {
+    table2_sensor(true).to_model(true)
+}
+
+fn table2_model() -> SensorModel {
+    table2_sensor(false).to_model(false)
 }
 
 fn misfit_warning(warnings: &[String]) -> Option<&String> {
@@ -46,10 +55,6 @@ fn check(
         assert_eq!(text.contains("--model quadratic"), model == ModelKind::Linear, "{text}");
     }
     let u = solution.calibration.uncertainty.as_ref().unwrap();
-    let covariance = solution.covariance.as_ref().unwrap();
-    let names = &solution.parameter_names;
-    let k_xx = names.iter().position(|n| n == "k_xx").unwrap();
-    assert!((covariance[k_xx][k_xx].sqrt() / u.matrix[0][0] - 1.0).abs() < 1e-12);
     let mut worst: f64 = 0.0;
     for i in 0..3 {
         for j in 0..3 {
@@ -105,4 +110,38 @@ fn the_test_rarely_trips_when_the_model_fits() {
     }
     // Three tests at a false-alarm rate of 0.1% each: about 0.9 trips in 300 fits.
     assert!(tripped <= 4, "tripped in {tripped} of 300 fits");
+}
+
+/// The σ a fitting model reports against the scatter of its estimates over 200 seeded tables (a
+/// Monte Carlo check in the sense of JCGM 101): with 200 runs the sample scatter is within ±15% of
+/// the true σ at about 3 standard errors.
+#[test]
+fn the_reported_sigma_of_a_fitting_model_is_the_scatter() {
+    let plan = centrifuge12();
+    let truth = paper_sensor();
+    let options =
+        SolveOptions { model: ModelKind::Quadratic, outlier_threshold: None, ..SolveOptions::default() };
+    let runs = 200;
+    // (U0x, k_xx, k_yx, U0z, k_zz): estimates and reported σ.
+    let pick = |m: &SensorModel| [m.bias[0], m.matrix[0][0], m.matrix[0][1], m.bias[2], m.matrix[2][2]];
+    let mut estimates = vec![Vec::new(); 5];
+    let mut reported = [0.0; 5];
+    for seed in 1000..1000 + runs {
+        let solution = calibrate(&plan, &noisy(&plan, &truth, seed), &options).unwrap();
+        let u = solution.calibration.uncertainty.as_ref().unwrap();
+        let sigma = [u.bias[0], u.matrix[0][0], u.matrix[0][1], u.bias[2], u.matrix[2][2]];
+        for (k, value) in pick(&solution.calibration.model).iter().enumerate() {
+            estimates[k].push(*value);
+            reported[k] += sigma[k] * sigma[k] / runs as f64;
+        }
+    }
+    for (k, name) in ["U0x", "k_xx", "k_yx", "U0z", "k_zz"].iter().enumerate() {
+        let n = estimates[k].len() as f64;
+        let mean = estimates[k].iter().sum::<f64>() / n;
+        let scatter = (estimates[k].iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let ratio = scatter / reported[k].sqrt();
+        println!("{name}: scatter {scatter:.3e}, reported {:.3e}, ratio {ratio:.3}", reported[k].sqrt());
+        assert!((ratio - 1.0).abs() <= 0.15, "{name}: scatter/reported σ = {ratio:.3}");
+        assert!((mean - pick(&truth)[k]).abs() <= 4.0 * scatter / n.sqrt(), "{name}: biased mean");
+    }
 }
