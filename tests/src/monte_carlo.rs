@@ -1,16 +1,36 @@
 //! Monte Carlo study of the solvers on seeded noisy `centrifuge12` plateau tables.
 //!
-//! Every run draws a plateau table from Table 2's parameters (Zhang et al. 2022) with per-element
-//! physics and white noise, and solves it with `lsq` and `paper`. Per parameter the study compares
+//! Every run draws a plateau table from Table 2's parameters (Zhang et al. 2022, read from
+//! `tables.json`) on the kinematic oracle's rig ([`crate::oracle`], the full specific force at each
+//! element) with white noise, and solves it with `lsq` and `paper` under the nominal plan. Per parameter the study compares
 //! the scatter of the estimates with the standard uncertainty `lsq` reports, counts how often the
 //! 95% interval (±1.96σ) covers the truth, and compares the scatter of both methods.
 
+use crate::oracle::{Rig, Sensor, Step, from_plan};
+use crate::rig_sim::{PlateauNoise, noisy_plateau_table, plateau_table, table2_sensor};
 use accelcal::plan::centrifuge12;
-use accelcal::simulate::plateaus::{
-    Physics, PlateauNoise, noisy_plateaus_from_model, plateaus_from_model, table2_model,
-};
 use accelcal::solve::{ModelKind, SolveOptions, lsq, paper};
-use accelcal::{SensorModel, Vec3};
+use accelcal::{Plateau, SensorModel, Vec3};
+
+fn table2_model() -> SensorModel {
+    table2_sensor(false).to_model(false)
+}
+
+/// The oracle's rig and positions for centrifuge12 (nominal, no rig errors).
+fn nominal_rig() -> (Rig, Vec<Step>) {
+    from_plan(&centrifuge12())
+}
+
+fn clean_plateaus(model: &SensorModel) -> Vec<Plateau> {
+    let (rig, steps) = nominal_rig();
+    plateau_table(&rig, &steps, &Sensor::from_model(model))
+}
+
+fn noisy_plateaus(model: &SensorModel, config: &MonteCarloConfig, seed: u64) -> Vec<Plateau> {
+    let (rig, steps) = nominal_rig();
+    let noise = PlateauNoise { std: config.noise_std, count: config.count, seed };
+    noisy_plateau_table(&rig, &steps, &Sensor::from_model(model), &noise)
+}
 
 /// Two-sided 95% quantile of the normal distribution.
 pub const Z95: f64 = 1.959964;
@@ -84,7 +104,7 @@ fn mean_and_std(values: &[f64]) -> (f64, f64) {
 /// deviations (its propagated covariance).
 pub fn paper_reported_standard_deviations(config: &MonteCarloConfig) -> Vec<f64> {
     let plan = centrifuge12();
-    let mut plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+    let mut plateaus = clean_plateaus(&table2_model());
     for plateau in &mut plateaus {
         plateau.std = Some(config.noise_std);
         plateau.count = Some(config.count);
@@ -102,7 +122,7 @@ pub fn paper_reported_standard_deviations(config: &MonteCarloConfig) -> Vec<f64>
 pub fn exact_standard_deviations(config: &MonteCarloConfig) -> (Vec<f64>, Vec<f64>) {
     let plan = centrifuge12();
     let options = SolveOptions::default();
-    let mut plateaus = plateaus_from_model(&plan, &table2_model(), Physics::PerElement);
+    let mut plateaus = clean_plateaus(&table2_model());
     for plateau in &mut plateaus {
         plateau.std = Some(config.noise_std);
         plateau.count = Some(config.count);
@@ -150,10 +170,7 @@ pub fn run(config: &MonteCarloConfig) -> MonteCarloReport {
     let mut covered = vec![0usize; width];
     let mut flagged = 0;
     for run in 0..config.runs {
-        let noise =
-            PlateauNoise { std: config.noise_std, count: config.count, seed: config.first_seed + run as u64 };
-        let plateaus = noisy_plateaus_from_model(&plan, &truth_model, Physics::PerElement, &noise)
-            .unwrap_or_else(|e| panic!("simulating run {run}: {e}"));
+        let plateaus = noisy_plateaus(&truth_model, config, config.first_seed + run as u64);
         let fit = lsq::solve(&plan, &plateaus, &options).unwrap_or_else(|e| panic!("lsq on run {run}: {e}"));
         let closed =
             paper::solve(&plan, &plateaus, &options).unwrap_or_else(|e| panic!("paper on run {run}: {e}"));
@@ -200,7 +217,7 @@ pub fn run(config: &MonteCarloConfig) -> MonteCarloReport {
 pub fn format_report(report: &MonteCarloReport) -> String {
     let c = &report.config;
     let mut out = format!(
-        "Monte Carlo: {} runs of centrifuge12 (Table 2 truth, per-element physics), noise σ = {:?} V, \
+        "Monte Carlo: {} runs of centrifuge12 (Table 2 truth, oracle plateaus), noise σ = {:?} V, \
          {} samples per plateau, seeds {}..{}\n",
         c.runs,
         c.noise_std,
@@ -269,7 +286,7 @@ pub fn lsq_study(config: &MonteCarloConfig, kind: ModelKind) -> Vec<LsqStats> {
     let plan = centrifuge12();
     let mut truth_model = table2_model();
     if kind == ModelKind::Quadratic {
-        truth_model.second_order = Some(accelcal::simulate::plateaus::second_order_paper());
+        truth_model.second_order = Some(table2_sensor(true).k2);
     }
     let truth = parameter_vector_for(&truth_model, kind);
     let names = lsq::parameter_names(kind);
@@ -279,10 +296,7 @@ pub fn lsq_study(config: &MonteCarloConfig, kind: ModelKind) -> Vec<LsqStats> {
     let mut reported_sq = vec![0.0; width];
     let mut covered = vec![0usize; width];
     for run in 0..config.runs {
-        let noise =
-            PlateauNoise { std: config.noise_std, count: config.count, seed: config.first_seed + run as u64 };
-        let plateaus = noisy_plateaus_from_model(&plan, &truth_model, Physics::PerElement, &noise)
-            .unwrap_or_else(|e| panic!("simulating run {run}: {e}"));
+        let plateaus = noisy_plateaus(&truth_model, config, config.first_seed + run as u64);
         let fit = lsq::solve(&plan, &plateaus, &options).unwrap_or_else(|e| panic!("lsq on run {run}: {e}"));
         let covariance = fit.covariance.as_ref().unwrap_or_else(|| panic!("no covariance on run {run}"));
         let estimate = parameter_vector_for(&fit.calibration.model, kind);
