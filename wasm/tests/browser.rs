@@ -89,9 +89,31 @@ fn calibration_json_round_trips_exactly() {
         let b = number_at(&back, &["model", "matrix"], &[row, column]);
         assert_eq!(a.to_bits(), b.to_bits());
     }
-    // Table 3 of Zhang et al. (2022): k_xx of the gravity-field calibration is 0.02203 V/g (row x, column x).
-    let k_xx = number_at(&back, &["model", "matrix"], &[0, 0]);
-    assert!((k_xx - 0.022).abs() < 1e-3, "k_xx {k_xx}");
+    // Zhang et al. (2022), Table 3 (gravity field) and Table 2 (centrifuge), in V and V/g; row =
+    // output axis, so row x holds k_xx, k_yx, k_zx. Table 2's k_xx (0.02202) is 7e-5 from Table 3's
+    // and a transposed Table 3 puts −0.00061 at row x, column y: 1e-9 tells all three apart.
+    let table3 = (
+        [2.44741, 2.49829, 2.48423],
+        [[0.02195, -0.00029, -0.00056], [-0.00061, 0.04349, 0.00074], [-0.00040, -0.00075, 0.04347]],
+    );
+    let table2 = (
+        [2.44773, 2.50304, 2.48719],
+        [[0.02202, -0.00032, -0.00013], [-0.00069, 0.04365, 0.00048], [-0.00127, -0.00059, 0.04367]],
+    );
+    for (name, value, (bias, matrix)) in [
+        ("table3", back.clone(), table3),
+        ("table2", api::paper_calibration("table2").expect("table 2"), table2),
+    ] {
+        for row in 0..3 {
+            let got = number_at(&value, &["model", "bias"], &[row as u32]);
+            assert!((got - bias[row]).abs() < 1e-9, "{name}: U0 {row}: {got} vs {}", bias[row]);
+            for column in 0..3 {
+                let got = number_at(&value, &["model", "matrix"], &[row as u32, column as u32]);
+                let want = matrix[row][column];
+                assert!((got - want).abs() < 1e-9, "{name}: K[{row}][{column}] = {got}, the paper's {want}");
+            }
+        }
+    }
     let imucal = formats::imucal_to_json(back.clone()).expect("imucal");
     let from_imucal = formats::imucal_from_json(&imucal, plan("tumble6")).expect("imucal back");
     let a = number_at(&back, &["model", "bias"], &[1]);
