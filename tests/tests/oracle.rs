@@ -235,3 +235,48 @@ fn the_core_plateau_tables_agree_with_the_oracle() {
     // Table 2 as the tests read it is the core's Table 2.
     assert_eq!(Sensor::from_model(&table2_model()), table2_sensor(false));
 }
+
+#[test]
+fn the_core_simulators_holds_agree_with_the_oracle() {
+    // The core's raw-log simulator (accelcal::simulate), noise-free, against the oracle's outputs:
+    // every sample of every steady hold, so tests that use it (detect.rs) rest on the oracle.
+    use accelcal::simulate::{Simulation, SimulationConfig};
+    for plan in [centrifuge12(), tumble6()] {
+        let (rig, steps) = from_plan(&plan);
+        let sensor = table2_sensor(true);
+        let config = SimulationConfig {
+            model: sensor.to_model(true),
+            noise_std: [0.0; 3],
+            rate_hz: 50.0,
+            ..SimulationConfig::default()
+        };
+        let mut simulation = Simulation::new(&plan, &config).unwrap();
+        let truth = simulation.truth();
+        let mut worst: f64 = 0.0;
+        let mut checked = 0;
+        let mut segment = 0;
+        while let Some(block) = simulation.next_block(4096) {
+            for i in 0..block.len() {
+                let sample = block.first_sample + i as u64;
+                while segment < truth.segments.len() && truth.segments[segment].end <= sample {
+                    segment += 1;
+                }
+                let Some(hold) = truth.segments.get(segment) else { break };
+                if sample < hold.start {
+                    continue;
+                }
+                let want = sensor.output(&rig.plateau_forces(&steps[hold.position].position, hold.set_g));
+                for c in 0..3 {
+                    worst = worst.max((block.channels[c][i] - want[c]).abs());
+                }
+                checked += 1;
+            }
+        }
+        println!(
+            "core simulator vs oracle on {}: {checked} hold samples, largest difference {worst:.1e} V",
+            plan.name
+        );
+        assert!(checked > 0);
+        assert!(worst < 1e-12, "{}: {worst:e} V", plan.name);
+    }
+}
