@@ -1,5 +1,8 @@
 //! Shared helpers of the end-to-end checks.
 
+// Loops over the three channels and axes read best with an index.
+#![allow(clippy::needless_range_loop)]
+
 pub mod monte_carlo;
 pub mod oracle;
 pub mod paper;

@@ -1,6 +1,9 @@
 //! The kinematic oracle (`accelcal_tests::oracle`) against analytic values and against the core's
 //! per-element inputs, and the core's plateau tables against the oracle's.
 
+// Loops over the three channels and axes read best with an index.
+#![allow(clippy::needless_range_loop)]
+
 use accelcal::plan::{Centrifuge, Plan, Position, Rig, SignedAxis, centrifuge12, tumble6};
 use accelcal::simulate::plateaus::{Physics, plateaus_from_model, table2_model};
 use accelcal_tests::oracle::{self, Axis, Motion, RigErrors, Sensor, from_plan};
