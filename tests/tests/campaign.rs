@@ -1,21 +1,22 @@
 //! Raw centrifuge12 campaigns from the independent generator (`accelcal_tests::rig_sim`: ramps with
 //! the tangential term, handling with vibration, 2 mV of noise) through the core pipeline as the CLI
-//! wires it: raw reader → plateau detection → assignment → least squares.
+//! wires it: raw reader → plateau detection → assignment → least squares, with the model chosen
+//! from the data (the CLI's default, `--model auto`) or forced.
 
 use accelcal::plan::centrifuge12;
 use accelcal::raw::assign::{AssignOptions, assign};
 use accelcal::raw::detect::{DetectOptions, Detector};
 use accelcal::raw::reader::{ReadOptions, read_all};
-use accelcal::solve::{ModelKind, Solution, SolveOptions, calibrate};
+use accelcal::solve::{ModelChoice, ModelKind, Solution, SolveOptions, calibrate};
 use accelcal_tests::rig_sim::{Campaign, CampaignTruth, campaign_csv};
 
 /// Bias and scale-factor accuracy the issue asks for (V, V/g).
 const BIAS_TOLERANCE_V: f64 = 1e-4;
 const MATRIX_TOLERANCE_V_PER_G: f64 = 5e-6;
 
-/// The log through the pipeline, fitted with `model`; the solution and the number of plateaus given
-/// to the solver.
-fn pipeline(log: &str, model: ModelKind) -> (Solution, usize) {
+/// The log through the pipeline, fitted with `model` (the CLI's other defaults: outlier test at
+/// 4); the solution and the number of plateaus given to the solver.
+fn pipeline(log: &str, model: ModelChoice) -> (Solution, usize) {
     let plan = centrifuge12();
     let (_, block) = read_all(ReadOptions::default(), log.as_bytes()).unwrap();
     let mut detector = Detector::new(DetectOptions::default()).unwrap();
@@ -45,7 +46,9 @@ fn errors(solution: &Solution, truth: &CampaignTruth) -> (f64, f64, f64) {
     (bias, matrix, k2)
 }
 
-fn check(second_order: bool, model: ModelKind, seed: u64) {
+/// A campaign from a sensor with (`second_order`) or without K2, fitted with `model`: every plateau
+/// used, within the issue's accuracy, and the model `expected` the one fitted.
+fn check(second_order: bool, model: ModelChoice, expected: ModelKind, seed: u64) {
     let campaign = Campaign::paper(second_order, seed);
     let (log, truth) = campaign_csv(&campaign);
     assert_eq!(truth.holds.len(), 48);
@@ -53,17 +56,25 @@ fn check(second_order: bool, model: ModelKind, seed: u64) {
     let (bias, matrix, k2) = errors(&solution, &truth);
     let fit = &solution.calibration.fit;
     println!(
-        "seed {seed}, K2 {second_order}, {model:?}: {} samples, {used} plateaus assigned, {} fitted, \
-         bias error {bias:.2e} V, matrix error {matrix:.2e} V/g, K2 error {k2:.1e} V/g², χ²/dof {:?}, refit \
-         without {:?}, warnings {:?}",
+        "seed {seed}, K2 {second_order}, {}: {} samples, {used} plateaus assigned, {} fitted, bias error \
+         {bias:.2e} V, matrix error {matrix:.2e} V/g, K2 error {k2:.1e} V/g², χ²/dof {:?}, selection {:?}, \
+         excluded {:?}, warnings {:?}",
+        model.name(),
         truth.samples,
         fit.plateaus,
         fit.chi2_dof,
-        solution.refit_without.as_ref().map(|r| r.excluded.clone()),
+        fit.model_selection.as_ref().map(|s| (s.chosen, s.statistic)),
+        fit.excluded,
         solution.warnings
     );
+    assert_eq!(solution.calibration.model_kind(), expected, "the model fitted");
+    if model == ModelChoice::Auto {
+        let selection = fit.model_selection.as_ref().expect("a model selection record");
+        assert_eq!(selection.chosen, expected);
+    }
     assert_eq!(used, 48, "every step of centrifuge12 assigned");
     assert_eq!(fit.plateaus, 48, "every plateau in the fit");
+    assert!(fit.excluded.is_empty(), "excluded {:?}", fit.excluded);
     assert!(bias <= BIAS_TOLERANCE_V, "bias error {bias:e} V");
     assert!(matrix <= MATRIX_TOLERANCE_V_PER_G, "matrix error {matrix:e} V/g");
 }
@@ -72,13 +83,19 @@ fn check(second_order: bool, model: ModelKind, seed: u64) {
 // fit under 2 mV of noise and 1250 samples per plateau).
 
 #[test]
-fn a_second_order_sensor_fitted_with_the_quadratic_model() {
-    check(true, ModelKind::Quadratic, 1);
+fn a_second_order_sensor_picks_the_quadratic_model() {
+    check(true, ModelChoice::Auto, ModelKind::Quadratic, 1);
 }
 
 #[test]
-fn a_linear_sensor_fitted_with_the_linear_model() {
-    check(false, ModelKind::Linear, 2);
+fn a_linear_sensor_picks_the_linear_model() {
+    check(false, ModelChoice::Auto, ModelKind::Linear, 2);
+}
+
+#[test]
+fn forced_models_on_the_same_campaigns() {
+    check(true, ModelChoice::Fixed(ModelKind::Quadratic), ModelKind::Quadratic, 1);
+    check(false, ModelChoice::Fixed(ModelKind::Linear), ModelKind::Linear, 2);
 }
 
 /// The tolerance can see a dropped term: the paper's K2 (1e-6 V/g² on x, about 1 mV at 32 g) fitted
@@ -87,7 +104,7 @@ fn a_linear_sensor_fitted_with_the_linear_model() {
 fn the_linear_model_on_a_second_order_sensor_misses_the_tolerance() {
     let campaign = Campaign::paper(true, 3);
     let (log, truth) = campaign_csv(&campaign);
-    let (solution, used) = pipeline(&log, ModelKind::Linear);
+    let (solution, used) = pipeline(&log, ModelChoice::Fixed(ModelKind::Linear));
     let (bias, matrix, _) = errors(&solution, &truth);
     println!("linear fit of a second-order sensor: bias error {bias:.2e} V, matrix error {matrix:.2e} V/g");
     assert_eq!(used, 48);

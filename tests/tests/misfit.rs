@@ -37,7 +37,8 @@ fn check(
     model: ModelKind,
     warned: bool,
 ) -> f64 {
-    let options = SolveOptions { method, model, outlier_threshold: None, ..SolveOptions::default() };
+    let options =
+        SolveOptions { method, outlier_threshold: None, ..SolveOptions::default() }.with_model(model);
     let solution = calibrate(plan, plateaus, &options).unwrap();
     let warning = misfit_warning(&solution.warnings);
     assert_eq!(warning.is_some(), warned, "{method} {model:?}: {:?}", solution.warnings);
@@ -120,7 +121,7 @@ fn the_reported_sigma_of_a_fitting_model_is_the_scatter() {
     let plan = centrifuge12();
     let truth = paper_sensor();
     let options =
-        SolveOptions { model: ModelKind::Quadratic, outlier_threshold: None, ..SolveOptions::default() };
+        SolveOptions { outlier_threshold: None, ..SolveOptions::default() }.with_model(ModelKind::Quadratic);
     let runs = 200;
     // (U0x, k_xx, k_yx, U0z, k_zz): estimates and reported σ.
     let pick = |m: &SensorModel| [m.bias[0], m.matrix[0][0], m.matrix[0][1], m.bias[2], m.matrix[2][2]];
