@@ -3,29 +3,53 @@
 //! wires it: raw reader → plateau detection → assignment → least squares, with the model chosen
 //! from the data (the CLI's default, `--model auto`) or forced.
 
+use accelcal::Plateau;
 use accelcal::plan::centrifuge12;
 use accelcal::raw::assign::{AssignOptions, assign};
 use accelcal::raw::detect::{DetectOptions, Detector};
 use accelcal::raw::reader::{ReadOptions, read_all};
 use accelcal::solve::{ModelChoice, ModelKind, Solution, SolveOptions, calibrate};
 use accelcal_tests::rig_sim::{Campaign, CampaignTruth, campaign_csv};
+use std::sync::OnceLock;
 
 /// Bias and scale-factor accuracy the issue asks for (V, V/g).
 const BIAS_TOLERANCE_V: f64 = 1e-4;
 const MATRIX_TOLERANCE_V_PER_G: f64 = 5e-6;
 
-/// The log through the pipeline, fitted with `model` (the CLI's other defaults: outlier test at
-/// 4); the solution and the number of plateaus given to the solver.
-fn pipeline(log: &str, model: ModelChoice) -> (Solution, usize) {
+/// A campaign's truth and the plateaus the reader, the detector and the assignment find in its log.
+struct Detected {
+    truth: CampaignTruth,
+    plateaus: Vec<Plateau>,
+}
+
+fn detect(second_order: bool, seed: u64) -> Detected {
+    let (log, truth) = campaign_csv(&Campaign::paper(second_order, seed));
+    assert_eq!(truth.holds.len(), 48);
     let plan = centrifuge12();
     let (_, block) = read_all(ReadOptions::default(), log.as_bytes()).unwrap();
     let mut detector = Detector::new(DetectOptions::default()).unwrap();
     detector.push(&block).unwrap();
     let detection = detector.finish().unwrap();
     let assignment = assign(&plan, &detection.plateaus, &AssignOptions::default()).unwrap();
-    let plateaus = assignment.plateaus();
+    Detected { truth, plateaus: assignment.plateaus() }
+}
+
+/// The two campaigns, each generated and detected once: the paper's sensor with K2 (seed 1) and
+/// Table 2 alone (seed 2).
+fn campaign(second_order: bool) -> &'static Detected {
+    static WITH_K2: OnceLock<Detected> = OnceLock::new();
+    static LINEAR: OnceLock<Detected> = OnceLock::new();
+    if second_order {
+        WITH_K2.get_or_init(|| detect(true, 1))
+    } else {
+        LINEAR.get_or_init(|| detect(false, 2))
+    }
+}
+
+/// The plateaus fitted with `model` (the CLI's other defaults: outlier test at 4).
+fn solve(plateaus: &[Plateau], model: ModelChoice) -> Solution {
     let options = SolveOptions { model, ..SolveOptions::default() };
-    (calibrate(&plan, &plateaus, &options).unwrap(), plateaus.len())
+    calibrate(&centrifuge12(), plateaus, &options).unwrap()
 }
 
 /// Largest errors of bias, matrix and (when fitted) second-order terms against the truth.
@@ -48,15 +72,14 @@ fn errors(solution: &Solution, truth: &CampaignTruth) -> (f64, f64, f64) {
 
 /// A campaign from a sensor with (`second_order`) or without K2, fitted with `model`: every plateau
 /// used, within the issue's accuracy, and the model `expected` the one fitted.
-fn check(second_order: bool, model: ModelChoice, expected: ModelKind, seed: u64) {
-    let campaign = Campaign::paper(second_order, seed);
-    let (log, truth) = campaign_csv(&campaign);
-    assert_eq!(truth.holds.len(), 48);
-    let (solution, used) = pipeline(&log, model);
-    let (bias, matrix, k2) = errors(&solution, &truth);
+fn check(second_order: bool, model: ModelChoice, expected: ModelKind) {
+    let Detected { truth, plateaus } = campaign(second_order);
+    let used = plateaus.len();
+    let solution = solve(plateaus, model);
+    let (bias, matrix, k2) = errors(&solution, truth);
     let fit = &solution.calibration.fit;
     println!(
-        "seed {seed}, K2 {second_order}, {}: {} samples, {used} plateaus assigned, {} fitted, bias error \
+        "K2 {second_order}, {}: {} samples, {used} plateaus assigned, {} fitted, bias error \
          {bias:.2e} V, matrix error {matrix:.2e} V/g, K2 error {k2:.1e} V/g², χ²/dof {:?}, selection {:?}, \
          excluded {:?}, warnings {:?}",
         model.name(),
@@ -84,29 +107,28 @@ fn check(second_order: bool, model: ModelChoice, expected: ModelKind, seed: u64)
 
 #[test]
 fn a_second_order_sensor_picks_the_quadratic_model() {
-    check(true, ModelChoice::Auto, ModelKind::Quadratic, 1);
+    check(true, ModelChoice::Auto, ModelKind::Quadratic);
 }
 
 #[test]
 fn a_linear_sensor_picks_the_linear_model() {
-    check(false, ModelChoice::Auto, ModelKind::Linear, 2);
+    check(false, ModelChoice::Auto, ModelKind::Linear);
 }
 
 #[test]
 fn forced_models_on_the_same_campaigns() {
-    check(true, ModelChoice::Fixed(ModelKind::Quadratic), ModelKind::Quadratic, 1);
-    check(false, ModelChoice::Fixed(ModelKind::Linear), ModelKind::Linear, 2);
+    check(true, ModelChoice::Fixed(ModelKind::Quadratic), ModelKind::Quadratic);
+    check(false, ModelChoice::Fixed(ModelKind::Linear), ModelKind::Linear);
 }
 
 /// The tolerance can see a dropped term: the paper's K2 (1e-6 V/g² on x, about 1 mV at 32 g) fitted
 /// with the linear model moves the biases by about 4e-4 V.
 #[test]
 fn the_linear_model_on_a_second_order_sensor_misses_the_tolerance() {
-    let campaign = Campaign::paper(true, 3);
-    let (log, truth) = campaign_csv(&campaign);
-    let (solution, used) = pipeline(&log, ModelChoice::Fixed(ModelKind::Linear));
-    let (bias, matrix, _) = errors(&solution, &truth);
+    let Detected { truth, plateaus } = campaign(true);
+    let solution = solve(plateaus, ModelChoice::Fixed(ModelKind::Linear));
+    let (bias, matrix, _) = errors(&solution, truth);
     println!("linear fit of a second-order sensor: bias error {bias:.2e} V, matrix error {matrix:.2e} V/g");
-    assert_eq!(used, 48);
+    assert_eq!(plateaus.len(), 48);
     assert!(bias > 3.0 * BIAS_TOLERANCE_V, "bias error {bias:e} V");
 }
