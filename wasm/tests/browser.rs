@@ -104,12 +104,11 @@ fn calibration_json_round_trips_exactly() {
         ("table3", back.clone(), table3),
         ("table2", api::paper_calibration("table2").expect("table 2"), table2),
     ] {
-        for row in 0..3 {
+        for (row, (&want_bias, want_row)) in bias.iter().zip(&matrix).enumerate() {
             let got = number_at(&value, &["model", "bias"], &[row as u32]);
-            assert!((got - bias[row]).abs() < 1e-9, "{name}: U0 {row}: {got} vs {}", bias[row]);
-            for column in 0..3 {
+            assert!((got - want_bias).abs() < 1e-9, "{name}: U0 {row}: {got} vs {want_bias}");
+            for (column, &want) in want_row.iter().enumerate() {
                 let got = number_at(&value, &["model", "matrix"], &[row as u32, column as u32]);
-                let want = matrix[row][column];
                 assert!((got - want).abs() < 1e-9, "{name}: K[{row}][{column}] = {got}, the paper's {want}");
             }
         }
