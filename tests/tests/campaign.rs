@@ -132,3 +132,31 @@ fn the_linear_model_on_a_second_order_sensor_misses_the_tolerance() {
     assert_eq!(plateaus.len(), 48);
     assert!(bias > 3.0 * BIAS_TOLERANCE_V, "bias error {bias:e} V");
 }
+
+/// The generator itself: without noise every sample of a hold is the hold's exact output (to the
+/// 1e-7 V the log prints), and the time column advances by one sample period.
+#[test]
+fn the_logs_holds_carry_the_truth() {
+    let mut campaign = Campaign::paper(true, 9);
+    campaign.noise_std = [0.0; 3];
+    campaign.rate_hz = 50.0;
+    let (log, truth) = campaign_csv(&campaign);
+    let rows: Vec<Vec<f64>> =
+        log.lines().skip(1).map(|line| line.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(log.lines().next(), Some("t,ux,uy,uz"));
+    assert_eq!(rows.len() as u64, truth.samples);
+    for (i, row) in rows.iter().enumerate() {
+        assert!((row[0] - i as f64 / 50.0).abs() < 1e-4, "time of sample {i}");
+    }
+    for hold in &truth.holds {
+        assert_eq!(hold.end - hold.start, 300, "6 s at 50 Hz");
+        for row in &rows[hold.start as usize..hold.end as usize] {
+            for c in 0..3 {
+                assert!((row[c + 1] - hold.output[c]).abs() <= 5.1e-8, "{row:?} vs {:?}", hold.output);
+            }
+        }
+    }
+    // Position 1 at 30 g reads its x element's Table 1 input, 27.78 g.
+    let hold = truth.holds.iter().find(|h| h.position == 0 && h.set_g == 30.0).unwrap();
+    assert!((hold.forces[0][0] - 27.78).abs() < 0.005);
+}

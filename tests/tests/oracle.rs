@@ -159,6 +159,27 @@ fn analytic_values() {
 }
 
 #[test]
+fn rig_errors_enter_as_their_definitions_say() {
+    let nominal = paper_rig();
+    let steps = paper_steps();
+    let mut rig = nominal.clone();
+    rig.errors = RigErrors { radius_m: 2e-3, rate_scale: 1e-3, gravity_m_s2: 0.02, ..RigErrors::default() };
+    // Position 1 at 30 g: the x element at R0 + δR − 0.037 m, turning at (1 + ε)·ω_set; the up axis
+    // (−Y) reads the true gravity in the plan's g.
+    let omega = nominal.set_omega(30.0) * (1.0 + 1e-3);
+    let f = rig.plateau_forces(&steps[0].position, 30.0);
+    let radial = omega * omega * (0.5 + 2e-3 - 0.037) / 9.797;
+    assert!((f[0][0] - radial).abs() < 1e-12, "{} vs {radial}", f[0][0]);
+    assert!((f[0][1] + (9.797 + 0.02) / 9.797).abs() < 1e-12, "{}", f[0][1]);
+    // An element offset error moves the element: 1 mm further out along +X (toward the centre).
+    rig.errors =
+        RigErrors { element_offsets_m: [[1e-3, 0.0, 0.0], [0.0; 3], [0.0; 3]], ..RigErrors::default() };
+    let f = rig.plateau_forces(&steps[0].position, 30.0);
+    let omega = nominal.set_omega(30.0);
+    assert!((f[0][0] - omega * omega * (0.5 - 0.038) / 9.797).abs() < 1e-12);
+}
+
+#[test]
 fn the_chain_derivative_matches_finite_differences() {
     let mut rig = paper_rig();
     rig.errors = RigErrors {
