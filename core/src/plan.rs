@@ -1,7 +1,8 @@
 //! Test plans: a rig (centrifuge or gravity field) and the ordered positions with their steps.
 //!
 //! Plans are data; [`crate::formats::plan_toml`] reads and writes them. The presets here are the
-//! paper's twelve-position centrifuge plan and imucal's six-position tumble.
+//! paper's twelve-position centrifuge plan, imucal's six-position tumble and `free` (hand-held static
+//! orientations in the gravity field, no positions).
 
 use crate::{AXIS_NAMES, Error, Result, Vec3};
 use std::fmt;
@@ -157,8 +158,8 @@ impl Plan {
                 }
             }
         }
-        if self.positions.is_empty() {
-            return Err(Error::invalid("positions", "the plan has no positions"));
+        if self.positions.is_empty() && !self.is_free() {
+            return Err(Error::invalid("positions", "a centrifuge plan needs positions"));
         }
         for (index, position) in self.positions.iter().enumerate() {
             let name = format!("position {} ({})", index + 1, position.label);
@@ -196,6 +197,12 @@ impl Plan {
             }
         }
         Ok(())
+    }
+
+    /// A gravity-field plan without positions: static intervals in arbitrary orientations, calibrated
+    /// by the ellipsoid fit ([`crate::solve::free`]).
+    pub fn is_free(&self) -> bool {
+        self.positions.is_empty() && matches!(self.rig, Rig::GravityField { .. })
     }
 
     /// Index of the position with this label, or with this 1-based number.
@@ -319,13 +326,14 @@ pub fn set_g_from_rpm(centrifuge: &Centrifuge, rpm: f64) -> f64 {
 }
 
 /// Names of the presets, in the order shown to users.
-pub const PRESET_NAMES: [&str; 2] = ["centrifuge12", "tumble6"];
+pub const PRESET_NAMES: [&str; 3] = ["centrifuge12", "tumble6", "free"];
 
 /// A preset plan by name.
 pub fn preset(name: &str) -> Option<Plan> {
     match name {
         "centrifuge12" => Some(centrifuge12()),
         "tumble6" => Some(tumble6()),
+        "free" => Some(free()),
         _ => None,
     }
 }
@@ -404,6 +412,19 @@ pub fn tumble6() -> Plan {
     }
 }
 
+/// Static orientations in the gravity field chosen by hand, no positions: the gravity direction of
+/// each static interval is unknown and the ellipsoid fit finds bias and metric from `|a| = 1 g`.
+pub fn free() -> Plan {
+    Plan {
+        name: "free".to_string(),
+        description: "Static orientations in the gravity field, held by hand in any attitudes (at least \
+                      nine, spread over the sphere); fitted by |a| = 1 g (Tedaldi et al. 2014)."
+            .to_string(),
+        rig: Rig::GravityField { gravity_m_s2: 9.80665 },
+        positions: Vec::new(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -413,6 +434,10 @@ mod tests {
         for name in PRESET_NAMES {
             preset(name).unwrap().validate().unwrap();
         }
+        assert!(free().is_free() && !tumble6().is_free());
+        let mut empty = centrifuge12();
+        empty.positions.clear();
+        assert!(empty.validate().is_err());
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! {
 //!   "format": "accelcal-calibration",
 //!   "version": 1,
-//!   "method": "lsq",                   // "lsq" | "paper" | "ferraris"
+//!   "method": "lsq",                   // "lsq" | "paper" | "ferraris" | "ellipsoid"
 //!   "model": "linear",                 // "linear" | "quadratic"
 //!   "units": {
 //!     "output": "V",                   // unit of the output channels U
@@ -28,7 +28,8 @@
 //!     "plateaus": 48                   // plateaus used
 //!   },
 //!   "plan": { ... },                   // the full plan, same fields as the plan TOML
-//!   "source": "run.csv"                // where the data came from
+//!   "source": "run.csv",               // where the data came from
+//!   "gauge": "imu_tk (...)"            // "ellipsoid" only: how the frame was fixed; else absent
 //! }
 //! ```
 //!
@@ -107,6 +108,10 @@ pub struct CalibrationDocument {
     pub plan: PlanDocument,
     #[serde(default)]
     pub source: String,
+    /// How the input frame was fixed, for a method that sees only `|a|` (the ellipsoid fit): see
+    /// [`crate::solve::free::GAUGE`]. Absent for the other methods.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gauge: Option<String>,
 }
 
 /// Only the members that say what the file is, read before anything else.
@@ -146,6 +151,7 @@ impl CalibrationDocument {
             },
             plan: PlanDocument::from_plan(&calibration.plan),
             source: calibration.source.clone(),
+            gauge: (calibration.method == Method::Ellipsoid).then(|| crate::solve::free::GAUGE.to_string()),
         }
     }
 
@@ -153,7 +159,10 @@ impl CalibrationDocument {
     pub fn to_calibration(&self) -> Result<Calibration> {
         check_header(Some(&serde_json::Value::from(self.format.clone())), Some(&self.version.into()))?;
         let method = Method::parse(&self.method).ok_or_else(|| {
-            Error::invalid("method", format!("\"{}\" is not one of lsq, paper, ferraris", self.method))
+            Error::invalid(
+                "method",
+                format!("\"{}\" is not one of lsq, paper, ferraris, ellipsoid", self.method),
+            )
         })?;
         let kind = ModelKind::parse(&self.model).ok_or_else(|| {
             Error::invalid("model", format!("\"{}\" is not one of linear, quadratic", self.model))

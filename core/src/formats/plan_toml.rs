@@ -110,6 +110,8 @@ pub struct PlanDocument {
     #[serde(default)]
     pub description: String,
     pub rig: RigDocument,
+    /// Empty for a free plan.
+    #[serde(default)]
     pub positions: Vec<PositionDocument>,
 }
 
@@ -385,7 +387,12 @@ mod tests {
             ),
             Err("invalid radius"),
         );
-        check(&format!("positions = []\n{HEAD}"), Err("no positions"));
+        check(&format!("positions = []\n{HEAD}"), Err("needs positions"));
+        // A gravity-field plan without positions is a free plan.
+        let free =
+            read_plan_toml("name = \"f\"\n[rig]\nkind = \"gravity_field\"\ngravity_m_s2 = 9.81\n").unwrap();
+        assert!(free.is_free());
+        assert_eq!(read_plan_toml(&write_plan_toml(&crate::plan::free())).unwrap(), crate::plan::free());
         let tumble = "name = \"g\"\n[rig]\nkind = \"gravity_field\"\ngravity_m_s2 = 9.81\n[[positions]]\nlabel = \"x_p\"\nup = \"+X\"\n";
         check(tumble, Ok(&[0.0]));
         check(&format!("{tumble}rpm = [3.0]\n"), Err("no angular rates"));

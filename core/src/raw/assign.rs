@@ -258,6 +258,9 @@ pub fn assign(plan: &Plan, detected: &[DetectedPlateau], options: &AssignOptions
     if let Some(i) = detected.iter().position(|p| !p.mean.iter().chain(&p.std).all(|v| v.is_finite())) {
         return Err(Error::data(format!("detected plateau {i} has a value that is not finite")));
     }
+    if plan.is_free() {
+        return Ok(crate::raw::free::assign_free(plan, detected, options));
+    }
     match plan.rig {
         Rig::Centrifuge(_) => Ok(assign_in_order(plan, detected, options)),
         Rig::GravityField { .. } => Ok(assign_by_direction(plan, detected, options)),

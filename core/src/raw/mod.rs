@@ -8,6 +8,7 @@
 pub mod assign;
 pub mod detect;
 pub mod envelope;
+pub mod free;
 pub mod labelled;
 pub mod reader;
 

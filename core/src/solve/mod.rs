@@ -3,13 +3,19 @@
 //! - [`lsq`]: joint weighted least squares with per-element inputs and full uncertainty (default).
 //! - [`paper`]: the paper's closed form, eq. 9-20, with its simplification.
 //! - [`ferraris`]: imucal's closed form for six static positions.
+//! - [`free`]: the ellipsoid fit of static intervals in arbitrary orientations (a `free` plan).
+//!
+//! A free plan (gravity field, no positions) is calibrated by [`free`] whether the method asked for is
+//! `lsq` (the default) or `ellipsoid`; `paper` and `ferraris` refuse it. The result's method is
+//! [`Method::Ellipsoid`].
 
 pub mod ferraris;
+pub mod free;
 pub mod lsq;
 pub mod paper;
 pub(crate) mod support;
 
-use crate::{Mat3, Plan, Plateau, Result, SensorModel, Vec3};
+use crate::{Error, Mat3, Plan, Plateau, Result, SensorModel, Vec3};
 use std::fmt;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -17,16 +23,19 @@ pub enum Method {
     Lsq,
     Paper,
     Ferraris,
+    /// `|K⁻¹(U − U0)| = 1 g` over static intervals in any orientations ([`free`]).
+    Ellipsoid,
 }
 
 impl Method {
-    pub const ALL: [Method; 3] = [Method::Lsq, Method::Paper, Method::Ferraris];
+    pub const ALL: [Method; 4] = [Method::Lsq, Method::Paper, Method::Ferraris, Method::Ellipsoid];
 
     pub fn name(self) -> &'static str {
         match self {
             Method::Lsq => "lsq",
             Method::Paper => "paper",
             Method::Ferraris => "ferraris",
+            Method::Ellipsoid => "ellipsoid",
         }
     }
 
@@ -175,7 +184,18 @@ impl Default for SolveOptions {
 /// Calibrates with the method in `options`.
 pub fn calibrate(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Result<Solution> {
     plan.validate()?;
+    if plan.is_free() && matches!(options.method, Method::Paper | Method::Ferraris) {
+        return Err(Error::invalid(
+            "method",
+            format!(
+                "{} needs a plan with positions; plan {} is free (no positions): use lsq or ellipsoid",
+                options.method, plan.name
+            ),
+        ));
+    }
     match options.method {
+        Method::Lsq if plan.is_free() => free::solve(plan, plateaus, options),
+        Method::Ellipsoid => free::solve(plan, plateaus, options),
         Method::Lsq => lsq::solve(plan, plateaus, options),
         Method::Paper => paper::solve(plan, plateaus, options),
         Method::Ferraris => ferraris::solve(plan, plateaus, options),
