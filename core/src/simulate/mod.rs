@@ -7,6 +7,7 @@
 //!   walk) and the campaign timing (rate, hold, ramp, rest and handling durations).
 //! - [`Simulation`] turns a plan into a schedule of phases and yields [`SampleBlock`]s of bounded size on
 //!   demand, so a log of any length is produced in constant memory.
+//! - [`handheld`] makes a hand-held session for the `free` plan: random orientations, tremor, settling.
 //! - [`csv`] writes blocks as CSV text; [`Truth`] records what was simulated, for the truth JSON of
 //!   [`crate::formats::truth_json`].
 //!
@@ -14,6 +15,7 @@
 
 pub mod campaign;
 pub mod csv;
+pub mod handheld;
 pub mod plateaus;
 
 pub use campaign::{Phase, PhaseKind, Simulation};
