@@ -31,6 +31,9 @@ pub fn describe(calibration: &Calibration, warnings: &[String]) -> String {
         "Model: U = K·a + U0{} (a in g, U in {unit})",
         if model.second_order.is_some() { " + K2·a²" } else { "" }
     );
+    if calibration.method == accelcal::solve::Method::Ellipsoid {
+        let _ = writeln!(text, "Gauge: {}", accelcal::solve::free::GAUGE);
+    }
 
     let _ = writeln!(text, "\nBiases ({unit})");
     for (axis, name) in AXIS_NAMES.iter().enumerate() {

@@ -111,10 +111,8 @@ fn rotation_free(solution: &Solution) -> ([f64; 9], [f64; 9]) {
     let upper = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
     let mut value = [0.0; 9];
     let mut sigma = [0.0; 9];
-    for c in 0..3 {
-        value[c] = calibration.model.bias[c];
-        sigma[c] = u.bias[c];
-    }
+    value[..3].copy_from_slice(&calibration.model.bias);
+    sigma[..3].copy_from_slice(&u.bias);
     for (k, &(i, j)) in upper.iter().enumerate() {
         value[3 + k] = m[i][j];
         sigma[3 + k] = s[i][j];

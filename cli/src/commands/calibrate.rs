@@ -20,6 +20,8 @@ pub enum MethodArg {
     Paper,
     /// imucal's closed form for six static positions.
     Ferraris,
+    /// |K⁻¹(U − U0)| = 1 g over static intervals in any orientations (what lsq does on a free plan).
+    Ellipsoid,
 }
 
 impl MethodArg {
@@ -28,6 +30,7 @@ impl MethodArg {
             MethodArg::Lsq => Method::Lsq,
             MethodArg::Paper => Method::Paper,
             MethodArg::Ferraris => Method::Ferraris,
+            MethodArg::Ellipsoid => Method::Ellipsoid,
         }
     }
 }

@@ -7,7 +7,8 @@ use crate::output::{note, write_file};
 use crate::progress::count_bar;
 use accelcal::formats::truth_json::write_truth_json;
 use accelcal::raw::SampleBlock;
-use accelcal::simulate::{Simulation, SimulationConfig, csv};
+use accelcal::simulate::handheld::{Handheld, HandheldConfig};
+use accelcal::simulate::{Simulation, SimulationConfig, Truth, csv};
 use std::fs::File;
 use std::io::Write;
 use std::path::PathBuf;
@@ -51,6 +52,42 @@ pub struct Args {
     pub quiet: bool,
 }
 
+/// A centrifuge or tumble campaign, or a hand-held session for a free plan.
+enum Source {
+    Campaign(Simulation),
+    Handheld(Handheld),
+}
+
+impl Source {
+    fn total_samples(&self) -> u64 {
+        match self {
+            Source::Campaign(s) => s.total_samples(),
+            Source::Handheld(s) => s.total_samples(),
+        }
+    }
+
+    fn rate_hz(&self) -> f64 {
+        match self {
+            Source::Campaign(s) => s.config().rate_hz,
+            Source::Handheld(s) => s.config().rate_hz,
+        }
+    }
+
+    fn fill_block(&mut self, block: &mut SampleBlock, max_samples: usize) -> bool {
+        match self {
+            Source::Campaign(s) => s.fill_block(block, max_samples),
+            Source::Handheld(s) => s.fill_block(block, max_samples),
+        }
+    }
+
+    fn truth(&self) -> Truth {
+        match self {
+            Source::Campaign(s) => s.truth(),
+            Source::Handheld(s) => s.truth(),
+        }
+    }
+}
+
 /// Core names of simulation parameters, and the flags that set them.
 const SIMULATE_FLAGS: [(&str, &str); 5] = [
     ("rate", "--rate"),
@@ -89,8 +126,27 @@ pub fn run(args: &Args) -> CliResult {
     if let Some(noise) = args.noise {
         config.noise_std = [noise; 3];
     }
-    let mut simulation =
-        Simulation::new(&plan, &config).map_err(|error| with_flags(error, &SIMULATE_FLAGS, "simulate: "))?;
+    // A free plan has no positions: a hand-held session in random orientations instead.
+    let mut simulation = if plan.is_free() {
+        let handheld = HandheldConfig {
+            model: config.model.clone(),
+            noise_std: args.noise.map_or(HandheldConfig::default().noise_std, |n| [n; 3]),
+            rate_hz: args.rate.unwrap_or(HandheldConfig::default().rate_hz),
+            hold_s: args.hold.unwrap_or(HandheldConfig::default().hold_s),
+            seed,
+            time_column: config.time_column,
+            ..HandheldConfig::default()
+        };
+        Source::Handheld(
+            Handheld::new(&handheld).map_err(|error| with_flags(error, &SIMULATE_FLAGS, "simulate: "))?,
+        )
+    } else {
+        Source::Campaign(
+            Simulation::new(&plan, &config)
+                .map_err(|error| with_flags(error, &SIMULATE_FLAGS, "simulate: "))?,
+        )
+    };
+    let config = SimulationConfig { rate_hz: simulation.rate_hz(), ..config };
     let total = simulation.total_samples();
     let mut file = File::create(&args.output).map_err(|error| Failure::io(&args.output, "create", error))?;
     let bar = count_bar(total, args.quiet, "simulating");

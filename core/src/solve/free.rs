@@ -625,7 +625,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
     let cover = coverage(&directions_now);
     let mut null = Vec::new();
     for k in 0..sigma.len() {
-        if !(sigma[k] > RANK_TOLERANCE * sigma_max) {
+        if sigma[k].is_nan() || sigma[k] <= RANK_TOLERANCE * sigma_max {
             for column in 0..PARAMETERS {
                 if v_t[(k, column)].abs() > 1e-3 && !null.contains(&FIT_NAMES[column].to_string()) {
                     null.push(FIT_NAMES[column].to_string());
@@ -633,7 +633,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
             }
         }
     }
-    if !(sigma_max > 0.0) || !null.is_empty() {
+    if sigma_max.is_nan() || sigma_max <= 0.0 || !null.is_empty() {
         return Err(Error::Undetermined {
             parameters: if null.is_empty() {
                 FIT_NAMES.iter().map(|s| s.to_string()).collect()
@@ -673,7 +673,11 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
 
     // Back to output units: U0 = mean + spread·centre, K = spread·T⁻¹; covariance in lsq's order.
     let k_scaled = p.t.try_inverse().ok_or_else(|| Error::data("the fitted T is singular"))?;
-    let k = k_scaled * spread;
+    let mut k = k_scaled * spread;
+    // The gauge's zeros are exact (and not −0).
+    for (r, c) in [(1, 0), (2, 0), (2, 1)] {
+        k[(r, c)] = 0.0;
+    }
     let bias: Vec3 = [0, 1, 2].map(|c| mean[c] + spread * p.centre[c]);
     let mut to_lsq = DMatrix::<f64>::zeros(12, PARAMETERS);
     for c in 0..3 {

@@ -12,6 +12,7 @@
 //! - [`raw_vs_compensated`]: raw output and compensated acceleration over time (the paper's Fig. 4).
 //! - [`error_comparison`]: absolute error per input for several calibrations as grouped bars (the
 //!   paper's Table 4), on a logarithmic axis when the errors span more than two decades.
+//! - [`orientation_plot`]: the gravity directions of a free session on two equal-area discs.
 //!
 //! The inputs are small structs of plain arrays; [`EnvelopeTrace::from_detection`],
 //! [`ErrorComparison::from_evaluation`] and [`TimeSeries::from_block`] make them from the core's
@@ -24,11 +25,13 @@ pub mod backend;
 mod comparison;
 mod envelope;
 mod fit;
+mod orientation;
 mod time_series;
 
 pub use comparison::{ErrorComparison, ErrorRow, error_comparison};
 pub use envelope::{EnvelopeTrace, PlateauMark, envelope};
 pub use fit::{output_vs_input, residual_per_plateau};
+pub use orientation::orientation_plot;
 pub use time_series::{TimeSeries, raw_vs_compensated};
 
 use crate::{Error, Result};
