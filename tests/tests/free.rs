@@ -237,6 +237,35 @@ fn too_few_or_badly_spread_intervals_are_refused_or_warned() {
 }
 
 #[test]
+fn an_interval_that_was_not_static_is_flagged_and_the_fit_repeated() {
+    let mut plateaus = intervals(21, 20, 7.0, 400);
+    // A push of about 0.01 g along the output during interval 8: some 60 standard deviations of a mean.
+    for c in 0..3 {
+        plateaus[7].mean[c] += 12.0;
+    }
+    let solution = free_fit(&plateaus).unwrap();
+    let refit = solution.refit_without.as_ref().expect("a refit");
+    assert_eq!(refit.excluded, vec![7]);
+    assert!(
+        solution.warnings.iter().any(|w| w.contains("interval 8 is an outlier")),
+        "{:?}",
+        solution.warnings
+    );
+    let expected = truth_values();
+    let error = |s: &Solution| {
+        let (value, sigma) = rotation_free(s);
+        (0..9).map(|i| (value[i] - expected[i]).abs() / sigma[i]).fold(0.0, f64::max)
+    };
+    // With it the χ² test fails (and the uncertainties are inflated); without it the fit agrees with
+    // the noise and with the truth.
+    assert!(solution.calibration.fit.chi2_dof.unwrap() > 3.0);
+    assert!(solution.warnings.iter().any(|w| w.contains("Birge")));
+    assert!(refit.solution.calibration.fit.chi2_dof.unwrap() < 2.0);
+    assert!(error(&refit.solution) < 4.0, "{}", error(&refit.solution));
+    assert!(free_fit(&intervals(21, 20, 7.0, 400)).unwrap().refit_without.is_none());
+}
+
+#[test]
 fn coverage_measures_the_largest_gap() {
     let axes: Vec<Vec3> = (0..6)
         .map(|k| {

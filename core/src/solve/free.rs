@@ -28,9 +28,19 @@
 //! an exactly determined fit and are refused). Their gravity directions must spread over the sphere:
 //! [`coverage`] measures the largest empty cap, and a gap wider than [`GAP_WARNING_DEG`] gets a warning
 //! that names the orientation to add.
+//!
+//! # Robustness
+//!
+//! Saturated intervals are left out as by the other solvers. An interval whose externally studentized
+//! residual exceeds [`SolveOptions::outlier_threshold`] (it was not static, or the hand pushed) is
+//! flagged and the fit repeated without it, as [`super::lsq`] does, while at least [`MIN_INTERVALS`]
+//! remain; the main result keeps every interval and the repeated one is in
+//! [`Solution::refit_without`].
 
 use crate::solve::support;
-use crate::solve::{Calibration, FitSummary, Method, ModelKind, PlateauResidual, Solution, SolveOptions};
+use crate::solve::{
+    Calibration, FitSummary, Method, ModelKind, PlateauResidual, Refit, Solution, SolveOptions,
+};
 use crate::{AXIS_NAMES, Error, Mat3, Plan, Plateau, Result, SensorModel, Vec3};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -544,7 +554,77 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
         return Err(Error::invalid("model", "the free (ellipsoid) calibration is linear only"));
     }
     validate(plateaus)?;
-    let (used, saturated, mut warnings) = support::screen_saturated(plan, plateaus, options)?;
+    let (used, saturated, saturation_warnings) = support::screen_saturated(plan, plateaus, options)?;
+    let (mut solution, mut worst) = fit(plan, plateaus, &used, options)?;
+    solution.saturated = saturated;
+    let mut warnings = saturation_warnings;
+    warnings.append(&mut solution.warnings);
+    solution.warnings = warnings;
+    let Some(threshold) = options.outlier_threshold.filter(|t| t.is_finite() && *t > 0.0) else {
+        return Ok(solution);
+    };
+    // As lsq: leave out the worst interval and fit again while one stands out, at most a quarter of
+    // them, and never below the minimum.
+    let max_removals = (used.len() / 4).min(32);
+    let mut current = used;
+    let mut excluded = Vec::new();
+    let mut studentized = Vec::new();
+    let mut refit: Option<Solution> = None;
+    while let Some((index, value)) = worst.filter(|&(_, t)| t > threshold) {
+        let name = describe(index, &plateaus[index]);
+        if excluded.len() >= max_removals || current.len() <= MIN_INTERVALS {
+            solution.warnings.push(format!(
+                "{name} reads far from 1 g (studentized residual {value:.1} > {threshold}) but no more \
+                 intervals can be left out ({} already)",
+                excluded.len()
+            ));
+            break;
+        }
+        let trial: Vec<usize> = current.iter().copied().filter(|&i| i != index).collect();
+        match fit(plan, plateaus, &trial, options) {
+            Ok((next, next_worst)) => {
+                solution.warnings.push(format!(
+                    "{name} is an outlier (studentized residual {value:.1} > {threshold}: it may not have \
+                     been static); the fit was repeated without it"
+                ));
+                excluded.push(index);
+                studentized.push(value);
+                current = trial;
+                worst = next_worst;
+                refit = Some(next);
+            }
+            Err(error) => {
+                solution.warnings.push(format!(
+                    "{name} looks like an outlier (studentized residual {value:.1} > {threshold}) but the \
+                     fit cannot do without it: {error}"
+                ));
+                break;
+            }
+        }
+    }
+    if let Some(mut refit_solution) = refit {
+        refit_solution.saturated = solution.saturated.clone();
+        solution.warnings.push(format!(
+            "the fit without the {} outlier interval{} has residual RMS {:.3e} (with them {:.3e}); both \
+             results are reported",
+            excluded.len(),
+            if excluded.len() == 1 { "" } else { "s" },
+            refit_solution.calibration.fit.residual_rms,
+            solution.calibration.fit.residual_rms
+        ));
+        solution.refit_without = Some(Box::new(Refit { excluded, studentized, solution: refit_solution }));
+    }
+    Ok(solution)
+}
+
+/// One fit of the intervals `used`, and the worst studentized residual (interval, value).
+fn fit(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    used: &[usize],
+    options: &SolveOptions,
+) -> Result<(Solution, Option<(usize, f64)>)> {
+    let mut warnings = Vec::new();
     let chosen: Vec<Plateau> = used.iter().map(|&i| plateaus[i].clone()).collect();
     if used.len() < MIN_INTERVALS {
         return Err(too_few(used.len(), &rough_directions(&chosen)));
@@ -610,9 +690,11 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
         }
     }
     let svd = weighted_jacobian
-        .try_svd(false, true, f64::EPSILON, 10_000)
+        .try_svd(true, true, f64::EPSILON, 10_000)
         .ok_or_else(|| Error::data("the free (ellipsoid) fit's Jacobian has no SVD"))?;
-    let v_t = svd.v_t.as_ref().ok_or_else(|| Error::data("the free fit's SVD has no V"))?;
+    let (Some(u_svd), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
+        return Err(Error::data("the free (ellipsoid) fit's SVD did not converge"));
+    };
     let sigma = &svd.singular_values;
     let sigma_max = sigma.max();
     let directions_now: Vec<Vec3> = intervals
@@ -709,7 +791,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
 
     // Residuals per channel: the output minus its nearest point on the fitted 1 g ellipsoid.
     let mut residuals = Vec::with_capacity(intervals.len());
-    let threshold = options.outlier_threshold.filter(|t| t.is_finite() && *t > 0.0);
+    let mut worst: Option<(usize, f64)> = None;
     for (row, interval) in intervals.iter().enumerate() {
         let plateau = &plateaus[interval.index];
         let a = p.t * (interval.x - p.centre);
@@ -722,17 +804,20 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
             .map(|v| [0, 1, 2].map(|c| residual[c] / v[c].sqrt()))
             .filter(|v| v.iter().all(|x| x.is_finite()));
         residuals.push(PlateauResidual { plateau: interval.index, residual, normalized });
-        let standardized = l.residuals[row] * l.weights[row].sqrt();
-        let standardized = if weighted { standardized } else { standardized / (chi2 / dof as f64).sqrt() };
-        if let Some(limit) = threshold
-            && standardized.abs() > limit
-        {
-            warnings.push(format!(
-                "{} reads {:.5} g, {:.1} standard deviations from 1 g: it may not have been static",
-                describe(interval.index, plateau),
-                length,
-                standardized.abs()
-            ));
+        // Externally studentized, as lsq: e/(s·√(1−h)), s from the other rows (at least 1 when
+        // weighted). Residuals at rounding level (noise-free data) say nothing.
+        let e = l.residuals[row] * l.weights[row].sqrt();
+        let leverage = u_svd.row(row).norm_squared();
+        let free = 1.0 - leverage;
+        if dof >= 2 && free > 1e-9 && chi2 > 1e-20 * intervals.len() as f64 {
+            let mut s2 = (chi2 - e * e / free) / (dof - 1) as f64;
+            if weighted {
+                s2 = s2.max(1.0);
+            }
+            let t = (e / (s2 * free).sqrt()).abs();
+            if s2 > 0.0 && t.is_finite() && worst.is_none_or(|(_, w)| t > w) {
+                worst = Some((interval.index, t));
+            }
         }
     }
     if cover.largest_gap_deg > GAP_WARNING_DEG {
@@ -759,13 +844,14 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
         plan: plan.clone(),
         source: options.source.clone(),
     };
-    Ok(Solution {
+    let solution = Solution {
         calibration,
         residuals,
         parameter_names: super::lsq::parameter_names(ModelKind::Linear),
         covariance: Some(covariance_rows),
         warnings,
-        saturated,
+        saturated: Vec::new(),
         refit_without: None,
-    })
+    };
+    Ok((solution, worst))
 }
