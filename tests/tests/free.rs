@@ -343,11 +343,13 @@ const IMUCAL_SESSION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/a
 const IMUCAL_CAL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/example_cal.json");
 const IMUCAL_GRAVITY: f64 = 9.81;
 
-fn imucal_detected() -> Vec<accelcal::raw::detect::DetectedPlateau> {
+/// imucal's session without its labels; with its rate (204.8 Hz, imucal's README) or, as the CLI
+/// reads it without flags, with none.
+fn imucal_detected(rate: bool) -> Vec<accelcal::raw::detect::DetectedPlateau> {
     let bytes = std::fs::read(IMUCAL_SESSION).unwrap();
     let options = ReadOptions {
         columns: ["acc_x", "acc_y", "acc_z"].iter().map(|n| ColumnRef::Name(n.to_string())).collect(),
-        time: TimeSource::Rate(204.8),
+        time: if rate { TimeSource::Rate(204.8) } else { TimeSource::default() },
         ..Default::default()
     };
     let mut reader = RawReader::new(options);
@@ -375,7 +377,7 @@ fn imucal_reference() -> SensorModel {
 /// 0.05 m/s².
 #[test]
 fn imucal_session_is_six_positions_not_a_free_session() {
-    let detected = imucal_detected();
+    let detected = imucal_detected(true);
     let mut free = plan::free();
     free.rig.set_gravity_m_s2(IMUCAL_GRAVITY);
     let assignment = assign(&free, &detected, &AssignOptions::default()).unwrap();
@@ -397,4 +399,54 @@ fn imucal_session_is_six_positions_not_a_free_session() {
         "imucal, detected plateaus under tumble6 (lsq) vs imucal's Ferraris: bias {difference:.3?} counts = {in_m_s2:.4?} m/s²"
     );
     assert!(in_m_s2.iter().all(|v| v.abs() < 0.05), "{in_m_s2:?}");
+}
+
+/// Read as the CLI reads it with no flags (no rate, so detection keeps plateaus from 32 samples), the
+/// session gives 12 static intervals: the six positions and six short pauses before and after the
+/// three turntable rotations, a few tenths of a degree off the positions' directions. The free fit
+/// then determines the bias well and the cross terms of the metric poorly, and says so; both agree
+/// with imucal's Ferraris result (example_cal.json) within the free fit's uncertainties.
+#[test]
+fn imucal_session_under_free_agrees_with_ferraris() {
+    let plateaus =
+        assign(&plan::free(), &imucal_detected(false), &AssignOptions::default()).unwrap().plateaus();
+    assert_eq!(plateaus.len(), 12);
+    let mut free = plan::free();
+    free.rig.set_gravity_m_s2(IMUCAL_GRAVITY);
+    let solution = calibrate(&free, &plateaus, &options()).unwrap();
+    let reference = imucal_reference();
+    let (value, sigma) = rotation_free(&solution);
+    let m = metric_of(&reference);
+    let expected = [
+        reference.bias[0],
+        reference.bias[1],
+        reference.bias[2],
+        m[0][0],
+        m[0][1],
+        m[0][2],
+        m[1][1],
+        m[1][2],
+        m[2][2],
+    ];
+    let p = inverse(&reference.matrix);
+    let difference: Vec3 = [0, 1, 2].map(|c| value[c] - expected[c]);
+    let in_m_s2: Vec3 =
+        [0, 1, 2].map(|i| (0..3).map(|j| p[i][j] * difference[j]).sum::<f64>() * IMUCAL_GRAVITY);
+    let z: Vec<f64> = (0..9).map(|i| (value[i] - expected[i]) / sigma[i]).collect();
+    // Metric differences relative to the diagonal scale.
+    let relative: Vec<String> =
+        (3..9).map(|i| format!("{:.1e}", (value[i] - expected[i]) / m[0][0])).collect();
+    println!(
+        "imucal under free vs Ferraris: bias {difference:.3?} counts = {in_m_s2:.4?} m/s²; bias σ {:.3?} counts; metric relative difference {relative:?}; in σ {z:.2?}; warnings {:?}",
+        &sigma[..3],
+        solution.warnings
+    );
+    assert!(in_m_s2.iter().all(|v| v.abs() < 0.05), "{in_m_s2:?}");
+    assert!(z.iter().all(|v| v.abs() < 3.0), "{z:?}");
+    // The diagonal of the metric within 5e-3, and the clustering said.
+    for (i, j) in [(0, 0), (1, 1), (2, 2)] {
+        let metric = accelcal::solve::free::metric(&solution.calibration.model).unwrap();
+        assert!(((metric[i][j] - m[i][j]) / m[i][j]).abs() < 5e-3);
+    }
+    assert!(solution.warnings.iter().any(|w| w.contains("cluster")), "{:?}", solution.warnings);
 }

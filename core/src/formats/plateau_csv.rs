@@ -149,7 +149,9 @@ pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
             _ => None,
         };
         let position_text = String::from_utf8_lossy(parser.field(position_column)).into_owned();
-        let Some(position) = plan.position_index(&position_text) else {
+        // A free plan has no positions: each row is one static interval, numbered in file order.
+        let free_index = plan.is_free().then_some(plateaus.len());
+        let Some(position) = free_index.or_else(|| plan.position_index(&position_text)) else {
             let labels: Vec<&str> = plan.positions.iter().map(|p| p.label.as_str()).collect();
             return Err(Error::parse(
                 line_no,
@@ -162,7 +164,14 @@ pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
                 ),
             ));
         };
-        if plan.step_index(position, set_g).is_none() {
+        if plan.is_free() && set_g != 0.0 {
+            return Err(Error::parse(
+                line_no,
+                column_no(set_column),
+                format!("{set_g} g: a free plan has static intervals only (set_g 0)"),
+            ));
+        }
+        if !plan.is_free() && plan.step_index(position, set_g).is_none() {
             let steps: Vec<String> =
                 plan.positions[position].steps_g.iter().map(|s| format!("{s}")).collect();
             return Err(Error::parse(

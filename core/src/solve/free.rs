@@ -55,7 +55,11 @@ pub const PARAMETERS: usize = 9;
 /// Fewest intervals accepted: one more than the parameters, so that the fit can be tested.
 pub const MIN_INTERVALS: usize = PARAMETERS + 1;
 /// A gap in the gravity directions wider than this (angular radius, degrees) gets a warning.
-pub const GAP_WARNING_DEG: f64 = 60.0;
+pub const GAP_WARNING_DEG: f64 = 75.0;
+/// A direction design whose smallest singular value is below this fraction of its largest gets a
+/// warning: the directions cluster in a few orientations (24 random directions give about 0.15 to 0.3,
+/// the six axis directions 0).
+pub const CLUSTER_WARNING_RATIO: f64 = 0.01;
 /// Intervals this close (degrees) to the six axis directions look like a six-position tumble.
 const AXIS_ALIGNED_DEG: f64 = 15.0;
 /// Singular values of the scaled Jacobian below this fraction of the largest: undetermined.
@@ -80,6 +84,9 @@ pub struct Coverage {
     pub gap_centre: Vec3,
     /// The signed axis nearest to the gap's centre, as "−Z".
     pub nearest_axis: String,
+    /// The gap's centre in words: the nearest axis ("−Z") when within 25° of it, else the signs of its
+    /// large components ("−X+Y−Z").
+    pub gap_name: String,
     /// Smallest singular value of the unit-free direction design (rows `[n_x², n_y², n_z², 2n_xn_y,
     /// 2n_xn_z, 2n_yn_z, n_x, n_y, n_z]`), over its largest; 0 when fewer than 9 directions.
     pub design_ratio: f64,
@@ -92,7 +99,7 @@ impl Coverage {
         format!(
             "add orientations with {} up (the largest gap among the gravity directions, {:.0}° in radius, \
              is around ({:.2}, {:.2}, {:.2}))",
-            self.nearest_axis, self.largest_gap_deg, c[0], c[1], c[2]
+            self.gap_name, self.largest_gap_deg, c[0], c[1], c[2]
         )
     }
 }
@@ -128,6 +135,18 @@ fn nearest_axis(v: Vec3) -> String {
         }
     }
     format!("{}{}", if v[best] >= 0.0 { "+" } else { "−" }, AXIS_NAMES[best].to_ascii_uppercase())
+}
+
+/// A direction in words: the nearest signed axis when within 25°, else the signs of the components
+/// above 0.35 ("−X+Y−Z").
+fn direction_name(v: Vec3) -> String {
+    if v.iter().any(|c| c.abs() >= 25f64.to_radians().cos()) {
+        return nearest_axis(v);
+    }
+    (0..3)
+        .filter(|&k| v[k].abs() >= 0.35)
+        .map(|k| format!("{}{}", if v[k] >= 0.0 { "+" } else { "−" }, AXIS_NAMES[k].to_ascii_uppercase()))
+        .collect()
 }
 
 /// The coverage of some gravity directions (any length; they are normalised, zero ones skipped).
@@ -176,6 +195,7 @@ pub fn coverage(directions: &[Vec3]) -> Coverage {
         largest_gap_deg: best.0.max(0.0),
         gap_centre: best.1,
         nearest_axis: nearest_axis(best.1),
+        gap_name: direction_name(best.1),
         design_ratio,
     }
 }
@@ -820,7 +840,16 @@ fn fit(
             }
         }
     }
-    if cover.largest_gap_deg > GAP_WARNING_DEG {
+    if cover.design_ratio < CLUSTER_WARNING_RATIO {
+        warnings.push(format!(
+            "the gravity directions of the {} intervals cluster in a few orientations (direction design \
+             ratio {:.1e} < {CLUSTER_WARNING_RATIO}): the bias is determined but the metric's cross terms \
+             poorly, see their uncertainties; {}",
+            intervals.len(),
+            cover.design_ratio,
+            cover.advice()
+        ));
+    } else if cover.largest_gap_deg > GAP_WARNING_DEG {
         warnings.push(format!(
             "the gravity directions of the {} intervals leave a gap: {}",
             intervals.len(),
