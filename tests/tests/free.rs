@@ -450,3 +450,58 @@ fn imucal_session_under_free_agrees_with_ferraris() {
     }
     assert!(solution.warnings.iter().any(|w| w.contains("cluster")), "{:?}", solution.warnings);
 }
+
+/// Arbitrary tables (any size, values from 1e-300 to 1e300, zero and missing deviations, repeated
+/// rows) give an error or a finite calibration, never a panic or a NaN; the same for the detected-
+/// plateau path's rough fit.
+#[test]
+fn arbitrary_tables_never_panic() {
+    let mut random = Random(2024);
+    let mut fitted = 0;
+    for case in 0..200 {
+        let n = (random.next_u64() % 30) as usize;
+        let magnitude = 10f64.powi((random.next_u64() % 601) as i32 - 300);
+        let repeated = case % 7 == 0;
+        let mut plateaus: Vec<Plateau> = (0..n)
+            .map(|k| {
+                let mean = [random.normal(), random.normal(), random.normal()].map(|v| v * magnitude);
+                let mut p = Plateau::new(k, 0.0, mean);
+                match random.next_u64() % 4 {
+                    0 => {}
+                    1 => p.std = Some([0.0; 3]),
+                    _ => p.std = Some([random.uniform() * magnitude; 3]),
+                }
+                p.count = Some(random.next_u64() % 1000);
+                p
+            })
+            .collect();
+        // Every other table is a real session at some scale, with its noise scaled alike.
+        if case % 2 == 0 {
+            for (p, real) in plateaus.iter_mut().zip(intervals(case, n, 7.0, 400)) {
+                p.mean = real.mean.map(|v| v * magnitude);
+                p.std = p.std.map(|_| [7.0 * magnitude; 3]);
+            }
+        }
+        if repeated && n > 1 {
+            let first = plateaus[0].clone();
+            for p in &mut plateaus {
+                p.mean = first.mean;
+            }
+        }
+        if let Ok(solution) = free_fit(&plateaus) {
+            fitted += 1;
+            let c = &solution.calibration;
+            assert!(
+                c.model.bias.iter().chain(c.model.matrix.iter().flatten()).all(|v| v.is_finite()),
+                "case {case}"
+            );
+            assert!(solution.covariance.unwrap().iter().flatten().all(|v| v.is_finite()), "case {case}");
+            assert!(c.fit.residual_rms.is_finite() && c.fit.condition.is_finite(), "case {case}");
+        }
+        let means: Vec<Vec3> = plateaus.iter().map(|p| p.mean).collect();
+        if let Some(model) = accelcal::solve::free::rough_model(&means) {
+            assert!(model.bias.iter().chain(model.matrix.iter().flatten()).all(|v| v.is_finite()));
+        }
+    }
+    assert!(fitted >= 40, "only {fitted} tables were fitted");
+}
