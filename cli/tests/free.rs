@@ -35,11 +35,13 @@ fn a_simulated_hand_held_log_calibrates_under_free() {
     let out =
         run(&dir, &["simulate", "--plan", "free", "-o", "hand.csv", "--truth", "truth.json", "--seed", "4"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    let out =
-        run(&dir, &["calibrate", "hand.csv", "--plan", "free", "-o", "cal.json", "--save-plateaus", "t.csv"]);
+    let args = ["calibrate", "hand.csv", "--plan", "free", "-o", "cal.json", "--save-plateaus", "t.csv"];
+    let out = run(&dir, &[&args[..], &["--orientation-svg", "o.svg"]].concat());
     assert!(out.status.success(), "{}", text(&out.stderr));
     let report = text(&out.stdout);
     assert!(report.contains("method ellipsoid") && report.contains("Gauge: imu_tk"), "{report}");
+    let svg = std::fs::read_to_string(dir.join("o.svg")).unwrap();
+    assert!(svg.contains("Gravity directions of 24 intervals"), "{svg}");
     let json = std::fs::read_to_string(dir.join("cal.json")).unwrap();
     assert!(json.contains("\"gauge\""), "{json}");
     let calibration = read_calibration_json(&json).unwrap();

@@ -25,11 +25,18 @@ pub struct ExportArgs {
     /// Write a self-contained HTML report (parameters, fit, plots, the calibration JSON) to this file.
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
+    /// Write the gravity directions of the plateaus on equal-area discs (both hemispheres) as SVG; for
+    /// `calibrate`, which has the plateaus.
+    #[arg(long, value_name = "FILE")]
+    pub orientation_svg: Option<PathBuf>,
 }
 
 impl ExportArgs {
     pub fn any(&self) -> bool {
-        self.imucal.is_some() || self.c_header.is_some() || self.report.is_some()
+        self.imucal.is_some()
+            || self.c_header.is_some()
+            || self.report.is_some()
+            || self.orientation_svg.is_some()
     }
 
     /// Writes every requested file; `report` holds what the HTML report shows beyond the calibration.
@@ -43,6 +50,12 @@ impl ExportArgs {
             let text = html_report(&Report { calibration, ..*report }).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (HTML report)", path.display()));
+        }
+        if let Some(path) = &self.orientation_svg {
+            let directions = accelcal::solve::free::directions(&calibration.model, report.plateaus);
+            let text = accelcal::export::svg::orientation_plot(&directions, Default::default()).plain()?;
+            write_file(path, text.as_bytes())?;
+            note(quiet, &format!("wrote {} (orientation plot)", path.display()));
         }
         if let Some(path) = &self.c_header {
             let text = write_c_header(calibration).plain()?;
