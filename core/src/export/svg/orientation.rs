@@ -50,6 +50,11 @@ pub fn orientation_plot(directions: &[Vec3], size: PlotSize) -> Result<String> {
     let centres = [(w / 4.0, h / 2.0 + 15.0), (3.0 * w / 4.0, h / 2.0 + 15.0)];
     render(size, &title, |root| {
         root.draw(&Text::new(title.clone(), (20, 12), text(TITLE_SIZE)))?;
+        root.draw(&Text::new(
+            "Both discs seen from +Z; rings at 30° and 60° from each disc's pole, the rim is the equator",
+            (20, 40),
+            text(TICK_SIZE),
+        ))?;
         for (disc, &(pole, name, count)) in
             [(1.0, "+Z up hemisphere", upper), (-1.0, "−Z up hemisphere", units.len() - upper)]
                 .iter()
