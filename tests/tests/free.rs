@@ -237,32 +237,34 @@ fn too_few_or_badly_spread_intervals_are_refused_or_warned() {
 }
 
 #[test]
-fn an_interval_that_was_not_static_is_flagged_and_the_fit_repeated() {
+fn an_interval_that_was_not_static_is_left_out() {
     let mut plateaus = intervals(21, 20, 7.0, 400);
     // A push of about 0.01 g along the output during interval 8: some 60 standard deviations of a mean.
     for c in 0..3 {
         plateaus[7].mean[c] += 12.0;
     }
     let solution = free_fit(&plateaus).unwrap();
-    let refit = solution.refit_without.as_ref().expect("a refit");
-    assert_eq!(refit.excluded, vec![7]);
+    let excluded = &solution.calibration.fit.excluded;
+    assert_eq!(excluded.len(), 1);
+    assert_eq!(excluded[0].plateau, 7);
     assert!(
-        solution.warnings.iter().any(|w| w.contains("interval 8 is an outlier")),
+        solution.warnings.iter().any(|w| w.contains("interval 8 left out as an outlier")),
         "{:?}",
         solution.warnings
     );
+    // Without it the fit agrees with the noise and with the truth.
+    assert_eq!(solution.calibration.fit.adequate, Some(true));
+    assert!(solution.calibration.fit.chi2_dof.unwrap() < 2.0);
     let expected = truth_values();
-    let error = |s: &Solution| {
-        let (value, sigma) = rotation_free(s);
-        (0..9).map(|i| (value[i] - expected[i]).abs() / sigma[i]).fold(0.0, f64::max)
-    };
-    // With it the χ² test fails (and the uncertainties are inflated); without it the fit agrees with
-    // the noise and with the truth.
-    assert!(solution.calibration.fit.chi2_dof.unwrap() > 3.0);
-    assert!(solution.warnings.iter().any(|w| w.contains("Birge")));
-    assert!(refit.solution.calibration.fit.chi2_dof.unwrap() < 2.0);
-    assert!(error(&refit.solution) < 4.0, "{}", error(&refit.solution));
-    assert!(free_fit(&intervals(21, 20, 7.0, 400)).unwrap().refit_without.is_none());
+    let (value, sigma) = rotation_free(&solution);
+    let worst = (0..9).map(|i| (value[i] - expected[i]).abs() / sigma[i]).fold(0.0, f64::max);
+    assert!(worst < 4.0, "{worst}");
+    // With the outlier test off the push stays in: the χ² test fails and the uncertainties grow.
+    let off = SolveOptions { outlier_threshold: None, ..options() };
+    let kept = calibrate(&plan::free(), &plateaus, &off).unwrap();
+    assert_eq!(kept.calibration.fit.adequate, Some(false));
+    assert!(kept.warnings.iter().any(|w| w.contains("Birge")));
+    assert!(free_fit(&intervals(21, 20, 7.0, 400)).unwrap().calibration.fit.excluded.is_empty());
 }
 
 #[test]

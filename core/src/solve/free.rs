@@ -31,15 +31,16 @@
 //!
 //! # Robustness
 //!
-//! Saturated intervals are left out as by the other solvers. An interval whose externally studentized
-//! residual exceeds [`SolveOptions::outlier_threshold`] (it was not static, or the hand pushed) is
-//! flagged and the fit repeated without it, as [`super::lsq`] does, while at least [`MIN_INTERVALS`]
-//! remain; the main result keeps every interval and the repeated one is in
-//! [`Solution::refit_without`].
+//! Saturated intervals and those excluded by hand are left out as by the other solvers. When the χ²
+//! test fails and an interval's externally studentized residual exceeds
+//! [`SolveOptions::outlier_threshold`] (it was not static, or the hand pushed), it is left out, at
+//! most two, and only when the fit without them passes the test and keeps at least [`MIN_INTERVALS`],
+//! as [`super::lsq`] does; the exclusions are recorded in the fit summary.
 
 use crate::solve::support;
 use crate::solve::{
-    Calibration, FitSummary, Method, ModelKind, PlateauResidual, Refit, Solution, SolveOptions,
+    Calibration, ExclusionReason, FitSummary, Method, ModelChoice, ModelKind, PlateauResidual, Solution,
+    SolveOptions, UncertaintyBasis,
 };
 use crate::{AXIS_NAMES, Error, Mat3, Plan, Plateau, Result, SensorModel, Vec3};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
@@ -65,6 +66,8 @@ const AXIS_ALIGNED_DEG: f64 = 15.0;
 /// Singular values of the scaled Jacobian below this fraction of the largest: undetermined.
 const RANK_TOLERANCE: f64 = 1e-9;
 const MAX_ITERATIONS: usize = 200;
+/// At most this many intervals are left out as outliers (as lsq).
+const MAX_OUTLIER_REMOVALS: usize = 2;
 /// Candidate directions for the largest empty cap.
 const GAP_CANDIDATES: usize = 2000;
 
@@ -570,80 +573,68 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
             ),
         ));
     }
-    if options.model == ModelKind::Quadratic {
+    if options.model == ModelChoice::Fixed(ModelKind::Quadratic) {
         return Err(Error::invalid("model", "the free (ellipsoid) calibration is linear only"));
     }
     validate(plateaus)?;
-    let (used, saturated, saturation_warnings) = support::screen_saturated(plan, plateaus, options)?;
-    let (mut solution, mut worst) = fit(plan, plateaus, &used, options)?;
-    solution.saturated = saturated;
-    let mut warnings = saturation_warnings;
-    warnings.append(&mut solution.warnings);
-    solution.warnings = warnings;
-    let Some(threshold) = options.outlier_threshold.filter(|t| t.is_finite() && *t > 0.0) else {
-        return Ok(solution);
-    };
-    // As lsq: leave out the worst interval and fit again while one stands out, at most a quarter of
-    // them, and never below the minimum.
-    let max_removals = (used.len() / 4).min(32);
-    let mut current = used;
-    let mut excluded = Vec::new();
-    let mut studentized = Vec::new();
-    let mut refit: Option<Solution> = None;
-    while let Some((index, value)) = worst.filter(|&(_, t)| t > threshold) {
-        let name = describe(index, &plateaus[index]);
-        if excluded.len() >= max_removals || current.len() <= MIN_INTERVALS {
-            solution.warnings.push(format!(
-                "{name} reads far from 1 g (studentized residual {value:.1} > {threshold}) but no more \
-                 intervals can be left out ({} already)",
-                excluded.len()
-            ));
-            break;
-        }
-        let trial: Vec<usize> = current.iter().copied().filter(|&i| i != index).collect();
-        match fit(plan, plateaus, &trial, options) {
-            Ok((next, next_worst)) => {
-                solution.warnings.push(format!(
-                    "{name} is an outlier (studentized residual {value:.1} > {threshold}: it may not have \
-                     been static); the fit was repeated without it"
-                ));
-                excluded.push(index);
-                studentized.push(value);
-                current = trial;
-                worst = next_worst;
-                refit = Some(next);
-            }
-            Err(error) => {
-                solution.warnings.push(format!(
-                    "{name} looks like an outlier (studentized residual {value:.1} > {threshold}) but the \
-                     fit cannot do without it: {error}"
-                ));
+    let screened = support::screen(plan, plateaus, options)?;
+    let saturated = screened.saturated();
+    let used = screened.used;
+    let mut excluded = screened.excluded;
+    let mut warnings = screened.warnings;
+    let mut current = fit(plan, plateaus, &used, options)?;
+    // As lsq: when the χ² test fails and one or two intervals stand out, leave them out only when
+    // that makes the test pass (an interval that was not static), never below the minimum.
+    if current.passes == Some(false)
+        && let Some(threshold) = options.outlier_threshold.filter(|t| t.is_finite() && *t > 0.0)
+    {
+        let mut trial = used.clone();
+        let mut removed: Vec<(usize, f64)> = Vec::new();
+        let mut worst = current.worst;
+        while removed.len() < MAX_OUTLIER_REMOVALS && trial.len() > MIN_INTERVALS {
+            let Some((index, value)) = worst.filter(|&(_, t)| t > threshold) else { break };
+            trial.retain(|&i| i != index);
+            removed.push((index, value));
+            let Ok(next) = fit(plan, plateaus, &trial, options) else { break };
+            if next.passes == Some(true) {
+                for &(index, studentized) in &removed {
+                    warnings.push(format!(
+                        "{} left out as an outlier (it may not have been static): studentized residual \
+                         {studentized:.1} > {threshold}, and without it the model passes its χ² test",
+                        describe(index, &plateaus[index])
+                    ));
+                    excluded.push(support::exclusion(
+                        plateaus,
+                        index,
+                        ExclusionReason::Outlier { studentized },
+                    ));
+                }
+                current = next;
                 break;
             }
+            worst = next.worst;
         }
     }
-    if let Some(mut refit_solution) = refit {
-        refit_solution.saturated = solution.saturated.clone();
-        solution.warnings.push(format!(
-            "the fit without the {} outlier interval{} has residual RMS {:.3e} (with them {:.3e}); both \
-             results are reported",
-            excluded.len(),
-            if excluded.len() == 1 { "" } else { "s" },
-            refit_solution.calibration.fit.residual_rms,
-            solution.calibration.fit.residual_rms
-        ));
-        solution.refit_without = Some(Box::new(Refit { excluded, studentized, solution: refit_solution }));
-    }
+    let mut solution = current.solution;
+    solution.saturated = saturated;
+    excluded.sort_by_key(|e| e.plateau);
+    solution.calibration.fit.excluded = excluded;
+    warnings.append(&mut solution.warnings);
+    solution.set_warnings(warnings);
     Ok(solution)
 }
 
-/// One fit of the intervals `used`, and the worst studentized residual (interval, value).
-fn fit(
-    plan: &Plan,
-    plateaus: &[Plateau],
-    used: &[usize],
-    options: &SolveOptions,
-) -> Result<(Solution, Option<(usize, f64)>)> {
+/// One fit, before the outlier handling.
+struct FreeFit {
+    solution: Solution,
+    /// The worst externally studentized residual (interval, value) when it can be judged.
+    worst: Option<(usize, f64)>,
+    /// Whether the χ² test passes, when the fit is weighted.
+    passes: Option<bool>,
+}
+
+/// One fit of the intervals `used`.
+fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions) -> Result<FreeFit> {
     let mut warnings = Vec::new();
     let chosen: Vec<Plateau> = used.iter().map(|&i| plateaus[i].clone()).collect();
     if used.len() < MIN_INTERVALS {
@@ -760,6 +751,7 @@ fn fit(
     }
     let chi2 = cost(&l);
     let dof = intervals.len() - PARAMETERS;
+    let passes = weighted.then(|| chi2 <= support::chi2_quantile_999(dof));
     if !weighted {
         covariance.scale_mut(chi2 / dof as f64);
     } else if let Some(ratio) = support::birge_ratio(chi2, dof) {
@@ -862,6 +854,13 @@ fn fit(
         chi2_dof: weighted.then(|| chi2 / dof as f64),
         condition: if condition.is_finite() { condition } else { f64::MAX },
         plateaus: intervals.len(),
+        adequate: passes,
+        uncertainty_basis: match passes {
+            None => UncertaintyBasis::ResidualScatter,
+            Some(true) => UncertaintyBasis::PlateauVariances,
+            Some(false) => UncertaintyBasis::ScaledForMisfit,
+        },
+        ..FitSummary::default()
     };
     let calibration = Calibration {
         method: Method::Ellipsoid,
@@ -872,6 +871,7 @@ fn fit(
         fit,
         plan: plan.clone(),
         source: options.source.clone(),
+        warnings: Vec::new(),
     };
     let solution = Solution {
         calibration,
@@ -880,7 +880,7 @@ fn fit(
         covariance: Some(covariance_rows),
         warnings,
         saturated: Vec::new(),
-        refit_without: None,
+        closed_form_bias: None,
     };
-    Ok((solution, worst))
+    Ok(FreeFit { solution, worst, passes })
 }
