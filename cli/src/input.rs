@@ -28,7 +28,7 @@ pub const IMUCAL_DEFAULT_GRAVITY: f64 = 9.81;
 /// The options every command with a plan takes.
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlanArgs {
-    /// A preset name (centrifuge12, tumble6) or a plan TOML file (see `accelcal plan show`).
+    /// A preset name (centrifuge12, tumble6, free) or a plan TOML file (see `accelcal plan show`).
     #[arg(long, value_name = "NAME|FILE")]
     pub plan: String,
     /// Local gravity in m/s²; overrides the plan's.

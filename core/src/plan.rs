@@ -418,7 +418,7 @@ pub fn free() -> Plan {
     Plan {
         name: "free".to_string(),
         description: "Static orientations in the gravity field, held by hand in any attitudes (at least \
-                      nine, spread over the sphere); fitted by |a| = 1 g (Tedaldi et al. 2014)."
+                      ten, spread over the sphere); fitted by |a| = 1 g (Tedaldi et al. 2014)."
             .to_string(),
         rig: Rig::GravityField { gravity_m_s2: 9.80665 },
         positions: Vec::new(),

@@ -312,7 +312,7 @@ fn simulate(config: &HandheldConfig) -> (Vec<SampleBlock>, Handheld) {
 fn simulated_hand_held_sessions_recover_the_sensor() {
     let model = truth();
     let expected = truth_values();
-    let seeds = 20;
+    let seeds = 60;
     let mut inside = 0;
     let mut worst: f64 = 0.0;
     for seed in 0..seeds {
@@ -337,7 +337,7 @@ fn simulated_hand_held_sessions_recover_the_sensor() {
     println!(
         "hand-held logs, {seeds} seeds: {rate:.3} of bias and metric entries within 2σ, worst {worst:.2}σ"
     );
-    assert!(rate >= 0.88, "{rate}");
+    assert!((0.91..=0.99).contains(&rate), "{rate}");
     assert!(worst < 4.5, "{worst}");
 }
 
