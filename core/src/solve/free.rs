@@ -19,15 +19,18 @@
 //! `T` upper triangular finishes. Each interval's weight is `1/var(r_i)` with
 //! `var(r_i) = g_iᵀ·diag(s²/n)·g_i`, `g_i = Tᵀa_i/|a_i|`, from the interval's own standard deviation
 //! and count (effective variance). The covariance is `(JᵀWJ)⁻¹`; the χ² test at 99.9% and the Birge
-//! scaling are those of the least-squares solver ([`super::support::birge_ratio`]). Without variances
+//! scaling are those of the least-squares solver (the same helpers). Without variances
 //! the weights are one and the covariance is scaled by the residual variance.
 //!
 //! # Identifiability
 //!
 //! At least 10 intervals are needed (9 parameters, and one spare so that the fit can be tested; 9 give
-//! an exactly determined fit and are refused). Their gravity directions must spread over the sphere:
-//! [`coverage`] measures the largest empty cap, and a gap wider than [`GAP_WARNING_DEG`] gets a warning
-//! that names the orientation to add.
+//! an exactly determined fit and are refused, whatever `allow_exact` says: nothing would check them).
+//! Their gravity directions must spread over the sphere: [`coverage`] measures the largest empty cap
+//! and the conditioning of the direction design. A gap wider than [`GAP_WARNING_DEG`], or directions
+//! clustered in a few orientations (design ratio below [`CLUSTER_WARNING_RATIO`], e.g. a six-position
+//! tumble with short pauses), get a warning that names the orientation to add. Fewer than 10 intervals
+//! are refused with the same advice, and with a pointer to `tumble6` when they lie near the axes.
 //!
 //! # Robustness
 //!
