@@ -653,30 +653,62 @@ fn raw_logs_detect_assign_and_calibrate() {
         &["invalid --min-duration: must be ≥ 0 s, got -1"],
     );
 
-    // A static log under a gravity-field plan draws no doubt; a centrifuge log does, on stderr
-    // and in the report's warnings, also with --json.
+    // A static log under a gravity-field plan draws no doubt; a centrifuge log under it is refused
+    // (exit 1) with what was found and what to try, also with --json and -q; detect still prints
+    // its report.
     let tumble = check(&dir, &["detect", "tumble.csv", "--plan", "tumble6"], 0, &[], &[]);
     assert!(!tumble.stderr.contains("warning") && !tumble.stdout.contains("warning"), "{tumble:#?}");
     let accelerated =
-        "this log looks accelerated (a centrifuge run?), and plan tumble6 expects static positions";
-    let doubted = check(
-        &dir,
-        &["calibrate", "run.csv", "--plan", "tumble6"],
-        0,
-        &["Warnings", accelerated],
-        &["accelcal: warning: ", accelerated],
-    );
-    assert!(doubted.stderr.contains("steady plateaus read far from 1 g"), "{doubted:#?}");
+        "this log looks accelerated (a centrifuge run?) and plan tumble6 expects static positions";
+    let refused = check(&dir, &["calibrate", "run.csv", "--plan", "tumble6"], 1, &[], &[accelerated]);
+    assert!(refused.stderr.contains("try a centrifuge plan such as --plan centrifuge12"), "{refused:#?}");
     check(
         &dir,
-        &["calibrate", "run.csv", "--plan", "tumble6", "--json"],
-        0,
-        &["\"accelcal-calibration\""],
+        &["calibrate", "run.csv", "--plan", "tumble6", "--json", "-o", "no.json"],
+        1,
+        &[],
         &[accelerated],
     );
-    check(&dir, &["detect", "run.csv", "--plan", "tumble6"], 0, &[accelerated], &[accelerated]);
-    let quiet = check(&dir, &["calibrate", "run.csv", "--plan", "tumble6", "-q", "--json"], 0, &[], &[]);
-    assert!(quiet.stderr.is_empty(), "{quiet:#?}");
+    assert!(!dir.join("no.json").exists(), "a refused log wrote a calibration");
+    check(
+        &dir,
+        &["detect", "run.csv", "--plan", "tumble6"],
+        1,
+        &["6 of 6 steps of plan tumble6"],
+        &[accelerated],
+    );
+    check(&dir, &["calibrate", "run.csv", "--plan", "tumble6", "-q", "--json"], 1, &[], &[accelerated]);
+    // A gravity-field log under the centrifuge plan.
+    let static_log = check(&dir, &["calibrate", "tumble.csv", "--plan", "centrifuge12"], 1, &[], &[]);
+    assert!(
+        static_log.stderr.contains("of 48 steps of centrifuge12 are missing")
+            && static_log.stderr.contains("this looks like a gravity-field session; try --plan tumble6"),
+        "{static_log:#?}"
+    );
+    // A flag that does nothing on a plateau table is refused by name.
+    check(
+        &dir,
+        &["calibrate", "plateaus.csv", "--plan", "centrifuge12", "--rate", "100"],
+        1,
+        &[],
+        &["--rate has no effect on a plateau table"],
+    );
+    check(
+        &dir,
+        &[
+            "calibrate",
+            "plateaus.csv",
+            "--plan",
+            "centrifuge12",
+            "--columns",
+            "ax,ay,az",
+            "--min-duration",
+            "2",
+        ],
+        1,
+        &[],
+        &["--columns, --min-duration have no effect on a plateau table"],
+    );
 
     // A centrifuge calibration against a gravity-field one of the same sensor: simulate the tumble
     // with the centrifuge calibration as the sensor, calibrate it, evaluate both on the centrifuge log.
