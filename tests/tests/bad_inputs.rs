@@ -11,10 +11,8 @@ use accelcal::formats::imucal_json::read_imucal_json;
 use accelcal::formats::permalink::decode_permalink;
 use accelcal::formats::plan_toml::read_plan_toml;
 use accelcal::formats::plateau_csv::read_plateau_csv;
-use accelcal::raw::assign::{AssignOptions, assign};
-use accelcal::raw::detect::{DetectOptions, Detector};
-use accelcal::raw::labelled::LabelAverager;
-use accelcal::raw::reader::{ColumnRef, RawReader, ReadOptions};
+use accelcal::raw::reader::{ColumnRef, ReadOptions};
+use accelcal::session::{Session, SessionOptions};
 use accelcal::solve::{Calibration, Method, SolveOptions, calibrate};
 use accelcal::{Error, Plan, Result};
 use serde_json::Value;
@@ -119,37 +117,22 @@ fn solve_options(case: &Case) -> SolveOptions {
     SolveOptions { method, rails: case.rails, source: case.file.clone(), ..SolveOptions::default() }
 }
 
-/// A raw log streamed in chunks through the reader, the detector and the assignment.
-fn raw_plateaus(bytes: &[u8], plan: &Plan, case: &Case) -> Result<Vec<accelcal::Plateau>> {
-    let mut options = ReadOptions::default();
-    if let Some(columns) = &case.columns {
-        options.columns = ColumnRef::parse_list(columns)?;
-    }
-    let mut reader = RawReader::new(options);
-    let mut detector = Detector::new(DetectOptions::default())?;
-    for chunk in bytes.chunks(CHUNK) {
-        let block = reader.push(chunk)?;
-        detector.push(&block)?;
-    }
-    let block = reader.finish()?;
-    detector.push(&block)?;
-    let detection = detector.finish()?;
-    let assignment = assign(plan, &detection.plateaus, &AssignOptions::default())?;
-    Ok(assignment.plateaus())
-}
-
-/// A labelled log streamed through the reader and averaged per label.
-fn labelled_plateaus(bytes: &[u8], plan: &Plan, case: &Case) -> Result<Vec<accelcal::Plateau>> {
-    let options =
+/// A raw or labelled log streamed in chunks through the core's session.
+fn session_plateaus(bytes: &[u8], plan: &Plan, case: &Case) -> Result<Vec<accelcal::Plateau>> {
+    let mut read =
         ReadOptions { label: case.label.as_deref().map(ColumnRef::parse), ..ReadOptions::default() };
-    let mut reader = RawReader::new(options);
-    let mut averager = LabelAverager::new();
-    for chunk in bytes.chunks(CHUNK) {
-        averager.push(&reader.push(chunk)?)?;
+    if let Some(columns) = &case.columns {
+        read.columns = ColumnRef::parse_list(columns)?;
     }
-    averager.push(&reader.finish()?)?;
-    let names = reader.header().map(|h| h.labels.clone()).unwrap_or_default();
-    Ok(averager.finish(plan, &names)?.plateaus)
+    let mut session = Session::new(plan.clone(), SessionOptions { read, ..SessionOptions::default() })?;
+    for chunk in bytes.chunks(CHUNK) {
+        session.push(chunk)?;
+    }
+    let result = session.finish()?;
+    match result.refusal() {
+        Some(refusal) => Err(refusal),
+        None => Ok(result.plateaus),
+    }
 }
 
 /// Runs a case through the core. `Ok(Some(_))` for a calibration, `Ok(None)` for a file that only
@@ -160,8 +143,7 @@ fn run(case: &Case) -> Result<Option<Calibration>> {
         "raw" | "labelled" | "plateau" => {
             let plan = load_plan(case.plan.as_deref().unwrap_or("centrifuge12"))?;
             let plateaus = match case.kind.as_str() {
-                "raw" => raw_plateaus(&bytes, &plan, case)?,
-                "labelled" => labelled_plateaus(&bytes, &plan, case)?,
+                "raw" | "labelled" => session_plateaus(&bytes, &plan, case)?,
                 _ => read_plateau_csv(&bytes, &plan)?,
             };
             Ok(Some(calibrate(&plan, &plateaus, &solve_options(case))?.calibration))
