@@ -423,9 +423,21 @@ pub struct SolveOptionsJs {
     /// Output rails `[low, high]`: plateaus at or beyond them are saturated and left out.
     #[serde(default)]
     pub rails: Option<[f64; 2]>,
-    /// Studentized residual above which a plateau is refitted without (lsq); 0 turns the test off.
+    /// Studentized residual above which a plateau is a candidate outlier (lsq); 0 turns it off.
     #[serde(default)]
     pub outlier_threshold: Option<f64>,
+    /// Plateaus to leave out by hand.
+    #[serde(default)]
+    pub exclude: Vec<ExcludeJs>,
+    #[serde(default)]
+    pub allow_exact: Option<bool>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct ExcludeJs {
+    pub position: usize,
+    pub set_g: f64,
 }
 
 impl SolveOptionsJs {
@@ -458,6 +470,8 @@ impl SolveOptionsJs {
             }
             options.outlier_threshold = (threshold > 0.0).then_some(threshold);
         }
+        options.exclude = self.exclude.iter().map(|e| (e.position, e.set_g)).collect();
+        options.allow_exact = self.allow_exact.unwrap_or(false);
         Ok(options)
     }
 }
@@ -575,6 +589,8 @@ mod tests {
             source: None,
             rails: None,
             outlier_threshold: None,
+            exclude: Vec::new(),
+            allow_exact: None,
         };
         assert!(options.to_core().unwrap_err().to_string().contains("method"));
         let options = SolveOptionsJs { method: None, rails: Some([1.0, 0.0]), ..options };

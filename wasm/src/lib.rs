@@ -87,7 +87,31 @@ export interface Plateau {
 
 export interface Model { bias: Vec3; matrix: Mat3; secondOrder: Vec3 | null }
 
-export interface FitSummary { residualRms: number; chi2Dof: number | null; condition: number; plateaus: number }
+export interface ModelSelection {
+  criterion: "F test" | "BIC";
+  linearChi2Dof: number | null;
+  quadraticChi2Dof: number | null;
+  /** Per channel: the F statistic, or BIC(linear) − BIC(quadratic). */
+  statistic: Vec3;
+  /** The F test's 99.9% critical values; null for BIC. */
+  threshold: Vec3 | null;
+  chosen: ModelName;
+}
+
+export interface Exclusion { plateau: number; position: number; setG: number; kind: "saturated" | "by hand" | "outlier"; reason: string }
+
+export interface FitSummary {
+  residualRms: number;
+  chi2Dof: number | null;
+  condition: number;
+  plateaus: number;
+  /** Whether the model passes its χ² test; null when it cannot be tested. */
+  adequate?: boolean | null;
+  /** What the ± rests on: "plateau variances", "plateau variances scaled for misfit", "residual scatter", "unknown". */
+  uncertaintyBasis?: string | null;
+  modelSelection?: ModelSelection | null;
+  excluded?: Exclusion[];
+}
 
 export type MethodName = "lsq" | "paper" | "ferraris";
 export type ModelName = "linear" | "quadratic";
@@ -102,17 +126,24 @@ export interface Calibration {
   fit: FitSummary;
   plan: Plan;
   source: string;
+  /** Everything the user was warned about when the calibration was made. */
+  warnings?: string[];
 }
 
 export interface SolveOptions {
   method?: MethodName;
-  model?: ModelName;
+  /** "auto" (the default) fits both and chooses by the F test or BIC. */
+  model?: ModelName | "auto";
   outputUnit?: string;
   source?: string;
   /** Output rails [low, high]: plateaus at or beyond them are saturated and left out. */
   rails?: [number, number] | null;
-  /** Studentized residual above which a plateau is refitted without (lsq, default 4); 0 turns it off. */
+  /** When the model fails its χ² test, a plateau above this studentized residual is left out if that makes the test pass (lsq, default 4); 0 turns it off. */
   outlierThreshold?: number | null;
+  /** Plateaus to leave out by hand: position index (0-based) and set point. */
+  exclude?: { position: number; setG: number }[];
+  /** Accept an exactly determined fit; its uncertainty is then unknown. */
+  allowExact?: boolean | null;
 }
 
 export interface PlateauResidual { plateau: number; residual: Vec3; normalized: Vec3 | null }
@@ -148,7 +179,16 @@ export interface DetectOptions {
   noise?: number | null;
   /** Time cut from both ends of each plateau (s). */
   settleS?: number | null;
+  /** Largest difference (g) between a plateau and the step it is assigned to. */
+  maxErrorG?: number | null;
+  /** Gravity plans: largest tilt (degrees) of a plateau from its axis. */
+  maxTiltDeg?: number | null;
+  /** Calibrate on what is there when missing steps leave a parameter without redundancy. */
+  allowPartial?: boolean | null;
 }
+
+/** Something the core's session found; severity "error" is a refusal. */
+export interface Finding { kind: string; severity: "note" | "warning" | "error"; message: string; plateaus: number[] }
 
 export interface RawSessionOptions { plan: Plan; read?: ReadOptions; detect?: DetectOptions }
 
@@ -208,6 +248,10 @@ export interface RawResult {
   labelled: boolean;
   envelope: Envelope | null;
   preview: Preview;
+  /** Everything the core found: notes, warnings and errors. */
+  findings: Finding[];
+  /** Why the log does not fit its plan (the CLI's message), or null. */
+  refusal: string | null;
 }
 
 export interface EvaluationError {

@@ -1,18 +1,21 @@
-//! The streaming raw-log session: bytes in chunk by chunk, then detection, assignment and the envelope.
+//! The streaming raw-log session: the core's [`accelcal::session`] behind a JavaScript handle.
 //!
-//! The page's worker slices the file and pushes each slice; nothing holds the whole log. Besides the
-//! plateau table the session keeps a decimated preview of the channels (at most [`PREVIEW_POINTS`]
-//! samples, evenly spaced) for the raw-versus-compensated plot.
+//! The page's worker slices the file and pushes each slice; nothing holds the whole log. The core
+//! session does the reading, detection, assignment and the checks that the log fits its plan; this
+//! wrapper only keeps a decimated preview of the channels (at most [`PREVIEW_POINTS`] samples, evenly
+//! spaced) for the raw-versus-compensated plot, and translates the result. [`RawSession::calibrate`]
+//! calibrates the session's plateaus through the core, which refuses a log that does not fit its
+//! plan with the CLI's message.
 
-use crate::boundary::PlanJs;
+use crate::boundary::{PlanJs, SolutionJs, SolveOptionsJs};
 use crate::boundary::{PlateauJs, plateaus_from_core};
 use crate::{from_js, js_error};
 use accelcal::raw::SampleBlock;
-use accelcal::raw::assign::{AssignOptions, Assignment, assign};
-use accelcal::raw::detect::{DetectOptions, Detection, Detector};
+use accelcal::raw::assign::AssignOptions;
+use accelcal::raw::detect::DetectOptions;
 use accelcal::raw::envelope::Envelope;
-use accelcal::raw::labelled::LabelAverager;
 use accelcal::raw::reader::{ColumnRef, RawReader, ReadOptions, ReaderHeader, TimeSource};
+use accelcal::session::{Analysis, Session, SessionOptions, SessionResult};
 use accelcal::{Error, Plan, Result, Vec3};
 use js_sys::{Float64Array, Object, Reflect};
 use serde::{Deserialize, Serialize};
@@ -79,6 +82,27 @@ pub struct DetectOptionsJs {
     /// Time cut from both ends of each plateau (s).
     #[serde(default)]
     pub settle_s: Option<f64>,
+    /// Largest difference (g) between a plateau and the step it is assigned to.
+    #[serde(default)]
+    pub max_error_g: Option<f64>,
+    /// Gravity plans: largest tilt (degrees) of a plateau from its axis.
+    #[serde(default)]
+    pub max_tilt_deg: Option<f64>,
+    /// Calibrate on the plateaus found even when missing steps leave a parameter without redundancy.
+    #[serde(default)]
+    pub allow_partial: Option<bool>,
+}
+
+/// The core's assignment options from the page's, defaults kept for unset values.
+pub fn assign_options(options: &DetectOptionsJs) -> AssignOptions {
+    let mut assign = AssignOptions::default();
+    if let Some(value) = options.max_error_g {
+        assign.max_error_g = value;
+    }
+    if let Some(value) = options.max_tilt_deg {
+        assign.max_tilt_deg = value;
+    }
+    assign
 }
 
 /// The core's detector options from the page's; every unset value keeps the core's default, as the
@@ -194,19 +218,24 @@ impl Preview {
 #[derive(Debug)]
 pub struct RawSession {
     plan: Plan,
-    reader: RawReader,
-    sink: Sink,
+    pub(crate) reader: RawReader,
+    /// The core's analysis until the log ends.
+    analysis: Option<Analysis>,
+    /// The core's result once the log has ended.
+    result: Option<SessionResult>,
     preview: Preview,
-    samples: u64,
-    bytes: f64,
-    failed: bool,
+    pub(crate) samples: u64,
+    pub(crate) bytes: f64,
+    pub(crate) failed: bool,
 }
 
-/// Where the samples go: plateau detection, or averaging per label for labelled logs.
-#[derive(Debug)]
-enum Sink {
-    Detect(Option<Box<Detector>>),
-    Labelled(LabelAverager),
+#[derive(Debug, Serialize)]
+#[serde(rename_all = "camelCase")]
+struct FindingJs {
+    kind: String,
+    severity: String,
+    message: String,
+    plateaus: Vec<usize>,
 }
 
 #[derive(Debug, Serialize)]
@@ -237,6 +266,10 @@ struct SummaryJs {
     report: Vec<String>,
     noise: Option<Vec3>,
     labelled: bool,
+    /// Everything the core found, notes, warnings and errors.
+    findings: Vec<FindingJs>,
+    /// Why the log does not fit its plan (the core's message, as the CLI prints it), or null.
+    refusal: Option<String>,
 }
 
 #[wasm_bindgen]
@@ -249,16 +282,18 @@ impl RawSession {
         let options: SessionOptionsJs = from_js("session options", options)?;
         let plan = options.plan.to_core().map_err(js_error)?;
         let read = read_options(&options.read).map_err(js_error)?;
-        let sink = if read.label.is_some() {
-            Sink::Labelled(LabelAverager::new())
-        } else {
-            let detect = detect_options(&options.detect, options.read.rate_hz);
-            Sink::Detect(Some(Box::new(Detector::new(detect).map_err(js_error)?)))
+        let session_options = SessionOptions {
+            read,
+            detect: detect_options(&options.detect, options.read.rate_hz),
+            assign: assign_options(&options.detect),
+            allow_partial: options.detect.allow_partial.unwrap_or(false),
         };
+        let (reader, analysis) = Session::new(plan.clone(), session_options).map_err(js_error)?.into_parts();
         Ok(RawSession {
             plan,
-            reader: RawReader::new(read),
-            sink,
+            reader,
+            analysis: Some(analysis),
+            result: None,
             preview: Preview::new(),
             samples: 0,
             bytes: 0.0,
@@ -291,54 +326,46 @@ impl RawSession {
         let block = self.reader.finish().map_err(js_error)?;
         self.take(block).map_err(js_error)?;
         let header = self.reader.header().cloned();
-        let mut summary = SummaryJs {
-            header: header.as_ref().map(HeaderJs::from_core),
-            samples: self.samples as f64,
-            bytes: self.bytes,
-            plateaus: Vec::new(),
-            detected: Vec::new(),
-            missing: Vec::new(),
-            extra: Vec::new(),
-            report: Vec::new(),
-            noise: None,
-            labelled: false,
+        let analysis = self.analysis.take().ok_or_else(|| js_error("the session already finished"))?;
+        let result = analysis.finish(header).map_err(js_error)?;
+        let summary = summary_js(&self.plan, &result, self.samples, self.bytes);
+        let envelope = match &result.detection {
+            Some(detection) => envelope_js(&detection.envelope)?,
+            None => JsValue::NULL,
         };
-        let mut envelope = JsValue::NULL;
-        match &mut self.sink {
-            Sink::Labelled(averager) => {
-                let names = header.map(|h| h.labels).unwrap_or_default();
-                let labelled = averager.finish(&self.plan, &names).map_err(js_error)?;
-                summary.plateaus = plateaus_from_core(&self.plan, &labelled.plateaus);
-                summary.report = labelled.notes;
-                summary.labelled = true;
-            }
-            Sink::Detect(detector) => {
-                let detector = detector.take().ok_or_else(|| js_error("the session already finished"))?;
-                let detection = detector.finish().map_err(js_error)?;
-                let assignment =
-                    assign(&self.plan, &detection.plateaus, &AssignOptions::default()).map_err(js_error)?;
-                describe_assignment(&self.plan, &detection, &assignment, &mut summary);
-                envelope = envelope_js(&detection.envelope)?;
-            }
-        }
+        self.result = Some(result);
         let object: Object = crate::to_js(&summary)?.unchecked_into();
         set(&object, "envelope", envelope)?;
         set(&object, "preview", self.preview_js()?)?;
         Ok(object.into())
     }
+
+    /// Calibrates the plateaus of the finished session through the core: a log that does not fit its
+    /// plan is refused (a JS `Error` with the CLI's message), and the findings' warnings lead the
+    /// solution's.
+    #[wasm_bindgen(unchecked_return_type = "Solution")]
+    pub fn calibrate(
+        &self,
+        #[wasm_bindgen(unchecked_param_type = "SolveOptions")] options: JsValue,
+    ) -> Result<JsValue, JsError> {
+        let result = self.result.as_ref().ok_or_else(|| js_error("the session has not finished"))?;
+        let options: SolveOptionsJs = from_js("solve options", options)?;
+        let options = options.to_core().map_err(js_error)?;
+        let solution = accelcal::session::calibrate(result, &options).map_err(js_error)?;
+        crate::to_js(&SolutionJs::from(&solution))
+    }
 }
 
 impl RawSession {
-    fn take(&mut self, block: SampleBlock) -> Result<()> {
+    pub(crate) fn take(&mut self, block: SampleBlock) -> Result<()> {
         if block.is_empty() {
             return Ok(());
         }
         self.samples += block.len() as u64;
         self.preview.push(&block);
-        match &mut self.sink {
-            Sink::Detect(Some(detector)) => detector.push(&block),
-            Sink::Detect(None) => Err(Error::data("the session already finished")),
-            Sink::Labelled(averager) => averager.push(&block),
+        match &mut self.analysis {
+            Some(analysis) => analysis.push_block(&block),
+            None => Err(Error::data("the session already finished")),
         }
     }
 
@@ -354,8 +381,34 @@ impl RawSession {
     }
 }
 
-fn describe_assignment(plan: &Plan, detection: &Detection, assignment: &Assignment, summary: &mut SummaryJs) {
-    summary.plateaus = plateaus_from_core(plan, &assignment.plateaus());
+/// The page's view of the core's session result.
+fn summary_js(plan: &Plan, result: &SessionResult, samples: u64, bytes: f64) -> SummaryJs {
+    let mut summary = SummaryJs {
+        header: result.header.as_ref().map(HeaderJs::from_core),
+        samples: samples as f64,
+        bytes,
+        plateaus: plateaus_from_core(plan, &result.plateaus),
+        detected: Vec::new(),
+        missing: Vec::new(),
+        extra: Vec::new(),
+        report: result.report().lines().map(str::to_string).collect(),
+        noise: None,
+        labelled: result.assignment.is_none(),
+        findings: result
+            .findings
+            .iter()
+            .map(|f| FindingJs {
+                kind: f.kind.name().to_string(),
+                severity: f.severity.name().to_string(),
+                message: f.message.clone(),
+                plateaus: f.plateaus.clone(),
+            })
+            .collect(),
+        refusal: result.refusal().map(|e| e.to_string()),
+    };
+    let (Some(detection), Some(assignment)) = (&result.detection, &result.assignment) else {
+        return summary;
+    };
     summary.noise = Some(detection.noise);
     let mut step_of = vec![None; detection.plateaus.len()];
     for step in &assignment.steps {
@@ -395,20 +448,7 @@ fn describe_assignment(plan: &Plan, detection: &Detection, assignment: &Assignme
             None => u.reason.clone(),
         })
         .collect();
-    summary.report.push(format!(
-        "{} steady segments; noise floor {:.3e}, {:.3e}, {:.3e} ({}).",
-        detection.plateaus.len(),
-        detection.noise[0],
-        detection.noise[1],
-        detection.noise[2],
-        if detection.noise_estimated { "estimated" } else { "given" }
-    ));
-    for r in &detection.rejected {
-        summary.report.push(format!(
-            "Left out the steady segment at samples {}–{}: {}",
-            r.plateau.start, r.plateau.end, r.reason
-        ));
-    }
+    summary
 }
 
 /// The envelope as `Float64Array`s: bucket start (time in s when known, else sample), min and max.

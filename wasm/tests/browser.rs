@@ -148,6 +148,40 @@ fn the_simulator_streams_a_csv_log_the_reader_reads() {
     check_error(session.push(b"1,2,3\n"), "start a new one");
 }
 
+/// A log under a plan it does not fit: the core session refuses it, with the message the CLI
+/// prints (cli/tests/cli.rs checks the same sentence), and `calibrate` is a JS Error.
+#[wasm_bindgen_test]
+fn a_log_that_does_not_fit_its_plan_is_refused_with_the_cli_message() {
+    let chunks = simulated_log(4);
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("tumble6")).unwrap();
+    let mut session = session::RawSession::new(options.into()).expect("session");
+    for chunk in &chunks {
+        session.push(chunk).expect("push");
+    }
+    let result = session.finish().expect("finish");
+    let refusal = get(&result, "refusal").as_string().expect("a refusal");
+    let cli_sentence =
+        "this log looks accelerated (a centrifuge run?) and plan tumble6 expects static positions";
+    assert!(refusal.contains(cli_sentence), "{refusal}");
+    let findings: js_sys::Array = get(&result, "findings").dyn_into().expect("findings array");
+    let severities: Vec<String> = findings.iter().filter_map(|f| get(&f, "severity").as_string()).collect();
+    assert!(severities.iter().any(|s| s == "error"), "{severities:?}");
+    check_error(session.calibrate(object("{}")), cli_sentence);
+    // The same log under its own plan calibrates through the session, model chosen from the data.
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
+    let mut session = session::RawSession::new(options.into()).expect("session");
+    for chunk in &chunks {
+        session.push(chunk).expect("push");
+    }
+    let result = session.finish().expect("finish");
+    assert!(get(&result, "refusal").is_null());
+    let solution = session.calibrate(object("{}")).expect("calibrate");
+    let chosen = get(&get(&get(&get(&solution, "calibration"), "fit"), "modelSelection"), "chosen");
+    assert_eq!(chosen.as_string().as_deref(), Some("quadratic"));
+}
+
 #[wasm_bindgen_test]
 fn garbage_never_panics_the_session() {
     let options = js_sys::Object::new();
