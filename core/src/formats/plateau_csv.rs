@@ -2,6 +2,9 @@
 //!
 //! `position` is a position label of the plan (`x_p`) or its 1-based number; `set_g` the set point
 //! in g; `ux,uy,uz` the mean outputs; `n` the sample count and `sx,sy,sz` the standard deviations.
+//! A centrifuge table may carry the rig's measured mean rate per plateau, `omega_rad_s` (rad/s) or
+//! `rpm`: the inputs then follow from it ([`crate::Plan::plateau_inputs`]) and the set point only
+//! names the step.
 //! Columns may come in any order; optional cells may be empty. Blank lines and `#` comment lines
 //! are skipped. Numbers are written in Rust's shortest round-trip form, so writing and reading
 //! back gives the same values bit for bit.
@@ -12,7 +15,7 @@ use crate::{Error, Plan, Plateau, Result};
 use std::fmt::Write;
 
 const REQUIRED: [&str; 5] = ["position", "set_g", "ux", "uy", "uz"];
-const OPTIONAL: [&str; 4] = ["n", "sx", "sy", "sz"];
+const OPTIONAL: [&str; 6] = ["n", "sx", "sy", "sz", "omega_rad_s", "rpm"];
 
 /// Column indexes (0-based) of each known name.
 #[derive(Debug, Default)]
@@ -20,11 +23,13 @@ struct Columns {
     required: [usize; 5],
     count: Option<usize>,
     std: Option<[usize; 3]>,
+    /// The measured rate's column and its factor to rad/s.
+    rate: Option<(usize, f64)>,
     total: usize,
 }
 
 fn header_columns(parser: &LineParser, count: usize, line_no: u64) -> Result<Columns> {
-    let mut found: [Option<usize>; 9] = [None; 9];
+    let mut found: [Option<usize>; 11] = [None; 11];
     for index in 0..count {
         let name = String::from_utf8_lossy(parser.field(index)).to_ascii_lowercase();
         let Some(slot) = REQUIRED.iter().chain(OPTIONAL.iter()).position(|known| *known == name) else {
@@ -59,7 +64,13 @@ fn header_columns(parser: &LineParser, count: usize, line_no: u64) -> Result<Col
         (None, None, None) => None,
         _ => return Err(Error::parse(line_no, None, "give all of sx, sy, sz or none of them")),
     };
-    Ok(Columns { required, count: found[5], std, total: count })
+    let rate = match (found[9], found[10]) {
+        (Some(_), Some(_)) => return Err(Error::parse(line_no, None, "give omega_rad_s or rpm, not both")),
+        (Some(index), None) => Some((index, 1.0)),
+        (None, Some(index)) => Some((index, std::f64::consts::TAU / 60.0)),
+        (None, None) => None,
+    };
+    Ok(Columns { required, count: found[5], std, rate, total: count })
 }
 
 /// The delimiter of a table, from its header: a tab or a semicolon when it has one, else a comma.
@@ -184,7 +195,32 @@ pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
                 ),
             ));
         }
-        plateaus.push(Plateau { position, set_g, mean, std, count, span: None, omega_rad_s: None });
+        let omega_rad_s = match columns.rate {
+            Some((index, _)) if parser.field(index).is_empty() => None,
+            Some((index, factor)) => {
+                if !matches!(plan.rig, crate::plan::Rig::Centrifuge(_)) {
+                    return Err(Error::parse(
+                        line_no,
+                        column_no(index),
+                        format!(
+                            "a measured rate needs a centrifuge plan; {} is a gravity-field plan",
+                            plan.name
+                        ),
+                    ));
+                }
+                let omega = number(index)? * factor;
+                if !(omega.is_finite() && omega >= 0.0 && omega <= 1e4) {
+                    return Err(Error::parse(
+                        line_no,
+                        column_no(index),
+                        format!("a rate of {omega} rad/s is outside 0 to 10000 rad/s"),
+                    ));
+                }
+                Some(omega)
+            }
+            None => None,
+        };
+        plateaus.push(Plateau { position, set_g, mean, std, count, span: None, omega_rad_s });
     }
     if columns.is_none() {
         return Err(Error::Format(format!(
@@ -202,12 +238,16 @@ pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
 pub fn write_plateau_csv(plan: &Plan, plateaus: &[Plateau]) -> String {
     let with_count = plateaus.iter().any(|p| p.count.is_some());
     let with_std = plateaus.iter().any(|p| p.std.is_some());
+    let with_rate = plateaus.iter().any(|p| p.omega_rad_s.is_some());
     let mut text = String::from("position,set_g,ux,uy,uz");
     if with_count {
         text.push_str(",n");
     }
     if with_std {
         text.push_str(",sx,sy,sz");
+    }
+    if with_rate {
+        text.push_str(",omega_rad_s");
     }
     text.push('\n');
     for plateau in plateaus {
@@ -229,6 +269,12 @@ pub fn write_plateau_csv(plan: &Plan, plateaus: &[Plateau]) -> String {
                     let _ = write!(text, ",{sx},{sy},{sz}");
                 }
                 None => text.push_str(",,,"),
+            }
+        }
+        if with_rate {
+            text.push(',');
+            if let Some(omega) = plateau.omega_rad_s {
+                let _ = write!(text, "{omega}");
             }
         }
         text.push('\n');
