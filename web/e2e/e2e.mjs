@@ -1,6 +1,8 @@
 // Browser end-to-end test of the built site (dist/), driven by `cargo xtask test` through playwright-core
 // on the system Chromium. The xtask serves dist/ on 127.0.0.1, simulates a raw log and calibrates it with
-// the native CLI; this script drops the same log into the page and checks what a person would see.
+// the native CLI; this script drops the same log into the page and checks what a person would see:
+// the numbers against the CLI's, every export's contents against the page and the CLI, errors that clear
+// what they invalidate, phone-width and dark-mode layouts, and axe-core (injected) with no violations.
 //
 // Environment: E2E_BASE_URL, E2E_CHROMIUM, E2E_LOG, E2E_NATIVE_JSON, E2E_NATIVE_SECONDS, E2E_SCREENS,
 // E2E_WORK, E2E_MODE (full | bench).
@@ -9,6 +11,9 @@ import { chromium } from "playwright-core";
 import { readFileSync, writeFileSync, mkdtempSync, statSync, readdirSync, rmSync } from "node:fs";
 import { join } from "node:path";
 import { tmpdir } from "node:os";
+import { createRequire } from "node:module";
+
+const AXE_SOURCE = readFileSync(createRequire(import.meta.url).resolve("axe-core/axe.min.js"), "utf8");
 
 const env = (name) => {
   const value = process.env[name];
@@ -63,6 +68,56 @@ function relativeDifference(a, b) {
 
 function significantEqual(a, b, digits) {
   return Number(a.toPrecision(digits)) === Number(b.toPrecision(digits)) || relativeDifference(a, b) < 0.5 * 10 ** (1 - digits);
+}
+
+/// The numbers of a text, in order (C arrays, CSV rows).
+function numbersIn(text) {
+  return (text.match(/[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?/g) || []).map(Number);
+}
+
+function matrixProduct(a, b) {
+  return a.map((row) => [0, 1, 2].map((c) => row.reduce((sum, v, k) => sum + v * b[k][c], 0)));
+}
+
+function inverse3(m) {
+  const [[a, b, c], [d, e, f], [g, h, i]] = m;
+  const det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g);
+  return [[e * i - f * h, c * h - b * i, b * f - c * e], [f * g - d * i, a * i - c * g, c * d - a * f],
+    [d * h - e * g, b * g - a * h, a * e - b * d]].map((row) => row.map((v) => v / det));
+}
+
+/// The members of a ustar archive: name and text.
+function untar(bytes) {
+  const members = [];
+  let at = 0;
+  while (at + 512 <= bytes.length) {
+    const header = bytes.subarray(at, at + 512);
+    if (header.every((b) => b === 0)) break;
+    const field = (from, length) => Buffer.from(header.subarray(from, from + length)).toString("latin1").replace(/\0.*$/s, "");
+    const size = parseInt(field(124, 12).trim(), 8);
+    const stored = parseInt(field(148, 8).trim(), 8);
+    const sum = [...header].reduce((s, b, i) => s + (i >= 148 && i < 156 ? 32 : b), 0);
+    members.push({ name: field(0, 100), magic: field(257, 6), checksumOk: sum === stored,
+      text: Buffer.from(bytes.subarray(at + 512, at + 512 + size)).toString("utf8") });
+    at += 512 + Math.ceil(size / 512) * 512;
+  }
+  return members;
+}
+
+/// axe-core run in the page (evaluated through the DevTools protocol, so the page's CSP stays as it is).
+async function axeCheck(page, label) {
+  await page.evaluate(AXE_SOURCE);
+  const violations = await page.evaluate(async () => {
+    const result = await window.axe.run(document, { resultTypes: ["violations"] });
+    return result.violations.map((v) => `${v.id} (${v.impact}): ${v.nodes.slice(0, 3).map((n) => n.target.join(" ")).join("; ")}`);
+  });
+  check(`axe-core finds no violations: ${label}`, violations.length === 0, violations.join(" | "));
+  return violations.length;
+}
+
+/// True when nothing makes the page scroll sideways.
+async function fitsWidth(page) {
+  return page.evaluate(() => document.documentElement.scrollWidth <= window.innerWidth + 1);
 }
 
 const nativeParameters = parametersOf(native);
@@ -129,8 +184,8 @@ async function dropAndWait(page, files, timeout) {
       if (items.length <= count) return false;
       const newest = items[0];
       const error = newest.querySelector(".error:not([hidden])");
-      return Boolean(error) || (!document.getElementById("results").hidden
-        && newest.querySelector("progress").hidden);
+      return Boolean(error) || (newest.querySelector("progress").hidden
+        && (!document.getElementById("results").hidden || !document.getElementById("results-error").hidden));
     },
     before,
     { timeout, polling: 100 },
@@ -141,6 +196,8 @@ async function dropAndWait(page, files, timeout) {
     return node ? node.textContent : null;
   });
   if (error) throw new Error(`the page reported: ${error}`);
+  const solveError = await page.$eval("#results-error", (n) => (n.hidden ? null : n.textContent));
+  if (solveError) throw new Error(`the page reported: ${solveError}`);
   return seconds;
 }
 
@@ -180,6 +237,7 @@ if (MODE === "bench") {
 const page = await openPage(BASE, "main");
 await shot(page, "01-start");
 check("the page starts with the centrifuge12 plan", (await page.$eval("#plan-preset", (s) => s.value)) === "centrifuge12");
+await axeCheck(page, "the empty page");
 
 // 2. Drop the simulated log: the biases shown equal the native CLI's.
 const dropSeconds = await dropAndWait(page, LOG, 5 * 60 * 1000);
@@ -189,10 +247,16 @@ check("three biases are shown", bias.length === 3 && bias.every(Number.isFinite)
 check("biases equal the native CLI's to 5 significant digits",
   bias.every((b, i) => significantEqual(b, nativeParameters.bias[i], 5)), `${bias} vs ${nativeParameters.bias}`);
 await shot(page, "02-results");
+check("a new log's results are shown in the Results tab", await page.$eval("#view-results", (n) => !n.hidden));
+const unitLine = await page.$eval("#file-list li .file-unit", (n) => (n.hidden ? "" : n.textContent));
+check("the Files panel shows the unit guessed from the columns (V: floats, not m/s²)",
+  /^unit V \(/.test(unitLine) && (await page.$eval("#solve-unit", (i) => i.value)) === "V", unitLine);
+await axeCheck(page, "results");
 await tab(page, "detection");
 check("the detection plot is shown", await page.$$eval("#envelope-plot img",
   (images) => images.length === 1 && images[0].complete && images[0].naturalWidth > 0));
 await shot(page, "03-detection");
+await axeCheck(page, "detection");
 
 // 3. Plots.
 await tab(page, "plots");
@@ -202,32 +266,149 @@ check("at least three plots are drawn", plots.length >= 3 && plots.every((w) => 
 check("no plot failed", (await page.$$("#plots .error")).length === 0,
   (await page.$$eval("#plots .error", (e) => e.map((n) => n.textContent))).join("; "));
 await shot(page, "04-plots");
+await axeCheck(page, "plots");
 
-// 4. Export: the calibration JSON has the native numbers to 1e-12 and re-imports to the same values.
+// 4. Export. Every file is read back and its numbers compared with what the page shows and with the CLI.
 await tab(page, "export");
 await shot(page, "05-export");
+await axeCheck(page, "export");
 const exported = await savedDownload(page, "[data-export=calibration-json]", "exported.calibration.json");
-const exportedParameters = parametersOf(JSON.parse(readFileSync(exported, "utf8")));
+const exportedJson = JSON.parse(readFileSync(exported, "utf8"));
+const exportedParameters = parametersOf(exportedJson);
 const worst = Math.max(
   ...exportedParameters.bias.map((b, i) => relativeDifference(b, nativeParameters.bias[i])),
   ...exportedParameters.matrix.flatMap((row, r) => row.map((k, c) => relativeDifference(k, nativeParameters.matrix[r][c]))),
 );
 console.log(`wasm vs native: largest relative difference of a parameter ${worst.toExponential(2)}`);
 check("wasm and native give the same parameters to 1e-12 relative", worst <= 1e-12, String(worst));
-for (const [selector, name] of [["[data-export=imucal-json]", "exported.imucal.json"],
-  ["[data-export=plateau-csv]", "exported.plateaus.csv"], ["[data-export=c-header]", "exported.h"],
-  ["[data-export=html-report]", "exported.report.html"]]) {
-  const path = await savedDownload(page, selector, name);
-  if (path) check(`export ${name} is not empty`, statSync(path).size > 100);
+// The page prints seven significant digits: the JSON's numbers rounded so must be what it shows.
+const shownMatrix = await page.$$eval("[data-param^=k_]", (cells) => Object.fromEntries(cells.map((c) => [c.dataset.param,
+  Number(c.textContent.split("=")[1].split("±")[0].trim())])));
+const axes = ["x", "y", "z"];
+const shownMismatch = [];
+exportedParameters.bias.forEach((b, i) => {
+  if (Number(b.toPrecision(7)) !== bias[i]) shownMismatch.push(`U0${axes[i]} ${b} vs ${bias[i]}`);
+});
+exportedParameters.matrix.forEach((row, r) => row.forEach((k, c) => {
+  const name = `k_${axes[c]}${axes[r]}`;
+  if (Number(k.toPrecision(7)) !== shownMatrix[name]) shownMismatch.push(`${name} ${k} vs ${shownMatrix[name]}`);
+}));
+check("the calibration JSON holds the 12 numbers the page shows (to its 7 digits)",
+  shownMismatch.length === 0 && Object.keys(shownMatrix).length === 9, shownMismatch.join("; "));
+const shownPlateaus = Number(await page.$eval("[data-fit='plateaus used']", (n) => n.textContent));
+const jsonPlateaus = findKey(exportedJson, ["plateaus"]);
+check("the calibration JSON's plateau count is the page's", jsonPlateaus === shownPlateaus, `${jsonPlateaus} vs ${shownPlateaus}`);
+
+const imucalPath = await savedDownload(page, "[data-export=imucal-json]", "exported.imucal.json");
+if (imucalPath) {
+  const imucal = JSON.parse(readFileSync(imucalPath, "utf8"));
+  const gravity = Number(findKey(exportedJson, ["gravity_m_s2", "gravityMS2", "gravity"]));
+  // imucal: U = K_a·R_a·a + b_a with a in m/s²; so K (per g) = g·K_a·R_a.
+  const product = matrixProduct(imucal.K_a, imucal.R_a).map((row) => row.map((v) => v * gravity));
+  const imucalWorst = Math.max(...product.flatMap((row, r) => row.map((v, c) => relativeDifference(v, exportedParameters.matrix[r][c]))),
+    ...imucal.b_a.map((b, i) => relativeDifference(b, exportedParameters.bias[i])));
+  check("the imucal JSON is the same calibration (g·K_a·R_a = K, b_a = U0, to 1e-12)",
+    Number.isFinite(gravity) && imucalWorst <= 1e-12 && imucal._format_version === "2.0", `${imucalWorst} (g = ${gravity})`);
 }
-const reportPath = join(WORK, "exported.report.html");
-const report = statSync(reportPath, { throwIfNoEntry: false }) ? readFileSync(reportPath, "utf8") : "";
-check("the HTML report embeds SVG plots and the calibration JSON", report.includes("<svg") && report.includes("\"bias"));
+
+const plateauCsvPath = await savedDownload(page, "[data-export=plateau-csv]", "exported.plateaus.csv");
+if (plateauCsvPath) {
+  const lines = readFileSync(plateauCsvPath, "utf8").split("\n").filter((l) => l.trim() && !l.startsWith("#"));
+  const headerCells = lines[0].split(",");
+  const rows = lines.slice(1).map((l) => l.split(","));
+  const shownTable = await page.$$eval("#plateau-table tbody tr", (trs) => trs.map((tr) => [...tr.children].map((c) => c.textContent)));
+  const col = (name) => headerCells.indexOf(name);
+  const csvMismatch = [];
+  rows.forEach((row, r) => {
+    const shown = shownTable[r];
+    if (!shown) return;
+    if (Number(row[col("set_g")]) !== Number(shown[1])) csvMismatch.push(`row ${r + 1} set_g ${row[col("set_g")]} vs ${shown[1]}`);
+    ["ux", "uy", "uz"].forEach((name, k) => {
+      const value = Number(row[col(name)]);
+      if (Number(value.toPrecision(7)) !== Number(shown[2 + k])) csvMismatch.push(`row ${r + 1} ${name} ${value} vs ${shown[2 + k]}`);
+    });
+  });
+  check("the plateau CSV has the page's plateau table (position, set point, means)",
+    headerCells[0] === "position" && col("ux") > 0 && rows.length === shownTable.length && rows.length === shownPlateaus
+      && csvMismatch.length === 0, `${lines[0]}; ${rows.length} rows vs ${shownTable.length}; ${csvMismatch.slice(0, 3).join("; ")}`);
+}
+
+const headerPath = await savedDownload(page, "[data-export=c-header]", "exported.h");
+if (headerPath) {
+  const text = readFileSync(headerPath, "utf8");
+  const array = (name) => {
+    const match = text.match(new RegExp(`static const double accelcal_${name}(?:\\[3\\])+ = ([^;]*);`));
+    return match ? numbersIn(match[1].replace(/\[3\]/g, "")) : [];
+  };
+  const cBias = array("bias");
+  const cMatrix = array("matrix");
+  const cInverse = array("inverse");
+  const flatMatrix = exportedParameters.matrix.flat();
+  const exact = cBias.length === 3 && cMatrix.length === 9 && cBias.every((v, i) => v === exportedParameters.bias[i])
+    && cMatrix.every((v, i) => v === flatMatrix[i]);
+  check("the C header's U0 and K are the JSON's, digit for digit", exact, `${cBias} / ${cMatrix}`);
+  const rowsOf = (flat) => [flat.slice(0, 3), flat.slice(3, 6), flat.slice(6, 9)];
+  const identity = cInverse.length === 9 ? matrixProduct(rowsOf(cInverse), exportedParameters.matrix) : [[NaN]];
+  const off = Math.max(...identity.flatMap((row, r) => row.map((v, c) => Math.abs(v - (r === c ? 1 : 0)))));
+  check("the C header's K⁻¹ inverts K (K⁻¹·K = I to 1e-12)", off <= 1e-12, String(off));
+  check("the C header has its guard and the compensation function",
+    text.includes("#ifndef ACCELCAL_CALIBRATION_H") && /accelcal_compensate\s*\(/.test(text));
+}
+
+const reportPath = await savedDownload(page, "[data-export=html-report]", "exported.report.html");
+const report = reportPath ? readFileSync(reportPath, "utf8") : "";
+const embedded = report.match(/<script[^>]*application\/json[^>]*>([\s\S]*?)<\/script>/);
+let embeddedOk = false;
+if (embedded) {
+  try {
+    const parsed = parametersOf(JSON.parse(embedded[1]));
+    embeddedOk = parsed.bias.every((b, i) => b === exportedParameters.bias[i]);
+  } catch {
+    embeddedOk = false;
+  }
+}
+const reportSvgs = (report.match(/<svg[\s>]/g) || []).length;
+check("the HTML report embeds the calibration JSON with the exported numbers", embeddedOk,
+  embedded ? embedded[1].slice(0, 120) : "no application/json script");
+check("the HTML report holds the plots (detection, fit, residuals, time series)", reportSvgs >= 4, `${reportSvgs} SVGs`);
+
+const tarPath = await savedDownload(page, "[data-export=svg]", "exported.plots.tar");
+if (tarPath) {
+  const members = untar(readFileSync(tarPath));
+  const names = members.map((m) => m.name);
+  const plotCount = await page.$$eval("#plots img", (images) => images.length);
+  const allSvg = members.every((m) => /^\s*(<\?xml[^>]*>\s*)?<svg[\s>]/.test(m.text) && m.text.trimEnd().endsWith("</svg>"));
+  check("'Each plot as SVG' is one tar with every plot and the detection plot as whole SVG files",
+    members.length === plotCount + 1 && names.some((n) => n.endsWith(".detection.svg")) && allSvg
+      && members.every((m) => m.checksumOk && m.magic === "ustar"), `${names.join(", ")}; ${plotCount} plots shown`);
+}
+
 const compensated = await savedDownload(page, "[data-export=compensated-csv]", "exported.compensated.csv");
 if (compensated) {
-  const rows = readFileSync(compensated, "utf8").split("\n").filter((l) => l.length > 0).length - 1;
-  const samples = readFileSync(LOG, "utf8").split("\n").filter((l) => l.length > 0).length - 1;
-  check("the compensated CSV has a row per sample", rows === samples, `${rows} rows, ${samples} samples`);
+  const outLines = readFileSync(compensated, "utf8").split("\n").filter((l) => l.length > 0);
+  const logLines = readFileSync(LOG, "utf8").split("\n").filter((l) => l.length > 0 && !l.startsWith("#"));
+  check("the compensated CSV has a row per sample", outLines.length === logLines.length,
+    `${outLines.length - 1} rows, ${logLines.length - 1} samples`);
+  // Each row is K⁻¹(U − U0) of the log's row, computed here on its own.
+  const logHeader = logLines[0].split(",");
+  const channels = await page.$eval("#detection-summary", (n) => n.textContent.match(/Columns used: ([^.]*)\./)[1].split(", "));
+  const index = channels.map((c) => logHeader.indexOf(c));
+  const timeIndex = logHeader.indexOf("t") >= 0 ? logHeader.indexOf("t") : logHeader.findIndex((h) => /time|^t_?s?$/i.test(h));
+  const kInverse = inverse3(exportedParameters.matrix);
+  let worstRow = 0;
+  let compared = 0;
+  const step = Math.max(1, Math.floor(logLines.length / 2000));
+  for (let r = 1; r < logLines.length; r += step) {
+    const raw = logLines[r].split(",").map(Number);
+    const out = outLines[r].split(",").map(Number);
+    const u = index.map((k, i) => raw[k] - exportedParameters.bias[i]);
+    const a = kInverse.map((row) => row[0] * u[0] + row[1] * u[1] + row[2] * u[2]);
+    worstRow = Math.max(worstRow, ...a.map((v, i) => Math.abs(v - out[i + 1])), timeIndex >= 0 ? Math.abs(raw[timeIndex] - out[0]) : 0);
+    compared++;
+  }
+  check("the compensated CSV's rows are K⁻¹(U − U0) of the log's rows (to 1e-9 g)",
+    outLines[0] === "t,ax,ay,az" && index.every((k) => k >= 0) && compared > 100 && worstRow <= 1e-9,
+    `${outLines[0]}; channels ${channels}; ${compared} rows; worst ${worstRow}`);
 }
 const permalink = await page.$eval("#permalink", (input) => input.value);
 check("a permalink is offered", permalink.startsWith(BASE) && permalink.includes("#"));
@@ -285,7 +466,7 @@ await hostile.close();
 // 7. Cancel stops a running parse and says so next to the file.
 const cancelling = await openPage(BASE, "cancel");
 await cancelling.setInputFiles("#file-input", LOG);
-await cancelling.click("#file-list li button:not([hidden])", { timeout: 10000 });
+await cancelling.click("#file-list li button.cancel:not([hidden])", { timeout: 10000 });
 await cancelling.waitForFunction(() => document.querySelector("#file-list .file-meta").textContent.includes("cancelled"),
   null, { timeout: 10000 }).catch(() => {});
 const cancelledMeta = await cancelling.$eval("#file-list .file-meta", (n) => n.textContent);
@@ -300,6 +481,7 @@ await example.waitForFunction(() => /Example ready|failed/.test(document.getElem
   null, { timeout: 120000 });
 const status = await example.$eval("#app-status", (n) => n.textContent);
 check("the example runs", status.startsWith("Example ready"), status);
+check("focus stays on “Try the example”", await example.evaluate(() => document.activeElement && document.activeElement.id) === "example");
 await shot(example, "08-example-detection");
 await tab(example, "results");
 await shot(example, "09-example-results");
@@ -309,9 +491,152 @@ const compareColumns = await example.$$eval("#compare-table thead th", (cells) =
 check("the comparison has a row per plateau and two calibrations", compareRows >= 12 && compareColumns >= 5,
   `${compareRows} rows, ${compareColumns} columns`);
 await shot(example, "10-example-compare");
+await axeCheck(example, "compare");
 await tab(example, "plots");
 await example.waitForFunction(() => [...document.querySelectorAll("#plots img")].every((i) => i.complete));
 await shot(example, "11-example-plots");
+
+// A calibration that cannot be evaluated on this data (its second-order terms overflow) gets its error in
+// its own column; the others are still compared.
+const unevaluable = JSON.parse(readFileSync(exported, "utf8"));
+const setSecondOrder = (object) => {
+  for (const [key, value] of Object.entries(object)) {
+    if (key === "second_order" && !Array.isArray(value)) object[key] = [1e300, 1e300, 1e300];
+    else if (key === "model" && value && typeof value === "object") object[key].second_order = [1e300, 1e300, 1e300];
+    else if (value && typeof value === "object" && !Array.isArray(value)) setSecondOrder(value);
+  }
+};
+setSecondOrder(unevaluable);
+await example.setInputFiles("#file-input", { name: "overflowing.calibration.json", mimeType: "application/json",
+  buffer: Buffer.from(JSON.stringify(unevaluable)) });
+await example.waitForFunction(() => document.querySelector("#file-list li .file-meta").textContent.includes("calibration")
+  || !document.querySelector("#file-list li .error").hidden, null, { timeout: 20000 });
+const loadedError = await example.$eval("#file-list li .error", (n) => (n.hidden ? null : n.textContent));
+check("a calibration with huge second-order terms loads", loadedError === null, loadedError || "");
+await tab(example, "compare");
+const compareShape = await example.evaluate(() => ({
+  heads: [...document.querySelectorAll("#compare-table thead th")].map((c) => c.textContent),
+  errorCells: [...document.querySelectorAll("#compare-table td[data-error]")].map((c) => c.textContent),
+  rows: document.querySelectorAll("#compare-table tbody tr").length,
+  numbers: [...document.querySelectorAll("#compare-table tbody tr:nth-child(2) td")].map((c) => c.textContent),
+  summary: document.getElementById("compare-summary").textContent,
+}));
+check("Compare shows the calibration that cannot be evaluated as an error in its own column",
+  compareShape.heads.some((h) => h.includes("overflowing")) && compareShape.errorCells.length === 1
+    && /cannot be evaluated/.test(compareShape.errorCells[0]) && compareShape.rows >= 12,
+  JSON.stringify(compareShape).slice(0, 400));
+check("the other calibrations are still compared",
+  compareShape.numbers.filter((t) => Number.isFinite(Number(t))).length >= 2, compareShape.numbers.join(", "));
+await shot(example, "13-compare-with-error");
+await axeCheck(example, "compare with an error column");
+
+// Phone width: files, then the views, then the plan editor; nothing wider than the screen.
+await example.setViewportSize({ width: 390, height: 844 });
+for (const [name, file] of [["results", "14-phone-results"], ["detection", "15-phone-detection"],
+  ["compare", "16-phone-compare"], ["plots", "17-phone-plots"], ["export", "18-phone-export"]]) {
+  await tab(example, name);
+  if (name === "plots") await example.waitForFunction(() => [...document.querySelectorAll("#plots img")].every((i) => i.complete));
+  await shot(example, file);
+  check(`phone (390 px): the ${name} view fits the width`, await fitsWidth(example),
+    String(await example.evaluate(() => document.documentElement.scrollWidth)));
+}
+const order = await example.evaluate(() => ({
+  files: document.querySelector(".files-panel").getBoundingClientRect().top,
+  content: document.querySelector(".content").getBoundingClientRect().top,
+  plan: document.querySelector(".plan-panel").getBoundingClientRect().top,
+}));
+check("phone: the results come before the plan editor", order.files < order.content && order.content < order.plan,
+  JSON.stringify(order));
+const plotWidths = await example.$$eval("#plots img", (images) => images.map((i) => i.getBoundingClientRect().right));
+check("phone: the plots fit the width", plotWidths.length > 0 && plotWidths.every((r) => r <= 390), String(plotWidths));
+await tab(example, "detection");
+const tableBox = await example.evaluate(() => {
+  document.querySelector("#view-detection details").open = true;
+  const wrap = document.querySelector("#plateau-table").parentElement;
+  return { scrolls: wrap.scrollWidth > wrap.clientWidth, right: wrap.getBoundingClientRect().right, tabIndex: wrap.tabIndex };
+});
+check("phone: the plateau table scrolls inside its box, which the keyboard can reach",
+  tableBox.scrolls && tableBox.right <= 390 && tableBox.tabIndex === 0, JSON.stringify(tableBox));
+await shot(example, "19-phone-plateau-table");
+await axeCheck(example, "phone width");
+
+// Dark mode.
+await example.emulateMedia({ colorScheme: "dark" });
+const background = await example.evaluate(() => getComputedStyle(document.body).backgroundColor);
+const channels = (background.match(/\d+/g) || []).slice(0, 3).map(Number);
+check("dark mode: the page is dark", channels.length === 3 && channels.every((c) => c < 60), background);
+await tab(example, "results");
+await shot(example, "20-dark-phone-results");
+await axeCheck(example, "dark mode, phone");
+await example.setViewportSize({ width: 1280, height: 900 });
+for (const [name, file] of [["results", "21-dark-results"], ["detection", "22-dark-detection"],
+  ["compare", "23-dark-compare"], ["export", "24-dark-export"]]) {
+  await tab(example, name);
+  await shot(example, file);
+  await axeCheck(example, `dark mode, ${name}`);
+}
+await example.emulateMedia({ colorScheme: "light" });
+
+// 8b. Errors clear what they invalidate; files can be selected and removed; re-runs keep the tab.
+const errors = await openPage(BASE, "errors");
+await dropAndWait(errors, LOG, 5 * 60 * 1000);
+const goodBias = await shownBias(errors);
+const resultsState = (p) => p.evaluate(() => ({
+  results: !document.getElementById("results").hidden,
+  error: document.getElementById("results-error").hidden ? null : document.getElementById("results-error").textContent,
+  status: document.getElementById("app-status").textContent,
+  plots: document.querySelectorAll("#plots img").length,
+}));
+await errors.selectOption("#solve-method", "ferraris");
+await errors.waitForFunction(() => !document.getElementById("results-error").hidden || /ferraris/.test(document.getElementById("results-source").textContent), null, { timeout: 20000 });
+const afterFerraris = await resultsState(errors);
+check("a ferraris error on a centrifuge log clears the lsq numbers and says why",
+  !afterFerraris.results && /Could not calibrate/.test(afterFerraris.error || "") && !/^Calibrated/.test(afterFerraris.status),
+  JSON.stringify(afterFerraris));
+await tab(errors, "plots");
+check("… and leaves no plots", (await errors.$$("#plots img")).length === 0);
+await shot(errors, "25-ferraris-error");
+await errors.selectOption("#solve-method", "lsq");
+await tab(errors, "results");
+check("back to lsq, the numbers return", (await shownBias(errors)).every((b, i) => b === goodBias[i]));
+
+await errors.setInputFiles("#file-input", { name: "broken.csv", mimeType: "text/csv", buffer: Buffer.from("a,b\nfoo,bar\n") });
+await errors.waitForFunction(() => !document.querySelector("#file-list li .error").hidden, null, { timeout: 20000 });
+const brokenFile = await errors.evaluate(() => {
+  const li = document.querySelector("#file-list li");
+  return { error: li.querySelector(".error").textContent, metaHidden: li.querySelector(".file-meta").hidden,
+    text: li.innerText, pressed: li.querySelector(".file-name").getAttribute("aria-pressed") };
+});
+check("a failed file shows its error only (no progress line)", brokenFile.metaHidden && brokenFile.error.length > 0
+  && !/reading|of \d/.test(brokenFile.text.replace(brokenFile.error, "")), JSON.stringify(brokenFile));
+const afterBroken = await resultsState(errors);
+check("a failed file leaves no results of the previous file and no “Calibrated”",
+  !afterBroken.results && !/Calibrated/.test(afterBroken.status) && afterBroken.error !== null && brokenFile.pressed === "true",
+  JSON.stringify(afterBroken));
+await tab(errors, "detection");
+check("Detection shows the failed file's error", await errors.$eval("#detection-error", (n) => !n.hidden && n.textContent.includes("broken.csv")));
+await shot(errors, "26-failed-file");
+await axeCheck(errors, "a failed file");
+await errors.click("#file-list li:nth-child(2) .file-name");
+await errors.waitForFunction(() => !document.getElementById("results").hidden, null, { timeout: 20000 });
+check("selecting the earlier file shows its results again", (await shownBias(errors)).every((b, i) => b === goodBias[i]));
+check("a selected file stays on the current tab", await errors.$eval("#view-detection", (n) => !n.hidden));
+await errors.click("#file-list li:first-child .remove");
+const remaining = await errors.$$eval("#file-list li .file-name", (names) => names.map((n) => n.textContent));
+check("a file can be removed from the list", remaining.length === 1 && remaining[0] !== "broken.csv", remaining.join(", "));
+await errors.click("#detect-rerun");
+await errors.waitForFunction(() => document.querySelector("#file-list li progress").hidden
+  && /samples/.test(document.querySelector("#file-list li .file-meta").textContent), null, { timeout: 120000 });
+await errors.waitForTimeout(200);
+check("re-running detection keeps the Detection tab", await errors.$eval("#view-detection", (n) => !n.hidden));
+check("… and gives the same numbers", (await shownBias(errors)).every((b, i) => b === goodBias[i]));
+await errors.fill("#detect-band", "-1");
+await errors.click("#detect-rerun");
+await errors.waitForFunction(() => !document.querySelector("#file-list li .error").hidden, null, { timeout: 120000 });
+const badOption = await resultsState(errors);
+check("a bad detection option is an error that clears the results", !badOption.results
+  && /band/i.test(await errors.$eval("#file-list li .error", (n) => n.textContent)), JSON.stringify(badOption));
+await errors.close();
 
 // 9. Stored calibrations are listed after a reload.
 await example.reload();

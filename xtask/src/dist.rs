@@ -1,6 +1,6 @@
 //! `cargo xtask dist`: the deployable static site in `dist/`, and the build steps `serve` and `test` share.
 //!
-//! The site is `web/` (HTML, one JS module, a worker, CSS) plus `pkg/`, the wasm-bindgen output of the
+//! The site is `web/` (HTML, the entry module `app.js` with its modules under `src/`, a worker, CSS) plus `pkg/`, the wasm-bindgen output of the
 //! `accelcal-wasm` crate. The tools are installed when missing: the wasm32 target through rustup and the
 //! wasm-bindgen CLI at exactly the version in Cargo.lock, so the generated glue matches the crate.
 
@@ -14,6 +14,9 @@ pub const WASM_TARGET: &str = "wasm32-unknown-unknown";
 
 /// Files of `web/` that make the site (the rest of `web/` is tests and tooling).
 const SITE_FILES: [&str; 5] = ["index.html", "app.js", "worker.js", "style.css", "favicon.svg"];
+
+/// Folders of `web/` whose `.js` modules the site imports (copied with their subfolders).
+const SITE_MODULE_DIRS: [&str; 1] = ["src"];
 
 pub fn run(args: &[String]) -> Outcome {
     if let Some(extra) = args.first() {
@@ -43,6 +46,9 @@ pub fn build_dist() -> Result<PathBuf, String> {
     for name in SITE_FILES {
         copy(&root.join("web").join(name), &dist.join(name))?;
     }
+    for name in SITE_MODULE_DIRS {
+        copy_modules(&root.join("web").join(name), &dist.join(name))?;
+    }
     let pkg = root.join("web").join("pkg");
     let entries = fs::read_dir(&pkg).map_err(|e| format!("cannot list {}: {e}", pkg.display()))?;
     for entry in entries {
@@ -53,6 +59,22 @@ pub fn build_dist() -> Result<PathBuf, String> {
         }
     }
     Ok(dist)
+}
+
+/// Copies the `.js` files of `from` and its subfolders into `to`.
+fn copy_modules(from: &Path, to: &Path) -> Result<(), String> {
+    fs::create_dir_all(to).map_err(|e| format!("cannot create {}: {e}", to.display()))?;
+    let entries = fs::read_dir(from).map_err(|e| format!("cannot list {}: {e}", from.display()))?;
+    for entry in entries {
+        let entry = entry.map_err(|e| format!("cannot list {}: {e}", from.display()))?;
+        let path = entry.path();
+        if path.is_dir() {
+            copy_modules(&path, &to.join(entry.file_name()))?;
+        } else if path.extension().is_some_and(|e| e == "js") {
+            copy(&path, &to.join(entry.file_name()))?;
+        }
+    }
+    Ok(())
 }
 
 fn copy(from: &Path, to: &Path) -> Result<(), String> {

@@ -2,12 +2,14 @@
 //!
 //! 1. `cargo fmt --check`, 2. clippy with `-D warnings` (native, and the wasm crate for wasm32),
 //! 3. `cargo test --workspace`, 4. the wasm API tests in headless Chromium (wasm-bindgen-test),
-//! 5. `dist/` and the browser end-to-end test (playwright-core on the system Chromium).
+//! 5. the page's modules type-checked against the generated `.d.ts` (`tsc --noEmit`, with no `any`),
+//! 6. `dist/` and the browser end-to-end test (playwright-core on the system Chromium, axe-core).
 //!
 //! It installs what it needs when missing: the wasm32 target, wasm-bindgen-cli at the locked version,
-//! Debian's chromium and chromium-driver (as root), and playwright-core from npm.
+//! Debian's chromium and chromium-driver (as root), and playwright-core, axe-core and typescript from npm
+//! (the versions in `web/e2e/package-lock.json`).
 //!
-//! `--only STEP` runs one step (fmt, clippy, native, wasm, e2e). `--browser-bench` runs the E2E speed
+//! `--only STEP` runs one step (fmt, clippy, native, wasm, typecheck, e2e). `--browser-bench` runs the E2E speed
 //! measurement instead: a log of at least 300 MB, timed in the page and with the native CLI;
 //! `--hold S` sets its hold per step (60 s by default; 220 s gives a log of about 1 GB).
 
@@ -18,7 +20,10 @@ use crate::dist::{
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const STEPS: [&str; 5] = ["fmt", "clippy", "native", "wasm", "e2e"];
+const STEPS: [&str; 6] = ["fmt", "clippy", "native", "wasm", "typecheck", "e2e"];
+
+/// The npm packages of `web/e2e` the steps need; a missing one runs `npm ci`.
+const NPM_PACKAGES: [&str; 3] = ["playwright-core", "axe-core", "typescript"];
 
 /// Chromium as the tests run it: headless, as root, with no traffic of its own.
 pub const CHROMIUM: &str = "/usr/bin/chromium";
@@ -101,6 +106,9 @@ pub fn run(args: &[String]) -> Outcome {
     if wanted("wasm") {
         wasm_tests(&root)?;
     }
+    if wanted("typecheck") {
+        typecheck(&root)?;
+    }
     if wanted("e2e") {
         e2e(&root, false, bench_hold_s)?;
     }
@@ -146,17 +154,75 @@ fn wasm_tests(root: &Path) -> Result<(), String> {
     )
 }
 
-/// The folder of the browser test, with playwright-core installed.
+/// The folder of the browser test, with its npm packages installed.
 fn e2e_folder(root: &Path) -> Result<PathBuf, String> {
     let folder = root.join("web").join("e2e");
-    if !folder.join("node_modules").join("playwright-core").exists() {
+    if NPM_PACKAGES.iter().any(|name| !folder.join("node_modules").join(name).exists()) {
         let install = if folder.join("package-lock.json").exists() { "ci" } else { "install" };
         step(
-            &format!("npm {install} (playwright-core)"),
+            &format!("npm {install} ({})", NPM_PACKAGES.join(", ")),
             Command::new("npm").current_dir(&folder).args([install, "--no-audit", "--no-fund"]),
         )?;
     }
     Ok(folder)
+}
+
+/// The page's modules checked by TypeScript (`web/tsconfig.json`: strict, JSDoc types) against the
+/// wasm crate's generated declarations; then no `any` may be written in a JSDoc type.
+fn typecheck(root: &Path) -> Result<(), String> {
+    let folder = e2e_folder(root)?;
+    crate::dist::build_pkg(root)?;
+    let web = root.join("web");
+    step(
+        "type-check the page (tsc --noEmit -p web)",
+        Command::new("node")
+            .arg(folder.join("node_modules").join("typescript").join("bin").join("tsc"))
+            .arg("--noEmit")
+            .arg("-p")
+            .arg(&web),
+    )?;
+    println!("==> no `any` in the page's JSDoc types");
+    let mut offending = Vec::new();
+    let mut files = vec![web.join("app.js")];
+    collect_js(&web.join("src"), &mut files)?;
+    for file in &files {
+        let text =
+            std::fs::read_to_string(file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+        for (number, line) in text.lines().enumerate() {
+            if jsdoc_types(line)
+                .any(|t| t.split(|c: char| !c.is_ascii_alphanumeric() && c != '_').any(|w| w == "any"))
+            {
+                offending.push(format!("{}:{}: {}", file.display(), number + 1, line.trim()));
+            }
+        }
+    }
+    if offending.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("`any` in a JSDoc type:\n{}", offending.join("\n")))
+    }
+}
+
+/// The `{...}` type expressions of the JSDoc tags on a line.
+fn jsdoc_types(line: &str) -> impl Iterator<Item = &str> {
+    let tagged = line.trim_start().starts_with('*') || line.contains("/**");
+    line.split('{')
+        .skip(1)
+        .filter(move |_| tagged && line.contains('@'))
+        .map(|rest| rest.split('}').next().unwrap_or(""))
+}
+
+fn collect_js(folder: &Path, out: &mut Vec<PathBuf>) -> Result<(), String> {
+    let entries = std::fs::read_dir(folder).map_err(|e| format!("cannot list {}: {e}", folder.display()))?;
+    for entry in entries {
+        let path = entry.map_err(|e| format!("cannot list {}: {e}", folder.display()))?.path();
+        if path.is_dir() {
+            collect_js(&path, out)?;
+        } else if path.extension().is_some_and(|e| e == "js") {
+            out.push(path);
+        }
+    }
+    Ok(())
 }
 
 /// The native CLI, built in release mode.

@@ -1,0 +1,134 @@
+// @ts-check
+// The Export and share view: calibration JSON, imucal JSON, plateau CSV, compensated CSV (streamed in
+// the worker), C header, the plots as one tar of SVG files, the HTML report and the permalink.
+
+import * as wasm from "../pkg/accelcal_wasm.js";
+import { $, inputEl, messageOf } from "./dom.js";
+import { download } from "./download.js";
+import { formatBytes, safeFileStem } from "./format.js";
+import { runJob } from "./jobs.js";
+import { readOptions } from "./options.js";
+import { activeItem, plateausFor, state } from "./state.js";
+import { comparable } from "./views/compare.js";
+import { ensurePlots } from "./views/plots.js";
+import { tar } from "./tar.js";
+
+/** @typedef {import("./types.js").ReportOptions} ReportOptions */
+
+/** @param {string} kind */
+function exportButton(kind) {
+  const node = document.querySelector(`[data-export=${kind}]`);
+  if (!(node instanceof HTMLButtonElement)) throw new Error(`no export button ${kind}`);
+  return node;
+}
+
+export function renderExport() {
+  const item = activeItem();
+  for (const button of document.querySelectorAll("[data-export]")) {
+    if (button instanceof HTMLButtonElement) button.disabled = !item;
+  }
+  const permalink = inputEl("permalink");
+  permalink.value = "";
+  const header = $("c-header");
+  header.textContent = "";
+  if (!item) return;
+  try {
+    header.textContent = wasm.cHeader(item.calibration);
+  } catch (error) {
+    header.textContent = messageOf(error);
+  }
+  try {
+    permalink.value = `${location.origin}${location.pathname}#${wasm.permalinkEncode(item.calibration)}`;
+  } catch (error) {
+    permalink.value = messageOf(error);
+  }
+  exportButton("compensated-csv").disabled = !(state.dataset && state.dataset.file);
+  exportButton("plateau-csv").disabled = !plateausFor(item);
+}
+
+/**
+ * The HTML report of the shown calibration, with the detection and time-series plots when it was
+ * computed from the current log, and the comparison of the calibrations that evaluate on the data.
+ * @returns {string}
+ */
+function htmlReport() {
+  const item = activeItem();
+  if (!item) throw new Error("no calibration");
+  const set = comparable();
+  /** @type {ReportOptions} */
+  const options = {
+    calibration: item.calibration,
+    title: `Calibration: ${item.name}`,
+    plateaus: item.plateaus || [],
+    warnings: (item.solution && item.solution.warnings) || [],
+    files: state.dataset ? [state.dataset.name] : [],
+    compare: set ? { plan: set.plan, plateaus: set.plateaus, calibrations: set.items.map((c) => c.calibration),
+      names: set.items.map((c) => c.name) } : null,
+  };
+  const dataset = state.dataset;
+  const raw = dataset && item.entryId === dataset.entryId ? dataset.raw : null;
+  const residuals = item.solution && item.plateaus ? item.solution.residuals : null;
+  return wasm.htmlReport(options, raw, residuals);
+}
+
+/** @param {string} kind */
+async function exportAction(kind) {
+  const item = activeItem();
+  if (!item) return;
+  const stem = safeFileStem(item.calibration.source || item.name);
+  const status = $("export-status");
+  try {
+    if (kind === "calibration-json") {
+      download(`${stem}.calibration.json`, wasm.calibrationToJson(item.calibration), "application/json");
+    } else if (kind === "imucal-json") {
+      download(`${stem}.imucal.json`, wasm.imucalToJson(item.calibration), "application/json");
+    } else if (kind === "plateau-csv") {
+      const plateaus = plateausFor(item);
+      if (!plateaus) throw new Error("no plateau table");
+      download(`${stem}.plateaus.csv`, wasm.writePlateauCsv(item.calibration.plan, plateaus), "text/csv");
+    } else if (kind === "c-header") {
+      download(`${stem}.h`, wasm.cHeader(item.calibration), "text/x-c");
+    } else if (kind === "svg") {
+      ensurePlots();
+      const files = state.plots.map((p) => ({ name: `${stem}.${p.name}.svg`, text: p.svg }));
+      if (state.detectionSvg) files.push({ name: `${stem}.detection.svg`, text: state.detectionSvg });
+      if (files.length === 0) throw new Error("no plots to save");
+      download(`${stem}.plots.tar`, tar(files), "application/x-tar");
+      status.textContent += ` ${files.length} SVG files in one tar archive: ${files.map((f) => f.name).join(", ")}.`;
+    } else if (kind === "html-report") {
+      download(`${stem}.report.html`, htmlReport(), "text/html");
+    } else if (kind === "compensated-csv") {
+      const dataset = state.dataset;
+      if (!dataset || !dataset.file) throw new Error("no log to compensate");
+      status.textContent = "Compensating…";
+      const job = runJob({ type: "compensate", file: dataset.file, calibration: item.calibration,
+        options: readOptions() }, (p) => {
+        status.textContent = `Compensating ${formatBytes(p.bytes)} of ${formatBytes(p.total)}…`;
+      });
+      const message = await job.promise;
+      const blob = message.result.blob;
+      if (!blob) throw new Error("the worker sent no CSV");
+      download(`${safeFileStem(dataset.name)}.compensated.csv`, blob, "text/csv");
+    }
+  } catch (error) {
+    status.textContent = `Export failed: ${messageOf(error)}`;
+  }
+}
+
+export function setupExport() {
+  for (const button of document.querySelectorAll("[data-export]")) {
+    if (!(button instanceof HTMLButtonElement)) continue;
+    const kind = button.dataset.export || "";
+    button.addEventListener("click", () => exportAction(kind));
+  }
+  $("permalink-copy").addEventListener("click", async () => {
+    const permalink = inputEl("permalink");
+    try {
+      await navigator.clipboard.writeText(permalink.value);
+      $("export-status").textContent = "Permalink copied.";
+    } catch {
+      permalink.select();
+      $("export-status").textContent = "Select and copy the permalink.";
+    }
+  });
+}

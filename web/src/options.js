@@ -1,0 +1,117 @@
+// @ts-check
+// The settings forms: detection and reading (the CLI's detect and read flags) and the solver.
+
+import { inputEl, selectEl } from "./dom.js";
+import { currentPlan, state } from "./state.js";
+
+/** @typedef {import("./types.js").RawSessionOptions} RawSessionOptions */
+/** @typedef {import("./types.js").ReadOptions} ReadOptions */
+/** @typedef {import("./types.js").DetectOptions} DetectOptions */
+/** @typedef {import("./types.js").AssignExtras} AssignExtras */
+/** @typedef {import("./types.js").SolveOptions} SolveOptions */
+/** @typedef {import("./types.js").MethodName} MethodName */
+/** @typedef {import("./types.js").ModelName} ModelName */
+
+/**
+ * A number field: null when empty (the engine's default), NaN when not a number (the engine says so).
+ * @param {string} id
+ * @returns {number | null}
+ */
+function numberField(id) {
+  const input = inputEl(id);
+  const text = input.value.trim();
+  if (text === "") return input.validity.badInput ? Number.NaN : null;
+  return Number(text);
+}
+
+/** @type {Record<string, NonNullable<ReadOptions["delimiter"]>>} */
+const DELIMITERS = { comma: "comma", tab: "tab", semicolon: "semicolon", whitespace: "whitespace" };
+
+/** @returns {ReadOptions} */
+export function readOptions() {
+  const columnsText = inputEl("read-columns").value.trim();
+  const label = inputEl("read-label").value.trim();
+  const delimiter = DELIMITERS[selectEl("read-delimiter").value] || null;
+  return {
+    columns: columnsText ? columnsText.split(",").map((c) => c.trim()) : null,
+    rateHz: numberField("read-rate"),
+    delimiter,
+    label: label || null,
+  };
+}
+
+/**
+ * The options of a raw-log session. Max error and max tilt go only to an engine that takes them.
+ * @returns {RawSessionOptions}
+ */
+export function sessionOptions() {
+  /** @type {DetectOptions & AssignExtras} */
+  const detect = {
+    band: numberField("detect-band"),
+    minDurationS: numberField("detect-min-duration"),
+    settleS: numberField("detect-settle"),
+    noise: numberField("detect-noise"),
+  };
+  if (state.assignOptions) {
+    detect.maxErrorG = numberField("assign-max-error");
+    detect.maxTiltDeg = numberField("assign-max-tilt");
+  }
+  return { plan: currentPlan(), read: readOptions(), detect };
+}
+
+/**
+ * Whether this engine's session takes maxErrorG and maxTiltDeg. The boundary ignores fields it does not
+ * know, so the probe gives invalid values: an engine that takes them refuses them, naming them.
+ * @param {(options: RawSessionOptions) => { free(): void }} open
+ * @returns {boolean}
+ */
+export function probeAssignOptions(open) {
+  /** @type {DetectOptions & AssignExtras} */
+  const detect = { maxErrorG: -1, maxTiltDeg: -1 };
+  try {
+    open({ plan: currentPlan(), detect }).free();
+    return false;
+  } catch (error) {
+    return /max.?error|max.?tilt|tilt/i.test(error instanceof Error ? error.message : String(error));
+  }
+}
+
+/**
+ * Output rails "LOW,HIGH", or null when empty; a malformed pair is an error naming the field.
+ * @returns {[number, number] | null}
+ */
+function rails() {
+  const text = inputEl("solve-rails").value.trim();
+  if (text === "") return null;
+  const parts = text.split(/[\s,;]+/).filter((p) => p.length > 0).map(Number);
+  if (parts.length !== 2 || !parts.every(Number.isFinite)) {
+    throw new Error(`rails: expected LOW,HIGH (two numbers), got ${JSON.stringify(text)}`);
+  }
+  return [parts[0], parts[1]];
+}
+
+/** @returns {MethodName} */
+function method() {
+  const value = selectEl("solve-method").value;
+  return value === "paper" || value === "ferraris" ? value : "lsq";
+}
+
+/** @returns {ModelName} */
+export function model() {
+  return selectEl("solve-model").value === "quadratic" ? "quadratic" : "linear";
+}
+
+/**
+ * @param {string} source
+ * @returns {SolveOptions}
+ */
+export function solveOptions(source) {
+  return {
+    method: method(),
+    model: model(),
+    outputUnit: inputEl("solve-unit").value.trim() || "V",
+    source,
+    rails: rails(),
+    outlierThreshold: numberField("solve-outlier"),
+  };
+}

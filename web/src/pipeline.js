@@ -1,0 +1,127 @@
+// @ts-check
+// From the selected file to what every view shows: the data set, its calibration, and the one refresh
+// that redraws the views after any change. An error clears everything it invalidates.
+
+import * as wasm from "../pkg/accelcal_wasm.js";
+import { inputEl, messageOf, setStatus } from "./dom.js";
+import { parseLog, failEntry, renderEntry } from "./files.js";
+import { model, solveOptions } from "./options.js";
+import { showPlan } from "./plan-editor.js";
+import { addCalibration, currentPlan, entryById, removeCalibrations, state } from "./state.js";
+import { saveCalibration } from "./storage.js";
+import { isShown } from "./tabs.js";
+import { renderCompare } from "./views/compare.js";
+import { renderDetection } from "./views/detection.js";
+import { ensurePlots } from "./views/plots.js";
+import { renderResults } from "./views/results.js";
+import { renderExport } from "./exports.js";
+
+/** @typedef {import("./types.js").FileEntry} FileEntry */
+
+/** Redraws every view from the state. */
+export function refresh() {
+  for (const entry of state.files) renderEntry(entry);
+  renderDetection();
+  renderResults();
+  renderCompare();
+  renderExport();
+  state.plotsStale = true;
+  if (isShown("plots")) ensurePlots();
+}
+
+/** Computed calibrations are tied to their data set; others (loaded, stored, shared) stand alone. */
+function dropComputedActive() {
+  const active = state.calibrations.find((c) => c.id === state.active);
+  if (active && active.origin === "computed") state.active = null;
+}
+
+/**
+ * Shows a file: a data file's data set and calibration (or its error), a calibration file's
+ * calibration, a plan file's plan.
+ * @param {FileEntry} entry
+ */
+export function selectEntry(entry) {
+  if (entry.kind === "json") {
+    if (entry.calibrationId !== null) state.active = entry.calibrationId;
+    refresh();
+    return;
+  }
+  if (entry.kind === "plan") {
+    if (entry.plan) {
+      showPlan(entry.plan);
+      resolveDataset();
+    }
+    return;
+  }
+  state.selected = entry.id;
+  state.solveError = null;
+  if (entry.status === "ready" && entry.dataset) {
+    state.dataset = entry.dataset;
+    state.datasetError = null;
+    if (entry.unit) inputEl("solve-unit").value = entry.unit.value;
+    solveDataset();
+    return;
+  }
+  state.dataset = null;
+  dropComputedActive();
+  state.datasetError = entry.status === "failed" ? `${entry.name}: ${entry.error || "failed"}`
+    : entry.status === "cancelled" ? `${entry.name}: reading was cancelled.` : null;
+  if (entry.status === "loading") setStatus(`Reading ${entry.name}…`);
+  refresh();
+}
+
+/** Fits the data set with the solver settings; a failure removes the old fit and says why. */
+export function solveDataset() {
+  const dataset = state.dataset;
+  if (!dataset) {
+    refresh();
+    return;
+  }
+  try {
+    const solution = wasm.calibrate(dataset.plan, dataset.plateaus, solveOptions(dataset.name));
+    const computed = state.calibrations.find((c) => c.origin === "computed" && c.entryId === dataset.entryId);
+    const item = computed || addCalibration(solution.calibration, solution, dataset.name, "computed", dataset.entryId);
+    item.calibration = solution.calibration;
+    item.solution = solution;
+    item.plateaus = dataset.plateaus;
+    item.name = `${dataset.name} (${solution.calibration.method}, ${model()})`;
+    state.active = item.id;
+    state.solveError = null;
+    saveCalibration(item);
+    setStatus(`Calibrated ${dataset.name} (${solution.calibration.method}).`);
+  } catch (error) {
+    removeCalibrations((c) => c.origin === "computed" && c.entryId === dataset.entryId);
+    dropComputedActive();
+    state.solveError = `Could not calibrate ${dataset.name}: ${messageOf(error)}`;
+    setStatus(state.solveError);
+  }
+  refresh();
+}
+
+/**
+ * Reads the selected log again (new detection settings or plan); the tab stays.
+ */
+export function rerunDetection() {
+  const entry = state.selected === null ? null : entryById(state.selected);
+  if (!entry || entry.kind !== "data" || entry.status === "loading") return;
+  if (entry.dataset && !entry.dataset.raw) {
+    // A plateau table: nothing to detect; the plan may have changed.
+    entry.dataset = { ...entry.dataset, plan: currentPlan() };
+    selectEntry(entry);
+    return;
+  }
+  parseLog(entry).catch((error) => failEntry(entry, messageOf(error)));
+}
+
+/** After a plan change: re-read the current log with the new plan, or re-fit the table. */
+export function resolveDataset() {
+  if (state.dataset || state.selected !== null) rerunDetection();
+}
+
+/** The person typed a unit: it sticks to the file and the fit is redone. */
+export function unitEdited() {
+  const entry = state.selected === null ? null : entryById(state.selected);
+  const value = inputEl("solve-unit").value.trim() || "V";
+  if (entry && entry.unit) entry.unit = { value, reason: "set by hand", edited: true };
+  solveDataset();
+}

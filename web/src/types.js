@@ -1,0 +1,91 @@
+// @ts-check
+// Shared JSDoc types: the wasm crate's (from its generated .d.ts) and the page's own.
+
+/** @typedef {import("../pkg/accelcal_wasm.js").Plan} Plan */
+/** @typedef {import("../pkg/accelcal_wasm.js").Position} Position */
+/** @typedef {import("../pkg/accelcal_wasm.js").Plateau} Plateau */
+/** @typedef {import("../pkg/accelcal_wasm.js").Calibration} Calibration */
+/** @typedef {import("../pkg/accelcal_wasm.js").Solution} Solution */
+/** @typedef {import("../pkg/accelcal_wasm.js").SolveOptions} SolveOptions */
+/** @typedef {import("../pkg/accelcal_wasm.js").RawResult} RawResult */
+/** @typedef {import("../pkg/accelcal_wasm.js").RawSessionOptions} RawSessionOptions */
+/** @typedef {import("../pkg/accelcal_wasm.js").ReadOptions} ReadOptions */
+/** @typedef {import("../pkg/accelcal_wasm.js").DetectOptions} DetectOptions */
+/** @typedef {import("../pkg/accelcal_wasm.js").Evaluation} Evaluation */
+/** @typedef {import("../pkg/accelcal_wasm.js").ReportOptions} ReportOptions */
+/** @typedef {import("../pkg/accelcal_wasm.js").MethodName} MethodName */
+/** @typedef {import("../pkg/accelcal_wasm.js").ModelName} ModelName */
+/** @typedef {import("../pkg/accelcal_wasm.js").SimulationOptions} SimulationOptions */
+
+/**
+ * Assignment options the CLI has (--max-error, --max-tilt); sent only when the engine takes them.
+ * @typedef {{ maxErrorG?: number | null, maxTiltDeg?: number | null }} AssignExtras
+ */
+
+/**
+ * A plateau table to calibrate: from a raw log (with `raw`) or a plateau CSV.
+ * @typedef {object} Dataset
+ * @property {string} name
+ * @property {Plan} plan
+ * @property {Plateau[]} plateaus
+ * @property {RawResult | null} raw
+ * @property {File | null} file  The log, for re-runs and the compensated CSV.
+ * @property {number} entryId  The file entry it came from.
+ */
+
+/**
+ * The output unit a file's numbers seem to be in, and why.
+ * @typedef {object} UnitGuess
+ * @property {string} value
+ * @property {string} reason
+ * @property {boolean} edited  True once the person changed it.
+ */
+
+/**
+ * The DOM of one entry in the file list.
+ * @typedef {object} FileView
+ * @property {HTMLLIElement} li
+ * @property {HTMLButtonElement} select
+ * @property {HTMLDivElement} meta
+ * @property {HTMLDivElement} unit
+ * @property {HTMLProgressElement} bar
+ * @property {HTMLButtonElement} cancel
+ * @property {HTMLButtonElement} remove
+ * @property {HTMLParagraphElement} error
+ */
+
+/**
+ * One dropped (or simulated) file.
+ * @typedef {object} FileEntry
+ * @property {number} id
+ * @property {File} file
+ * @property {string} name
+ * @property {"data" | "json" | "plan"} kind  By the name; "data" is a raw log or a plateau table.
+ * @property {"dropped" | "example"} origin
+ * @property {"loading" | "ready" | "failed" | "cancelled"} status
+ * @property {string | null} error
+ * @property {Dataset | null} dataset
+ * @property {number | null} calibrationId  For a calibration file: the calibration it holds.
+ * @property {Plan | null} plan  For a plan file: the plan.
+ * @property {UnitGuess | null} unit
+ * @property {number | null} job  The worker job reading it.
+ * @property {FileView} view
+ */
+
+/**
+ * A calibration the page holds.
+ * @typedef {object} CalibrationItem
+ * @property {number} id
+ * @property {string} name
+ * @property {Calibration} calibration
+ * @property {Solution | null} solution  For calibrations computed here.
+ * @property {Plateau[] | null} plateaus  The table it was fitted to.
+ * @property {"computed" | "loaded" | "stored" | "shared" | "paper"} origin
+ * @property {number | null} entryId  The file it came from.
+ */
+
+/**
+ * @typedef {{ name: string, svg: string }} PlotFile
+ */
+
+export {};
