@@ -499,14 +499,9 @@ await shot(example, "11-example-plots");
 // A calibration that cannot be evaluated on this data (its second-order terms overflow) gets its error in
 // its own column; the others are still compared.
 const unevaluable = JSON.parse(readFileSync(exported, "utf8"));
-const setSecondOrder = (object) => {
-  for (const [key, value] of Object.entries(object)) {
-    if (key === "second_order" && !Array.isArray(value)) object[key] = [1e300, 1e300, 1e300];
-    else if (key === "model" && value && typeof value === "object") object[key].second_order = [1e300, 1e300, 1e300];
-    else if (value && typeof value === "object" && !Array.isArray(value)) setSecondOrder(value);
-  }
-};
-setSecondOrder(unevaluable);
+unevaluable.model = "quadratic";
+unevaluable.second_order = [1e300, 1e300, 1e300];
+if (unevaluable.uncertainty) unevaluable.uncertainty.second_order = [0, 0, 0];
 await example.setInputFiles("#file-input", { name: "overflowing.calibration.json", mimeType: "application/json",
   buffer: Buffer.from(JSON.stringify(unevaluable)) });
 await example.waitForFunction(() => document.querySelector("#file-list li .file-meta").textContent.includes("calibration")
@@ -587,6 +582,7 @@ const resultsState = (p) => p.evaluate(() => ({
   status: document.getElementById("app-status").textContent,
   plots: document.querySelectorAll("#plots img").length,
 }));
+await tab(errors, "results");
 await errors.selectOption("#solve-method", "ferraris");
 await errors.waitForFunction(() => !document.getElementById("results-error").hidden || /ferraris/.test(document.getElementById("results-source").textContent), null, { timeout: 20000 });
 const afterFerraris = await resultsState(errors);
@@ -596,8 +592,8 @@ check("a ferraris error on a centrifuge log clears the lsq numbers and says why"
 await tab(errors, "plots");
 check("… and leaves no plots", (await errors.$$("#plots img")).length === 0);
 await shot(errors, "25-ferraris-error");
-await errors.selectOption("#solve-method", "lsq");
 await tab(errors, "results");
+await errors.selectOption("#solve-method", "lsq");
 check("back to lsq, the numbers return", (await shownBias(errors)).every((b, i) => b === goodBias[i]));
 
 await errors.setInputFiles("#file-input", { name: "broken.csv", mimeType: "text/csv", buffer: Buffer.from("a,b\nfoo,bar\n") });
