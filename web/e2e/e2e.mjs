@@ -634,6 +634,39 @@ check("a bad detection option is an error that clears the results", !badOption.r
   && /band/i.test(await errors.$eval("#file-list li .error", (n) => n.textContent)), JSON.stringify(badOption));
 await errors.close();
 
+// 8c. The unit comes from the file's columns: imucal's session is integer counts; the same in m/s² is not.
+const units = await openPage(BASE, "units");
+await units.selectOption("#plan-preset", "tumble6");
+await units.fill("#read-label", "part");
+const imucalSession = readFileSync(new URL("../../tests/data/imucal/annotated_session.csv", import.meta.url), "utf8");
+/// Drops a log and returns the unit line of its entry once it is read (or its error).
+async function unitOf(name, text) {
+  await units.setInputFiles("#file-input", { name, mimeType: "text/csv", buffer: Buffer.from(text) });
+  await units.waitForFunction((file) => {
+    const li = document.querySelector("#file-list li");
+    return li && li.querySelector(".file-name").textContent === file && li.querySelector("progress").hidden
+      && (!li.querySelector(".file-unit").hidden || !li.querySelector(".error").hidden);
+  }, name, { timeout: 60000 });
+  return units.$eval("#file-list li", (li) => ({ unit: li.querySelector(".file-unit").textContent,
+    error: li.querySelector(".error").hidden ? null : li.querySelector(".error").textContent,
+    field: document.getElementById("solve-unit").value }));
+}
+const counts = await unitOf("imucal-counts.csv", imucalSession);
+check("integer columns (imucal's acc_x…) default to counts, shown in the Files panel",
+  counts.error === null && /^unit counts \(columns acc_x, acc_y, acc_z hold integers\)/.test(counts.unit) && counts.field === "counts",
+  JSON.stringify(counts));
+const sessionLines = imucalSession.split("\n");
+const head = sessionLines[0].split(",");
+const accColumns = head.map((h, i) => (h.startsWith("acc_") ? i : -1)).filter((i) => i >= 0);
+const inMetres = [sessionLines[0], ...sessionLines.slice(1).filter((l) => l.length > 0).map((line) => line.split(",")
+  .map((v, i) => (accColumns.includes(i) ? String((Number(v) / 2048) * 9.80665 + 1e-4) : v)).join(","))].join("\n");
+const metres = await unitOf("imucal-m-s2.csv", inMetres);
+check("float columns that read about 9.8 at rest default to m/s²",
+  metres.error === null && /^unit m\/s² \(/.test(metres.unit) && metres.field === "m/s²", JSON.stringify(metres));
+await units.click("#tab-results");
+await shot(units, "27-unit-from-columns");
+await units.close();
+
 // 9. Stored calibrations are listed after a reload.
 await example.reload();
 await example.waitForSelector("body[data-ready=true]");

@@ -31,6 +31,11 @@ export function renderExport() {
   permalink.value = "";
   const header = $("c-header");
   header.textContent = "";
+  const why = state.solveError || state.datasetError;
+  const note = $("export-empty");
+  note.hidden = Boolean(item);
+  note.textContent = why ? `Nothing to export: ${why}` : "Nothing to export yet: drop a log or try the example.";
+  note.className = why ? "error" : "hint";
   if (!item) return;
   try {
     header.textContent = wasm.cHeader(item.calibration);

@@ -19,14 +19,23 @@ function median(values) {
 
 /**
  * The median length of the mean vector of plateaus at rest (set point 0 g), or of all plateaus when none
- * is at rest (a gravity-field session).
+ * is at rest (a gravity-field session), or of the samples when nothing was assigned.
  * @param {Plateau[]} plateaus
+ * @param {Float64Array[] | null} samples
  * @returns {number}
  */
-function restMagnitude(plateaus) {
+function restMagnitude(plateaus, samples) {
   const rest = plateaus.filter((p) => p.setG === 0);
   const use = rest.length > 0 ? rest : plateaus;
-  return median(use.map((p) => Math.hypot(p.mean[0], p.mean[1], p.mean[2])));
+  if (use.length > 0) return median(use.map((p) => Math.hypot(p.mean[0], p.mean[1], p.mean[2])));
+  if (!samples || samples.length !== 3) return Number.NaN;
+  const [x, y, z] = samples;
+  const count = Math.min(x.length, y.length, z.length);
+  const step = Math.max(1, Math.floor(count / 2000));
+  /** @type {number[]} */
+  const norms = [];
+  for (let i = 0; i < count; i += step) norms.push(Math.hypot(x[i], y[i], z[i]));
+  return median(norms);
 }
 
 /**
@@ -40,7 +49,7 @@ export function guessUnit(names, samples, plateaus) {
   if (samples && samples.every((c) => c.length > 0 && c.every((v) => Number.isInteger(v)))) {
     return { value: "counts", reason: `${columns} hold integers`, edited: false };
   }
-  const magnitude = restMagnitude(plateaus);
+  const magnitude = restMagnitude(plateaus, samples);
   if (Number.isFinite(magnitude) && Math.abs(magnitude - STANDARD_GRAVITY) < 1.5) {
     return { value: "m/s²", reason: `${columns} read ${magnitude.toFixed(2)} at rest, about 1 g in m/s²`, edited: false };
   }

@@ -21,7 +21,11 @@ function renderPlots() {
   state.plots = [];
   const item = activeItem();
   const plateaus = item ? plateausFor(item) : null;
-  $("plots-empty").hidden = Boolean(item && plateaus);
+  const empty = $("plots-empty");
+  empty.hidden = Boolean(item && plateaus);
+  const why = state.solveError || state.datasetError;
+  empty.textContent = why ? `No plots: ${why}` : "Plots appear with a calibration.";
+  empty.className = why ? "error" : "hint";
   if (!item || !plateaus) return;
   const plan = item.calibration.plan;
   const residuals = item.solution && item.plateaus ? item.solution.residuals : null;
