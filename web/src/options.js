@@ -96,9 +96,13 @@ function method() {
   return value === "paper" || value === "ferraris" ? value : "lsq";
 }
 
-/** @returns {ModelName} */
+/**
+ * The model asked for; undefined is "auto" (the engine's default: it fits both and chooses).
+ * @returns {ModelName | undefined}
+ */
 export function model() {
-  return selectEl("solve-model").value === "quadratic" ? "quadratic" : "linear";
+  const value = selectEl("solve-model").value;
+  return value === "quadratic" || value === "linear" ? value : undefined;
 }
 
 /**
@@ -106,9 +110,10 @@ export function model() {
  * @returns {SolveOptions}
  */
 export function solveOptions(source) {
+  const chosen = model();
   return {
     method: method(),
-    model: model(),
+    ...(chosen ? { model: chosen } : {}),
     outputUnit: inputEl("solve-unit").value.trim() || "V",
     source,
     rails: rails(),

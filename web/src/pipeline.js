@@ -84,7 +84,8 @@ export function solveDataset() {
     item.calibration = solution.calibration;
     item.solution = solution;
     item.plateaus = dataset.plateaus;
-    item.name = `${dataset.name} (${solution.calibration.method}, ${model()})`;
+    const kind = solution.calibration.model.secondOrder ? "quadratic" : "linear";
+    item.name = `${dataset.name} (${solution.calibration.method}, ${kind}${model() ? "" : ", auto"})`;
     state.active = item.id;
     state.solveError = null;
     saveCalibration(item);

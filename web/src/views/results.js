@@ -5,6 +5,56 @@ import { $, clear, el, tableEl } from "../dom.js";
 import { AXES, num, uncertaintyText } from "../format.js";
 import { activeItem, state } from "../state.js";
 
+/** @typedef {import("../types.js").Calibration} Calibration */
+/** @typedef {import("../../pkg/accelcal_wasm.js").FitSummary} FitSummary */
+
+/**
+ * What the engine records of a fit beyond the crate's TypeScript (model selection, misfit, exclusions);
+ * every field is optional, so an engine without them shows the table as before.
+ * @typedef {object} FitRecord
+ * @property {boolean | null} [adequate]
+ * @property {string | null} [uncertaintyBasis]
+ * @property {{ criterion: string, linearChi2Dof: number | null, quadraticChi2Dof: number | null,
+ *   chosen: string } | null} [modelSelection]
+ * @property {{ plateau: number, position: number, setG: number, kind: string, reason: string }[]} [excluded]
+ */
+
+/**
+ * @param {Calibration} c
+ * @returns {[string, string][]}
+ */
+function fitRecordRows(c) {
+  const fit = /** @type {FitSummary & FitRecord} */ (c.fit);
+  /** @type {[string, string][]} */
+  const rows = [];
+  const kind = c.model.secondOrder ? "quadratic" : "linear";
+  const selection = fit.modelSelection;
+  rows.push(["model", selection
+    ? `${kind}, chosen by ${selection.criterion} (χ²/dof linear ${num(selection.linearChi2Dof, 4)}, quadratic `
+      + `${num(selection.quadraticChi2Dof, 4)})`
+    : kind]);
+  if (fit.adequate !== undefined) {
+    rows.push(["model adequate", fit.adequate === true ? "yes: passes its χ² test"
+      : fit.adequate === false ? "no: fails its χ² test (uncertainties scaled)" : "cannot be tested"]);
+  }
+  if (fit.uncertaintyBasis) rows.push(["uncertainties from", fit.uncertaintyBasis.replace(/[-_]/g, " ")]);
+  if (fit.excluded) rows.push(["plateaus left out", String(fit.excluded.length)]);
+  return rows;
+}
+
+/**
+ * The fit's exclusions in words.
+ * @param {Calibration} c
+ * @returns {string[]}
+ */
+function exclusions(c) {
+  const fit = /** @type {FitSummary & FitRecord} */ (c.fit);
+  return (fit.excluded || []).map((e) => {
+    const position = c.plan.positions[e.position];
+    return `left out: position ${position ? position.label : e.position + 1} at ${e.setG} g (${e.kind}): ${e.reason}`;
+  });
+}
+
 export function renderResults() {
   const item = activeItem();
   const error = $("results-error");
@@ -36,6 +86,7 @@ export function renderResults() {
     ["χ²/dof", c.fit.chi2Dof === null ? "–" : num(c.fit.chi2Dof, 4)],
     ["condition number", num(c.fit.condition, 4)],
     ["plateaus used", String(c.fit.plateaus)],
+    ...fitRecordRows(c),
   ];
   for (const [name, value] of fitRows) {
     fit.append(el("tr", {}, el("th", { scope: "row", text: name }), el("td", { "data-fit": name, text: value })));
@@ -71,5 +122,7 @@ export function renderResults() {
   }
   const warnings = $("warnings");
   clear(warnings);
-  for (const w of (item.solution && item.solution.warnings) || []) warnings.append(el("li", { text: w }));
+  const stored = /** @type {Calibration & { warnings?: string[] }} */ (c).warnings || [];
+  const all = [...((item.solution && item.solution.warnings) || []), ...stored, ...exclusions(c)];
+  for (const w of new Set(all)) warnings.append(el("li", { text: w }));
 }
