@@ -299,18 +299,13 @@ const shownPlateaus = Number(await page.$eval("[data-fit='plateaus used']", (n) 
 const jsonPlateaus = findKey(exportedJson, ["plateaus"]);
 check("the calibration JSON's plateau count is the page's", jsonPlateaus === shownPlateaus, `${jsonPlateaus} vs ${shownPlateaus}`);
 
-const imucalPath = await savedDownload(page, "[data-export=imucal-json]", "exported.imucal.json");
-if (imucalPath) {
-  const imucal = JSON.parse(readFileSync(imucalPath, "utf8"));
-  const gravity = Number(findKey(exportedJson, ["gravity_m_s2", "gravityMS2", "gravity"]));
-  // imucal: U = K_a·R_a·a + b_a with a in m/s²; so K (per g) = g·K_a·R_a.
-  const product = matrixProduct(imucal.K_a, imucal.R_a).map((row) => row.map((v) => v * gravity));
-  const imucalWorst = Math.max(...product.flatMap((row, r) => row.map((v, c) => relativeDifference(v, exportedParameters.matrix[r][c]))),
-    ...imucal.b_a.map((b, i) => relativeDifference(b, exportedParameters.bias[i])));
-  check("the imucal JSON is the same calibration (g·K_a·R_a = K, b_a = U0, to 1e-12)",
-    Number.isFinite(gravity) && imucalWorst <= 1e-12 && imucal._format_version === "2.0", `${imucalWorst} (g = ${gravity})`);
+const quadratic = Array.isArray(findKey(exportedJson, ["second_order"]));
+console.log(`the page's model (auto): ${quadratic ? "quadratic" : "linear"}`);
+if (quadratic) {
+  await page.click("[data-export=imucal-json]");
+  const refusal = await page.$eval("#export-status", (n) => n.textContent);
+  check("imucal JSON of a quadratic calibration is refused, saying why", /no second-order terms/.test(refusal), refusal);
 }
-
 const plateauCsvPath = await savedDownload(page, "[data-export=plateau-csv]", "exported.plateaus.csv");
 if (plateauCsvPath) {
   const lines = readFileSync(plateauCsvPath, "utf8").split("\n").filter((l) => l.trim() && !l.startsWith("#"));
@@ -395,6 +390,7 @@ if (compensated) {
   const index = channels.map((c) => logHeader.indexOf(c));
   const timeIndex = logHeader.indexOf("t") >= 0 ? logHeader.indexOf("t") : logHeader.findIndex((h) => /time|^t_?s?$/i.test(h));
   const kInverse = inverse3(exportedParameters.matrix);
+  const k2 = findKey(exportedJson, ["second_order"]);
   let worstRow = 0;
   let compared = 0;
   const step = Math.max(1, Math.floor(logLines.length / 2000));
@@ -402,16 +398,46 @@ if (compensated) {
     const raw = logLines[r].split(",").map(Number);
     const out = outLines[r].split(",").map(Number);
     const u = index.map((k, i) => raw[k] - exportedParameters.bias[i]);
-    const a = kInverse.map((row) => row[0] * u[0] + row[1] * u[1] + row[2] * u[2]);
+    // U − U0 = K·a (+ K2∘a²): the fixed point a ← K⁻¹(U − U0 − K2∘a²), which contracts fast for this sensor.
+    let a = [0, 0, 0];
+    for (let iteration = 0; iteration < (Array.isArray(k2) ? 60 : 1); iteration++) {
+      const v = u.map((x, i) => x - (Array.isArray(k2) ? k2[i] * a[i] * a[i] : 0));
+      a = kInverse.map((row) => row[0] * v[0] + row[1] * v[1] + row[2] * v[2]);
+    }
     worstRow = Math.max(worstRow, ...a.map((v, i) => Math.abs(v - out[i + 1])), timeIndex >= 0 ? Math.abs(raw[timeIndex] - out[0]) : 0);
     compared++;
   }
-  check("the compensated CSV's rows are K⁻¹(U − U0) of the log's rows (to 1e-9 g)",
+  check(`the compensated CSV's rows are the log's rows compensated here on their own (${Array.isArray(k2) ? "quadratic" : "linear"} model, to 1e-9 g)`,
     outLines[0] === "t,ax,ay,az" && index.every((k) => k >= 0) && compared > 100 && worstRow <= 1e-9,
     `${outLines[0]}; channels ${channels}; ${compared} rows; worst ${worstRow}`);
 }
 const permalink = await page.$eval("#permalink", (input) => input.value);
 check("a permalink is offered", permalink.startsWith(BASE) && permalink.includes("#"));
+
+// imucal's format is linear: the linear fit's imucal JSON is the linear fit's calibration JSON.
+await tab(page, "results");
+await page.selectOption("#solve-model", "linear");
+await page.waitForFunction(() => /linear\)/.test(document.getElementById("results-source").textContent), null, { timeout: 20000 });
+await tab(page, "export");
+const linearPath = await savedDownload(page, "[data-export=calibration-json]", "exported.linear.calibration.json");
+const imucalPath = await savedDownload(page, "[data-export=imucal-json]", "exported.imucal.json");
+if (linearPath && imucalPath) {
+  const linearJson = JSON.parse(readFileSync(linearPath, "utf8"));
+  const linear = parametersOf(linearJson);
+  const imucal = JSON.parse(readFileSync(imucalPath, "utf8"));
+  const gravity = Number(findKey(linearJson, ["gravity_m_s2"]));
+  // imucal: U = K_a·R_a·a + b_a with a in m/s²; so K (per g) = g·K_a·R_a.
+  const product = matrixProduct(imucal.K_a, imucal.R_a).map((row) => row.map((v) => v * gravity));
+  const imucalWorst = Math.max(...product.flatMap((row, r) => row.map((v, c) => relativeDifference(v, linear.matrix[r][c]))),
+    ...imucal.b_a.map((b, i) => relativeDifference(b, linear.bias[i])));
+  check("the imucal JSON is the same calibration (g·K_a·R_a = K, b_a = U0, to 1e-12)",
+    Number.isFinite(gravity) && imucalWorst <= 1e-12 && imucal._format_version === "2.0"
+      && findKey(linearJson, ["second_order"]) === null, `${imucalWorst} (g = ${gravity})`);
+}
+await tab(page, "results");
+await page.selectOption("#solve-model", "auto");
+await page.waitForFunction(() => /auto\)/.test(document.getElementById("results-source").textContent), null, { timeout: 20000 });
+check("back to auto, the numbers return", (await shownBias(page)).every((b, i) => b === bias[i]));
 
 const second = await openPage(BASE, "reimport");
 await dropAndWait(second, exported, 60000);
