@@ -498,6 +498,15 @@ await cancelling.waitForFunction(() => document.querySelector("#file-list .file-
 const cancelledMeta = await cancelling.$eval("#file-list .file-meta", (n) => n.textContent);
 check("cancel stops the parse", cancelledMeta.includes("cancelled"), cancelledMeta);
 check("a cancelled parse gives no results", await cancelling.$eval("#results", (n) => n.hidden));
+await cancelling.setInputFiles("#file-input", LOG);
+await cancelling.click("#file-list li:first-child .remove", { timeout: 10000 });
+await cancelling.waitForTimeout(300);
+const afterRemove = await cancelling.evaluate(() => ({ files: document.querySelectorAll("#file-list li").length,
+  results: !document.getElementById("results").hidden, status: document.getElementById("app-status").textContent,
+  focus: document.activeElement && document.activeElement.className }));
+check("removing a file while it is read stops the read and leaves the other entry focused",
+  afterRemove.files === 1 && !afterRemove.results && /^Removed/.test(afterRemove.status) && afterRemove.focus === "file-name",
+  JSON.stringify(afterRemove));
 await cancelling.close();
 
 // 8. The example: simulation, detection, results, comparison with a gravity-field calibration.

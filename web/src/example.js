@@ -58,7 +58,9 @@ async function runExample() {
     setStatus("Example ready: see Detection, Results, Plots and Compare.");
   } catch (error) {
     entry.job = null;
-    if (messageOf(error) === CANCELLED) {
+    if (!state.files.includes(entry)) {
+      setStatus("Example removed.");
+    } else if (messageOf(error) === CANCELLED) {
       entry.status = "cancelled";
       fileMeta(entry, "cancelled");
       selectEntry(entry);
