@@ -20,6 +20,8 @@ pub enum MethodArg {
     Paper,
     /// imucal's closed form for six static positions.
     Ferraris,
+    /// |K⁻¹(U − U0)| = 1 g over static intervals in any orientations (what lsq does on a free plan).
+    Ellipsoid,
 }
 
 impl MethodArg {
@@ -28,6 +30,7 @@ impl MethodArg {
             MethodArg::Lsq => Method::Lsq,
             MethodArg::Paper => Method::Paper,
             MethodArg::Ferraris => Method::Ferraris,
+            MethodArg::Ellipsoid => Method::Ellipsoid,
         }
     }
 }
@@ -152,6 +155,7 @@ pub fn run(args: &Args) -> CliResult {
     let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
     note(args.quiet || args.json, &found.summary());
     found.warn(args.quiet);
+    found.accept(&args.data)?;
     if let Some(path) = &args.save_plateaus {
         write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
     }
