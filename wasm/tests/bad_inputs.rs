@@ -1,6 +1,6 @@
 //! The bad-input corpus (`tests/data/bad/cases.json`) through the wasm API, in a real browser.
 //!
-//! Each case goes through the functions the page calls for its kind: `RawSession` then `calibrate` for
+//! Each case goes through the functions the page calls for its kind: a `RawSession` and its `calibrate` for
 //! raw and labelled logs, `readPlateauCsv` then `calibrate` for plateau tables, `planFromToml`,
 //! `validatePlan`, `readPlateauCsv` and `calibrate` for plans, `calibrationFromJson` or
 //! `imucalFromJson` then a `CompensatedCsvWriter` over the case's log for calibrations, and
@@ -134,8 +134,9 @@ fn solve_options(case: &Case) -> JsValue {
     options
 }
 
-/// A raw or labelled log streamed through a `RawSession`; the assigned plateau table.
-fn session_plateaus(bytes: &[u8], plan: &JsValue, case: &Case) -> Result<JsValue, JsError> {
+/// A raw or labelled log streamed through a `RawSession` and calibrated by it, as the page does: a
+/// log that does not fit its plan is refused there.
+fn session_solution(bytes: &[u8], plan: &JsValue, case: &Case) -> Result<JsValue, JsError> {
     let read: JsValue = Object::new().into();
     if let Some(columns) = &case.columns {
         let list: Array = columns.split(',').map(JsValue::from_str).collect();
@@ -151,7 +152,8 @@ fn session_plateaus(bytes: &[u8], plan: &JsValue, case: &Case) -> Result<JsValue
     for chunk in bytes.chunks(CHUNK) {
         session.push(chunk)?;
     }
-    Ok(get(&session.finish()?, "plateaus"))
+    session.finish()?;
+    session.calibrate(solve_options(case))
 }
 
 /// What an accepted case gave: the calibration, and for a calibration file also the compensated CSV.
@@ -169,8 +171,8 @@ fn run(case: &Case) -> Result<Outcome, JsError> {
     match case.kind.as_str() {
         "raw" | "labelled" => {
             let plan = load_plan(case.plan.as_deref().unwrap_or("centrifuge12"))?;
-            let plateaus = session_plateaus(&bytes, &plan, case)?;
-            solved(plan, plateaus)
+            let solution = session_solution(&bytes, &plan, case)?;
+            Ok(Outcome { calibration: get(&solution, "calibration"), compensated: None })
         }
         "plateau" => {
             let plan = load_plan(case.plan.as_deref().unwrap_or("centrifuge12"))?;

@@ -630,6 +630,18 @@ await shot(errors, "25-ferraris-error");
 await tab(errors, "results");
 await errors.selectOption("#solve-method", "lsq");
 check("back to lsq, the numbers return", (await shownBias(errors)).every((b, i) => b === goodBias[i]));
+// A centrifuge log under a gravity-field plan: the core's session refuses it, with the CLI's sentence.
+await errors.selectOption("#plan-preset", "tumble6");
+await errors.waitForFunction(() => /looks accelerated/.test(document.getElementById("results-error").textContent || ""),
+  null, { timeout: 5 * 60 * 1000 }).catch(() => {});
+const wrongPlan = await resultsState(errors);
+check("a log that does not fit its plan is refused with the CLI's message, and no numbers are shown",
+  !wrongPlan.results && /this log looks accelerated \(a centrifuge run\?\) and plan tumble6 expects static positions/
+    .test(wrongPlan.error || "") && !/^Calibrated/.test(wrongPlan.status), JSON.stringify(wrongPlan));
+await shot(errors, "26-wrong-plan");
+await errors.selectOption("#plan-preset", "centrifuge12");
+await errors.waitForFunction(() => !document.getElementById("results").hidden, null, { timeout: 5 * 60 * 1000 }).catch(() => {});
+check("back to its own plan, the numbers return", (await shownBias(errors)).every((b, i) => b === goodBias[i]));
 
 await errors.setInputFiles("#file-input", { name: "broken.csv", mimeType: "text/csv", buffer: Buffer.from("a,b\nfoo,bar\n") });
 await errors.waitForFunction(() => !document.querySelector("#file-list li .error").hidden, null, { timeout: 20000 });

@@ -78,7 +78,16 @@ export function solveDataset() {
     return;
   }
   try {
+    // The core's session refuses a log that does not fit its plan, with the CLI's message; its
+    // warnings lead the solver's, as in the CLI.
+    const raw = dataset.raw;
+    if (raw && raw.refusal) throw new Error(raw.refusal);
     const solution = wasm.calibrate(dataset.plan, dataset.plateaus, solveOptions(dataset.name));
+    if (raw) {
+      const found = raw.findings.filter((f) => f.severity === "warning").map((f) => f.message);
+      solution.warnings = [...found, ...solution.warnings];
+      solution.calibration.warnings = [...found, ...(solution.calibration.warnings || [])];
+    }
     const computed = state.calibrations.find((c) => c.origin === "computed" && c.entryId === dataset.entryId);
     const item = computed || addCalibration(solution.calibration, solution, dataset.name, "computed", dataset.entryId);
     item.calibration = solution.calibration;
