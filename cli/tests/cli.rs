@@ -849,3 +849,32 @@ fn extreme_numbers_print_short() {
         &[],
     );
 }
+
+/// The three wrong-plan cases of a careful user: each exits 1 naming the plan, what was found and what
+/// to try, and writes no calibration.
+#[test]
+fn logs_under_a_plan_they_do_not_fit_are_refused() {
+    let dir = scratch("wrong-plans");
+    check(&dir, &["simulate", "--plan", "tumble6", "--seed", "3", "-o", "tumble.csv", "-q"], 0, &[], &[]);
+    check(&dir, &["simulate", "--plan", "free", "--seed", "2", "-o", "hand.csv", "-q"], 0, &[], &[]);
+    // imucal's real six-position session under the centrifuge plan.
+    let imucal =
+        check(&dir, &["calibrate", IMUCAL_SESSION, "--plan", "centrifuge12", "-o", "a.json"], 1, &[], &[]);
+    assert!(
+        imucal.stderr.contains("of 48 steps of centrifuge12 are missing")
+            && imucal.stderr.contains("this looks like a gravity-field session; try --plan tumble6"),
+        "{imucal:#?}"
+    );
+    // A simulated tumble under the centrifuge plan.
+    let tumble =
+        check(&dir, &["calibrate", "tumble.csv", "--plan", "centrifuge12", "-o", "b.json"], 1, &[], &[]);
+    assert!(tumble.stderr.contains("steps of centrifuge12 are missing"), "{tumble:#?}");
+    // A hand-held session in arbitrary orientations under the six-position tumble.
+    let hand = check(&dir, &["calibrate", "hand.csv", "--plan", "tumble6", "-o", "c.json"], 1, &[], &[]);
+    assert!(hand.stderr.contains("plan tumble6") && hand.stderr.contains("try --plan free"), "{hand:#?}");
+    for name in ["a.json", "b.json", "c.json"] {
+        assert!(!dir.join(name).exists(), "{name} was written for a refused log");
+    }
+    // The hand-held session under its own plan calibrates.
+    check(&dir, &["calibrate", "hand.csv", "--plan", "free", "-o", "d.json", "-q"], 0, &[], &[]);
+}

@@ -477,6 +477,27 @@ fn check_plan_fit(
         findings.push(finding);
         return findings;
     }
+    let tilted: Vec<usize> = if centrifuge {
+        Vec::new()
+    } else {
+        assignment.unused.iter().filter(|u| u.reason.starts_with("tilted")).map(|u| u.index).collect()
+    };
+    let mostly_tilted = !tilted.is_empty() && tilted.len() as f64 >= OFF_ORIENTATION_SHARE * detected as f64;
+    if plateaus.is_empty() && mostly_tilted {
+        findings.push(Finding {
+            kind: FindingKind::OffPlanOrientations,
+            severity: Severity::Error,
+            message: format!(
+                "no plateau matches a step of plan {}: {} of the {detected} plateaus are more than the tilt limit \
+                 from every orientation of the plan; this looks like a session in other orientations \
+                 (hand-held?); try --plan free",
+                plan.name,
+                tilted.len()
+            ),
+            plateaus: tilted,
+        });
+        return findings;
+    }
     if plateaus.is_empty() {
         let first = assignment.unused.first().map(|u| format!("; first unused plateau: {}", u.reason));
         findings.push(Finding {
@@ -524,9 +545,7 @@ fn check_plan_fit(
         return findings;
     }
     if !centrifuge {
-        let tilted: Vec<usize> =
-            assignment.unused.iter().filter(|u| u.reason.starts_with("tilted")).map(|u| u.index).collect();
-        if !tilted.is_empty() && tilted.len() as f64 >= OFF_ORIENTATION_SHARE * detected as f64 {
+        if mostly_tilted {
             // With every step found, the others are stops while handling: for the record only.
             let severity = match (missing.is_empty(), allow_partial) {
                 (true, _) => Severity::Note,
