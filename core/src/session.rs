@@ -544,35 +544,34 @@ fn check_plan_fit(
         });
         return findings;
     }
-    if !centrifuge {
-        if mostly_tilted {
-            // With every step found, the others are stops while handling: for the record only.
-            let severity = match (missing.is_empty(), allow_partial) {
-                (true, _) => Severity::Note,
-                (false, true) => Severity::Warning,
-                (false, false) => Severity::Error,
-            };
-            findings.push(Finding {
-                kind: FindingKind::OffPlanOrientations,
-                severity,
-                message: format!(
-                    "{} of the {detected} plateaus are more than the tilt limit from every orientation of plan {}{}: \
-                     this looks like a session in other orientations (hand-held?); try --plan free",
-                    tilted.len(),
-                    plan.name,
-                    if missing.is_empty() {
-                        String::new()
-                    } else {
-                        format!(", and {} of its {total} steps are missing ({})", missing.len(), missing.join(", "))
-                    }
-                ),
-                plateaus: tilted,
-            });
-            if severity == Severity::Error {
-                return findings;
-            }
+    if !centrifuge && mostly_tilted {
+        // With every step found, the others are stops while handling: for the record only.
+        let severity = match (missing.is_empty(), allow_partial) {
+            (true, _) => Severity::Note,
+            (false, true) => Severity::Warning,
+            (false, false) => Severity::Error,
+        };
+        findings.push(Finding {
+            kind: FindingKind::OffPlanOrientations,
+            severity,
+            message: format!(
+                "{} of the {detected} plateaus are more than the tilt limit from every orientation of plan {}{}: \
+                 this looks like a session in other orientations (hand-held?); try --plan free",
+                tilted.len(),
+                plan.name,
+                if missing.is_empty() {
+                    String::new()
+                } else {
+                    format!(", and {} of its {total} steps are missing ({})", missing.len(), missing.join(", "))
+                }
+            ),
+            plateaus: tilted,
+        });
+        if severity == Severity::Error {
+            return findings;
         }
     }
+
     if !missing.is_empty() {
         let redundancy = redundancy_gap(plan, plateaus);
         let listed = if missing.len() > 6 {

@@ -209,7 +209,7 @@ pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
                     ));
                 }
                 let omega = number(index)? * factor;
-                if !(omega.is_finite() && omega >= 0.0 && omega <= 1e4) {
+                if !(omega.is_finite() && (0.0..=1e4).contains(&omega)) {
                     return Err(Error::parse(
                         line_no,
                         column_no(index),
