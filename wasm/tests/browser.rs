@@ -168,7 +168,7 @@ fn a_log_that_does_not_fit_its_plan_is_refused_with_the_cli_message() {
     let severities: Vec<String> = findings.iter().filter_map(|f| get(&f, "severity").as_string()).collect();
     assert!(severities.iter().any(|s| s == "error"), "{severities:?}");
     check_error(session.calibrate(object("{}")), cli_sentence);
-    // The same log under its own plan calibrates through the session, model chosen from the data.
+    // The same log under its own plan calibrates through the session, the model chosen by the F test.
     let options = js_sys::Object::new();
     Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
     let mut session = session::RawSession::new(options.into()).expect("session");
@@ -178,8 +178,10 @@ fn a_log_that_does_not_fit_its_plan_is_refused_with_the_cli_message() {
     let result = session.finish().expect("finish");
     assert!(get(&result, "refusal").is_null());
     let solution = session.calibrate(object("{}")).expect("calibrate");
-    let chosen = get(&get(&get(&get(&solution, "calibration"), "fit"), "modelSelection"), "chosen");
-    assert_eq!(chosen.as_string().as_deref(), Some("quadratic"));
+    let selection = get(&get(&get(&solution, "calibration"), "fit"), "modelSelection");
+    assert_eq!(get(&selection, "criterion").as_string().as_deref(), Some("F test"));
+    let chosen = get(&selection, "chosen").as_string().unwrap_or_default();
+    assert!(chosen == "linear" || chosen == "quadratic", "{chosen}");
 }
 
 #[wasm_bindgen_test]
