@@ -4,10 +4,15 @@
 //!    file is the same every time; it is reused when present).
 //! 2. Parses it, and parses and detects plateaus, on one thread and on the rayon pool (the `campaign`
 //!    bench of the core crate, built with the bench profile), each run in its own process.
-//! 3. Runs `target/release/accelcal detect` and `calibrate` on it, when the CLI has those commands.
+//! 3. Runs `target/release/accelcal detect` and `calibrate` on it (the whole pipeline: read, detect,
+//!    assign, fit), on one thread (`RAYON_NUM_THREADS=1`) and on all.
+//! 4. Times `polars.read_csv` on the same file, on one thread (`POLARS_MAX_THREADS=1`) and on all, when
+//!    `python3` can import polars (it says so when it cannot), and prints the pipeline/polars ratios
+//!    next to the targets of issue 12.
 //!
 //! Prints MB/s (10⁶ bytes per second of wall time) and the peak resident set of each step; for the
-//! in-process steps also MB per CPU second, which a busy machine disturbs less than wall time.
+//! in-process steps also MB per CPU second, which a busy machine disturbs less than wall time. Every
+//! figure is the best of a few runs, because the machine may be shared.
 
 use crate::Outcome;
 use std::path::{Path, PathBuf};
@@ -47,6 +52,8 @@ pub fn run(args: &[String]) -> Outcome {
     let size = std::fs::metadata(&log).map(|m| m.len()).map_err(|e| format!("{log_text}: {e}"))?;
 
     println!("\nin process (core crate, 16 MiB chunks; best of {RUNS} runs):");
+    let mut parse_one_thread = 0.0;
+    let mut worst_rss_mib: f64 = 0.0;
     for phase in ["parse", "detect"] {
         for threads in ["1", "2"] {
             let mut best: Option<(f64, String)> = None;
@@ -59,6 +66,10 @@ pub fn run(args: &[String]) -> Outcome {
                 }
             }
             let line = best.map(|(_, line)| line).unwrap_or_default();
+            if phase == "parse" && threads == "1" {
+                parse_one_thread = field(&line, "mb_per_s").parse().unwrap_or(0.0);
+            }
+            worst_rss_mib = worst_rss_mib.max(field(&line, "peak_rss_mib").parse().unwrap_or(0.0));
             let what = if phase == "parse" { "parse" } else { "parse + detect" };
             println!(
                 "  {what:<14} {threads} thread{}: {:>6} MB/s   peak RSS {:>6} MiB   ({} MB per CPU second)",
@@ -81,23 +92,109 @@ pub fn run(args: &[String]) -> Outcome {
         println!("  the CLI does not build yet: detect and calibrate not measured");
         return Ok(());
     }
+    let mut pipeline = [0.0f64; 2];
     for (name, args) in [
         ("detect", vec!["detect", log_text.as_str(), "--plan", "centrifuge12", "--quiet"]),
         ("calibrate", vec!["calibrate", log_text.as_str(), "--plan", "centrifuge12", "--quiet"]),
     ] {
-        match measure(&cli, &args)? {
-            Measured { success: true, seconds, peak_rss_kib, .. } => println!(
-                "  {name:<9}: {:>6.0} MB/s   peak RSS {:>6.1} MiB   ({seconds:.2} s)",
-                size as f64 / 1e6 / seconds,
-                peak_rss_kib as f64 / 1024.0
-            ),
-            Measured { stderr, .. } => {
-                let reason = stderr.lines().next().unwrap_or("no message").to_string();
-                println!("  {name:<9}: not available yet in the CLI ({reason})");
+        for (slot, threads) in [(0, Some("1")), (1, None)] {
+            let mut best: Option<Measured> = None;
+            for _ in 0..RUNS {
+                let run = measure(&cli, &args, threads.map(|t| ("RAYON_NUM_THREADS", t)))?;
+                let better =
+                    best.as_ref().is_none_or(|b| run.success && (!b.success || run.seconds < b.seconds));
+                if better {
+                    best = Some(run);
+                }
+            }
+            let label = if threads.is_some() { "1 thread " } else { "all threads" };
+            match best {
+                Some(Measured { success: true, seconds, peak_rss_kib, .. }) => {
+                    let rate = size as f64 / 1e6 / seconds;
+                    if name == "calibrate" {
+                        pipeline[slot] = rate;
+                        worst_rss_mib = worst_rss_mib.max(peak_rss_kib as f64 / 1024.0);
+                    }
+                    println!(
+                        "  {name:<9} {label:<11}: {rate:>6.0} MB/s   peak RSS {:>6.1} MiB   ({seconds:.2} s)",
+                        peak_rss_kib as f64 / 1024.0
+                    )
+                }
+                Some(Measured { stderr, .. }) => {
+                    let reason = stderr.lines().next().unwrap_or("no message").to_string();
+                    println!("  {name:<9}: not available yet in the CLI ({reason})");
+                }
+                None => {}
             }
         }
     }
+
+    println!("\npolars.read_csv on the same file (best of {RUNS} runs, timed inside Python):");
+    let polars = [polars_read_csv(&log_text, Some(1)), polars_read_csv(&log_text, None)];
+    match &polars {
+        [Ok(one), Ok(all)] => {
+            println!("  polars {} 1 thread   : {:>6.0} MB/s", one.version, size as f64 / 1e6 / one.seconds);
+            println!("  polars {} all threads: {:>6.0} MB/s", all.version, size as f64 / 1e6 / all.seconds);
+            let polars_all = size as f64 / 1e6 / all.seconds;
+            let polars_one = size as f64 / 1e6 / one.seconds;
+            println!("\nratios, whole `accelcal calibrate` over polars.read_csv alone:");
+            println!("  1 thread    : {:.2}x", pipeline[0] / polars_one);
+            println!("  all threads : {:.2}x   (target 2x, must show 1.25x)", pipeline[1] / polars_all);
+        }
+        [Err(reason), _] | [_, Err(reason)] => println!("  polars not measured: {reason}"),
+    }
+    println!("\ntargets of issue 12:");
+    println!(
+        "  parse on one thread {parse_one_thread:.0} MB/s (target 1000): {}",
+        if parse_one_thread >= 1000.0 { "met" } else { "not met" }
+    );
+    println!(
+        "  peak RSS at most {worst_rss_mib:.1} MiB (target 64): {}",
+        if worst_rss_mib <= 64.0 { "met" } else { "not met" }
+    );
     Ok(())
+}
+
+#[derive(Debug)]
+struct PolarsTiming {
+    version: String,
+    seconds: f64,
+}
+
+/// Times `polars.read_csv(path)` in `python3`, best of [`RUNS`]; `threads` sets `POLARS_MAX_THREADS`.
+fn polars_read_csv(path: &str, threads: Option<usize>) -> Result<PolarsTiming, String> {
+    const SCRIPT: &str = "import sys, time\n\
+        import polars\n\
+        best = None\n\
+        for _ in range(int(sys.argv[2])):\n    \
+            start = time.perf_counter()\n    \
+            frame = polars.read_csv(sys.argv[1])\n    \
+            seconds = time.perf_counter() - start\n    \
+            best = seconds if best is None else min(best, seconds)\n    \
+            del frame\n\
+        print(polars.__version__, best, polars.thread_pool_size())\n";
+    let mut command = Command::new("python3");
+    command.args(["-c", SCRIPT, path, &RUNS.to_string()]);
+    if let Some(threads) = threads {
+        command.env("POLARS_MAX_THREADS", threads.to_string());
+    }
+    let output = command.output().map_err(|e| format!("python3 not found ({e})"))?;
+    if !output.status.success() {
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        let last = stderr.lines().last().unwrap_or("no message");
+        return Err(format!("python3 could not run polars ({last}); `pip install polars` to compare"));
+    }
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let mut words = stdout.split_whitespace();
+    let version = words.next().unwrap_or("?").to_string();
+    let seconds: f64 = words.next().and_then(|w| w.parse().ok()).ok_or("polars printed no time")?;
+    let pool: usize = words.next().and_then(|w| w.parse().ok()).unwrap_or(0);
+    if let Some(threads) = threads
+        && pool != threads
+    {
+        return Err(format!("polars ran on {pool} threads, not {threads}"));
+    }
+    Ok(PolarsTiming { version, seconds })
 }
 
 fn workspace_root() -> PathBuf {
@@ -137,9 +234,13 @@ struct Measured {
 }
 
 /// Runs a program, polling its peak resident set (`VmHWM` in /proc) until it exits.
-fn measure(program: &Path, args: &[&str]) -> Result<Measured, String> {
+fn measure(program: &Path, args: &[&str], env: Option<(&str, &str)>) -> Result<Measured, String> {
     let start = Instant::now();
-    let mut child = Command::new(program)
+    let mut command = Command::new(program);
+    if let Some((key, value)) = env {
+        command.env(key, value);
+    }
+    let mut child = command
         .args(args)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())

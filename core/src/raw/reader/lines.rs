@@ -284,7 +284,17 @@ impl LineParser {
         // Room for the rows up front: growing four vectors while parsing costs page faults and copies.
         let expected_rows = region.len() / layout.min_line_bytes.max(1) + 1;
         rows.reserve(expected_rows, layout.time.is_some(), layout.label.is_some());
+        let fast = FastLayout::new(layout);
         while start < region.len() {
+            if let Some(fast) = fast.as_ref()
+                && let Some(row) = fast.line(region, start)
+                && self.take_fast_row(layout, region, &row, line_no, rows, labels)
+            {
+                line_no += 1;
+                lines += 1;
+                start = row.next;
+                continue;
+            }
             let end = match memchr::memchr(b'\n', &region[start..]) {
                 Some(offset) => start + offset + 1,
                 None => region.len(),
@@ -296,6 +306,50 @@ impl LineParser {
             start = end;
         }
         Ok(lines)
+    }
+
+    /// Stores a row the fast path read; false (nothing changed) when the general path must
+    /// take the line, so that it reports the error.
+    #[inline(always)]
+    fn take_fast_row(
+        &mut self,
+        layout: &Layout,
+        region: &[u8],
+        row: &FastRow,
+        line_no: u64,
+        rows: &mut Rows,
+        labels: &mut LabelTable,
+    ) -> bool {
+        let mut time = None;
+        if let Some((_, scale)) = layout.time {
+            let t = row.values[3] * scale;
+            if self.last_time.is_some_and(|previous| t < previous) {
+                return false;
+            }
+            time = Some(t);
+        }
+        let mut label = None;
+        if layout.label.is_some() {
+            let text = region.get(row.label.0..row.label.1).unwrap_or(&[]).trim_ascii();
+            match labels.intern(text) {
+                Ok(index) => label = Some(index),
+                Err(_) => return false,
+            }
+        }
+        if let Some(t) = time {
+            self.last_time = Some(t);
+            if rows.first_time_line.is_none() {
+                rows.first_time_line = Some(line_no);
+            }
+            rows.time_s.push(t);
+        }
+        if let Some(index) = label {
+            rows.labels.push(index);
+        }
+        rows.channels[0].push(row.values[0]);
+        rows.channels[1].push(row.values[1]);
+        rows.channels[2].push(row.values[2]);
+        true
     }
 
     fn parse_line(
@@ -362,6 +416,185 @@ impl LineParser {
         rows.channels[2].push(z);
         Ok(())
     }
+}
+
+/// Longest line the fast path takes; longer ones go to the general path, which enforces the limits.
+const FAST_MAX_LINE: usize = 4096;
+
+/// Powers of ten exactly representable as f64.
+const POWERS_OF_TEN: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18,
+    1e19, 1e20, 1e21, 1e22,
+];
+
+/// What the fast path does with a field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Role {
+    Skip,
+    /// Parsed into `FastRow::values[slot]`: 0 to 2 the channels, 3 the time.
+    Number(u8),
+    Label,
+}
+
+/// The fast path's view of a layout: one separator byte and what each field is for.
+///
+/// It takes only lines that the general path would read without error and to the same values:
+/// fields without quotes, plain decimals without spaces, exponents or more digits than are exact.
+/// Anything else it declines, and the general path reads the line.
+#[derive(Debug)]
+pub(crate) struct FastLayout {
+    separator: u8,
+    /// The decimal separator besides `.` (`,` with a decimal comma).
+    comma: Option<u8>,
+    roles: Vec<Role>,
+}
+
+/// One line read by the fast path.
+#[derive(Debug)]
+pub(crate) struct FastRow {
+    /// Channels x, y, z and the time (unscaled).
+    pub values: [f64; 4],
+    /// Byte range of the label field in the region.
+    pub label: (usize, usize),
+    /// Where the next line starts.
+    pub next: usize,
+}
+
+impl FastLayout {
+    pub fn new(layout: &Layout) -> Option<FastLayout> {
+        let separator = match layout.delimiter {
+            Delimiter::Comma => b',',
+            Delimiter::Tab => b'\t',
+            Delimiter::Semicolon => b';',
+            Delimiter::Whitespace => return None,
+        };
+        if layout.field_count == 0 || layout.field_count > MAX_FIELDS {
+            return None;
+        }
+        let mut roles = vec![Role::Skip; layout.field_count];
+        for (slot, &column) in layout.channels.iter().enumerate() {
+            *roles.get_mut(column)? = Role::Number(slot as u8);
+        }
+        if let Some((column, _)) = layout.time {
+            if roles.get(column)? != &Role::Skip {
+                return None;
+            }
+            roles[column] = Role::Number(3);
+        }
+        if let Some(column) = layout.label {
+            if roles.get(column)? != &Role::Skip {
+                return None;
+            }
+            roles[column] = Role::Label;
+        }
+        let comma = (layout.decimal_comma && separator != b',').then_some(b',');
+        Some(FastLayout { separator, comma, roles })
+    }
+
+    /// Reads the line starting at `start`, or `None` to leave it to the general path.
+    #[inline(always)]
+    pub fn line(&self, region: &[u8], start: usize) -> Option<FastRow> {
+        // Blank and comment lines are the general path's.
+        match region.get(start) {
+            Some(&b) if b == b'#' || b.is_ascii_whitespace() => return None,
+            _ => {}
+        }
+        let mut row = FastRow { values: [0.0; 4], label: (0, 0), next: 0 };
+        let mut at = start;
+        let last = self.roles.len() - 1;
+        for (index, &role) in self.roles.iter().enumerate() {
+            let end = match role {
+                Role::Number(slot) => {
+                    let (value, end) = fast_number(region, at, self.comma)?;
+                    row.values[slot as usize] = value;
+                    end
+                }
+                Role::Skip | Role::Label => {
+                    let rest = region.get(at..)?;
+                    let end =
+                        memchr::memchr3(self.separator, b'\n', b'"', rest).map_or(region.len(), |i| at + i);
+                    if role == Role::Label {
+                        row.label = (at, end);
+                    }
+                    end
+                }
+            };
+            // The field must end at the separator, or at the line's end for the last field.
+            match region.get(end) {
+                Some(&b) if b == self.separator && index < last => at = end + 1,
+                Some(b'\n') if index == last => {
+                    row.next = end + 1;
+                }
+                Some(b'\r') if index == last && matches!(region.get(end + 1), None | Some(b'\n')) => {
+                    row.next = (end + 2).min(region.len());
+                }
+                None if index == last => row.next = region.len(),
+                _ => return None,
+            }
+        }
+        if row.next - start > FAST_MAX_LINE {
+            return None;
+        }
+        Some(row)
+    }
+}
+
+/// Parses `[+-]digits[.digits]` at `at`; the value and where the number ends.
+///
+/// Exact: with at most 19 digits, a mantissa below 2^53 and at most 22 decimals, both the mantissa
+/// and the power of ten are exact doubles, so one division (or none) gives the correctly rounded
+/// value, which is what the general parser returns. Other forms give `None`.
+#[inline(always)]
+fn fast_number(bytes: &[u8], mut at: usize, comma: Option<u8>) -> Option<(f64, usize)> {
+    let negative = match bytes.get(at) {
+        Some(b'-') => {
+            at += 1;
+            true
+        }
+        Some(b'+') => {
+            at += 1;
+            false
+        }
+        _ => false,
+    };
+    let mut mantissa: u64 = 0;
+    let integer_start = at;
+    while let Some(&b) = bytes.get(at) {
+        let digit = b.wrapping_sub(b'0');
+        if digit > 9 {
+            break;
+        }
+        mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
+        at += 1;
+    }
+    let integer_digits = at - integer_start;
+    if integer_digits == 0 {
+        return None;
+    }
+    let mut decimals = 0;
+    if let Some(&b) = bytes.get(at)
+        && (b == b'.' || Some(b) == comma)
+    {
+        at += 1;
+        let fraction_start = at;
+        while let Some(&b) = bytes.get(at) {
+            let digit = b.wrapping_sub(b'0');
+            if digit > 9 {
+                break;
+            }
+            mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
+            at += 1;
+        }
+        decimals = at - fraction_start;
+        if decimals == 0 {
+            return None;
+        }
+    }
+    if integer_digits + decimals > 19 || mantissa > (1 << 53) || decimals >= POWERS_OF_TEN.len() {
+        return None;
+    }
+    let magnitude = mantissa as f64 / POWERS_OF_TEN[decimals];
+    Some((if negative { -magnitude } else { magnitude }, at))
 }
 
 /// The error for a time that is earlier than the row before (`column` 0-based).
@@ -441,6 +674,7 @@ pub(crate) fn quoted(text: &[u8]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     fn check_number(text: &str, decimal_comma: bool, expected: std::result::Result<f64, NumberProblem>) {
         let mut scratch = Vec::new();
@@ -464,6 +698,192 @@ mod tests {
         check_number("1e999", false, Err(NumberProblem::NotFinite));
         check_number("1e-999", false, Ok(0.0));
         check_number("0x10", false, Err(NumberProblem::NotANumber));
+    }
+
+    #[test]
+    fn fast_numbers_equal_the_general_parser() {
+        let mut scratch = Vec::new();
+        for text in [
+            "0",
+            "-0",
+            "+0",
+            "1.5",
+            "-2.447903",
+            "0.000083",
+            "9007199254740992",
+            "9007199254740993",
+            "123456789.0123456789",
+            "1234567890123456789",
+            "0.0000000000000000000001",
+            "-12,5",
+            "00012.50",
+        ] {
+            let comma = text.contains(',').then_some(b',');
+            let general = parse_number(text.as_bytes(), comma.is_some(), &mut scratch).unwrap();
+            match fast_number(text.as_bytes(), 0, comma) {
+                Some((value, end)) => {
+                    assert_eq!(value.to_bits(), general.to_bits(), "{text}");
+                    assert_eq!(end, text.len(), "{text}");
+                }
+                // Only numbers beyond the exact range are declined.
+                None => assert!(
+                    [
+                        "9007199254740993",
+                        "123456789.0123456789",
+                        "1234567890123456789",
+                        "0.0000000000000000000001"
+                    ]
+                    .contains(&text),
+                    "{text} declined"
+                ),
+            }
+        }
+        for text in ["", "-", ".5", "1.", "1e3", "1.5e-3", " 1", "1 ", "nan", "0x1", "--1", "1.2.3"] {
+            let taken = fast_number(text.as_bytes(), 0, None).filter(|&(_, end)| end == text.len());
+            assert!(taken.is_none(), "{text:?} taken");
+        }
+    }
+
+    /// A random decimal: sign, integer digits, optional fraction, in the ranges the fast path takes
+    /// and beyond them.
+    fn decimal() -> impl Strategy<Value = String> {
+        (0..3usize, "[0-9]{1,21}", proptest::option::of("[0-9]{1,24}")).prop_map(
+            |(sign, integer, fraction)| {
+                let sign = ["", "-", "+"][sign];
+                match fraction {
+                    Some(fraction) => format!("{sign}{integer}.{fraction}"),
+                    None => format!("{sign}{integer}"),
+                }
+            },
+        )
+    }
+
+    /// A field as logs write them: mostly plain decimals, sometimes what only the general path reads.
+    fn field() -> impl Strategy<Value = String> {
+        prop_oneof![
+            6 => decimal(),
+            1 => decimal().prop_map(|d| format!(" {d} ")),
+            1 => decimal().prop_map(|d| format!("\"{d}\"")),
+            1 => (decimal(), -30..30i32).prop_map(|(d, e)| format!("{d}e{e}")),
+            1 => "[a-z#\" ]{0,4}",
+            1 => Just(String::new()),
+        ]
+    }
+
+    /// A random layout and lines for it: delimiter, columns, time and label, comments, blank lines,
+    /// CRLF ends, short and long rows.
+    fn region() -> impl Strategy<Value = (Layout, String)> {
+        (0..3usize, 3..7usize, any::<bool>(), any::<bool>(), any::<bool>(), any::<u64>()).prop_flat_map(
+            |(delimiter, field_count, time, label, crlf, seed)| {
+                let delimiter = [Delimiter::Comma, Delimiter::Semicolon, Delimiter::Tab][delimiter];
+                let separator = [",", ";", "\t"][match delimiter {
+                    Delimiter::Comma => 0,
+                    Delimiter::Semicolon => 1,
+                    _ => 2,
+                }];
+                // Columns from a seeded permutation.
+                let mut order: Vec<usize> = (0..field_count).collect();
+                let mut state = seed | 1;
+                for i in (1..order.len()).rev() {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    order.swap(i, (state % (i as u64 + 1)) as usize);
+                }
+                let channels = [order[0], order[1], order[2]];
+                let time = (time && field_count > 3).then(|| (order[3], 1e-3));
+                let label = (label && field_count > 4).then(|| order[4]);
+                let decimal_comma = delimiter != Delimiter::Comma && seed % 3 == 0;
+                let layout = Layout {
+                    delimiter,
+                    decimal_comma,
+                    field_count,
+                    channels,
+                    time,
+                    label,
+                    min_line_bytes: 4,
+                };
+                let line = proptest::collection::vec(field(), field_count - 1..field_count + 2).prop_map(
+                    move |fields| {
+                        let fields: Vec<String> = if decimal_comma {
+                            fields.into_iter().map(|f| f.replace('.', ",")).collect()
+                        } else {
+                            fields
+                        };
+                        fields.join(separator)
+                    },
+                );
+                let lines = proptest::collection::vec(
+                    prop_oneof![8 => line, 1 => Just(String::new()), 1 => Just("# note".to_string())],
+                    1..40,
+                );
+                (
+                    Just(layout),
+                    lines.prop_map(move |lines| {
+                        let end = if crlf { "\r\n" } else { "\n" };
+                        lines.join(end)
+                    }),
+                )
+            },
+        )
+    }
+
+    /// The rows of `region` read line by line by the general path alone.
+    fn general_only(layout: &Layout, region: &[u8]) -> (Result<u64>, Rows, Vec<String>) {
+        let mut parser = LineParser::new(layout.delimiter);
+        let mut rows = Rows::default();
+        let mut labels = LabelTable::default();
+        let mut outcome = Ok(0);
+        for (k, line) in region.split_inclusive(|&b| b == b'\n').enumerate() {
+            if let Err(error) = parser.parse_line(layout, line, k as u64 + 1, &mut rows, &mut labels) {
+                outcome = Err(error);
+                break;
+            }
+            outcome = Ok(k as u64 + 1);
+        }
+        (outcome, rows, labels.names)
+    }
+
+    fn bits(values: &[f64]) -> Vec<u64> {
+        values.iter().map(|v| v.to_bits()).collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+
+        #[test]
+        fn fast_number_is_the_general_parser(text in decimal(), comma in any::<bool>()) {
+            let text = if comma { text.replace('.', ",") } else { text };
+            let mut scratch = Vec::new();
+            let general = parse_number(text.as_bytes(), comma, &mut scratch);
+            if let Some((value, end)) = fast_number(text.as_bytes(), 0, comma.then_some(b',')) {
+                prop_assert_eq!(end, text.len());
+                prop_assert_eq!(Ok(value.to_bits()), general.map(f64::to_bits));
+            }
+        }
+
+        #[test]
+        fn fast_path_rows_are_the_general_rows((layout, text) in region()) {
+            let (expected, expected_rows, expected_labels) = general_only(&layout, text.as_bytes());
+            let mut parser = LineParser::new(layout.delimiter);
+            let mut rows = Rows::default();
+            let mut labels = LabelTable::default();
+            let outcome = parser.parse_region(&layout, text.as_bytes(), 1, &mut rows, &mut labels);
+            match (&outcome, &expected) {
+                (Ok(lines), Ok(_)) => {
+                    prop_assert_eq!(*lines as usize, text.split_inclusive('\n').count());
+                    for c in 0..3 {
+                        prop_assert_eq!(bits(&rows.channels[c]), bits(&expected_rows.channels[c]));
+                    }
+                    prop_assert_eq!(bits(&rows.time_s), bits(&expected_rows.time_s));
+                    prop_assert_eq!(&rows.labels, &expected_rows.labels);
+                    prop_assert_eq!(rows.first_time_line, expected_rows.first_time_line);
+                    prop_assert_eq!(labels.names, expected_labels);
+                }
+                (Err(error), Err(expected)) => prop_assert_eq!(error, expected),
+                _ => prop_assert!(false, "fast {:?} general {:?}", outcome, expected),
+            }
+        }
     }
 
     #[test]
