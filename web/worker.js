@@ -1,16 +1,31 @@
 // The parsing worker: streams a file through the wasm RawSession in fixed-size slices, so a log of any
 // size is never held in memory whole, and the page stays responsive. One job at a time; the page cancels a
-// job by terminating this worker and starting a new one.
+// job by terminating this worker and starting a new one (which also ends its helpers).
+//
+// A large log is parsed in parallel: once the start of the file has given the layout, helper workers
+// (this same script, one per core) each read their own File.slice, cut it at its first and last line end
+// and parse the whole lines between (RangeWorker). This worker takes the ranges in file order: the head of
+// a range finishes the line left from the range before, the parsed lines are merged (pushParsed), the tail
+// waits for the next range. Detection runs here on the merged blocks, in order, so the result is that of a
+// sequential read. No SharedArrayBuffer: typed arrays are transferred.
 
-import init, { RawSession, Simulation, CompensatedCsvWriter } from "./pkg/accelcal_wasm.js";
+import init, { RawSession, RangeWorker, Simulation, CompensatedCsvWriter } from "./pkg/accelcal_wasm.js";
 
 const CHUNK_BYTES = 8 * 1024 * 1024;
+/// Bytes per range handed to a helper worker.
+const RANGE_BYTES = 8 * 1024 * 1024;
+/// Ranges in flight per helper (bounds memory: each is at most RANGE_BYTES of text and its rows).
+const RANGES_PER_HELPER = 2;
 const ready = init();
 
 self.onmessage = async (event) => {
   const job = event.data;
   try {
     await ready;
+    if (job.type === "range") {
+      await parseRange(job);
+      return;
+    }
     if (job.type === "parse") {
       await parse(job);
     } else if (job.type === "example") {
@@ -21,7 +36,7 @@ self.onmessage = async (event) => {
       throw new Error(`unknown job ${String(job.type)}`);
     }
   } catch (error) {
-    self.postMessage({ type: "error", id: job.id, message: messageOf(error) });
+    self.postMessage({ type: "error", id: job.id, index: job.index, message: messageOf(error) });
   }
 };
 
@@ -65,13 +80,123 @@ async function parse(job) {
   const started = performance.now();
   const session = new RawSession(job.options);
   try {
-    await streamFile(job.id, job.file, (chunk) => session.push(chunk), "reading");
+    const file = job.file;
+    const total = file.size;
+    let offset = 0;
+    progress(job.id, 0, total, "reading");
+    // Sequentially until the layout is known (the first slice, for any ordinary log).
+    while (offset < total && session.rangeLayout() === undefined) {
+      const end = Math.min(offset + CHUNK_BYTES, total);
+      session.push(new Uint8Array(await file.slice(offset, end).arrayBuffer()));
+      offset = end;
+      progress(job.id, offset, total, "reading");
+    }
+    const helpers = Math.max(1, Math.min(8, (self.navigator && self.navigator.hardwareConcurrency) || 1));
+    const layout = session.rangeLayout();
+    if (layout !== undefined && helpers > 1 && total - offset > 2 * RANGE_BYTES) {
+      await parseInRanges(job.id, session, file, offset, layout, helpers);
+    } else {
+      while (offset < total) {
+        const end = Math.min(offset + CHUNK_BYTES, total);
+        session.push(new Uint8Array(await file.slice(offset, end).arrayBuffer()));
+        offset = end;
+        progress(job.id, offset, total, "reading");
+      }
+    }
     const result = session.finish();
     const seconds = (performance.now() - started) / 1000;
     self.postMessage({ type: "done", id: job.id, result, seconds }, transfers(result));
   } finally {
     session.free();
   }
+}
+
+/// Parses `file` from `from` on with `count` helper workers; merges their ranges into `session` in order.
+async function parseInRanges(id, session, file, from, layout, count) {
+  const total = file.size;
+  const ranges = [];
+  for (let start = from; start < total; start += RANGE_BYTES) ranges.push([start, Math.min(start + RANGE_BYTES, total)]);
+  const helpers = [];
+  const done = new Map();
+  let next = 0; // next range to hand out
+  let merged = 0; // next range to merge
+  let failure = null;
+  let wake = null;
+  const signal = () => { if (wake) { const w = wake; wake = null; w(); } };
+  const handOut = (helper) => {
+    if (next >= ranges.length || next >= merged + RANGES_PER_HELPER * count) {
+      helper.busy = false;
+      return;
+    }
+    const index = next++;
+    helper.busy = true;
+    const [start, end] = ranges[index];
+    helper.worker.postMessage({ type: "range", index, layout, file, start, end });
+  };
+  try {
+    for (let k = 0; k < count; k++) {
+      const helper = { worker: new Worker(new URL(import.meta.url), { type: "module" }), busy: false };
+      helper.worker.onmessage = (event) => {
+        const message = event.data;
+        if (message.type === "error") {
+          failure = failure || new Error(message.message);
+        } else {
+          done.set(message.index, message);
+          handOut(helper);
+        }
+        signal();
+      };
+      helper.worker.onerror = (event) => {
+        failure = failure || new Error(event.message || "a parsing helper failed");
+        signal();
+      };
+      helpers.push(helper);
+    }
+    for (const helper of helpers) handOut(helper);
+    while (merged < ranges.length) {
+      if (failure) throw failure;
+      const part = done.get(merged);
+      if (part === undefined) {
+        await new Promise((resolve) => { wake = resolve; });
+        continue;
+      }
+      done.delete(merged);
+      if (part.head.length > 0) session.push(part.head);
+      if (part.parsed) session.pushParsed(part.parsed, part.wholeBytes);
+      if (part.tail.length > 0) session.push(part.tail);
+      merged += 1;
+      progress(id, ranges[merged - 1][1], total, "reading");
+      // Room for more ranges now that one is merged.
+      for (const helper of helpers) if (!helper.busy) handOut(helper);
+    }
+  } finally {
+    for (const helper of helpers) helper.worker.terminate();
+  }
+}
+
+let rangeWorker = null;
+let rangeLayout = null;
+
+/// A helper's job: one range of the file, cut at its first and last line end, the lines between parsed.
+async function parseRange(job) {
+  if (rangeLayout !== job.layout) {
+    if (rangeWorker) rangeWorker.free();
+    rangeWorker = new RangeWorker(job.layout);
+    rangeLayout = job.layout;
+  }
+  const bytes = new Uint8Array(await job.file.slice(job.start, job.end).arrayBuffer());
+  const first = bytes.indexOf(10);
+  // The head finishes the line before; the tail is the start of the next range's first line. The last
+  // range's unterminated final line is parsed by the coordinator too, through its tail, as push would.
+  const headEnd = first < 0 ? bytes.length : first + 1;
+  const wholeEnd = first < 0 ? bytes.length : bytes.lastIndexOf(10) + 1;
+  const parsed = wholeEnd > headEnd ? rangeWorker.parse(bytes.subarray(headEnd, wholeEnd)) : null;
+  const head = bytes.slice(0, headEnd);
+  const tail = bytes.slice(wholeEnd);
+  const transfer = [head.buffer, tail.buffer];
+  if (parsed) for (const key of ["time", "x", "y", "z", "labels"]) transfer.push(parsed[key].buffer);
+  self.postMessage({ type: "range", index: job.index, head, tail, parsed, wholeBytes: wholeEnd - headEnd },
+    transfer);
 }
 
 async function example(job) {

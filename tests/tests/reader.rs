@@ -550,3 +550,72 @@ fn chunking_does_not_change_detected_plateaus() {
     detector.push(&reader.finish().unwrap()).unwrap();
     assert_eq!(detector.finish().unwrap(), whole, "parsing alongside detection");
 }
+
+/// Reads `bytes` as the page's workers do: the first `first` bytes pushed, then ranges of `range`
+/// bytes, each cut at its first and last line end, its whole lines parsed by a `RangeParser` (as a
+/// helper worker would) and merged with `push_parsed`, its head and tail pushed.
+fn read_in_ranges(
+    options: &ReadOptions,
+    bytes: &[u8],
+    first: usize,
+    range: usize,
+) -> accelcal::Result<(ReaderHeader, SampleBlock)> {
+    use accelcal::raw::reader::{RangeParser, split_whole_lines};
+    let mut reader = RawReader::new(options.clone());
+    let first = first.min(bytes.len());
+    let mut all = reader.push(&bytes[..first])?;
+    // The helpers get the layout as text, as they would across workers.
+    let parser = RangeParser::from_text(&reader.range_parser().expect("layout known").to_text())?;
+    for part in bytes[first..].chunks(range.max(1)) {
+        let (head, whole) = split_whole_lines(part);
+        append_block(&mut all, reader.push(&part[..head])?);
+        if whole > head {
+            append_block(&mut all, reader.push_parsed(parser.parse(&part[head..whole]))?);
+        }
+        append_block(&mut all, reader.push(&part[whole..])?);
+    }
+    append_block(&mut all, reader.finish()?);
+    let header = reader.header().cloned().ok_or_else(|| accelcal::Error::data("no header"))?;
+    Ok((header, all))
+}
+
+#[test]
+fn ranges_merged_in_order_equal_one_read() {
+    let bytes = campaign_log();
+    let whole = read_all(ReadOptions::default(), &bytes).unwrap();
+    for (first, range) in [(1 << 20, 1 << 20), (70_000, 333_333), (2 << 20, 37), (100_000, 8 << 20)] {
+        let ranged = read_in_ranges(&ReadOptions::default(), &bytes, first, range).unwrap();
+        assert_eq!(ranged, whole, "first {first}, ranges of {range}");
+    }
+    // Labels: each range has its own table, renumbered in order of first appearance.
+    let imucal = std::fs::read(IMUCAL_SESSION).unwrap();
+    let options = ReadOptions { label: Some(ColumnRef::Name("part".into())), ..options() };
+    let whole = read_all(options.clone(), &imucal).unwrap();
+    for range in [1000, 4096, 50_000] {
+        assert_eq!(read_in_ranges(&options, &imucal, 20_000, range).unwrap(), whole, "ranges of {range}");
+    }
+}
+
+#[test]
+fn ranges_report_the_errors_of_one_read() {
+    let bytes = campaign_log();
+    let line_end = |from: usize| from + bytes[from..].iter().position(|&b| b == b'\n').unwrap() + 1;
+    // A bad number deep in the file, and a time that goes back at a range's first row.
+    let mut bad_number = bytes.clone();
+    let at = line_end(bytes.len() * 3 / 4);
+    bad_number.splice(at..at, b"0.5,1.0,2.0,x\n".iter().copied());
+    let mut time_back = bytes.clone();
+    let at = line_end(3 << 20);
+    time_back.splice(at..at, b"0.0,1.0,2.0,3.0\n".iter().copied());
+    // The second range starts on the line end before the bad row: the row is the first the helper parses.
+    let cut = at - (2 << 20) - 1;
+    for (broken, expected) in [(&bad_number, "expected a number"), (&time_back, "the time goes back")] {
+        let single = read_all(ReadOptions::default(), broken).unwrap_err();
+        assert!(single.to_string().contains(expected), "{single}");
+        // Cut so that the bad line is the first of a range's whole lines, and elsewhere.
+        for range in [cut, 1 << 20, 777_777] {
+            let ranged = read_in_ranges(&ReadOptions::default(), broken, 2 << 20, range).unwrap_err();
+            assert_eq!(ranged, single, "ranges of {range}");
+        }
+    }
+}

@@ -194,12 +194,12 @@ impl Preview {
 #[derive(Debug)]
 pub struct RawSession {
     plan: Plan,
-    reader: RawReader,
+    pub(crate) reader: RawReader,
     sink: Sink,
     preview: Preview,
-    samples: u64,
-    bytes: f64,
-    failed: bool,
+    pub(crate) samples: u64,
+    pub(crate) bytes: f64,
+    pub(crate) failed: bool,
 }
 
 /// Where the samples go: plateau detection, or averaging per label for labelled logs.
@@ -329,7 +329,7 @@ impl RawSession {
 }
 
 impl RawSession {
-    fn take(&mut self, block: SampleBlock) -> Result<()> {
+    pub(crate) fn take(&mut self, block: SampleBlock) -> Result<()> {
         if block.is_empty() {
             return Ok(());
         }

@@ -51,7 +51,6 @@ impl Rows {
         }
     }
 
-    #[cfg(feature = "parallel")]
     pub fn append(&mut self, other: &mut Rows) {
         if self.first_time_line.is_none() {
             self.first_time_line = other.first_time_line;
@@ -139,13 +138,11 @@ impl LineParser {
     }
 
     /// Time of the last row parsed, if any.
-    #[cfg(feature = "parallel")]
     pub fn last_time(&self) -> Option<f64> {
         self.last_time
     }
 
     /// Continues after rows parsed elsewhere (the parallel path), whose last time was `time`.
-    #[cfg(feature = "parallel")]
     pub fn set_last_time(&mut self, time: Option<f64>) {
         self.last_time = time;
     }

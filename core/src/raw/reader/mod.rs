@@ -8,7 +8,7 @@
 //! It reads CSV, TSV, semicolon- and whitespace-separated text, with or without a header, with CRLF or
 //! LF line ends, an optional UTF-8 byte order mark, `#` comment lines and blank lines, and decimal
 //! commas when the delimiter is a semicolon or a tab. Fields are split by csv-core and numbers parsed
-//! by fast-float2. The layout (delimiter, header, columns) is sniffed from the first lines unless the
+//! by fast-float2, except on the fast path below. The layout (delimiter, header, columns) is sniffed from the first lines unless the
 //! [`ReadOptions`] fix it; [`ReaderHeader`] says what was chosen and why.
 //!
 //! One line is one row: a line break always ends a row, even inside quotes, so that a chunk can be
@@ -20,15 +20,23 @@
 //! its decision does not depend on where the chunks were cut.
 //!
 //! With the `parallel` feature, [`RawReader::push_parallel`] splits a large chunk at line boundaries
-//! over the rayon thread pool; its blocks are identical to those of [`RawReader::push`].
+//! over the rayon thread pool; its blocks are identical to those of [`RawReader::push`]. Elsewhere
+//! (web workers), a [`RangeParser`] parses ranges of whole lines and [`RawReader::push_parsed`]
+//! merges them in order, with the same result.
+//!
+//! Quote-free lines of plain decimals take a fast path (fields found by byte search, numbers read
+//! as exact fixed-point values); it gives the general path's values bit for bit and leaves every
+//! other line, and every error, to the general path.
 
 mod layout;
 pub(crate) mod lines;
 #[cfg(feature = "parallel")]
 mod parallel;
+mod ranges;
 
 pub(crate) use self::layout::check_encoding;
 use self::lines::{LabelTable, Layout, LineParser, Rows};
+pub use self::ranges::{ParsedRange, RangeParser, split_whole_lines};
 use crate::raw::SampleBlock;
 use crate::{Error, Result};
 use std::fmt;

@@ -1,12 +1,14 @@
 //! The native parallel path: one region of whole lines split at line ends over the rayon pool.
 //!
-//! Each part is parsed by its own [`LineParser`] into its own rows and label table; the parts are
-//! then joined in order and their labels renumbered into the reader's table. Labels keep their
+//! Each part is parsed by its own [`RangeParser`] into its own rows and label table; the parts are
+//! then merged in order as the browser's workers' ranges are (`ranges::merge_range`), their labels
+//! renumbered into the reader's table. Labels keep their
 //! order of first appearance, and an error is the one the single-thread path would report first,
 //! so the result is identical to [`LineParser::parse_region`] on the whole region.
 
 use super::lines::{LabelTable, Layout, LineParser, Rows};
-use crate::{Error, Result};
+use super::ranges::{ParsedRange, RangeParser, merge_range};
+use crate::Result;
 use rayon::prelude::*;
 
 /// Regions smaller than this are parsed on the calling thread.
@@ -28,59 +30,15 @@ pub(crate) fn parse_region(
         return parser.parse_region(layout, region, first_line, rows, labels);
     }
     let parts = split_at_lines(region, threads);
-    let results: Vec<Result<(Rows, LabelTable, u64)>> = parts
-        .par_iter()
-        .map(|part| {
-            let mut parser = LineParser::new(layout.delimiter);
-            let mut part_rows = Rows::default();
-            let mut part_labels = LabelTable::default();
-            // Numbered from 1 here; shifted below once the line counts of earlier parts are known.
-            let lines = parser.parse_region(layout, part, 1, &mut part_rows, &mut part_labels)?;
-            Ok((part_rows, part_labels, lines))
-        })
-        .collect();
-    let total: usize = results.iter().map(|r| r.as_ref().map_or(0, |(part, _, _)| part.len())).sum();
+    let parser = RangeParser { layout: layout.clone() };
+    let results: Vec<ParsedRange> = parts.par_iter().map(|part| parser.parse(part)).collect();
+    let total: usize = results.iter().map(ParsedRange::len).sum();
     rows.reserve(total, layout.time.is_some(), layout.label.is_some());
+    let time_column = layout.time.map(|(column, _)| column);
     let mut lines_before = 0;
-    for result in results {
-        match result {
-            Ok((mut part_rows, part_labels, lines)) => {
-                if layout.label.is_some() {
-                    let mut renumber = Vec::with_capacity(part_labels.names.len());
-                    for name in &part_labels.names {
-                        let index = labels.intern(name.as_bytes()).map_err(|_| {
-                            Error::data(format!(
-                                "more than {} distinct labels: is this really a label column?",
-                                super::MAX_LABELS
-                            ))
-                        })?;
-                        renumber.push(index);
-                    }
-                    for label in &mut part_rows.labels {
-                        *label = renumber.get(*label as usize).copied().unwrap_or(*label);
-                    }
-                }
-                // Each part checked its own times; the check across the cut is made here.
-                let before = rows.time_s.last().copied().or(previous_time);
-                if let (Some(previous), Some(&first), Some((column, _))) =
-                    (before, part_rows.time_s.first(), layout.time)
-                    && first < previous
-                {
-                    let line = part_rows.first_time_line.unwrap_or(1) + first_line - 1 + lines_before;
-                    return Err(super::lines::time_goes_back(line, column, previous, first));
-                }
-                if let Some(line) = part_rows.first_time_line.as_mut() {
-                    *line += first_line - 1 + lines_before;
-                }
-                rows.append(&mut part_rows);
-                lines_before += lines;
-            }
-            Err(Error::Parse { mut location, message }) => {
-                location.line += first_line - 1 + lines_before;
-                return Err(Error::Parse { location, message });
-            }
-            Err(other) => return Err(other),
-        }
+    for range in results {
+        lines_before +=
+            merge_range(rows, labels, range, first_line, lines_before, previous_time, time_column)?;
     }
     Ok(lines_before)
 }

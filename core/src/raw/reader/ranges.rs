@@ -1,0 +1,235 @@
+//! Ranges of a log parsed elsewhere (another thread, another web worker) and merged in order.
+//!
+//! A [`RangeParser`] carries the layout that a [`RawReader`] sniffed; it turns a range of whole
+//! lines into a [`ParsedRange`] without knowing what came before: its lines are numbered from 1, its
+//! labels have their own table, and the time check stops at its first row. [`RawReader::push_parsed`]
+//! then merges the range in order: it shifts line numbers, renumbers labels into the reader's table,
+//! checks the time across the cut, and numbers the samples. The blocks are those that
+//! [`RawReader::push`] gives on the same bytes, and an error is the one it would report first.
+//!
+//! The cut rule is the native parallel path's: a range holds whole lines, each ending in `\n`. A
+//! caller with arbitrary byte ranges pushes the bytes up to a range's first line end with
+//! [`RawReader::push`] (they finish the line left over from the range before), hands the whole lines
+//! after it to a `RangeParser`, and pushes the unfinished rest; [`split_whole_lines`] finds the cuts.
+
+use super::lines::{LabelTable, Layout, LineParser, Rows, time_goes_back};
+use super::{Delimiter, MAX_LABELS, RawReader};
+use crate::raw::SampleBlock;
+use crate::{Error, Result};
+
+/// Parses ranges of whole lines with a layout sniffed by a [`RawReader`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RangeParser {
+    pub(crate) layout: Layout,
+}
+
+/// The rows of one range, columnar, with what the merge needs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ParsedRange {
+    pub time_s: Vec<f64>,
+    pub channels: [Vec<f64>; 3],
+    /// Indexes into `label_names`.
+    pub labels: Vec<u32>,
+    /// This range's labels in order of first appearance.
+    pub label_names: Vec<String>,
+    /// Lines the range held (up to its error, if any).
+    pub lines: u64,
+    /// Line of the first row with a time, counted from 1 in the range.
+    pub first_time_line: Option<u64>,
+    /// The first error in the range, its line counted from 1 in the range; the rows before it are kept.
+    pub error: Option<Error>,
+}
+
+impl ParsedRange {
+    pub fn len(&self) -> usize {
+        self.channels[0].len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Cuts `bytes` into the part up to its first `\n`, the whole lines after it, and the unfinished
+/// rest: returns the two cut offsets. Without a `\n`, everything is the first part.
+pub fn split_whole_lines(bytes: &[u8]) -> (usize, usize) {
+    match memchr::memchr(b'\n', bytes) {
+        None => (bytes.len(), bytes.len()),
+        Some(first) => {
+            let last = memchr::memrchr(b'\n', bytes).unwrap_or(first);
+            (first + 1, last + 1)
+        }
+    }
+}
+
+impl RangeParser {
+    /// Parses `bytes`, whole lines (the last may lack its `\n` only at the end of the input).
+    pub fn parse(&self, bytes: &[u8]) -> ParsedRange {
+        let mut parser = LineParser::new(self.layout.delimiter);
+        let mut rows = Rows::default();
+        let mut labels = LabelTable::default();
+        let outcome = parser.parse_region(&self.layout, bytes, 1, &mut rows, &mut labels);
+        let (lines, error) = match outcome {
+            Ok(lines) => (lines, None),
+            Err(error) => {
+                let line = match &error {
+                    Error::Parse { location, .. } => location.line.saturating_sub(1),
+                    _ => 0,
+                };
+                (line, Some(error))
+            }
+        };
+        ParsedRange {
+            time_s: rows.time_s,
+            channels: rows.channels,
+            labels: rows.labels,
+            label_names: labels.names,
+            lines,
+            first_time_line: rows.first_time_line,
+            error,
+        }
+    }
+
+    /// The layout as text, to hand to another worker ([`RangeParser::from_text`] reads it back).
+    pub fn to_text(&self) -> String {
+        let layout = &self.layout;
+        let optional = |value: Option<usize>| value.map_or("-".to_string(), |v| v.to_string());
+        format!(
+            "{} {} {} {} {} {} {} {} {} {}",
+            layout.delimiter.name(),
+            u8::from(layout.decimal_comma),
+            layout.field_count,
+            layout.channels[0],
+            layout.channels[1],
+            layout.channels[2],
+            optional(layout.time.map(|(column, _)| column)),
+            layout.time.map_or(0, |(_, scale)| scale.to_bits()),
+            optional(layout.label),
+            layout.min_line_bytes,
+        )
+    }
+
+    /// Reads what [`RangeParser::to_text`] wrote.
+    pub fn from_text(text: &str) -> Result<RangeParser> {
+        let bad = || Error::invalid("range layout", format!("not a layout: {text:?}"));
+        let words: Vec<&str> = text.split(' ').collect();
+        let [delimiter, comma, count, x, y, z, time, scale, label, min] = words.as_slice() else {
+            return Err(bad());
+        };
+        let number = |word: &str| word.parse::<usize>().map_err(|_| bad());
+        let optional = |word: &str| if word == "-" { Ok(None) } else { number(word).map(Some) };
+        let field_count = number(count)?;
+        let channels = [number(x)?, number(y)?, number(z)?];
+        let scale = f64::from_bits(scale.parse::<u64>().map_err(|_| bad())?);
+        let time = optional(time)?.map(|column| (column, scale));
+        let label = optional(label)?;
+        let in_range = |column: usize| column < field_count;
+        if field_count > super::MAX_FIELDS
+            || !channels.iter().all(|&c| in_range(c))
+            || !time.is_none_or(|(c, s)| in_range(c) && s.is_finite())
+            || !label.is_none_or(in_range)
+        {
+            return Err(bad());
+        }
+        let layout = Layout {
+            delimiter: Delimiter::parse(delimiter).ok_or_else(bad)?,
+            decimal_comma: *comma == "1",
+            field_count,
+            channels,
+            time,
+            label,
+            min_line_bytes: number(min)?.max(1),
+        };
+        Ok(RangeParser { layout })
+    }
+}
+
+impl RawReader {
+    /// A parser for ranges of this log; `None` until the layout is known.
+    pub fn range_parser(&self) -> Option<RangeParser> {
+        self.layout.clone().map(|layout| RangeParser { layout })
+    }
+
+    /// Merges a range parsed by a [`RangeParser`] of this reader; returns its rows as a block.
+    ///
+    /// The range must follow the bytes pushed so far directly, and those must end at a line end.
+    pub fn push_parsed(&mut self, range: ParsedRange) -> Result<SampleBlock> {
+        self.guarded(|reader| {
+            if !reader.pending.is_empty() || reader.layout.is_none() {
+                return Err(Error::data("a parsed range must follow a line end, after the layout is known"));
+            }
+            let previous_time = reader.parser.as_ref().and_then(|p| p.last_time());
+            let mut merged = Rows::default();
+            let time_column = reader.layout.as_ref().and_then(|l| l.time).map(|(column, _)| column);
+            let first_line = reader.lines_done + 1;
+            let lines = merge_range(
+                &mut merged,
+                &mut reader.labels,
+                range,
+                first_line,
+                0,
+                previous_time,
+                time_column,
+            )?;
+            reader.lines_done += lines;
+            if let Some(&time) = merged.time_s.last()
+                && let Some(parser) = reader.parser.as_mut()
+            {
+                parser.set_last_time(Some(time));
+            }
+            Ok(reader.block(merged))
+        })
+    }
+}
+
+/// Appends `range` to `rows`: labels renumbered into `labels`, the time checked across the cut,
+/// line numbers shifted. `first_line` is the line number of the region the ranges come from, and
+/// `lines_before` the lines of the ranges already merged from it. Returns the range's lines.
+pub(crate) fn merge_range(
+    rows: &mut Rows,
+    labels: &mut LabelTable,
+    mut range: ParsedRange,
+    first_line: u64,
+    lines_before: u64,
+    previous_time: Option<f64>,
+    time_column: Option<usize>,
+) -> Result<u64> {
+    let shift = first_line - 1 + lines_before;
+    if !range.label_names.is_empty() {
+        let mut renumber = Vec::with_capacity(range.label_names.len());
+        for name in &range.label_names {
+            let index = labels.intern(name.as_bytes()).map_err(|_| {
+                Error::data(format!("more than {MAX_LABELS} distinct labels: is this really a label column?"))
+            })?;
+            renumber.push(index);
+        }
+        for label in &mut range.labels {
+            *label = renumber.get(*label as usize).copied().unwrap_or(*label);
+        }
+    }
+    // The range checked its own times; the check across the cut is made here.
+    let before = rows.time_s.last().copied().or(previous_time);
+    if let (Some(previous), Some(&first), Some(column)) = (before, range.time_s.first(), time_column)
+        && first < previous
+    {
+        let line = range.first_time_line.unwrap_or(1) + shift;
+        return Err(time_goes_back(line, column, previous, first));
+    }
+    if let Some(error) = range.error {
+        return Err(match error {
+            Error::Parse { mut location, message } => {
+                location.line += shift;
+                Error::Parse { location, message }
+            }
+            other => other,
+        });
+    }
+    let mut part = Rows {
+        time_s: range.time_s,
+        first_time_line: range.first_time_line.map(|line| line + shift),
+        channels: range.channels,
+        labels: range.labels,
+    };
+    rows.append(&mut part);
+    Ok(range.lines)
+}

@@ -1,0 +1,201 @@
+//! The page's parallel parse: byte ranges of one file parsed by several workers, merged in order.
+//!
+//! The coordinating worker pushes the start of the file through its [`RawSession`] until the layout
+//! is known, then hands [`RawSession::range_layout`] to helper workers. Each helper reads its own
+//! `File.slice`, cuts it at its first and last line end, and parses the whole lines between with a
+//! [`RangeWorker`]. The coordinator takes the ranges in file order: it pushes a range's head (which
+//! finishes the line left from the range before), merges the parsed lines with
+//! [`RawSession::push_parsed`], and pushes the tail. That is the native parallel path's rule (parts
+//! end at a line end) and gives the blocks, labels, line numbers and errors of a sequential read.
+
+use crate::js_error;
+use crate::session::RawSession;
+use accelcal::Error;
+use accelcal::raw::reader::{ParsedRange, RangeParser};
+use js_sys::{Array, Float64Array, Object, Reflect, Uint32Array};
+use wasm_bindgen::JsCast;
+use wasm_bindgen::prelude::*;
+
+/// Parses ranges of whole lines in a helper worker.
+#[wasm_bindgen]
+#[derive(Debug)]
+pub struct RangeWorker {
+    parser: RangeParser,
+}
+
+#[wasm_bindgen]
+impl RangeWorker {
+    /// `layout`: what [`RawSession::range_layout`] gave.
+    #[wasm_bindgen(constructor)]
+    pub fn new(layout: &str) -> Result<RangeWorker, JsError> {
+        Ok(RangeWorker { parser: RangeParser::from_text(layout).map_err(js_error)? })
+    }
+
+    /// Parses whole lines; returns the rows as typed arrays, ready to transfer to the coordinator.
+    #[wasm_bindgen(unchecked_return_type = "ParsedRange")]
+    pub fn parse(&self, bytes: &[u8]) -> Result<JsValue, JsError> {
+        to_object(&self.parser.parse(bytes))
+    }
+}
+
+#[wasm_bindgen]
+impl RawSession {
+    /// The layout for [`RangeWorker`]s, once the start of the file has been pushed; `undefined` before.
+    #[wasm_bindgen(js_name = rangeLayout)]
+    pub fn range_layout(&self) -> Option<String> {
+        self.reader.range_parser().map(|parser| parser.to_text())
+    }
+
+    /// Merges a range a [`RangeWorker`] parsed (`bytes` long in the file); returns the samples so far.
+    ///
+    /// The bytes pushed before must end at a line end.
+    #[wasm_bindgen(js_name = pushParsed)]
+    pub fn push_parsed(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "ParsedRange")] range: JsValue,
+        bytes: f64,
+    ) -> Result<f64, JsError> {
+        if self.failed {
+            return Err(js_error("the session already failed or finished; start a new one"));
+        }
+        let taken = from_object(&range)
+            .and_then(|range| self.reader.push_parsed(range))
+            .and_then(|block| self.take(block));
+        if let Err(error) = taken {
+            self.failed = true;
+            return Err(js_error(error));
+        }
+        self.bytes += bytes;
+        Ok(self.samples as f64)
+    }
+}
+
+fn set(object: &Object, key: &str, value: JsValue) -> Result<(), JsError> {
+    Reflect::set(object, &JsValue::from_str(key), &value)
+        .map(|_| ())
+        .map_err(|_| js_error("cannot build a range"))
+}
+
+fn to_object(range: &ParsedRange) -> Result<JsValue, JsError> {
+    let object = Object::new();
+    set(&object, "time", Float64Array::from(range.time_s.as_slice()).into())?;
+    for (key, channel) in ["x", "y", "z"].iter().zip(&range.channels) {
+        set(&object, key, Float64Array::from(channel.as_slice()).into())?;
+    }
+    set(&object, "labels", Uint32Array::from(range.labels.as_slice()).into())?;
+    let names = Array::new();
+    for name in &range.label_names {
+        names.push(&JsValue::from_str(name));
+    }
+    set(&object, "labelNames", names.into())?;
+    set(&object, "lines", JsValue::from_f64(range.lines as f64))?;
+    set(
+        &object,
+        "firstTimeLine",
+        range.first_time_line.map_or(JsValue::NULL, |l| JsValue::from_f64(l as f64)),
+    )?;
+    let error = match &range.error {
+        None => JsValue::NULL,
+        Some(error) => {
+            let described = Object::new();
+            if let Error::Parse { location, message } = error {
+                set(&described, "line", JsValue::from_f64(location.line as f64))?;
+                set(
+                    &described,
+                    "column",
+                    location.column.map_or(JsValue::NULL, |c| JsValue::from_f64(c as f64)),
+                )?;
+                set(&described, "message", JsValue::from_str(message))?;
+            } else {
+                set(&described, "message", JsValue::from_str(&error.to_string()))?;
+            }
+            described.into()
+        }
+    };
+    set(&object, "error", error)?;
+    Ok(object.into())
+}
+
+fn get(object: &JsValue, key: &str) -> accelcal::Result<JsValue> {
+    Reflect::get(object, &JsValue::from_str(key)).map_err(|_| Error::data(format!("parsed range: no {key}")))
+}
+
+fn floats(object: &JsValue, key: &str) -> accelcal::Result<Vec<f64>> {
+    get(object, key)?
+        .dyn_into::<Float64Array>()
+        .map(|array| array.to_vec())
+        .map_err(|_| Error::data(format!("parsed range: {key} is not a Float64Array")))
+}
+
+/// A count or line number: a non-negative integer.
+fn whole(value: &JsValue, key: &str) -> accelcal::Result<u64> {
+    match value.as_f64() {
+        Some(v) if v >= 0.0 && v.fract() == 0.0 && v < 9.0e15 => Ok(v as u64),
+        _ => Err(Error::data(format!("parsed range: {key} is not a line count"))),
+    }
+}
+
+fn from_object(object: &JsValue) -> accelcal::Result<ParsedRange> {
+    let labels = get(object, "labels")?
+        .dyn_into::<Uint32Array>()
+        .map(|array| array.to_vec())
+        .map_err(|_| Error::data("parsed range: labels is not a Uint32Array"))?;
+    let names = get(object, "labelNames")?
+        .dyn_into::<Array>()
+        .map_err(|_| Error::data("parsed range: labelNames is not an array"))?;
+    let label_names: Vec<String> = names.iter().map(|name| name.as_string().unwrap_or_default()).collect();
+    if labels.iter().any(|&l| l as usize >= label_names.len()) {
+        return Err(Error::data("parsed range: a label index is out of range"));
+    }
+    let first_time_line = get(object, "firstTimeLine")?;
+    let first_time_line =
+        if first_time_line.is_null() { None } else { Some(whole(&first_time_line, "firstTimeLine")?) };
+    let error = get(object, "error")?;
+    let error = if error.is_null() || error.is_undefined() {
+        None
+    } else {
+        let message = get(&error, "message")?.as_string().unwrap_or_default();
+        let line = get(&error, "line")?;
+        if line.is_undefined() {
+            Some(Error::data(message))
+        } else {
+            let column = get(&error, "column")?;
+            let column = if column.is_null() { None } else { Some(whole(&column, "column")?) };
+            Some(Error::parse(whole(&line, "line")?, column, message))
+        }
+    };
+    let range = ParsedRange {
+        time_s: floats(object, "time")?,
+        channels: [floats(object, "x")?, floats(object, "y")?, floats(object, "z")?],
+        labels,
+        label_names,
+        lines: whole(&get(object, "lines")?, "lines")?,
+        first_time_line,
+        error,
+    };
+    let len = range.channels[0].len();
+    if range.channels.iter().any(|c| c.len() != len)
+        || !(range.time_s.is_empty() || range.time_s.len() == len)
+        || !(range.labels.is_empty() || range.labels.len() == len)
+    {
+        return Err(Error::data("parsed range: its columns differ in length"));
+    }
+    Ok(range)
+}
+
+#[wasm_bindgen(typescript_custom_section)]
+pub const RANGE_TYPESCRIPT: &'static str = r#"
+/** Rows of a range of whole lines, parsed on its own by a RangeWorker (lines counted from 1). */
+export interface ParsedRange {
+  time: Float64Array;
+  x: Float64Array;
+  y: Float64Array;
+  z: Float64Array;
+  /** Indexes into labelNames. */
+  labels: Uint32Array;
+  labelNames: string[];
+  lines: number;
+  firstTimeLine: number | null;
+  error: { line?: number; column?: number | null; message: string } | null;
+}
+"#;
