@@ -82,26 +82,14 @@ async function parse(job) {
   try {
     const file = job.file;
     const total = file.size;
-    let offset = 0;
     progress(job.id, 0, total, "reading");
-    // Sequentially until the layout is known (the first slice, for any ordinary log).
-    while (offset < total && session.rangeLayout() === undefined) {
-      const end = Math.min(offset + CHUNK_BYTES, total);
-      session.push(new Uint8Array(await file.slice(offset, end).arrayBuffer()));
-      offset = end;
-      progress(job.id, offset, total, "reading");
-    }
-    const helpers = Math.max(1, Math.min(8, (self.navigator && self.navigator.hardwareConcurrency) || 1));
-    const layout = session.rangeLayout();
-    if (layout !== undefined && helpers > 1 && total - offset > 2 * RANGE_BYTES) {
-      await parseInRanges(job.id, session, file, offset, layout, helpers);
-    } else {
-      while (offset < total) {
-        const end = Math.min(offset + CHUNK_BYTES, total);
-        session.push(new Uint8Array(await file.slice(offset, end).arrayBuffer()));
-        offset = end;
-        progress(job.id, offset, total, "reading");
-      }
+    // Helpers start now, so that they load the wasm module while this worker reads the first slice.
+    const count = Math.max(1, Math.min(8, (self.navigator && self.navigator.hardwareConcurrency) || 1));
+    const helpers = count > 1 && total > 3 * RANGE_BYTES ? startHelpers(count) : [];
+    try {
+      await parseFile(job, session, file, helpers);
+    } finally {
+      for (const helper of helpers) helper.worker.terminate();
     }
     const result = session.finish();
     const seconds = (performance.now() - started) / 1000;
@@ -111,12 +99,46 @@ async function parse(job) {
   }
 }
 
-/// Parses `file` from `from` on with `count` helper workers; merges their ranges into `session` in order.
-async function parseInRanges(id, session, file, from, layout, count) {
+function startHelpers(count) {
+  const helpers = [];
+  for (let k = 0; k < count; k++) {
+    helpers.push({ worker: new Worker(new URL(import.meta.url), { type: "module" }), busy: false });
+  }
+  return helpers;
+}
+
+/// Pushes `file` through `session`: sequentially, or in ranges on the helpers once the layout is known.
+async function parseFile(job, session, file, helpers) {
+  {
+    const total = file.size;
+    let offset = 0;
+    // Sequentially until the layout is known (the first slice, for any ordinary log).
+    while (offset < total && session.rangeLayout() === undefined) {
+      const end = Math.min(offset + CHUNK_BYTES, total);
+      session.push(new Uint8Array(await file.slice(offset, end).arrayBuffer()));
+      offset = end;
+      progress(job.id, offset, total, "reading");
+    }
+    const layout = session.rangeLayout();
+    if (layout !== undefined && helpers.length > 1 && total - offset > 2 * RANGE_BYTES) {
+      await parseInRanges(job.id, session, file, offset, layout, helpers);
+    } else {
+      while (offset < total) {
+        const end = Math.min(offset + CHUNK_BYTES, total);
+        session.push(new Uint8Array(await file.slice(offset, end).arrayBuffer()));
+        offset = end;
+        progress(job.id, offset, total, "reading");
+      }
+    }
+  }
+}
+
+/// Parses `file` from `from` on with the helper workers; merges their ranges into `session` in order.
+async function parseInRanges(id, session, file, from, layout, helpers) {
   const total = file.size;
+  const count = helpers.length;
   const ranges = [];
   for (let start = from; start < total; start += RANGE_BYTES) ranges.push([start, Math.min(start + RANGE_BYTES, total)]);
-  const helpers = [];
   const done = new Map();
   let next = 0; // next range to hand out
   let merged = 0; // next range to merge
@@ -133,9 +155,8 @@ async function parseInRanges(id, session, file, from, layout, count) {
     const [start, end] = ranges[index];
     helper.worker.postMessage({ type: "range", index, layout, file, start, end });
   };
-  try {
-    for (let k = 0; k < count; k++) {
-      const helper = { worker: new Worker(new URL(import.meta.url), { type: "module" }), busy: false };
+  {
+    for (const helper of helpers) {
       helper.worker.onmessage = (event) => {
         const message = event.data;
         if (message.type === "error") {
@@ -150,7 +171,6 @@ async function parseInRanges(id, session, file, from, layout, count) {
         failure = failure || new Error(event.message || "a parsing helper failed");
         signal();
       };
-      helpers.push(helper);
     }
     for (const helper of helpers) handOut(helper);
     while (merged < ranges.length) {
@@ -169,8 +189,6 @@ async function parseInRanges(id, session, file, from, layout, count) {
       // Room for more ranges now that one is merged.
       for (const helper of helpers) if (!helper.busy) handOut(helper);
     }
-  } finally {
-    for (const helper of helpers) helper.worker.terminate();
   }
 }
 

@@ -168,6 +168,13 @@ if (MODE === "bench") {
     + `(${browserRate.toFixed(1)} MB/s)`);
   console.log(`native CLI: ${nativeSeconds.toFixed(2)} s (${nativeRate.toFixed(1)} MB/s)`);
   console.log(`browser throughput / native throughput = ${(browserRate / nativeRate).toFixed(2)}`);
+  // The page's own timing of the parse job (worker start to results), without the drop and the polling.
+  const timings = Object.values(await page.evaluate(() => window.accelcalTimings || {}));
+  if (timings.length > 0) {
+    const job = timings[timings.length - 1].seconds;
+    console.log(`page parse job: ${job.toFixed(2)} s (${(bytes / job / 1e6).toFixed(1)} MB/s), `
+      + `${(bytes / job / 1e6 / nativeRate).toFixed(2)} of native`);
+  }
   const bias = await shownBias(page);
   check("bench: biases equal the native CLI's to 5 significant digits",
     bias.every((b, i) => significantEqual(b, nativeParameters.bias[i], 5)), `${bias} vs ${nativeParameters.bias}`);

@@ -92,32 +92,45 @@ pub fn run(args: &[String]) -> Outcome {
         println!("  the CLI does not build yet: detect and calibrate not measured");
         return Ok(());
     }
-    let mut pipeline = [0.0f64; 2];
-    for (name, args) in [
-        ("detect", vec!["detect", log_text.as_str(), "--plan", "centrifuge12", "--quiet"]),
-        ("calibrate", vec!["calibrate", log_text.as_str(), "--plan", "centrifuge12", "--quiet"]),
-    ] {
+    // The CLI and polars take turns run by run, so that the load of a shared machine falls on both alike.
+    let detect_args = ["detect", log_text.as_str(), "--plan", "centrifuge12", "--quiet"];
+    let calibrate_args = ["calibrate", log_text.as_str(), "--plan", "centrifuge12", "--quiet"];
+    let mut best_cli: [[Option<Measured>; 2]; 2] = Default::default();
+    let mut best_polars: [Option<Result<PolarsTiming, String>>; 2] = [None, None];
+    for _ in 0..RUNS {
         for (slot, threads) in [(0, Some("1")), (1, None)] {
-            let mut best: Option<Measured> = None;
-            for _ in 0..RUNS {
-                let run = measure(&cli, &args, threads.map(|t| ("RAYON_NUM_THREADS", t)))?;
-                let better =
-                    best.as_ref().is_none_or(|b| run.success && (!b.success || run.seconds < b.seconds));
-                if better {
-                    best = Some(run);
+            for (command, args) in [&detect_args, &calibrate_args].into_iter().enumerate() {
+                let run = measure(&cli, args, threads.map(|t| ("RAYON_NUM_THREADS", t)))?;
+                let best = &mut best_cli[command][slot];
+                if best.as_ref().is_none_or(|b| run.success && (!b.success || run.seconds < b.seconds)) {
+                    *best = Some(run);
                 }
             }
-            let label = if threads.is_some() { "1 thread " } else { "all threads" };
-            match best {
+            if !matches!(best_polars[slot], Some(Err(_))) {
+                let run = polars_read_csv(&log_text, threads.map(|_| 1));
+                let keep = match (&best_polars[slot], &run) {
+                    (Some(Ok(best)), Ok(run)) => run.seconds < best.seconds,
+                    _ => true,
+                };
+                if keep {
+                    best_polars[slot] = Some(run);
+                }
+            }
+        }
+    }
+    let mut pipeline = [0.0f64; 2];
+    for (command, name) in ["detect", "calibrate"].into_iter().enumerate() {
+        for (slot, label) in ["1 thread", "all threads"].into_iter().enumerate() {
+            match &best_cli[command][slot] {
                 Some(Measured { success: true, seconds, peak_rss_kib, .. }) => {
                     let rate = size as f64 / 1e6 / seconds;
                     if name == "calibrate" {
                         pipeline[slot] = rate;
-                        worst_rss_mib = worst_rss_mib.max(peak_rss_kib as f64 / 1024.0);
                     }
+                    worst_rss_mib = worst_rss_mib.max(*peak_rss_kib as f64 / 1024.0);
                     println!(
                         "  {name:<9} {label:<11}: {rate:>6.0} MB/s   peak RSS {:>6.1} MiB   ({seconds:.2} s)",
-                        peak_rss_kib as f64 / 1024.0
+                        *peak_rss_kib as f64 / 1024.0
                     )
                 }
                 Some(Measured { stderr, .. }) => {
@@ -129,19 +142,21 @@ pub fn run(args: &[String]) -> Outcome {
         }
     }
 
-    println!("\npolars.read_csv on the same file (best of {RUNS} runs, timed inside Python):");
-    let polars = [polars_read_csv(&log_text, Some(1)), polars_read_csv(&log_text, None)];
-    match &polars {
-        [Ok(one), Ok(all)] => {
-            println!("  polars {} 1 thread   : {:>6.0} MB/s", one.version, size as f64 / 1e6 / one.seconds);
-            println!("  polars {} all threads: {:>6.0} MB/s", all.version, size as f64 / 1e6 / all.seconds);
-            let polars_all = size as f64 / 1e6 / all.seconds;
+    println!(
+        "\npolars.read_csv on the same file (best of {RUNS} runs, each timed inside Python, between the CLI's):"
+    );
+    match &best_polars {
+        [Some(Ok(one)), Some(Ok(all))] => {
             let polars_one = size as f64 / 1e6 / one.seconds;
+            let polars_all = size as f64 / 1e6 / all.seconds;
+            println!("  polars {} 1 thread   : {polars_one:>6.0} MB/s   ({:.2} s)", one.version, one.seconds);
+            println!("  polars {} all threads: {polars_all:>6.0} MB/s   ({:.2} s)", all.version, all.seconds);
             println!("\nratios, whole `accelcal calibrate` over polars.read_csv alone:");
             println!("  1 thread    : {:.2}x", pipeline[0] / polars_one);
             println!("  all threads : {:.2}x   (target 2x, must show 1.25x)", pipeline[1] / polars_all);
         }
-        [Err(reason), _] | [_, Err(reason)] => println!("  polars not measured: {reason}"),
+        [Some(Err(reason)), _] | [_, Some(Err(reason))] => println!("  polars not measured: {reason}"),
+        _ => println!("  polars not measured"),
     }
     println!("\ntargets of issue 12:");
     println!(
@@ -161,7 +176,8 @@ struct PolarsTiming {
     seconds: f64,
 }
 
-/// Times `polars.read_csv(path)` in `python3`, best of [`RUNS`]; `threads` sets `POLARS_MAX_THREADS`.
+/// Times `polars.read_csv(path)` in `python3`: the faster of two reads in one process (timed inside
+/// Python, so the interpreter's start and the import are not counted); `threads` sets `POLARS_MAX_THREADS`.
 fn polars_read_csv(path: &str, threads: Option<usize>) -> Result<PolarsTiming, String> {
     const SCRIPT: &str = "import sys, time\n\
         import polars\n\
@@ -174,7 +190,7 @@ fn polars_read_csv(path: &str, threads: Option<usize>) -> Result<PolarsTiming, S
             del frame\n\
         print(polars.__version__, best, polars.thread_pool_size())\n";
     let mut command = Command::new("python3");
-    command.args(["-c", SCRIPT, path, &RUNS.to_string()]);
+    command.args(["-c", SCRIPT, path, "2"]);
     if let Some(threads) = threads {
         command.env("POLARS_MAX_THREADS", threads.to_string());
     }

@@ -193,19 +193,17 @@ fn e2e(root: &Path, bench: bool, hold_s: f64) -> Result<(), String> {
     }
     step("simulate a raw log with the native CLI", Command::new(&cli).args(&simulate))?;
     let log_bytes = std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0);
+    let log_text = log.to_string_lossy().into_owned();
+    let cal_text = cal.to_string_lossy().into_owned();
+    let calibrate = ["calibrate", &log_text, "--plan", "centrifuge12", "--quiet", "-o", &cal_text];
+    if bench {
+        // Like against like: the page reads a file that is on disk and in the page cache, so the timed
+        // native run must not be the one right after `simulate`, which also waits for the just-written
+        // log's writeback.
+        step("warm up: calibrate once with the native CLI (not timed)", Command::new(&cli).args(calibrate))?;
+    }
     let started = std::time::Instant::now();
-    step(
-        "calibrate it with the native CLI",
-        Command::new(&cli).args([
-            "calibrate",
-            &log.to_string_lossy(),
-            "--plan",
-            "centrifuge12",
-            "--quiet",
-            "-o",
-            &cal.to_string_lossy(),
-        ]),
-    )?;
+    step("calibrate it with the native CLI", Command::new(&cli).args(calibrate))?;
     let native_seconds = started.elapsed().as_secs_f64();
     println!(
         "native CLI: {:.2} s for {:.1} MB ({:.1} MB/s)",
