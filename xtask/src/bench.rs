@@ -122,15 +122,16 @@ pub fn run(args: &[String]) -> Outcome {
     for (command, name) in ["detect", "calibrate"].into_iter().enumerate() {
         for (slot, label) in ["1 thread", "all threads"].into_iter().enumerate() {
             match &best_cli[command][slot] {
-                Some(Measured { success: true, seconds, peak_rss_kib, .. }) => {
+                Some(Measured { success: true, seconds, cpu_seconds, peak_rss_kib, .. }) => {
                     let rate = size as f64 / 1e6 / seconds;
                     if name == "calibrate" {
                         pipeline[slot] = rate;
                     }
                     worst_rss_mib = worst_rss_mib.max(*peak_rss_kib as f64 / 1024.0);
                     println!(
-                        "  {name:<9} {label:<11}: {rate:>6.0} MB/s   peak RSS {:>6.1} MiB   ({seconds:.2} s)",
-                        *peak_rss_kib as f64 / 1024.0
+                        "  {name:<9} {label:<11}: {rate:>6.0} MB/s   peak RSS {:>6.1} MiB   ({seconds:.2} s, {:.0} MB per CPU second)",
+                        *peak_rss_kib as f64 / 1024.0,
+                        size as f64 / 1e6 / cpu_seconds.max(1e-3)
                     )
                 }
                 Some(Measured { stderr, .. }) => {
@@ -149,8 +150,14 @@ pub fn run(args: &[String]) -> Outcome {
         [Some(Ok(one)), Some(Ok(all))] => {
             let polars_one = size as f64 / 1e6 / one.seconds;
             let polars_all = size as f64 / 1e6 / all.seconds;
-            println!("  polars {} 1 thread   : {polars_one:>6.0} MB/s   ({:.2} s)", one.version, one.seconds);
-            println!("  polars {} all threads: {polars_all:>6.0} MB/s   ({:.2} s)", all.version, all.seconds);
+            for (label, run, rate) in [("1 thread   ", one, polars_one), ("all threads", all, polars_all)] {
+                println!(
+                    "  polars {} {label}: {rate:>6.0} MB/s   ({:.2} s, {:.0} MB per CPU second)",
+                    run.version,
+                    run.seconds,
+                    size as f64 / 1e6 / run.cpu_seconds
+                );
+            }
             println!("\nratios, whole `accelcal calibrate` over polars.read_csv alone:");
             println!("  1 thread    : {:.2}x", pipeline[0] / polars_one);
             println!("  all threads : {:.2}x   (target 2x, must show 1.25x)", pipeline[1] / polars_all);
@@ -174,6 +181,7 @@ pub fn run(args: &[String]) -> Outcome {
 struct PolarsTiming {
     version: String,
     seconds: f64,
+    cpu_seconds: f64,
 }
 
 /// Times `polars.read_csv(path)` in `python3`: the faster of two reads in one process (timed inside
@@ -183,12 +191,12 @@ fn polars_read_csv(path: &str, threads: Option<usize>) -> Result<PolarsTiming, S
         import polars\n\
         best = None\n\
         for _ in range(int(sys.argv[2])):\n    \
-            start = time.perf_counter()\n    \
+            start, cpu = time.perf_counter(), time.process_time()\n    \
             frame = polars.read_csv(sys.argv[1])\n    \
-            seconds = time.perf_counter() - start\n    \
-            best = seconds if best is None else min(best, seconds)\n    \
+            seconds, cpu = time.perf_counter() - start, time.process_time() - cpu\n    \
+            best = (seconds, cpu) if best is None or seconds < best[0] else best\n    \
             del frame\n\
-        print(polars.__version__, best, polars.thread_pool_size())\n";
+        print(polars.__version__, best[0], polars.thread_pool_size(), best[1])\n";
     let mut command = Command::new("python3");
     command.args(["-c", SCRIPT, path, "2"]);
     if let Some(threads) = threads {
@@ -205,12 +213,13 @@ fn polars_read_csv(path: &str, threads: Option<usize>) -> Result<PolarsTiming, S
     let version = words.next().unwrap_or("?").to_string();
     let seconds: f64 = words.next().and_then(|w| w.parse().ok()).ok_or("polars printed no time")?;
     let pool: usize = words.next().and_then(|w| w.parse().ok()).unwrap_or(0);
+    let cpu_seconds: f64 = words.next().and_then(|w| w.parse().ok()).unwrap_or(f64::NAN);
     if let Some(threads) = threads
         && pool != threads
     {
         return Err(format!("polars ran on {pool} threads, not {threads}"));
     }
-    Ok(PolarsTiming { version, seconds })
+    Ok(PolarsTiming { version, seconds, cpu_seconds })
 }
 
 fn workspace_root() -> PathBuf {
@@ -245,6 +254,8 @@ fn field<'a>(line: &'a str, key: &str) -> &'a str {
 struct Measured {
     success: bool,
     seconds: f64,
+    /// User and system time (s), read from /proc while the program ran.
+    cpu_seconds: f64,
     peak_rss_kib: u64,
     stderr: String,
 }
@@ -272,8 +283,17 @@ fn measure(program: &Path, args: &[&str], env: Option<(&str, &str)>) -> Result<M
         })
     });
     let status_path = format!("/proc/{}/status", child.id());
+    let stat_path = format!("/proc/{}/stat", child.id());
     let mut peak_rss_kib = 0;
+    let mut cpu_seconds = 0.0f64;
     let status = loop {
+        // User and system time so far; the last reading before the exit misses at most one poll.
+        if let Ok(text) = std::fs::read_to_string(&stat_path) {
+            let after = text.rsplit_once(')').map_or("", |(_, rest)| rest);
+            let fields: Vec<&str> = after.split_whitespace().collect();
+            let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(0.0);
+            cpu_seconds = cpu_seconds.max((ticks(11) + ticks(12)) / 100.0);
+        }
         if let Ok(text) = std::fs::read_to_string(&status_path)
             && let Some(kib) = text
                 .lines()
@@ -289,5 +309,5 @@ fn measure(program: &Path, args: &[&str], env: Option<(&str, &str)>) -> Result<M
     };
     let seconds = start.elapsed().as_secs_f64();
     let stderr = stderr_reader.and_then(|thread| thread.join().ok()).unwrap_or_default();
-    Ok(Measured { success: status.success(), seconds, peak_rss_kib, stderr })
+    Ok(Measured { success: status.success(), seconds, cpu_seconds, peak_rss_kib, stderr })
 }
