@@ -56,7 +56,8 @@ async function streamFile(id, file, sink, phase) {
   while (offset < total) {
     const end = Math.min(offset + CHUNK_BYTES, total);
     const chunk = new Uint8Array(await file.slice(offset, end).arrayBuffer());
-    sink(chunk);
+    // A sink may return a promise (a write to disk): the next slice waits for it, so memory stays bounded.
+    await sink(chunk);
     offset = end;
     progress(id, offset, total, phase);
   }
@@ -244,18 +245,43 @@ async function example(job) {
   }
 }
 
+/// Above this size a compensated CSV held as Blob parts is worth a warning (the browser keeps it all).
+const BLOB_WARNING_BYTES = 1e9;
+
+/// Writes the compensated CSV as it is made: into `job.sink` when the page transferred one (a
+/// WritableStream, e.g. from the File System Access API's createWritable()), else into Blob parts,
+/// with a warning in the result above 1 GB.
 async function compensate(job) {
   const writer = new CompensatedCsvWriter(job.calibration, job.options);
+  const sink = job.sink ? job.sink.getWriter() : null;
   const parts = [];
+  let written = 0;
+  const emit = async (out) => {
+    if (out.length === 0) return;
+    written += out.length;
+    if (sink) {
+      await sink.write(out);
+    } else {
+      parts.push(out);
+    }
+  };
   try {
-    await streamFile(job.id, job.file, (chunk) => {
-      const out = writer.push(chunk);
-      if (out.length > 0) parts.push(out);
-    }, "compensating");
-    const last = writer.finish();
-    if (last.length > 0) parts.push(last);
+    await streamFile(job.id, job.file, (chunk) => emit(writer.push(chunk)), "compensating");
+    await emit(writer.finish());
+    if (sink) {
+      await sink.close();
+      self.postMessage({ type: "done", id: job.id, result: { written } });
+      return;
+    }
     const blob = new Blob(parts, { type: "text/csv" });
-    self.postMessage({ type: "done", id: job.id, result: { blob } });
+    const warning = written > BLOB_WARNING_BYTES
+      ? `the compensated CSV (${(written / 1e9).toFixed(1)} GB) was held in memory; a browser with the File `
+        + "System Access API writes it to disk as it is made"
+      : null;
+    self.postMessage({ type: "done", id: job.id, result: { blob, warning } });
+  } catch (error) {
+    if (sink) await sink.abort(messageOf(error)).catch(() => {});
+    throw error;
   } finally {
     writer.free();
   }
