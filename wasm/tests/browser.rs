@@ -89,9 +89,30 @@ fn calibration_json_round_trips_exactly() {
         let b = number_at(&back, &["model", "matrix"], &[row, column]);
         assert_eq!(a.to_bits(), b.to_bits());
     }
-    // Table 3 of Zhang et al. (2022): k_xx of the gravity-field calibration is 0.02203 V/g (row x, column x).
-    let k_xx = number_at(&back, &["model", "matrix"], &[0, 0]);
-    assert!((k_xx - 0.022).abs() < 1e-3, "k_xx {k_xx}");
+    // Zhang et al. (2022), Table 3 (gravity field) and Table 2 (centrifuge), in V and V/g; row =
+    // output axis, so row x holds k_xx, k_yx, k_zx. Table 2's k_xx (0.02202) is 7e-5 from Table 3's
+    // and a transposed Table 3 puts −0.00061 at row x, column y: 1e-9 tells all three apart.
+    let table3 = (
+        [2.44741, 2.49829, 2.48423],
+        [[0.02195, -0.00029, -0.00056], [-0.00061, 0.04349, 0.00074], [-0.00040, -0.00075, 0.04347]],
+    );
+    let table2 = (
+        [2.44773, 2.50304, 2.48719],
+        [[0.02202, -0.00032, -0.00013], [-0.00069, 0.04365, 0.00048], [-0.00127, -0.00059, 0.04367]],
+    );
+    for (name, value, (bias, matrix)) in [
+        ("table3", back.clone(), table3),
+        ("table2", api::paper_calibration("table2").expect("table 2"), table2),
+    ] {
+        for (row, (&want_bias, want_row)) in bias.iter().zip(&matrix).enumerate() {
+            let got = number_at(&value, &["model", "bias"], &[row as u32]);
+            assert!((got - want_bias).abs() < 1e-9, "{name}: U0 {row}: {got} vs {want_bias}");
+            for (column, &want) in want_row.iter().enumerate() {
+                let got = number_at(&value, &["model", "matrix"], &[row as u32, column as u32]);
+                assert!((got - want).abs() < 1e-9, "{name}: K[{row}][{column}] = {got}, the paper's {want}");
+            }
+        }
+    }
     let imucal = formats::imucal_to_json(back.clone()).expect("imucal");
     let from_imucal = formats::imucal_from_json(&imucal, plan("tumble6")).expect("imucal back");
     let a = number_at(&back, &["model", "bias"], &[1]);
@@ -125,6 +146,40 @@ fn the_simulator_streams_a_csv_log_the_reader_reads() {
     assert!(min.is_instance_of::<js_sys::Float64Array>());
     assert!(get(&get(&result, "preview"), "time").is_instance_of::<js_sys::Float64Array>());
     check_error(session.push(b"1,2,3\n"), "start a new one");
+}
+
+/// A log under a plan it does not fit: the core session refuses it, with the message the CLI
+/// prints (cli/tests/cli.rs checks the same sentence), and `calibrate` is a JS Error.
+#[wasm_bindgen_test]
+fn a_log_that_does_not_fit_its_plan_is_refused_with_the_cli_message() {
+    let chunks = simulated_log(4);
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("tumble6")).unwrap();
+    let mut session = session::RawSession::new(options.into()).expect("session");
+    for chunk in &chunks {
+        session.push(chunk).expect("push");
+    }
+    let result = session.finish().expect("finish");
+    let refusal = get(&result, "refusal").as_string().expect("a refusal");
+    let cli_sentence =
+        "this log looks accelerated (a centrifuge run?) and plan tumble6 expects static positions";
+    assert!(refusal.contains(cli_sentence), "{refusal}");
+    let findings: js_sys::Array = get(&result, "findings").dyn_into().expect("findings array");
+    let severities: Vec<String> = findings.iter().filter_map(|f| get(&f, "severity").as_string()).collect();
+    assert!(severities.iter().any(|s| s == "error"), "{severities:?}");
+    check_error(session.calibrate(object("{}")), cli_sentence);
+    // The same log under its own plan calibrates through the session, model chosen from the data.
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
+    let mut session = session::RawSession::new(options.into()).expect("session");
+    for chunk in &chunks {
+        session.push(chunk).expect("push");
+    }
+    let result = session.finish().expect("finish");
+    assert!(get(&result, "refusal").is_null());
+    let solution = session.calibrate(object("{}")).expect("calibrate");
+    let chosen = get(&get(&get(&get(&solution, "calibration"), "fit"), "modelSelection"), "chosen");
+    assert_eq!(chosen.as_string().as_deref(), Some("quadratic"));
 }
 
 #[wasm_bindgen_test]
