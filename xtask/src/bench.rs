@@ -4,10 +4,15 @@
 //!    file is the same every time; it is reused when present).
 //! 2. Parses it, and parses and detects plateaus, on one thread and on the rayon pool (the `campaign`
 //!    bench of the core crate, built with the bench profile), each run in its own process.
-//! 3. Runs `target/release/accelcal detect` and `calibrate` on it, when the CLI has those commands.
+//! 3. Runs `target/release/accelcal detect` and `calibrate` on it (the whole pipeline: read, detect,
+//!    assign, fit), on one thread (`RAYON_NUM_THREADS=1`) and on all.
+//! 4. Times `polars.read_csv` on the same file, on one thread (`POLARS_MAX_THREADS=1`) and on all, when
+//!    `python3` can import polars (it says so when it cannot), and prints the pipeline/polars ratios
+//!    next to the targets of issue 12.
 //!
 //! Prints MB/s (10⁶ bytes per second of wall time) and the peak resident set of each step; for the
-//! in-process steps also MB per CPU second, which a busy machine disturbs less than wall time.
+//! in-process steps also MB per CPU second, which a busy machine disturbs less than wall time. Every
+//! figure is the best of a few runs, because the machine may be shared.
 
 use crate::Outcome;
 use std::path::{Path, PathBuf};
@@ -47,6 +52,8 @@ pub fn run(args: &[String]) -> Outcome {
     let size = std::fs::metadata(&log).map(|m| m.len()).map_err(|e| format!("{log_text}: {e}"))?;
 
     println!("\nin process (core crate, 16 MiB chunks; best of {RUNS} runs):");
+    let mut parse_one_thread = 0.0;
+    let mut worst_rss_mib: f64 = 0.0;
     for phase in ["parse", "detect"] {
         for threads in ["1", "2"] {
             let mut best: Option<(f64, String)> = None;
@@ -59,6 +66,10 @@ pub fn run(args: &[String]) -> Outcome {
                 }
             }
             let line = best.map(|(_, line)| line).unwrap_or_default();
+            if phase == "parse" && threads == "1" {
+                parse_one_thread = field(&line, "mb_per_s").parse().unwrap_or(0.0);
+            }
+            worst_rss_mib = worst_rss_mib.max(field(&line, "peak_rss_mib").parse().unwrap_or(0.0));
             let what = if phase == "parse" { "parse" } else { "parse + detect" };
             println!(
                 "  {what:<14} {threads} thread{}: {:>6} MB/s   peak RSS {:>6} MiB   ({} MB per CPU second)",
@@ -81,23 +92,134 @@ pub fn run(args: &[String]) -> Outcome {
         println!("  the CLI does not build yet: detect and calibrate not measured");
         return Ok(());
     }
-    for (name, args) in [
-        ("detect", vec!["detect", log_text.as_str(), "--plan", "centrifuge12", "--quiet"]),
-        ("calibrate", vec!["calibrate", log_text.as_str(), "--plan", "centrifuge12", "--quiet"]),
-    ] {
-        match measure(&cli, &args)? {
-            Measured { success: true, seconds, peak_rss_kib, .. } => println!(
-                "  {name:<9}: {:>6.0} MB/s   peak RSS {:>6.1} MiB   ({seconds:.2} s)",
-                size as f64 / 1e6 / seconds,
-                peak_rss_kib as f64 / 1024.0
-            ),
-            Measured { stderr, .. } => {
-                let reason = stderr.lines().next().unwrap_or("no message").to_string();
-                println!("  {name:<9}: not available yet in the CLI ({reason})");
+    // The CLI and polars take turns run by run, so that the load of a shared machine falls on both alike.
+    let detect_args = ["detect", log_text.as_str(), "--plan", "centrifuge12", "--quiet"];
+    let calibrate_args = ["calibrate", log_text.as_str(), "--plan", "centrifuge12", "--quiet"];
+    let mut best_cli: [[Option<Measured>; 2]; 2] = Default::default();
+    let mut best_polars: [Option<Result<PolarsTiming, String>>; 2] = [None, None];
+    for _ in 0..RUNS {
+        for (slot, threads) in [(0, Some("1")), (1, None)] {
+            for (command, args) in [&detect_args, &calibrate_args].into_iter().enumerate() {
+                let run = measure(&cli, args, threads.map(|t| ("RAYON_NUM_THREADS", t)))?;
+                let best = &mut best_cli[command][slot];
+                if best.as_ref().is_none_or(|b| run.success && (!b.success || run.seconds < b.seconds)) {
+                    *best = Some(run);
+                }
+            }
+            if !matches!(best_polars[slot], Some(Err(_))) {
+                let run = polars_read_csv(&log_text, threads.map(|_| 1));
+                let keep = match (&best_polars[slot], &run) {
+                    (Some(Ok(best)), Ok(run)) => run.seconds < best.seconds,
+                    _ => true,
+                };
+                if keep {
+                    best_polars[slot] = Some(run);
+                }
             }
         }
     }
+    let mut pipeline = [0.0f64; 2];
+    for (command, name) in ["detect", "calibrate"].into_iter().enumerate() {
+        for (slot, label) in ["1 thread", "all threads"].into_iter().enumerate() {
+            match &best_cli[command][slot] {
+                Some(Measured { success: true, seconds, cpu_seconds, peak_rss_kib, .. }) => {
+                    let rate = size as f64 / 1e6 / seconds;
+                    if name == "calibrate" {
+                        pipeline[slot] = rate;
+                    }
+                    worst_rss_mib = worst_rss_mib.max(*peak_rss_kib as f64 / 1024.0);
+                    println!(
+                        "  {name:<9} {label:<11}: {rate:>6.0} MB/s   peak RSS {:>6.1} MiB   ({seconds:.2} s, {:.0} MB per CPU second)",
+                        *peak_rss_kib as f64 / 1024.0,
+                        size as f64 / 1e6 / cpu_seconds.max(1e-3)
+                    )
+                }
+                Some(Measured { stderr, .. }) => {
+                    let reason = stderr.lines().next().unwrap_or("no message").to_string();
+                    println!("  {name:<9}: not available yet in the CLI ({reason})");
+                }
+                None => {}
+            }
+        }
+    }
+
+    println!(
+        "\npolars.read_csv on the same file (best of {RUNS} runs, each timed inside Python, between the CLI's):"
+    );
+    match &best_polars {
+        [Some(Ok(one)), Some(Ok(all))] => {
+            let polars_one = size as f64 / 1e6 / one.seconds;
+            let polars_all = size as f64 / 1e6 / all.seconds;
+            for (label, run, rate) in [("1 thread   ", one, polars_one), ("all threads", all, polars_all)] {
+                println!(
+                    "  polars {} {label}: {rate:>6.0} MB/s   ({:.2} s, {:.0} MB per CPU second)",
+                    run.version,
+                    run.seconds,
+                    size as f64 / 1e6 / run.cpu_seconds
+                );
+            }
+            println!("\nratios, whole `accelcal calibrate` over polars.read_csv alone:");
+            println!("  1 thread    : {:.2}x", pipeline[0] / polars_one);
+            println!("  all threads : {:.2}x   (target 2x, must show 1.25x)", pipeline[1] / polars_all);
+        }
+        [Some(Err(reason)), _] | [_, Some(Err(reason))] => println!("  polars not measured: {reason}"),
+        _ => println!("  polars not measured"),
+    }
+    println!("\ntargets of issue 12:");
+    println!(
+        "  parse on one thread {parse_one_thread:.0} MB/s (target 1000): {}",
+        if parse_one_thread >= 1000.0 { "met" } else { "not met" }
+    );
+    println!(
+        "  peak RSS at most {worst_rss_mib:.1} MiB (target 64): {}",
+        if worst_rss_mib <= 64.0 { "met" } else { "not met" }
+    );
     Ok(())
+}
+
+#[derive(Debug)]
+struct PolarsTiming {
+    version: String,
+    seconds: f64,
+    cpu_seconds: f64,
+}
+
+/// Times `polars.read_csv(path)` in `python3`: the faster of two reads in one process (timed inside
+/// Python, so the interpreter's start and the import are not counted); `threads` sets `POLARS_MAX_THREADS`.
+fn polars_read_csv(path: &str, threads: Option<usize>) -> Result<PolarsTiming, String> {
+    const SCRIPT: &str = "import sys, time\n\
+        import polars\n\
+        best = None\n\
+        for _ in range(int(sys.argv[2])):\n    \
+            start, cpu = time.perf_counter(), time.process_time()\n    \
+            frame = polars.read_csv(sys.argv[1])\n    \
+            seconds, cpu = time.perf_counter() - start, time.process_time() - cpu\n    \
+            best = (seconds, cpu) if best is None or seconds < best[0] else best\n    \
+            del frame\n\
+        print(polars.__version__, best[0], polars.thread_pool_size(), best[1])\n";
+    let mut command = Command::new("python3");
+    command.args(["-c", SCRIPT, path, "2"]);
+    if let Some(threads) = threads {
+        command.env("POLARS_MAX_THREADS", threads.to_string());
+    }
+    let output = command.output().map_err(|e| format!("python3 not found ({e})"))?;
+    if !output.status.success() {
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        let last = stderr.lines().last().unwrap_or("no message");
+        return Err(format!("python3 could not run polars ({last}); `pip install polars` to compare"));
+    }
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let mut words = stdout.split_whitespace();
+    let version = words.next().unwrap_or("?").to_string();
+    let seconds: f64 = words.next().and_then(|w| w.parse().ok()).ok_or("polars printed no time")?;
+    let pool: usize = words.next().and_then(|w| w.parse().ok()).unwrap_or(0);
+    let cpu_seconds: f64 = words.next().and_then(|w| w.parse().ok()).unwrap_or(f64::NAN);
+    if let Some(threads) = threads
+        && pool != threads
+    {
+        return Err(format!("polars ran on {pool} threads, not {threads}"));
+    }
+    Ok(PolarsTiming { version, seconds, cpu_seconds })
 }
 
 fn workspace_root() -> PathBuf {
@@ -132,14 +254,20 @@ fn field<'a>(line: &'a str, key: &str) -> &'a str {
 struct Measured {
     success: bool,
     seconds: f64,
+    /// User and system time (s), read from /proc while the program ran.
+    cpu_seconds: f64,
     peak_rss_kib: u64,
     stderr: String,
 }
 
 /// Runs a program, polling its peak resident set (`VmHWM` in /proc) until it exits.
-fn measure(program: &Path, args: &[&str]) -> Result<Measured, String> {
+fn measure(program: &Path, args: &[&str], env: Option<(&str, &str)>) -> Result<Measured, String> {
     let start = Instant::now();
-    let mut child = Command::new(program)
+    let mut command = Command::new(program);
+    if let Some((key, value)) = env {
+        command.env(key, value);
+    }
+    let mut child = command
         .args(args)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -155,8 +283,17 @@ fn measure(program: &Path, args: &[&str]) -> Result<Measured, String> {
         })
     });
     let status_path = format!("/proc/{}/status", child.id());
+    let stat_path = format!("/proc/{}/stat", child.id());
     let mut peak_rss_kib = 0;
+    let mut cpu_seconds = 0.0f64;
     let status = loop {
+        // User and system time so far; the last reading before the exit misses at most one poll.
+        if let Ok(text) = std::fs::read_to_string(&stat_path) {
+            let after = text.rsplit_once(')').map_or("", |(_, rest)| rest);
+            let fields: Vec<&str> = after.split_whitespace().collect();
+            let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(0.0);
+            cpu_seconds = cpu_seconds.max((ticks(11) + ticks(12)) / 100.0);
+        }
         if let Ok(text) = std::fs::read_to_string(&status_path)
             && let Some(kib) = text
                 .lines()
@@ -172,5 +309,5 @@ fn measure(program: &Path, args: &[&str]) -> Result<Measured, String> {
     };
     let seconds = start.elapsed().as_secs_f64();
     let stderr = stderr_reader.and_then(|thread| thread.join().ok()).unwrap_or_default();
-    Ok(Measured { success: status.success(), seconds, peak_rss_kib, stderr })
+    Ok(Measured { success: status.success(), seconds, cpu_seconds, peak_rss_kib, stderr })
 }
