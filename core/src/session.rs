@@ -477,6 +477,27 @@ fn check_plan_fit(
         findings.push(finding);
         return findings;
     }
+    let tilted: Vec<usize> = if centrifuge {
+        Vec::new()
+    } else {
+        assignment.unused.iter().filter(|u| u.reason.starts_with("tilted")).map(|u| u.index).collect()
+    };
+    let mostly_tilted = !tilted.is_empty() && tilted.len() as f64 >= OFF_ORIENTATION_SHARE * detected as f64;
+    if plateaus.is_empty() && mostly_tilted {
+        findings.push(Finding {
+            kind: FindingKind::OffPlanOrientations,
+            severity: Severity::Error,
+            message: format!(
+                "no plateau matches a step of plan {}: {} of the {detected} plateaus are more than the tilt limit \
+                 from every orientation of the plan; this looks like a session in other orientations \
+                 (hand-held?); try --plan free",
+                plan.name,
+                tilted.len()
+            ),
+            plateaus: tilted,
+        });
+        return findings;
+    }
     if plateaus.is_empty() {
         let first = assignment.unused.first().map(|u| format!("; first unused plateau: {}", u.reason));
         findings.push(Finding {
@@ -523,37 +544,34 @@ fn check_plan_fit(
         });
         return findings;
     }
-    if !centrifuge {
-        let tilted: Vec<usize> =
-            assignment.unused.iter().filter(|u| u.reason.starts_with("tilted")).map(|u| u.index).collect();
-        if !tilted.is_empty() && tilted.len() as f64 >= OFF_ORIENTATION_SHARE * detected as f64 {
-            // With every step found, the others are stops while handling: for the record only.
-            let severity = match (missing.is_empty(), allow_partial) {
-                (true, _) => Severity::Note,
-                (false, true) => Severity::Warning,
-                (false, false) => Severity::Error,
-            };
-            findings.push(Finding {
-                kind: FindingKind::OffPlanOrientations,
-                severity,
-                message: format!(
-                    "{} of the {detected} plateaus are more than the tilt limit from every orientation of plan {}{}: \
-                     this looks like a session in other orientations (hand-held?); try --plan free",
-                    tilted.len(),
-                    plan.name,
-                    if missing.is_empty() {
-                        String::new()
-                    } else {
-                        format!(", and {} of its {total} steps are missing ({})", missing.len(), missing.join(", "))
-                    }
-                ),
-                plateaus: tilted,
-            });
-            if severity == Severity::Error {
-                return findings;
-            }
+    if !centrifuge && mostly_tilted {
+        // With every step found, the others are stops while handling: for the record only.
+        let severity = match (missing.is_empty(), allow_partial) {
+            (true, _) => Severity::Note,
+            (false, true) => Severity::Warning,
+            (false, false) => Severity::Error,
+        };
+        findings.push(Finding {
+            kind: FindingKind::OffPlanOrientations,
+            severity,
+            message: format!(
+                "{} of the {detected} plateaus are more than the tilt limit from every orientation of plan {}{}: \
+                 this looks like a session in other orientations (hand-held?); try --plan free",
+                tilted.len(),
+                plan.name,
+                if missing.is_empty() {
+                    String::new()
+                } else {
+                    format!(", and {} of its {total} steps are missing ({})", missing.len(), missing.join(", "))
+                }
+            ),
+            plateaus: tilted,
+        });
+        if severity == Severity::Error {
+            return findings;
         }
     }
+
     if !missing.is_empty() {
         let redundancy = redundancy_gap(plan, plateaus);
         let listed = if missing.len() > 6 {
