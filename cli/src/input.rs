@@ -9,7 +9,9 @@ use accelcal::formats::imucal_json::read_imucal_json;
 use accelcal::formats::plan_toml::read_plan_toml;
 use accelcal::plan::{PRESET_NAMES, preset};
 use accelcal::raw::SampleBlock;
-use accelcal::raw::reader::{ColumnRef, Delimiter, RawReader, ReadOptions, ReaderHeader, TimeSource};
+use accelcal::raw::reader::{
+    ColumnRef, Delimiter, RateSource, RawReader, ReadOptions, ReaderHeader, TimeSource,
+};
 use accelcal::solve::Calibration;
 use std::fs::File;
 use std::io::Read;
@@ -216,6 +218,10 @@ pub struct ReadArgs {
     /// Field delimiter: comma, tab, semicolon or whitespace (default: detected).
     #[arg(long, value_name = "NAME")]
     pub delimiter: Option<String>,
+    /// The centrifuge's measured rate, by header name or 1-based index: in rpm when its name says
+    /// so (rpm, speed_rpm...), else in rad/s. Default: a column named like rpm, omega or rate_rad_s.
+    #[arg(long, value_name = "COL")]
+    pub rate_column: Option<String>,
 }
 
 impl ReadArgs {
@@ -230,6 +236,9 @@ impl ReadArgs {
         }
         if self.delimiter.is_some() {
             flags.push("--delimiter");
+        }
+        if self.rate_column.is_some() {
+            flags.push("--rate-column");
         }
         flags
     }
@@ -257,6 +266,9 @@ impl ReadArgs {
             })?);
         }
         options.label = label.map(ColumnRef::parse);
+        if let Some(column) = &self.rate_column {
+            options.angular_rate = RateSource::Column(ColumnRef::parse(column));
+        }
         Ok(options)
     }
 }

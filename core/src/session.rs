@@ -9,6 +9,10 @@
 //! says what was found and what to try. [`calibrate`] then runs the solver on the plateaus, unless
 //! the session refused.
 //!
+//! When the log carries the rig's measured rate (a column named like `rpm` or `omega`, or one given
+//! in [`ReadOptions::angular_rate`]), each centrifuge plateau takes its own mean rate, and its inputs
+//! follow from it ([`Plan::plateau_inputs`]); the set point only names the step.
+//!
 //! Front ends that read on one thread and detect on another split the session
 //! ([`Session::into_parts`]) and feed the [`Analysis`] the reader's blocks themselves.
 //!
@@ -131,6 +135,53 @@ pub struct Analysis {
     assign: AssignOptions,
     allow_partial: bool,
     samples: u64,
+    rate: RateSums,
+}
+
+/// Samples per run of [`RateSums`].
+const RATE_RUN: u64 = 64;
+
+/// Sums of the measured rate over fixed runs of [`RATE_RUN`] samples, aligned to the sample index
+/// (so chunking changes nothing), for each plateau's mean rate in bounded memory (8 bytes per run).
+#[derive(Debug, Default)]
+struct RateSums {
+    sums: Vec<f64>,
+    current: f64,
+    /// Some sample carried a rate.
+    seen: bool,
+}
+
+impl RateSums {
+    fn push(&mut self, block: &SampleBlock) {
+        if block.omega_rad_s.len() != block.len() {
+            return;
+        }
+        self.seen = true;
+        for (i, omega) in block.omega_rad_s.iter().enumerate() {
+            // The direction of turning does not matter: the inputs go with ω².
+            self.current += omega.abs();
+            if (block.first_sample + i as u64 + 1).is_multiple_of(RATE_RUN) {
+                self.sums.push(self.current);
+                self.current = 0.0;
+            }
+        }
+    }
+
+    /// The mean rate over the whole runs inside samples `start..end` (at most a run short of the span
+    /// at each end: the rate is steady on a plateau); `None` when no whole run fits or no rate was read.
+    fn mean(&self, start: u64, end: u64) -> Option<f64> {
+        if !self.seen {
+            return None;
+        }
+        let first = start.div_ceil(RATE_RUN) as usize;
+        let last = (end / RATE_RUN) as usize;
+        if last <= first || last > self.sums.len() {
+            return None;
+        }
+        let total: f64 = self.sums[first..last].iter().sum();
+        let mean = total / ((last - first) as u64 * RATE_RUN) as f64;
+        mean.is_finite().then_some(mean)
+    }
 }
 
 /// A streaming session over one log.
@@ -158,6 +209,7 @@ impl Session {
                 assign: options.assign,
                 allow_partial: options.allow_partial,
                 samples: 0,
+                rate: RateSums::default(),
             },
         })
     }
@@ -199,6 +251,7 @@ impl Analysis {
             return Ok(());
         }
         self.samples += block.len() as u64;
+        self.rate.push(block);
         match &mut self.sink {
             Sink::Detect(detector) => detector.push(block),
             Sink::Labelled(averager) => averager.push(block),
@@ -231,7 +284,13 @@ impl Analysis {
             Sink::Detect(detector) => {
                 let detection = detector.finish()?;
                 let assignment = assign(&plan, &detection.plateaus, &self.assign)?;
-                let plateaus = assignment.plateaus();
+                let mut plateaus = assignment.plateaus();
+                if matches!(plan.rig, Rig::Centrifuge(_)) {
+                    for plateau in &mut plateaus {
+                        plateau.omega_rad_s =
+                            plateau.span.and_then(|span| self.rate.mean(span.start, span.end));
+                    }
+                }
                 let mut findings = Vec::new();
                 for (index, rejected) in detection.rejected.iter().enumerate() {
                     findings.push(Finding {

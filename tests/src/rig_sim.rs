@@ -147,6 +147,8 @@ pub struct Campaign {
     /// Peak vibration during handling (g).
     pub vibration_g: f64,
     pub seed: u64,
+    /// Also write the rig's measured rate, in rpm, as a column `rpm` (the true rate of each sample).
+    pub rpm_column: bool,
 }
 
 impl Campaign {
@@ -165,6 +167,7 @@ impl Campaign {
             handling_s: 5.0,
             vibration_g: 0.3,
             seed,
+            rpm_column: false,
         }
     }
 }
@@ -216,13 +219,16 @@ struct Writer<'a, W: Write> {
 }
 
 impl<W: Write> Writer<'_, W> {
-    fn emit(&mut self, forces: &[Vec3; 3]) -> std::fmt::Result {
+    fn emit(&mut self, forces: &[Vec3; 3], omega: f64) -> std::fmt::Result {
         let clean = self.campaign.sensor.output(forces);
         let t = self.sample as f64 / self.campaign.rate_hz;
         write!(self.out, "{t:.4}")?;
         for (c, value) in clean.iter().enumerate() {
             let z: f64 = StandardNormal.sample(&mut self.rng);
             write!(self.out, ",{:.7}", value + self.campaign.noise_std[c] * z)?;
+        }
+        if self.campaign.rpm_column {
+            write!(self.out, ",{:.6}", omega * 60.0 / TAU)?;
         }
         self.out.write_char('\n')?;
         self.sample += 1;
@@ -237,7 +243,7 @@ impl<W: Write> Writer<'_, W> {
     fn hold(&mut self, position: &Position, omega: f64, seconds: f64) -> std::fmt::Result {
         let forces = self.campaign.rig.forces(position, Motion::steady(omega));
         for _ in 0..self.samples(seconds) {
-            self.emit(&forces)?;
+            self.emit(&forces, omega)?;
             self.theta = (self.theta + omega / self.campaign.rate_hz) % TAU;
         }
         Ok(())
@@ -252,7 +258,7 @@ impl<W: Write> Writer<'_, W> {
             let alpha = (to - from) * PI / (2.0 * seconds) * (PI * s).sin();
             let motion = Motion { theta: self.theta, omega, alpha };
             let forces = self.campaign.rig.forces(position, motion);
-            self.emit(&forces)?;
+            self.emit(&forces, omega)?;
             self.theta = (self.theta + omega / self.campaign.rate_hz) % TAU;
         }
         Ok(())
@@ -291,14 +297,14 @@ impl<W: Write> Writer<'_, W> {
                     element[c] += shake[c];
                 }
             }
-            self.emit(&forces)?;
+            self.emit(&forces, 0.0)?;
         }
         Ok(())
     }
 }
 
 fn generate<W: Write>(campaign: &Campaign, out: &mut W) -> Result<CampaignTruth, std::fmt::Error> {
-    out.write_str("t,ux,uy,uz\n")?;
+    out.write_str(if campaign.rpm_column { "t,ux,uy,uz,rpm\n" } else { "t,ux,uy,uz\n" })?;
     let mut writer =
         Writer { campaign, out, rng: Pcg64::seed_from_u64(campaign.seed), sample: 0, theta: 0.0 };
     let rig = &campaign.rig;

@@ -169,6 +169,8 @@ export interface ReadOptions {
   label?: string | null;
   /** The time column, by name or 1-based index. */
   time?: string | null;
+  /** The centrifuge's measured rate column (rpm when its name says so, else rad/s). */
+  rateColumn?: string | null;
 }
 
 export interface DetectOptions {

@@ -82,6 +82,7 @@ fn to_object(range: &ParsedRange) -> Result<JsValue, JsError> {
     for (key, channel) in ["x", "y", "z"].iter().zip(&range.channels) {
         set(&object, key, Float64Array::from(channel.as_slice()).into())?;
     }
+    set(&object, "omega", Float64Array::from(range.omega_rad_s.as_slice()).into())?;
     set(&object, "labels", Uint32Array::from(range.labels.as_slice()).into())?;
     let names = Array::new();
     for name in &range.label_names {
@@ -167,6 +168,7 @@ fn from_object(object: &JsValue) -> accelcal::Result<ParsedRange> {
     let range = ParsedRange {
         time_s: floats(object, "time")?,
         channels: [floats(object, "x")?, floats(object, "y")?, floats(object, "z")?],
+        omega_rad_s: floats(object, "omega")?,
         labels,
         label_names,
         lines: whole(&get(object, "lines")?, "lines")?,
@@ -177,6 +179,7 @@ fn from_object(object: &JsValue) -> accelcal::Result<ParsedRange> {
     if range.channels.iter().any(|c| c.len() != len)
         || !(range.time_s.is_empty() || range.time_s.len() == len)
         || !(range.labels.is_empty() || range.labels.len() == len)
+        || !(range.omega_rad_s.is_empty() || range.omega_rad_s.len() == len)
     {
         return Err(Error::data("parsed range: its columns differ in length"));
     }
@@ -191,6 +194,8 @@ export interface ParsedRange {
   x: Float64Array;
   y: Float64Array;
   z: Float64Array;
+  /** The measured rate (rad/s) per row; empty without a rate column. */
+  omega: Float64Array;
   /** Indexes into labelNames. */
   labels: Uint32Array;
   labelNames: string[];

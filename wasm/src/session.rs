@@ -38,6 +38,9 @@ pub struct ReadOptionsJs {
     pub label: Option<String>,
     #[serde(default)]
     pub time: Option<String>,
+    /// The centrifuge's measured rate column (rpm when its name says so, else rad/s).
+    #[serde(default)]
+    pub rate_column: Option<String>,
 }
 
 /// The core's reader options from the page's.
@@ -64,6 +67,9 @@ pub fn read_options(options: &ReadOptionsJs) -> Result<ReadOptions> {
     }
     if let Some(label) = options.label.as_deref().filter(|l| !l.trim().is_empty()) {
         read.label = Some(ColumnRef::parse(label));
+    }
+    if let Some(column) = options.rate_column.as_deref().filter(|c| !c.trim().is_empty()) {
+        read.angular_rate = accelcal::raw::reader::RateSource::Column(ColumnRef::parse(column));
     }
     Ok(read)
 }

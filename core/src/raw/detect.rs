@@ -998,6 +998,11 @@ mod tests {
                     block.channels[2][start..end].to_vec(),
                 ],
                 labels: vec![],
+                omega_rad_s: if block.omega_rad_s.is_empty() {
+                    vec![]
+                } else {
+                    block.omega_rad_s[start..end].to_vec()
+                },
             });
             start = end;
         }
@@ -1053,6 +1058,7 @@ mod tests {
             time_s: vec![],
             channels: [vec![1.0, f64::NAN], vec![1.0, 1.0], vec![1.0, 1.0]],
             labels: vec![],
+            omega_rad_s: vec![],
         };
         assert!(detector.push(&block).is_err());
         let ragged = SampleBlock { channels: [vec![1.0], vec![], vec![1.0]], ..Default::default() };
@@ -1115,6 +1121,7 @@ mod properties {
                         block.channels[2][start..end].to_vec(),
                     ],
                     labels: vec![],
+                    omega_rad_s: vec![],
                 };
                 detector.push(&piece).unwrap();
                 start = end;

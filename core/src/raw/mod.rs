@@ -23,6 +23,8 @@ pub struct SampleBlock {
     pub channels: [Vec<f64>; 3],
     /// Label of each sample, as an index into the reader's label table; empty for unlabelled logs.
     pub labels: Vec<u32>,
+    /// The rig's measured angular rate (rad/s) of each sample; empty without a rate column.
+    pub omega_rad_s: Vec<f64>,
 }
 
 impl SampleBlock {

@@ -217,6 +217,7 @@ mod tests {
                 vec![outputs[0][2], outputs[1][2], 1.0],
             ],
             labels: Vec::new(),
+            omega_rad_s: vec![],
         };
         let series = TimeSeries::from_block(&block, &calibration).unwrap();
         assert_eq!(series.time, [5.0, 6.0, 7.0]);

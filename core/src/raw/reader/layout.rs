@@ -6,7 +6,7 @@
 //! columns hold the channels, the time and the label.
 
 use super::lines::{LineParser, Rows, is_blank_or_comment, parse_number};
-use super::{ColumnRef, Delimiter, ReadOptions, ReaderHeader, TimeSource};
+use super::{ColumnRef, Delimiter, RateSource, ReadOptions, ReaderHeader, TimeSource};
 use crate::raw::reader::lines::Layout;
 use crate::{Error, Result};
 
@@ -255,6 +255,28 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
     // A column named like a time is no default channel, even when the time comes from a rate.
     let named_time = |c: usize| has_header && time_scale(&column_names[c]).is_some();
 
+    // The rig's measured rate.
+    let omega = match &options.angular_rate {
+        RateSource::None => None,
+        RateSource::Column(reference) => {
+            let column = columns.resolve(reference, "rate column")?;
+            if Some(column) == time_column || Some(column) == label {
+                return Err(Error::invalid(
+                    "rate column",
+                    "the rate column is also the time or label column",
+                ));
+            }
+            Some((column, rate_factor(&column_names[column]).unwrap_or(1.0)))
+        }
+        RateSource::Auto if has_header => (0..field_count).find_map(|column| {
+            let factor = rate_factor(&column_names[column])?;
+            (numeric[column] && Some(column) != time_column && Some(column) != label)
+                .then_some((column, factor))
+        }),
+        RateSource::Auto => None,
+    };
+    let named_rate = |c: usize| omega.is_some_and(|(column, _)| column == c);
+
     // Channels.
     let (channels, channel_reason) = if !options.columns.is_empty() {
         if options.columns.len() != 3 {
@@ -276,7 +298,9 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
             Some((chosen, pattern)) => (chosen, format!("named like {pattern}")),
             None => {
                 let free: Vec<usize> = (0..field_count)
-                    .filter(|&c| Some(c) != time_column && Some(c) != label && !named_time(c))
+                    .filter(|&c| {
+                        Some(c) != time_column && Some(c) != label && !named_time(c) && !named_rate(c)
+                    })
                     .collect();
                 let numeric_free: Vec<usize> = free.iter().copied().filter(|&c| numeric[c]).collect();
                 // With fewer than three numeric columns, the last three columns are taken anyway, so
@@ -311,12 +335,18 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
     {
         return Err(Error::invalid("label", "the label column is also a channel column"));
     }
+    if let Some((column, _)) = omega
+        && channels.contains(&column)
+    {
+        return Err(Error::invalid("rate column", "the rate column is also a channel column"));
+    }
 
     let (data_start, lines_before_data) = if has_header { (lines[0].end, lines[0].line_no) } else { (0, 0) };
     // Half the shortest sniffed data row: rows are rarely much shorter than the first ones.
     let min_line_bytes =
         lines[usize::from(has_header)..].iter().map(|l| l.text.len() + 1).min().unwrap_or(2) / 2;
-    let layout = Layout { delimiter, decimal_comma, field_count, channels, time, label, min_line_bytes };
+    let layout =
+        Layout { delimiter, decimal_comma, field_count, channels, time, label, omega, min_line_bytes };
     let header = ReaderHeader {
         delimiter,
         delimiter_detected,
@@ -331,6 +361,7 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
         time_reason,
         label_column: label,
         labels: Vec::new(),
+        rate_column: omega,
     };
     // The sample lines must parse under the layout too: report the first problem now.
     let mut parser = LineParser::new(delimiter);
@@ -431,6 +462,19 @@ fn named_channels(names: &[String], has_header: bool) -> Option<([usize; 3], Str
 }
 
 /// When `name` looks like a time column, the factor from its unit to seconds.
+/// The factor to rad/s of a column named like an angular rate: `rpm`, `speed_rpm`, `omega`,
+/// `omega_rad_s`, `rate_rad_s`, `w_rad_s`, `Rate [rpm]`...; `None` for other names.
+fn rate_factor(name: &str) -> Option<f64> {
+    let lower = name.trim().to_ascii_lowercase();
+    let compact: String = lower.chars().filter(|c| c.is_ascii_alphanumeric()).collect();
+    let rpm = std::f64::consts::TAU / 60.0;
+    if compact == "rpm" || compact.ends_with("rpm") {
+        return Some(rpm);
+    }
+    let named = ["omega", "omegarads", "raterads", "wrads", "angularrate", "angularraterads", "omegaradpers"];
+    named.contains(&compact.as_str()).then_some(1.0)
+}
+
 fn time_scale(name: &str) -> Option<f64> {
     let (base, bracket_unit) = normalized(name);
     let unit_scale = |unit: &str| match unit {

@@ -20,6 +20,8 @@ pub(crate) struct Layout {
     pub time: Option<(usize, f64)>,
     /// 0-based field index of the label column.
     pub label: Option<usize>,
+    /// 0-based field index of the measured-rate column and its factor to rad/s.
+    pub omega: Option<(usize, f64)>,
     /// A lower estimate of the bytes in one data row, to size buffers (from the sniffed lines).
     pub min_line_bytes: usize,
 }
@@ -32,6 +34,8 @@ pub(crate) struct Rows {
     pub first_time_line: Option<u64>,
     pub channels: [Vec<f64>; 3],
     pub labels: Vec<u32>,
+    /// Measured rate (rad/s) per row, when the layout has a rate column.
+    pub omega: Vec<f64>,
 }
 
 impl Rows {
@@ -60,6 +64,7 @@ impl Rows {
             mine.append(theirs);
         }
         self.labels.append(&mut other.labels);
+        self.omega.append(&mut other.omega);
     }
 }
 
@@ -343,6 +348,9 @@ impl LineParser {
         if let Some(index) = label {
             rows.labels.push(index);
         }
+        if let Some((_, factor)) = layout.omega {
+            rows.omega.push(row.values[4] * factor);
+        }
         rows.channels[0].push(row.values[0]);
         rows.channels[1].push(row.values[1]);
         rows.channels[2].push(row.values[2]);
@@ -408,6 +416,12 @@ impl LineParser {
             })?;
             rows.labels.push(index);
         }
+        if let Some((column, factor)) = layout.omega {
+            match self.value(column, decimal_comma) {
+                Ok(omega) => rows.omega.push(omega * factor),
+                Err(_) => return Err(self.first_number_error(&[column], decimal_comma, line_no)),
+            }
+        }
         rows.channels[0].push(x);
         rows.channels[1].push(y);
         rows.channels[2].push(z);
@@ -428,7 +442,7 @@ const POWERS_OF_TEN: [f64; 23] = [
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Role {
     Skip,
-    /// Parsed into `FastRow::values[slot]`: 0 to 2 the channels, 3 the time.
+    /// Parsed into `FastRow::values[slot]`: 0 to 2 the channels, 3 the time, 4 the measured rate.
     Number(u8),
     Label,
 }
@@ -449,8 +463,8 @@ pub(crate) struct FastLayout {
 /// One line read by the fast path.
 #[derive(Debug)]
 pub(crate) struct FastRow {
-    /// Channels x, y, z and the time (unscaled).
-    pub values: [f64; 4],
+    /// Channels x, y, z, the time (unscaled) and the measured rate (unscaled).
+    pub values: [f64; 5],
     /// Byte range of the label field in the region.
     pub label: (usize, usize),
     /// Where the next line starts.
@@ -484,6 +498,12 @@ impl FastLayout {
             }
             roles[column] = Role::Label;
         }
+        if let Some((column, _)) = layout.omega {
+            if roles.get(column)? != &Role::Skip {
+                return None;
+            }
+            roles[column] = Role::Number(4);
+        }
         let comma = (layout.decimal_comma && separator != b',').then_some(b',');
         Some(FastLayout { separator, comma, roles })
     }
@@ -496,7 +516,7 @@ impl FastLayout {
             Some(&b) if b == b'#' || b.is_ascii_whitespace() => return None,
             _ => {}
         }
-        let mut row = FastRow { values: [0.0; 4], label: (0, 0), next: 0 };
+        let mut row = FastRow { values: [0.0; 5], label: (0, 0), next: 0 };
         let mut at = start;
         let last = self.roles.len() - 1;
         for (index, &role) in self.roles.iter().enumerate() {
@@ -798,6 +818,7 @@ mod tests {
                     channels,
                     time,
                     label,
+                    omega: None,
                     min_line_bytes: 4,
                 };
                 let line = proptest::collection::vec(field(), field_count - 1..field_count + 2).prop_map(

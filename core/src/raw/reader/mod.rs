@@ -144,6 +144,18 @@ pub enum TimeSource {
     None,
 }
 
+/// Where the rig's measured angular rate comes from, if anywhere.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum RateSource {
+    /// A column named like a rate (`rpm`, `omega`, `omega_rad_s`, `rate_rad_s`...), if any.
+    #[default]
+    Auto,
+    /// This column: in rpm when its name says so, else in rad/s.
+    Column(ColumnRef),
+    /// No measured rate.
+    None,
+}
+
 /// What to read; every `None` is sniffed from the first lines.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ReadOptions {
@@ -157,6 +169,8 @@ pub struct ReadOptions {
     pub time: TimeSource,
     /// A column whose text labels each sample (e.g. the position it was taken in).
     pub label: Option<ColumnRef>,
+    /// The centrifuge's measured angular rate per sample.
+    pub angular_rate: RateSource,
 }
 
 /// What the reader found and chose.
@@ -184,6 +198,8 @@ pub struct ReaderHeader {
     pub label_column: Option<usize>,
     /// Distinct labels seen so far; `SampleBlock::labels` index into this.
     pub labels: Vec<String>,
+    /// 0-based index of the measured-rate column and its factor to rad/s.
+    pub rate_column: Option<(usize, f64)>,
 }
 
 impl ReaderHeader {
@@ -211,6 +227,11 @@ impl ReaderHeader {
         if let Some(column) = self.label_column {
             let name = self.column_names.get(column).map_or("", String::as_str);
             text.push_str(&format!("labels: column {name}, {} distinct\n", self.labels.len()));
+        }
+        if let Some((column, factor)) = self.rate_column {
+            let name = self.column_names.get(column).map_or("", String::as_str);
+            let unit = if factor == 1.0 { "rad/s" } else { "rpm" };
+            text.push_str(&format!("measured rate: column {name}, in {unit}\n"));
         }
         text
     }
@@ -450,7 +471,13 @@ impl RawReader {
                 header.labels.extend_from_slice(&self.labels.names[header.labels.len()..]);
             }
         }
-        SampleBlock { first_sample, time_s, channels: rows.channels, labels: rows.labels }
+        SampleBlock {
+            first_sample,
+            time_s,
+            channels: rows.channels,
+            labels: rows.labels,
+            omega_rad_s: rows.omega,
+        }
     }
 }
 
@@ -496,6 +523,7 @@ pub fn append_block(all: &mut SampleBlock, mut next: SampleBlock) {
         mine.append(theirs);
     }
     all.labels.append(&mut next.labels);
+    all.omega_rad_s.append(&mut next.omega_rad_s);
 }
 
 #[cfg(test)]

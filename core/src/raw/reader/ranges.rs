@@ -28,6 +28,8 @@ pub struct RangeParser {
 pub struct ParsedRange {
     pub time_s: Vec<f64>,
     pub channels: [Vec<f64>; 3],
+    /// Measured rate (rad/s) per row, when the layout has a rate column.
+    pub omega_rad_s: Vec<f64>,
     /// Indexes into `label_names`.
     pub labels: Vec<u32>,
     /// This range's labels in order of first appearance.
@@ -82,6 +84,7 @@ impl RangeParser {
         ParsedRange {
             time_s: rows.time_s,
             channels: rows.channels,
+            omega_rad_s: rows.omega,
             labels: rows.labels,
             label_names: labels.names,
             lines,
@@ -95,7 +98,7 @@ impl RangeParser {
         let layout = &self.layout;
         let optional = |value: Option<usize>| value.map_or("-".to_string(), |v| v.to_string());
         format!(
-            "{} {} {} {} {} {} {} {} {} {}",
+            "{} {} {} {} {} {} {} {} {} {} {} {}",
             layout.delimiter.name(),
             u8::from(layout.decimal_comma),
             layout.field_count,
@@ -106,6 +109,8 @@ impl RangeParser {
             layout.time.map_or(0, |(_, scale)| scale.to_bits()),
             optional(layout.label),
             layout.min_line_bytes,
+            optional(layout.omega.map(|(column, _)| column)),
+            layout.omega.map_or(0, |(_, factor)| factor.to_bits()),
         )
     }
 
@@ -113,7 +118,8 @@ impl RangeParser {
     pub fn from_text(text: &str) -> Result<RangeParser> {
         let bad = || Error::invalid("range layout", format!("not a layout: {text:?}"));
         let words: Vec<&str> = text.split(' ').collect();
-        let [delimiter, comma, count, x, y, z, time, scale, label, min] = words.as_slice() else {
+        let [delimiter, comma, count, x, y, z, time, scale, label, min, rate, factor] = words.as_slice()
+        else {
             return Err(bad());
         };
         let number = |word: &str| word.parse::<usize>().map_err(|_| bad());
@@ -123,11 +129,14 @@ impl RangeParser {
         let scale = f64::from_bits(scale.parse::<u64>().map_err(|_| bad())?);
         let time = optional(time)?.map(|column| (column, scale));
         let label = optional(label)?;
+        let factor = f64::from_bits(factor.parse::<u64>().map_err(|_| bad())?);
+        let omega = optional(rate)?.map(|column| (column, factor));
         let in_range = |column: usize| column < field_count;
         if field_count > super::MAX_FIELDS
             || !channels.iter().all(|&c| in_range(c))
             || !time.is_none_or(|(c, s)| in_range(c) && s.is_finite())
             || !label.is_none_or(in_range)
+            || !omega.is_none_or(|(c, f)| in_range(c) && f.is_finite())
         {
             return Err(bad());
         }
@@ -138,6 +147,7 @@ impl RangeParser {
             channels,
             time,
             label,
+            omega,
             min_line_bytes: number(min)?.max(1),
         };
         Ok(RangeParser { layout })
@@ -229,6 +239,7 @@ pub(crate) fn merge_range(
         first_time_line: range.first_time_line.map(|line| line + shift),
         channels: range.channels,
         labels: range.labels,
+        omega: range.omega_rad_s,
     };
     rows.append(&mut part);
     Ok(range.lines)
