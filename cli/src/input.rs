@@ -10,10 +10,11 @@ use accelcal::formats::plan_toml::read_plan_toml;
 use accelcal::plan::{PRESET_NAMES, preset};
 use accelcal::raw::SampleBlock;
 use accelcal::raw::reader::{ColumnRef, Delimiter, RawReader, ReadOptions, ReaderHeader, TimeSource};
+use accelcal::recognise::Candidates;
 use accelcal::solve::Calibration;
 use std::fs::File;
 use std::io::Read;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Raw files are read in chunks of this size, so memory stays bounded whatever the file size.
 pub const CHUNK_BYTES: usize = 16 << 20;
@@ -29,17 +30,57 @@ pub const IMUCAL_DEFAULT_GRAVITY: f64 = 9.81;
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlanArgs {
     /// A preset name (centrifuge12, tumble6, free) or a plan TOML file (see `accelcal plan show`).
+    /// Without it, calibrate, detect and evaluate recognise the plan from the data (accelerated
+    /// plateaus: centrifuge12; six axis-aligned static orientations: tumble6; else free); a data file
+    /// written FILE@PLAN has its own plan.
     #[arg(long, value_name = "NAME|FILE")]
-    pub plan: String,
+    pub plan: Option<String>,
     /// Local gravity in m/s²; overrides the plan's.
     #[arg(long, value_name = "M_S2", allow_negative_numbers = true)]
     pub gravity: Option<f64>,
 }
 
 impl PlanArgs {
+    /// The plan, for a command that needs one given.
     pub fn load(&self) -> CliResult<Plan> {
-        load_plan(&self.plan, self.gravity)
+        match &self.plan {
+            Some(spec) => load_plan(spec, self.gravity),
+            None => Err(Failure::input("this command needs --plan NAME|FILE (a preset or a plan TOML file)")),
+        }
     }
+
+    /// The plan given (`file_plan`, from FILE@PLAN, before `--plan`), or recognition from the data.
+    pub fn spec(&self, file_plan: Option<&str>) -> CliResult<PlanSpec> {
+        match file_plan.or(self.plan.as_deref()) {
+            Some(spec) => Ok(PlanSpec::Given(load_plan(spec, self.gravity)?)),
+            None => {
+                if let Some(gravity) = self.gravity {
+                    check_gravity(gravity)?;
+                }
+                Ok(PlanSpec::Recognise(Candidates::presets(self.gravity)))
+            }
+        }
+    }
+}
+
+/// The plan of a data file: given, or to be recognised from the data among the presets.
+#[derive(Debug, Clone)]
+pub enum PlanSpec {
+    Given(Plan),
+    Recognise(Candidates),
+}
+
+/// A data argument `FILE` or `FILE@PLAN`: split at the last `@` when the whole is not a file and the
+/// part after it is a preset or a file.
+pub fn split_data_arg(text: &str) -> (PathBuf, Option<String>) {
+    if !Path::new(text).exists()
+        && let Some((file, plan)) = text.rsplit_once('@')
+        && !file.is_empty()
+        && (preset(plan).is_some() || Path::new(plan).exists() || Path::new(file).exists())
+    {
+        return (PathBuf::from(file), Some(plan.to_string()));
+    }
+    (PathBuf::from(text), None)
 }
 
 /// A preset by name, else a TOML file; then the gravity override, then validation.

@@ -4,12 +4,13 @@
 
 use crate::checks::{above_up_to, each_given, non_negative, positive, with_flags};
 use crate::failure::{CliResult, Failure, InFile};
-use crate::input::{DataKind, ReadArgs, read_text, sniff_kind, stream_reader};
+use crate::input::{DataKind, PlanSpec, ReadArgs, read_text, sniff_kind, stream_reader};
 use accelcal::export::svg::{EnvelopeTrace, PlateauMark};
 use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
 use accelcal::plan::Position;
 use accelcal::raw::assign::{AssignOptions, Assignment};
 use accelcal::raw::detect::{DetectOptions, DetectedPlateau, Detection};
+use accelcal::recognise::{PlanChoice, recognise_labels};
 use accelcal::session::{Session, SessionOptions};
 use accelcal::{Plan, Plateau};
 use std::path::Path;
@@ -119,6 +120,10 @@ impl DetectArgs {
 /// The plateaus of a data file, and text describing how they were found.
 #[derive(Debug)]
 pub struct Plateaus {
+    /// The plan the plateaus belong to: given, or recognised.
+    pub plan: Plan,
+    /// The plan recognised and why, when none was given.
+    pub plan_choice: Option<PlanChoice>,
     pub plateaus: Vec<Plateau>,
     /// What was read and chosen (columns, assignment report...).
     pub report: String,
@@ -154,10 +159,10 @@ impl Plateaus {
     }
 }
 
-/// Reads any data file into plateaus for `plan`.
+/// Reads any data file into plateaus for `plan`, or for the plan recognised from it.
 pub fn plateaus_of(
     path: &Path,
-    plan: &Plan,
+    plan: &PlanSpec,
     read: &ReadArgs,
     label: Option<&str>,
     detect: &DetectArgs,
@@ -167,14 +172,28 @@ pub fn plateaus_of(
     refuse_unused_flags(kind, read, detect)?;
     match kind {
         DataKind::PlateauTable => {
-            let plateaus = read_plateau_table(path, plan)?;
+            let (plan, plan_choice) = match plan {
+                PlanSpec::Given(plan) => (plan.clone(), None),
+                PlanSpec::Recognise(candidates) => {
+                    let labels = plateau_table_labels(path)?;
+                    let choice = recognise_labels(&labels, candidates).in_file(path)?;
+                    (choice.plan.clone(), Some(choice))
+                }
+            };
+            let plateaus = read_plateau_table(path, &plan)?;
+            let recognised = plan_choice
+                .as_ref()
+                .map(|c| format!("plan {} recognised: {}\n", c.plan.name, c.reason))
+                .unwrap_or_default();
             let report = format!(
-                "{}: {}, {} plateaus\n",
+                "{}: {}, {} plateaus\n{recognised}",
                 path.display(),
                 DataKind::PlateauTable.describe(),
                 plateaus.len()
             );
             Ok(Plateaus {
+                plan,
+                plan_choice,
                 plateaus,
                 summary: report.clone(),
                 report,
@@ -207,6 +226,28 @@ fn refuse_unused_flags(kind: DataKind, read: &ReadArgs, detect: &DetectArgs) -> 
     }
 }
 
+/// The distinct values of a plateau table's `position` column (its first), with `@set_g` when the
+/// set point is not 0, for recognising the plan.
+fn plateau_table_labels(path: &Path) -> CliResult<Vec<String>> {
+    let text = read_text(path)?;
+    let mut labels: Vec<String> = Vec::new();
+    let rows = text
+        .trim_start_matches('\u{feff}')
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'));
+    for line in rows.skip(1) {
+        let mut fields = line.split([',', ';', '\t']).map(|f| f.trim().trim_matches('"'));
+        let position = fields.next().unwrap_or("");
+        let set = fields.next().and_then(|s| s.parse::<f64>().ok()).unwrap_or(0.0);
+        let label = if set > 0.0 { format!("{position}@{set}") } else { position.to_string() };
+        if !labels.contains(&label) {
+            labels.push(label);
+        }
+    }
+    Ok(labels)
+}
+
 pub fn read_plateau_table(path: &Path, plan: &Plan) -> CliResult<Vec<Plateau>> {
     let text = read_text(path)?;
     read_plateau_csv(text.as_bytes(), plan).in_file(path)
@@ -215,7 +256,7 @@ pub fn read_plateau_table(path: &Path, plan: &Plan) -> CliResult<Vec<Plateau>> {
 /// A raw or labelled log through the core's session: read on one thread, analysed on another.
 fn run_session(
     path: &Path,
-    plan: &Plan,
+    plan: &PlanSpec,
     read: &ReadArgs,
     label: Option<&str>,
     detect: &DetectArgs,
@@ -228,18 +269,25 @@ fn run_session(
         assign: detect.assign_options(),
         allow_partial: detect.allow_partial,
     };
-    let session =
-        Session::new(plan.clone(), options).map_err(|error| with_flags(error, &DETECT_FLAGS, ""))?;
+    let session = match plan {
+        PlanSpec::Given(plan) => Session::new(plan.clone(), options),
+        PlanSpec::Recognise(candidates) => Session::recognising(candidates.clone(), options),
+    }
+    .map_err(|error| with_flags(error, &DETECT_FLAGS, ""))?;
     let (reader, mut analysis) = session.into_parts();
     let header = stream_reader(path, reader, quiet, |block| analysis.push_block(block).in_file(path))?;
     let result = analysis.finish(Some(header)).in_file(path)?;
     let kind = if result.assignment.is_some() { DataKind::Raw } else { DataKind::Labelled };
     let heading = format!("{}: {}\n", path.display(), kind.describe());
     let envelope = match (&result.detection, &result.assignment) {
-        (Some(detection), Some(assignment)) => Some(envelope_trace(detection, assignment, &plan.positions)),
+        (Some(detection), Some(assignment)) => {
+            Some(envelope_trace(detection, assignment, &result.plan.positions))
+        }
         _ => None,
     };
     Ok(Plateaus {
+        plan: result.plan.clone(),
+        plan_choice: result.plan_choice.clone(),
         report: format!("{heading}{}", result.report()),
         summary: format!("{heading}{}", result.summary()),
         warnings: result.warnings(),
@@ -252,7 +300,7 @@ fn run_session(
 /// A raw log: detection and assignment in one streaming pass.
 pub fn detect_and_assign(
     path: &Path,
-    plan: &Plan,
+    plan: &PlanSpec,
     read: &ReadArgs,
     detect: &DetectArgs,
     quiet: bool,

@@ -24,6 +24,7 @@ pub mod model;
 pub mod plan;
 pub mod plateau;
 pub mod raw;
+pub mod recognise;
 pub mod session;
 pub mod simulate;
 pub mod solve;

@@ -28,6 +28,12 @@
 //!   is refused (with `allow_partial`, the fit runs on what is there and the gap is a warning).
 //! - **Orientations.** On a gravity plan, plateaus more than the tilt limit from every orientation of
 //!   the plan, when they are a quarter of the plateaus or more, mean a session in other orientations.
+//!
+//! # No plan
+//!
+//! A session made with [`Session::recognising`] chooses its plan at the end from what it found
+//! ([`crate::recognise`]), then assigns and checks as if that plan had been given; the choice and its
+//! reason are in [`SessionResult::plan_choice`] and the report.
 
 use crate::plan::{Plan, Rig};
 use crate::plateau::Plateau;
@@ -36,6 +42,7 @@ use crate::raw::assign::{AssignOptions, Assignment, assign};
 use crate::raw::detect::{DetectOptions, Detection, Detector};
 use crate::raw::labelled::LabelAverager;
 use crate::raw::reader::{RawReader, ReadOptions, ReaderHeader};
+use crate::recognise::{Candidates, PlanChoice, recognise, recognise_labels};
 use crate::solve::{Solution, SolveOptions};
 use crate::{Error, Result};
 use nalgebra::DMatrix;
@@ -127,6 +134,8 @@ enum Sink {
 #[derive(Debug)]
 pub struct Analysis {
     plan: Plan,
+    /// The plans to choose from, when the plan is recognised at the end.
+    candidates: Option<Candidates>,
     sink: Sink,
     assign: AssignOptions,
     allow_partial: bool,
@@ -154,12 +163,22 @@ impl Session {
             reader: RawReader::new(options.read),
             analysis: Analysis {
                 plan,
+                candidates: None,
                 sink,
                 assign: options.assign,
                 allow_partial: options.allow_partial,
                 samples: 0,
             },
         })
+    }
+
+    /// A session without a plan: it is recognised from the plateaus (or the labels) at the end,
+    /// among `candidates`.
+    pub fn recognising(candidates: Candidates, options: SessionOptions) -> Result<Session> {
+        candidates.validate()?;
+        let mut session = Session::new(candidates.centrifuge.clone(), options)?;
+        session.analysis.candidates = Some(candidates);
+        Ok(session)
     }
 
     /// Feeds the next bytes of the log.
@@ -212,10 +231,16 @@ impl Analysis {
 
     /// Detection and assignment (or the label averages) and the checks; `header` is the reader's.
     pub fn finish(self, header: Option<ReaderHeader>) -> Result<SessionResult> {
-        let plan = self.plan;
+        let mut plan = self.plan;
+        let mut plan_choice = None;
         match self.sink {
             Sink::Labelled(averager) => {
                 let names = header.as_ref().map(|h| h.labels.clone()).unwrap_or_default();
+                if let Some(candidates) = &self.candidates {
+                    let choice = recognise_labels(&names, candidates)?;
+                    plan = choice.plan.clone();
+                    plan_choice = Some(choice);
+                }
                 let averaged = averager.finish(&plan, &names)?;
                 Ok(SessionResult {
                     plan,
@@ -226,10 +251,16 @@ impl Analysis {
                     plateaus: averaged.plateaus,
                     notes: averaged.notes,
                     findings: Vec::new(),
+                    plan_choice,
                 })
             }
             Sink::Detect(detector) => {
                 let detection = detector.finish()?;
+                if let Some(candidates) = &self.candidates {
+                    let choice = recognise(&detection.plateaus, candidates, &self.assign)?;
+                    plan = choice.plan.clone();
+                    plan_choice = Some(choice);
+                }
                 let assignment = assign(&plan, &detection.plateaus, &self.assign)?;
                 let plateaus = assignment.plateaus();
                 let mut findings = Vec::new();
@@ -254,6 +285,7 @@ impl Analysis {
                     plateaus,
                     notes: Vec::new(),
                     findings,
+                    plan_choice,
                 })
             }
         }
@@ -297,6 +329,8 @@ pub struct SessionResult {
     /// Labelled logs: notes of the averaging.
     pub notes: Vec<String>,
     pub findings: Vec<Finding>,
+    /// The plan recognised and why, for a session made without one.
+    pub plan_choice: Option<PlanChoice>,
 }
 
 impl SessionResult {
@@ -315,6 +349,9 @@ impl SessionResult {
         let mut text = String::new();
         if let Some(header) = &self.header {
             text.push_str(&header.describe());
+        }
+        if let Some(choice) = &self.plan_choice {
+            let _ = writeln!(text, "plan {} recognised: {}", choice.plan.name, choice.reason);
         }
         if let Some(detection) = &self.detection {
             let noise = detection.noise;
@@ -401,7 +438,7 @@ const STATIC_SPREAD: f64 = 2.0;
 /// Channel ranges further apart than this factor mean that one axis was accelerated.
 const RANGE_SPREAD: f64 = 4.0;
 /// Share of off-orientation plateaus that makes a gravity plan doubt a log.
-const OFF_ORIENTATION_SHARE: f64 = 0.25;
+pub const OFF_ORIENTATION_SHARE: f64 = 0.25;
 /// Leverage this close to 1 means a plateau alone decides a parameter.
 const FULL_LEVERAGE: f64 = 1.0 - 1e-6;
 

@@ -3,12 +3,16 @@
 use crate::checks::non_negative;
 use crate::commands::export::ExportArgs;
 use crate::failure::{CliResult, Failure};
-use crate::input::{PlanArgs, ReadArgs, display};
+use crate::input::{PlanArgs, ReadArgs, display, split_data_arg};
 use crate::output::{note, print, write_file};
-use crate::pipeline::{DetectArgs, plateau_table_text, plateaus_of};
+use crate::pipeline::{DetectArgs, Plateaus, plateau_table_text, plateaus_of};
 use crate::report::describe;
 use accelcal::export::html_report::Report;
-use accelcal::formats::calibration_json::write_calibration_json;
+use accelcal::formats::calibration_json::{
+    PlanChoiceDocument, Provenance, SourceDocument, write_calibration_json_with,
+};
+use accelcal::recognise::PlanChoice;
+use accelcal::solve::joint::{Source, merge, sigma_table, solve as solve_joint};
 use accelcal::solve::{Method, ModelChoice, ModelKind, SolveOptions, calibrate};
 use std::path::PathBuf;
 
@@ -48,8 +52,10 @@ pub enum ModelArg {
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Plateau table CSV (header starting with `position`), labelled log (with --label) or raw log.
-    #[arg(value_name = "DATA")]
-    pub data: PathBuf,
+    /// DATA@PLAN gives a file its own plan (else --plan, else the plan is recognised from the data).
+    /// Several files are fitted jointly: one model to all their plateaus (lsq).
+    #[arg(value_name = "DATA", required = true, num_args = 1..)]
+    pub data: Vec<String>,
     #[command(flatten)]
     pub plan: PlanArgs,
     /// Solver.
@@ -133,12 +139,8 @@ fn parse_exclude(plan: &accelcal::Plan, text: &str) -> CliResult<(usize, f64)> {
     Ok((index, set_g))
 }
 
-pub fn run(args: &Args) -> CliResult {
-    non_negative("--outlier-threshold", args.outlier_threshold, "")?;
-    args.read.validate()?;
-    args.detect.validate()?;
-    let plan = args.plan.load()?;
-    let options = SolveOptions {
+fn solve_options(args: &Args, source: String) -> CliResult<SolveOptions> {
+    Ok(SolveOptions {
         method: args.method.method(),
         model: match (args.method, args.model) {
             (MethodArg::Lsq, ModelArg::Auto) => ModelChoice::Auto,
@@ -146,30 +148,66 @@ pub fn run(args: &Args) -> CliResult {
             (_, ModelArg::Quadratic) => ModelChoice::Fixed(ModelKind::Quadratic),
         },
         output_unit: args.unit.clone(),
-        source: display(&args.data),
+        source,
         rails: args.rails.as_deref().map(parse_rails).transpose()?,
         outlier_threshold: (args.outlier_threshold > 0.0).then_some(args.outlier_threshold),
-        exclude: args.exclude.iter().map(|text| parse_exclude(&plan, text)).collect::<CliResult<_>>()?,
+        exclude: Vec::new(),
         allow_exact: args.allow_exact,
-    };
-    let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
+    })
+}
+
+/// Reads one data file with its plan (given or recognised), refusing it when it does not fit.
+fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
+    let (path, file_plan) = split_data_arg(text);
+    let spec = args.plan.spec(file_plan.as_deref())?;
+    let found = plateaus_of(&path, &spec, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
     note(args.quiet || args.json, &found.summary());
+    if let Some(choice) = &found.plan_choice {
+        note(
+            args.quiet || args.json,
+            &format!("accelcal: note: {}: plan {} recognised", path.display(), choice.plan.name),
+        );
+    }
     found.warn(args.quiet);
-    found.accept(&args.data)?;
+    found.accept(&path)?;
+    Ok((path, found))
+}
+
+fn choice_document(choice: &Option<PlanChoice>) -> Option<PlanChoiceDocument> {
+    choice.as_ref().map(|c| PlanChoiceDocument { plan: c.plan.name.clone(), reason: c.reason.clone() })
+}
+
+pub fn run(args: &Args) -> CliResult {
+    non_negative("--outlier-threshold", args.outlier_threshold, "")?;
+    args.read.validate()?;
+    args.detect.validate()?;
+    if args.data.len() > 1 {
+        return run_joint(args);
+    }
+    let (path, found) = read_data(args, &args.data[0])?;
+    let plan = found.plan.clone();
+    let mut options = solve_options(args, display(&path))?;
+    options.exclude = args.exclude.iter().map(|text| parse_exclude(&plan, text)).collect::<CliResult<_>>()?;
     if let Some(path) = &args.save_plateaus {
         write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
     }
     let mut solution = calibrate(&plan, &found.plateaus, &options)
-        .map_err(|error| Failure::input(format!("{}: {error}", args.data.display())))?;
+        .map_err(|error| Failure::input(format!("{}: {error}", path.display())))?;
     let warnings: Vec<String> = found.warnings.iter().chain(&solution.warnings).cloned().collect();
     solution.calibration.warnings = warnings.clone();
     let calibration = &solution.calibration;
-    let json = write_calibration_json(calibration);
+    let provenance = Provenance { plan_choice: choice_document(&found.plan_choice), sources: Vec::new() };
+    let json = write_calibration_json_with(calibration, &provenance);
     if let Some(path) = &args.output {
         write_file(path, json.as_bytes())?;
         note(args.quiet, &format!("wrote {}", path.display()));
     }
-    let files = [display(&args.data)];
+    let files = [match &found.plan_choice {
+        Some(choice) => {
+            format!("{} (plan {} recognised: {})", display(&path), choice.plan.name, choice.reason)
+        }
+        None => display(&path),
+    }];
     let mut envelope = found.envelope.clone();
     if let Some(trace) = &mut envelope {
         trace.output_unit = calibration.output_unit.clone();
@@ -186,5 +224,90 @@ pub fn run(args: &Args) -> CliResult {
         time_series: None,
     };
     args.exports.write(calibration, &report, args.quiet)?;
-    if args.json { print(&json) } else { print(&describe(calibration, &warnings)) }
+    if args.json {
+        print(&json)
+    } else {
+        let mut text = describe(calibration, &warnings);
+        if let Some(choice) = &found.plan_choice {
+            text.push_str(&format!("\nplan {} recognised: {}\n", choice.plan.name, choice.reason));
+        }
+        print(&text)
+    }
+}
+
+/// Several files, each with its own plan: one model fitted to all their plateaus.
+fn run_joint(args: &Args) -> CliResult {
+    let mut sources = Vec::new();
+    let mut read = Vec::new();
+    for text in &args.data {
+        let (path, found) = read_data(args, text)?;
+        sources.push(Source {
+            name: display(&path),
+            plan: found.plan.clone(),
+            plateaus: found.plateaus.clone(),
+        });
+        read.push((path, found));
+    }
+    let names: Vec<String> = sources.iter().map(|s| s.name.clone()).collect();
+    let fail = |error: accelcal::Error| Failure::input(format!("joint fit of {}: {error}", names.join(", ")));
+    let (merged, _, _) = merge(&sources).map_err(fail)?;
+    let mut options = solve_options(args, names.join(" + "))?;
+    options.exclude =
+        args.exclude.iter().map(|text| parse_exclude(&merged, text)).collect::<CliResult<_>>()?;
+    let mut joint = solve_joint(&sources, &options).map_err(fail)?;
+    if let Some(path) = &args.save_plateaus {
+        write_file(path, plateau_table_text(&joint.plan, &joint.plateaus)?.as_bytes())?;
+    }
+    let warnings: Vec<String> =
+        read.iter().flat_map(|(_, f)| f.warnings.iter()).chain(&joint.solution.warnings).cloned().collect();
+    joint.solution.calibration.warnings = warnings.clone();
+    let calibration = &joint.solution.calibration;
+    let provenance = Provenance {
+        plan_choice: None,
+        sources: read
+            .iter()
+            .map(|(path, found)| SourceDocument {
+                file: display(path),
+                plan: found.plan.name.clone(),
+                plateaus: found.plateaus.len(),
+                plan_choice: choice_document(&found.plan_choice),
+            })
+            .collect(),
+    };
+    let json = write_calibration_json_with(calibration, &provenance);
+    if let Some(path) = &args.output {
+        write_file(path, json.as_bytes())?;
+        note(args.quiet, &format!("wrote {}", path.display()));
+    }
+    let files: Vec<String> = read
+        .iter()
+        .map(|(path, found)| match &found.plan_choice {
+            Some(choice) => {
+                format!("{} (plan {} recognised: {})", display(path), choice.plan.name, choice.reason)
+            }
+            None => format!("{} (plan {})", display(path), found.plan.name),
+        })
+        .collect();
+    let report = Report {
+        calibration,
+        title: "",
+        plateaus: &joint.plateaus,
+        residuals: Some(&joint.solution.residuals),
+        warnings: &warnings,
+        files: &files,
+        comparison: None,
+        envelope: None,
+        time_series: None,
+    };
+    args.exports.write(calibration, &report, args.quiet)?;
+    if args.json {
+        print(&json)
+    } else {
+        let mut text = describe(calibration, &warnings);
+        text.push_str(
+            "\nJoint fit: each parameter's standard uncertainty with all files, and with each file alone\n",
+        );
+        text.push_str(&sigma_table(&joint));
+        print(&text)
+    }
 }

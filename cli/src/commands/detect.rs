@@ -28,14 +28,15 @@ pub struct Args {
 pub fn run(args: &Args) -> CliResult {
     args.read.validate()?;
     args.detect.validate()?;
-    let plan = args.plan.load()?;
-    let found = detect_and_assign(&args.raw, &plan, &args.read, &args.detect, args.quiet)?;
+    let spec = args.plan.spec(None)?;
+    let found = detect_and_assign(&args.raw, &spec, &args.read, &args.detect, args.quiet)?;
+    let plan = &found.plan;
     found.warn(args.quiet);
     // The report is printed even when the log does not fit its plan: it shows what was found.
     print(&found.report)?;
     found.accept(&args.raw)?;
     if let Some(path) = &args.output {
-        write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
+        write_file(path, plateau_table_text(plan, &found.plateaus)?.as_bytes())?;
         note(args.quiet, &format!("wrote {} ({} plateaus)", path.display(), found.plateaus.len()));
     }
     Ok(())

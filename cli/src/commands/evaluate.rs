@@ -3,7 +3,7 @@
 
 use crate::checks::{fixed, number};
 use crate::failure::{CliResult, Failure, Plain};
-use crate::input::{PlanArgs, ReadArgs, display, file_name, load_calibration};
+use crate::input::{PlanArgs, ReadArgs, display, file_name, load_calibration, split_data_arg};
 use crate::output::{note, print, write_file};
 use crate::pipeline::{DetectArgs, plateaus_of};
 use accelcal::AXIS_NAMES;
@@ -16,9 +16,10 @@ use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Data with known inputs: a plateau table, labelled log (with --label) or raw log.
+    /// Data with known inputs: a plateau table, labelled log (with --label) or raw log; DATA@PLAN
+    /// gives its plan, else --plan or the plan recognised from the data.
     #[arg(value_name = "DATA")]
-    pub data: PathBuf,
+    pub data: String,
     /// One or more calibrations (accelcal's JSON or imucal's), shown side by side.
     #[arg(value_name = "CAL.json", required = true)]
     pub calibrations: Vec<PathBuf>,
@@ -42,24 +43,26 @@ pub struct Args {
 pub fn run(args: &Args) -> CliResult {
     args.read.validate()?;
     args.detect.validate()?;
-    let plan = args.plan.load()?;
+    let (data, file_plan) = split_data_arg(&args.data);
+    let spec = args.plan.spec(file_plan.as_deref())?;
     let calibrations = args
         .calibrations
         .iter()
         .map(|path| load_calibration(path, args.plan.gravity))
         .collect::<CliResult<Vec<Calibration>>>()?;
-    let found = plateaus_of(&args.data, &plan, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
+    let found = plateaus_of(&data, &spec, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
     note(args.quiet, &found.summary());
     found.warn(args.quiet);
-    found.accept(&args.data)?;
+    found.accept(&data)?;
+    let plan = found.plan.clone();
     let references: Vec<&Calibration> = calibrations.iter().collect();
     let evaluation = evaluate(&plan, &found.plateaus, &references)
-        .map_err(|error| Failure::input(format!("{}: {error}", args.data.display())))?;
+        .map_err(|error| Failure::input(format!("{}: {error}", data.display())))?;
     let names: Vec<String> = args.calibrations.iter().map(|p| file_name(p)).collect();
     if let (Some(path), Some(first)) = (&args.report, calibrations.first()) {
         let comparison = comparison(&evaluation, &names);
         let files: Vec<String> =
-            std::iter::once(&args.data).chain(&args.calibrations).map(|p| display(p)).collect();
+            std::iter::once(&data).chain(&args.calibrations).map(|p| display(p)).collect();
         let report = Report {
             plateaus: &found.plateaus,
             files: &files,

@@ -29,7 +29,13 @@
 //!   },
 //!   "plan": { ... },                   // the full plan, same fields as the plan TOML
 //!   "source": "run.csv",               // where the data came from
-//!   "gauge": "imu_tk (...)"            // "ellipsoid" only: how the frame was fixed; else absent
+//!   "gauge": "imu_tk (...)",           // "ellipsoid" only: how the frame was fixed; else absent
+//!   "plan_choice": {                   // only when the plan was recognised (no --plan)
+//!     "plan": "tumble6", "reason": "..."
+//!   },
+//!   "sources": [                       // only for a joint fit of several files
+//!     { "file": "run.csv", "plan": "centrifuge12", "plateaus": 48, "plan_choice": null }
+//!   ]
 //! }
 //! ```
 //!
@@ -164,6 +170,40 @@ pub struct CalibrationDocument {
     /// [`crate::solve::free::GAUGE`]. Absent for the other methods.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gauge: Option<String>,
+    /// The plan recognised from the data and why, when none was given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan_choice: Option<PlanChoiceDocument>,
+    /// The files of a joint fit, each with its own plan; empty for one file.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sources: Vec<SourceDocument>,
+}
+
+/// `"plan_choice"`: a recognised plan's name and the reason.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanChoiceDocument {
+    pub plan: String,
+    pub reason: String,
+}
+
+/// One entry of `"sources"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SourceDocument {
+    pub file: String,
+    pub plan: String,
+    pub plateaus: usize,
+    #[serde(default)]
+    pub plan_choice: Option<PlanChoiceDocument>,
+}
+
+/// Where a calibration's data came from, beyond `"source"`: written by
+/// [`write_calibration_json_with`], read by [`read_provenance`]. The calibration itself does not
+/// depend on it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Provenance {
+    pub plan_choice: Option<PlanChoiceDocument>,
+    pub sources: Vec<SourceDocument>,
 }
 
 /// Only the members that say what the file is, read before anything else.
@@ -234,6 +274,8 @@ impl CalibrationDocument {
             source: calibration.source.clone(),
             warnings: calibration.warnings.clone(),
             gauge: (calibration.method == Method::Ellipsoid).then(|| crate::solve::free::GAUGE.to_string()),
+            plan_choice: None,
+            sources: Vec::new(),
         }
     }
 
@@ -455,7 +497,14 @@ pub(crate) fn json_error(error: &serde_json::Error) -> Error {
 
 /// The calibration as pretty-printed JSON (schema above), ending with a newline.
 pub fn write_calibration_json(calibration: &Calibration) -> String {
-    let document = CalibrationDocument::from_calibration(calibration);
+    write_calibration_json_with(calibration, &Provenance::default())
+}
+
+/// [`write_calibration_json`] with the plan choice and the sources of a joint fit.
+pub fn write_calibration_json_with(calibration: &Calibration, provenance: &Provenance) -> String {
+    let mut document = CalibrationDocument::from_calibration(calibration);
+    document.plan_choice = provenance.plan_choice.clone();
+    document.sources = provenance.sources.clone();
     match serde_json::to_string_pretty(&document) {
         Ok(mut text) => {
             text.push('\n');
@@ -472,6 +521,14 @@ pub fn read_calibration_json(text: &str) -> Result<Calibration> {
     check_header(header.format.as_ref(), header.version.as_ref())?;
     let document: CalibrationDocument = serde_json::from_str(text).map_err(|error| json_error(&error))?;
     document.to_calibration()
+}
+
+/// The plan choice and sources of a calibration file (empty when it has none).
+pub fn read_provenance(text: &str) -> Result<Provenance> {
+    let header: Header = serde_json::from_str(text).map_err(|error| json_error(&error))?;
+    check_header(header.format.as_ref(), header.version.as_ref())?;
+    let document: CalibrationDocument = serde_json::from_str(text).map_err(|error| json_error(&error))?;
+    Ok(Provenance { plan_choice: document.plan_choice, sources: document.sources })
 }
 
 #[cfg(test)]

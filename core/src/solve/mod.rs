@@ -11,6 +11,7 @@
 
 pub mod ferraris;
 pub mod free;
+pub mod joint;
 pub mod lsq;
 pub mod paper;
 pub(crate) mod support;
