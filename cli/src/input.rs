@@ -57,7 +57,7 @@ impl PlanArgs {
                 if let Some(gravity) = self.gravity {
                     check_gravity(gravity)?;
                 }
-                Ok(PlanSpec::Recognise(Candidates::presets(self.gravity)))
+                Ok(PlanSpec::Recognise(Box::new(Candidates::presets(self.gravity))))
             }
         }
     }
@@ -67,7 +67,7 @@ impl PlanArgs {
 #[derive(Debug, Clone)]
 pub enum PlanSpec {
     Given(Plan),
-    Recognise(Candidates),
+    Recognise(Box<Candidates>),
 }
 
 /// A data argument `FILE` or `FILE@PLAN`: split at the last `@` when the whole is not a file and the

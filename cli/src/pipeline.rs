@@ -271,7 +271,7 @@ fn run_session(
     };
     let session = match plan {
         PlanSpec::Given(plan) => Session::new(plan.clone(), options),
-        PlanSpec::Recognise(candidates) => Session::recognising(candidates.clone(), options),
+        PlanSpec::Recognise(candidates) => Session::recognising((**candidates).clone(), options),
     }
     .map_err(|error| with_flags(error, &DETECT_FLAGS, ""))?;
     let (reader, mut analysis) = session.into_parts();
