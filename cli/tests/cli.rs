@@ -82,7 +82,6 @@ fn usage_errors_exit_2() {
         (&[][..], "Usage: accelcal <COMMAND>"),
         (&["frobnicate"], "unrecognized subcommand 'frobnicate'"),
         (&["calibrate"], "required arguments were not provided"),
-        (&["calibrate", "data.csv"], "--plan <NAME|FILE>"),
         (&["calibrate", "data.csv", "--plan", "tumble6", "--method", "magic"], "invalid value 'magic'"),
         (&["evaluate", "data.csv", "--plan", "tumble6"], "<CAL.json>"),
         (&["simulate", "--plan", "tumble6"], "--output <FILE>"),
@@ -848,4 +847,86 @@ fn extreme_numbers_print_short() {
         &["g = 9.80665 m/s²"],
         &[],
     );
+}
+
+/// With no --plan the plan is recognised from the data, said on stderr and in the output, and stored
+/// in the JSON; several files (FILE@PLAN) are fitted jointly with a table of σ with and without each.
+#[test]
+fn plans_recognised_and_joint_fits() {
+    let dir = scratch("recognise");
+    for (plan, seed, file) in
+        [("centrifuge12", "5", "run.csv"), ("tumble6", "3", "tumble.csv"), ("free", "4", "hand.csv")]
+    {
+        check(
+            &dir,
+            &["simulate", "--plan", plan, "--seed", seed, "--rate", "250", "-o", file, "-q"],
+            0,
+            &[],
+            &[],
+        );
+    }
+    for (file, plan) in [("run.csv", "centrifuge12"), ("tumble.csv", "tumble6"), ("hand.csv", "free")] {
+        let out = format!("{plan}.json");
+        check(
+            &dir,
+            &["calibrate", file, "-o", &out],
+            0,
+            &[&format!("plan {plan} recognised: ")],
+            &[&format!("{file}: plan {plan} recognised")],
+        );
+        let json: serde_json::Value = serde_json::from_str(&read(&dir, &out)).unwrap();
+        assert_eq!(json["plan_choice"]["plan"], plan);
+        assert!(json["plan_choice"]["reason"].as_str().unwrap().len() > 20);
+        assert_eq!(json["plan"]["name"], plan);
+    }
+    // detect recognises too; an explicit plan leaves no plan_choice.
+    check(&dir, &["detect", "tumble.csv"], 0, &["plan tumble6 recognised", "6 of 6 steps"], &[]);
+    check(&dir, &["calibrate", "tumble.csv", "--plan", "tumble6", "-o", "given.json", "-q"], 0, &[], &[]);
+    assert!(!read(&dir, "given.json").contains("plan_choice"));
+    // imucal's session, unlabelled and with no plan: tumble6.
+    check(
+        &dir,
+        &["calibrate", IMUCAL_SESSION, "--gravity", "9.81", "--unit", "a.u.", "-q"],
+        0,
+        &["plan tumble6 recognised", "6 more plateaus repeat them"],
+        &[],
+    );
+    // A joint fit: the centrifuge with its plan, the tumble recognised.
+    let joint = check(
+        &dir,
+        &["calibrate", "run.csv@centrifuge12", "tumble.csv", "-o", "joint.json"],
+        0,
+        &[
+            "plan joint(centrifuge12 + tumble6)",
+            "Joint fit",
+            "1. alone",
+            "2. tumble.csv (tumble6, 6 plateaus",
+            "states g = 9.80665",
+        ],
+        &["tumble.csv: plan tumble6 recognised"],
+    );
+    let bias_row = joint.stdout.lines().find(|l| l.starts_with("U0x ")).unwrap();
+    let values: Vec<f64> = bias_row.split_whitespace().skip(1).map(|v| v.parse().unwrap()).collect();
+    assert!(values[0] < values[1], "{bias_row}");
+    let json: serde_json::Value = serde_json::from_str(&read(&dir, "joint.json")).unwrap();
+    let sources = json["sources"].as_array().unwrap();
+    assert_eq!(sources.len(), 2);
+    assert_eq!(sources[0]["plan"], "centrifuge12");
+    assert_eq!(sources[0]["plateaus"], 48);
+    assert!(sources[0]["plan_choice"].is_null());
+    assert_eq!(sources[1]["plan_choice"]["plan"], "tumble6");
+    assert_eq!(json["fit"]["plateaus"], 54);
+    // Per-file refusals and joint refusals name the file.
+    check(
+        &dir,
+        &["calibrate", "run.csv", "tumble.csv@centrifuge12"],
+        1,
+        &[],
+        &["tumble.csv", "gravity-field session"],
+    );
+    check(&dir, &["calibrate", "run.csv", "hand.csv"], 1, &[], &["hand.csv has the free plan"]);
+    check(&dir, &["calibrate", "run.csv", "tumble.csv", "--method", "paper"], 1, &[], &["uses lsq"]);
+    check(&dir, &["calibrate", "run.csv@nonsense"], 1, &[], &["\"nonsense\" is neither a preset"]);
+    check(&dir, &["calibrate", "missing.csv"], 1, &[], &["missing.csv"]);
+    check(&dir, &["simulate", "-o", "x.csv"], 1, &[], &["needs --plan"]);
 }
