@@ -891,6 +891,22 @@ fn plans_recognised_and_joint_fits() {
         &["plan tumble6 recognised", "6 more plateaus repeat them"],
         &[],
     );
+    // Labelled logs and plateau tables are recognised from their labels.
+    check(
+        &dir,
+        &["calibrate", IMUCAL_SESSION, "--label", "part", "--gravity", "9.81", "--method", "ferraris", "-q"],
+        0,
+        &["plan tumble6 recognised: the labels x_a, x_p"],
+        &[],
+    );
+    check(&dir, &["detect", "run.csv", "--plan", "centrifuge12", "-o", "plateaus.csv", "-q"], 0, &[], &[]);
+    check(
+        &dir,
+        &["calibrate", "plateaus.csv", "-q"],
+        0,
+        &["plan centrifuge12 recognised", "plateaus          48"],
+        &[],
+    );
     // A joint fit: the centrifuge with its plan, the tumble recognised.
     let joint = check(
         &dir,

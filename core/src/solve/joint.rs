@@ -237,12 +237,15 @@ pub fn sigma_table(joint: &JointSolution) -> String {
         joint.sources.iter().map(|s| s.alone.as_ref().ok().and_then(sigmas)).collect();
     let _ = write!(text, "{:<8} {:>12}", "σ", "joint");
     for (k, source) in joint.sources.iter().enumerate() {
-        let _ = write!(text, " {:>12}", format!("{}. alone", k + 1));
-        let _ = source;
+        let _ = write!(
+            text,
+            " {:>12}",
+            format!("{}. {}", k + 1, if source.alone.is_ok() { "alone" } else { "(none)" })
+        );
     }
     text.push('\n');
     for (i, name) in names.iter().enumerate() {
-        let _ = write!(text, "{:<8} {:>12.4e}", name, together[i]);
+        let _ = write!(text, "{:<8} {:>12.4e}", name, together.get(i).copied().unwrap_or(0.0));
         for sigmas in &alone {
             match sigmas.as_ref().and_then(|s| s.get(i)).filter(|v| v.is_finite()) {
                 Some(v) => {
