@@ -151,3 +151,25 @@ fn joint_fits_refuse_what_they_cannot_do() {
     assert!(solve(&bad, &options(ModelKind::Linear)).is_err());
     assert!(solve(&[], &options(ModelKind::Linear)).is_err());
 }
+
+/// A file of another sensor (its y bias 0.5 mV off, about ten standard deviations of a plateau mean)
+/// is named as disagreeing with the joint model; matching files are not.
+#[test]
+fn a_file_that_does_not_belong_is_named() {
+    let sources = sources(false, 21);
+    let joint = solve(&sources, &options(ModelKind::Linear)).unwrap();
+    assert!(
+        !joint.solution.warnings.iter().any(|w| w.contains("disagrees")),
+        "{:?}",
+        joint.solution.warnings
+    );
+    let mut shifted = sources.clone();
+    for plateau in &mut shifted[1].plateaus {
+        plateau.mean[1] += 5e-4;
+    }
+    let joint = solve(&shifted, &options(ModelKind::Linear)).unwrap();
+    let warning = joint.solution.warnings.iter().find(|w| w.contains("disagrees")).unwrap();
+    assert!(warning.starts_with("tumble.csv"), "{warning}");
+    let chi2 = joint.sources[1].chi2_per_equation.unwrap();
+    assert!(chi2 > 10.0, "{chi2}");
+}

@@ -13,6 +13,11 @@
 //! is noted (its inputs are ±1 g of local gravity whatever the number). Free plans cannot join: their
 //! gravity directions are unknowns of the ellipsoid fit, not inputs.
 //!
+//! Each source's share of the χ² is tested too: its squared normalised residuals summed over its
+//! equations (3 per plateau) above the 99.9% quantile of χ² with that many degrees of freedom (a
+//! conservative test, since the fit used some of them) mean that this file does not agree with the
+//! others (another sensor, temperature or rig), and give a warning naming it.
+//!
 //! [`solve`] also fits each source alone with the joint fit's model, so that a report can say what
 //! each source added: the parameters' standard uncertainties with and without it.
 
@@ -177,6 +182,7 @@ pub fn solve(sources: &[Source], options: &SolveOptions) -> Result<JointSolution
     solution.set_warnings(warnings);
     let kind = solution.calibration.model_kind();
     let mut fits = Vec::new();
+    let mut disagree = Vec::new();
     let mut first = 0;
     for source in sources {
         let count = source.plateaus.len();
@@ -201,6 +207,16 @@ pub fn solve(sources: &[Source], options: &SolveOptions) -> Result<JointSolution
         };
         let alone = crate::solve::calibrate(&source.plan, &source.plateaus, &alone_options)
             .map_err(|e| e.to_string());
+        if weighted && equations > 0 && sum > crate::solve::support::chi2_quantile_999(equations) {
+            disagree.push(format!(
+                "{} (plan {}) disagrees with the joint model: its {count} plateaus give χ² = {sum:.1} over \
+                 {equations} equations, above the 99.9% quantile {:.1}; check that every file is of the same \
+                 sensor, rig and conditions",
+                source.name,
+                source.plan.name,
+                crate::solve::support::chi2_quantile_999(equations)
+            ));
+        }
         fits.push(SourceFit {
             name: source.name.clone(),
             plan_name: source.plan.name.clone(),
@@ -210,6 +226,11 @@ pub fn solve(sources: &[Source], options: &SolveOptions) -> Result<JointSolution
             alone,
         });
         first += count;
+    }
+    if !disagree.is_empty() {
+        let mut warnings = solution.warnings.clone();
+        warnings.append(&mut disagree);
+        solution.set_warnings(warnings);
     }
     Ok(JointSolution { solution, sources: fits, plan, plateaus })
 }
