@@ -26,6 +26,7 @@ pub mod plateau;
 pub mod raw;
 pub mod simulate;
 pub mod solve;
+pub mod uncertainty;
 
 pub use error::{Error, Result};
 pub use model::SensorModel;

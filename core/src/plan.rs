@@ -110,12 +110,89 @@ pub struct Position {
     pub steps_g: Vec<f64>,
 }
 
+/// Standard uncertainties (k = 1) of the rig's quantities, as a plan's `[rig.uncertainty]` states them.
+///
+/// `None` means not stated. A gravity-field rig takes only `alignment_deg` and `gravity_rel`.
+/// [`crate::uncertainty`] propagates them into every fitted parameter.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RigUncertainty {
+    /// The nominal radius R0 (m).
+    pub radius_m: Option<f64>,
+    /// Each component of each element's offset from the mount centre (m).
+    pub element_positions_m: Option<f64>,
+    /// The angular rate, relative: one systematic value for the whole campaign.
+    pub rate_rel: Option<f64>,
+    /// Mounting misalignment (degrees), about each of the three axes, each position on its own.
+    pub alignment_deg: Option<f64>,
+    /// Local gravity, relative.
+    pub gravity_rel: Option<f64>,
+}
+
+impl RigUncertainty {
+    /// The stated keys and values, in the order of the plan file.
+    pub fn stated(&self) -> Vec<(&'static str, f64)> {
+        [
+            ("radius_m", self.radius_m),
+            ("element_positions_m", self.element_positions_m),
+            ("rate_rel", self.rate_rel),
+            ("alignment_deg", self.alignment_deg),
+            ("gravity_rel", self.gravity_rel),
+        ]
+        .into_iter()
+        .filter_map(|(key, value)| value.map(|v| (key, v)))
+        .collect()
+    }
+
+    /// Every stated value is finite and ≥ 0; a gravity-field rig states no centrifuge quantity.
+    pub fn validate(&self, rig: &Rig) -> Result<()> {
+        for (key, value) in self.stated() {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(Error::invalid(
+                    format!("rig.uncertainty.{key}"),
+                    format!("must be a finite standard uncertainty ≥ 0, got {value}"),
+                ));
+            }
+        }
+        if matches!(rig, Rig::GravityField { .. }) {
+            for (key, stated) in [
+                ("radius_m", self.radius_m.is_some()),
+                ("element_positions_m", self.element_positions_m.is_some()),
+                ("rate_rel", self.rate_rel.is_some()),
+            ] {
+                if stated {
+                    return Err(Error::invalid(
+                        format!("rig.uncertainty.{key}"),
+                        "a gravity-field rig takes only alignment_deg and gravity_rel",
+                    ));
+                }
+            }
+        }
+        if self.alignment_deg.is_some_and(|a| a > 10.0) {
+            return Err(Error::invalid(
+                "rig.uncertainty.alignment_deg",
+                "above 10° the propagation, a linearisation, does not hold",
+            ));
+        }
+        for (key, value) in [("rate_rel", self.rate_rel), ("gravity_rel", self.gravity_rel)] {
+            if value.is_some_and(|v| v > 0.1) {
+                return Err(Error::invalid(
+                    format!("rig.uncertainty.{key}"),
+                    "above 0.1 (10%) the propagation, a linearisation, does not hold",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
     pub name: String,
     pub description: String,
     pub rig: Rig,
     pub positions: Vec<Position>,
+    /// The rig's standard uncertainties, when the plan states them (presets state none).
+    pub rig_uncertainty: Option<RigUncertainty>,
 }
 
 /// Set points closer than this (g) are the same step.
@@ -156,6 +233,9 @@ impl Plan {
                     ));
                 }
             }
+        }
+        if let Some(u) = &self.rig_uncertainty {
+            u.validate(&self.rig)?;
         }
         if self.positions.is_empty() {
             return Err(Error::invalid("positions", "the plan has no positions"));
@@ -374,6 +454,7 @@ pub fn centrifuge12() -> Plan {
             element_positions_m: [[0.037, 0.0, 0.0], [0.0, -0.006, 0.0], [0.0, 0.0, -0.006]],
         }),
         positions,
+        rig_uncertainty: None,
     }
 }
 
@@ -401,6 +482,7 @@ pub fn tumble6() -> Plan {
             .to_string(),
         rig: Rig::GravityField { gravity_m_s2: 9.80665 },
         positions,
+        rig_uncertainty: None,
     }
 }
 

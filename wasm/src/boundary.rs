@@ -95,7 +95,13 @@ impl PlanJs {
                 steps_g: p.steps_g.clone(),
             });
         }
-        let plan = Plan { name: self.name.clone(), description: self.description.clone(), rig, positions };
+        let plan = Plan {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            rig,
+            positions,
+            rig_uncertainty: None,
+        };
         plan.validate()?;
         Ok(plan)
     }

@@ -20,6 +20,20 @@
 //! steps_g = [0.0, 10.0, 20.0, 30.0]
 //! ```
 //!
+//! The rig's standard uncertainties (k = 1) go in an optional table; every key is optional, and a
+//! key left out is not stated (presets state none):
+//!
+//! ```toml
+//! [rig.uncertainty]
+//! radius_m = 0.0002            # R0 (m)
+//! element_positions_m = 0.0001 # each component of each element's offset (m)
+//! rate_rel = 5e-5              # angular rate, relative, one systematic value for the campaign
+//! alignment_deg = 0.05         # mounting, each position on its own, about each of the three axes
+//! gravity_rel = 1e-5           # local g, relative
+//! ```
+//!
+//! A gravity-field rig takes only `alignment_deg` and `gravity_rel`.
+//!
 //! Rules:
 //! - Axes are written `+X`, `-Y`, `Z` (= `+Z`), case-insensitive.
 //! - Each position gives exactly one of `up` and `down`.
@@ -33,7 +47,9 @@
 
 use crate::Vec3;
 use crate::error::{Error, Result};
-use crate::plan::{Centrifuge, Plan, Position, Rig, SignedAxis, set_g_from_omega, set_g_from_rpm};
+use crate::plan::{
+    Centrifuge, Plan, Position, Rig, RigUncertainty, SignedAxis, set_g_from_omega, set_g_from_rpm,
+};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// A sensor axis with sign as text (`"+X"`); checked when deserialized, so a bad axis is reported at
@@ -81,6 +97,47 @@ pub struct RigDocument {
     /// Position of each sensing element from the mount centre (m, sensor frame); centrifuge only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub element_positions_m: Option<[Vec3; 3]>,
+    /// The `[rig.uncertainty]` table: standard uncertainties (k = 1) of the rig.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<RigUncertaintyDocument>,
+}
+
+/// The `[rig.uncertainty]` table, exactly these keys.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigUncertaintyDocument {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub element_positions_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_rel: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alignment_deg: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity_rel: Option<f64>,
+}
+
+impl RigUncertaintyDocument {
+    pub fn from_rig_uncertainty(u: &RigUncertainty) -> RigUncertaintyDocument {
+        RigUncertaintyDocument {
+            radius_m: u.radius_m,
+            element_positions_m: u.element_positions_m,
+            rate_rel: u.rate_rel,
+            alignment_deg: u.alignment_deg,
+            gravity_rel: u.gravity_rel,
+        }
+    }
+
+    pub fn to_rig_uncertainty(&self) -> RigUncertainty {
+        RigUncertainty {
+            radius_m: self.radius_m,
+            element_positions_m: self.element_positions_m,
+            rate_rel: self.rate_rel,
+            alignment_deg: self.alignment_deg,
+            gravity_rel: self.gravity_rel,
+        }
+    }
 }
 
 /// One `[[positions]]` entry.
@@ -122,12 +179,14 @@ impl PlanDocument {
                 radius_m: Some(c.radius_m),
                 gravity_m_s2: c.gravity_m_s2,
                 element_positions_m: Some(c.element_positions_m),
+                uncertainty: plan.rig_uncertainty.as_ref().map(RigUncertaintyDocument::from_rig_uncertainty),
             },
             Rig::GravityField { gravity_m_s2 } => RigDocument {
                 kind: RigKind::GravityField,
                 radius_m: None,
                 gravity_m_s2: *gravity_m_s2,
                 element_positions_m: None,
+                uncertainty: plan.rig_uncertainty.as_ref().map(RigUncertaintyDocument::from_rig_uncertainty),
             },
         };
         let positions = plan
@@ -170,8 +229,13 @@ impl PlanDocument {
             }
         };
         // Angular rates need a sane rig before conversion.
-        let probe =
-            Plan { name: self.name.clone(), description: String::new(), rig: rig.clone(), positions: vec![] };
+        let probe = Plan {
+            name: self.name.clone(),
+            description: String::new(),
+            rig: rig.clone(),
+            positions: vec![],
+            rig_uncertainty: None,
+        };
         check_rig(&probe)?;
         let mut positions = Vec::with_capacity(self.positions.len());
         for (index, p) in self.positions.iter().enumerate() {
@@ -214,7 +278,14 @@ impl PlanDocument {
                 steps_g,
             });
         }
-        let plan = Plan { name: self.name.clone(), description: self.description.clone(), rig, positions };
+        let rig_uncertainty = self.rig.uncertainty.as_ref().map(RigUncertaintyDocument::to_rig_uncertainty);
+        let plan = Plan {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            rig,
+            positions,
+            rig_uncertainty,
+        };
         plan.validate()?;
         Ok(plan)
     }
@@ -251,6 +322,14 @@ const PLAN_FILE_HELP: &str = "\
 # gravity_m_s2: 1 g; element_positions_m: x, y, z sensing elements from the mount centre (m, sensor frame).
 # Each [[positions]]: label; toward_centre: sensor axis pointing at the spin axis (centrifuge only);
 # up = \"-Y\" or down = \"+Y\"; steps_g: set points in g at R0, or omega_rad_s = [...] or rpm = [...].
+# Optional [rig.uncertainty]: the rig's standard uncertainties (k = 1), each key optional, unstated when left out:
+#   radius_m = 0.0002            # R0 (m)
+#   element_positions_m = 0.0001 # each component of each element's offset (m)
+#   rate_rel = 5e-5              # angular rate, relative, one systematic value for the campaign
+#   alignment_deg = 0.05         # mounting, each position on its own, about each of the three axes
+#   gravity_rel = 1e-5           # local g, relative
+# A gravity_field rig takes only alignment_deg and gravity_rel. Without the table the uncertainties are
+# type A only: the rig's uncertainties are not stated.
 
 ";
 
@@ -389,6 +468,41 @@ mod tests {
         let tumble = "name = \"g\"\n[rig]\nkind = \"gravity_field\"\ngravity_m_s2 = 9.81\n[[positions]]\nlabel = \"x_p\"\nup = \"+X\"\n";
         check(tumble, Ok(&[0.0]));
         check(&format!("{tumble}rpm = [3.0]\n"), Err("no angular rates"));
+    }
+
+    #[test]
+    fn rig_uncertainty_round_trips_and_is_checked() {
+        let mut plan = preset("centrifuge12").unwrap();
+        plan.rig_uncertainty = Some(RigUncertainty {
+            radius_m: Some(2e-4),
+            element_positions_m: Some(1e-4),
+            rate_rel: Some(5e-5),
+            alignment_deg: Some(0.05),
+            gravity_rel: None,
+        });
+        let text = write_plan_toml(&plan);
+        assert!(text.contains("[rig.uncertainty]"), "{text}");
+        assert!(!text.lines().any(|l| l.starts_with("gravity_rel")), "{text}");
+        assert_eq!(read_plan_toml(&text).unwrap(), plan);
+        // The help documents every key.
+        for key in ["radius_m", "element_positions_m", "rate_rel", "alignment_deg", "gravity_rel"] {
+            assert!(PLAN_FILE_HELP.contains(&format!("#   {key} = ")), "{key}");
+        }
+        let base = write_plan_toml(&preset("centrifuge12").unwrap());
+        let with = |table: &str| {
+            base.replacen("\n[[positions]]", &format!("\n[rig.uncertainty]\n{table}\n[[positions]]"), 1)
+        };
+        check(&with("radius = 0.001"), Err("unknown field `radius`"));
+        check(&with("radius_m = -0.001"), Err("rig.uncertainty.radius_m"));
+        check(&with("alignment_deg = 20.0"), Err("linearisation"));
+        assert!(read_plan_toml(&with("gravity_rel = 1e-5")).unwrap().rig_uncertainty.is_some());
+        let tumble = write_plan_toml(&preset("tumble6").unwrap());
+        let tumble_with = |table: &str| {
+            tumble.replacen("\n[[positions]]", &format!("\n[rig.uncertainty]\n{table}\n[[positions]]"), 1)
+        };
+        check(&tumble_with("radius_m = 0.001"), Err("takes only alignment_deg and gravity_rel"));
+        let ok = read_plan_toml(&tumble_with("alignment_deg = 0.1\ngravity_rel = 1e-5")).unwrap();
+        assert_eq!(ok.rig_uncertainty.unwrap().alignment_deg, Some(0.1));
     }
 
     #[test]
