@@ -5,7 +5,7 @@
 //!
 //! Every solver (lsq, both models; paper; ferraris) is linear in the plateau means for a given plan,
 //! so its sensitivity to the means, `J_U = ∂θ/∂U`, is found by re-fitting the same plateaus with one
-//! mean moved at a time (central differences). Then:
+//! mean moved at a time. Then:
 //!
 //! - **Type A**: `J_U·diag(var)·J_Uᵀ`, with `var = s²/n` of each plateau mean; without deviations and
 //!   counts, each channel's residual variance.
@@ -418,9 +418,11 @@ fn used_plateaus(
 }
 
 /// `∂θ/∂U`: column `3·j + c` is the change of every parameter per unit change of plateau `j`'s mean on
-/// channel `c` (central differences; exact for the linear estimators).
+/// channel `c`. The estimators are linear in the means, so a one-sided difference is exact up to
+/// rounding (the test `type_a_only_matches_the_lsq_covariance` checks it against lsq's covariance).
 fn mean_sensitivity(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Result<Vec<Vec<f64>>> {
     let kind = options.model;
+    let base = parameter_vector(&calibrate(plan, plateaus, options)?.calibration.model, kind);
     let mut work = plateaus.to_vec();
     let mut columns = Vec::with_capacity(3 * plateaus.len());
     for j in 0..plateaus.len() {
@@ -428,11 +430,9 @@ fn mean_sensitivity(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -
             let original = work[j].mean[c];
             let step = 1e-3 * (1.0 + original.abs());
             work[j].mean[c] = original + step;
-            let plus = parameter_vector(&calibrate(plan, &work, options)?.calibration.model, kind);
-            work[j].mean[c] = original - step;
-            let minus = parameter_vector(&calibrate(plan, &work, options)?.calibration.model, kind);
+            let moved = parameter_vector(&calibrate(plan, &work, options)?.calibration.model, kind);
             work[j].mean[c] = original;
-            columns.push(plus.iter().zip(&minus).map(|(a, b)| (a - b) / (2.0 * step)).collect());
+            columns.push(moved.iter().zip(&base).map(|(a, b)| (a - b) / step).collect());
         }
     }
     Ok(columns)

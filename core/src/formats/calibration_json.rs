@@ -1,5 +1,29 @@
 //! The calibration JSON: a documented, stable schema that reads back bit for bit.
 //!
+//! # Schema, version 2
+//!
+//! Version 2 adds the uncertainty budget (issue 9; GUM, JCGM 100) and the certificate's data; every
+//! new member may be absent or null, and version 1 files (without them) still read:
+//!
+//! ```json
+//!   "uncertainty_scope": "type A only: the rig's uncertainties are not stated",  // or what it covers
+//!   "parameter_names": ["U0x", "k_xx", "k_yx", "k_zx", "U0y", ...],  // lsq's order
+//!   "covariance": [[...], ...],        // combined covariance (k = 1) in that order
+//!   "uncertainty_budget": [            // per parameter, each source's standard uncertainty (k = 1)
+//!     {"parameter": "U0x", "noise": 1e-5, "radius": 2e-6, "element_positions": 3e-6, "rate": 1e-6,
+//!      "alignment": 8e-5, "gravity": 2e-7, "closed_form_bias": null}, ...],
+//!   "budget_notes": ["..."],
+//!   "coverage_factor": 2,
+//!   "expanded": { "bias": [3], "matrix": [[3], [3], [3]], "second_order": null },  // k·uncertainty
+//!   "meta": {"serial": "A123", "operator": "...", ...},  // identity and conditions (--meta)
+//!   "plateaus": [{"position": "1", "set_g": 10, "mean": [3], "std": [3], "count": 500,
+//!                 "omega_rad_s": null}, ...],            // the plateaus fitted
+//!   "source_sha256": "…"               // SHA-256 of the source file, hex
+//! ```
+//!
+//! `"uncertainty"` is the combined standard uncertainty (k = 1) when a budget was made, else the
+//! solver's noise-only one. The rest of version 1 is unchanged:
+//!
 //! # Schema, version 1
 //!
 //! ```json
@@ -47,13 +71,17 @@ use crate::error::{Error, Result};
 use crate::formats::plan_toml::PlanDocument;
 use crate::model::SensorModel;
 use crate::solve::{Calibration, FitSummary, Method, ModelKind, Uncertainty};
-use crate::{Mat3, Vec3};
+use crate::uncertainty::{Contribution, Scope, Source, TYPE_A_ONLY, UncertaintyBudget};
+use crate::{Mat3, Plateau, Vec3};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Value of the `"format"` member.
 pub const FORMAT_NAME: &str = "accelcal-calibration";
-/// The schema version this module writes and reads.
-pub const FORMAT_VERSION: u64 = 1;
+/// The schema version this module writes.
+pub const FORMAT_VERSION: u64 = 2;
+/// The oldest version it reads.
+pub const OLDEST_VERSION: u64 = 1;
 
 /// The `"units"` member.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -107,6 +135,89 @@ pub struct CalibrationDocument {
     pub plan: PlanDocument,
     #[serde(default)]
     pub source: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty_scope: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameter_names: Option<Vec<String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance: Option<Vec<Vec<f64>>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty_budget: Option<Vec<BudgetRowDocument>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub budget_notes: Option<Vec<String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coverage_factor: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expanded: Option<UncertaintyDocument>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub meta: Option<BTreeMap<String, String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plateaus: Option<Vec<PlateauDocument>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source_sha256: Option<String>,
+}
+
+/// One row of `"uncertainty_budget"`: a parameter and each source's standard uncertainty.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BudgetRowDocument {
+    pub parameter: String,
+    #[serde(default)]
+    pub noise: Option<f64>,
+    #[serde(default)]
+    pub radius: Option<f64>,
+    #[serde(default)]
+    pub element_positions: Option<f64>,
+    #[serde(default)]
+    pub rate: Option<f64>,
+    #[serde(default)]
+    pub alignment: Option<f64>,
+    #[serde(default)]
+    pub gravity: Option<f64>,
+    #[serde(default)]
+    pub closed_form_bias: Option<f64>,
+}
+
+impl BudgetRowDocument {
+    fn slot(&mut self, source: Source) -> &mut Option<f64> {
+        match source {
+            Source::Noise => &mut self.noise,
+            Source::Radius => &mut self.radius,
+            Source::ElementPositions => &mut self.element_positions,
+            Source::Rate => &mut self.rate,
+            Source::Alignment => &mut self.alignment,
+            Source::Gravity => &mut self.gravity,
+            Source::ClosedFormBias => &mut self.closed_form_bias,
+        }
+    }
+}
+
+/// One fitted plateau in `"plateaus"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateauDocument {
+    /// The position's label in the plan.
+    pub position: String,
+    pub set_g: f64,
+    pub mean: Vec3,
+    #[serde(default)]
+    pub std: Option<Vec3>,
+    #[serde(default)]
+    pub count: Option<u64>,
+    #[serde(default)]
+    pub omega_rad_s: Option<f64>,
+}
+
+/// A calibration with what version 2 adds: its budget, the certificate's metadata, the plateaus it
+/// was fitted to and the source file's hash.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CalibrationExtras {
+    pub budget: Option<UncertaintyBudget>,
+    /// `--meta key=value` pairs (sensor, serial, customer, operator, date, temperature_c, rig,
+    /// traceability, notes...).
+    pub meta: BTreeMap<String, String>,
+    pub plateaus: Vec<Plateau>,
+    pub source_sha256: Option<String>,
 }
 
 /// Only the members that say what the file is, read before anything else.
@@ -146,7 +257,200 @@ impl CalibrationDocument {
             },
             plan: PlanDocument::from_plan(&calibration.plan),
             source: calibration.source.clone(),
+            uncertainty_scope: calibration.uncertainty.as_ref().map(|_| TYPE_A_ONLY.to_string()),
+            parameter_names: None,
+            covariance: None,
+            uncertainty_budget: None,
+            budget_notes: None,
+            coverage_factor: None,
+            expanded: None,
+            meta: None,
+            plateaus: None,
+            source_sha256: None,
         }
+    }
+
+    /// The document with version 2's members; the budget's combined uncertainty replaces the solver's.
+    pub fn from_record(calibration: &Calibration, extras: &CalibrationExtras) -> CalibrationDocument {
+        let mut document = CalibrationDocument::from_calibration(calibration);
+        if let Some(budget) = &extras.budget {
+            let combined = budget.as_uncertainty();
+            let k = budget.coverage_factor;
+            let scale = |v: Vec3| v.map(|x| x * k);
+            document.expanded = Some(UncertaintyDocument {
+                bias: scale(combined.bias),
+                matrix: combined.matrix.map(scale),
+                second_order: combined.second_order.map(scale),
+            });
+            document.uncertainty = Some(UncertaintyDocument {
+                bias: combined.bias,
+                matrix: combined.matrix,
+                second_order: combined.second_order,
+            });
+            document.uncertainty_scope = Some(budget.scope.statement());
+            document.parameter_names = Some(budget.parameter_names.clone());
+            document.covariance = Some(budget.covariance.clone());
+            document.coverage_factor = Some(k);
+            document.budget_notes = (!budget.notes.is_empty()).then(|| budget.notes.clone());
+            let rows = budget
+                .parameter_names
+                .iter()
+                .enumerate()
+                .map(|(p, name)| {
+                    let mut row = BudgetRowDocument {
+                        parameter: name.clone(),
+                        noise: None,
+                        radius: None,
+                        element_positions: None,
+                        rate: None,
+                        alignment: None,
+                        gravity: None,
+                        closed_form_bias: None,
+                    };
+                    for c in &budget.contributions {
+                        *row.slot(c.source) = c.standard.get(p).copied();
+                    }
+                    row
+                })
+                .collect();
+            document.uncertainty_budget = Some(rows);
+        }
+        if !extras.meta.is_empty() {
+            document.meta = Some(extras.meta.clone());
+        }
+        if !extras.plateaus.is_empty() {
+            let label =
+                |i: usize| calibration.plan.positions.get(i).map(|p| p.label.clone()).unwrap_or_default();
+            document.plateaus = Some(
+                extras
+                    .plateaus
+                    .iter()
+                    .map(|p| PlateauDocument {
+                        position: label(p.position),
+                        set_g: p.set_g,
+                        mean: p.mean,
+                        std: p.std,
+                        count: p.count,
+                        omega_rad_s: p.omega_rad_s,
+                    })
+                    .collect(),
+            );
+        }
+        document.source_sha256 = extras.source_sha256.clone();
+        document
+    }
+
+    /// Version 2's members, checked.
+    pub fn to_extras(&self, plan: &crate::Plan) -> Result<CalibrationExtras> {
+        let mut extras = CalibrationExtras {
+            meta: self.meta.clone().unwrap_or_default(),
+            source_sha256: self.source_sha256.clone(),
+            ..CalibrationExtras::default()
+        };
+        if let Some(hash) = &extras.source_sha256
+            && !(hash.len() == 64 && hash.bytes().all(|b| b.is_ascii_hexdigit()))
+        {
+            return Err(Error::invalid("source_sha256", "must be 64 hexadecimal digits"));
+        }
+        for (index, p) in self.plateaus.iter().flatten().enumerate() {
+            let name = format!("plateaus[{index}]");
+            let position = plan.position_index(&p.position).ok_or_else(|| {
+                Error::invalid(&name, format!("names position \"{}\" that the plan lacks", p.position))
+            })?;
+            let finite = p.mean.iter().chain(p.std.iter().flatten()).chain(&[p.set_g]).all(|v| v.is_finite())
+                && p.omega_rad_s.is_none_or(|w| w.is_finite() && w >= 0.0);
+            if !finite || p.set_g < 0.0 || p.std.is_some_and(|s| s.iter().any(|v| *v < 0.0)) {
+                return Err(Error::invalid(name, "holds a value that is not finite or is out of range"));
+            }
+            extras.plateaus.push(Plateau {
+                position,
+                set_g: p.set_g,
+                mean: p.mean,
+                std: p.std,
+                count: p.count,
+                span: None,
+                omega_rad_s: p.omega_rad_s,
+            });
+        }
+        if self.parameter_names.is_some() != self.covariance.is_some() {
+            return Err(Error::invalid("covariance", "and parameter_names come together or not at all"));
+        }
+        if let (Some(names), Some(covariance)) = (&self.parameter_names, &self.covariance) {
+            let n = names.len();
+            let expected = if self.model == "quadratic" { 15 } else { 12 };
+            if n != expected || covariance.len() != n || covariance.iter().any(|row| row.len() != n) {
+                return Err(Error::invalid(
+                    "covariance",
+                    format!("must be {expected}×{expected}, matching parameter_names and the model"),
+                ));
+            }
+            if !covariance.iter().flatten().all(|v| v.is_finite()) || (0..n).any(|i| covariance[i][i] < 0.0) {
+                return Err(Error::invalid("covariance", "must be finite with a non-negative diagonal"));
+            }
+            let mut contributions: Vec<Contribution> = Vec::new();
+            for (p, row) in self.uncertainty_budget.iter().flatten().enumerate() {
+                let mut row = row.clone();
+                for source in Source::ALL {
+                    if let Some(value) = *row.slot(source) {
+                        if !(value.is_finite() && value >= 0.0) {
+                            return Err(Error::invalid(
+                                format!("uncertainty_budget[{p}].{}", source.name()),
+                                "must be finite and ≥ 0",
+                            ));
+                        }
+                        let entry = match contributions.iter_mut().position(|c| c.source == source) {
+                            Some(i) => &mut contributions[i],
+                            None => {
+                                contributions.push(Contribution {
+                                    source,
+                                    standard: vec![0.0; n],
+                                    covariance: vec![vec![0.0; n]; n],
+                                });
+                                let last = contributions.len() - 1;
+                                &mut contributions[last]
+                            }
+                        };
+                        if p < n {
+                            entry.standard[p] = value;
+                            entry.covariance[p][p] = value * value;
+                        }
+                    }
+                }
+            }
+            contributions.sort_by_key(|c| Source::ALL.iter().position(|s| *s == c.source));
+            let values = {
+                let model =
+                    SensorModel { bias: self.bias, matrix: self.matrix, second_order: self.second_order };
+                crate::uncertainty::parameter_vector(
+                    &model,
+                    if self.model == "quadratic" { ModelKind::Quadratic } else { ModelKind::Linear },
+                )
+            };
+            let scope = match self.uncertainty_scope.as_deref() {
+                None | Some(TYPE_A_ONLY) => Scope::TypeAOnly,
+                Some(_) => Scope::TypeAAndB {
+                    stated: plan
+                        .rig_uncertainty
+                        .as_ref()
+                        .map(|u| u.stated().iter().map(|(k, _)| k.to_string()).collect())
+                        .unwrap_or_default(),
+                },
+            };
+            let coverage_factor = self.coverage_factor.unwrap_or(crate::uncertainty::COVERAGE_FACTOR);
+            if !(coverage_factor.is_finite() && coverage_factor > 0.0) {
+                return Err(Error::invalid("coverage_factor", "must be positive"));
+            }
+            extras.budget = Some(UncertaintyBudget {
+                parameter_names: names.clone(),
+                values,
+                covariance: covariance.clone(),
+                contributions,
+                scope,
+                coverage_factor,
+                notes: self.budget_notes.clone().unwrap_or_default(),
+            });
+        }
+        Ok(extras)
     }
 
     /// The calibration, after checking every value.
@@ -254,9 +558,10 @@ fn check_header(format: Option<&serde_json::Value>, version: Option<&serde_json:
         }
     }
     match version.and_then(|v| v.as_u64()) {
-        Some(FORMAT_VERSION) => Ok(()),
+        Some(v) if (OLDEST_VERSION..=FORMAT_VERSION).contains(&v) => Ok(()),
         Some(other) => Err(Error::Format(format!(
-            "unsupported calibration version {other}; this build reads version {FORMAT_VERSION}"
+            "unsupported calibration version {other}; this build reads versions {OLDEST_VERSION} to \
+             {FORMAT_VERSION}"
         ))),
         None => Err(Error::Format(format!(
             "the calibration has no integer \"version\" (expected {FORMAT_VERSION})"
@@ -310,10 +615,30 @@ pub fn write_calibration_json(calibration: &Calibration) -> String {
 
 /// Reads a calibration written by [`write_calibration_json`] (or by hand, following the schema).
 pub fn read_calibration_json(text: &str) -> Result<Calibration> {
+    Ok(read_calibration_record(text)?.0)
+}
+
+/// A calibration with its budget, metadata and plateaus as version 2 JSON.
+pub fn write_calibration_record(calibration: &Calibration, extras: &CalibrationExtras) -> String {
+    let document = CalibrationDocument::from_record(calibration, extras);
+    match serde_json::to_string_pretty(&document) {
+        Ok(mut text) => {
+            text.push('\n');
+            text
+        }
+        Err(error) => format!("{{\"error\": \"{error}\"}}\n"),
+    }
+}
+
+/// Reads a version 1 or 2 calibration with what version 2 adds (empty for version 1). The
+/// returned calibration's `uncertainty` is the file's: the combined one when it has a budget.
+pub fn read_calibration_record(text: &str) -> Result<(Calibration, CalibrationExtras)> {
     let header: Header = serde_json::from_str(text).map_err(|error| json_error(&error))?;
     check_header(header.format.as_ref(), header.version.as_ref())?;
     let document: CalibrationDocument = serde_json::from_str(text).map_err(|error| json_error(&error))?;
-    document.to_calibration()
+    let calibration = document.to_calibration()?;
+    let extras = document.to_extras(&calibration.plan)?;
+    Ok((calibration, extras))
 }
 
 #[cfg(test)]
@@ -377,7 +702,8 @@ mod tests {
         let text = write_calibration_json(&sample(false));
         let value: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(value["format"], "accelcal-calibration");
-        assert_eq!(value["version"], 1);
+        assert_eq!(value["version"], 2);
+        assert_eq!(value["uncertainty_scope"], TYPE_A_ONLY);
         assert_eq!(value["method"], "paper");
         assert_eq!(value["model"], "linear");
         assert_eq!(value["units"]["input"], "g");
@@ -405,7 +731,9 @@ mod tests {
         use serde_json::json;
         check(|v| v["format"] = json!("imucal"), "\"format\" is \"imucal\"");
         check(|v| v.as_object_mut().unwrap().clear(), "no \"format\"");
-        check(|v| v["version"] = json!(2), "unsupported calibration version 2");
+        check(|v| v["version"] = json!(3), "unsupported calibration version 3");
+        check(|v| v["covariance"] = json!([[1.0]]), "invalid covariance");
+        check(|v| v["source_sha256"] = json!("abc"), "64 hexadecimal");
         check(|v| v["method"] = json!("magic"), "invalid method");
         check(|v| v["model"] = json!("cubic"), "invalid model");
         check(|v| v["model"] = json!("linear"), "must be null for a linear model");
@@ -423,6 +751,59 @@ mod tests {
         check(|v| v["plan"]["rig"]["radius_m"] = json!(-0.5), "invalid plan radius");
         check(|v| v["plan"]["positions"][0]["up"] = json!("+X"), "not orthogonal");
         check(|v| v["plan"]["positions"][0]["up"] = json!("sideways"), "expected a sensor axis");
+    }
+
+    #[test]
+    fn version_1_files_still_read() {
+        let calibration = sample(false);
+        let mut value: serde_json::Value =
+            serde_json::from_str(&write_calibration_json(&calibration)).unwrap();
+        value["version"] = serde_json::json!(1);
+        value.as_object_mut().unwrap().remove("uncertainty_scope");
+        let (back, extras) = read_calibration_record(&value.to_string()).unwrap();
+        assert_eq!(back, calibration);
+        assert_eq!(extras, CalibrationExtras::default());
+    }
+
+    #[test]
+    fn a_record_round_trips() {
+        use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
+        let mut plan = centrifuge12();
+        plan.rig_uncertainty =
+            Some(crate::plan::RigUncertainty { radius_m: Some(2e-4), ..Default::default() });
+        let noise = PlateauNoise { std: [1e-3; 3], count: 100, seed: 1 };
+        let plateaus =
+            noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
+        let options = crate::solve::SolveOptions::default();
+        let solution = crate::solve::calibrate(&plan, &plateaus, &options).unwrap();
+        let budget = crate::uncertainty::budget(&plan, &plateaus, &solution, &options).unwrap();
+        let mut meta = BTreeMap::new();
+        meta.insert("serial".to_string(), "SN-42".to_string());
+        let extras = CalibrationExtras {
+            budget: Some(budget.clone()),
+            meta,
+            plateaus: plateaus.clone(),
+            source_sha256: Some("ab".repeat(32)),
+        };
+        let text = write_calibration_record(&solution.calibration, &extras);
+        let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(value["coverage_factor"], 2.0);
+        assert_eq!(value["meta"]["serial"], "SN-42");
+        assert!(value["uncertainty_scope"].as_str().unwrap().contains("radius_m"));
+        assert_eq!(value["uncertainty_budget"][1]["parameter"], "k_xx");
+        assert!(value["uncertainty_budget"][1]["radius"].as_f64().unwrap() > 0.0);
+        assert_eq!(value["expanded"]["matrix"][0][0], 2.0 * budget.standard()[1]);
+        assert_eq!(value["uncertainty"]["matrix"][0][0], budget.standard()[1]);
+        let (back, read) = read_calibration_record(&text).unwrap();
+        assert_eq!(back.uncertainty.unwrap(), budget.as_uncertainty());
+        let read_budget = read.budget.unwrap();
+        assert_eq!(read_budget.covariance, budget.covariance);
+        assert_eq!(read_budget.scope, budget.scope);
+        assert_eq!(
+            read.plateaus,
+            plateaus.iter().map(|p| Plateau { span: None, ..p.clone() }).collect::<Vec<_>>()
+        );
+        assert_eq!(read.meta["serial"], "SN-42");
     }
 
     #[test]
