@@ -24,6 +24,7 @@ pub mod backend;
 mod comparison;
 mod envelope;
 mod fit;
+pub mod reading_uncertainty;
 mod time_series;
 
 pub use comparison::{ErrorComparison, ErrorRow, error_comparison};
