@@ -8,7 +8,7 @@ use crate::output::{note, print, write_file};
 use crate::pipeline::{DetectArgs, plateau_table_text, plateaus_of};
 use crate::report::describe;
 use accelcal::export::html_report::Report;
-use accelcal::formats::calibration_json::write_calibration_json;
+use accelcal::formats::calibration_json::write_calibration_record;
 use accelcal::solve::{Method, ModelKind, SolveOptions, calibrate};
 use std::path::PathBuf;
 
@@ -119,9 +119,21 @@ pub fn run(args: &Args) -> CliResult {
     }
     let solution = calibrate(&plan, &found.plateaus, &options)
         .map_err(|error| Failure::input(format!("{}: {error}", args.data.display())))?;
-    let calibration = &solution.calibration;
-    let warnings: Vec<String> = found.warnings.iter().chain(&solution.warnings).cloned().collect();
-    let json = write_calibration_json(calibration);
+    let mut warnings: Vec<String> = found.warnings.iter().chain(&solution.warnings).cloned().collect();
+    // The uncertainty budget (issue 9): the combined uncertainty replaces the solver's noise-only one.
+    let hash_source =
+        (args.output.is_some() || args.exports.certificate.is_some()).then_some(args.data.as_path());
+    let (budgeted, extras) = crate::commands::export::with_budget(
+        &plan,
+        &found.plateaus,
+        &solution,
+        &options,
+        &args.exports,
+        hash_source,
+        &mut warnings,
+    )?;
+    let calibration = &budgeted;
+    let json = write_calibration_record(calibration, &extras);
     if let Some(path) = &args.output {
         write_file(path, json.as_bytes())?;
         note(args.quiet, &format!("wrote {}", path.display()));
@@ -142,11 +154,12 @@ pub fn run(args: &Args) -> CliResult {
         envelope: envelope.as_ref(),
         time_series: None,
     };
-    args.exports.write(calibration, &report, args.quiet)?;
+    args.exports.write_with(calibration, &extras, &report, args.quiet)?;
     if args.json {
         print(&json)
     } else {
         let mut text = describe(calibration, &warnings);
+        text.push_str(&crate::commands::export::scope_lines(&extras));
         if let Some(refit) = &solution.refit_without {
             text.push_str(&format!(
                 "\nA refit without the flagged plateaus ({}) gives:\n\n",

@@ -1,16 +1,27 @@
 //! `accelcal export`: a calibration file (accelcal's JSON or imucal's) into other formats.
 //!
-//! The same `--imucal`, `--c-header` and `--report` flags work on `accelcal calibrate`.
+//! The same `--imucal`, `--c-header`, `--report`, `--certificate` and `--meta` flags work on
+//! `accelcal calibrate`.
 
-use crate::failure::{CliResult, Failure, Plain};
-use crate::input::{check_gravity, display, load_calibration};
+use crate::failure::{CliResult, Failure, InFile, Plain};
+use crate::input::{check_gravity, display, load_calibration, read_text};
 use crate::output::{note, write_file};
-use accelcal::export::c_header::write_c_header;
+use accelcal::export::c_header::write_c_header_with_budget;
+use accelcal::export::certificate::{Sha256Stream, certificate, parse_meta};
 use accelcal::export::html_report::{Report, html_report};
-use accelcal::formats::calibration_json::write_calibration_json;
+use accelcal::formats::calibration_json::{
+    CalibrationExtras, read_calibration_record, write_calibration_record,
+};
 use accelcal::formats::imucal_json::write_imucal_json;
-use accelcal::solve::Calibration;
-use std::path::PathBuf;
+use accelcal::solve::{Calibration, Solution, SolveOptions};
+use accelcal::uncertainty::{TYPE_A_ONLY, budget};
+use accelcal::{Plan, Plateau};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+fn meta_argument(text: &str) -> Result<(String, String), String> {
+    parse_meta(text)
+}
 
 /// Files a calibration can be exported to.
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -25,15 +36,32 @@ pub struct ExportArgs {
     /// Write a self-contained HTML report (parameters, fit, plots, the calibration JSON) to this file.
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
+    /// Write a calibration certificate (self-contained HTML, A4 print layout) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub certificate: Option<PathBuf>,
+    /// Identity and conditions, stored in the calibration JSON and shown on the certificate
+    /// (repeatable): sensor, serial, customer, operator, date, temperature_c, rig, traceability, notes.
+    #[arg(long = "meta", value_name = "KEY=VALUE", value_parser = meta_argument)]
+    pub meta: Vec<(String, String)>,
 }
 
 impl ExportArgs {
     pub fn any(&self) -> bool {
-        self.imucal.is_some() || self.c_header.is_some() || self.report.is_some()
+        self.imucal.is_some()
+            || self.c_header.is_some()
+            || self.report.is_some()
+            || self.certificate.is_some()
     }
 
-    /// Writes every requested file; `report` holds what the HTML report shows beyond the calibration.
-    pub fn write(&self, calibration: &Calibration, report: &Report<'_>, quiet: bool) -> CliResult {
+    /// Writes every requested file; `report` holds what the HTML report shows beyond the calibration,
+    /// `extras` the budget, metadata and plateaus of a version 2 calibration.
+    pub fn write_with(
+        &self,
+        calibration: &Calibration,
+        extras: &CalibrationExtras,
+        report: &Report<'_>,
+        quiet: bool,
+    ) -> CliResult {
         if let Some(path) = &self.imucal {
             let text = write_imucal_json(calibration).plain()?;
             write_file(path, text.as_bytes())?;
@@ -45,12 +73,92 @@ impl ExportArgs {
             note(quiet, &format!("wrote {} (HTML report)", path.display()));
         }
         if let Some(path) = &self.c_header {
-            let text = write_c_header(calibration).plain()?;
+            let text = write_c_header_with_budget(calibration, extras.budget.as_ref()).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (C header)", path.display()));
         }
+        if let Some(path) = &self.certificate {
+            let text = certificate(calibration, extras).plain()?;
+            write_file(path, text.as_bytes())?;
+            note(quiet, &format!("wrote {} (calibration certificate)", path.display()));
+        }
         Ok(())
     }
+
+    /// `--meta` pairs added to (and replacing) those in `extras`.
+    pub fn add_meta(&self, extras: &mut CalibrationExtras) {
+        for (key, value) in &self.meta {
+            extras.meta.insert(key.clone(), value.clone());
+        }
+    }
+}
+
+/// SHA-256 (hex) of a file, read in 16 MiB pieces.
+pub fn hash_file(path: &Path) -> CliResult<String> {
+    let mut file = std::fs::File::open(path).map_err(|error| Failure::io(path, "read", error))?;
+    let mut stream = Sha256Stream::new();
+    let mut buffer = vec![0u8; 16 << 20];
+    loop {
+        let read = file.read(&mut buffer).map_err(|error| Failure::io(path, "read", error))?;
+        if read == 0 {
+            break;
+        }
+        stream.update(&buffer[..read]);
+    }
+    Ok(stream.finish())
+}
+
+/// The calibration with its uncertainty budget (the combined uncertainty replacing the solver's) and
+/// the extras of the calibration JSON: `--meta`, the plateaus, and the source's hash when `hash`.
+/// A budget that cannot be made leaves the solver's uncertainty, with a warning.
+pub fn with_budget(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    solution: &Solution,
+    options: &SolveOptions,
+    exports: &ExportArgs,
+    source: Option<&Path>,
+    warnings: &mut Vec<String>,
+) -> CliResult<(Calibration, CalibrationExtras)> {
+    let mut calibration = solution.calibration.clone();
+    let mut extras = CalibrationExtras::default();
+    match budget(plan, plateaus, solution, options) {
+        Ok(b) => {
+            calibration.uncertainty = Some(b.as_uncertainty());
+            extras.budget = Some(b);
+        }
+        Err(error) => warnings.push(format!("no uncertainty budget: {error}")),
+    }
+    exports.add_meta(&mut extras);
+    extras.plateaus = plateaus
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !solution.saturated.contains(i))
+        .map(|(_, p)| p.clone())
+        .collect();
+    if let Some(path) = source {
+        extras.source_sha256 = Some(hash_file(path)?);
+    }
+    Ok((calibration, extras))
+}
+
+/// The lines the text report adds about the uncertainties: what they cover, and the budget's notes.
+pub fn scope_lines(extras: &CalibrationExtras) -> String {
+    let mut text = String::from("\nUncertainties (k = 1; expanded U = 2u): ");
+    match &extras.budget {
+        Some(b) => {
+            text.push_str(&b.scope.statement());
+            text.push('\n');
+            for line in &b.notes {
+                text.push_str(&format!("  note: {line}\n"));
+            }
+        }
+        None => {
+            text.push_str(TYPE_A_ONLY);
+            text.push('\n');
+        }
+    }
+    text
 }
 
 #[derive(Debug, clap::Args)]
@@ -78,12 +186,20 @@ pub fn run(args: &Args) -> CliResult {
     if let Some(gravity) = args.gravity {
         check_gravity(gravity)?;
     }
-    let calibration = load_calibration(&args.calibration, args.gravity)?;
+    let (calibration, mut extras) = {
+        let text = read_text(&args.calibration)?;
+        if text.contains("\"accelcal-calibration\"") {
+            read_calibration_record(&text).in_file(&args.calibration)?
+        } else {
+            (load_calibration(&args.calibration, args.gravity)?, CalibrationExtras::default())
+        }
+    };
+    args.exports.add_meta(&mut extras);
     if let Some(path) = &args.output {
-        write_file(path, write_calibration_json(&calibration).as_bytes())?;
+        write_file(path, write_calibration_record(&calibration, &extras).as_bytes())?;
         note(args.quiet, &format!("wrote {} (accelcal calibration JSON)", path.display()));
     }
     let files = [display(&args.calibration)];
     let report = Report { files: &files, ..Report::new(&calibration) };
-    args.exports.write(&calibration, &report, args.quiet)
+    args.exports.write_with(&calibration, &extras, &report, args.quiet)
 }

@@ -22,6 +22,53 @@ pub fn write_c_header(calibration: &Calibration) -> Result<String> {
     write_c_header_with_prefix(calibration, DEFAULT_PREFIX)
 }
 
+/// The header with a comment giving the standard uncertainty (k = 1) of a compensated reading along
+/// each axis at a few inputs, from the budget's full covariance (issue 9); without a budget, the
+/// comment says that the uncertainty is not known.
+pub fn write_c_header_with_budget(
+    calibration: &Calibration,
+    budget: Option<&crate::uncertainty::UncertaintyBudget>,
+) -> Result<String> {
+    let mut text = write_c_header(calibration)?;
+    let mut comment =
+        String::from("/* Uncertainty of a compensated reading a (g), k = 1, from the calibration alone\n");
+    match budget {
+        Some(b) => {
+            let range = crate::uncertainty::calibrated_range(&calibration.plan);
+            let _ = writeln!(comment, " * ({}).", comment_text(&b.scope.statement()));
+            let _ = writeln!(
+                comment,
+                " * Input along one axis (g) -> u(a) on that axis (g); beyond the calibrated range it is extrapolated."
+            );
+            for axis in 0..3 {
+                let top = range[axis].max(1.0);
+                let mut cells = Vec::new();
+                for factor in [0.0, 0.5, 1.0, 1.5] {
+                    let mut input = [0.0; 3];
+                    input[axis] = factor * top;
+                    let u = crate::uncertainty::compensated_uncertainty(
+                        &calibration.model,
+                        &b.covariance,
+                        input,
+                    )?;
+                    let mark = if factor > 1.0 { " (extrapolated)" } else { "" };
+                    cells.push(format!("{} g: {:.2e}{mark}", factor * top, u[axis]));
+                }
+                let _ = writeln!(comment, " *   {}: {}", AXIS_NAMES[axis], cells.join(", "));
+            }
+        }
+        None => {
+            let _ = writeln!(comment, " * is not known: the calibration carries no uncertainty budget.");
+        }
+    }
+    comment.push_str(" */\n");
+    match text.find("*/\n") {
+        Some(end) => text.insert_str(end + 3, &format!("\n{comment}")),
+        None => text.insert_str(0, &comment),
+    }
+    Ok(text)
+}
+
 /// The header with identifiers starting with `prefix`, which must be a C identifier.
 pub fn write_c_header_with_prefix(calibration: &Calibration, prefix: &str) -> Result<String> {
     check_identifier(prefix)?;
@@ -199,6 +246,31 @@ pub fn parse_array(header: &str, name: &str) -> Option<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_budget_comment_gives_the_reading_uncertainty() {
+        use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
+        let plan = crate::plan::centrifuge12();
+        let noise = PlateauNoise { std: [1e-3; 3], count: 100, seed: 1 };
+        let plateaus =
+            noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
+        let options = crate::solve::SolveOptions::default();
+        let solution = crate::solve::calibrate(&plan, &plateaus, &options).unwrap();
+        let budget = crate::uncertainty::budget(&plan, &plateaus, &solution, &options).unwrap();
+        let text = write_c_header_with_budget(&solution.calibration, Some(&budget)).unwrap();
+        assert!(text.contains("Uncertainty of a compensated reading"), "{text}");
+        assert!(text.contains(crate::uncertainty::TYPE_A_ONLY));
+        assert!(text.contains("(extrapolated)"));
+        let u0 = crate::uncertainty::compensated_uncertainty(
+            &solution.calibration.model,
+            &budget.covariance,
+            [0.0; 3],
+        )
+        .unwrap();
+        assert!(text.contains(&format!(" *   x: 0 g: {:.2e}", u0[0])), "{text}");
+        let none = write_c_header_with_budget(&solution.calibration, None).unwrap();
+        assert!(none.contains("is not known"));
+    }
     use crate::export::test_support;
 
     fn check(name: &str, header: &str, expected: &[f64]) {
