@@ -121,8 +121,8 @@ pub fn run(args: &Args) -> CliResult {
         .map_err(|error| Failure::input(format!("{}: {error}", args.data.display())))?;
     let mut warnings: Vec<String> = found.warnings.iter().chain(&solution.warnings).cloned().collect();
     // The uncertainty budget (issue 9): the combined uncertainty replaces the solver's noise-only one.
-    let hash_source =
-        (args.output.is_some() || args.exports.certificate.is_some()).then_some(args.data.as_path());
+    let hash_source = (args.output.is_some() || args.json || args.exports.certificate.is_some())
+        .then_some(args.data.as_path());
     let (budgeted, extras) = crate::commands::export::with_budget(
         &plan,
         &found.plateaus,
