@@ -32,7 +32,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::plan::{Position, Rig, RigUncertainty};
-use crate::solve::{ModelKind, Solution, SolveOptions, Uncertainty, calibrate, lsq};
+use crate::solve::{ModelChoice, ModelKind, Solution, SolveOptions, Uncertainty, calibrate, lsq};
 use crate::{AXIS_NAMES, Error, Plan, Plateau, Result, SensorModel, Vec3};
 
 /// What every output shows next to the numbers when the plan states no rig tolerances.
@@ -400,28 +400,37 @@ fn mean_shifts(
         .collect()
 }
 
-/// The plateaus a solution used (the saturated ones left out), and the options for re-fitting them
-/// the same way without screening.
+/// The plateaus a solution used (those it left out, saturated or excluded, dropped), and the options
+/// for re-fitting them the same way: the model it chose, no screening, no outlier search.
 fn used_plateaus(
     plateaus: &[Plateau],
     solution: &Solution,
     options: &SolveOptions,
+    kind: ModelKind,
 ) -> (Vec<Plateau>, SolveOptions) {
-    let used = plateaus
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| !solution.saturated.contains(i))
-        .map(|(_, p)| p.clone())
-        .collect();
-    let refit = SolveOptions { rails: None, outlier_threshold: None, ..options.clone() };
+    let left_out = |i: usize| {
+        solution.saturated.contains(&i) || solution.calibration.fit.excluded.iter().any(|e| e.plateau == i)
+    };
+    let used = plateaus.iter().enumerate().filter(|(i, _)| !left_out(*i)).map(|(_, p)| p.clone()).collect();
+    let refit = SolveOptions {
+        model: ModelChoice::Fixed(kind),
+        rails: None,
+        outlier_threshold: None,
+        exclude: Vec::new(),
+        ..options.clone()
+    };
     (used, refit)
 }
 
 /// `∂θ/∂U`: column `3·j + c` is the change of every parameter per unit change of plateau `j`'s mean on
 /// channel `c`. The estimators are linear in the means, so a one-sided difference is exact up to
 /// rounding (the test `type_a_only_matches_the_lsq_covariance` checks it against lsq's covariance).
-fn mean_sensitivity(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Result<Vec<Vec<f64>>> {
-    let kind = options.model;
+fn mean_sensitivity(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    options: &SolveOptions,
+    kind: ModelKind,
+) -> Result<Vec<Vec<f64>>> {
     let base = parameter_vector(&calibrate(plan, plateaus, options)?.calibration.model, kind);
     let mut work = plateaus.to_vec();
     let mut columns = Vec::with_capacity(3 * plateaus.len());
@@ -476,14 +485,14 @@ pub fn budget(
     solution: &Solution,
     options: &SolveOptions,
 ) -> Result<UncertaintyBudget> {
-    let (used, refit) = used_plateaus(plateaus, solution, options);
-    let kind = options.model;
+    let kind = solution.calibration.model_kind();
+    let (used, refit) = used_plateaus(plateaus, solution, options, kind);
     let names = lsq::parameter_names(kind);
     let width = names.len();
     let nominal = calibrate(plan, &used, &refit)?;
     let model = nominal.calibration.model.clone();
     let values = parameter_vector(&model, kind);
-    let columns = mean_sensitivity(plan, &used, &refit)?;
+    let columns = mean_sensitivity(plan, &used, &refit, kind)?;
     let mut notes = Vec::new();
 
     // Variances of the means: the plateaus' own, else each channel's residual scatter.

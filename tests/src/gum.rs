@@ -265,7 +265,11 @@ pub fn coverage_study(config: &CoverageConfig) -> Vec<CoverageRow> {
     let truth_model = truth_model(config.model);
     let truth = parameter_vector(&truth_model, config.model);
     let names = lsq::parameter_names(config.model);
-    let options = SolveOptions { method: config.method, model: config.model, ..SolveOptions::default() };
+    let options = SolveOptions {
+        method: config.method,
+        model: accelcal::solve::ModelChoice::Fixed(config.model),
+        ..SolveOptions::default()
+    };
     let width = truth.len();
     let mut estimates = vec![Vec::with_capacity(config.runs); width];
     let mut reported_sq = vec![0.0; width];
