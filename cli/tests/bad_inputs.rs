@@ -76,10 +76,11 @@ fn has_non_finite(text: &str) -> bool {
         .any(|word| matches!(word.to_ascii_lowercase().as_str(), "nan" | "inf" | "infinity"))
 }
 
-/// The calibration JSON of a run without the member that names the input file.
+/// The calibration JSON of a run without the members that name the input file (its name and hash).
 fn calibration_of(run: &Run) -> Option<Value> {
     let mut json: Value = serde_json::from_str(&run.stdout).ok()?;
     json.as_object_mut()?.remove("source");
+    json.as_object_mut()?.remove("source_sha256");
     Some(json)
 }
 

@@ -1,5 +1,10 @@
 //! Shared helpers of the end-to-end checks.
 
+// Loops over the three channels and axes read best with an index.
+#![allow(clippy::needless_range_loop)]
+
 pub mod gum;
 pub mod monte_carlo;
+pub mod oracle;
 pub mod paper;
+pub mod rig_sim;

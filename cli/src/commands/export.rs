@@ -43,6 +43,10 @@ pub struct ExportArgs {
     /// (repeatable): sensor, serial, customer, operator, date, temperature_c, rig, traceability, notes.
     #[arg(long = "meta", value_name = "KEY=VALUE", value_parser = meta_argument)]
     pub meta: Vec<(String, String)>,
+    /// Write the gravity directions of the plateaus on equal-area discs (both hemispheres) as SVG; for
+    /// `calibrate`, which has the plateaus.
+    #[arg(long, value_name = "FILE")]
+    pub orientation_svg: Option<PathBuf>,
 }
 
 impl ExportArgs {
@@ -51,6 +55,7 @@ impl ExportArgs {
             || self.c_header.is_some()
             || self.report.is_some()
             || self.certificate.is_some()
+            || self.orientation_svg.is_some()
     }
 
     /// Writes every requested file; `report` holds what the HTML report shows beyond the calibration,
@@ -71,6 +76,12 @@ impl ExportArgs {
             let text = html_report(&Report { calibration, ..*report }).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (HTML report)", path.display()));
+        }
+        if let Some(path) = &self.orientation_svg {
+            let directions = accelcal::solve::free::directions(&calibration.model, report.plateaus);
+            let text = accelcal::export::svg::orientation_plot(&directions, Default::default()).plain()?;
+            write_file(path, text.as_bytes())?;
+            note(quiet, &format!("wrote {} (orientation plot)", path.display()));
         }
         if let Some(path) = &self.c_header {
             let text = write_c_header_with_budget(calibration, extras.budget.as_ref()).plain()?;
