@@ -2,12 +2,13 @@
 //!
 //! Each run draws a rig from the stated tolerances (radius, each element offset component, the rate
 //! scale, local g, and three mounting angles per position), makes a `centrifuge12` campaign's
-//! plateaus from it with a kinematic model written here in the lab frame (not the core's
+//! plateaus from it with the independent kinematic oracle ([`crate::oracle`], not the core's
 //! `Plan::element_inputs`), adds the noise of each plateau mean, and calibrates with the nominal
 //! plan. The budget's ±2u intervals must cover the truth in about 95% of the estimates, and its u
 //! must match the scatter of the estimates.
 
-use accelcal::plan::{Centrifuge, Plan, Position, RigUncertainty, centrifuge12};
+use crate::oracle;
+use accelcal::plan::{Centrifuge, Plan, RigUncertainty, centrifuge12};
 use accelcal::simulate::plateaus::{second_order_paper, table2_model};
 use accelcal::solve::{Method, ModelKind, SolveOptions, calibrate, lsq};
 use accelcal::uncertainty::{budget, parameter_vector};
@@ -99,72 +100,22 @@ fn centrifuge(plan: &Plan) -> Option<&Centrifuge> {
     }
 }
 
-type Mat = [[f64; 3]; 3];
-
-fn mat_mul(a: &Mat, b: &Mat) -> Mat {
-    let mut out = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            out[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    out
-}
-
-fn apply(m: &Mat, v: Vec3) -> Vec3 {
-    [0, 1, 2].map(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
-}
-
-fn apply_transposed(m: &Mat, v: Vec3) -> Vec3 {
-    [0, 1, 2].map(|i| m[0][i] * v[0] + m[1][i] * v[1] + m[2][i] * v[2])
-}
-
-/// Elementary rotations about x, then y, then z (sensor frame), composed.
-fn mount_rotation(angles: Vec3) -> Mat {
-    let (sx, cx) = angles[0].sin_cos();
-    let (sy, cy) = angles[1].sin_cos();
-    let (sz, cz) = angles[2].sin_cos();
-    let rx = [[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]];
-    let ry = [[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]];
-    let rz = [[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]];
-    mat_mul(&rz, &mat_mul(&ry, &rx))
-}
-
-/// The sensor-to-lab matrix of a position: the lab has the spin axis along +Z, the arm along +X
-/// with the mount centre at (R0, 0, 0). The axis toward the centre maps to −X, the up axis to +Z.
-fn sensor_to_lab(position: &Position) -> Mat {
-    let Some(toward) = position.toward_centre else { panic!("a centrifuge position") };
-    let inward = toward.unit();
-    let up = position.up.unit();
-    // Lab X is −inward, lab Z is up, lab Y = Z × X, all in sensor coordinates; the rows of the
-    // lab-to-sensor matrix's transpose.
-    let x = [-inward[0], -inward[1], -inward[2]];
-    let z = up;
-    let y = [z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]];
-    // Rows = lab axes in sensor coordinates: this is lab-from-sensor.
-    [x, y, z]
-}
-
-/// Specific force (g of the plan) at each element, from the lab-frame kinematics: the element at
-/// `c + M·p` turns about the lab Z axis at ω, so its acceleration is `−ω²·(x, y, 0)`; the specific
-/// force is that minus gravity `(0, 0, −g_true)`, seen in the sensor frame.
+/// Specific force (g of the plan) at each element of position `position_index` at `set_g`, on the
+/// true rig, from the independent kinematic oracle ([`crate::oracle`]): the rig turns at the rate
+/// the plan asks for times its true rate scale, with its true radius, offsets, g and mounting.
 pub fn lab_frame_inputs(plan: &Plan, rig: &TrueRig, position_index: usize, set_g: f64) -> [Vec3; 3] {
+    let (mut oracle_rig, steps) = oracle::from_plan(plan);
     let Some(c) = centrifuge(plan) else { panic!("a centrifuge plan") };
-    let position = &plan.positions[position_index];
-    // The rig was driven at the rate the plan asks for, ω² = set·g/R0 (nominal values).
-    let omega2 = set_g * c.gravity_m_s2 / c.radius_m * rig.rate_scale * rig.rate_scale;
-    let lab_from_sensor = mat_mul(&sensor_to_lab(position), &mount_rotation(rig.mounts[position_index]));
-    let mut out = [[0.0; 3]; 3];
-    for (element, input) in out.iter_mut().enumerate() {
-        let offset = apply(&lab_from_sensor, rig.element_positions_m[element]);
-        let place = [rig.radius_m + offset[0], offset[1], offset[2]];
-        let acceleration = [-omega2 * place[0], -omega2 * place[1], 0.0];
-        let g_true = c.gravity_m_s2 * rig.gravity_scale;
-        let specific = [acceleration[0], acceleration[1], acceleration[2] + g_true];
-        let sensor = apply_transposed(&lab_from_sensor, specific);
-        *input = sensor.map(|v| v / c.gravity_m_s2);
-    }
-    out
+    oracle_rig.errors = oracle::RigErrors {
+        radius_m: rig.radius_m - c.radius_m,
+        rate_scale: rig.rate_scale - 1.0,
+        gravity_m_s2: c.gravity_m_s2 * (rig.gravity_scale - 1.0),
+        element_offsets_m: [0, 1, 2]
+            .map(|e| [0, 1, 2].map(|k| rig.element_positions_m[e][k] - c.element_positions_m[e][k])),
+    };
+    let mut position = steps[position_index].position.clone();
+    position.misalignment_rad = rig.mounts[position_index];
+    oracle_rig.plateau_forces(&position, set_g)
 }
 
 /// Output of element `channel` for its input, `U = U0 + K·a (+ K2·a²)`.

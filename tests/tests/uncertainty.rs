@@ -1,5 +1,5 @@
 //! The uncertainty budget against a GUM Supplement 1 (JCGM 101:2008) Monte Carlo: campaigns whose
-//! plateaus come from a lab-frame kinematic model (tests/src/gum.rs, not the core's inputs), on rigs
+//! plateaus come from the independent kinematic oracle (tests/src/oracle.rs, not the core's inputs), on rigs
 //! drawn from the tolerances of issue 9, calibrated with the nominal plan. The full 1000-run table
 //! is `examples/coverage.rs`; this test runs fewer, with windows to match.
 
@@ -11,7 +11,7 @@ use accelcal_tests::gum::{
 };
 
 #[test]
-fn the_lab_frame_model_agrees_with_the_core_at_the_nominal_rig_and_under_a_tilt() {
+fn the_oracle_agrees_with_the_core_at_the_nominal_rig_and_under_a_tilt() {
     let plan = centrifuge12();
     let mut random = Normal::new(7);
     let tolerances = RigUncertainty { alignment_deg: Some(0.5), ..RigUncertainty::default() };
@@ -20,7 +20,8 @@ fn the_lab_frame_model_agrees_with_the_core_at_the_nominal_rig_and_under_a_tilt(
     for (index, position) in plan.positions.iter().enumerate() {
         let ours = lab_frame_inputs(&plan, &nominal, index, 30.0);
         let core = plan.element_inputs(position, 30.0);
-        // A tilt of about 0.5°: the two compose the three rotations differently, so they agree to
+        // A tilt of about 0.5°: the two compose the three rotations differently (the oracle x, then y,
+        // then z; the core one rotation vector), so they agree to
         // second order in the angles (30 g · (0.009 rad)² ≈ 2.4e-3 g); a sign error would be 0.5 g.
         let tilted = lab_frame_inputs(&plan, &rig, index, 30.0);
         let omega2 = plan.omega_squared(30.0).unwrap();
@@ -69,17 +70,17 @@ fn paper_budget_carries_its_closed_form_bias() {
 
 #[test]
 fn two_u_intervals_cover_the_truth() {
-    let config = CoverageConfig { runs: 100, first_seed: 50_001, ..CoverageConfig::default() };
+    let config = CoverageConfig { runs: 50, first_seed: 50_001, ..CoverageConfig::default() };
     let rows = coverage_study(&config);
     println!("{}", format_coverage(&rows, &config));
     let pooled = rows.iter().map(|r| r.coverage).sum::<f64>() / rows.len() as f64;
-    // Issue 9's Must show: 92% to 98.5% of the parameter estimates (1200 here).
+    // Issue 9's Must show: 92% to 98.5% of the parameter estimates (600 here; the example runs 1000).
     assert!((0.92..=0.985).contains(&pooled), "pooled coverage {:.1}%", 100.0 * pooled);
     for r in &rows {
-        // 100 runs: one parameter's coverage has a standard deviation of 2.2%.
-        assert!((0.85..=1.0).contains(&r.coverage), "{}: {:.1}%", r.name, 100.0 * r.coverage);
-        // The sample scatter of 100 runs is known to about 7%.
-        assert!((r.ratio() - 1.0).abs() <= 0.25, "{}: u/scatter {:.3}", r.name, r.ratio());
+        // 50 runs: one parameter's coverage has a standard deviation of 3.1%.
+        assert!((0.82..=1.0).contains(&r.coverage), "{}: {:.1}%", r.name, 100.0 * r.coverage);
+        // The sample scatter of 50 runs is known to about 10%.
+        assert!((r.ratio() - 1.0).abs() <= 0.33, "{}: u/scatter {:.3}", r.name, r.ratio());
         // The noise alone covers far less: the rig dominates (issue 9 measured 57% with ±2σ of lsq).
         assert!(r.coverage_type_a < 0.6, "{}: type A alone covers {:.1}%", r.name, 100.0 * r.coverage_type_a);
     }

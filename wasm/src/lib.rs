@@ -11,6 +11,7 @@
 
 pub mod api;
 pub mod boundary;
+pub mod certificate;
 pub mod compensate;
 pub mod exports;
 pub mod formats;
