@@ -1,5 +1,5 @@
 //! Prints the GUM Monte Carlo coverage table (JCGM 101) of the uncertainty budget:
-//! `cargo run -p accelcal-tests --release --example coverage [RUNS] [lsq|paper] [linear|quadratic]`.
+//! `cargo run -p accelcal-tests --release --example coverage [RUNS] [lsq|paper] [linear|quadratic] [FIRST_SEED]`.
 //!
 //! Target (issue 9): at k = 2 every parameter's interval covers the truth in 93-97% of 1000+ runs,
 //! and the budget's u is within 10% of the Monte Carlo scatter.
@@ -12,7 +12,8 @@ fn main() {
     let runs = args.next().and_then(|a| a.parse().ok()).unwrap_or(1000);
     let method = args.next().and_then(|a| Method::parse(&a)).unwrap_or(Method::Lsq);
     let model = args.next().and_then(|a| ModelKind::parse(&a)).unwrap_or(ModelKind::Linear);
-    let config = CoverageConfig { runs, method, model, ..CoverageConfig::default() };
+    let first_seed = args.next().and_then(|a| a.parse().ok()).unwrap_or(1);
+    let config = CoverageConfig { runs, method, model, first_seed, ..CoverageConfig::default() };
     let start = std::time::Instant::now();
     let rows = coverage_study(&config);
     print!("{}", format_coverage(&rows, &config));
