@@ -442,9 +442,12 @@ impl CalibrationDocument {
         }
         for (index, p) in self.plateaus.iter().flatten().enumerate() {
             let name = format!("plateaus[{index}]");
-            let position = plan.position_index(&p.position).ok_or_else(|| {
-                Error::invalid(&name, format!("names position \"{}\" that the plan lacks", p.position))
-            })?;
+            // A plan without positions (hand-held orientations) names none.
+            let free = plan.positions.is_empty() && p.position.is_empty();
+            let position =
+                free.then_some(0).or_else(|| plan.position_index(&p.position)).ok_or_else(|| {
+                    Error::invalid(&name, format!("names position \"{}\" that the plan lacks", p.position))
+                })?;
             let finite = p.mean.iter().chain(p.std.iter().flatten()).chain(&[p.set_g]).all(|v| v.is_finite())
                 && p.omega_rad_s.is_none_or(|w| w.is_finite() && w >= 0.0);
             if !finite || p.set_g < 0.0 || p.std.is_some_and(|s| s.iter().any(|v| *v < 0.0)) {
