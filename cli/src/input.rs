@@ -54,7 +54,7 @@ impl PlanArgs {
     /// The plan given (`file_plan`, from FILE@PLAN, before `--plan`), or recognition from the data.
     pub fn spec(&self, file_plan: Option<&str>) -> CliResult<PlanSpec> {
         match file_plan.or(self.plan.as_deref()) {
-            Some(spec) => Ok(PlanSpec::Given(load_plan(spec, self.gravity)?)),
+            Some(spec) => Ok(PlanSpec::Given(Box::new(load_plan(spec, self.gravity)?))),
             None => {
                 if let Some(gravity) = self.gravity {
                     check_gravity(gravity)?;
@@ -68,7 +68,7 @@ impl PlanArgs {
 /// The plan of a data file: given, or to be recognised from the data among the presets.
 #[derive(Debug, Clone)]
 pub enum PlanSpec {
-    Given(Plan),
+    Given(Box<Plan>),
     Recognise(Box<Candidates>),
 }
 

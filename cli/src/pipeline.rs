@@ -173,7 +173,7 @@ pub fn plateaus_of(
     match kind {
         DataKind::PlateauTable => {
             let (plan, plan_choice) = match plan {
-                PlanSpec::Given(plan) => (plan.clone(), None),
+                PlanSpec::Given(plan) => ((**plan).clone(), None),
                 PlanSpec::Recognise(candidates) => {
                     let labels = plateau_table_labels(path)?;
                     let choice = recognise_labels(&labels, candidates).in_file(path)?;
@@ -270,7 +270,7 @@ fn run_session(
         allow_partial: detect.allow_partial,
     };
     let session = match plan {
-        PlanSpec::Given(plan) => Session::new(plan.clone(), options),
+        PlanSpec::Given(plan) => Session::new((**plan).clone(), options),
         PlanSpec::Recognise(candidates) => Session::recognising((**candidates).clone(), options),
     }
     .map_err(|error| with_flags(error, &DETECT_FLAGS, ""))?;

@@ -28,6 +28,7 @@ pub mod recognise;
 pub mod session;
 pub mod simulate;
 pub mod solve;
+pub mod uncertainty;
 
 pub use error::{Error, Result};
 pub use model::SensorModel;

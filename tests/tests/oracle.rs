@@ -97,6 +97,7 @@ fn agrees_with_the_core_on_random_plans() {
                 element_positions_m: elements,
             }),
             positions,
+            rig_uncertainty: None,
         };
         plan.validate().unwrap();
         worst = worst.max(compare_plan(&plan, &[]));

@@ -9,7 +9,7 @@ use crate::pipeline::{DetectArgs, Plateaus, plateau_table_text, plateaus_of};
 use crate::report::describe;
 use accelcal::export::html_report::Report;
 use accelcal::formats::calibration_json::{
-    PlanChoiceDocument, Provenance, SourceDocument, write_calibration_json_with,
+    PlanChoiceDocument, Provenance, SourceDocument, write_calibration_record,
 };
 use accelcal::recognise::PlanChoice;
 use accelcal::solve::joint::{Source, merge, sigma_table, solve as solve_joint};
@@ -193,11 +193,24 @@ pub fn run(args: &Args) -> CliResult {
     }
     let mut solution = calibrate(&plan, &found.plateaus, &options)
         .map_err(|error| Failure::input(format!("{}: {error}", path.display())))?;
-    let warnings: Vec<String> = found.warnings.iter().chain(&solution.warnings).cloned().collect();
+    let mut warnings: Vec<String> = found.warnings.iter().chain(&solution.warnings).cloned().collect();
+    // The uncertainty budget (issue 9): the combined uncertainty replaces the solver's noise-only one.
+    let hash_source =
+        (args.output.is_some() || args.json || args.exports.certificate.is_some()).then_some(path.as_path());
+    let (mut budgeted, mut extras) = crate::commands::export::with_budget(
+        &plan,
+        &found.plateaus,
+        &solution,
+        &options,
+        &args.exports,
+        hash_source,
+        &mut warnings,
+    )?;
+    extras.provenance = Provenance { plan_choice: choice_document(&found.plan_choice), sources: Vec::new() };
     solution.calibration.warnings = warnings.clone();
-    let calibration = &solution.calibration;
-    let provenance = Provenance { plan_choice: choice_document(&found.plan_choice), sources: Vec::new() };
-    let json = write_calibration_json_with(calibration, &provenance);
+    budgeted.warnings = warnings.clone();
+    let calibration = &budgeted;
+    let json = write_calibration_record(calibration, &extras);
     if let Some(path) = &args.output {
         write_file(path, json.as_bytes())?;
         note(args.quiet, &format!("wrote {}", path.display()));
@@ -223,11 +236,11 @@ pub fn run(args: &Args) -> CliResult {
         envelope: envelope.as_ref(),
         time_series: None,
     };
-    args.exports.write(calibration, &report, args.quiet)?;
+    args.exports.write_with(calibration, &extras, &report, args.quiet)?;
     if args.json {
         print(&json)
     } else {
-        let mut text = describe(calibration, &warnings);
+        let mut text = describe(calibration, &warnings) + &crate::commands::export::scope_lines(&extras);
         if let Some(choice) = &found.plan_choice {
             text.push_str(&format!("\nplan {} recognised: {}\n", choice.plan.name, choice.reason));
         }
@@ -258,10 +271,21 @@ fn run_joint(args: &Args) -> CliResult {
     if let Some(path) = &args.save_plateaus {
         write_file(path, plateau_table_text(&joint.plan, &joint.plateaus)?.as_bytes())?;
     }
-    let warnings: Vec<String> =
+    let mut warnings: Vec<String> =
         read.iter().flat_map(|(_, f)| f.warnings.iter()).chain(&joint.solution.warnings).cloned().collect();
+    // The same budget as one file's, on the merged plan (one rig's tolerances).
+    let (mut budgeted, mut extras) = crate::commands::export::with_budget(
+        &joint.plan,
+        &joint.plateaus,
+        &joint.solution,
+        &options,
+        &args.exports,
+        None,
+        &mut warnings,
+    )?;
     joint.solution.calibration.warnings = warnings.clone();
-    let calibration = &joint.solution.calibration;
+    budgeted.warnings = warnings.clone();
+    let calibration = &budgeted;
     let provenance = Provenance {
         plan_choice: None,
         sources: read
@@ -274,7 +298,8 @@ fn run_joint(args: &Args) -> CliResult {
             })
             .collect(),
     };
-    let json = write_calibration_json_with(calibration, &provenance);
+    extras.provenance = provenance;
+    let json = write_calibration_record(calibration, &extras);
     if let Some(path) = &args.output {
         write_file(path, json.as_bytes())?;
         note(args.quiet, &format!("wrote {}", path.display()));
@@ -299,11 +324,11 @@ fn run_joint(args: &Args) -> CliResult {
         envelope: None,
         time_series: None,
     };
-    args.exports.write(calibration, &report, args.quiet)?;
+    args.exports.write_with(calibration, &extras, &report, args.quiet)?;
     if args.json {
         print(&json)
     } else {
-        let mut text = describe(calibration, &warnings);
+        let mut text = describe(calibration, &warnings) + &crate::commands::export::scope_lines(&extras);
         text.push_str(
             "\nJoint fit: each parameter's standard uncertainty with all files, and with each file alone\n",
         );

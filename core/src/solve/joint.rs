@@ -160,6 +160,12 @@ pub fn merge(sources: &[Source]) -> Result<(Plan, Vec<Plateau>, Vec<String>)> {
         ),
         rig,
         positions,
+        // The rig's tolerances are the centrifuge's (or the first source's): one rig per joint fit.
+        rig_uncertainty: sources
+            .iter()
+            .find(|s| matches!(s.plan.rig, Rig::Centrifuge(_)))
+            .or(sources.first())
+            .and_then(|s| s.plan.rig_uncertainty.clone()),
     };
     plan.validate()?;
     Ok((plan, plateaus, warnings))

@@ -26,6 +26,7 @@ mod comparison;
 mod envelope;
 mod fit;
 mod orientation;
+pub mod reading_uncertainty;
 mod time_series;
 
 pub use comparison::{ErrorComparison, ErrorRow, error_comparison};
