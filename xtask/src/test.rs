@@ -279,6 +279,9 @@ fn e2e(root: &Path, bench: bool, hold_s: f64) -> Result<(), String> {
     );
 
     let url = crate::serve::spawn(dist)?;
+    if !bench {
+        certificate(&cli, &folder, &data, &log_text)?;
+    }
     step(
         if bench {
             "browser speed measurement (playwright-core, Chromium)"
@@ -296,5 +299,39 @@ fn e2e(root: &Path, bench: bool, hold_s: f64) -> Result<(), String> {
             .env("E2E_SCREENS", &screens)
             .env("E2E_WORK", &data)
             .env("E2E_MODE", if bench { "bench" } else { "full" }),
+    )
+}
+
+/// A certificate from the native CLI, under a plan that states its rig's tolerances, printed by
+/// headless Chromium (web/e2e/certificate.mjs): at most four A4 pages, the serial, k = 2, the budget.
+fn certificate(cli: &Path, folder: &Path, data: &Path, log: &str) -> Result<(), String> {
+    let plan = data.join("toleranced-plan.toml");
+    let cli_text = cli.to_string_lossy().into_owned();
+    let shown = output_of(&cli_text, &["plan", "show", "centrifuge12"])
+        .ok_or("`accelcal plan show centrifuge12` gave no plan")?;
+    let toml = format!(
+        "{shown}\n[rig.uncertainty]\nradius_m = 0.0002\nelement_positions_m = 0.0001\nrate_rel = 5e-5\n\
+         alignment_deg = 0.05\ngravity_rel = 1e-5\n"
+    );
+    std::fs::write(&plan, toml).map_err(|e| format!("cannot write {}: {e}", plan.display()))?;
+    let html = data.join("certificate.html");
+    let serial = "SN-E2E-0042";
+    let plan_text = plan.to_string_lossy().into_owned();
+    let html_text = html.to_string_lossy().into_owned();
+    let meta = format!("serial={serial}");
+    step(
+        "a certificate from the native CLI",
+        Command::new(cli).args([
+            "calibrate", log, "--plan", &plan_text, "--quiet", "--certificate", &html_text, "--meta", &meta,
+        ]),
+    )?;
+    step(
+        "the certificate printed by Chromium",
+        Command::new("node")
+            .current_dir(folder)
+            .arg("certificate.mjs")
+            .env("E2E_CHROMIUM", CHROMIUM)
+            .env("CERT_HTML", &html)
+            .env("CERT_SERIAL", serial),
     )
 }
