@@ -13,7 +13,8 @@
 //! plan's gravity, so the matrix is imucal's `K_a·R_a·g` and does not itself depend on `g`.
 //! Several plateaus in one position are averaged. Only static (0 g) plateaus are used.
 
-use crate::solve::support::{self, ClosedForm};
+use crate::solve::closed_form::{self, ClosedForm};
+use crate::solve::support;
 use crate::solve::{Method, ModelChoice, ModelKind, Solution, SolveOptions};
 use crate::{Error, Plan, Plateau, Result, SensorModel};
 
@@ -96,7 +97,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
         }
     }
     let covariance = support::propagate(&jacobian, plateaus);
-    support::closed_form_solution(
+    closed_form::closed_form_solution(
         ClosedForm { method: Method::Ferraris, model, plan, plateaus, used, excluded, warnings, covariance },
         options,
     )

@@ -9,6 +9,7 @@
 //! `lsq` (the default) or `ellipsoid`; `paper` and `ferraris` refuse it. The result's method is
 //! [`Method::Ellipsoid`].
 
+pub(crate) mod closed_form;
 pub mod ferraris;
 pub mod free;
 pub mod lsq;

@@ -41,7 +41,8 @@
 //! made from the linear least-squares model of the same plateaus (each element's own input), and
 //! its difference from that model is [`crate::solve::Solution::closed_form_bias`].
 
-use crate::solve::support::{self, ClosedForm};
+use crate::solve::closed_form::{self, ClosedForm};
+use crate::solve::support;
 use crate::solve::{Method, ModelChoice, ModelKind, Solution, SolveOptions};
 use crate::{Error, Plan, Plateau, Result, SensorModel};
 
@@ -254,7 +255,7 @@ pub fn solve(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) -> Resul
             ));
         }
     }
-    let mut solution = support::closed_form_solution(
+    let mut solution = closed_form::closed_form_solution(
         ClosedForm { method: Method::Paper, model, plan, plateaus, used, excluded, warnings, covariance },
         options,
     )?;
