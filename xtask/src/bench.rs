@@ -10,7 +10,8 @@
 //! in-process steps also MB per CPU second, which a busy machine disturbs less than wall time.
 
 use crate::Outcome;
-use std::path::{Path, PathBuf};
+use crate::tools::{cargo, repo_root};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -30,7 +31,7 @@ pub fn run(args: &[String]) -> Outcome {
             other => return Err(format!("unknown argument {other:?}; usage: cargo xtask bench [--size MB]")),
         }
     }
-    let root = workspace_root();
+    let root = repo_root();
     let bench_dir = root.join("target").join("bench");
     std::fs::create_dir_all(&bench_dir).map_err(|e| format!("{}: {e}", bench_dir.display()))?;
     let log = bench_dir.join(format!("campaign-{size_mb}mb.csv"));
@@ -98,14 +99,6 @@ pub fn run(args: &[String]) -> Outcome {
         }
     }
     Ok(())
-}
-
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf)
-}
-
-fn cargo() -> String {
-    std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string())
 }
 
 /// Runs the core crate's `campaign` bench binary with `args`; returns its standard output.

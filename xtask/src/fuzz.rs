@@ -7,6 +7,7 @@
 //! The command fails when any target crashed. cargo-fuzz is installed when missing.
 
 use crate::Outcome;
+use crate::tools::repo_root;
 use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -37,7 +38,7 @@ pub fn run(args: &[String]) -> Outcome {
         }
     }
 
-    let root = workspace_root();
+    let root = repo_root();
     let fuzz_dir = root.join("fuzz");
     ensure_cargo_fuzz()?;
     let targets = list_targets(&fuzz_dir)?;
@@ -190,11 +191,6 @@ fn ensure_cargo_fuzz() -> Outcome {
     if install(true) || install(false) { Ok(()) } else { Err("cannot install cargo-fuzz".to_string()) }
 }
 
-fn workspace_root() -> PathBuf {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    manifest.parent().unwrap_or(manifest).to_path_buf()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,7 +206,7 @@ mod tests {
 
     #[test]
     fn lists_the_committed_targets() {
-        let targets = list_targets(&workspace_root().join("fuzz")).unwrap_or_default();
+        let targets = list_targets(&repo_root().join("fuzz")).unwrap_or_default();
         assert!(targets.iter().any(|t| t == "raw_reader"), "targets found: {targets:?}");
     }
 }

@@ -7,6 +7,7 @@ mod dist;
 mod fuzz;
 mod serve;
 mod test;
+mod tools;
 
 use std::process::ExitCode;
 

@@ -5,7 +5,8 @@
 //! `Cache-Control: no-store` so a rebuild shows at the next reload. It listens on 127.0.0.1 only.
 
 use crate::Outcome;
-use crate::dist::{build_dist, build_pkg, repo_root};
+use crate::dist::build_dist;
+use crate::tools::{build_pkg, repo_root};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::{Component, Path, PathBuf};

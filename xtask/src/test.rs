@@ -12,9 +12,8 @@
 //! `--hold S` sets its hold per step (60 s by default; 220 s gives a log of about 1 GB).
 
 use crate::Outcome;
-use crate::dist::{
-    build_dist, cargo, ensure_wasm_bindgen, ensure_wasm_target, output_of, repo_root, step, target_dir,
-};
+use crate::dist::build_dist;
+use crate::tools::{cargo, ensure_wasm_bindgen, ensure_wasm_target, output_of, repo_root, step, target_dir};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -84,7 +83,7 @@ pub fn run(args: &[String]) -> Outcome {
                 "--package",
                 "accelcal-wasm",
                 "--target",
-                crate::dist::WASM_TARGET,
+                crate::tools::WASM_TARGET,
                 "--all-targets",
                 "--",
                 "-D",
@@ -142,7 +141,7 @@ fn wasm_tests(root: &Path) -> Result<(), String> {
             .env("CHROMEDRIVER", CHROMEDRIVER)
             .env("CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER", "wasm-bindgen-test-runner")
             .env("WASM_BINDGEN_TEST_TIMEOUT", "120")
-            .args(["test", "--package", "accelcal-wasm", "--target", crate::dist::WASM_TARGET]),
+            .args(["test", "--package", "accelcal-wasm", "--target", crate::tools::WASM_TARGET]),
     )
 }
 
