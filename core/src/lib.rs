@@ -25,6 +25,8 @@ pub mod plan;
 pub mod plateau;
 pub mod raw;
 pub mod session;
+// The unit tests use the simulator whatever the features (its dependencies are dev-dependencies too).
+#[cfg(any(feature = "simulate", test))]
 pub mod simulate;
 pub mod solve;
 

@@ -2,13 +2,18 @@
 
 pub mod c_header;
 pub mod compensated_csv;
+#[cfg(feature = "plots")]
 pub mod html_report;
+#[cfg(feature = "plots")]
 pub mod svg;
 
 /// Values the exporters' tests share: the paper's plan and Table 2 parameters.
 #[cfg(test)]
 #[allow(clippy::needless_range_loop)]
+// Without plots only the C header's tests use a part of it.
+#[cfg_attr(not(feature = "plots"), allow(dead_code))]
 pub(crate) mod test_support {
+    #[cfg(feature = "plots")]
     use crate::export::svg::{EnvelopeTrace, ErrorComparison, ErrorRow, PlateauMark, TimeSeries};
     use crate::plan::centrifuge12;
     use crate::solve::{Calibration, FitSummary, Method, PlateauResidual, Uncertainty};
@@ -96,6 +101,7 @@ pub(crate) mod test_support {
             .collect()
     }
 
+    #[cfg(feature = "plots")]
     pub fn envelope_trace() -> EnvelopeTrace {
         let model = table2_model();
         let plan = centrifuge12();
@@ -155,6 +161,7 @@ pub(crate) mod test_support {
         trace
     }
 
+    #[cfg(feature = "plots")]
     pub fn time_series() -> TimeSeries {
         let model = table2_model();
         let plan = centrifuge12();
@@ -190,6 +197,7 @@ pub(crate) mod test_support {
         series
     }
 
+    #[cfg(feature = "plots")]
     pub fn comparison() -> ErrorComparison {
         // Zhang et al. (2022), Table 4.
         let rows = [

@@ -5,4 +5,5 @@ pub mod imucal_json;
 pub mod permalink;
 pub mod plan_toml;
 pub mod plateau_csv;
+#[cfg(any(feature = "simulate", test))]
 pub mod truth_json;
