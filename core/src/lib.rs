@@ -16,6 +16,7 @@
 //! Matrices are row-major, `[[f64; 3]; 3]`, with row = output axis and column = input axis.
 #![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 
+pub mod calibration;
 pub mod error;
 pub mod evaluate;
 pub mod export;
