@@ -22,8 +22,8 @@ pub const CHUNK_BYTES: usize = 16 << 20;
 /// the parallel parser's per-thread rows) stay a few megabytes.
 pub const PUSH_BYTES: usize = 4 << 20;
 
-/// Gravity assumed for imucal files when `--gravity` is not given (imucal's examples use 9.81 m/s²).
-pub const IMUCAL_DEFAULT_GRAVITY: f64 = 9.81;
+/// Gravity assumed for imucal files when `--gravity` is not given: the core's imucal default.
+pub const IMUCAL_DEFAULT_GRAVITY: f64 = accelcal::formats::imucal_json::IMUCAL_DEFAULT_GRAVITY_M_S2;
 
 /// The options every command with a plan takes.
 #[derive(Debug, Clone, clap::Args)]

@@ -2,7 +2,7 @@
 //! What the calibration JSON, imucal's JSON and a permalink store, and what the wasm boundary takes;
 //! every reader checks it with [`Calibration::validate`].
 
-use crate::{Mat3, Plan, SensorModel, Vec3};
+use crate::{Error, Mat3, Plan, Result, SensorModel, Vec3};
 use std::fmt;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -235,5 +235,131 @@ pub struct Calibration {
 impl Calibration {
     pub fn model_kind(&self) -> ModelKind {
         if self.model.second_order.is_some() { ModelKind::Quadratic } else { ModelKind::Linear }
+    }
+
+    /// Checks that the calibration can be used and stored: finite parameters, an invertible `K`,
+    /// finite non-negative uncertainties laid out like the model, a gravity within
+    /// [`crate::limits::GRAVITY_M_S2`] that agrees with the plan's (the plan's rig is the source; the
+    /// field is a copy kept for the files), a model selection that chose this model, finite fit
+    /// figures, and a valid plan. Every reader and the wasm boundary call it.
+    pub fn validate(&self) -> Result<()> {
+        let finite = |name: &str, values: &[f64]| {
+            if values.iter().all(|v| v.is_finite()) {
+                Ok(())
+            } else {
+                Err(Error::invalid(name, "contains a value that is not finite"))
+            }
+        };
+        let non_negative = |name: &str, values: &[f64]| {
+            if values.iter().all(|v| v.is_finite() && *v >= 0.0) {
+                Ok(())
+            } else {
+                Err(Error::invalid(name, "uncertainties must be finite and ≥ 0"))
+            }
+        };
+        finite("bias", &self.model.bias)?;
+        for (row, values) in self.model.matrix.iter().enumerate() {
+            finite(&format!("matrix row {}", row + 1), values)?;
+        }
+        if let Some(k2) = &self.model.second_order {
+            finite("second_order", k2)?;
+        }
+        self.model.inverse_matrix()?;
+        if let Some(u) = &self.uncertainty {
+            non_negative("uncertainty.bias", &u.bias)?;
+            for (row, values) in u.matrix.iter().enumerate() {
+                non_negative(&format!("uncertainty.matrix row {}", row + 1), values)?;
+            }
+            match (&u.second_order, self.model.second_order.is_some()) {
+                (Some(k2), true) => non_negative("uncertainty.second_order", k2)?,
+                (None, _) => {}
+                (Some(_), false) => {
+                    return Err(Error::invalid(
+                        "uncertainty.second_order",
+                        "must be absent for a linear model",
+                    ));
+                }
+            }
+        }
+        crate::limits::check_gravity("gravity", self.gravity_m_s2)?;
+        let plan_gravity = self.plan.rig.gravity_m_s2();
+        if (self.gravity_m_s2 - plan_gravity).abs() > 1e-9 * plan_gravity.abs() {
+            return Err(Error::invalid(
+                "gravity",
+                format!("{} m/s² disagrees with the plan's {plan_gravity} m/s²", self.gravity_m_s2),
+            ));
+        }
+        if let Some(selection) = &self.fit.model_selection
+            && selection.chosen != self.model_kind()
+        {
+            return Err(Error::invalid(
+                "model",
+                format!(
+                    "is {} but the model selection chose {}",
+                    self.model_kind().name(),
+                    selection.chosen.name()
+                ),
+            ));
+        }
+        let fit = &self.fit;
+        if !(fit.residual_rms.is_finite() && fit.residual_rms >= 0.0) {
+            return Err(Error::invalid("fit.residual_rms", format!("must be ≥ 0, got {}", fit.residual_rms)));
+        }
+        if let Some(chi2) = fit.chi2_dof
+            && !(chi2.is_finite() && chi2 >= 0.0)
+        {
+            return Err(Error::invalid("fit.chi2_dof", format!("must be ≥ 0 or absent, got {chi2}")));
+        }
+        if !(fit.condition.is_finite() && fit.condition > 0.0) {
+            return Err(Error::invalid("fit.condition", format!("must be positive, got {}", fit.condition)));
+        }
+        self.plan.validate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::export::test_support;
+
+    fn refused(edit: impl Fn(&mut super::Calibration), parameter: &str, fragment: &str) {
+        let mut calibration = test_support::calibration();
+        assert!(calibration.validate().is_ok());
+        edit(&mut calibration);
+        let error = calibration.validate().expect_err(fragment);
+        let text = error.to_string();
+        assert!(text.contains(parameter) && text.contains(fragment), "{text}");
+    }
+
+    #[test]
+    fn validate_refuses_what_cannot_be_used() {
+        refused(
+            |c| c.model.matrix = [[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 0.0, 1.0]],
+            "matrix",
+            "singular",
+        );
+        refused(|c| c.model.bias[1] = f64::NAN, "bias", "not finite");
+        refused(|c| c.gravity_m_s2 = -9.81, "gravity", "[0.1, 100]");
+        refused(|c| c.plan.rig.set_gravity_m_s2(9.81), "gravity", "disagrees with the plan");
+        refused(
+            |c| {
+                if let Some(u) = c.uncertainty.as_mut() {
+                    u.matrix[2][0] = -1e-6;
+                }
+            },
+            "uncertainty.matrix row 3",
+            "≥ 0",
+        );
+        refused(
+            |c| {
+                if let Some(u) = c.uncertainty.as_mut() {
+                    u.second_order = Some([1e-9; 3]);
+                }
+                c.model.second_order = None;
+            },
+            "uncertainty.second_order",
+            "linear",
+        );
+        refused(|c| c.fit.condition = 0.0, "fit.condition", "positive");
+        refused(|c| c.plan.positions.clear(), "positions", "needs positions");
     }
 }

@@ -125,13 +125,7 @@ pub const SET_POINT_TOLERANCE_G: f64 = 1e-6;
 impl Plan {
     /// Checks the domain of every value; the solvers assume a validated plan.
     pub fn validate(&self) -> Result<()> {
-        let gravity = self.rig.gravity_m_s2();
-        if !(gravity.is_finite() && gravity > 0.0) {
-            return Err(Error::invalid(
-                "gravity",
-                format!("must be a positive number of m/s², got {gravity}"),
-            ));
-        }
+        crate::limits::check_gravity("gravity", self.rig.gravity_m_s2())?;
         if let Rig::Centrifuge(c) = &self.rig {
             if !(c.radius_m.is_finite() && c.radius_m > 0.0) {
                 return Err(Error::invalid(

@@ -144,7 +144,9 @@ impl Session {
     /// Checks the plan and every option once; a value out of its domain is an error naming it.
     pub fn new(plan: Plan, options: SessionOptions) -> Result<Session> {
         plan.validate()?;
-        check_assign_options(&options.assign)?;
+        options.read.validate()?;
+        options.assign.validate()?;
+        options.detect.validate()?;
         let sink = if options.read.label.is_some() {
             Sink::Labelled(LabelAverager::new())
         } else {
@@ -258,28 +260,6 @@ impl Analysis {
             }
         }
     }
-}
-
-fn check_assign_options(options: &AssignOptions) -> Result<()> {
-    if !(options.max_error_g.is_finite() && options.max_error_g > 0.0 && options.max_error_g <= 1e3) {
-        return Err(Error::invalid(
-            "max error",
-            format!("must be in (0, 1000] g, got {}", options.max_error_g),
-        ));
-    }
-    if !(options.max_tilt_deg.is_finite() && options.max_tilt_deg > 0.0 && options.max_tilt_deg <= 90.0) {
-        return Err(Error::invalid(
-            "max tilt",
-            format!("must be in (0, 90] degrees, got {}", options.max_tilt_deg),
-        ));
-    }
-    if !(options.max_magnitude_error_g.is_finite() && options.max_magnitude_error_g > 0.0) {
-        return Err(Error::invalid(
-            "max magnitude error",
-            format!("must be a positive number of g, got {}", options.max_magnitude_error_g),
-        ));
-    }
-    Ok(())
 }
 
 /// What a session found in one log.

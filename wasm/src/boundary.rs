@@ -391,7 +391,7 @@ impl CalibrationJs {
             second_order: self.model.second_order,
         };
         let plan = self.plan.to_core()?;
-        Ok(Calibration {
+        let calibration = Calibration {
             method,
             model,
             output_unit: self.output_unit.clone(),
@@ -405,7 +405,9 @@ impl CalibrationJs {
             plan,
             source: self.source.clone(),
             warnings: self.warnings.clone(),
-        })
+        };
+        calibration.validate()?;
+        Ok(calibration)
     }
 }
 

@@ -42,14 +42,18 @@ pub fn imucal_to_json(
     imucal_json::write_imucal_json(&read_calibration(calibration)?).map_err(js_error)
 }
 
-/// Reads imucal's calibration JSON; 1 g is the gravity of `plan` (default 9.80665 m/s²).
+/// Reads imucal's calibration JSON; 1 g is the gravity of `plan` (default imucal's own, 9.81 m/s²:
+/// [`imucal_json::IMUCAL_DEFAULT_GRAVITY_M_S2`]).
 #[wasm_bindgen(js_name = imucalFromJson, unchecked_return_type = "Calibration")]
 pub fn imucal_from_json(
     text: &str,
     #[wasm_bindgen(unchecked_param_type = "Plan | null | undefined")] plan: JsValue,
 ) -> Result<JsValue, JsError> {
-    let gravity =
-        if plan.is_null() || plan.is_undefined() { 9.80665 } else { read_plan(plan)?.rig.gravity_m_s2() };
+    let gravity = if plan.is_null() || plan.is_undefined() {
+        imucal_json::IMUCAL_DEFAULT_GRAVITY_M_S2
+    } else {
+        read_plan(plan)?.rig.gravity_m_s2()
+    };
     let calibration = imucal_json::read_imucal_json(text, gravity).map_err(js_error)?;
     to_js(&CalibrationJs::from(&calibration))
 }

@@ -365,7 +365,7 @@ impl CalibrationDocument {
             };
             excluded.push(Exclusion { plateau: index, position, set_g: e.set_g, reason });
         }
-        Ok(Calibration {
+        let calibration = Calibration {
             method,
             model,
             output_unit: self.units.output.clone(),
@@ -384,7 +384,9 @@ impl CalibrationDocument {
             plan,
             source: self.source.clone(),
             warnings: self.warnings.clone(),
-        })
+        };
+        calibration.validate()?;
+        Ok(calibration)
     }
 }
 
@@ -527,6 +529,8 @@ mod tests {
         let mut tumble = sample(false);
         tumble.method = Method::Ferraris;
         tumble.plan = tumble6();
+        // One gravity: the copy follows the plan's.
+        tumble.gravity_m_s2 = tumble.plan.rig.gravity_m_s2();
         tumble.uncertainty = None;
         tumble.fit.chi2_dof = None;
         assert_eq!(read_calibration_json(&write_calibration_json(&tumble)).unwrap(), tumble);

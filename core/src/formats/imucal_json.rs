@@ -73,6 +73,12 @@ fn default_version() -> String {
     "2.0".to_string()
 }
 
+/// The gravity (m/s²) an imucal file is read with when the caller states none: imucal's own default,
+/// the `grav: float = 9.81` of `FerrarisCalibration.__init__` and `TurntableCalibration.__init__` in
+/// imucal's `imucal/ferraris_calibration.py`, which its calibrations divide by (its eq. 22 and 23).
+/// The CLI and the page both use this one.
+pub const IMUCAL_DEFAULT_GRAVITY_M_S2: f64 = 9.81;
+
 /// How many m/s² one `acc_unit` is, relative to `gravity` for "g".
 fn acc_unit_in_m_s2(unit: &str, gravity_m_s2: f64) -> Option<f64> {
     match unit.trim() {
@@ -140,9 +146,7 @@ pub fn write_imucal_json(calibration: &Calibration) -> Result<String> {
 
 /// Reads imucal's calibration JSON as a `ferraris` calibration on `tumble6` with the given gravity.
 pub fn read_imucal_json(text: &str, gravity_m_s2: f64) -> Result<Calibration> {
-    if !(gravity_m_s2.is_finite() && gravity_m_s2 > 0.0) {
-        return Err(Error::invalid("gravity", format!("must be positive, got {gravity_m_s2}")));
-    }
+    crate::limits::check_gravity("gravity", gravity_m_s2)?;
     let document: ImucalDocument = serde_json::from_str(text).map_err(|error| json_error(&error))?;
     if !document.format_version.starts_with("2.") {
         return Err(Error::Format(format!(
@@ -172,7 +176,7 @@ pub fn read_imucal_json(text: &str, gravity_m_s2: f64) -> Result<Calibration> {
     })?;
     let mut plan = tumble6();
     plan.rig.set_gravity_m_s2(gravity_m_s2);
-    Ok(Calibration {
+    let calibration = Calibration {
         method: Method::Ferraris,
         fit: FitSummary {
             residual_rms: 0.0,
@@ -191,7 +195,9 @@ pub fn read_imucal_json(text: &str, gravity_m_s2: f64) -> Result<Calibration> {
             _ => format!("imucal {} calibration", document.cal_type),
         },
         warnings: Vec::new(),
-    })
+    };
+    calibration.validate()?;
+    Ok(calibration)
 }
 
 #[cfg(test)]

@@ -49,6 +49,16 @@ pub struct AssignOptions {
     pub merge_duplicates: bool,
 }
 
+impl AssignOptions {
+    /// Checks every option against its bound; [`assign`] and the session call it.
+    pub fn validate(&self) -> Result<()> {
+        use crate::limits::check_above;
+        check_above("max error", self.max_error_g, (0.0, 1e3), "g")?;
+        check_above("max tilt", self.max_tilt_deg, (0.0, 90.0), "degrees")?;
+        check_above("max magnitude error", self.max_magnitude_error_g, (0.0, 1.0), "g")
+    }
+}
+
 impl Default for AssignOptions {
     fn default() -> AssignOptions {
         AssignOptions {
@@ -160,15 +170,7 @@ pub fn merge_plateaus(a: &DetectedPlateau, b: &DetectedPlateau) -> DetectedPlate
 /// Assigns `detected` plateaus (in time order) to the steps of `plan`.
 pub fn assign(plan: &Plan, detected: &[DetectedPlateau], options: &AssignOptions) -> Result<Assignment> {
     plan.validate()?;
-    for (name, value) in [
-        ("max error", options.max_error_g),
-        ("max tilt", options.max_tilt_deg),
-        ("max magnitude error", options.max_magnitude_error_g),
-    ] {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(Error::invalid(name, format!("must be a positive number, got {value}")));
-        }
-    }
+    options.validate()?;
     if let Some(i) = detected.iter().position(|p| !p.mean.iter().chain(&p.std).all(|v| v.is_finite())) {
         return Err(Error::data(format!("detected plateau {i} has a value that is not finite")));
     }

@@ -43,6 +43,10 @@ use windows::WindowAccumulator;
 
 /// Largest window accepted (samples).
 const MAX_WINDOW: usize = 1 << 20;
+/// Largest warm-up buffer (samples): bounds its memory.
+const MAX_WARMUP: usize = 1 << 24;
+/// Most envelope buckets: bounds the envelope's memory.
+const MAX_ENVELOPE_BUCKETS: usize = 1 << 20;
 /// Samples handled at a time inside a block (about 100 KB of channel data).
 const CACHE_PIECE: usize = 4096;
 
@@ -99,32 +103,20 @@ impl Default for DetectOptions {
 }
 
 impl DetectOptions {
-    fn validate(&self) -> Result<()> {
-        let positive = |name: &str, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::invalid(name, format!("must be a positive number, got {value}")))
-            }
-        };
-        positive("band k", self.band_k)?;
-        positive("mean k", self.mean_k)?;
-        positive("max noise ratio", self.max_noise_ratio)?;
-        if !(self.min_duration_s.is_finite() && self.min_duration_s >= 0.0) {
-            return Err(Error::invalid(
-                "min duration",
-                format!("must be ≥ 0 s, got {}", self.min_duration_s),
-            ));
-        }
-        if !(self.trim_s.is_finite() && self.trim_s >= 0.0) {
-            return Err(Error::invalid("trim", format!("must be ≥ 0 s, got {}", self.trim_s)));
-        }
+    /// Checks every option against its bound ([`crate::limits`]); [`Detector::new`] calls it.
+    pub fn validate(&self) -> Result<()> {
+        use crate::limits::{DURATION_S, NOISE, SIGMA_FACTOR, check_above, check_rate, check_within};
+        check_above("band k", self.band_k, SIGMA_FACTOR, "")?;
+        check_above("mean k", self.mean_k, SIGMA_FACTOR, "")?;
+        check_above("max noise ratio", self.max_noise_ratio, SIGMA_FACTOR, "")?;
+        check_within("min duration", self.min_duration_s, DURATION_S, "s")?;
+        check_within("trim", self.trim_s, DURATION_S, "s")?;
         if let Some(rate) = self.rate_hz {
-            positive("rate", rate)?;
+            check_rate("rate", rate)?;
         }
         if let Some(noise) = self.noise {
             for value in noise {
-                positive("noise", value)?;
+                check_above("noise", value, NOISE, "")?;
             }
         }
         if !(4..=MAX_WINDOW).contains(&self.window) {
@@ -135,6 +127,18 @@ impl DetectOptions {
         }
         if self.spike_run > MAX_WINDOW {
             return Err(Error::invalid("spike run", format!("must be at most {MAX_WINDOW} samples")));
+        }
+        if self.warmup_samples > MAX_WARMUP {
+            return Err(Error::invalid(
+                "warmup samples",
+                format!("must be at most {MAX_WARMUP}, got {}", self.warmup_samples),
+            ));
+        }
+        if self.envelope_buckets > MAX_ENVELOPE_BUCKETS {
+            return Err(Error::invalid(
+                "envelope buckets",
+                format!("must be at most {MAX_ENVELOPE_BUCKETS}, got {}", self.envelope_buckets),
+            ));
         }
         Ok(())
     }

@@ -218,9 +218,7 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
     let (time, rate_hz, time_reason) = match &options.time {
         TimeSource::None => (None, None, "no time: none asked for".to_string()),
         TimeSource::Rate(rate) => {
-            if !(rate.is_finite() && *rate > 0.0) {
-                return Err(Error::invalid("rate", format!("must be a positive number of Hz, not {rate}")));
-            }
+            crate::limits::check_rate("rate", *rate)?;
             (None, Some(*rate), format!("time from the given rate, {rate} Hz"))
         }
         TimeSource::Column(reference) => {

@@ -151,6 +151,17 @@ pub struct ReadOptions {
     pub label: Option<ColumnRef>,
 }
 
+impl ReadOptions {
+    /// Checks the given sample rate against [`crate::limits::RATE_HZ`]; the reader checks it again
+    /// when it settles the layout, so even [`RawReader::new`] never produces an infinite time.
+    pub fn validate(&self) -> Result<()> {
+        if let TimeSource::Rate(rate) = self.time {
+            crate::limits::check_rate("rate", rate)?;
+        }
+        Ok(())
+    }
+}
+
 /// What the reader found and chose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReaderHeader {
@@ -237,6 +248,12 @@ enum State {
 }
 
 impl RawReader {
+    /// A reader whose options are checked first ([`ReadOptions::validate`]).
+    pub fn checked(options: ReadOptions) -> Result<RawReader> {
+        options.validate()?;
+        Ok(RawReader::new(options))
+    }
+
     pub fn new(options: ReadOptions) -> RawReader {
         RawReader {
             options,
