@@ -93,3 +93,49 @@ fn a_byte_order_mark_before_a_comment_does_not_make_chunking_matter() {
         check_chunking_does_not_matter(&data, size);
     }
 }
+
+/// A log of `rows` samples, no time column, comma-separated with a header.
+fn untimed_log(rows: usize) -> Vec<u8> {
+    let mut text = String::from("ux,uy,uz\n");
+    for i in 0..rows {
+        text.push_str(&format!("2.5,{},2.5\n", 2.5 + 1e-3 * (i % 7) as f64));
+    }
+    text.into_bytes()
+}
+
+#[test]
+fn a_sample_rate_of_the_smallest_normal_float_is_refused() {
+    // Found by the `raw_reader` target: `TimeSource::Rate(2.2e-308)` passed the "positive number"
+    // check, and sample 1 was already at 4.5e307 s, sample 4 at infinity. The core now bounds rates
+    // to 1 mHz..1 GHz (accelcal::limits::RATE_HZ) in the reader, the detector and the session.
+    use accelcal::raw::detect::{DetectOptions, Detector};
+    use accelcal::raw::reader::{RawReader, ReadOptions, TimeSource, read_all};
+    use accelcal::session::{Session, SessionOptions};
+    let rate = f64::MIN_POSITIVE;
+    let options = ReadOptions { time: TimeSource::Rate(rate), ..ReadOptions::default() };
+    let data = untimed_log(50);
+
+    let names_the_rate = |error: accelcal::Error| {
+        let text = error.to_string();
+        assert!(text.contains("rate") && text.contains("Hz"), "{text}");
+    };
+    names_the_rate(read_all(options.clone(), &data).expect_err("read_all took the rate"));
+    names_the_rate(RawReader::checked(options.clone()).expect_err("RawReader::checked took the rate"));
+    // The unchecked constructor refuses at the first data instead.
+    let mut reader = RawReader::new(options.clone());
+    let pushed = reader.push(&data).and_then(|_| reader.finish());
+    names_the_rate(pushed.expect_err("RawReader::new took the rate"));
+    names_the_rate(
+        Detector::new(DetectOptions { rate_hz: Some(rate), ..DetectOptions::default() })
+            .expect_err("the detector took the rate"),
+    );
+    let session = SessionOptions { read: options, ..SessionOptions::default() };
+    names_the_rate(Session::new(accelcal::plan::tumble6(), session).expect_err("the session took the rate"));
+
+    // The smallest rate accepted keeps every time finite.
+    let slow = ReadOptions { time: TimeSource::Rate(1e-3), ..ReadOptions::default() };
+    let (_, block) = read_all(slow, &data).expect("1 mHz is a valid rate");
+    assert_eq!(block.time_s.len(), 50);
+    assert!(block.time_s.iter().all(|t| t.is_finite()));
+    assert_eq!(block.time_s[49], 49_000.0);
+}
