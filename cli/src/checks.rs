@@ -24,15 +24,6 @@ pub fn non_negative(flag: &str, value: f64, unit: &str) -> CliResult {
     }
 }
 
-/// `value` must lie in `(low, high]`.
-pub fn above_up_to(flag: &str, value: f64, low: f64, high: f64, unit: &str) -> CliResult {
-    if value.is_finite() && value > low && value <= high {
-        Ok(())
-    } else {
-        Err(out_of_range(flag, &format!("in ({}, {}]{}", number(low), number(high), spaced(unit)), value))
-    }
-}
-
 /// Each of `values` that is given must pass `check`.
 pub fn each_given(values: &[(&str, Option<f64>)], check: impl Fn(&str, f64) -> CliResult) -> CliResult {
     for (flag, value) in values {
@@ -108,11 +99,6 @@ mod tests {
         let message = |r: CliResult| r.err().map(|f| f.message).unwrap_or_default();
         assert_eq!(message(positive("--rate", -5.0, "Hz")), "invalid --rate: must be > 0 Hz, got -5");
         assert_eq!(message(non_negative("--settle", -1.0, "s")), "invalid --settle: must be ≥ 0 s, got -1");
-        assert_eq!(
-            message(above_up_to("--max-tilt", 200.0, 0.0, 90.0, "degrees")),
-            "invalid --max-tilt: must be in (0, 90] degrees, got 200"
-        );
-        assert!(above_up_to("--max-tilt", 90.0, 0.0, 90.0, "degrees").is_ok());
         assert!(positive("--noise", f64::NAN, "").is_err());
     }
 }

@@ -1,6 +1,6 @@
 //! Reading the CLI's inputs: plans, calibrations, and data files in fixed-size chunks.
 
-use crate::checks::positive;
+use crate::checks::with_flags;
 use crate::failure::{CliResult, Failure, InFile};
 use crate::progress::bytes_bar;
 use accelcal::Plan;
@@ -67,7 +67,8 @@ pub fn load_plan(spec: &str, gravity: Option<f64>) -> CliResult<Plan> {
 }
 
 pub fn check_gravity(gravity: f64) -> CliResult {
-    positive("--gravity", gravity, "m/s²")
+    accelcal::limits::check_gravity("gravity", gravity)
+        .map_err(|error| with_flags(error, &[("gravity", "--gravity")], ""))
 }
 
 /// A calibration file: accelcal's JSON, or imucal's (recognised by its `K_a` member).
@@ -235,8 +236,13 @@ impl ReadArgs {
     }
 
     /// The numeric flags within their domain, checked before any file is read.
+    /// The core's check of the rate (`ReadOptions::validate`), reported under `--rate`.
     pub fn validate(&self) -> CliResult {
-        self.rate.map_or(Ok(()), |rate| positive("--rate", rate, "Hz"))
+        match self.rate {
+            Some(rate) => accelcal::limits::check_rate("rate", rate)
+                .map_err(|error| with_flags(error, &[("rate", "--rate")], "")),
+            None => Ok(()),
+        }
     }
 
     pub fn options(&self, label: Option<&str>) -> CliResult<ReadOptions> {
@@ -246,7 +252,7 @@ impl ReadArgs {
                 .map_err(|error| Failure::input(format!("{error} (--columns)")))?;
         }
         if let Some(rate) = self.rate {
-            positive("--rate", rate, "Hz")?;
+            self.validate()?;
             options.time = TimeSource::Rate(rate);
         }
         if let Some(delimiter) = &self.delimiter {

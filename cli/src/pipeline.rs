@@ -2,7 +2,7 @@
 //! labelled log is averaged per label, a raw log is streamed once through plateau detection and the
 //! plateaus assigned to the plan's steps.
 
-use crate::checks::{above_up_to, each_given, non_negative, positive, with_flags};
+use crate::checks::with_flags;
 use crate::failure::{CliResult, Failure, InFile};
 use crate::input::{DataKind, ReadArgs, read_text, sniff_kind, stream_reader};
 use accelcal::export::svg::{EnvelopeTrace, PlateauMark};
@@ -73,18 +73,12 @@ impl DetectArgs {
         flags
     }
 
-    /// Every given flag within its domain, checked before any file is read.
+    /// Every given flag within its domain, checked before any file is read: the core's checks
+    /// (`DetectOptions::validate`, `AssignOptions::validate`), reported under the flags.
     pub fn validate(&self) -> CliResult {
-        each_given(&[("--min-duration", self.min_duration), ("--settle", self.settle)], |flag, value| {
-            non_negative(flag, value, "s")
-        })?;
-        each_given(&[("--noise", self.noise), ("--band", self.band)], |flag, value| {
-            positive(flag, value, "")
-        })?;
-        each_given(&[("--max-error", self.max_error)], |flag, value| positive(flag, value, "g"))?;
-        each_given(&[("--max-tilt", self.max_tilt)], |flag, value| {
-            above_up_to(flag, value, 0.0, 90.0, "degrees")
-        })
+        let under_flags = |error| with_flags(error, &DETECT_FLAGS, "");
+        self.detect_options(None).validate().map_err(under_flags)?;
+        self.assign_options().validate().map_err(under_flags)
     }
 
     fn detect_options(&self, rate: Option<f64>) -> DetectOptions {

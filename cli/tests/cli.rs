@@ -650,7 +650,7 @@ fn raw_logs_detect_assign_and_calibrate() {
         &["detect", "tumble.csv", "--plan", "tumble6", "--min-duration=-1"],
         1,
         &[],
-        &["invalid --min-duration: must be ≥ 0 s, got -1"],
+        &["invalid --min-duration: must be in [0, 10000000] s, got -1"],
     );
 
     // A static log under a gravity-field plan draws no doubt; a centrifuge log under it is refused
@@ -766,21 +766,28 @@ fn numeric_flags_are_checked_at_the_edge() {
     let simulate = ["simulate", "--plan", "tumble6", "-o", "sim.csv"];
     let compensate = ["compensate", "cal.json", "missing.csv", "-o", "out.csv"];
     for (command, flag, value, message) in [
-        (&calibrate[..], "--settle", "-1", "invalid --settle: must be ≥ 0 s, got -1"),
-        (&calibrate, "--min-duration", "-0.5", "invalid --min-duration: must be ≥ 0 s, got -0.5"),
-        (&calibrate, "--noise", "-1", "invalid --noise: must be > 0, got -1"),
-        (&calibrate, "--band", "0", "invalid --band: must be > 0, got 0"),
-        (&calibrate, "--rate", "-5", "invalid --rate: must be > 0 Hz, got -5"),
-        (&calibrate, "--gravity", "-1", "invalid --gravity: must be > 0 m/s², got -1"),
-        (&calibrate, "--gravity", "nan", "invalid --gravity: must be > 0 m/s², got NaN"),
-        (&calibrate, "--max-error", "0", "invalid --max-error: must be > 0 g, got 0"),
+        (&calibrate[..], "--settle", "-1", "invalid --settle: must be in [0, 10000000] s, got -1"),
+        (
+            &calibrate,
+            "--min-duration",
+            "-0.5",
+            "invalid --min-duration: must be in [0, 10000000] s, got -0.5",
+        ),
+        (&calibrate, "--noise", "-1", "invalid --noise: must be in (1e-150, 1e150], got -1"),
+        (&calibrate, "--band", "0", "invalid --band: must be in (0.001, 1000000], got 0"),
+        (&calibrate, "--rate", "-5", "invalid --rate: must be in [0.001, 1000000000] Hz, got -5"),
+        (&calibrate, "--gravity", "-1", "invalid --gravity: must be in [0.1, 100] m/s², got -1"),
+        (&calibrate, "--gravity", "nan", "invalid --gravity: must be in [0.1, 100] m/s², got NaN"),
+        (&calibrate, "--max-error", "0", "invalid --max-error: must be in (0, 1000] g, got 0"),
         (&calibrate, "--max-tilt", "200", "invalid --max-tilt: must be in (0, 90] degrees, got 200"),
         (&calibrate, "--max-tilt", "0", "invalid --max-tilt: must be in (0, 90] degrees, got 0"),
         (&calibrate, "--outlier-threshold", "-1", "invalid --outlier-threshold: must be ≥ 0, got -1"),
-        (&detect, "--settle", "inf", "invalid --settle: must be ≥ 0 s, got inf"),
+        (&detect, "--settle", "inf", "invalid --settle: must be in [0, 10000000] s, got inf"),
         (&detect, "--max-tilt", "90.5", "invalid --max-tilt"),
-        (&detect, "--rate", "0", "invalid --rate: must be > 0 Hz, got 0"),
-        (&simulate, "--rate", "-5", "invalid --rate: must be > 0 Hz, got -5"),
+        (&detect, "--rate", "2.2e-308", "invalid --rate: must be in [0.001, 1000000000] Hz, got 2.2e-308"),
+        (&detect, "--gravity", "0.05", "invalid --gravity: must be in [0.1, 100] m/s², got 0.05"),
+        (&detect, "--rate", "0", "invalid --rate: must be in [0.001, 1000000000] Hz, got 0"),
+        (&simulate, "--rate", "-5", "invalid --rate: must be in [0.001, 1000000000] Hz, got -5"),
         (&simulate, "--hold", "0", "invalid --hold: must be > 0 s, got 0"),
         (&simulate, "--noise", "-1", "invalid --noise: must be ≥ 0, got -1"),
         (
@@ -790,9 +797,9 @@ fn numeric_flags_are_checked_at_the_edge() {
             "invalid --seed: must be an integer from 0 to 18446744073709551615, got -1",
         ),
         (&simulate, "--seed", "18446744073709551616", "invalid --seed"),
-        (&simulate, "--gravity", "1e-400", "invalid --gravity: must be > 0 m/s², got 0"),
-        (&compensate, "--gravity", "-2", "invalid --gravity: must be > 0 m/s², got -2"),
-        (&compensate, "--rate", "-5", "invalid --rate: must be > 0 Hz, got -5"),
+        (&simulate, "--gravity", "1e-400", "invalid --gravity: must be in [0.1, 100] m/s², got 0"),
+        (&compensate, "--gravity", "-2", "invalid --gravity: must be in [0.1, 100] m/s², got -2"),
+        (&compensate, "--rate", "-5", "invalid --rate: must be in [0.001, 1000000000] Hz, got -5"),
         (&["export", "cal.json", "-o", "x.json"], "--gravity", "0", "invalid --gravity"),
         (&["evaluate", "table.csv", "cal.json", "--plan", "centrifuge12"], "--band", "-3", "invalid --band"),
     ] {
@@ -832,15 +839,16 @@ fn extreme_numbers_print_short() {
     let dir = scratch("extreme");
     let plan = accelcal::plan::tumble6();
     write(&dir, "tumble.csv", &plateau_table(&plan, &table2()));
+    // The core bounds gravity to 0.1..100 m/s²; the refusal still writes 1e308 short.
     let report = check(
         &dir,
         &["calibrate", "tumble.csv", "--plan", "tumble6", "--gravity", "1e308"],
-        0,
-        &["g = 1e308 m/s²", "k_xx"],
+        1,
         &[],
+        &["invalid --gravity: must be in [0.1, 100] m/s², got 1e308"],
     );
-    let longest = report.stdout.lines().map(|l| l.chars().count()).max().unwrap_or(0);
-    assert!(longest < 160, "a line of {longest} characters:\n{}", report.stdout);
+    let longest = report.stderr.lines().map(|l| l.chars().count()).max().unwrap_or(0);
+    assert!(longest < 160, "a line of {longest} characters:\n{}", report.stderr);
     check(
         &dir,
         &["calibrate", "tumble.csv", "--plan", "tumble6", "--gravity", "9.80665"],

@@ -22,7 +22,10 @@ pub fn check_above(parameter: &str, value: f64, (low, high): (f64, f64), unit: &
     if value.is_finite() && value > low && value <= high {
         Ok(())
     } else {
-        Err(Error::invalid(parameter, format!("must be in ({low}, {high}]{}, got {value}", spaced(unit))))
+        Err(Error::invalid(
+            parameter,
+            format!("must be in ({}, {}]{}, got {}", short(low), short(high), spaced(unit), short(value)),
+        ))
     }
 }
 
@@ -31,7 +34,10 @@ pub fn check_within(parameter: &str, value: f64, (low, high): (f64, f64), unit: 
     if value.is_finite() && value >= low && value <= high {
         Ok(())
     } else {
-        Err(Error::invalid(parameter, format!("must be in [{low}, {high}]{}, got {value}", spaced(unit))))
+        Err(Error::invalid(
+            parameter,
+            format!("must be in [{}, {}]{}, got {}", short(low), short(high), spaced(unit), short(value)),
+        ))
     }
 }
 
@@ -43,6 +49,17 @@ pub fn check_rate(parameter: &str, rate_hz: f64) -> Result<()> {
 /// A gravity within [`GRAVITY_M_S2`].
 pub fn check_gravity(parameter: &str, gravity_m_s2: f64) -> Result<()> {
     check_within(parameter, gravity_m_s2, GRAVITY_M_S2, "m/s²")
+}
+
+/// A number as written in messages: plain, or in scientific notation when very large or small (so
+/// 1e300 is not written with 301 digits).
+fn short(value: f64) -> String {
+    let magnitude = value.abs();
+    if value == 0.0 || !value.is_finite() || (1e-4..1e16).contains(&magnitude) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    }
 }
 
 fn spaced(unit: &str) -> String {
@@ -66,5 +83,7 @@ mod tests {
         let message = check_gravity("gravity", 0.0).unwrap_err().to_string();
         assert!(message.contains("gravity") && message.contains("[0.1, 100]"), "{message}");
         assert!(check_above("band k", 0.0, SIGMA_FACTOR, "").is_err());
+        let message = check_above("noise", 1e300, NOISE, "").unwrap_err().to_string();
+        assert!(message.contains("must be in (1e-150, 1e150], got 1e300"), "{message}");
     }
 }

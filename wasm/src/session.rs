@@ -49,12 +49,6 @@ pub fn read_options(options: &ReadOptionsJs) -> Result<ReadOptions> {
         })?);
     }
     if let Some(rate) = options.rate_hz {
-        if !(rate.is_finite() && rate > 0.0) {
-            return Err(Error::invalid(
-                "sample rate",
-                format!("must be a positive number of Hz, got {rate}"),
-            ));
-        }
         read.time = TimeSource::Rate(rate);
     } else if let Some(column) = &options.time {
         read.time = TimeSource::Column(ColumnRef::parse(column));
@@ -62,6 +56,8 @@ pub fn read_options(options: &ReadOptionsJs) -> Result<ReadOptions> {
     if let Some(label) = options.label.as_deref().filter(|l| !l.trim().is_empty()) {
         read.label = Some(ColumnRef::parse(label));
     }
+    // The core's bounds, the same as the CLI's.
+    read.validate()?;
     Ok(read)
 }
 

@@ -98,7 +98,10 @@ const SIMULATE_FLAGS: [(&str, &str); 5] = [
 ];
 
 pub fn run(args: &Args) -> CliResult {
-    each_given(&[("--rate", args.rate)], |flag, value| positive(flag, value, "Hz"))?;
+    if let Some(rate) = args.rate {
+        accelcal::limits::check_rate("rate", rate)
+            .map_err(|error| with_flags(error, &[("rate", "--rate")], ""))?;
+    }
     each_given(&[("--hold", args.hold)], |flag, value| positive(flag, value, "s"))?;
     each_given(&[("--noise", args.noise)], |flag, value| non_negative(flag, value, ""))?;
     let seed = u64::try_from(args.seed).map_err(|_| {
