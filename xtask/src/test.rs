@@ -170,7 +170,7 @@ fn e2e_folder(root: &Path) -> Result<PathBuf, String> {
 /// wasm crate's generated declarations; then no `any` may be written in a JSDoc type.
 fn typecheck(root: &Path) -> Result<(), String> {
     let folder = e2e_folder(root)?;
-    crate::dist::build_pkg(root)?;
+    crate::tools::build_pkg(root)?;
     let web = root.join("web");
     step(
         "type-check the page (tsc --noEmit -p web)",
