@@ -265,7 +265,7 @@ x,y,z (named like x/y/z); no time: none asked for; comma
     check(
         b"x,y,z\n1,2,3\n",
         ReadOptions { time: TimeSource::Rate(0.0), ..options() },
-        "error: invalid rate: must be a positive number of Hz, not 0",
+        "error: invalid rate: must be in [0.001, 1000000000] Hz, got 0",
     );
 }
 

@@ -598,4 +598,48 @@ mod tests {
         let options = SolveOptionsJs { method: None, rails: Some([1.0, 0.0]), ..options };
         assert!(options.to_core().unwrap_err().to_string().contains("rails"));
     }
+
+    /// A valid calibration on the paper's plan, through the boundary.
+    fn calibration_js() -> CalibrationJs {
+        let plan = preset("centrifuge12").unwrap();
+        let calibration = accelcal::solve::Calibration {
+            method: accelcal::solve::Method::Lsq,
+            model: accelcal::simulate::plateaus::table2_model(),
+            output_unit: "V".to_string(),
+            gravity_m_s2: plan.rig.gravity_m_s2(),
+            uncertainty: Some(accelcal::solve::Uncertainty {
+                bias: [1e-5; 3],
+                matrix: [[1e-6; 3]; 3],
+                second_order: None,
+            }),
+            fit: accelcal::solve::FitSummary::default(),
+            plan,
+            source: "test".to_string(),
+            warnings: Vec::new(),
+        };
+        CalibrationJs::from(&calibration)
+    }
+
+    #[test]
+    fn calibrations_are_validated_at_the_boundary() {
+        assert!(calibration_js().to_core().is_ok());
+        let refused = |edit: &dyn Fn(&mut CalibrationJs), needle: &str| {
+            let mut js = calibration_js();
+            edit(&mut js);
+            let message = js.to_core().expect_err(needle).to_string();
+            assert!(message.contains(needle), "{message:?} lacks {needle:?}");
+        };
+        // What the boundary accepted before Calibration::validate.
+        refused(&|c| c.model.matrix = [[0.02, 0.0, 0.0], [0.04, 0.0, 0.0], [0.0, 0.0, 0.04]], "singular");
+        refused(&|c| c.gravity_m_s2 = -9.797, "gravity");
+        refused(&|c| c.gravity_m_s2 = 9.81, "disagrees with the plan");
+        refused(
+            &|c| {
+                if let Some(u) = c.uncertainty.as_mut() {
+                    u.bias[0] = -1e-5;
+                }
+            },
+            "≥ 0",
+        );
+    }
 }
