@@ -1,6 +1,6 @@
 //! Reading the CLI's inputs: plans, calibrations, and data files in fixed-size chunks.
 
-use crate::checks::positive;
+use crate::checks::with_flags;
 use crate::failure::{CliResult, Failure, InFile};
 use crate::progress::bytes_bar;
 use accelcal::Plan;
@@ -25,8 +25,8 @@ pub const CHUNK_BYTES: usize = 16 << 20;
 /// the parallel parser's per-thread rows) stay a few megabytes.
 pub const PUSH_BYTES: usize = 4 << 20;
 
-/// Gravity assumed for imucal files when `--gravity` is not given (imucal's examples use 9.81 m/s²).
-pub const IMUCAL_DEFAULT_GRAVITY: f64 = 9.81;
+/// Gravity assumed for imucal files when `--gravity` is not given: the core's imucal default.
+pub const IMUCAL_DEFAULT_GRAVITY: f64 = accelcal::formats::imucal_json::IMUCAL_DEFAULT_GRAVITY_M_S2;
 
 /// The options every command with a plan takes.
 #[derive(Debug, Clone, clap::Args)]
@@ -110,7 +110,8 @@ pub fn load_plan(spec: &str, gravity: Option<f64>) -> CliResult<Plan> {
 }
 
 pub fn check_gravity(gravity: f64) -> CliResult {
-    positive("--gravity", gravity, "m/s²")
+    accelcal::limits::check_gravity("gravity", gravity)
+        .map_err(|error| with_flags(error, &[("gravity", "--gravity")], ""))
 }
 
 /// A calibration file: accelcal's JSON, or imucal's (recognised by its `K_a` member).
@@ -285,8 +286,13 @@ impl ReadArgs {
     }
 
     /// The numeric flags within their domain, checked before any file is read.
+    /// The core's check of the rate (`ReadOptions::validate`), reported under `--rate`.
     pub fn validate(&self) -> CliResult {
-        self.rate.map_or(Ok(()), |rate| positive("--rate", rate, "Hz"))
+        match self.rate {
+            Some(rate) => accelcal::limits::check_rate("rate", rate)
+                .map_err(|error| with_flags(error, &[("rate", "--rate")], "")),
+            None => Ok(()),
+        }
     }
 
     pub fn options(&self, label: Option<&str>) -> CliResult<ReadOptions> {
@@ -296,7 +302,7 @@ impl ReadArgs {
                 .map_err(|error| Failure::input(format!("{error} (--columns)")))?;
         }
         if let Some(rate) = self.rate {
-            positive("--rate", rate, "Hz")?;
+            self.validate()?;
             options.time = TimeSource::Rate(rate);
         }
         if let Some(delimiter) = &self.delimiter {

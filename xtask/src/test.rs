@@ -14,9 +14,8 @@
 //! `--hold S` sets its hold per step (60 s by default; 220 s gives a log of about 1 GB).
 
 use crate::Outcome;
-use crate::dist::{
-    build_dist, cargo, ensure_wasm_bindgen, ensure_wasm_target, output_of, repo_root, step, target_dir,
-};
+use crate::dist::build_dist;
+use crate::tools::{cargo, ensure_wasm_bindgen, ensure_wasm_target, output_of, repo_root, step, target_dir};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -89,7 +88,7 @@ pub fn run(args: &[String]) -> Outcome {
                 "--package",
                 "accelcal-wasm",
                 "--target",
-                crate::dist::WASM_TARGET,
+                crate::tools::WASM_TARGET,
                 "--all-targets",
                 "--",
                 "-D",
@@ -150,7 +149,7 @@ fn wasm_tests(root: &Path) -> Result<(), String> {
             .env("CHROMEDRIVER", CHROMEDRIVER)
             .env("CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER", "wasm-bindgen-test-runner")
             .env("WASM_BINDGEN_TEST_TIMEOUT", "120")
-            .args(["test", "--package", "accelcal-wasm", "--target", crate::dist::WASM_TARGET]),
+            .args(["test", "--package", "accelcal-wasm", "--target", crate::tools::WASM_TARGET]),
     )
 }
 
@@ -171,7 +170,7 @@ fn e2e_folder(root: &Path) -> Result<PathBuf, String> {
 /// wasm crate's generated declarations; then no `any` may be written in a JSDoc type.
 fn typecheck(root: &Path) -> Result<(), String> {
     let folder = e2e_folder(root)?;
-    crate::dist::build_pkg(root)?;
+    crate::tools::build_pkg(root)?;
     let web = root.join("web");
     step(
         "type-check the page (tsc --noEmit -p web)",
@@ -322,7 +321,15 @@ fn certificate(cli: &Path, folder: &Path, data: &Path, log: &str) -> Result<(), 
     step(
         "a certificate from the native CLI",
         Command::new(cli).args([
-            "calibrate", log, "--plan", &plan_text, "--quiet", "--certificate", &html_text, "--meta", &meta,
+            "calibrate",
+            log,
+            "--plan",
+            &plan_text,
+            "--quiet",
+            "--certificate",
+            &html_text,
+            "--meta",
+            &meta,
         ]),
     )?;
     step(
