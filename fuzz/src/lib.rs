@@ -6,7 +6,7 @@
 
 use accelcal::plan::{Plan, Rig};
 use accelcal::raw::SampleBlock;
-use accelcal::raw::reader::{ColumnRef, Delimiter, ReadOptions, TimeSource};
+use accelcal::raw::reader::{ColumnRef, Delimiter, RateSource, ReadOptions, TimeSource};
 use accelcal::solve::{Calibration, Solution};
 use accelcal::{Plateau, SensorModel};
 
@@ -201,16 +201,28 @@ pub fn read_options(a: u8, b: u8) -> ReadOptions {
         2 => Some(ColumnRef::Name("label".to_string())),
         _ => None,
     };
-    ReadOptions { delimiter, header, decimal_comma, columns, time, label }
+    let angular_rate = match (a >> 7) & 1 {
+        1 => RateSource::Column(ColumnRef::Index(5)),
+        _ => RateSource::Auto,
+    };
+    ReadOptions { delimiter, header, decimal_comma, columns, time, label, angular_rate }
+}
+
+/// Solver options (method and model, auto included) picked by one byte.
+pub fn solve_options(pick: u8) -> accelcal::solve::SolveOptions {
+    use accelcal::solve::{Method, ModelChoice, ModelKind, SolveOptions};
+    let method = Method::ALL[usize::from(pick / 2) % Method::ALL.len()];
+    let model = match (pick >> 6) & 3 {
+        1 => ModelChoice::Fixed(ModelKind::Quadratic),
+        2 => ModelChoice::Auto,
+        _ => ModelChoice::Fixed(ModelKind::Linear),
+    };
+    SolveOptions { method, model, ..SolveOptions::default() }
 }
 
 /// Runs the solver (method and model picked by `pick`) and checks its solution when it gives one.
 pub fn solve_all(plan: &Plan, plateaus: &[Plateau], pick: u8) {
-    use accelcal::solve::{Method, ModelKind, SolveOptions, calibrate};
-    let method = Method::ALL[usize::from(pick / 2) % Method::ALL.len()];
-    let model = if pick & 0x40 != 0 { ModelKind::Quadratic } else { ModelKind::Linear };
-    let options = SolveOptions { method, model, ..SolveOptions::default() };
-    if let Ok(solution) = calibrate(plan, plateaus, &options) {
+    if let Ok(solution) = accelcal::solve::calibrate(plan, plateaus, &solve_options(pick)) {
         check_solution(&solution);
     }
 }
