@@ -4,11 +4,9 @@
 //! `cargo xtask bench`, which runs the same stages through the CLI on a file of 300 MB or more.
 
 use accelcal::plan::centrifuge12;
-use accelcal::raw::assign::{AssignOptions, assign};
-use accelcal::raw::detect::{DetectOptions, Detector};
-use accelcal::raw::reader::{RawReader, ReadOptions};
+use accelcal::session::{Session, SessionOptions, calibrate};
 use accelcal::simulate::{Simulation, SimulationConfig, csv};
-use accelcal::solve::{ModelKind, SolveOptions, calibrate};
+use accelcal::solve::{ModelKind, SolveOptions};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -26,21 +24,19 @@ fn campaign_csv() -> Vec<u8> {
     bytes
 }
 
-/// Reads, detects, assigns and fits; returns the number of plateaus used.
+/// Reads, detects, assigns and fits through the core's session, as every front end does; returns
+/// the number of plateaus used.
 fn run_pipeline(bytes: &[u8], parallel: bool) -> usize {
-    let plan = centrifuge12();
-    let mut reader = RawReader::new(ReadOptions::default());
-    let mut detector = Detector::new(DetectOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let session = Session::new(centrifuge12(), SessionOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let (mut reader, mut analysis) = session.into_parts();
     for piece in bytes.chunks(PUSH) {
         let block = if parallel { reader.push_parallel(piece) } else { reader.push(piece) };
-        detector.push(&block.unwrap_or_else(|e| panic!("{e}"))).unwrap_or_else(|e| panic!("{e}"));
+        analysis.push_block(&block.unwrap_or_else(|e| panic!("{e}"))).unwrap_or_else(|e| panic!("{e}"));
     }
-    detector.push(&reader.finish().unwrap_or_else(|e| panic!("{e}"))).unwrap_or_else(|e| panic!("{e}"));
-    let detection = detector.finish().unwrap_or_else(|e| panic!("{e}"));
-    let assignment =
-        assign(&plan, &detection.plateaus, &AssignOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    analysis.push_block(&reader.finish().unwrap_or_else(|e| panic!("{e}"))).unwrap_or_else(|e| panic!("{e}"));
+    let result = analysis.finish(reader.header().cloned()).unwrap_or_else(|e| panic!("{e}"));
     let options = SolveOptions::default().with_model(ModelKind::Quadratic);
-    let solution = calibrate(&plan, &assignment.plateaus(), &options).unwrap_or_else(|e| panic!("{e}"));
+    let solution = calibrate(&result, &options).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(solution.calibration.fit.plateaus, 48);
     solution.calibration.fit.plateaus
 }
