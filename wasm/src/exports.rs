@@ -6,7 +6,10 @@ use crate::{from_js, js_error, to_js};
 use accelcal::Vec3;
 use accelcal::evaluate::evaluate as evaluate_core;
 use accelcal::export::c_header::write_c_header;
-use accelcal::formats::permalink::{decode_permalink, encode_permalink};
+use accelcal::formats::calibration_json::{read_calibration_record, write_calibration_record};
+use accelcal::formats::permalink::{
+    decode_permalink, decode_permalink_record, encode_permalink, encode_permalink_record,
+};
 use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
@@ -144,4 +147,20 @@ pub fn permalink_encode(
 pub fn permalink_decode(fragment: &str) -> Result<JsValue, JsError> {
     let calibration = decode_permalink(fragment.strip_prefix('#').unwrap_or(fragment)).map_err(js_error)?;
     to_js(&CalibrationJs::from(&calibration))
+}
+
+/// A whole version 2 calibration record (its JSON text, with the budget, meta and plateaus) packed
+/// for a URL fragment, so that a shared link carries what the certificate states.
+#[wasm_bindgen(js_name = permalinkEncodeRecord)]
+pub fn permalink_encode_record(json: &str) -> Result<String, JsError> {
+    let (calibration, extras) = read_calibration_record(json).map_err(js_error)?;
+    Ok(encode_permalink_record(&calibration, &extras))
+}
+
+/// The record in a URL fragment, as calibration JSON text (version 2, with its budget when it has one).
+#[wasm_bindgen(js_name = permalinkDecodeRecord)]
+pub fn permalink_decode_record(fragment: &str) -> Result<String, JsError> {
+    let (calibration, extras) =
+        decode_permalink_record(fragment.strip_prefix('#').unwrap_or(fragment)).map_err(js_error)?;
+    Ok(write_calibration_record(&calibration, &extras))
 }

@@ -235,6 +235,7 @@ pub fn run(args: &Args) -> CliResult {
         comparison: None,
         envelope: envelope.as_ref(),
         time_series: None,
+        budget: extras.budget.as_ref(),
     };
     args.exports.write_with(calibration, &extras, &report, args.quiet)?;
     if args.json {
@@ -323,6 +324,7 @@ fn run_joint(args: &Args) -> CliResult {
         comparison: None,
         envelope: None,
         time_series: None,
+        budget: extras.budget.as_ref(),
     };
     args.exports.write_with(calibration, &extras, &report, args.quiet)?;
     if args.json {

@@ -37,6 +37,9 @@ pub struct Report<'a> {
     pub comparison: Option<&'a ErrorComparison>,
     pub envelope: Option<&'a EnvelopeTrace>,
     pub time_series: Option<&'a TimeSeries>,
+    /// The uncertainty budget, when one was made: its scope is stated next to the numbers and its
+    /// covariance gives the compensated-reading plot.
+    pub budget: Option<&'a crate::uncertainty::UncertaintyBudget>,
 }
 
 impl<'a> Report<'a> {
@@ -51,6 +54,7 @@ impl<'a> Report<'a> {
             comparison: None,
             envelope: None,
             time_series: None,
+            budget: None,
         }
     }
 }
@@ -99,6 +103,23 @@ pub fn html_report(report: &Report<'_>) -> Result<String> {
     }
     if let Some(comparison) = report.comparison {
         plots.push(("Absolute error after compensation", svg::error_comparison(comparison, size)));
+    }
+    if let Some(budget) = report.budget {
+        plots.push((
+            "Uncertainty of a compensated reading",
+            svg::reading_uncertainty::reading_uncertainty_svg(
+                &calibration.model,
+                &budget.covariance,
+                crate::uncertainty::calibrated_range(&calibration.plan),
+                &budget.scope.statement(),
+                size.width,
+                size.height,
+            ),
+        ));
+    }
+    if calibration.method == crate::solve::Method::Ellipsoid && !report.plateaus.is_empty() {
+        let directions = crate::solve::free::directions(&calibration.model, report.plateaus);
+        plots.push(("Orientations of the static intervals", svg::orientation_plot(&directions, size)));
     }
     let mut out = String::with_capacity(256 * 1024);
     // Writing to a String cannot fail.
@@ -189,11 +210,24 @@ fn write_document(
     writeln!(
         out,
         "<p>Model <code>U = K·a + U0{}</code>, <code>a</code> in g (1 g = {} m/s²), <code>U</code> in {unit}. \
-         Uncertainties are standard (1σ). <code>k_ij</code> is the effect of input axis i on output axis j \
-         (Zhang et al. 2022, eq. 5-6).</p>",
+         <code>k_ij</code> is the effect of input axis i on output axis j (Zhang et al. 2022, eq. 5-6).</p>",
         if c.model.second_order.is_some() { " + K2∘a²" } else { "" },
         exact(c.gravity_m_s2)
     )?;
+    let scope = match report.budget {
+        Some(budget) => format!(
+            "Each ± is a standard uncertainty (k = 1), {}; the expanded uncertainties (k = {}) and the budget per \
+             source are in the calibration JSON and the certificate.",
+            budget.scope.statement(),
+            plain(budget.coverage_factor, 3)
+        ),
+        None => format!(
+            "Each ± is a standard uncertainty (k = 1) from the fit ({}): {}.",
+            c.fit.uncertainty_basis.name(),
+            crate::uncertainty::TYPE_A_ONLY
+        ),
+    };
+    writeln!(out, "<p class=\"scope\"><b>{}</b></p>", escape(&scope))?;
     write_paper_layout(out, c, &unit)?;
     writeln!(out, "<details><summary>Every parameter with its uncertainty</summary>")?;
     write_parameter_table(out, c, &unit)?;

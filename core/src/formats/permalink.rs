@@ -12,7 +12,7 @@
 //! Numbers survive bit for bit, since the JSON writes the shortest form that reads back to the same `f64`.
 
 use crate::error::{Error, Result};
-use crate::formats::calibration_json::{CalibrationDocument, read_calibration_json};
+use crate::formats::calibration_json::{CalibrationDocument, CalibrationExtras, read_calibration_record};
 use crate::solve::Calibration;
 use base64::Engine;
 use base64::engine::general_purpose::URL_SAFE_NO_PAD;
@@ -31,7 +31,13 @@ const COMPRESSION_LEVEL: u8 = 10;
 
 /// The permalink text for `calibration`, without the leading `#`.
 pub fn encode_permalink(calibration: &Calibration) -> String {
-    let document = CalibrationDocument::from_calibration(calibration);
+    encode_permalink_record(calibration, &CalibrationExtras::default())
+}
+
+/// The permalink of a whole version 2 record: the calibration with its uncertainty budget, meta
+/// and plateaus, so that a shared link carries what the certificate states.
+pub fn encode_permalink_record(calibration: &Calibration, extras: &CalibrationExtras) -> String {
+    let document = CalibrationDocument::from_record(calibration, extras);
     // Serializing plain structs of numbers and strings into a String does not fail.
     let json = serde_json::to_string(&document).unwrap_or_default();
     let compressed = miniz_oxide::deflate::compress_to_vec(json.as_bytes(), COMPRESSION_LEVEL);
@@ -43,6 +49,11 @@ pub fn encode_permalink(calibration: &Calibration) -> String {
 
 /// The calibration in a permalink; a leading `#` and surrounding whitespace are allowed.
 pub fn decode_permalink(text: &str) -> Result<Calibration> {
+    Ok(decode_permalink_record(text)?.0)
+}
+
+/// The calibration and what version 2 adds (its budget, meta, plateaus) in a permalink.
+pub fn decode_permalink_record(text: &str) -> Result<(Calibration, CalibrationExtras)> {
     let text = text.trim();
     let text = text.strip_prefix('#').unwrap_or(text);
     if text.len() > MAX_PERMALINK_BYTES {
@@ -81,7 +92,7 @@ pub fn decode_permalink(text: &str) -> Result<Calibration> {
         })?;
     let json = String::from_utf8(json)
         .map_err(|_| Error::Format("the permalink is damaged: its data is not UTF-8 text".to_string()))?;
-    read_calibration_json(&json)
+    read_calibration_record(&json)
         .map_err(|error| Error::Format(format!("the permalink's calibration: {error}")))
 }
 
@@ -131,6 +142,33 @@ mod tests {
         // Bit for bit, including signs of zero: the JSON text is the same.
         assert_eq!(write_calibration_json(&back), write_calibration_json(calibration));
         assert_eq!(decode_permalink(&format!("#{link}\n")).unwrap(), back);
+    }
+
+    #[test]
+    fn a_record_with_its_budget_round_trips() {
+        use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
+        let mut plan = crate::plan::centrifuge12();
+        plan.rig_uncertainty = Some(crate::plan::RigUncertainty {
+            radius_m: Some(2e-4),
+            alignment_deg: Some(0.05),
+            ..Default::default()
+        });
+        let noise = PlateauNoise { std: [1e-3; 3], count: 100, seed: 2 };
+        let plateaus =
+            noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
+        let options = crate::solve::SolveOptions::default();
+        let solution = crate::solve::calibrate(&plan, &plateaus, &options).unwrap();
+        let budget = crate::uncertainty::budget(&plan, &plateaus, &solution, &options).unwrap();
+        let mut extras = CalibrationExtras { budget: Some(budget), plateaus, ..Default::default() };
+        extras.meta.insert("serial".to_string(), "SN-7".to_string());
+        let link = encode_permalink_record(&solution.calibration, &extras);
+        let (back, back_extras) = decode_permalink_record(&link).unwrap();
+        // The link carries what the certificate states: the budget, its meta and plateaus.
+        assert_eq!(back_extras.meta.get("serial").map(String::as_str), Some("SN-7"));
+        assert_eq!(back_extras.plateaus.len(), 48);
+        let (budget, back_budget) = (extras.budget.as_ref().unwrap(), back_extras.budget.as_ref().unwrap());
+        assert_eq!(back_budget.as_uncertainty(), budget.as_uncertainty());
+        assert_eq!(back.model, solution.calibration.model);
     }
 
     #[test]
