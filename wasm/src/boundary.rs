@@ -4,7 +4,7 @@
 //! conversion from JavaScript checks what the core assumes (finite numbers, known axes, indices in
 //! range), so a malformed object becomes an error and never a panic further in.
 
-use accelcal::plan::{Centrifuge, Position, Rig, SignedAxis};
+use accelcal::plan::{Centrifuge, Position, Rig, RigUncertainty, SignedAxis};
 use accelcal::plateau::SampleSpan;
 use accelcal::solve::{Calibration, FitSummary, Method, ModelChoice, Solution, SolveOptions, Uncertainty};
 use accelcal::{Error, Mat3, Plan, Plateau, Result, SensorModel, Vec3};
@@ -18,6 +18,25 @@ pub struct PlanJs {
     pub description: String,
     pub rig: RigJs,
     pub positions: Vec<PositionJs>,
+    /// The rig's `[rig.uncertainty]` standard uncertainties (k = 1); null when the plan states none.
+    #[serde(default)]
+    pub rig_uncertainty: Option<RigUncertaintyJs>,
+}
+
+/// The plan's `[rig.uncertainty]` table; each key may be absent.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct RigUncertaintyJs {
+    #[serde(default)]
+    pub radius_m: Option<f64>,
+    #[serde(default)]
+    pub element_positions_m: Option<f64>,
+    #[serde(default)]
+    pub rate_rel: Option<f64>,
+    #[serde(default)]
+    pub alignment_deg: Option<f64>,
+    #[serde(default)]
+    pub gravity_rel: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -57,7 +76,20 @@ impl From<&Plan> for PlanJs {
                 steps_g: p.steps_g.clone(),
             })
             .collect();
-        PlanJs { name: plan.name.clone(), description: plan.description.clone(), rig, positions }
+        let rig_uncertainty = plan.rig_uncertainty.as_ref().map(|u| RigUncertaintyJs {
+            radius_m: u.radius_m,
+            element_positions_m: u.element_positions_m,
+            rate_rel: u.rate_rel,
+            alignment_deg: u.alignment_deg,
+            gravity_rel: u.gravity_rel,
+        });
+        PlanJs {
+            name: plan.name.clone(),
+            description: plan.description.clone(),
+            rig,
+            positions,
+            rig_uncertainty,
+        }
     }
 }
 
@@ -100,7 +132,13 @@ impl PlanJs {
             description: self.description.clone(),
             rig,
             positions,
-            rig_uncertainty: None,
+            rig_uncertainty: self.rig_uncertainty.as_ref().map(|u| RigUncertainty {
+                radius_m: u.radius_m,
+                element_positions_m: u.element_positions_m,
+                rate_rel: u.rate_rel,
+                alignment_deg: u.alignment_deg,
+                gravity_rel: u.gravity_rel,
+            }),
         };
         plan.validate()?;
         Ok(plan)
@@ -578,6 +616,25 @@ mod tests {
         check(PlateauJs { count: Some(-1.0), ..row() }, "whole number");
         let backwards = SpanJs { start: 20.0, end: 10.0, start_time_s: None, end_time_s: None };
         check(PlateauJs { span: Some(backwards), ..row() }, "start ≤ end");
+    }
+
+    #[test]
+    fn rig_uncertainty_crosses_both_ways_and_is_checked() {
+        let mut plan = preset("centrifuge12").unwrap();
+        plan.rig_uncertainty = Some(RigUncertainty {
+            radius_m: Some(2e-4),
+            element_positions_m: None,
+            rate_rel: Some(5e-5),
+            alignment_deg: Some(0.05),
+            gravity_rel: Some(1e-5),
+        });
+        assert_eq!(PlanJs::from(&plan).to_core().unwrap(), plan);
+        let mut js = PlanJs::from(&plan);
+        js.rig_uncertainty = Some(RigUncertaintyJs { radius_m: Some(-1.0), ..RigUncertaintyJs::default() });
+        assert!(js.to_core().unwrap_err().to_string().contains("rig.uncertainty.radius_m"));
+        let mut js = PlanJs::from(&preset("tumble6").unwrap());
+        js.rig_uncertainty = Some(RigUncertaintyJs { rate_rel: Some(1e-4), ..RigUncertaintyJs::default() });
+        assert!(js.to_core().unwrap_err().to_string().contains("rate_rel"));
     }
 
     #[test]

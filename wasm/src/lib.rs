@@ -72,6 +72,20 @@ export interface Plan {
   description: string;
   rig: Rig;
   positions: Position[];
+  /** The rig's [rig.uncertainty] standard uncertainties (k = 1); null or absent when the plan states none. */
+  rigUncertainty?: RigUncertainty | null;
+}
+
+/** Standard uncertainties (k = 1) of the rig; gravity-field plans take alignmentDeg and gravityRel only. */
+export interface RigUncertainty {
+  radiusM?: number | null;
+  /** Each component of each element's offset (m). */
+  elementPositionsM?: number | null;
+  /** The angular rate, relative, one systematic value for the campaign. */
+  rateRel?: number | null;
+  /** Mounting misalignment (degrees) about each axis, each position on its own. */
+  alignmentDeg?: number | null;
+  gravityRel?: number | null;
 }
 
 export interface SampleSpan { start: number; end: number; startTimeS: number | null; endTimeS: number | null }

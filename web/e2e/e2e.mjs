@@ -11,6 +11,8 @@ import { chromium } from "playwright-core";
 import { readFileSync, writeFileSync, mkdtempSync, statSync, readdirSync, rmSync } from "node:fs";
 import { join } from "node:path";
 import { tmpdir } from "node:os";
+import { spawnSync } from "node:child_process";
+import { createHash } from "node:crypto";
 import { createRequire } from "node:module";
 
 const AXE_SOURCE = readFileSync(createRequire(import.meta.url).resolve("axe-core/axe.min.js"), "utf8");
@@ -451,6 +453,105 @@ await dropAndWait(second, exported, 60000);
 const reimported = await shownBias(second);
 check("the exported JSON re-imports to the same values", reimported.every((b, i) => b === bias[i]), `${reimported}`);
 await second.close();
+
+// 4b. Issue 9: what the ± covers, the budget from the rig's tolerances against the CLI's, the reading
+// uncertainty plot, the plan editor's tolerances and the certificate.
+{
+  const CLI = env("E2E_CLI");
+  const gum = await openPage(BASE, "budget");
+  await dropAndWait(gum, LOG, 5 * 60 * 1000);
+  const scopeA = await gum.$eval("#uncertainty-scope", (n) => n.textContent);
+  check("with no rig tolerances the Results say “type A only: the rig's uncertainties are not stated”",
+    scopeA.includes("type A only: the rig's uncertainties are not stated"), scopeA);
+  check("… and show no budget table", await gum.$eval("#budget-wrap", (n) => n.hidden));
+  const tolerances = { radius_m: 2e-4, element_positions_m: 1e-4, rate_rel: 5e-5, alignment_deg: 0.05, gravity_rel: 1e-5 };
+  const shown = spawnSync(CLI, ["plan", "show", "centrifuge12"], { encoding: "utf8" });
+  const planText = `${shown.stdout}\n[rig.uncertainty]\n${Object.entries(tolerances).map(([k, v]) => `${k} = ${v}`).join("\n")}\n`;
+  const planPath = join(WORK, "tolerances.toml");
+  writeFileSync(planPath, planText);
+  const cliPath = join(WORK, "native-budget.json");
+  const run = spawnSync(CLI, ["calibrate", LOG, "--plan", planPath, "--quiet", "-o", cliPath], { encoding: "utf8" });
+  check("the CLI calibrates with a plan that states tolerances", run.status === 0, run.stderr);
+  const cli = JSON.parse(readFileSync(cliPath, "utf8"));
+  const fields = { "tol-radius": tolerances.radius_m, "tol-positions": tolerances.element_positions_m,
+    "tol-rate": tolerances.rate_rel, "tol-alignment": tolerances.alignment_deg, "tol-gravity": tolerances.gravity_rel };
+  for (const [id, value] of Object.entries(fields)) await gum.fill(`#${id}`, String(value));
+  await gum.click("#plan-apply");
+  await gum.waitForSelector("#budget-wrap:not([hidden])", { timeout: 60000 });
+  const scopeB = await gum.$eval("#uncertainty-scope", (n) => n.textContent);
+  check("with tolerances the Results say the ± is the combined standard uncertainty (k = 1) and show U (k = 2)",
+    /combined standard uncertainty u \(k = 1\)/.test(scopeB) && /k = 2/.test(scopeB) && !scopeB.includes("type A only"), scopeB);
+  const cells = await gum.$$eval("#budget-table [data-full]", (nodes) => nodes.map((n) => ({
+    parameter: n.closest("tr").dataset.budget, kind: n.dataset.u ? "u" : n.dataset.expanded ? "U" : n.dataset.source,
+    value: Number(n.dataset.full) })));
+  const names = cli.parameter_names || [];
+  const cliRows = Object.fromEntries((cli.uncertainty_budget || []).map((r) => [r.parameter, r]));
+  let budgetWorst = 0;
+  let compared = 0;
+  for (const cell of cells) {
+    const name = cell.parameter;
+    let expected;
+    const bias = /^U0([xyz])$/.exec(name);
+    const k = /^k_([xyz])([xyz])$/.exec(name);
+    const pick = (m) => (bias ? m.bias[axes.indexOf(bias[1])] : k ? m.matrix[axes.indexOf(k[2])][axes.indexOf(k[1])] : undefined);
+    if (cell.kind === "u") expected = pick(cli.uncertainty);
+    else if (cell.kind === "U") expected = pick(cli.expanded);
+    else expected = cliRows[name] ? cliRows[name][cell.kind] : undefined;
+    if (typeof expected !== "number") continue;
+    compared++;
+    budgetWorst = Math.max(budgetWorst, relativeDifference(cell.value, expected));
+  }
+  console.log(`page vs CLI budget: ${compared} numbers (u, U and each source), largest relative difference ${budgetWorst.toExponential(2)}`);
+  check("the page's budget (u, U = 2u, each source) is the CLI's to 1e-9 relative",
+    compared >= 12 * 3 + 12 * 5 && budgetWorst <= 1e-9 && names.length >= 12, `${compared} compared, worst ${budgetWorst}`);
+  const radiusShare = cells.find((c) => c.parameter === "k_xx" && c.kind === "radius");
+  check("the radius tolerance contributes to k_xx", Boolean(radiusShare) && radiusShare.value > 0, JSON.stringify(radiusShare));
+  await shot(gum, "30-budget-results");
+  await axeCheck(gum, "budget");
+  const tomlPath = await savedDownload(gum, "#plan-export", "edited-plan.toml");
+  if (tomlPath) {
+    const toml = readFileSync(tomlPath, "utf8");
+    check("the plan editor's tolerances go into the plan TOML's [rig.uncertainty]",
+      /\[rig\.uncertainty\]/.test(toml) && /radius_m = 0\.0002/.test(toml) && /alignment_deg = 0\.05/.test(toml), toml.slice(-300));
+  }
+  await gum.fill("#tol-radius", "-1");
+  await gum.click("#plan-apply");
+  const planErrorText = await gum.$eval("#plan-error", (n) => (n.hidden ? "" : n.textContent));
+  check("a negative tolerance is refused by the core, naming the key", /rig\.uncertainty\.radius_m/.test(planErrorText), planErrorText);
+  await gum.fill("#tol-radius", String(tolerances.radius_m));
+  await gum.click("#plan-apply");
+  await tab(gum, "plots");
+  await gum.waitForSelector("[data-plot=reading-uncertainty] img", { timeout: 20000 });
+  await gum.waitForFunction(() => [...document.querySelectorAll("#plots img")].every((i) => i.complete));
+  const readingWidth = await gum.$eval("[data-plot=reading-uncertainty] img", (i) => i.naturalWidth);
+  check("the Plots view draws the compensated-reading uncertainty", readingWidth > 0, String(readingWidth));
+  await shot(gum, "31-reading-uncertainty");
+  await tab(gum, "export");
+  await gum.click("#certificate-meta summary");
+  await gum.fill("#meta-serial", "SN-E2E-0042");
+  await gum.fill("#meta-operator", "E. Tester");
+  await gum.fill("#meta-traceability", "reference rig traceable to the national standard");
+  await shot(gum, "32-certificate-meta");
+  const certPath = await savedDownload(gum, "[data-export=certificate]", "page.certificate.html");
+  if (certPath) {
+    const html = readFileSync(certPath, "utf8");
+    const logSha = createHash("sha256").update(readFileSync(LOG)).digest("hex");
+    check("the certificate names the serial, the operator and the traceability",
+      html.includes("SN-E2E-0042") && html.includes("E. Tester") && html.includes("traceable to the national standard"));
+    check("the certificate gives the source file's SHA-256 (hashed in slices in the page)", html.includes(logSha), logSha);
+    check("the certificate gives k = 2", /k\s*=\s*2/.test(html));
+    check("the certificate is self-contained (no external src or href)", !/(src|href)="https?:/.test(html));
+    const viewer = await context.newPage();
+    await viewer.setContent(html);
+    await shot(viewer, "33-certificate");
+    const pdf = await viewer.pdf({ format: "A4" });
+    const pages = (pdf.toString("latin1").match(/\/Type\s*\/Page[^s]/g) || []).length;
+    console.log(`the page's certificate prints to ${pages} A4 pages`);
+    check("the certificate prints to 1 to 4 A4 pages", pages >= 1 && pages <= 4, String(pages));
+    await viewer.close();
+  }
+  await gum.close();
+}
 
 // 5. The permalink restores the values, read-only.
 const shared = await openPage(permalink, "permalink");

@@ -7,7 +7,8 @@ import { $, inputEl, messageOf } from "./dom.js";
 import { download } from "./download.js";
 import { formatBytes, safeFileStem } from "./format.js";
 import { runJob } from "./jobs.js";
-import { readOptions } from "./options.js";
+import { readOptions, solveOptions } from "./options.js";
+import { budgetOf } from "./pipeline.js";
 import { activeItem, plateausFor, state } from "./state.js";
 import { comparable } from "./views/compare.js";
 import { ensurePlots } from "./views/plots.js";
@@ -49,6 +50,7 @@ export function renderExport() {
   }
   exportButton("compensated-csv").disabled = !(state.dataset && state.dataset.file);
   exportButton("plateau-csv").disabled = !plateausFor(item);
+  exportButton("certificate").disabled = !item.budget;
 }
 
 /**
@@ -74,6 +76,64 @@ function htmlReport() {
   const raw = dataset && item.entryId === dataset.entryId ? dataset.raw : null;
   const residuals = item.solution && item.plateaus ? item.solution.residuals : null;
   return wasm.htmlReport(options, raw, residuals);
+}
+
+/** Bytes per slice when hashing the source file. */
+const HASH_SLICE_BYTES = 8 * 1024 * 1024;
+
+/**
+ * SHA-256 (hex) of a file, read in slices so that no log is held whole.
+ * @param {File} file
+ * @param {(bytes: number) => void} onProgress
+ * @returns {Promise<string>}
+ */
+export async function fileSha256(file, onProgress) {
+  const hasher = new wasm.Sha256Hasher();
+  try {
+    for (let offset = 0; offset < file.size; offset += HASH_SLICE_BYTES) {
+      const end = Math.min(offset + HASH_SLICE_BYTES, file.size);
+      hasher.update(new Uint8Array(await file.slice(offset, end).arrayBuffer()));
+      onProgress(end);
+    }
+    return hasher.finish();
+  } finally {
+    hasher.free();
+  }
+}
+
+/** @returns {Record<string, string>} The certificate details typed in the Export view. */
+function certificateMeta() {
+  /** @type {Record<string, string>} */
+  const meta = {};
+  for (const input of document.querySelectorAll("[data-meta]")) {
+    if (!(input instanceof HTMLInputElement)) continue;
+    const value = input.value.trim();
+    if (value && input.dataset.meta) meta[input.dataset.meta] = value;
+  }
+  return meta;
+}
+
+/**
+ * The certificate of the shown calibration: remade from its data set with the meta and the source's
+ * SHA-256 when it was computed from the current file, else from its stored budget.
+ * @param {(text: string) => void} say
+ * @returns {Promise<string>}
+ */
+async function certificate(say) {
+  const item = activeItem();
+  if (!item) throw new Error("no calibration");
+  const meta = certificateMeta();
+  const dataset = state.dataset;
+  if (dataset && item.entryId === dataset.entryId && item.origin === "computed") {
+    const file = dataset.file;
+    const sha = file ? await fileSha256(file, (b) => say(`Hashing ${formatBytes(b)} of ${formatBytes(file.size)}…`))
+      : undefined;
+    const made = budgetOf(dataset.plan, dataset.plateaus, solveOptions(dataset.name), meta, sha);
+    if (!made) throw new Error("no uncertainty budget");
+    return wasm.certificateHtml(made.json, {});
+  }
+  if (item.budget) return wasm.certificateHtml(item.budget.json, meta);
+  throw new Error("a certificate needs a calibration computed in this page (its budget and plateaus)");
 }
 
 /** @param {string} kind */
@@ -102,6 +162,9 @@ async function exportAction(kind) {
       status.textContent += ` ${files.length} SVG files in one tar archive: ${files.map((f) => f.name).join(", ")}.`;
     } else if (kind === "html-report") {
       download(`${stem}.report.html`, htmlReport(), "text/html");
+    } else if (kind === "certificate") {
+      const html = await certificate((text) => { status.textContent = text; });
+      download(`${stem}.certificate.html`, html, "text/html");
     } else if (kind === "compensated-csv") {
       const dataset = state.dataset;
       if (!dataset || !dataset.file) throw new Error("no log to compensate");

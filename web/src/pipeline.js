@@ -88,11 +88,19 @@ export function solveDataset() {
       solution.warnings = [...found, ...solution.warnings];
       solution.calibration.warnings = [...found, ...(solution.calibration.warnings || [])];
     }
+    const budget = budgetOf(dataset.plan, dataset.plateaus, solveOptions(dataset.name));
+    if (budget) {
+      // The combined standard uncertainty (k = 1) replaces the noise-only one, as in the CLI's JSON.
+      solution.calibration.uncertainty = wasm.calibrationFromJson(budget.json).uncertainty;
+      const extra = budget.warnings.filter((w) => !solution.warnings.includes(w));
+      solution.warnings = [...solution.warnings, ...extra];
+    }
     const computed = state.calibrations.find((c) => c.origin === "computed" && c.entryId === dataset.entryId);
     const item = computed || addCalibration(solution.calibration, solution, dataset.name, "computed", dataset.entryId);
     item.calibration = solution.calibration;
     item.solution = solution;
     item.plateaus = dataset.plateaus;
+    item.budget = budget ? budget.info : null;
     const kind = solution.calibration.model.secondOrder ? "quadratic" : "linear";
     item.name = `${dataset.name} (${solution.calibration.method}, ${kind}${model() ? "" : ", auto"})`;
     state.active = item.id;
@@ -106,6 +114,28 @@ export function solveDataset() {
     setStatus(state.solveError);
   }
   refresh();
+}
+
+/**
+ * The uncertainty budget from the plan's rig tolerances (the CLI's calibrate -o, version 2 JSON), or
+ * null when the engine cannot make one; meta and the source's SHA-256 are added at the certificate.
+ * @param {import("./types.js").Plan} plan
+ * @param {import("./types.js").Plateau[]} plateaus
+ * @param {import("./types.js").SolveOptions} options
+ * @param {Record<string, string>} [meta]
+ * @param {string} [sourceSha256]
+ * @returns {{ json: string, info: import("./types.js").BudgetInfo, warnings: string[] } | null}
+ */
+export function budgetOf(plan, plateaus, options, meta = {}, sourceSha256 = undefined) {
+  const budgeted = wasm.calibrateWithBudget(wasm.planToToml(plan), plateaus, options, meta, sourceSha256);
+  const u = plan.rigUncertainty;
+  const stated = Boolean(u) && Object.values(u || {}).some((v) => typeof v === "number");
+  const record = /** @type {import("./types.js").BudgetRecord} */ (JSON.parse(budgeted.calibrationJson));
+  return {
+    json: budgeted.calibrationJson,
+    info: { json: budgeted.calibrationJson, scope: budgeted.scope, notes: budgeted.notes, stated, record },
+    warnings: budgeted.warnings,
+  };
 }
 
 /**

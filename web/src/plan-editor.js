@@ -13,6 +13,29 @@ import { download } from "./download.js";
 
 const SIGNED_AXES = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"];
 
+/** The `[rig.uncertainty]` keys: editor field, plan key, whether only a centrifuge takes it. */
+const TOLERANCES = /** @type {const} */ ([
+  ["tol-radius", "radiusM", true],
+  ["tol-positions", "elementPositionsM", true],
+  ["tol-rate", "rateRel", true],
+  ["tol-alignment", "alignmentDeg", false],
+  ["tol-gravity", "gravityRel", false],
+]);
+
+/**
+ * The editor's rig tolerances; an empty field is not stated, none stated gives null.
+ * @returns {import("./types.js").Plan["rigUncertainty"]}
+ */
+function readTolerances() {
+  /** @type {Record<string, number>} */
+  const stated = {};
+  for (const [id, key] of TOLERANCES) {
+    const input = inputEl(id);
+    if (!input.disabled && input.value.trim() !== "") stated[key] = numberOf(input.value);
+  }
+  return Object.keys(stated).length > 0 ? stated : null;
+}
+
 /** @type {() => void} */
 let planChanged = () => {};
 
@@ -57,6 +80,7 @@ export function readPlanFromEditor() {
     description: state.plan ? state.plan.description : "",
     rig,
     positions,
+    rigUncertainty: readTolerances(),
   };
 }
 
@@ -122,6 +146,13 @@ export function showPlan(plan) {
   clear(rows);
   plan.positions.forEach((p, i) => rows.append(positionRow(p, i, centrifuge)));
   $("position-count").textContent = String(plan.positions.length);
+  const tolerances = plan.rigUncertainty || {};
+  for (const [id, key, centrifugeOnly] of TOLERANCES) {
+    const input = inputEl(id);
+    const value = tolerances[key];
+    input.value = typeof value === "number" ? String(value) : "";
+    input.disabled = centrifugeOnly && !centrifuge;
+  }
   const preset = selectEl("plan-preset");
   preset.value = [...preset.options].some((o) => o.value === plan.name) ? plan.name : "";
 }

@@ -82,6 +82,30 @@
  * @property {Plateau[] | null} plateaus  The table it was fitted to.
  * @property {"computed" | "loaded" | "stored" | "shared" | "paper"} origin
  * @property {number | null} entryId  The file it came from.
+ * @property {BudgetInfo | null} [budget]  The uncertainty budget made here (calibrateWithBudget).
+ */
+
+/**
+ * One row of the calibration JSON's "uncertainty_budget": each source's standard uncertainty (k = 1).
+ * @typedef {{ parameter: string, [source: string]: string | number | null | undefined }} BudgetRow
+ */
+
+/**
+ * What the version 2 calibration JSON adds that the page shows.
+ * @typedef {object} BudgetRecord
+ * @property {number | null} [coverage_factor]
+ * @property {{ bias: number[], matrix: number[][], second_order: number[] | null } | null} [expanded]
+ * @property {BudgetRow[] | null} [uncertainty_budget]
+ */
+
+/**
+ * The budget of a calibration computed here.
+ * @typedef {object} BudgetInfo
+ * @property {string} json  The version 2 calibration JSON, as the CLI's `-o` writes it.
+ * @property {string} scope  What the ± covers.
+ * @property {string[]} notes
+ * @property {boolean} stated  True when the plan states rig tolerances.
+ * @property {BudgetRecord} record  The parsed JSON.
  */
 
 /**

@@ -292,6 +292,7 @@ fn e2e(root: &Path, bench: bool, hold_s: f64) -> Result<(), String> {
             .env("E2E_CHROMIUM", CHROMIUM)
             .env("E2E_LOG", &log)
             .env("E2E_NATIVE_JSON", &cal)
+            .env("E2E_CLI", &cli)
             .env("E2E_NATIVE_SECONDS", native_seconds.to_string())
             .env("E2E_SCREENS", &screens)
             .env("E2E_WORK", &data)

@@ -41,6 +41,12 @@ function renderPlots() {
     makers.push(["time-series", "Raw and compensated time series (after the paper's Fig. 4)",
       () => wasm.plotTimeSeries(preview, item.calibration)]);
   }
+  const budget = item.budget;
+  if (budget) {
+    makers.push(["reading-uncertainty", "Standard uncertainty of a compensated reading per axis over the input, "
+      + "from the full covariance (extrapolation past the highest set point marked)",
+    () => wasm.readingUncertaintySvg(budget.json, 720, 420)]);
+  }
   const set = comparable();
   if (set) {
     makers.push(["errors", "Absolute error per input for every compared calibration (the paper's Table 4 as bars)",

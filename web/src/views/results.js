@@ -55,6 +55,82 @@ function exclusions(c) {
   });
 }
 
+/** The budget's sources, in the JSON's names, with their headings. */
+const SOURCES = /** @type {const} */ ([
+  ["noise", "noise"], ["radius", "radius"], ["element_positions", "element positions"], ["rate", "rate"],
+  ["alignment", "alignment"], ["gravity", "gravity"], ["closed_form_bias", "closed-form bias"],
+]);
+
+/**
+ * A parameter's entry of a model-shaped value by its name (U0x, k_yx, K2z); undefined when unknown.
+ * @param {{ bias: number[], matrix: number[][], secondOrder?: number[] | null, second_order?: number[] | null } | null | undefined} m
+ * @param {string} name
+ * @returns {number | undefined}
+ */
+function entry(m, name) {
+  if (!m) return undefined;
+  const axis = (/** @type {string} */ a) => AXES.indexOf(/** @type {"x" | "y" | "z"} */ (a));
+  let match = /^U0([xyz])$/.exec(name);
+  if (match) return m.bias[axis(match[1])];
+  match = /^k_([xyz])([xyz])$/.exec(name);
+  if (match) return m.matrix[axis(match[2])][axis(match[1])];
+  match = /^K2([xyz])$/.exec(name);
+  const second = m.secondOrder || m.second_order;
+  if (match && second) return second[axis(match[1])];
+  return undefined;
+}
+
+/**
+ * What the ± covers, said next to the numbers (issue 9: never a bare ±).
+ * @param {import("../types.js").CalibrationItem} item
+ * @returns {string}
+ */
+function scopeText(item) {
+  const b = item.budget;
+  if (!b) return "± : the standard uncertainty stored with this calibration; what it covers is not known here.";
+  if (!b.stated) return `± (k = 1) covers ${b.scope}.`;
+  const k = b.record.coverage_factor || 2;
+  return `± is the combined standard uncertainty u (k = 1), ${b.scope}. The expanded uncertainties U `
+    + `(k = ${k}) and each source's share are in the budget below.`;
+}
+
+/**
+ * The budget table: value, u, U and each source's standard uncertainty per parameter.
+ * @param {import("../types.js").CalibrationItem} item
+ */
+function renderBudget(item) {
+  const table = tableEl("budget-table");
+  clear(table);
+  const notes = $("budget-notes");
+  clear(notes);
+  const b = item.budget;
+  const rows = b && b.stated ? b.record.uncertainty_budget || [] : [];
+  $("budget-wrap").hidden = rows.length === 0;
+  if (!b || rows.length === 0) return;
+  for (const line of b.notes) notes.append(el("li", { class: "hint", text: `note: ${line}` }));
+  const c = item.calibration;
+  const k = b.record.coverage_factor || 2;
+  const sources = SOURCES.filter(([key]) => rows.some((r) => typeof r[key] === "number"));
+  table.append(el("caption", { text: `Uncertainty budget (${c.outputUnit}, ${c.outputUnit}/g): each source's `
+    + `standard uncertainty (k = 1), the combined u and the expanded U = ${k}u` }));
+  table.append(el("tr", {}, ...["parameter", "value", "u (k = 1)", `U (k = ${k})`, ...sources.map(([, h]) => h)]
+    .map((h) => el("th", { scope: "col", text: h }))));
+  for (const row of rows) {
+    const name = row.parameter;
+    const tr = el("tr", { "data-budget": name }, el("th", { scope: "row", text: name }),
+      el("td", { text: num(entry(c.model, name)) }),
+      el("td", { "data-u": name, "data-full": entry(c.uncertainty, name), text: num(entry(c.uncertainty, name), 2) }),
+      el("td", { "data-expanded": name, "data-full": entry(b.record.expanded, name),
+        text: num(entry(b.record.expanded, name), 2) }));
+    for (const [key] of sources) {
+      const value = row[key];
+      const known = typeof value === "number";
+      tr.append(el("td", { "data-source": key, "data-full": known ? value : null, text: known ? num(value, 2) : "–" }));
+    }
+    table.append(tr);
+  }
+}
+
 export function renderResults() {
   const item = activeItem();
   const error = $("results-error");
@@ -68,6 +144,9 @@ export function renderResults() {
   const unit = c.outputUnit;
   $("results-source").textContent = `${item.name} — method ${c.method}, plan ${c.plan.name}, `
     + `g = ${c.gravityMS2} m/s², unit ${unit}, source ${c.source || "–"}`;
+
+  $("uncertainty-scope").textContent = scopeText(item);
+  renderBudget(item);
 
   const bias = tableEl("bias-table");
   clear(bias);
