@@ -208,7 +208,16 @@ export interface DetectOptions {
 /** Something the core's session found; severity "error" is a refusal. */
 export interface Finding { kind: string; severity: "note" | "warning" | "error"; message: string; plateaus: number[] }
 
-export interface RawSessionOptions { plan: Plan; read?: ReadOptions; detect?: DetectOptions }
+export interface RawSessionOptions {
+  plan: Plan;
+  /** Plan "auto": the core recognises the log's plan among `plan` (when a centrifuge plan), tumble6 and free. */
+  recognise?: boolean | null;
+  read?: ReadOptions;
+  detect?: DetectOptions;
+}
+
+/** The plan recognised for a log and why. */
+export interface PlanChoice { plan: Plan; reason: string }
 
 export interface ReaderInfo {
   delimiter: string;
@@ -270,6 +279,8 @@ export interface RawResult {
   findings: Finding[];
   /** Why the log does not fit its plan (the CLI's message), or null. */
   refusal: string | null;
+  /** Plan "auto": the plan recognised and why; null when the plan was given. */
+  planChoice: PlanChoice | null;
 }
 
 export interface EvaluationError {

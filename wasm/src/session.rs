@@ -15,6 +15,7 @@ use accelcal::raw::assign::AssignOptions;
 use accelcal::raw::detect::DetectOptions;
 use accelcal::raw::envelope::Envelope;
 use accelcal::raw::reader::{ColumnRef, RawReader, ReadOptions, ReaderHeader, TimeSource};
+use accelcal::recognise::Candidates;
 use accelcal::session::{Analysis, Session, SessionOptions, SessionResult};
 use accelcal::{Error, Plan, Result, Vec3};
 use js_sys::{Float64Array, Object, Reflect};
@@ -135,6 +136,10 @@ pub fn detect_options(options: &DetectOptionsJs, rate_hz: Option<f64>) -> Detect
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 struct SessionOptionsJs {
     plan: PlanJs,
+    /// Plan "auto": the core recognises the log's plan among `plan` (the centrifuge candidate),
+    /// tumble6 and free, with `plan`'s gravity.
+    #[serde(default)]
+    recognise: Option<bool>,
     #[serde(default)]
     read: ReadOptionsJs,
     #[serde(default)]
@@ -276,6 +281,15 @@ struct SummaryJs {
     findings: Vec<FindingJs>,
     /// Why the log does not fit its plan (the core's message, as the CLI prints it), or null.
     refusal: Option<String>,
+    /// Plan "auto": the plan recognised and why; null when the plan was given.
+    plan_choice: Option<PlanChoiceJs>,
+}
+
+#[derive(Debug, Serialize)]
+#[serde(rename_all = "camelCase")]
+struct PlanChoiceJs {
+    plan: PlanJs,
+    reason: String,
 }
 
 #[wasm_bindgen]
@@ -294,7 +308,16 @@ impl RawSession {
             assign: assign_options(&options.detect),
             allow_partial: options.detect.allow_partial.unwrap_or(false),
         };
-        let (reader, analysis) = Session::new(plan.clone(), session_options).map_err(js_error)?.into_parts();
+        let session = if options.recognise.unwrap_or(false) {
+            let mut candidates = Candidates::presets(Some(plan.rig.gravity_m_s2()));
+            if matches!(plan.rig, accelcal::plan::Rig::Centrifuge(_)) {
+                candidates.centrifuge = plan.clone();
+            }
+            Session::recognising(candidates, session_options)
+        } else {
+            Session::new(plan.clone(), session_options)
+        };
+        let (reader, analysis) = session.map_err(js_error)?.into_parts();
         Ok(RawSession {
             plan,
             reader,
@@ -334,6 +357,8 @@ impl RawSession {
         let header = self.reader.header().cloned();
         let analysis = self.analysis.take().ok_or_else(|| js_error("the session already finished"))?;
         let result = analysis.finish(header).map_err(js_error)?;
+        // A recognised plan replaces the candidate the session started with.
+        self.plan = result.plan.clone();
         let summary = summary_js(&self.plan, &result, self.samples, self.bytes);
         let envelope = match &result.detection {
             Some(detection) => envelope_js(&detection.envelope)?,
@@ -411,6 +436,10 @@ fn summary_js(plan: &Plan, result: &SessionResult, samples: u64, bytes: f64) -> 
             })
             .collect(),
         refusal: result.refusal().map(|e| e.to_string()),
+        plan_choice: result
+            .plan_choice
+            .as_ref()
+            .map(|c| PlanChoiceJs { plan: PlanJs::from(&c.plan), reason: c.reason.clone() }),
     };
     let (Some(detection), Some(assignment)) = (&result.detection, &result.assignment) else {
         return summary;

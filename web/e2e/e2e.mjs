@@ -245,7 +245,9 @@ if (MODE === "bench") {
 // 1. The empty page.
 const page = await openPage(BASE, "main");
 await shot(page, "01-start");
-check("the page starts with the centrifuge12 plan", (await page.$eval("#plan-preset", (s) => s.value)) === "centrifuge12");
+check("the page starts with plan auto, the editor showing centrifuge12 (the centrifuge candidate)",
+  (await page.$eval("#plan-preset", (s) => s.value)) === "auto"
+    && (await page.$eval("#plan-description", (n) => n.textContent)).startsWith("centrifuge12"));
 await axeCheck(page, "the empty page");
 
 // 2. Drop the simulated log: the biases shown equal the native CLI's.
@@ -256,6 +258,9 @@ check("three biases are shown", bias.length === 3 && bias.every(Number.isFinite)
 check("biases equal the native CLI's to 5 significant digits",
   bias.every((b, i) => significantEqual(b, nativeParameters.bias[i], 5)), `${bias} vs ${nativeParameters.bias}`);
 await shot(page, "02-results");
+const recognisedLine = await page.$eval("#file-list li .file-plan", (n) => (n.hidden ? "" : n.textContent));
+check("the Files panel says the log's plan was recognised as centrifuge12, and why",
+  /^plan centrifuge12 recognised: .*accelerated/.test(recognisedLine), recognisedLine);
 check("a new log's results are shown in the Results tab", await page.$eval("#view-results", (n) => !n.hidden));
 const unitLine = await page.$eval("#file-list li .file-unit", (n) => (n.hidden ? "" : n.textContent));
 check("the Files panel shows the unit guessed from the columns (V: floats, not m/s²)",
@@ -493,7 +498,9 @@ await second.close();
     let expected;
     const bias = /^U0([xyz])$/.exec(name);
     const k = /^k_([xyz])([xyz])$/.exec(name);
-    const pick = (m) => (bias ? m.bias[axes.indexOf(bias[1])] : k ? m.matrix[axes.indexOf(k[2])][axes.indexOf(k[1])] : undefined);
+    const k2 = /^k2_([xyz])$/.exec(name);
+    const pick = (m) => (bias ? m.bias[axes.indexOf(bias[1])] : k ? m.matrix[axes.indexOf(k[2])][axes.indexOf(k[1])]
+      : k2 && m.second_order ? m.second_order[axes.indexOf(k2[1])] : undefined);
     if (cell.kind === "u") expected = pick(cli.uncertainty);
     else if (cell.kind === "U") expected = pick(cli.expanded);
     else expected = cliRows[name] ? cliRows[name][cell.kind] : undefined;
@@ -551,6 +558,47 @@ await second.close();
     await viewer.close();
   }
   await gum.close();
+}
+
+// 4c. Issue 11: plan "auto" recognises static logs (tumble6, free) as the CLI does without --plan; each
+// file's plan can be changed in the Files panel.
+{
+  const CLI = env("E2E_CLI");
+  const auto = await openPage(BASE, "auto-plan");
+  for (const [plan, seed] of [["tumble6", 5], ["free", 3]]) {
+    const log = join(WORK, `auto-${plan}.csv`);
+    const out = join(WORK, `auto-${plan}.json`);
+    const sim = spawnSync(CLI, ["simulate", "--plan", plan, "--seed", String(seed), "-o", log, "--quiet"], { encoding: "utf8" });
+    const cal = spawnSync(CLI, ["calibrate", log, "--quiet", "-o", out], { encoding: "utf8" });
+    check(`the CLI simulates a ${plan} log and calibrates it with no --plan`, sim.status === 0 && cal.status === 0,
+      sim.stderr + cal.stderr);
+    const cliJson = JSON.parse(readFileSync(out, "utf8"));
+    await dropAndWait(auto, log, 120000);
+    const line = await auto.$eval("#file-list li .file-plan", (n) => (n.hidden ? "" : n.textContent));
+    const cliChoice = findKey(cliJson, ["plan_choice"]);
+    check(`a ${plan} log is recognised as ${plan} under “auto”, with the CLI's reason`,
+      line.startsWith(`plan ${plan} recognised: `) && Boolean(cliChoice) && cliChoice.plan === plan
+        && line.endsWith(cliChoice.reason), `${line} / ${JSON.stringify(cliChoice)}`);
+    const shown = await shownBias(auto);
+    const expected = parametersOf(cliJson).bias;
+    check(`the ${plan} log's biases equal the CLI's (no --plan) to 5 significant digits`,
+      shown.every((b, i) => significantEqual(b, expected[i], 5)), `${shown} vs ${expected}`);
+    await shot(auto, `34-auto-${plan}`);
+  }
+  // The free log under the plan panel's plan (centrifuge12): refused; back to auto: the numbers return.
+  const before = await shownBias(auto);
+  await auto.selectOption("#file-list li .file-plan-mode", "plan");
+  await auto.waitForFunction(() => !document.getElementById("results-error").hidden
+    || document.querySelector("#file-list li .error:not([hidden])"), null, { timeout: 120000 }).catch(() => {});
+  const refused = await auto.$eval("#results-error", (n) => (n.hidden ? "" : n.textContent));
+  check("a file's plan changed to the plan panel's (centrifuge12) refuses the static log, saying why",
+    /centrifuge12/.test(refused) && await auto.$eval("#results", (n) => n.hidden), refused);
+  await shot(auto, "35-file-plan-changed");
+  await auto.selectOption("#file-list li .file-plan-mode", "auto");
+  await auto.waitForFunction(() => !document.getElementById("results").hidden, null, { timeout: 120000 }).catch(() => {});
+  check("back to auto, the file's numbers return", (await shownBias(auto)).every((b, i) => b === before[i]));
+  await axeCheck(auto, "auto plan");
+  await auto.close();
 }
 
 // 5. The permalink restores the values, read-only.

@@ -50,14 +50,27 @@ export function addFileEntry(file, origin) {
   const remove = el("button", { type: "button", class: "remove", text: "Remove", "aria-label": `Remove ${file.name}` });
   const error = el("p", { class: "error", role: "alert" });
   error.hidden = true;
-  const actions = el("div", { class: "file-actions" }, cancel, remove);
-  const li = el("li", { "data-file-id": String(id) }, select, meta, unit, bar, error, actions);
+  const plan = el("div", { class: "file-plan" });
+  plan.hidden = true;
+  const planMode = el("select", { class: "file-plan-mode", "aria-label": `Plan of ${file.name}` },
+    el("option", { value: "auto", text: "plan: auto (recognised)" }),
+    el("option", { value: "plan", text: "plan: the plan panel's" }));
+  planMode.value = state.autoPlan ? "auto" : "plan";
+  planMode.hidden = fileKind(file) !== "data";
+  const actions = el("div", { class: "file-actions" }, planMode, cancel, remove);
+  const li = el("li", { "data-file-id": String(id) }, select, meta, unit, plan, bar, error, actions);
   /** @type {FileEntry} */
   const entry = {
     id, file, name: file.name, kind: fileKind(file), origin, status: "loading", error: null, dataset: null,
-    calibrationId: null, plan: null, unit: null, job: null,
-    view: { li, select, meta, unit, bar, cancel, remove, error },
+    calibrationId: null, plan: null, unit: null, job: null, planMode: state.autoPlan ? "auto" : "plan",
+    view: { li, select, meta, unit, bar, cancel, remove, error, plan, planMode },
   };
+  planMode.addEventListener("change", () => {
+    entry.planMode = planMode.value === "auto" ? "auto" : "plan";
+    if (entry.status === "loading") return;
+    state.selected = entry.id;
+    parseLog(entry).catch((e) => failEntry(entry, messageOf(e)));
+  });
   select.addEventListener("click", () => selectEntry(entry));
   remove.addEventListener("click", () => removeEntry(entry));
   $("file-list").prepend(li);
@@ -88,6 +101,14 @@ export function renderEntry(entry) {
   view.error.textContent = entry.error || "";
   if (entry.status === "failed") view.meta.hidden = true;
   view.unit.hidden = !entry.unit || entry.status !== "ready";
+  view.planMode.value = entry.planMode;
+  const raw = entry.dataset ? entry.dataset.raw : null;
+  view.plan.hidden = !raw || entry.status !== "ready";
+  if (raw && entry.dataset) {
+    view.plan.textContent = raw.planChoice
+      ? `plan ${raw.planChoice.plan.name} recognised: ${raw.planChoice.reason}`
+      : `plan ${entry.dataset.plan.name} (from the plan panel)`;
+  }
   if (entry.unit) {
     view.unit.textContent = `unit ${entry.unit.value}${entry.unit.edited ? " (set by hand)" : ` (${entry.unit.reason})`}`;
   }
@@ -180,6 +201,7 @@ async function loadFile(entry) {
     const plan = wasm.planFromToml(await entry.file.text());
     entry.plan = plan;
     entry.status = "ready";
+    state.autoPlan = false;
     showPlan(plan);
     planError("");
     fileMeta(entry, `plan ${plan.name} (${plan.positions.length} positions)`);
@@ -235,7 +257,8 @@ export async function parseLog(entry) {
   view.bar.value = 0;
   fileMeta(entry, "reading…");
   const started = performance.now();
-  const job = runJob({ type: "parse", file: entry.file, options: sessionOptions() }, (p) => {
+  const options = sessionOptions(entry.planMode === "auto");
+  const job = runJob({ type: "parse", file: entry.file, options }, (p) => {
     view.bar.value = p.total > 0 ? p.bytes / p.total : 0;
     fileMeta(entry, `${p.phase} ${formatBytes(p.bytes)} of ${formatBytes(p.total)}`);
   });
@@ -265,7 +288,8 @@ export async function parseLog(entry) {
   const seconds = (performance.now() - started) / 1000;
   const result = message.result;
   entry.status = "ready";
-  entry.dataset = { name: entry.name, plan: currentPlan(), plateaus: result.plateaus, raw: result, file: entry.file,
+  const plan = result.planChoice ? result.planChoice.plan : options.plan;
+  entry.dataset = { name: entry.name, plan, plateaus: result.plateaus, raw: result, file: entry.file,
     entryId: entry.id };
   if (!entry.unit || !entry.unit.edited) entry.unit = unitOfRaw(result);
   const rate = entry.file.size / Math.max(seconds, 1e-9);

@@ -42,9 +42,10 @@ export function readOptions() {
 
 /**
  * The options of a raw-log session. Max error and max tilt go only to an engine that takes them.
+ * @param {boolean} [auto]  Plan "auto" (the default when the plan selector says so).
  * @returns {RawSessionOptions}
  */
-export function sessionOptions() {
+export function sessionOptions(auto = state.autoPlan) {
   /** @type {DetectOptions & AssignExtras} */
   const detect = {
     band: numberField("detect-band"),
@@ -56,7 +57,9 @@ export function sessionOptions() {
     detect.maxErrorG = numberField("assign-max-error");
     detect.maxTiltDeg = numberField("assign-max-tilt");
   }
-  return { plan: currentPlan(), read: readOptions(), detect };
+  // Plan "auto": the core recognises the plan among the centrifuge plan last chosen, tumble6 and free.
+  const plan = auto && state.lastCentrifuge ? state.lastCentrifuge : currentPlan();
+  return { plan, recognise: auto, read: readOptions(), detect };
 }
 
 /**

@@ -155,6 +155,9 @@ export function rerunDetection() {
 
 /** After a plan change: re-read the current log with the new plan, or re-fit the table. */
 export function resolveDataset() {
+  // A plan chosen in the plan panel (or "auto") applies to the shown log.
+  const entry = state.selected === null ? null : entryById(state.selected);
+  if (entry && entry.kind === "data") entry.planMode = state.autoPlan ? "auto" : "plan";
   if (state.dataset || state.selected !== null) rerunDetection();
 }
 

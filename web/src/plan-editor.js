@@ -121,6 +121,7 @@ function positionRow(position, index, centrifuge) {
  */
 export function showPlan(plan) {
   state.plan = plan;
+  if (plan.rig.kind === "centrifuge") state.lastCentrifuge = plan;
   $("plan-description").textContent = `${plan.name}: ${plan.description}`;
   const rig = plan.rig;
   const centrifuge = rig.kind === "centrifuge";
@@ -154,7 +155,8 @@ export function showPlan(plan) {
     input.disabled = centrifugeOnly && !centrifuge;
   }
   const preset = selectEl("plan-preset");
-  preset.value = [...preset.options].some((o) => o.value === plan.name) ? plan.name : "";
+  preset.value = state.autoPlan ? "auto"
+    : [...preset.options].some((o) => o.value === plan.name) ? plan.name : "";
 }
 
 /** @param {string} message */
@@ -166,7 +168,9 @@ export function planError(message) {
 
 function applyPlanFromEditor() {
   try {
-    showPlan(wasm.validatePlan(readPlanFromEditor()));
+    const plan = wasm.validatePlan(readPlanFromEditor());
+    state.autoPlan = false;
+    showPlan(plan);
     planError("");
     planChanged();
   } catch (error) {
@@ -181,11 +185,14 @@ function applyPlanFromEditor() {
 export function setupPlanPanel(onChange) {
   planChanged = onChange;
   const preset = selectEl("plan-preset");
+  preset.append(el("option", { value: "auto", text: "auto: recognised from each log" }));
   for (const name of wasm.planPresetNames()) preset.append(el("option", { value: name, text: name }));
   preset.append(el("option", { value: "", text: "(edited)" }));
   preset.addEventListener("change", () => {
     if (!preset.value) return;
-    showPlan(wasm.planPreset(preset.value));
+    state.autoPlan = preset.value === "auto";
+    // "auto" shows the centrifuge plan last chosen: the candidate for accelerated logs.
+    showPlan(state.autoPlan ? state.lastCentrifuge || wasm.planPreset("centrifuge12") : wasm.planPreset(preset.value));
     planError("");
     planChanged();
   });

@@ -28,6 +28,8 @@
  * @property {boolean} compareBarsStale
  * @property {string | null} detectionSvg
  * @property {boolean} assignOptions  True when the engine takes maxErrorG and maxTiltDeg.
+ * @property {boolean} autoPlan  Plan "auto": new logs' plans are recognised by the core.
+ * @property {Plan | null} lastCentrifuge  The centrifuge plan last chosen, the candidate for "auto".
  */
 
 /** @type {State} */
@@ -48,6 +50,8 @@ export const state = {
   compareBarsStale: true,
   detectionSvg: null,
   assignOptions: false,
+  autoPlan: true,
+  lastCentrifuge: null,
 };
 
 /** @returns {Plan} */

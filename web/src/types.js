@@ -52,6 +52,8 @@
  * @property {HTMLButtonElement} cancel
  * @property {HTMLButtonElement} remove
  * @property {HTMLParagraphElement} error
+ * @property {HTMLDivElement} plan  The plan the log was read with, and why (recognised or chosen).
+ * @property {HTMLSelectElement} planMode  This file's plan: "auto" or the plan panel's.
  */
 
 /**
@@ -69,6 +71,7 @@
  * @property {Plan | null} plan  For a plan file: the plan.
  * @property {UnitGuess | null} unit
  * @property {number | null} job  The worker job reading it.
+ * @property {"auto" | "plan"} planMode  Raw logs: plan recognised by the core, or the plan panel's.
  * @property {FileView} view
  */
 

@@ -74,7 +74,7 @@ function entry(m, name) {
   if (match) return m.bias[axis(match[1])];
   match = /^k_([xyz])([xyz])$/.exec(name);
   if (match) return m.matrix[axis(match[2])][axis(match[1])];
-  match = /^K2([xyz])$/.exec(name);
+  match = /^(?:K2|k2_)([xyz])$/.exec(name);
   const second = m.secondOrder || m.second_order;
   if (match && second) return second[axis(match[1])];
   return undefined;
