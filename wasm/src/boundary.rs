@@ -194,7 +194,8 @@ impl PlateauJs {
 
     pub fn to_core(&self, plan: &Plan, row: usize) -> Result<Plateau> {
         let name = format!("plateau {}", row + 1);
-        if self.position >= plan.positions.len() {
+        // A free plan has no positions: its plateaus are static intervals the core numbers itself.
+        if !plan.is_free() && self.position >= plan.positions.len() {
             return Err(Error::invalid(
                 name,
                 format!(

@@ -1,7 +1,7 @@
 //! The wasm API in a real browser (headless Chromium through chromedriver): `cargo xtask test` runs it.
 #![cfg(target_arch = "wasm32")]
 
-use accelcal_wasm::{api, compensate, exports, formats, session, simulation};
+use accelcal_wasm::{api, certificate, compensate, exports, formats, session, simulation};
 use js_sys::{Error as JsErrorObject, Reflect};
 use wasm_bindgen::{JsCast, JsError, JsValue};
 use wasm_bindgen_test::*;
@@ -182,6 +182,57 @@ fn a_log_that_does_not_fit_its_plan_is_refused_with_the_cli_message() {
     assert_eq!(get(&selection, "criterion").as_string().as_deref(), Some("F test"));
     let chosen = get(&selection, "chosen").as_string().unwrap_or_default();
     assert!(chosen == "linear" || chosen == "quadratic", "{chosen}");
+}
+
+/// Plan "auto": the session recognises the log's plan, taking the given centrifuge plan as the
+/// candidate for accelerated logs, and says why; a gravity-field plan given leaves the preset.
+#[wasm_bindgen_test]
+fn plan_auto_recognises_the_log_with_the_centrifuge_plan_last_chosen() {
+    let chunks = simulated_log(6);
+    let mut own = formats::plan_from_toml(&formats::plan_to_toml(plan("centrifuge12")).unwrap()).unwrap();
+    Reflect::set(&own, &"name".into(), &"my-rig".into()).unwrap();
+    for (given, expected) in [(own.clone(), "my-rig"), (plan("tumble6"), "centrifuge12")] {
+        let options = js_sys::Object::new();
+        Reflect::set(&options, &"plan".into(), &given).unwrap();
+        Reflect::set(&options, &"recognise".into(), &JsValue::TRUE).unwrap();
+        let mut session = session::RawSession::new(options.into()).expect("session");
+        for chunk in &chunks {
+            session.push(chunk).expect("push");
+        }
+        let result = session.finish().expect("finish");
+        let choice = get(&result, "planChoice");
+        let name = get(&get(&choice, "plan"), "name").as_string().unwrap_or_default();
+        assert_eq!(name, expected);
+        let reason = get(&choice, "reason").as_string().unwrap_or_default();
+        assert!(reason.contains("accelerated"), "{reason}");
+        assert!(get(&result, "refusal").is_null());
+        assert_eq!(js_sys::Array::from(&get(&result, "plateaus")).length(), 48);
+    }
+    // Without recognise the plan is given: no choice.
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
+    let mut session = session::RawSession::new(options.into()).expect("session");
+    for chunk in &chunks {
+        session.push(chunk).expect("push");
+    }
+    assert!(get(&session.finish().expect("finish"), "planChoice").is_null());
+    // The rig's tolerances cross the boundary into the plan TOML and the budget.
+    let tolerances = object(r#"{"radiusM": 2e-4, "alignmentDeg": 0.05}"#);
+    Reflect::set(&own, &"rigUncertainty".into(), &tolerances).unwrap();
+    own = api::validate_plan(own).expect("validated");
+    let toml = formats::plan_to_toml(own.clone()).expect("toml");
+    assert!(toml.contains("[rig.uncertainty]") && toml.contains("radius_m = 0.0002"), "{toml}");
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &own).unwrap();
+    let mut session = session::RawSession::new(options.into()).expect("session");
+    for chunk in &chunks {
+        session.push(chunk).expect("push");
+    }
+    let plateaus = get(&session.finish().expect("finish"), "plateaus");
+    let budgeted = certificate::calibrate_with_budget(&toml, plateaus, object("{}"), object("{}"), None)
+        .expect("budget");
+    let scope = get(&budgeted, "scope").as_string().unwrap_or_default();
+    assert!(scope.contains("type B") && scope.contains("radius_m"), "{scope}");
 }
 
 #[wasm_bindgen_test]

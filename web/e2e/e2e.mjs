@@ -310,8 +310,13 @@ exportedParameters.matrix.forEach((row, r) => row.forEach((k, c) => {
 check("the calibration JSON holds the 12 numbers the page shows (to its 7 digits)",
   shownMismatch.length === 0 && Object.keys(shownMatrix).length === 9, shownMismatch.join("; "));
 const shownPlateaus = Number(await page.$eval("[data-fit='plateaus used']", (n) => n.textContent));
-const jsonPlateaus = findKey(exportedJson, ["plateaus"]);
+const jsonPlateaus = findKey(exportedJson.fit || exportedJson, ["plateaus"]);
 check("the calibration JSON's plateau count is the page's", jsonPlateaus === shownPlateaus, `${jsonPlateaus} vs ${shownPlateaus}`);
+const uWorst = Math.max(...exportedJson.uncertainty.bias.map((u, i) => relativeDifference(u, native.uncertainty.bias[i])),
+  ...exportedJson.uncertainty.matrix.flatMap((row, r) => row.map((u, c) => relativeDifference(u, native.uncertainty.matrix[r][c]))));
+check("the calibration JSON is version 2 with the CLI's scope and uncertainties (to 1e-12)",
+  exportedJson.version === 2 && exportedJson.uncertainty_scope === native.uncertainty_scope && uWorst <= 1e-12,
+  `${exportedJson.version} ${exportedJson.uncertainty_scope} ${uWorst}`);
 
 const quadratic = Array.isArray(findKey(exportedJson, ["second_order"]));
 console.log(`the page's model (auto): ${quadratic ? "quadratic" : "linear"}`);

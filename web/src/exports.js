@@ -144,7 +144,9 @@ async function exportAction(kind) {
   const status = $("export-status");
   try {
     if (kind === "calibration-json") {
-      download(`${stem}.calibration.json`, wasm.calibrationToJson(item.calibration), "application/json");
+      // With a budget: the version 2 JSON the CLI's `calibrate -o` writes (covariance, budget, plateaus).
+      const json = item.budget ? item.budget.json : wasm.calibrationToJson(item.calibration);
+      download(`${stem}.calibration.json`, json, "application/json");
     } else if (kind === "imucal-json") {
       download(`${stem}.imucal.json`, wasm.imucalToJson(item.calibration), "application/json");
     } else if (kind === "plateau-csv") {

@@ -195,6 +195,24 @@ function looksLikePlateauTable(head) {
   return lower.includes("position") && (lower.includes("set_g") || lower.includes("setg"));
 }
 
+/**
+ * The budget a version 2 calibration JSON carries (what its ± covers, u, U, each source), or null.
+ * @param {string} text
+ * @returns {import("./types.js").BudgetInfo | null}
+ */
+function storedBudget(text) {
+  try {
+    const record = JSON.parse(text);
+    const scope = record && record.uncertainty_scope;
+    if (typeof scope !== "string") return null;
+    const notes = Array.isArray(record.budget_notes) ? record.budget_notes.map(String) : [];
+    const stated = Array.isArray(record.uncertainty_budget) && !scope.startsWith("type A only");
+    return { json: text, scope, notes, stated, record };
+  } catch {
+    return null;
+  }
+}
+
 /** @param {FileEntry} entry */
 async function loadFile(entry) {
   if (entry.kind === "plan") {
@@ -225,6 +243,7 @@ async function loadFile(entry) {
     entry.status = "ready";
     fileMeta(entry, `calibration (${calibration.method}, unit ${calibration.outputUnit})`);
     const item = addCalibration(calibration, null, entry.name, "loaded", entry.id);
+    item.budget = storedBudget(text);
     entry.calibrationId = item.id;
     selectEntry(entry);
     return;
