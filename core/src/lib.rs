@@ -16,16 +16,20 @@
 //! Matrices are row-major, `[[f64; 3]; 3]`, with row = output axis and column = input axis.
 #![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 
+pub mod calibration;
 pub mod error;
 pub mod evaluate;
 pub mod export;
 pub mod formats;
+pub mod limits;
 pub mod model;
 pub mod plan;
 pub mod plateau;
 pub mod raw;
 pub mod recognise;
 pub mod session;
+// The unit tests use the simulator whatever the features (its dependencies are dev-dependencies too).
+#[cfg(any(feature = "simulate", test))]
 pub mod simulate;
 pub mod solve;
 pub mod uncertainty;

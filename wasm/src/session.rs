@@ -56,12 +56,6 @@ pub fn read_options(options: &ReadOptionsJs) -> Result<ReadOptions> {
         })?);
     }
     if let Some(rate) = options.rate_hz {
-        if !(rate.is_finite() && rate > 0.0) {
-            return Err(Error::invalid(
-                "sample rate",
-                format!("must be a positive number of Hz, got {rate}"),
-            ));
-        }
         read.time = TimeSource::Rate(rate);
     } else if let Some(column) = &options.time {
         read.time = TimeSource::Column(ColumnRef::parse(column));
@@ -72,6 +66,8 @@ pub fn read_options(options: &ReadOptionsJs) -> Result<ReadOptions> {
     if let Some(column) = options.rate_column.as_deref().filter(|c| !c.trim().is_empty()) {
         read.angular_rate = accelcal::raw::reader::RateSource::Column(ColumnRef::parse(column));
     }
+    // The core's bounds, the same as the CLI's.
+    read.validate()?;
     Ok(read)
 }
 

@@ -15,7 +15,8 @@
 //! figure is the best of a few runs, because the machine may be shared.
 
 use crate::Outcome;
-use std::path::{Path, PathBuf};
+use crate::tools::{cargo, repo_root};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -35,7 +36,7 @@ pub fn run(args: &[String]) -> Outcome {
             other => return Err(format!("unknown argument {other:?}; usage: cargo xtask bench [--size MB]")),
         }
     }
-    let root = workspace_root();
+    let root = repo_root();
     let bench_dir = root.join("target").join("bench");
     std::fs::create_dir_all(&bench_dir).map_err(|e| format!("{}: {e}", bench_dir.display()))?;
     let log = bench_dir.join(format!("campaign-{size_mb}mb.csv"));
@@ -220,14 +221,6 @@ fn polars_read_csv(path: &str, threads: Option<usize>) -> Result<PolarsTiming, S
         return Err(format!("polars ran on {pool} threads, not {threads}"));
     }
     Ok(PolarsTiming { version, seconds, cpu_seconds })
-}
-
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf)
-}
-
-fn cargo() -> String {
-    std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string())
 }
 
 /// Runs the core crate's `campaign` bench binary with `args`; returns its standard output.

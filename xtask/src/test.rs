@@ -14,9 +14,8 @@
 //! `--hold S` sets its hold per step (60 s by default; 220 s gives a log of about 1 GB).
 
 use crate::Outcome;
-use crate::dist::{
-    build_dist, cargo, ensure_wasm_bindgen, ensure_wasm_target, output_of, repo_root, step, target_dir,
-};
+use crate::dist::build_dist;
+use crate::tools::{cargo, ensure_wasm_bindgen, ensure_wasm_target, output_of, repo_root, step, target_dir};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -89,7 +88,7 @@ pub fn run(args: &[String]) -> Outcome {
                 "--package",
                 "accelcal-wasm",
                 "--target",
-                crate::dist::WASM_TARGET,
+                crate::tools::WASM_TARGET,
                 "--all-targets",
                 "--",
                 "-D",
@@ -150,7 +149,7 @@ fn wasm_tests(root: &Path) -> Result<(), String> {
             .env("CHROMEDRIVER", CHROMEDRIVER)
             .env("CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER", "wasm-bindgen-test-runner")
             .env("WASM_BINDGEN_TEST_TIMEOUT", "120")
-            .args(["test", "--package", "accelcal-wasm", "--target", crate::dist::WASM_TARGET]),
+            .args(["test", "--package", "accelcal-wasm", "--target", crate::tools::WASM_TARGET]),
     )
 }
 
@@ -171,7 +170,7 @@ fn e2e_folder(root: &Path) -> Result<PathBuf, String> {
 /// wasm crate's generated declarations; then no `any` may be written in a JSDoc type.
 fn typecheck(root: &Path) -> Result<(), String> {
     let folder = e2e_folder(root)?;
-    crate::dist::build_pkg(root)?;
+    crate::tools::build_pkg(root)?;
     let web = root.join("web");
     step(
         "type-check the page (tsc --noEmit -p web)",
@@ -279,6 +278,9 @@ fn e2e(root: &Path, bench: bool, hold_s: f64) -> Result<(), String> {
     );
 
     let url = crate::serve::spawn(dist)?;
+    if !bench {
+        certificate(&cli, &folder, &data, &log_text)?;
+    }
     step(
         if bench {
             "browser speed measurement (playwright-core, Chromium)"
@@ -297,5 +299,47 @@ fn e2e(root: &Path, bench: bool, hold_s: f64) -> Result<(), String> {
             .env("E2E_SCREENS", &screens)
             .env("E2E_WORK", &data)
             .env("E2E_MODE", if bench { "bench" } else { "full" }),
+    )
+}
+
+/// A certificate from the native CLI, under a plan that states its rig's tolerances, printed by
+/// headless Chromium (web/e2e/certificate.mjs): at most four A4 pages, the serial, k = 2, the budget.
+fn certificate(cli: &Path, folder: &Path, data: &Path, log: &str) -> Result<(), String> {
+    let plan = data.join("toleranced-plan.toml");
+    let cli_text = cli.to_string_lossy().into_owned();
+    let shown = output_of(&cli_text, &["plan", "show", "centrifuge12"])
+        .ok_or("`accelcal plan show centrifuge12` gave no plan")?;
+    let toml = format!(
+        "{shown}\n[rig.uncertainty]\nradius_m = 0.0002\nelement_positions_m = 0.0001\nrate_rel = 5e-5\n\
+         alignment_deg = 0.05\ngravity_rel = 1e-5\n"
+    );
+    std::fs::write(&plan, toml).map_err(|e| format!("cannot write {}: {e}", plan.display()))?;
+    let html = data.join("certificate.html");
+    let serial = "SN-E2E-0042";
+    let plan_text = plan.to_string_lossy().into_owned();
+    let html_text = html.to_string_lossy().into_owned();
+    let meta = format!("serial={serial}");
+    step(
+        "a certificate from the native CLI",
+        Command::new(cli).args([
+            "calibrate",
+            log,
+            "--plan",
+            &plan_text,
+            "--quiet",
+            "--certificate",
+            &html_text,
+            "--meta",
+            &meta,
+        ]),
+    )?;
+    step(
+        "the certificate printed by Chromium",
+        Command::new("node")
+            .current_dir(folder)
+            .arg("certificate.mjs")
+            .env("E2E_CHROMIUM", CHROMIUM)
+            .env("CERT_HTML", &html)
+            .env("CERT_SERIAL", serial),
     )
 }

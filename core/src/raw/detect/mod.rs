@@ -29,30 +29,26 @@
 // Loops over the three channels read best with an index.
 #![allow(clippy::needless_range_loop)]
 
+mod noise_floor;
+mod segments;
+mod windows;
+
 use crate::raw::SampleBlock;
 use crate::raw::envelope::{DEFAULT_BUCKETS, Envelope};
 use crate::{Error, Result, Vec3};
-use std::collections::VecDeque;
 
-/// Histogram bins per octave of the noise estimates.
-const BINS_PER_OCTAVE: f64 = 16.0;
-/// The histogram spans 2^-64 .. 2^64 (in the output unit).
-const HISTOGRAM_OCTAVES: f64 = 128.0;
-const HISTOGRAM_BINS: usize = (BINS_PER_OCTAVE * HISTOGRAM_OCTAVES) as usize;
-/// Quantile of the window noise estimates taken as the floor.
-const FLOOR_QUANTILE: f64 = 0.2;
-/// Normal quantile at `FLOOR_QUANTILE`.
-const FLOOR_QUANTILE_Z: f64 = -0.841_621_233_572_914_2;
-/// The floor is refreshed every this many windows.
-const FLOOR_REFRESH_WINDOWS: u64 = 64;
-/// The end trim holds at most this many windows, which bounds the memory of a huge `trim_s`.
-const MAX_TRIM_WINDOWS: u64 = 1 << 16;
+use noise_floor::HISTOGRAM_BINS;
+use segments::OpenSegment;
+use windows::WindowAccumulator;
+
 /// Largest window accepted (samples).
 const MAX_WINDOW: usize = 1 << 20;
+/// Largest warm-up buffer (samples): bounds its memory.
+const MAX_WARMUP: usize = 1 << 24;
+/// Most envelope buckets: bounds the envelope's memory.
+const MAX_ENVELOPE_BUCKETS: usize = 1 << 20;
 /// Samples handled at a time inside a block (about 100 KB of channel data).
 const CACHE_PIECE: usize = 4096;
-/// A window may start a segment when its standard deviation is at most this times its difference noise.
-const STATIONARY_RATIO: f64 = 1.5;
 
 /// Thresholds of the detector. Durations need a rate: from `rate_hz`, or estimated from the time
 /// column; without either only `min_samples` and one window of trim apply.
@@ -107,32 +103,20 @@ impl Default for DetectOptions {
 }
 
 impl DetectOptions {
-    fn validate(&self) -> Result<()> {
-        let positive = |name: &str, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::invalid(name, format!("must be a positive number, got {value}")))
-            }
-        };
-        positive("band k", self.band_k)?;
-        positive("mean k", self.mean_k)?;
-        positive("max noise ratio", self.max_noise_ratio)?;
-        if !(self.min_duration_s.is_finite() && self.min_duration_s >= 0.0) {
-            return Err(Error::invalid(
-                "min duration",
-                format!("must be ≥ 0 s, got {}", self.min_duration_s),
-            ));
-        }
-        if !(self.trim_s.is_finite() && self.trim_s >= 0.0) {
-            return Err(Error::invalid("trim", format!("must be ≥ 0 s, got {}", self.trim_s)));
-        }
+    /// Checks every option against its bound ([`crate::limits`]); [`Detector::new`] calls it.
+    pub fn validate(&self) -> Result<()> {
+        use crate::limits::{DURATION_S, NOISE, SIGMA_FACTOR, check_above, check_rate, check_within};
+        check_above("band k", self.band_k, SIGMA_FACTOR, "")?;
+        check_above("mean k", self.mean_k, SIGMA_FACTOR, "")?;
+        check_above("max noise ratio", self.max_noise_ratio, SIGMA_FACTOR, "")?;
+        check_within("min duration", self.min_duration_s, DURATION_S, "s")?;
+        check_within("trim", self.trim_s, DURATION_S, "s")?;
         if let Some(rate) = self.rate_hz {
-            positive("rate", rate)?;
+            check_rate("rate", rate)?;
         }
         if let Some(noise) = self.noise {
             for value in noise {
-                positive("noise", value)?;
+                check_above("noise", value, NOISE, "")?;
             }
         }
         if !(4..=MAX_WINDOW).contains(&self.window) {
@@ -143,6 +127,18 @@ impl DetectOptions {
         }
         if self.spike_run > MAX_WINDOW {
             return Err(Error::invalid("spike run", format!("must be at most {MAX_WINDOW} samples")));
+        }
+        if self.warmup_samples > MAX_WARMUP {
+            return Err(Error::invalid(
+                "warmup samples",
+                format!("must be at most {MAX_WARMUP}, got {}", self.warmup_samples),
+            ));
+        }
+        if self.envelope_buckets > MAX_ENVELOPE_BUCKETS {
+            return Err(Error::invalid(
+                "envelope buckets",
+                format!("must be at most {MAX_ENVELOPE_BUCKETS}, got {}", self.envelope_buckets),
+            ));
         }
         Ok(())
     }
@@ -198,140 +194,6 @@ pub struct Detection {
     pub envelope: Envelope,
 }
 
-/// Mean and sum of squared deviations of some samples, per channel.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Moments {
-    n: u64,
-    mean: Vec3,
-    m2: Vec3,
-}
-
-impl Moments {
-    const EMPTY: Moments = Moments { n: 0, mean: [0.0; 3], m2: [0.0; 3] };
-
-    /// Chan et al.'s parallel update.
-    fn merge(&mut self, other: &Moments) {
-        if other.n == 0 {
-            return;
-        }
-        if self.n == 0 {
-            *self = *other;
-            return;
-        }
-        let n = self.n + other.n;
-        let (na, nb) = (self.n as f64, other.n as f64);
-        for c in 0..3 {
-            let delta = other.mean[c] - self.mean[c];
-            self.mean[c] += delta * nb / n as f64;
-            self.m2[c] += other.m2[c] + delta * delta * na * nb / n as f64;
-        }
-        self.n = n;
-    }
-}
-
-/// Statistics of one finished window.
-#[derive(Debug, Clone, Copy)]
-struct WindowStats {
-    first: u64,
-    /// One past the last sample.
-    end: u64,
-    first_time: Option<f64>,
-    last_time: Option<f64>,
-    /// All samples (for starting a segment).
-    all: Moments,
-    /// Samples within the band of the segment mean (when a segment was open).
-    inliers: Moments,
-    spikes: u64,
-    longest_run: usize,
-    /// Σ of squared first differences over all samples, and their count.
-    diff2: Vec3,
-    diffs: u64,
-    /// Σ of squared first differences between consecutive inliers, and their count.
-    inlier_diff2: Vec3,
-    inlier_diffs: u64,
-}
-
-/// Accumulators of the window being filled. Sums are relative to `reference` (the segment mean while
-/// a segment is open); the inlier sums are the totals minus the outliers' share.
-#[derive(Debug, Clone)]
-struct WindowAccumulator {
-    first: u64,
-    n: u64,
-    first_time: Option<f64>,
-    last_time: Option<f64>,
-    reference: Vec3,
-    sum: Vec3,
-    sum2: Vec3,
-    outlier_sum: Vec3,
-    outlier_sum2: Vec3,
-    spikes: u64,
-    longest_run: usize,
-    diff2: Vec3,
-    diffs: u64,
-    /// Squared differences that touch an outlier.
-    excluded_diff2: Vec3,
-    excluded_diffs: u64,
-}
-
-impl WindowAccumulator {
-    fn new(first: u64) -> WindowAccumulator {
-        WindowAccumulator {
-            first,
-            n: 0,
-            first_time: None,
-            last_time: None,
-            reference: [0.0; 3],
-            sum: [0.0; 3],
-            sum2: [0.0; 3],
-            outlier_sum: [0.0; 3],
-            outlier_sum2: [0.0; 3],
-            spikes: 0,
-            longest_run: 0,
-            diff2: [0.0; 3],
-            diffs: 0,
-            excluded_diff2: [0.0; 3],
-            excluded_diffs: 0,
-        }
-    }
-}
-
-fn moments_from_sums(n: u64, reference: Vec3, sum: Vec3, sum2: Vec3) -> Moments {
-    if n == 0 {
-        return Moments::EMPTY;
-    }
-    let nf = n as f64;
-    let mut moments = Moments { n, mean: [0.0; 3], m2: [0.0; 3] };
-    for c in 0..3 {
-        let offset = sum[c] / nf;
-        moments.mean[c] = reference[c] + offset;
-        moments.m2[c] = (sum2[c] - sum[c] * offset).max(0.0);
-    }
-    moments
-}
-
-/// The segment being grown.
-#[derive(Debug, Clone)]
-struct OpenSegment {
-    /// Running mean of every accepted window (used for the tests).
-    running: Moments,
-    /// Accepted windows so far.
-    windows: u64,
-    /// The most recent accepted windows, not yet committed (the end trim).
-    recent: VecDeque<WindowStats>,
-    /// Committed windows: past the start trim, before the end trim.
-    kept: Moments,
-    kept_first: Option<(u64, Option<f64>)>,
-    kept_last: Option<(u64, Option<f64>)>,
-    kept_spikes: u64,
-    kept_inlier_diff2: Vec3,
-    kept_inlier_diffs: u64,
-    /// Own difference noise over all accepted windows.
-    own_diff2: Vec3,
-    own_diffs: u64,
-    /// Failing windows in a row.
-    failures: usize,
-}
-
 /// Streaming plateau detector: [`Detector::push`] blocks, then [`Detector::finish`].
 #[derive(Debug, Clone)]
 pub struct Detector {
@@ -359,19 +221,6 @@ pub struct Detector {
     band: Vec3,
     plateaus: Vec<DetectedPlateau>,
     envelope: Envelope,
-}
-
-fn histogram_bin(value: f64) -> usize {
-    if value > 0.0 {
-        let position = (value.log2() + HISTOGRAM_OCTAVES / 2.0) * BINS_PER_OCTAVE;
-        position.clamp(0.0, (HISTOGRAM_BINS - 1) as f64) as usize
-    } else {
-        0
-    }
-}
-
-fn bin_value(position: f64) -> f64 {
-    (position / BINS_PER_OCTAVE - HISTOGRAM_OCTAVES / 2.0).exp2()
 }
 
 impl Detector {
@@ -467,432 +316,6 @@ impl Detector {
             self.process(rest, time.map(|t| &t[offset..]))?;
         }
         Ok(())
-    }
-
-    /// Seeds the rate and the noise floor from the buffered samples, then replays them.
-    fn end_warmup(&mut self) -> Result<()> {
-        let Some(buffer) = self.warmup.take() else {
-            return Ok(());
-        };
-        let n = buffer.len();
-        let has_time = buffer.time_s.len() == n && n > 1;
-        if self.rate_hz.is_none() && has_time {
-            let span = buffer.time_s[n - 1] - buffer.time_s[0];
-            if span.is_finite() && span > 0.0 {
-                self.rate_hz = Some((n - 1) as f64 / span);
-            }
-        }
-        let window = self.options.window;
-        match self.rate_hz {
-            Some(rate) => {
-                let min = (self.options.min_duration_s * rate).round() as u64;
-                self.min_samples = self.options.min_samples.max(min).max(2);
-                let trim = (self.options.trim_s * rate).ceil() as u64;
-                self.trim_windows = trim.div_ceil(window as u64).min(MAX_TRIM_WINDOWS);
-            }
-            None => {
-                self.min_samples = self.options.min_samples.max(2);
-                self.trim_windows = 1;
-            }
-        }
-        // Seed the histogram with the buffer's full windows.
-        for start in (0..n).step_by(window) {
-            let end = (start + window).min(n);
-            if end - start < window {
-                break;
-            }
-            let mut diff2 = [0.0; 3];
-            for c in 0..3 {
-                let values = &buffer.channels[c][start..end];
-                for pair in values.windows(2) {
-                    let d = pair[1] - pair[0];
-                    diff2[c] += d * d;
-                    if d != 0.0 {
-                        self.resolution[c] = self.resolution[c].min(d.abs());
-                    }
-                }
-            }
-            self.add_to_histogram(diff2, (window - 1) as u64);
-        }
-        self.seeded_until = (n / window * window) as u64;
-        self.refresh_floor();
-        let channels = [&buffer.channels[0][..], &buffer.channels[1][..], &buffer.channels[2][..]];
-        let time = if has_time { Some(buffer.time_s.as_slice()) } else { None };
-        self.process(channels, time)
-    }
-
-    fn add_to_histogram(&mut self, diff2: Vec3, diffs: u64) {
-        if diffs == 0 {
-            return;
-        }
-        for c in 0..3 {
-            let sigma = (diff2[c] / (2.0 * diffs as f64)).sqrt();
-            self.histogram[c][histogram_bin(sigma)] += 1;
-        }
-        self.histogram_windows += 1;
-    }
-
-    /// Recomputes the floor from the histogram (unless the noise was given).
-    fn refresh_floor(&mut self) {
-        if self.options.noise.is_some() || self.histogram_windows == 0 {
-            return;
-        }
-        let dof = (self.options.window - 1) as f64;
-        // Wilson–Hilferty: quantile of s/σ for a χ² with `dof` degrees of freedom.
-        let a = 2.0 / (9.0 * dof);
-        let quantile_ratio = (1.0 - a + FLOOR_QUANTILE_Z * a.sqrt()).powi(3).sqrt();
-        let target = FLOOR_QUANTILE * self.histogram_windows as f64;
-        for c in 0..3 {
-            let mut cumulative = 0.0;
-            let mut value = 0.0;
-            for (bin, &count) in self.histogram[c].iter().enumerate() {
-                let next = cumulative + count as f64;
-                if next >= target && count > 0 {
-                    let fraction = ((target - cumulative) / count as f64).clamp(0.0, 1.0);
-                    value = if bin == 0 { 0.0 } else { bin_value(bin as f64 + fraction) };
-                    break;
-                }
-                cumulative = next;
-            }
-            let resolution = if self.resolution[c].is_finite() { self.resolution[c] } else { 0.0 };
-            // A quantised channel cannot resolve less than about half a step of noise.
-            let estimate = (value / quantile_ratio).max(0.5 * resolution);
-            self.floor[c] = if estimate > 0.0 { estimate } else { f64::MIN_POSITIVE };
-        }
-    }
-
-    /// Noise used for the tests of the open segment: the floor, or the segment's own difference noise
-    /// when larger (a rig that vibrates at speed).
-    fn segment_sigma(&self, segment: &OpenSegment) -> Vec3 {
-        let mut sigma = self.floor;
-        if segment.own_diffs > 0 {
-            for (c, value) in sigma.iter_mut().enumerate() {
-                let own = (segment.own_diff2[c] / (2.0 * segment.own_diffs as f64)).sqrt();
-                *value = value.max(own);
-            }
-        }
-        sigma
-    }
-
-    fn set_band(&mut self) {
-        self.band = match &self.segment {
-            Some(segment) => {
-                let sigma = self.segment_sigma(segment);
-                [
-                    sigma[0] * self.options.band_k,
-                    sigma[1] * self.options.band_k,
-                    sigma[2] * self.options.band_k,
-                ]
-            }
-            None => [f64::INFINITY; 3],
-        };
-    }
-
-    /// The per-sample loop: fills windows and closes them at their boundaries.
-    fn process(&mut self, channels: [&[f64]; 3], time: Option<&[f64]>) -> Result<()> {
-        self.envelope.push(channels, time);
-        let len = channels[0].len();
-        let window = self.options.window as u64;
-        let rate = self.rate_hz;
-        let mut i = 0;
-        while i < len {
-            let room = (window - (self.next - self.window.first)) as usize;
-            let take = room.min(len - i);
-            self.fill_window(channels, time, rate, i, take)?;
-            i += take;
-            if self.next - self.window.first == window {
-                self.close_window();
-            }
-        }
-        Ok(())
-    }
-
-    fn fill_window(
-        &mut self,
-        channels: [&[f64]; 3],
-        time: Option<&[f64]>,
-        rate: Option<f64>,
-        at: usize,
-        take: usize,
-    ) -> Result<()> {
-        let end = at + take;
-        let [xs, ys, zs] = channels;
-        let (xs, ys, zs) = (&xs[at..end], &ys[at..end], &zs[at..end]);
-        let sample_time = |index: usize, sample: u64| match time {
-            Some(t) => t.get(index).copied(),
-            None => rate.map(|r| sample as f64 / r),
-        };
-        let w = &mut self.window;
-        if w.n == 0 {
-            w.first_time = sample_time(at, self.next);
-            let reference = match &self.segment {
-                Some(segment) => segment.running.mean,
-                None => [xs[0], ys[0], zs[0]],
-            };
-            w.reference = reference;
-        }
-        let reference = w.reference;
-        let band = self.band;
-        let spike_run = self.options.spike_run;
-        let (mut sum, mut sum2, mut diff2) = (w.sum, w.sum2, w.diff2);
-        let (mut outlier_sum, mut outlier_sum2) = (w.outlier_sum, w.outlier_sum2);
-        let mut excluded_diff2 = w.excluded_diff2;
-        let mut excluded_diffs = w.excluded_diffs;
-        let mut spikes = w.spikes;
-        let mut longest_run = w.longest_run;
-        let mut previous_inlier = self.previous_inlier;
-        let mut run = self.current_run;
-        let mut resolution = self.resolution;
-        let mut previous = match self.previous {
-            Some(p) => p,
-            None => {
-                // The first sample of the log has no difference.
-                w.diffs = w.diffs.wrapping_sub(1);
-                [xs[0], ys[0], zs[0]]
-            }
-        };
-        for ((&x, &y), &z) in xs.iter().zip(ys).zip(zs) {
-            let v = [x, y, z];
-            let mut d = [0.0; 3];
-            let mut e = [0.0; 3];
-            for c in 0..3 {
-                d[c] = v[c] - reference[c];
-                sum[c] += d[c];
-                sum2[c] += d[c] * d[c];
-                e[c] = v[c] - previous[c];
-                diff2[c] += e[c] * e[c];
-                let step = e[c].abs();
-                resolution[c] = if step > 0.0 { resolution[c].min(step) } else { resolution[c] };
-            }
-            let inlier = d[0].abs() <= band[0] && d[1].abs() <= band[1] && d[2].abs() <= band[2];
-            if inlier && previous_inlier {
-                run = 0;
-            } else {
-                // Rare: a spike, or the sample after one.
-                if inlier {
-                    run = 0;
-                } else {
-                    for c in 0..3 {
-                        outlier_sum[c] += d[c];
-                        outlier_sum2[c] += d[c] * d[c];
-                    }
-                    spikes += 1;
-                    run += 1;
-                    longest_run = longest_run.max(run.min(spike_run + 1));
-                }
-                for c in 0..3 {
-                    excluded_diff2[c] += e[c] * e[c];
-                }
-                excluded_diffs += 1;
-            }
-            previous = v;
-            previous_inlier = inlier;
-        }
-        // A sample that is not finite makes the sums so; find it for the message.
-        if !(sum.iter().chain(&sum2).all(|v| v.is_finite())) {
-            for (c, values) in [xs, ys, zs].iter().enumerate() {
-                if let Some(k) = values.iter().position(|v| !v.is_finite()) {
-                    return Err(Error::data(format!(
-                        "sample {} of channel {} is not finite",
-                        self.next + k as u64,
-                        crate::AXIS_NAMES[c]
-                    )));
-                }
-            }
-            return Err(Error::data(format!("samples from {} on overflow the sums", self.next)));
-        }
-        w.sum = sum;
-        w.sum2 = sum2;
-        w.diff2 = diff2;
-        w.diffs = w.diffs.wrapping_add(take as u64);
-        w.outlier_sum = outlier_sum;
-        w.outlier_sum2 = outlier_sum2;
-        w.excluded_diff2 = excluded_diff2;
-        w.excluded_diffs = excluded_diffs;
-        w.spikes = spikes;
-        w.longest_run = longest_run;
-        w.n += take as u64;
-        self.next += take as u64;
-        w.last_time = sample_time(end - 1, self.next - 1);
-        self.previous = Some(previous);
-        self.previous_inlier = previous_inlier;
-        self.current_run = run;
-        self.resolution = resolution;
-        Ok(())
-    }
-
-    fn take_window(&mut self) -> WindowStats {
-        let next_first = self.next;
-        let w = std::mem::replace(&mut self.window, WindowAccumulator::new(next_first));
-        let mut inlier_sum = [0.0; 3];
-        let mut inlier_sum2 = [0.0; 3];
-        let mut inlier_diff2 = [0.0; 3];
-        for c in 0..3 {
-            inlier_sum[c] = w.sum[c] - w.outlier_sum[c];
-            inlier_sum2[c] = (w.sum2[c] - w.outlier_sum2[c]).max(0.0);
-            inlier_diff2[c] = (w.diff2[c] - w.excluded_diff2[c]).max(0.0);
-        }
-        WindowStats {
-            first: w.first,
-            end: w.first + w.n,
-            first_time: w.first_time,
-            last_time: w.last_time,
-            all: moments_from_sums(w.n, w.reference, w.sum, w.sum2),
-            inliers: moments_from_sums(w.n - w.spikes, w.reference, inlier_sum, inlier_sum2),
-            spikes: w.spikes,
-            longest_run: w.longest_run,
-            diff2: w.diff2,
-            diffs: w.diffs,
-            inlier_diff2,
-            inlier_diffs: w.diffs.saturating_sub(w.excluded_diffs),
-        }
-    }
-
-    fn close_window(&mut self) {
-        let stats = self.take_window();
-        if stats.end > self.seeded_until && stats.all.n == self.options.window as u64 {
-            self.add_to_histogram(stats.diff2, stats.diffs);
-            if self.histogram_windows.is_multiple_of(FLOOR_REFRESH_WINDOWS) {
-                self.refresh_floor();
-            }
-        }
-        self.judge_window(stats);
-        self.set_band();
-    }
-
-    /// Decides what a finished window does to the open segment.
-    fn judge_window(&mut self, stats: WindowStats) {
-        let Some(mut segment) = self.segment.take() else {
-            self.try_start(&stats);
-            return;
-        };
-        let sigma = self.segment_sigma(&segment);
-        let n = stats.inliers.n;
-        let mut pass = n * 2 >= stats.all.n
-            && stats.longest_run <= self.options.spike_run
-            && stats.spikes * 4 <= stats.all.n;
-        if pass {
-            let spread = (1.0 / n as f64 + 1.0 / segment.running.n as f64).sqrt();
-            for c in 0..3 {
-                if (stats.inliers.mean[c] - segment.running.mean[c]).abs()
-                    > self.options.mean_k * sigma[c] * spread
-                {
-                    pass = false;
-                }
-            }
-        }
-        if pass {
-            segment.failures = 0;
-            self.accept(&mut segment, stats);
-            self.segment = Some(segment);
-        } else if segment.failures < self.options.spike_windows {
-            segment.failures += 1;
-            self.segment = Some(segment);
-        } else {
-            self.close_segment(segment);
-            self.try_start(&stats);
-        }
-    }
-
-    fn try_start(&mut self, stats: &WindowStats) {
-        if stats.all.n < self.options.window as u64 || stats.diffs == 0 {
-            return;
-        }
-        let dof = (stats.all.n - 1) as f64;
-        for c in 0..3 {
-            let diff_sigma = (stats.diff2[c] / (2.0 * stats.diffs as f64)).sqrt();
-            let std = (stats.all.m2[c] / dof).sqrt();
-            if diff_sigma > self.options.max_noise_ratio * self.floor[c] {
-                return;
-            }
-            if std > STATIONARY_RATIO * diff_sigma.max(self.floor[c]) {
-                return;
-            }
-        }
-        let mut segment = OpenSegment {
-            running: Moments::EMPTY,
-            windows: 0,
-            recent: VecDeque::new(),
-            kept: Moments::EMPTY,
-            kept_first: None,
-            kept_last: None,
-            kept_spikes: 0,
-            kept_inlier_diff2: [0.0; 3],
-            kept_inlier_diffs: 0,
-            own_diff2: [0.0; 3],
-            own_diffs: 0,
-            failures: 0,
-        };
-        // The first window has no band test: its samples are all inliers.
-        let first = WindowStats {
-            inliers: stats.all,
-            inlier_diff2: stats.diff2,
-            inlier_diffs: stats.diffs,
-            spikes: 0,
-            ..*stats
-        };
-        self.accept(&mut segment, first);
-        self.segment = Some(segment);
-    }
-
-    fn accept(&self, segment: &mut OpenSegment, stats: WindowStats) {
-        segment.running.merge(&stats.inliers);
-        for c in 0..3 {
-            segment.own_diff2[c] += stats.inlier_diff2[c];
-        }
-        segment.own_diffs += stats.inlier_diffs;
-        segment.windows += 1;
-        segment.recent.push_back(stats);
-        let trim = self.trim_windows as usize;
-        while segment.recent.len() > trim {
-            let Some(oldest) = segment.recent.pop_front() else {
-                break;
-            };
-            // Windows 0..trim of the segment are the start trim.
-            if segment.windows - (segment.recent.len() as u64) > self.trim_windows {
-                segment.kept.merge(&oldest.inliers);
-                if segment.kept_first.is_none() {
-                    segment.kept_first = Some((oldest.first, oldest.first_time));
-                }
-                segment.kept_last = Some((oldest.end, oldest.last_time));
-                segment.kept_spikes += oldest.spikes;
-                for c in 0..3 {
-                    segment.kept_inlier_diff2[c] += oldest.inlier_diff2[c];
-                }
-                segment.kept_inlier_diffs += oldest.inlier_diffs;
-            }
-        }
-    }
-
-    fn close_segment(&mut self, segment: OpenSegment) {
-        let (Some((start, start_time_s)), Some((end, end_time_s))) = (segment.kept_first, segment.kept_last)
-        else {
-            return;
-        };
-        let kept = segment.kept;
-        if kept.n < self.min_samples || kept.n < 2 {
-            return;
-        }
-        let dof = (kept.n - 1) as f64;
-        let mut std = [0.0; 3];
-        let mut noise = [0.0; 3];
-        for c in 0..3 {
-            std[c] = (kept.m2[c] / dof).sqrt();
-            if segment.kept_inlier_diffs > 0 {
-                noise[c] = (segment.kept_inlier_diff2[c] / (2.0 * segment.kept_inlier_diffs as f64)).sqrt();
-            }
-        }
-        self.plateaus.push(DetectedPlateau {
-            start,
-            end,
-            start_time_s,
-            end_time_s,
-            count: kept.n,
-            spikes: segment.kept_spikes,
-            mean: kept.mean,
-            std,
-            noise,
-        });
     }
 
     /// Ends the pass: closes the last window and segment and applies the final noise check.
