@@ -72,6 +72,20 @@ export interface Plan {
   description: string;
   rig: Rig;
   positions: Position[];
+  /** The rig's [rig.uncertainty] standard uncertainties (k = 1); null or absent when the plan states none. */
+  rigUncertainty?: RigUncertainty | null;
+}
+
+/** Standard uncertainties (k = 1) of the rig; gravity-field plans take alignmentDeg and gravityRel only. */
+export interface RigUncertainty {
+  radiusM?: number | null;
+  /** Each component of each element's offset (m). */
+  elementPositionsM?: number | null;
+  /** The angular rate, relative, one systematic value for the campaign. */
+  rateRel?: number | null;
+  /** Mounting misalignment (degrees) about each axis, each position on its own. */
+  alignmentDeg?: number | null;
+  gravityRel?: number | null;
 }
 
 export interface SampleSpan { start: number; end: number; startTimeS: number | null; endTimeS: number | null }
@@ -194,7 +208,16 @@ export interface DetectOptions {
 /** Something the core's session found; severity "error" is a refusal. */
 export interface Finding { kind: string; severity: "note" | "warning" | "error"; message: string; plateaus: number[] }
 
-export interface RawSessionOptions { plan: Plan; read?: ReadOptions; detect?: DetectOptions }
+export interface RawSessionOptions {
+  plan: Plan;
+  /** Plan "auto": the core recognises the log's plan among `plan` (when a centrifuge plan), tumble6 and free. */
+  recognise?: boolean | null;
+  read?: ReadOptions;
+  detect?: DetectOptions;
+}
+
+/** The plan recognised for a log and why. */
+export interface PlanChoice { plan: Plan; reason: string }
 
 export interface ReaderInfo {
   delimiter: string;
@@ -256,6 +279,8 @@ export interface RawResult {
   findings: Finding[];
   /** Why the log does not fit its plan (the CLI's message), or null. */
   refusal: string | null;
+  /** Plan "auto": the plan recognised and why; null when the plan was given. */
+  planChoice: PlanChoice | null;
 }
 
 export interface EvaluationError {

@@ -11,6 +11,8 @@ import { chromium } from "playwright-core";
 import { readFileSync, writeFileSync, mkdtempSync, statSync, readdirSync, rmSync } from "node:fs";
 import { join } from "node:path";
 import { tmpdir } from "node:os";
+import { spawnSync } from "node:child_process";
+import { createHash } from "node:crypto";
 import { createRequire } from "node:module";
 
 const AXE_SOURCE = readFileSync(createRequire(import.meta.url).resolve("axe-core/axe.min.js"), "utf8");
@@ -243,7 +245,9 @@ if (MODE === "bench") {
 // 1. The empty page.
 const page = await openPage(BASE, "main");
 await shot(page, "01-start");
-check("the page starts with the centrifuge12 plan", (await page.$eval("#plan-preset", (s) => s.value)) === "centrifuge12");
+check("the page starts with plan auto, the editor showing centrifuge12 (the centrifuge candidate)",
+  (await page.$eval("#plan-preset", (s) => s.value)) === "auto"
+    && (await page.$eval("#plan-description", (n) => n.textContent)).startsWith("centrifuge12"));
 await axeCheck(page, "the empty page");
 
 // 2. Drop the simulated log: the biases shown equal the native CLI's.
@@ -254,6 +258,9 @@ check("three biases are shown", bias.length === 3 && bias.every(Number.isFinite)
 check("biases equal the native CLI's to 5 significant digits",
   bias.every((b, i) => significantEqual(b, nativeParameters.bias[i], 5)), `${bias} vs ${nativeParameters.bias}`);
 await shot(page, "02-results");
+const recognisedLine = await page.$eval("#file-list li .file-plan", (n) => (n.hidden ? "" : n.textContent));
+check("the Files panel says the log's plan was recognised as centrifuge12, and why",
+  /^plan centrifuge12 recognised: .*accelerated/.test(recognisedLine), recognisedLine);
 check("a new log's results are shown in the Results tab", await page.$eval("#view-results", (n) => !n.hidden));
 const unitLine = await page.$eval("#file-list li .file-unit", (n) => (n.hidden ? "" : n.textContent));
 check("the Files panel shows the unit guessed from the columns (V: floats, not m/s²)",
@@ -303,8 +310,13 @@ exportedParameters.matrix.forEach((row, r) => row.forEach((k, c) => {
 check("the calibration JSON holds the 12 numbers the page shows (to its 7 digits)",
   shownMismatch.length === 0 && Object.keys(shownMatrix).length === 9, shownMismatch.join("; "));
 const shownPlateaus = Number(await page.$eval("[data-fit='plateaus used']", (n) => n.textContent));
-const jsonPlateaus = findKey(exportedJson, ["plateaus"]);
+const jsonPlateaus = findKey(exportedJson.fit || exportedJson, ["plateaus"]);
 check("the calibration JSON's plateau count is the page's", jsonPlateaus === shownPlateaus, `${jsonPlateaus} vs ${shownPlateaus}`);
+const uWorst = Math.max(...exportedJson.uncertainty.bias.map((u, i) => relativeDifference(u, native.uncertainty.bias[i])),
+  ...exportedJson.uncertainty.matrix.flatMap((row, r) => row.map((u, c) => relativeDifference(u, native.uncertainty.matrix[r][c]))));
+check("the calibration JSON is version 2 with the CLI's scope and uncertainties (to 1e-12)",
+  exportedJson.version === 2 && exportedJson.uncertainty_scope === native.uncertainty_scope && uWorst <= 1e-12,
+  `${exportedJson.version} ${exportedJson.uncertainty_scope} ${uWorst}`);
 
 const quadratic = Array.isArray(findKey(exportedJson, ["second_order"]));
 console.log(`the page's model (auto): ${quadratic ? "quadratic" : "linear"}`);
@@ -451,6 +463,148 @@ await dropAndWait(second, exported, 60000);
 const reimported = await shownBias(second);
 check("the exported JSON re-imports to the same values", reimported.every((b, i) => b === bias[i]), `${reimported}`);
 await second.close();
+
+// 4b. Issue 9: what the ± covers, the budget from the rig's tolerances against the CLI's, the reading
+// uncertainty plot, the plan editor's tolerances and the certificate.
+{
+  const CLI = env("E2E_CLI");
+  const gum = await openPage(BASE, "budget");
+  await dropAndWait(gum, LOG, 5 * 60 * 1000);
+  const scopeA = await gum.$eval("#uncertainty-scope", (n) => n.textContent);
+  check("with no rig tolerances the Results say “type A only: the rig's uncertainties are not stated”",
+    scopeA.includes("type A only: the rig's uncertainties are not stated"), scopeA);
+  check("… and show no budget table", await gum.$eval("#budget-wrap", (n) => n.hidden));
+  const tolerances = { radius_m: 2e-4, element_positions_m: 1e-4, rate_rel: 5e-5, alignment_deg: 0.05, gravity_rel: 1e-5 };
+  const shown = spawnSync(CLI, ["plan", "show", "centrifuge12"], { encoding: "utf8" });
+  const planText = `${shown.stdout}\n[rig.uncertainty]\n${Object.entries(tolerances).map(([k, v]) => `${k} = ${v}`).join("\n")}\n`;
+  const planPath = join(WORK, "tolerances.toml");
+  writeFileSync(planPath, planText);
+  const cliPath = join(WORK, "native-budget.json");
+  const run = spawnSync(CLI, ["calibrate", LOG, "--plan", planPath, "--quiet", "-o", cliPath], { encoding: "utf8" });
+  check("the CLI calibrates with a plan that states tolerances", run.status === 0, run.stderr);
+  const cli = JSON.parse(readFileSync(cliPath, "utf8"));
+  const fields = { "tol-radius": tolerances.radius_m, "tol-positions": tolerances.element_positions_m,
+    "tol-rate": tolerances.rate_rel, "tol-alignment": tolerances.alignment_deg, "tol-gravity": tolerances.gravity_rel };
+  for (const [id, value] of Object.entries(fields)) await gum.fill(`#${id}`, String(value));
+  await gum.click("#plan-apply");
+  await gum.waitForSelector("#budget-wrap:not([hidden])", { timeout: 60000 });
+  const scopeB = await gum.$eval("#uncertainty-scope", (n) => n.textContent);
+  check("with tolerances the Results say the ± is the combined standard uncertainty (k = 1) and show U (k = 2)",
+    /combined standard uncertainty u \(k = 1\)/.test(scopeB) && /k = 2/.test(scopeB) && !scopeB.includes("type A only"), scopeB);
+  const cells = await gum.$$eval("#budget-table [data-full]", (nodes) => nodes.map((n) => ({
+    parameter: n.closest("tr").dataset.budget, kind: n.dataset.u ? "u" : n.dataset.expanded ? "U" : n.dataset.source,
+    value: Number(n.dataset.full) })));
+  const names = cli.parameter_names || [];
+  const cliRows = Object.fromEntries((cli.uncertainty_budget || []).map((r) => [r.parameter, r]));
+  let budgetWorst = 0;
+  let compared = 0;
+  for (const cell of cells) {
+    const name = cell.parameter;
+    let expected;
+    const bias = /^U0([xyz])$/.exec(name);
+    const k = /^k_([xyz])([xyz])$/.exec(name);
+    const k2 = /^k2_([xyz])$/.exec(name);
+    const pick = (m) => (bias ? m.bias[axes.indexOf(bias[1])] : k ? m.matrix[axes.indexOf(k[2])][axes.indexOf(k[1])]
+      : k2 && m.second_order ? m.second_order[axes.indexOf(k2[1])] : undefined);
+    if (cell.kind === "u") expected = pick(cli.uncertainty);
+    else if (cell.kind === "U") expected = pick(cli.expanded);
+    else expected = cliRows[name] ? cliRows[name][cell.kind] : undefined;
+    if (typeof expected !== "number") continue;
+    compared++;
+    budgetWorst = Math.max(budgetWorst, relativeDifference(cell.value, expected));
+  }
+  console.log(`page vs CLI budget: ${compared} numbers (u, U and each source), largest relative difference ${budgetWorst.toExponential(2)}`);
+  check("the page's budget (u, U = 2u, each source) is the CLI's to 1e-9 relative",
+    compared >= 12 * 3 + 12 * 5 && budgetWorst <= 1e-9 && names.length >= 12, `${compared} compared, worst ${budgetWorst}`);
+  const radiusShare = cells.find((c) => c.parameter === "k_xx" && c.kind === "radius");
+  check("the radius tolerance contributes to k_xx", Boolean(radiusShare) && radiusShare.value > 0, JSON.stringify(radiusShare));
+  await shot(gum, "30-budget-results");
+  await axeCheck(gum, "budget");
+  const tomlPath = await savedDownload(gum, "#plan-export", "edited-plan.toml");
+  if (tomlPath) {
+    const toml = readFileSync(tomlPath, "utf8");
+    check("the plan editor's tolerances go into the plan TOML's [rig.uncertainty]",
+      /\[rig\.uncertainty\]/.test(toml) && /radius_m = 0\.0002/.test(toml) && /alignment_deg = 0\.05/.test(toml), toml.slice(-300));
+  }
+  await gum.fill("#tol-radius", "-1");
+  await gum.click("#plan-apply");
+  const planErrorText = await gum.$eval("#plan-error", (n) => (n.hidden ? "" : n.textContent));
+  check("a negative tolerance is refused by the core, naming the key", /rig\.uncertainty\.radius_m/.test(planErrorText), planErrorText);
+  await gum.fill("#tol-radius", String(tolerances.radius_m));
+  await gum.click("#plan-apply");
+  await tab(gum, "plots");
+  await gum.waitForSelector("[data-plot=reading-uncertainty] img", { timeout: 20000 });
+  await gum.waitForFunction(() => [...document.querySelectorAll("#plots img")].every((i) => i.complete));
+  const readingWidth = await gum.$eval("[data-plot=reading-uncertainty] img", (i) => i.naturalWidth);
+  check("the Plots view draws the compensated-reading uncertainty", readingWidth > 0, String(readingWidth));
+  await shot(gum, "31-reading-uncertainty");
+  await tab(gum, "export");
+  await gum.click("#certificate-meta summary");
+  await gum.fill("#meta-serial", "SN-E2E-0042");
+  await gum.fill("#meta-operator", "E. Tester");
+  await gum.fill("#meta-traceability", "reference rig traceable to the national standard");
+  await shot(gum, "32-certificate-meta");
+  const certPath = await savedDownload(gum, "[data-export=certificate]", "page.certificate.html");
+  if (certPath) {
+    const html = readFileSync(certPath, "utf8");
+    const logSha = createHash("sha256").update(readFileSync(LOG)).digest("hex");
+    check("the certificate names the serial, the operator and the traceability",
+      html.includes("SN-E2E-0042") && html.includes("E. Tester") && html.includes("traceable to the national standard"));
+    check("the certificate gives the source file's SHA-256 (hashed in slices in the page)", html.includes(logSha), logSha);
+    check("the certificate gives k = 2", /k\s*=\s*2/.test(html));
+    check("the certificate is self-contained (no external src or href)", !/(src|href)="https?:/.test(html));
+    const viewer = await context.newPage();
+    await viewer.setContent(html);
+    await shot(viewer, "33-certificate");
+    const pdf = await viewer.pdf({ format: "A4" });
+    const pages = (pdf.toString("latin1").match(/\/Type\s*\/Page[^s]/g) || []).length;
+    console.log(`the page's certificate prints to ${pages} A4 pages`);
+    check("the certificate prints to 1 to 4 A4 pages", pages >= 1 && pages <= 4, String(pages));
+    await viewer.close();
+  }
+  await gum.close();
+}
+
+// 4c. Issue 11: plan "auto" recognises static logs (tumble6, free) as the CLI does without --plan; each
+// file's plan can be changed in the Files panel.
+{
+  const CLI = env("E2E_CLI");
+  const auto = await openPage(BASE, "auto-plan");
+  for (const [plan, seed] of [["tumble6", 5], ["free", 3]]) {
+    const log = join(WORK, `auto-${plan}.csv`);
+    const out = join(WORK, `auto-${plan}.json`);
+    const sim = spawnSync(CLI, ["simulate", "--plan", plan, "--seed", String(seed), "-o", log, "--quiet"], { encoding: "utf8" });
+    const cal = spawnSync(CLI, ["calibrate", log, "--quiet", "-o", out], { encoding: "utf8" });
+    check(`the CLI simulates a ${plan} log and calibrates it with no --plan`, sim.status === 0 && cal.status === 0,
+      sim.stderr + cal.stderr);
+    const cliJson = JSON.parse(readFileSync(out, "utf8"));
+    await dropAndWait(auto, log, 120000);
+    const line = await auto.$eval("#file-list li .file-plan", (n) => (n.hidden ? "" : n.textContent));
+    const cliChoice = findKey(cliJson, ["plan_choice"]);
+    check(`a ${plan} log is recognised as ${plan} under “auto”, with the CLI's reason`,
+      line.startsWith(`plan ${plan} recognised: `) && Boolean(cliChoice) && cliChoice.plan === plan
+        && line.endsWith(cliChoice.reason), `${line} / ${JSON.stringify(cliChoice)}`);
+    const shown = await shownBias(auto);
+    const expected = parametersOf(cliJson).bias;
+    check(`the ${plan} log's biases equal the CLI's (no --plan) to 5 significant digits`,
+      shown.every((b, i) => significantEqual(b, expected[i], 5)), `${shown} vs ${expected}`);
+    await shot(auto, `34-auto-${plan}`);
+  }
+  // The free log under the plan panel's plan (centrifuge12): refused; back to auto: the numbers return.
+  const before = await shownBias(auto);
+  await auto.selectOption("#file-list li .file-plan-mode", "plan");
+  await auto.waitForFunction(() => !document.getElementById("results-error").hidden
+    || document.querySelector("#file-list li .error:not([hidden])"), null, { timeout: 120000 }).catch(() => {});
+  const refused = await auto.$eval("#results-error", (n) => (n.hidden ? "" : n.textContent));
+  check("a file's plan changed to the plan panel's (centrifuge12) refuses the static log, saying why",
+    /centrifuge12/.test(refused) && await auto.$eval("#results", (n) => n.hidden), refused);
+  await shot(auto, "35-file-plan-changed");
+  await auto.selectOption("#file-list li .file-plan-mode", "auto");
+  await auto.waitForFunction(() => !document.getElementById("results").hidden, null, { timeout: 120000 }).catch(() => {});
+  check("back to auto, the file's numbers return", (await shownBias(auto)).every((b, i) => b === before[i]));
+  await axeCheck(auto, "auto plan");
+  await auto.close();
+}
 
 // 5. The permalink restores the values, read-only.
 const shared = await openPage(permalink, "permalink");

@@ -13,6 +13,29 @@ import { download } from "./download.js";
 
 const SIGNED_AXES = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"];
 
+/** The `[rig.uncertainty]` keys: editor field, plan key, whether only a centrifuge takes it. */
+const TOLERANCES = /** @type {const} */ ([
+  ["tol-radius", "radiusM", true],
+  ["tol-positions", "elementPositionsM", true],
+  ["tol-rate", "rateRel", true],
+  ["tol-alignment", "alignmentDeg", false],
+  ["tol-gravity", "gravityRel", false],
+]);
+
+/**
+ * The editor's rig tolerances; an empty field is not stated, none stated gives null.
+ * @returns {import("./types.js").Plan["rigUncertainty"]}
+ */
+function readTolerances() {
+  /** @type {Record<string, number>} */
+  const stated = {};
+  for (const [id, key] of TOLERANCES) {
+    const input = inputEl(id);
+    if (!input.disabled && input.value.trim() !== "") stated[key] = numberOf(input.value);
+  }
+  return Object.keys(stated).length > 0 ? stated : null;
+}
+
 /** @type {() => void} */
 let planChanged = () => {};
 
@@ -57,6 +80,7 @@ export function readPlanFromEditor() {
     description: state.plan ? state.plan.description : "",
     rig,
     positions,
+    rigUncertainty: readTolerances(),
   };
 }
 
@@ -97,6 +121,7 @@ function positionRow(position, index, centrifuge) {
  */
 export function showPlan(plan) {
   state.plan = plan;
+  if (plan.rig.kind === "centrifuge") state.lastCentrifuge = plan;
   $("plan-description").textContent = `${plan.name}: ${plan.description}`;
   const rig = plan.rig;
   const centrifuge = rig.kind === "centrifuge";
@@ -122,8 +147,16 @@ export function showPlan(plan) {
   clear(rows);
   plan.positions.forEach((p, i) => rows.append(positionRow(p, i, centrifuge)));
   $("position-count").textContent = String(plan.positions.length);
+  const tolerances = plan.rigUncertainty || {};
+  for (const [id, key, centrifugeOnly] of TOLERANCES) {
+    const input = inputEl(id);
+    const value = tolerances[key];
+    input.value = typeof value === "number" ? String(value) : "";
+    input.disabled = centrifugeOnly && !centrifuge;
+  }
   const preset = selectEl("plan-preset");
-  preset.value = [...preset.options].some((o) => o.value === plan.name) ? plan.name : "";
+  preset.value = state.autoPlan ? "auto"
+    : [...preset.options].some((o) => o.value === plan.name) ? plan.name : "";
 }
 
 /** @param {string} message */
@@ -135,7 +168,9 @@ export function planError(message) {
 
 function applyPlanFromEditor() {
   try {
-    showPlan(wasm.validatePlan(readPlanFromEditor()));
+    const plan = wasm.validatePlan(readPlanFromEditor());
+    state.autoPlan = false;
+    showPlan(plan);
     planError("");
     planChanged();
   } catch (error) {
@@ -150,11 +185,14 @@ function applyPlanFromEditor() {
 export function setupPlanPanel(onChange) {
   planChanged = onChange;
   const preset = selectEl("plan-preset");
+  preset.append(el("option", { value: "auto", text: "auto: recognised from each log" }));
   for (const name of wasm.planPresetNames()) preset.append(el("option", { value: name, text: name }));
   preset.append(el("option", { value: "", text: "(edited)" }));
   preset.addEventListener("change", () => {
     if (!preset.value) return;
-    showPlan(wasm.planPreset(preset.value));
+    state.autoPlan = preset.value === "auto";
+    // "auto" shows the centrifuge plan last chosen: the candidate for accelerated logs.
+    showPlan(state.autoPlan ? state.lastCentrifuge || wasm.planPreset("centrifuge12") : wasm.planPreset(preset.value));
     planError("");
     planChanged();
   });

@@ -52,6 +52,8 @@
  * @property {HTMLButtonElement} cancel
  * @property {HTMLButtonElement} remove
  * @property {HTMLParagraphElement} error
+ * @property {HTMLDivElement} plan  The plan the log was read with, and why (recognised or chosen).
+ * @property {HTMLSelectElement} planMode  This file's plan: "auto" or the plan panel's.
  */
 
 /**
@@ -69,6 +71,7 @@
  * @property {Plan | null} plan  For a plan file: the plan.
  * @property {UnitGuess | null} unit
  * @property {number | null} job  The worker job reading it.
+ * @property {"auto" | "plan"} planMode  Raw logs: plan recognised by the core, or the plan panel's.
  * @property {FileView} view
  */
 
@@ -82,6 +85,30 @@
  * @property {Plateau[] | null} plateaus  The table it was fitted to.
  * @property {"computed" | "loaded" | "stored" | "shared" | "paper"} origin
  * @property {number | null} entryId  The file it came from.
+ * @property {BudgetInfo | null} [budget]  The uncertainty budget made here (calibrateWithBudget).
+ */
+
+/**
+ * One row of the calibration JSON's "uncertainty_budget": each source's standard uncertainty (k = 1).
+ * @typedef {{ parameter: string, [source: string]: string | number | null | undefined }} BudgetRow
+ */
+
+/**
+ * What the version 2 calibration JSON adds that the page shows.
+ * @typedef {object} BudgetRecord
+ * @property {number | null} [coverage_factor]
+ * @property {{ bias: number[], matrix: number[][], second_order: number[] | null } | null} [expanded]
+ * @property {BudgetRow[] | null} [uncertainty_budget]
+ */
+
+/**
+ * The budget of a calibration computed here.
+ * @typedef {object} BudgetInfo
+ * @property {string} json  The version 2 calibration JSON, as the CLI's `-o` writes it.
+ * @property {string} scope  What the ± covers.
+ * @property {string[]} notes
+ * @property {boolean} stated  True when the plan states rig tolerances.
+ * @property {BudgetRecord} record  The parsed JSON.
  */
 
 /**
