@@ -172,6 +172,9 @@ pub struct PlateauJs {
     pub count: Option<f64>,
     #[serde(default)]
     pub span: Option<SpanJs>,
+    /// The rig's measured mean rate (rad/s) over the plateau, when the log carried one.
+    #[serde(default)]
+    pub omega_rad_s: Option<f64>,
 }
 
 impl PlateauJs {
@@ -189,6 +192,7 @@ impl PlateauJs {
                 start_time_s: s.start_time_s,
                 end_time_s: s.end_time_s,
             }),
+            omega_rad_s: p.omega_rad_s,
         }
     }
 
@@ -242,7 +246,16 @@ impl PlateauJs {
             std: self.std,
             count,
             span,
-            omega_rad_s: None,
+            omega_rad_s: match self.omega_rad_s {
+                Some(omega) if omega.is_finite() && (0.0..=1e4).contains(&omega) => Some(omega),
+                Some(omega) => {
+                    return Err(Error::invalid(
+                        name,
+                        format!("a rate of {omega} rad/s is outside 0 to 10000 rad/s"),
+                    ));
+                }
+                None => None,
+            },
         })
     }
 }
@@ -605,6 +618,7 @@ mod tests {
             std: Some([1e-4; 3]),
             count: Some(1000.0),
             span: Some(SpanJs { start: 10.0, end: 20.0, start_time_s: None, end_time_s: None }),
+            omega_rad_s: Some(34.3),
         }
     }
 
@@ -617,6 +631,7 @@ mod tests {
         check(PlateauJs { set_g: f64::NEG_INFINITY, ..row() }, "finite");
         check(PlateauJs { count: Some(2.5), ..row() }, "whole number");
         check(PlateauJs { count: Some(-1.0), ..row() }, "whole number");
+        check(PlateauJs { omega_rad_s: Some(f64::NAN), ..row() }, "rad/s");
         let backwards = SpanJs { start: 20.0, end: 10.0, start_time_s: None, end_time_s: None };
         check(PlateauJs { span: Some(backwards), ..row() }, "start ≤ end");
     }

@@ -99,6 +99,8 @@ export interface Plateau {
   std: Vec3 | null;
   count: number | null;
   span: SampleSpan | null;
+  /** The rig's measured mean rate (rad/s) over the plateau, when the log carried one. */
+  omegaRadS?: number | null;
 }
 
 export interface Model { bias: Vec3; matrix: Mat3; secondOrder: Vec3 | null }

@@ -44,7 +44,9 @@ export function renderExport() {
     header.textContent = messageOf(error);
   }
   try {
-    permalink.value = `${location.origin}${location.pathname}#${wasm.permalinkEncode(item.calibration)}`;
+    // With a budget the link carries the whole version 2 record, as the certificate does.
+    const packed = item.budget ? wasm.permalinkEncodeRecord(item.budget.json) : wasm.permalinkEncode(item.calibration);
+    permalink.value = `${location.origin}${location.pathname}#${packed}`;
   } catch (error) {
     permalink.value = messageOf(error);
   }

@@ -200,7 +200,7 @@ function looksLikePlateauTable(head) {
  * @param {string} text
  * @returns {import("./types.js").BudgetInfo | null}
  */
-function storedBudget(text) {
+export function storedBudget(text) {
   try {
     const record = JSON.parse(text);
     const scope = record && record.uncertainty_scope;

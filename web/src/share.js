@@ -7,6 +7,7 @@ import { showPlan } from "./plan-editor.js";
 import { addCalibration, state } from "./state.js";
 import { refresh } from "./pipeline.js";
 import { showTab } from "./tabs.js";
+import { storedBudget } from "./files.js";
 
 const PERMALINK_LIMIT = 16384;
 
@@ -16,12 +17,14 @@ export function openPermalink(fragment) {
     if (fragment.length > PERMALINK_LIMIT) {
       throw new Error(`the link is ${fragment.length} characters; a permalink has at most ${PERMALINK_LIMIT}`);
     }
-    const calibration = wasm.permalinkDecode(fragment);
+    const record = wasm.permalinkDecodeRecord(fragment);
+    const calibration = wasm.calibrationFromJson(record);
     state.readonly = true;
     document.body.classList.add("readonly");
     $("readonly-banner").hidden = false;
     $("readonly-text").textContent = `${calibration.source || "calibration"} (${calibration.method}, plan ${calibration.plan.name}).`;
     const item = addCalibration(calibration, null, `shared: ${calibration.source || calibration.method}`, "shared", null);
+    item.budget = storedBudget(record);
     showPlan(calibration.plan);
     state.active = item.id;
     refresh();
