@@ -500,22 +500,7 @@ fn validate(plateaus: &[Plateau]) -> Result<()> {
                 format!("has a set point of {} g; a free plan has static intervals only", plateau.set_g),
             ));
         }
-        for axis in 0..3 {
-            if !plateau.mean[axis].is_finite() {
-                return Err(Error::invalid(
-                    name,
-                    format!("has a mean on channel {} that is not finite", AXIS_NAMES[axis]),
-                ));
-            }
-            if let Some(std) = plateau.std
-                && !(std[axis].is_finite() && std[axis] >= 0.0)
-            {
-                return Err(Error::invalid(
-                    name,
-                    format!("has a standard deviation on channel {} of {}", AXIS_NAMES[axis], std[axis]),
-                ));
-            }
-        }
+        support::check_numbers(&name, plateau)?;
     }
     Ok(())
 }

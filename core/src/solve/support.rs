@@ -30,21 +30,28 @@ pub(crate) fn validate_plateaus(plan: &Plan, plateaus: &[Plateau]) -> Result<()>
         if !(plateau.set_g.is_finite() && plateau.set_g >= 0.0) {
             return Err(Error::invalid(name, format!("has a set point of {} g", plateau.set_g)));
         }
-        for axis in 0..3 {
-            if !plateau.mean[axis].is_finite() {
-                return Err(Error::invalid(
-                    name,
-                    format!("has a mean on channel {} that is not finite", AXIS_NAMES[axis]),
-                ));
-            }
-            if let Some(std) = plateau.std
-                && !(std[axis].is_finite() && std[axis] >= 0.0)
-            {
-                return Err(Error::invalid(
-                    name,
-                    format!("has a standard deviation on channel {} of {}", AXIS_NAMES[axis], std[axis]),
-                ));
-            }
+        check_numbers(&name, plateau)?;
+    }
+    Ok(())
+}
+
+/// Every mean of a plateau is finite and every standard deviation finite and ≥ 0; `name` names the
+/// plateau in the error.
+pub(crate) fn check_numbers(name: &str, plateau: &Plateau) -> Result<()> {
+    for axis in 0..3 {
+        if !plateau.mean[axis].is_finite() {
+            return Err(Error::invalid(
+                name,
+                format!("has a mean on channel {} that is not finite", AXIS_NAMES[axis]),
+            ));
+        }
+        if let Some(std) = plateau.std
+            && !(std[axis].is_finite() && std[axis] >= 0.0)
+        {
+            return Err(Error::invalid(
+                name,
+                format!("has a standard deviation on channel {} of {}", AXIS_NAMES[axis], std[axis]),
+            ));
         }
     }
     Ok(())
