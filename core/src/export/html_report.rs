@@ -11,6 +11,9 @@
 //! In the JSON block every `<`, `>` and `&` is written as a `\u003c`-style escape, which JSON reads
 //! as the same character and which cannot end the block (`</script>`) or open a comment (`<!--`).
 
+pub use crate::export::escape::{escape, json_for_script};
+use crate::export::format::{self, html};
+use crate::export::parameters::parameter_rows;
 use crate::export::svg::{self, EnvelopeTrace, ErrorComparison, PlotSize, TimeSeries, backend::FONT_BYTES};
 use crate::formats::calibration_json::write_calibration_json;
 use crate::plan::Rig;
@@ -80,7 +83,8 @@ pub fn html_report(report: &Report<'_>) -> Result<String> {
         let residuals = match report.residuals {
             Some(residuals) => residuals,
             None => {
-                computed = computed_residuals(calibration, report.plateaus);
+                computed =
+                    crate::solve::model_residuals(&calibration.plan, &calibration.model, report.plateaus);
                 &computed
             }
         };
@@ -117,31 +121,13 @@ pub fn html_report(report: &Report<'_>) -> Result<String> {
             ),
         ));
     }
-    if calibration.method == crate::solve::Method::Ellipsoid && !report.plateaus.is_empty() {
-        let directions = crate::solve::free::directions(&calibration.model, report.plateaus);
+    if let Some(directions) = svg::gravity_directions(calibration, report.plateaus) {
         plots.push(("Orientations of the static intervals", svg::orientation_plot(&directions, size)));
     }
     let mut out = String::with_capacity(256 * 1024);
     // Writing to a String cannot fail.
     let _ = write_document(&mut out, report, &plots);
     Ok(out)
-}
-
-fn computed_residuals(calibration: &Calibration, plateaus: &[Plateau]) -> Vec<PlateauResidual> {
-    plateaus
-        .iter()
-        .enumerate()
-        .filter_map(|(index, plateau)| {
-            calibration.plan.positions.get(plateau.position)?;
-            let predicted = calibration.model.output_per_element(&calibration.plan.plateau_inputs(plateau));
-            let m = plateau.mean;
-            Some(PlateauResidual {
-                plateau: index,
-                residual: [m[0] - predicted[0], m[1] - predicted[1], m[2] - predicted[2]],
-                normalized: None,
-            })
-        })
-        .collect()
 }
 
 const STYLE: &str = "\
@@ -230,7 +216,7 @@ fn write_document(
     writeln!(out, "<p class=\"scope\"><b>{}</b></p>", escape(&scope))?;
     write_paper_layout(out, c, &unit)?;
     writeln!(out, "<details><summary>Every parameter with its uncertainty</summary>")?;
-    write_parameter_table(out, c, &unit)?;
+    write_parameter_table(out, c)?;
     writeln!(out, "</details>")?;
     write_matrices(out, c, &unit)?;
 
@@ -290,19 +276,11 @@ fn write_document(
 }
 
 /// The layout of the paper's Table 2: one row per output axis with its bias, scale factor and the two
-/// cross-couplings onto it (Zhang et al. 2022, Table 2), plus the second-order term when fitted.
+/// cross-couplings onto it (Zhang et al. 2022, Table 2), plus the second-order term when fitted; the
+/// cells are [`parameter_rows`] grouped by output axis.
 fn write_paper_layout(out: &mut String, c: &Calibration, unit: &str) -> std::fmt::Result {
-    let m = &c.model;
-    let u = c.uncertainty.as_ref();
-    let cell = |name: &str, value: f64, sigma: Option<f64>| -> String {
-        let (value, sigma) = value_and_sigma(value, sigma);
-        if sigma == "—" {
-            format!("{name} = {value}")
-        } else {
-            format!("{name} = {value}<br><span class=\"sigma\">± {sigma}</span>")
-        }
-    };
-    let quadratic = m.second_order.is_some();
+    let rows = parameter_rows(c);
+    let quadratic = c.model.second_order.is_some();
     write!(
         out,
         "<div class=\"scroll\"><table class=\"num paper\"><thead><tr><th class=\"l\">Axis</th>\
@@ -314,63 +292,42 @@ fn write_paper_layout(out: &mut String, c: &Calibration, unit: &str) -> std::fmt
     }
     writeln!(out, "</tr></thead><tbody>")?;
     for (output, axis) in AXIS_NAMES.iter().enumerate() {
-        let inputs: Vec<usize> = (0..3).filter(|&i| i != output).collect();
-        write!(
-            out,
-            "<tr><th class=\"l\">{axis}</th><td class=\"l\">{}</td><td class=\"l\">{}</td>",
-            cell(&format!("U0{axis}"), m.bias[output], u.map(|u| u.bias[output])),
-            cell(&format!("k_{axis}{axis}"), m.matrix[output][output], u.map(|u| u.matrix[output][output])),
-        )?;
-        for input in inputs {
-            let name = format!("k_{}{axis}", AXIS_NAMES[input]);
-            let text = cell(&name, m.matrix[output][input], u.map(|u| u.matrix[output][input]));
-            write!(out, "<td class=\"l\">{text}</td>")?;
-        }
-        if let Some(k2) = m.second_order {
-            let sigma = u.and_then(|u| u.second_order).map(|s| s[output]);
-            write!(out, "<td class=\"l\">{}</td>", cell(&format!("k2_{axis}"), k2[output], sigma))?;
+        write!(out, "<tr><th class=\"l\">{axis}</th>")?;
+        for row in rows.iter().filter(|r| r.output == output) {
+            let value = html(&row.value_text);
+            if row.sigma.is_some_and(|s| s.is_finite() && s > 0.0) {
+                write!(
+                    out,
+                    "<td class=\"l\">{} = {value}<br><span class=\"sigma\">± {}</span></td>",
+                    row.name,
+                    html(&row.sigma_text)
+                )?;
+            } else {
+                write!(out, "<td class=\"l\">{} = {value}</td>", row.name)?;
+            }
         }
         writeln!(out, "</tr>")?;
     }
     writeln!(out, "</tbody></table></div>")
 }
 
-fn write_parameter_table(out: &mut String, c: &Calibration, unit: &str) -> std::fmt::Result {
-    let m = &c.model;
-    let u = c.uncertainty.as_ref();
+/// Every parameter in the paper's order with its uncertainty and unit: [`parameter_rows`].
+fn write_parameter_table(out: &mut String, c: &Calibration) -> std::fmt::Result {
     writeln!(
         out,
         "<table class=\"num\"><thead><tr><th class=\"l\">Parameter</th><th>Value</th>\
                    <th>± 1σ</th><th class=\"l\">Unit</th></tr></thead><tbody>"
     )?;
-    let mut row = |group: &str, name: &str, value: f64, sigma: Option<f64>, unit: &str| {
-        let (value, sigma) = value_and_sigma(value, sigma);
+    for row in parameter_rows(c) {
         writeln!(
             out,
-            "<tr><td class=\"l\">{group} <b>{name}</b></td><td>{value}</td><td>{sigma}</td><td class=\"l\">{unit}</td></tr>"
-        )
-    };
-    for (i, axis) in AXIS_NAMES.iter().enumerate() {
-        let name = format!("U0{axis}");
-        row("bias", &name, m.bias[i], u.map(|u| u.bias[i]), unit)?;
-    }
-    let per_g = format!("{unit}/g");
-    for (i, axis) in AXIS_NAMES.iter().enumerate() {
-        let name = format!("k_{axis}{axis}");
-        row("scale factor", &name, m.matrix[i][i], u.map(|u| u.matrix[i][i]), &per_g)?;
-    }
-    // Table 2's order: k_yx, k_zx, k_xy, k_zy, k_xz, k_yz (input axis first, output axis second).
-    for (output, input) in [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)] {
-        let name = format!("k_{}{}", AXIS_NAMES[input], AXIS_NAMES[output]);
-        row("cross-coupling", &name, m.matrix[output][input], u.map(|u| u.matrix[output][input]), &per_g)?;
-    }
-    if let Some(k2) = m.second_order {
-        let per_g2 = format!("{unit}/g²");
-        for (i, axis) in AXIS_NAMES.iter().enumerate() {
-            let name = format!("k2_{axis}");
-            let sigma = u.and_then(|u| u.second_order).map(|s| s[i]);
-            row("second order", &name, k2[i], sigma, &per_g2)?;
-        }
+            "<tr><td class=\"l\">{} <b>{}</b></td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            row.group.name(),
+            row.name,
+            html(&row.value_text),
+            html(&row.sigma_text),
+            escape(&row.unit)
+        )?;
     }
     writeln!(out, "</tbody></table>")
 }
@@ -416,12 +373,12 @@ fn write_plan(out: &mut String, c: &Calibration) -> std::fmt::Result {
                 .element_positions_m
                 .iter()
                 .zip(AXIS_NAMES)
-                .map(|(p, name)| format!("{name} ({}, {}, {})", exact(p[0]), exact(p[1]), exact(p[2])))
+                .map(|(p, name)| format!("{name} ({}, {}, {})", input(p[0]), input(p[1]), input(p[2])))
                 .collect();
             writeln!(
                 out,
                 "<p>Centrifuge, R0 = {} m, g = {} m/s², element positions (m): {}.</p>",
-                exact(rig.radius_m),
+                input(rig.radius_m),
                 exact(rig.gravity_m_s2),
                 elements.join("; ")
             )
@@ -438,7 +395,7 @@ fn write_plateau_table(out: &mut String, report: &Report<'_>, unit: &str) -> std
     let residuals = match report.residuals {
         Some(r) => r,
         None => {
-            computed = computed_residuals(c, report.plateaus);
+            computed = crate::solve::model_residuals(&c.plan, &c.model, report.plateaus);
             &computed
         }
     };
@@ -471,7 +428,7 @@ fn write_plateau_table(out: &mut String, report: &Report<'_>, unit: &str) -> std
              <td>{}</td><td>{}</td><td>{}</td>",
             index + 1,
             escape(label),
-            exact(plateau.set_g),
+            input(plateau.set_g),
             plain(plateau.mean[0], 7),
             plain(plateau.mean[1], 7),
             plain(plateau.mean[2], 7),
@@ -511,7 +468,7 @@ fn write_comparison_table(out: &mut String, comparison: &ErrorComparison) -> std
             out,
             "<tr><td class=\"l\">{}</td><td>{}</td>",
             AXIS_NAMES.get(row.axis).unwrap_or(&"?"),
-            exact(row.input_g)
+            input(row.input_g)
         )?;
         for error in &row.abs_error_g {
             write!(out, "<td>{}</td>", plain(*error, 3))?;
@@ -519,29 +476,6 @@ fn write_comparison_table(out: &mut String, comparison: &ErrorComparison) -> std
         writeln!(out, "</tr>")?;
     }
     writeln!(out, "</tbody></table></div>")
-}
-
-/// Escapes text for HTML element content and attribute values.
-pub fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c if c.is_control() && c != '\n' && c != '\t' => out.push('\u{fffd}'),
-            c => out.push(c),
-        }
-    }
-    out
-}
-
-/// JSON text made safe inside `<script type="application/json">`: `<`, `>` and `&` only occur inside
-/// JSON strings, where their `\u` escapes mean the same character.
-pub fn json_for_script(json: &str) -> String {
-    json.replace('&', "\\u0026").replace('<', "\\u003c").replace('>', "\\u003e")
 }
 
 /// The JSON text of the calibration block of a report made by [`html_report`].
@@ -552,63 +486,19 @@ pub fn extract_calibration_json(html: &str) -> Option<&str> {
     html.get(start..start + length)
 }
 
-/// A number with `digits` significant digits, in plain notation for magnitudes 1e-4 to 1e6 and with a
-/// power of ten otherwise; a real minus sign.
+/// [`format::significant`] in HTML.
 fn plain(value: f64, digits: usize) -> String {
-    if !value.is_finite() {
-        return "—".to_string();
-    }
-    let digits = digits.max(1);
-    if value == 0.0 {
-        return "0".to_string();
-    }
-    let exponent = value.abs().log10().floor() as i32;
-    let text = if (-4..6).contains(&exponent) {
-        let decimals = (digits as i32 - 1 - exponent).max(0) as usize;
-        format!("{value:.decimals$}")
-    } else {
-        scientific(value, digits - 1)
-    };
-    minus(text)
+    html(&format::significant(value, digits))
 }
 
-/// The shortest decimal that reads back to the same `f64` (for values the user typed: radii, set points).
+/// [`format::exact`] in HTML (values stored exactly: g).
 fn exact(value: f64) -> String {
-    if value.is_finite() { minus(format!("{value}")) } else { "—".to_string() }
+    html(&format::exact(value))
 }
 
-fn scientific(value: f64, decimals: usize) -> String {
-    let text = format!("{value:.decimals$e}");
-    match text.split_once('e') {
-        Some((mantissa, exponent)) => format!("{mantissa}×10<sup>{}</sup>", minus(exponent.to_string())),
-        None => text,
-    }
-}
-
-fn minus(text: String) -> String {
-    match text.strip_prefix('-') {
-        Some(rest) => format!("−{rest}"),
-        None => text,
-    }
-}
-
-/// Value with at least six significant digits, shown down to the second significant digit of its
-/// uncertainty, and the uncertainty with two.
-fn value_and_sigma(value: f64, sigma: Option<f64>) -> (String, String) {
-    let Some(sigma) = sigma.filter(|s| s.is_finite() && *s > 0.0) else {
-        return (plain(value, 6), "—".to_string());
-    };
-    if !value.is_finite() {
-        return ("—".to_string(), plain(sigma, 2));
-    }
-    let sigma_exponent = sigma.log10().floor() as i32;
-    let value_exponent = if value == 0.0 { sigma_exponent } else { value.abs().log10().floor() as i32 };
-    if !(-4..6).contains(&value_exponent) || !(-12..6).contains(&sigma_exponent) {
-        return (minus(scientific(value, 5)), plain(sigma, 2));
-    }
-    let sigma_decimals = (1 - sigma_exponent).clamp(0, 15) as usize;
-    let decimals = (sigma_decimals as i32).max(5 - value_exponent).clamp(0, 15) as usize;
-    (minus(format!("{value:.decimals$}")), format!("{sigma:.sigma_decimals$}"))
+/// [`format::input`] in HTML (set points, radii, inputs in g).
+fn input(value: f64) -> String {
+    html(&format::input(value))
 }
 
 /// Same prefix choice as the plots, so the table and the plot agree on the residual unit.
@@ -757,8 +647,7 @@ mod tests {
         assert_eq!(plain(-2.5e-7, 3), "−2.50×10<sup>−7</sup>");
         assert_eq!(plain(412.5, 5), "412.50");
         assert_eq!(plain(f64::NAN, 5), "—");
-        assert_eq!(value_and_sigma(2.44773, Some(1.1e-5)), ("2.447730".to_string(), "0.000011".to_string()));
-        assert_eq!(value_and_sigma(2.44773, None), ("2.44773".to_string(), "—".to_string()));
-        assert_eq!(json_for_script("{\"a\":\"</script>&\"}"), "{\"a\":\"\\u003c/script\\u003e\\u0026\"}");
+        assert_eq!(input(10.120000000000001), "10.12");
+        assert_eq!(input(-29.64), "−29.64");
     }
 }

@@ -4,8 +4,11 @@ pub mod c_header;
 #[cfg(feature = "plots")]
 pub mod certificate;
 pub mod compensated_csv;
+pub mod escape;
+pub mod format;
 #[cfg(feature = "plots")]
 pub mod html_report;
+pub mod parameters;
 #[cfg(feature = "plots")]
 pub mod svg;
 

@@ -34,6 +34,18 @@ pub struct PlateauResidual {
     pub normalized: Option<Vec3>,
 }
 
+/// Residuals of `model` on every plateau of `plan` (measured minus predicted mean at each element's
+/// input, normalized when the plateau has a variance): the solvers' own computation, for views of a
+/// calibration that came without its solver's residuals (a loaded file, a comparison).
+pub fn model_residuals(
+    plan: &Plan,
+    model: &crate::SensorModel,
+    plateaus: &[Plateau],
+) -> Vec<PlateauResidual> {
+    let all: Vec<usize> = (0..plateaus.len()).collect();
+    support::residuals(plan, model, plateaus, &all)
+}
+
 /// A calibration with the details a report shows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solution {

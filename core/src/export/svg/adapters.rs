@@ -6,8 +6,9 @@ use crate::raw::SampleBlock;
 use crate::raw::assign::Assignment;
 use crate::raw::detect::DetectedPlateau;
 use crate::raw::envelope::Envelope;
+use crate::session::SessionResult;
 use crate::solve::Calibration;
-use crate::{Error, Result};
+use crate::{Error, Plateau, Result, Vec3};
 
 /// Inputs closer than this (g) are the same reference input in a comparison.
 const SAME_INPUT_G: f64 = 0.005;
@@ -55,7 +56,10 @@ impl EnvelopeTrace {
                 PlateauMark {
                     start,
                     end,
-                    label: step.map_or_else(|| "?".to_string(), |s| format!("{} · {} g", s.label, s.set_g)),
+                    label: step.map_or_else(
+                        || "?".to_string(),
+                        |s| format!("{} · {} g", s.label, crate::export::format::input(s.set_g)),
+                    ),
                     assigned: step.is_some(),
                 }
             })
@@ -69,6 +73,28 @@ impl EnvelopeTrace {
             marks,
         }
     }
+
+    /// The envelope of a session's raw log with its plateaus marked; `None` for a labelled log,
+    /// which is not scanned for plateaus.
+    pub fn from_session(result: &SessionResult, output_unit: &str) -> Option<EnvelopeTrace> {
+        let detection = result.detection.as_ref()?;
+        Some(EnvelopeTrace::from_detection(
+            &detection.envelope,
+            &detection.plateaus,
+            result.assignment.as_ref(),
+            output_unit,
+        ))
+    }
+}
+
+/// The gravity directions of the plateaus (the axis that pointed up, in the sensor frame, by the
+/// calibration's model) for the orientation plot; `None` unless the plan is a gravity-field one
+/// (tumble6, free), where the directions are what the fit rests on.
+pub fn gravity_directions(calibration: &Calibration, plateaus: &[Plateau]) -> Option<Vec<Vec3>> {
+    if !matches!(calibration.plan.rig, crate::plan::Rig::GravityField { .. }) || plateaus.is_empty() {
+        return None;
+    }
+    Some(crate::solve::free::directions(&calibration.model, plateaus))
 }
 
 impl ErrorComparison {

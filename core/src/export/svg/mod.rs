@@ -29,12 +29,14 @@ mod orientation;
 pub mod reading_uncertainty;
 mod time_series;
 
+pub use adapters::gravity_directions;
 pub use comparison::{ErrorComparison, ErrorRow, error_comparison};
 pub use envelope::{EnvelopeTrace, PlateauMark, envelope};
 pub use fit::{output_vs_input, residual_per_plateau};
 pub use orientation::orientation_plot;
 pub use time_series::{TimeSeries, raw_vs_compensated};
 
+use crate::export::escape::escape;
 use crate::{Error, Result};
 use backend::{FontMetrics, MeasuredSvg};
 use plotters::coord::Shift;
@@ -123,26 +125,10 @@ pub(crate) fn render(
     let opening = buffer.find('>').and_then(|end| Some((buffer.get(5..=end)?, buffer.get(end + 1..)?)));
     match opening {
         Some((attributes, rest)) if buffer.starts_with("<svg ") => {
-            Ok(format!("<svg role=\"img\" {attributes}<title>{}</title>{rest}", xml_escape(title)))
+            Ok(format!("<svg role=\"img\" {attributes}<title>{}</title>{rest}", escape(title)))
         }
         _ => Ok(buffer),
     }
-}
-
-/// Escapes text for XML content and attribute values.
-pub(crate) fn xml_escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            c if c.is_control() => out.push(' '),
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 fn draw_error(error: DrawingAreaErrorKind<std::io::Error>) -> Error {

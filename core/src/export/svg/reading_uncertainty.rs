@@ -76,7 +76,11 @@ pub fn reading_uncertainty_svg(
         "<text x=\"{left}\" y=\"16\" font-size=\"13\" font-weight=\"bold\">Standard uncertainty of a compensated \
          reading (k = 1), input along one axis</text>"
     );
-    let _ = write!(svg, "<text x=\"{left}\" y=\"31\" fill=\"#555\">{}</text>", super::xml_escape(note));
+    let _ = write!(
+        svg,
+        "<text x=\"{left}\" y=\"31\" fill=\"#555\">{}</text>",
+        crate::export::escape::escape(note)
+    );
     // Extrapolation: beyond the largest calibrated range.
     let edge = top_range.max(1e-9).min(extent);
     for (from, to) in [(-extent, -edge), (edge, extent)] {
