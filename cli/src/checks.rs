@@ -53,26 +53,10 @@ pub fn with_flags(error: accelcal::Error, names: &[(&str, &str)], context: &str)
     Failure::input(format!("{context}{error}"))
 }
 
-/// `value` in the shortest form that reads back the same, in scientific notation when very large
-/// or very small (so 1e308 is not written with 309 digits).
-pub fn number(value: f64) -> String {
-    let magnitude = value.abs();
-    if value == 0.0 || !value.is_finite() || (1e-4..1e6).contains(&magnitude) {
-        format!("{value}")
-    } else {
-        format!("{value:e}")
-    }
-}
-
-/// `value` with `decimals` decimals, right-aligned in `width`; in scientific notation (same
-/// significant digits) when it is too large to read that way (|value| ≥ 1e6).
-pub fn fixed(value: f64, width: usize, decimals: usize) -> String {
-    if value.is_finite() && value.abs() >= 1e6 {
-        format!("{value:>width$.decimals$e}")
-    } else {
-        format!("{value:>width$.decimals$}")
-    }
-}
+/// Numbers for people are written by the core's formatters, as in the HTML report and the page:
+/// `number` the shortest form that reads back the same (with an exponent when very large or small),
+/// `fixed` a fixed number of decimals in a column.
+pub use accelcal::export::format::{exact as number, fixed};
 
 #[cfg(test)]
 mod tests {

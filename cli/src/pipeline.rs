@@ -5,11 +5,10 @@
 use crate::checks::with_flags;
 use crate::failure::{CliResult, Failure, InFile};
 use crate::input::{DataKind, PlanSpec, ReadArgs, read_text, sniff_kind, stream_reader};
-use accelcal::export::svg::{EnvelopeTrace, PlateauMark};
+use accelcal::export::svg::EnvelopeTrace;
 use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
-use accelcal::plan::Position;
-use accelcal::raw::assign::{AssignOptions, Assignment};
-use accelcal::raw::detect::{DetectOptions, DetectedPlateau, Detection};
+use accelcal::raw::assign::AssignOptions;
+use accelcal::raw::detect::DetectOptions;
 use accelcal::recognise::{PlanChoice, recognise_labels};
 use accelcal::session::{Session, SessionOptions};
 use accelcal::{Plan, Plateau};
@@ -273,12 +272,7 @@ fn run_session(
     let result = analysis.finish(Some(header)).in_file(path)?;
     let kind = if result.assignment.is_some() { DataKind::Raw } else { DataKind::Labelled };
     let heading = format!("{}: {}\n", path.display(), kind.describe());
-    let envelope = match (&result.detection, &result.assignment) {
-        (Some(detection), Some(assignment)) => {
-            Some(envelope_trace(detection, assignment, &result.plan.positions))
-        }
-        _ => None,
-    };
+    let envelope = result.assignment.as_ref().and(EnvelopeTrace::from_session(&result, ""));
     Ok(Plateaus {
         plan: result.plan.clone(),
         plan_choice: result.plan_choice.clone(),
@@ -303,60 +297,7 @@ pub fn detect_and_assign(
     run_session(path, plan, read, None, detect, quiet)
 }
 
-/// The detector's envelope as a plot trace, in seconds when the log has times, with each detected
-/// plateau marked (grey when no step took it).
-fn envelope_trace(detection: &Detection, assignment: &Assignment, positions: &[Position]) -> EnvelopeTrace {
-    let buckets = detection.envelope.buckets();
-    let timed = !buckets.is_empty() && buckets.iter().all(|b| b.start_time_s.is_some());
-    let x =
-        buckets.iter().map(|b| if timed { b.start_time_s.unwrap_or(0.0) } else { b.start as f64 }).collect();
-    let channel =
-        |c: usize, max: bool| buckets.iter().map(|b| if max { b.max[c] } else { b.min[c] }).collect();
-    let along = |p: &DetectedPlateau| -> (f64, f64) {
-        match (timed, p.start_time_s, p.end_time_s) {
-            (true, Some(start), Some(end)) => (start, end),
-            _ => (p.start as f64, p.end as f64),
-        }
-    };
-    let mut marks = Vec::new();
-    for step in &assignment.steps {
-        if let Some(plateau) = step.plateau.and_then(|i| assignment.detected.get(i)) {
-            let (start, end) = along(plateau);
-            let label = positions.get(step.position).map_or(step.label.as_str(), |p| p.label.as_str());
-            marks.push(PlateauMark {
-                start,
-                end,
-                label: format!("{label} · {} g", trimmed(step.set_g, 3)),
-                assigned: true,
-            });
-        }
-    }
-    for unused in &assignment.unused {
-        if let Some(plateau) = assignment.detected.get(unused.index) {
-            let (start, end) = along(plateau);
-            marks.push(PlateauMark { start, end, label: String::new(), assigned: false });
-        }
-    }
-    EnvelopeTrace {
-        x,
-        min: [channel(0, false), channel(1, false), channel(2, false)],
-        max: [channel(0, true), channel(1, true), channel(2, true)],
-        x_label: if timed { "time (s)".to_string() } else { "sample".to_string() },
-        output_unit: String::new(),
-        marks,
-    }
-}
-
 /// The plateau table CSV of `plateaus`.
 pub fn plateau_table_text(plan: &Plan, plateaus: &[Plateau]) -> CliResult<String> {
     Ok(write_plateau_csv(plan, plateaus))
-}
-
-/// `value` with at most `decimals` decimals, trailing zeros dropped.
-fn trimmed(value: f64, decimals: usize) -> String {
-    if value.is_finite() && value.abs() >= 1e6 {
-        return crate::checks::number(value);
-    }
-    let text = format!("{value:.decimals$}");
-    if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.').to_string() } else { text }
 }

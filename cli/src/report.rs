@@ -1,20 +1,19 @@
 //! Calibration parameters as text, in the layout of the paper's Table 2: biases, scale factors,
-//! cross-couplings (and second-order terms), each with its standard uncertainty and unit.
+//! cross-couplings (and second-order terms), each with its standard uncertainty and unit. The rows,
+//! their order, names and digits are the core's (`accelcal::export::parameters`), as in the HTML
+//! report and the page.
 
 use crate::checks::number;
-use accelcal::AXIS_NAMES;
+use accelcal::export::format::significant;
+use accelcal::export::parameters::{Group, parameter_rows};
 use accelcal::solve::Calibration;
 use std::fmt::Write;
-
-/// Cross-coupling `k_ab` (effect of input a on output b) is `K[b][a]`; the paper's order.
-const CROSS_COUPLINGS: [(usize, usize); 6] = [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)];
 
 /// The whole parameter report, then the fit diagnostics and the warnings.
 pub fn describe(calibration: &Calibration, warnings: &[String]) -> String {
     let mut text = String::new();
     let unit = &calibration.output_unit;
     let model = &calibration.model;
-    let uncertainty = calibration.uncertainty.as_ref();
     let _ = writeln!(
         text,
         "Calibration: method {}, {} model, plan {}, g = {} m/s²",
@@ -35,29 +34,21 @@ pub fn describe(calibration: &Calibration, warnings: &[String]) -> String {
         let _ = writeln!(text, "Gauge: {}", accelcal::solve::free::GAUGE);
     }
 
-    let _ = writeln!(text, "\nBiases ({unit})");
-    for (axis, name) in AXIS_NAMES.iter().enumerate() {
-        let sigma = uncertainty.map(|u| u.bias[axis]);
-        let _ = writeln!(text, "  U0{name}  {}", value_with_sigma(model.bias[axis], sigma));
-    }
-    let _ = writeln!(text, "\nScale factors ({unit}/g)");
-    for (axis, axis_name) in AXIS_NAMES.iter().enumerate() {
-        let sigma = uncertainty.map(|u| u.matrix[axis][axis]);
-        let name = format!("k_{0}{0}", axis_name);
-        let _ = writeln!(text, "  {name}  {}", value_with_sigma(model.matrix[axis][axis], sigma));
-    }
-    let _ = writeln!(text, "\nCross-couplings ({unit}/g; k_ab: effect of input a on output b)");
-    for (input, output) in CROSS_COUPLINGS {
-        let sigma = uncertainty.map(|u| u.matrix[output][input]);
-        let name = format!("k_{}{}", AXIS_NAMES[input], AXIS_NAMES[output]);
-        let _ = writeln!(text, "  {name}  {}", value_with_sigma(model.matrix[output][input], sigma));
-    }
-    if let Some(k2) = model.second_order {
-        let _ = writeln!(text, "\nSecond-order coefficients ({unit}/g²)");
-        for (axis, axis_name) in AXIS_NAMES.iter().enumerate() {
-            let sigma = uncertainty.and_then(|u| u.second_order).map(|s| s[axis]);
-            let name = format!("K2{axis_name}");
-            let _ = writeln!(text, "  {name}   {}", value_with_sigma(k2[axis], sigma));
+    let rows = parameter_rows(calibration);
+    for (group, heading) in [
+        (Group::Bias, format!("Biases ({unit})")),
+        (Group::ScaleFactor, format!("Scale factors ({unit}/g)")),
+        (Group::CrossCoupling, format!("Cross-couplings ({unit}/g; k_ab: effect of input a on output b)")),
+        (Group::SecondOrder, format!("Second-order coefficients ({unit}/g²)")),
+    ] {
+        let group_rows: Vec<_> = rows.iter().filter(|r| r.group == group).collect();
+        if group_rows.is_empty() {
+            continue;
+        }
+        let _ = writeln!(text, "\n{heading}");
+        for row in group_rows {
+            let _ =
+                writeln!(text, "  {:<5} {}", row.name, value_with_sigma(&row.value_text, &row.sigma_text));
         }
     }
     let fit = &calibration.fit;
@@ -85,35 +76,14 @@ pub fn describe(calibration: &Calibration, warnings: &[String]) -> String {
     text
 }
 
-/// `value ± sigma`, with the value rounded to two significant digits of sigma; in scientific
-/// notation when the value is very large or very small.
-pub fn value_with_sigma(value: f64, sigma: Option<f64>) -> String {
-    let magnitude = value.abs();
-    let extreme = value != 0.0 && !(1e-4..1e6).contains(&magnitude);
-    match sigma {
-        Some(sigma) if sigma.is_finite() && sigma > 0.0 && extreme => {
-            let digits = (magnitude.log10().floor() - sigma.log10().floor()) as i32 + 1;
-            format!("{value:>+14.prec$e} ± {sigma:.2e}", prec = digits.clamp(1, 15) as usize)
-        }
-        Some(sigma) if sigma.is_finite() && sigma > 0.0 => {
-            let decimals = (1 - sigma.log10().floor() as i32).clamp(0, 15) as usize;
-            format!("{value:>+14.decimals$} ± {sigma:.2e}")
-        }
-        _ => format!("{:>14}", significant(value, 7)),
-    }
-}
-
-/// `value` with `digits` significant digits, in plain or scientific notation as fits.
-pub fn significant(value: f64, digits: usize) -> String {
-    if value == 0.0 || !value.is_finite() {
-        return format!("{value}");
-    }
-    let exponent = value.abs().log10().floor() as i32;
-    if (-4..6).contains(&exponent) {
-        let decimals = (digits as i32 - 1 - exponent).clamp(0, 15) as usize;
-        format!("{value:.decimals$}")
+/// A value and its uncertainty as the core writes them, aligned: a sign on every value, the
+/// uncertainty after "±" when there is one.
+fn value_with_sigma(value: &str, sigma: &str) -> String {
+    let signed = if value.starts_with('-') { value.to_string() } else { format!("+{value}") };
+    if sigma == accelcal::export::format::MISSING {
+        format!("{signed:>14}")
     } else {
-        format!("{value:.prec$e}", prec = digits.saturating_sub(1))
+        format!("{signed:>14} ± {sigma}")
     }
 }
 
@@ -122,12 +92,39 @@ mod tests {
     use super::*;
 
     #[test]
-    fn numbers() {
-        assert_eq!(significant(0.0220234, 4), "0.02202");
-        assert_eq!(significant(1234567.0, 3), "1.23e6");
-        assert_eq!(value_with_sigma(2.4477312, Some(0.0000123)), "     +2.447731 ± 1.23e-5");
-        assert_eq!(value_with_sigma(0.02202, None).trim(), "0.02202000");
-        assert_eq!(value_with_sigma(2.4477312e300, Some(1.23e295)).trim(), "+2.447731e300 ± 1.23e295");
-        assert_eq!(value_with_sigma(-3.5e-9, Some(2.0e-12)).trim(), "-3.5000e-9 ± 2.00e-12");
+    fn parameters_in_the_papers_order_with_the_cores_digits() {
+        let mut calibration = accelcal::formats::calibration_json::read_calibration_json(
+            &accelcal::formats::calibration_json::write_calibration_json(&example()),
+        )
+        .unwrap();
+        calibration.warnings.clear();
+        let text = describe(&calibration, &[]);
+        let names: Vec<&str> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("  ").and_then(|l| l.split_whitespace().next()))
+            .filter(|n| n.starts_with("U0") || n.starts_with("k"))
+            .collect();
+        assert_eq!(
+            names,
+            ["U0x", "U0y", "U0z", "k_xx", "k_yy", "k_zz", "k_yx", "k_zx", "k_xy", "k_zy", "k_xz", "k_yz"]
+        );
+        assert!(text.contains("  k_yx    -0.000320000\n"), "{text}");
+        assert_eq!(value_with_sigma("2.447730", "0.000011"), "     +2.447730 ± 0.000011");
+    }
+
+    fn example() -> Calibration {
+        let plan = accelcal::plan::centrifuge12();
+        let model = accelcal::simulate::plateaus::table2_model();
+        accelcal::solve::Calibration {
+            method: accelcal::solve::Method::Paper,
+            fit: accelcal::solve::FitSummary { condition: 1.0, ..Default::default() },
+            model,
+            output_unit: "V".to_string(),
+            gravity_m_s2: plan.rig.gravity_m_s2(),
+            uncertainty: None,
+            plan,
+            source: String::new(),
+            warnings: Vec::new(),
+        }
     }
 }

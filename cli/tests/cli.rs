@@ -582,7 +582,7 @@ fn raw_logs_detect_assign_and_calibrate() {
         &dir,
         &["calibrate", "run.csv", "--plan", "centrifuge12", "--model", "quadratic", "-o", "raw.json", "-q"],
         0,
-        &["K2x"],
+        &["k2_x"],
         &[],
     );
     let from_table = read_calibration(&dir, "table.json");

@@ -248,15 +248,6 @@ export interface DetectedPlateau {
   label: string | null;
 }
 
-/** Min and max of each channel per bucket of samples. */
-export interface Envelope {
-  /** Start of each bucket: seconds when timeIsSeconds, else the sample number. */
-  time: Float64Array;
-  timeIsSeconds: boolean;
-  min: [Float64Array, Float64Array, Float64Array];
-  max: [Float64Array, Float64Array, Float64Array];
-}
-
 /** Evenly spaced samples of the whole log. */
 export interface Preview { time: Float64Array; channels: [Float64Array, Float64Array, Float64Array] }
 
@@ -275,7 +266,8 @@ export interface RawResult {
   noise: Vec3 | null;
   /** True for a labelled log (averaged per label, no detection). */
   labelled: boolean;
-  envelope: Envelope | null;
+  /** The core's plot inputs of this log, packed: open them with `new LogViews(views)`. */
+  views: Uint8Array;
   preview: Preview;
   /** Everything the core found: notes, warnings and errors. */
   findings: Finding[];

@@ -13,7 +13,6 @@ use crate::{from_js, js_error};
 use accelcal::raw::SampleBlock;
 use accelcal::raw::assign::AssignOptions;
 use accelcal::raw::detect::DetectOptions;
-use accelcal::raw::envelope::Envelope;
 use accelcal::raw::reader::{ColumnRef, RawReader, ReadOptions, ReaderHeader, TimeSource};
 use accelcal::recognise::Candidates;
 use accelcal::session::{Analysis, Session, SessionOptions, SessionResult};
@@ -177,15 +176,18 @@ struct Preview {
     stride: u64,
     time: Vec<f64>,
     channels: [Vec<f64>; 3],
+    /// True while every block had times (`time` then holds seconds, else sample numbers).
+    timed: bool,
 }
 
 impl Preview {
     fn new() -> Preview {
-        Preview { stride: 1, ..Default::default() }
+        Preview { stride: 1, timed: true, ..Default::default() }
     }
 
     fn push(&mut self, block: &SampleBlock) {
         let has_time = block.time_s.len() == block.len();
+        self.timed &= has_time;
         for i in 0..block.len() {
             let sample = block.first_sample + i as u64;
             if !sample.is_multiple_of(self.stride) {
@@ -356,13 +358,11 @@ impl RawSession {
         // A recognised plan replaces the candidate the session started with.
         self.plan = result.plan.clone();
         let summary = summary_js(&self.plan, &result, self.samples, self.bytes);
-        let envelope = match &result.detection {
-            Some(detection) => envelope_js(&detection.envelope)?,
-            None => JsValue::NULL,
-        };
+        let p = &self.preview;
+        let views = crate::plots::LogViews::from_session(&result, &p.time, &p.channels, p.timed).pack();
         self.result = Some(result);
         let object: Object = crate::to_js(&summary)?.unchecked_into();
-        set(&object, "envelope", envelope)?;
+        set(&object, "views", js_sys::Uint8Array::from(views.as_slice()).into())?;
         set(&object, "preview", self.preview_js()?)?;
         Ok(object.into())
     }
@@ -480,25 +480,6 @@ fn summary_js(plan: &Plan, result: &SessionResult, samples: u64, bytes: f64) -> 
         })
         .collect();
     summary
-}
-
-/// The envelope as `Float64Array`s: bucket start (time in s when known, else sample), min and max.
-fn envelope_js(envelope: &Envelope) -> Result<JsValue, JsError> {
-    let buckets = envelope.buckets();
-    let time: Vec<f64> = buckets.iter().map(|b| b.start_time_s.unwrap_or(b.start as f64)).collect();
-    let object = Object::new();
-    set(&object, "time", Float64Array::from(time.as_slice()).into())?;
-    set(&object, "timeIsSeconds", JsValue::from_bool(buckets.iter().all(|b| b.start_time_s.is_some())))?;
-    for (key, pick_min) in [("min", true), ("max", false)] {
-        let channels = js_sys::Array::new();
-        for axis in 0..3 {
-            let values: Vec<f64> =
-                buckets.iter().map(|b| if pick_min { b.min[axis] } else { b.max[axis] }).collect();
-            channels.push(&Float64Array::from(values.as_slice()));
-        }
-        set(&object, key, channels.into())?;
-    }
-    Ok(object.into())
 }
 
 /// Sets a property on a fresh object (cannot fail for a plain object; a failure becomes an error).

@@ -11,6 +11,7 @@ import { readOptions, solveOptions } from "./options.js";
 import { budgetOf } from "./pipeline.js";
 import { activeItem, plateausFor, state } from "./state.js";
 import { comparable } from "./views/compare.js";
+import { logViews } from "./views/log-views.js";
 import { ensurePlots } from "./views/plots.js";
 import { tar } from "./tar.js";
 
@@ -75,9 +76,9 @@ function htmlReport() {
       names: set.items.map((c) => c.name) } : null,
   };
   const dataset = state.dataset;
-  const raw = dataset && item.entryId === dataset.entryId ? dataset.raw : null;
+  const views = logViews(dataset && item.entryId === dataset.entryId ? dataset.raw : null);
   const residuals = item.solution && item.plateaus ? item.solution.residuals : null;
-  return wasm.htmlReport(options, raw, residuals);
+  return views ? wasm.htmlReportOfLog(options, views, residuals) : wasm.htmlReport(options, residuals);
 }
 
 /** Bytes per slice when hashing the source file. */

@@ -26,16 +26,6 @@ export function short(value) {
 }
 
 /**
- * " ± u" with two significant digits, or nothing.
- * @param {number | null | undefined} value
- * @returns {string}
- */
-export function uncertaintyText(value) {
-  if (value === null || value === undefined || !Number.isFinite(value)) return "";
-  return ` ± ${value.toPrecision(2)}`;
-}
-
-/**
  * @param {number} bytes
  * @returns {string}
  */

@@ -9,7 +9,7 @@ use crate::pipeline::{DetectArgs, plateaus_of};
 use accelcal::AXIS_NAMES;
 use accelcal::evaluate::{Evaluation, evaluate};
 use accelcal::export::html_report::{Report, html_report};
-use accelcal::export::svg::{ErrorComparison, ErrorRow};
+use accelcal::export::svg::ErrorComparison;
 use accelcal::{Plan, solve::Calibration};
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -60,7 +60,7 @@ pub fn run(args: &Args) -> CliResult {
         .map_err(|error| Failure::input(format!("{}: {error}", data.display())))?;
     let names: Vec<String> = args.calibrations.iter().map(|p| file_name(p)).collect();
     if let (Some(path), Some(first)) = (&args.report, calibrations.first()) {
-        let comparison = comparison(&evaluation, &names);
+        let comparison = ErrorComparison::from_evaluation(&evaluation, &names).plain()?;
         let files: Vec<String> =
             std::iter::once(&data).chain(&args.calibrations).map(|p| display(p)).collect();
         let report = Report {
@@ -73,24 +73,6 @@ pub fn run(args: &Args) -> CliResult {
         note(args.quiet, &format!("wrote {} (HTML report)", path.display()));
     }
     print(&table(&evaluation, &plan, &names))
-}
-
-/// The errors on each row's main axis (toward the centre, or the axis with the largest input), for
-/// the comparison plot.
-fn comparison(evaluation: &Evaluation, names: &[String]) -> ErrorComparison {
-    let rows = evaluation
-        .rows
-        .iter()
-        .map(|row| {
-            let axis = row.main_axis();
-            ErrorRow {
-                axis,
-                input_g: row.input[axis],
-                abs_error_g: row.error.iter().map(|e| e[axis]).collect(),
-            }
-        })
-        .collect();
-    ErrorComparison { calibrations: names.to_vec(), rows }
 }
 
 /// One row per plateau: position, set point, the reference input, then per calibration the

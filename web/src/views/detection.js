@@ -5,6 +5,7 @@ import * as wasm from "../../pkg/accelcal_wasm.js";
 import { $, clear, el, inputEl, messageOf, svgImage, tableEl } from "../dom.js";
 import { num, short } from "../format.js";
 import { state } from "../state.js";
+import { logViews } from "./log-views.js";
 
 /** @typedef {import("../types.js").Plan} Plan */
 
@@ -65,9 +66,10 @@ export function renderDetection() {
       : `${raw.samples.toLocaleString("en")} samples; ${raw.detected.length} steady segments detected; `
         + `${raw.plateaus.length} assigned to the plan's ${stepCount(dataset.plan)} steps.` }));
     for (const line of raw.report) summary.append(el("p", { class: "hint", text: line }));
-    if (raw.envelope) {
+    const views = logViews(raw);
+    if (views && views.hasEnvelope) {
       try {
-        const svg = wasm.plotDetection(raw, unitText());
+        const svg = wasm.plotDetection(views, unitText());
         $("envelope-plot").append(svgImage(svg, "Envelope of the three channels with the detected plateaus shaded"));
         state.detectionSvg = svg;
         figure.hidden = false;

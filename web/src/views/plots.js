@@ -6,6 +6,7 @@ import * as wasm from "../../pkg/accelcal_wasm.js";
 import { $, clear, el, messageOf, svgImage } from "../dom.js";
 import { activeItem, plateausFor, state } from "../state.js";
 import { comparable } from "./compare.js";
+import { logViews } from "./log-views.js";
 
 /** Draws the plots if anything changed since they were last drawn. */
 export function ensurePlots() {
@@ -35,11 +36,18 @@ function renderPlots() {
       () => wasm.plotFit(plan, plateaus, item.calibration, residuals)],
     ["residuals", "Residual per plateau", () => wasm.plotResiduals(plan, plateaus, item.calibration, residuals)],
   ];
-  const raw = state.dataset ? state.dataset.raw : null;
-  if (raw && raw.preview) {
-    const preview = raw.preview;
+  const views = logViews(state.dataset ? state.dataset.raw : null);
+  if (views && views.previewLength > 0) {
     makers.push(["time-series", "Raw and compensated time series (after the paper's Fig. 4)",
-      () => wasm.plotTimeSeries(preview, item.calibration)]);
+      () => wasm.plotTimeSeries(views, item.calibration)]);
+  }
+  if (item.calibration.plan.rig.kind === "gravityField") {
+    makers.push(["orientation", "Gravity directions of the static plateaus on equal-area discs",
+      () => {
+        const svg = wasm.plotOrientation(item.calibration, plateaus);
+        if (!svg) throw new Error("no plateau to draw");
+        return svg;
+      }]);
   }
   const budget = item.budget;
   if (budget) {

@@ -1,12 +1,14 @@
 // @ts-check
 // The Results view: biases, fit summary, K, K2 and the solver's warnings for the shown calibration.
 
-import { $, clear, el, tableEl } from "../dom.js";
-import { AXES, num, uncertaintyText } from "../format.js";
-import { activeItem, state } from "../state.js";
+import * as wasm from "../../pkg/accelcal_wasm.js";
+import { $, clear, el, messageOf, svgImage, tableEl } from "../dom.js";
+import { AXES, num } from "../format.js";
+import { activeItem, plateausFor, state } from "../state.js";
 
 /** @typedef {import("../types.js").Calibration} Calibration */
 /** @typedef {import("../../pkg/accelcal_wasm.js").FitSummary} FitSummary */
+/** @typedef {import("../../pkg/accelcal_wasm.js").ParameterRow} ParameterRow */
 
 /**
  * What the engine records of a fit beyond the crate's TypeScript (model selection, misfit, exclusions);
@@ -95,16 +97,23 @@ function scopeText(item) {
 }
 
 /**
- * The budget table: value, u, U and each source's standard uncertainty per parameter.
+ * The budget table: value, u, U and each source's standard uncertainty per parameter, in the core's
+ * parameter order.
  * @param {import("../types.js").CalibrationItem} item
+ * @param {ParameterRow[]} order
  */
-function renderBudget(item) {
+function renderBudget(item, order) {
   const table = tableEl("budget-table");
   clear(table);
   const notes = $("budget-notes");
   clear(notes);
   const b = item.budget;
-  const rows = b && b.stated ? b.record.uncertainty_budget || [] : [];
+  const position = (/** @type {string} */ name) => {
+    const index = order.findIndex((r) => r.name === name);
+    return index < 0 ? order.length : index;
+  };
+  const rows = [...(b && b.stated ? b.record.uncertainty_budget || [] : [])]
+    .sort((a, z) => position(a.parameter) - position(z.parameter));
   $("budget-wrap").hidden = rows.length === 0;
   if (!b || rows.length === 0) return;
   for (const line of b.notes) notes.append(el("li", { class: "hint", text: `note: ${line}` }));
@@ -117,8 +126,9 @@ function renderBudget(item) {
     .map((h) => el("th", { scope: "col", text: h }))));
   for (const row of rows) {
     const name = row.parameter;
+    const shown = order.find((r) => r.name === name);
     const tr = el("tr", { "data-budget": name }, el("th", { scope: "row", text: name }),
-      el("td", { text: num(entry(c.model, name)) }),
+      el("td", { text: shown ? shown.valueText : num(entry(c.model, name)) }),
       el("td", { "data-u": name, "data-full": entry(c.uncertainty, name), text: num(entry(c.uncertainty, name), 2) }),
       el("td", { "data-expanded": name, "data-full": entry(b.record.expanded, name),
         text: num(entry(b.record.expanded, name), 2) }));
@@ -131,6 +141,53 @@ function renderBudget(item) {
   }
 }
 
+/**
+ * A table of parameters as the core lists them (the paper's order, its names and digits, as the CLI
+ * prints them): parameter, value ± standard uncertainty, unit.
+ * @param {string} id
+ * @param {string} caption
+ * @param {ParameterRow[]} rows
+ */
+function parameterTable(id, caption, rows) {
+  const table = tableEl(id);
+  clear(table);
+  if (rows.length === 0) return;
+  table.append(el("caption", { text: caption }));
+  table.append(el("tr", {}, ...["parameter", "value ± u (k = 1)", "unit"].map((h) => el("th", { scope: "col", text: h }))));
+  for (const row of rows) {
+    const text = row.sigma === null ? row.valueText : `${row.valueText} ± ${row.sigmaText}`;
+    table.append(el("tr", { "data-row": row.group }, el("th", { scope: "row", text: row.name }),
+      el("td", { "data-param": row.name, "data-value": String(row.value), text }),
+      el("td", { class: "unit", text: row.unit })));
+  }
+}
+
+/**
+ * The gravity directions of the plateaus on equal-area discs (the core's orientation plot, as in the
+ * CLI's report), for a calibration on a gravity-field plan (tumble6, free); nothing for a centrifuge.
+ * @param {import("../types.js").CalibrationItem} item
+ */
+function renderOrientation(item) {
+  let figure = document.getElementById("orientation-figure");
+  if (!figure) {
+    figure = el("figure", { id: "orientation-figure", class: "orientation", "data-plot": "orientation" });
+    $("warnings").before(figure);
+  }
+  clear(figure);
+  const plateaus = plateausFor(item);
+  /** @type {string | undefined} */
+  let svg;
+  try {
+    svg = plateaus && plateaus.length > 0 ? wasm.plotOrientation(item.calibration, plateaus) : undefined;
+  } catch (error) {
+    figure.append(el("p", { class: "error", text: `Orientation plot: ${messageOf(error)}` }));
+  }
+  figure.hidden = !svg && figure.childElementCount === 0;
+  if (!svg) return;
+  const caption = "Gravity directions of the static plateaus on equal-area discs (upper and lower hemisphere)";
+  figure.append(svgImage(svg, caption), el("figcaption", { text: caption }));
+}
+
 export function renderResults() {
   const item = activeItem();
   const error = $("results-error");
@@ -140,22 +197,26 @@ export function renderResults() {
   $("results").hidden = !item;
   if (!item) return;
   const c = item.calibration;
-  const u = c.uncertainty;
   const unit = c.outputUnit;
   $("results-source").textContent = `${item.name} — method ${c.method}, plan ${c.plan.name}, `
     + `g = ${c.gravityMS2} m/s², unit ${unit}, source ${c.source || "–"}`;
 
   $("uncertainty-scope").textContent = scopeText(item);
-  renderBudget(item);
-
-  const bias = tableEl("bias-table");
-  clear(bias);
-  bias.append(el("caption", { text: `Biases U0 (${unit})` }));
-  bias.append(el("tr", {}, el("th", { scope: "col", text: "parameter" }), el("th", { scope: "col", text: "value" })));
-  AXES.forEach((axis, i) => {
-    bias.append(el("tr", {}, el("th", { scope: "row", text: `U0${axis}` }),
-      el("td", { "data-param": `U0${axis}`, text: `${num(c.model.bias[i])}${uncertaintyText(u && u.bias[i])}` })));
-  });
+  /** @type {ParameterRow[]} */
+  let rows = [];
+  try {
+    rows = wasm.parameterRows(c);
+  } catch (rowsError) {
+    $("uncertainty-scope").textContent += ` Parameters: ${messageOf(rowsError)}`;
+  }
+  renderBudget(item, rows);
+  parameterTable("bias-table", `Biases U0 (${unit})`, rows.filter((r) => r.group === "bias"));
+  parameterTable("matrix-table", `Scale factors and cross-couplings K (${unit}/g); k_ij is the effect of input `
+    + "axis i on output axis j", rows.filter((r) => r.group === "scale factor" || r.group === "cross-coupling"));
+  const second = rows.filter((r) => r.group === "second order");
+  $("k2-wrap").hidden = second.length === 0;
+  parameterTable("k2-table", `Second-order terms K2 (${unit}/g²)`, second);
+  renderOrientation(item);
 
   const fit = tableEl("fit-table");
   clear(fit);
@@ -171,34 +232,6 @@ export function renderResults() {
     fit.append(el("tr", {}, el("th", { scope: "row", text: name }), el("td", { "data-fit": name, text: value })));
   }
 
-  const matrix = tableEl("matrix-table");
-  clear(matrix);
-  matrix.append(el("caption", { text: `Scale factors and cross-couplings K (${unit}/g); row = output, column = input` }));
-  matrix.append(el("tr", {}, el("th", { scope: "col", text: "output \\ input" }),
-    ...AXES.map((a) => el("th", { scope: "col", text: a }))));
-  AXES.forEach((out, row) => {
-    const tr = el("tr", {}, el("th", { scope: "row", text: out }));
-    AXES.forEach((input, col) => {
-      const name = `k_${input}${out}`;
-      tr.append(el("td", { "data-param": name, title: name },
-        el("span", { class: "pname", text: `${name} = ` }),
-        `${num(c.model.matrix[row][col])}${uncertaintyText(u && u.matrix[row][col])}`));
-    });
-    matrix.append(tr);
-  });
-
-  const k2 = tableEl("k2-table");
-  clear(k2);
-  const second = c.model.secondOrder;
-  $("k2-wrap").hidden = !second;
-  if (second) {
-    k2.append(el("caption", { text: `Second-order K2 (${unit}/g²)` }));
-    const sigmas = u ? u.secondOrder : null;
-    AXES.forEach((axis, i) => {
-      k2.append(el("tr", {}, el("th", { scope: "row", text: `K2${axis}` }),
-        el("td", { "data-param": `K2${axis}`, text: `${num(second[i])}${uncertaintyText(sigmas && sigmas[i])}` })));
-    });
-  }
   const warnings = $("warnings");
   clear(warnings);
   const stored = /** @type {Calibration & { warnings?: string[] }} */ (c).warnings || [];

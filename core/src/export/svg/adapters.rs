@@ -140,25 +140,45 @@ impl TimeSeries {
     ///
     /// The x axis is the block's time when it has one, else the sample index.
     pub fn from_block(block: &SampleBlock, calibration: &Calibration) -> Result<TimeSeries> {
-        let inverse = calibration.model.inverse_matrix()?;
         let [x, y, z] = &block.channels;
         let n = x.len().min(y.len()).min(z.len());
         let timed = block.time_s.len() == n;
+        let along = if timed {
+            block.time_s.clone()
+        } else {
+            (0..n as u64).map(|k| (block.first_sample + k) as f64).collect()
+        };
+        TimeSeries::from_samples(
+            along,
+            timed,
+            [x[..n].to_vec(), y[..n].to_vec(), z[..n].to_vec()],
+            calibration,
+        )
+    }
+
+    /// Samples at `x` (seconds when `timed`, else sample numbers; as many as each channel) with their
+    /// compensation, as [`TimeSeries::from_block`]; for a decimated preview of a log.
+    pub fn from_samples(
+        x: Vec<f64>,
+        timed: bool,
+        raw: [Vec<f64>; 3],
+        calibration: &Calibration,
+    ) -> Result<TimeSeries> {
+        if raw.iter().any(|c| c.len() != x.len()) {
+            return Err(Error::data("the time series' channels differ in length"));
+        }
+        let inverse = calibration.model.inverse_matrix()?;
         let mut compensated: [Vec<f64>; 3] = Default::default();
-        for ((&ux, &uy), &uz) in x.iter().zip(y).zip(z) {
-            let u = [ux, uy, uz];
-            let a = calibration.model.compensate_with_inverse(&inverse, u).unwrap_or([f64::NAN; 3]);
+        for ((&ux, &uy), &uz) in raw[0].iter().zip(&raw[1]).zip(&raw[2]) {
+            let a =
+                calibration.model.compensate_with_inverse(&inverse, [ux, uy, uz]).unwrap_or([f64::NAN; 3]);
             for (column, value) in compensated.iter_mut().zip(a) {
                 column.push(value);
             }
         }
         Ok(TimeSeries {
-            time: if timed {
-                block.time_s.clone()
-            } else {
-                (0..n as u64).map(|k| (block.first_sample + k) as f64).collect()
-            },
-            raw: [x[..n].to_vec(), y[..n].to_vec(), z[..n].to_vec()],
+            time: x,
+            raw,
             compensated,
             output_unit: calibration.output_unit.clone(),
             time_label: if timed { "time (s)".to_string() } else { "sample".to_string() },

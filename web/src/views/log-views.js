@@ -1,0 +1,25 @@
+// @ts-check
+// The core's plot inputs of the shown log (its envelope with the plateaus marked, its preview samples):
+// the worker's session packs them into the RawResult's `views` bytes; here they are opened once into the
+// wasm handle that plotDetection, plotTimeSeries and the HTML report take.
+
+import * as wasm from "../../pkg/accelcal_wasm.js";
+
+/** @typedef {import("../types.js").RawResult} RawResult */
+
+/** @type {{ raw: RawResult, views: wasm.LogViews } | null} */
+let opened = null;
+
+/**
+ * The handle of a log's views, opened on first use; the previous log's handle is freed.
+ * @param {RawResult | null | undefined} raw
+ * @returns {wasm.LogViews | null}
+ */
+export function logViews(raw) {
+  if (!raw || !raw.views) return null;
+  if (opened && opened.raw === raw) return opened.views;
+  if (opened) opened.views.free();
+  opened = null;
+  opened = { raw, views: new wasm.LogViews(raw.views) };
+  return opened.views;
+}
