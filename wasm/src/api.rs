@@ -71,10 +71,7 @@ pub(crate) fn read_calibration(calibration: JsValue) -> Result<accelcal::solve::
     calibration.to_core().map_err(js_error)
 }
 
-pub(crate) fn plateaus_to_js(
-    plan: &accelcal::Plan,
-    plateaus: &[accelcal::Plateau],
-) -> Result<JsValue, JsError> {
+pub fn plateaus_to_js(plan: &accelcal::Plan, plateaus: &[accelcal::Plateau]) -> Result<JsValue, JsError> {
     to_js(&plateaus_from_core(plan, plateaus))
 }
 

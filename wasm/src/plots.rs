@@ -491,3 +491,54 @@ fn report_with(options: JsValue, views: Option<&LogViews>, residuals: JsValue) -
     report.time_series = series.as_ref();
     html_report(&report).map_err(js_error)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn views() -> LogViews {
+        let x: Vec<f64> = (0..50).map(f64::from).collect();
+        let trace = EnvelopeTrace {
+            x: x.clone(),
+            min: [x.clone(), x.clone(), x.clone()],
+            max: [x.clone(), x.clone(), vec![f64::NAN; 50]],
+            x_label: "time (s)".to_string(),
+            output_unit: String::new(),
+            marks: vec![
+                PlateauMark { start: 1.0, end: 9.5, label: "3 · 20 g".to_string(), assigned: true },
+                PlateauMark { start: 20.0, end: 30.0, label: "?".to_string(), assigned: false },
+            ],
+        };
+        LogViews { trace: Some(trace), preview_x: x.clone(), preview: [x.clone(), x.clone(), x], timed: true }
+    }
+
+    #[test]
+    fn packed_views_open_to_the_same_values() {
+        let original = views();
+        assert_eq!(LogViews::unpack(&original.pack()).unwrap().pack(), original.pack());
+        let opened = LogViews::unpack(&original.pack()).unwrap();
+        assert_eq!(opened.trace.as_ref().unwrap().marks, original.trace.as_ref().unwrap().marks);
+        assert!(opened.trace.as_ref().unwrap().max[2].iter().all(|v| v.is_nan()));
+        let labelled = LogViews { trace: None, ..original };
+        assert_eq!(LogViews::unpack(&labelled.pack()).unwrap(), labelled);
+    }
+
+    #[test]
+    fn cut_or_changed_bytes_are_errors() {
+        let bytes = views().pack();
+        for end in 0..bytes.len() {
+            assert!(LogViews::unpack(&bytes[..end]).is_err(), "cut at {end}");
+        }
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert!(LogViews::unpack(&longer).is_err());
+        let mut state = 17u64;
+        for _ in 0..2000 {
+            let mut changed = bytes.clone();
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let at = (state >> 33) as usize % changed.len();
+            changed[at] = (state >> 17) as u8;
+            let _ = LogViews::unpack(&changed);
+        }
+    }
+}

@@ -1,7 +1,7 @@
 //! The wasm API in a real browser (headless Chromium through chromedriver): `cargo xtask test` runs it.
 #![cfg(target_arch = "wasm32")]
 
-use accelcal_wasm::{api, certificate, compensate, exports, formats, session, simulation};
+use accelcal_wasm::{api, certificate, compensate, exports, formats, plots, session, simulation};
 use js_sys::{Error as JsErrorObject, Reflect};
 use wasm_bindgen::{JsCast, JsError, JsValue};
 use wasm_bindgen_test::*;
@@ -140,12 +140,88 @@ fn the_simulator_streams_a_csv_log_the_reader_reads() {
     let plateaus: js_sys::Array = get(&result, "plateaus").dyn_into().expect("plateaus array");
     let missing: js_sys::Array = get(&result, "missing").dyn_into().expect("missing array");
     assert_eq!((plateaus.length(), missing.length()), (48, 0));
-    let envelope = get(&result, "envelope");
-    assert!(get(&envelope, "time").is_instance_of::<js_sys::Float64Array>());
-    let min = Reflect::get_u32(&get(&envelope, "min"), 2).unwrap();
-    assert!(min.is_instance_of::<js_sys::Float64Array>());
+    let views = log_views(&result);
+    assert!(views.has_envelope() && views.preview_length() > 1000, "{}", views.preview_length());
     assert!(get(&get(&result, "preview"), "time").is_instance_of::<js_sys::Float64Array>());
     check_error(session.push(b"1,2,3\n"), "start a new one");
+}
+
+/// The `views` bytes of a `RawResult`, opened as the page opens them.
+fn log_views(result: &JsValue) -> plots::LogViews {
+    let bytes: js_sys::Uint8Array = get(result, "views").dyn_into().expect("views as a Uint8Array");
+    plots::LogViews::new(&bytes.to_vec()).expect("views open")
+}
+
+/// The plots of a log take the handle the session's result opens into: the detection plot marks
+/// the assigned steps, the time series is compensated by the session's calibration, and the report
+/// of the log holds both; bytes that are not views are an error.
+#[wasm_bindgen_test]
+fn log_plots_take_the_views_handle() {
+    let chunks = simulated_log(5);
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
+    let mut session = session::RawSession::new(options.into()).expect("session");
+    for chunk in &chunks {
+        session.push(chunk).expect("push");
+    }
+    let result = session.finish().expect("finish");
+    let views = log_views(&result);
+    let detection = plots::plot_detection(&views, "V").expect("detection plot");
+    assert!(detection.starts_with("<svg role=\"img\""), "{}", &detection[..80.min(detection.len())]);
+    // Marks are labelled by the core's adapter with position and set point ("3·30").
+    assert!(detection.contains("·30") || detection.contains("·10"), "no mark labelled with a step");
+    let solution = session.calibrate(object("{}")).expect("calibrate");
+    let calibration = get(&solution, "calibration");
+    let series = plots::plot_time_series(&views, calibration.clone()).expect("time series");
+    assert!(series.contains("<svg") && !series.contains("NaN"));
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"calibration".into(), &calibration).unwrap();
+    Reflect::set(&options, &"plateaus".into(), &get(&result, "plateaus")).unwrap();
+    let report = plots::html_report_of_log(options.clone().into(), &views, get(&solution, "residuals"))
+        .expect("report of the log");
+    for caption in ["Detected plateaus", "Before and after compensation", "Residual per plateau"] {
+        assert!(report.contains(&format!("aria-label=\"{caption}\"")), "the report lacks {caption}");
+    }
+    let plain = plots::html_report_js(options.into(), JsValue::NULL).expect("report");
+    assert!(!plain.contains("aria-label=\"Detected plateaus\"") && plain.contains("Residual per plateau"));
+    // The handle is the same after each call (taken by reference).
+    assert!(views.has_envelope());
+    check_error(plots::LogViews::new(b"not views"), "not the views of a log");
+    let mut bytes: Vec<u8> = {
+        let b: js_sys::Uint8Array = get(&result, "views").dyn_into().unwrap();
+        b.to_vec()
+    };
+    bytes.truncate(bytes.len() - 3);
+    check_error(plots::LogViews::new(&bytes), "end too early");
+}
+
+/// The parameter rows the page's tables show are the core's, in the paper's order; the orientation
+/// plot is drawn for a gravity-field calibration and not for a centrifuge one.
+#[wasm_bindgen_test]
+fn parameter_rows_and_the_orientation_plot() {
+    use accelcal::simulate::plateaus::{Physics, plateaus_from_model, table3_model};
+    let table3 = api::paper_calibration("table3").expect("table 3");
+    let rows: js_sys::Array = plots::parameter_rows_js(table3.clone()).expect("rows").dyn_into().unwrap();
+    let names: Vec<String> = rows.iter().filter_map(|r| get(&r, "name").as_string()).collect();
+    let core = accelcal::formats::calibration_json::read_calibration_json(
+        &formats::calibration_to_json(table3.clone()).expect("JSON"),
+    )
+    .expect("read back");
+    let expected = accelcal::export::parameters::parameter_rows(&core);
+    assert_eq!(names, expected.iter().map(|r| r.name.clone()).collect::<Vec<_>>());
+    assert_eq!(&names[..7], ["U0x", "U0y", "U0z", "k_xx", "k_yy", "k_zz", "k_yx"]);
+    // Table 3 of the paper: k_yx = −0.00029 V/g, printed as the CLI prints it.
+    assert_eq!(get(&rows.get(6), "valueText").as_string().as_deref(), Some("-0.000290000"));
+    let plan = accelcal::plan::tumble6();
+    let plateaus = plateaus_from_model(&plan, &table3_model(), Physics::PerElement);
+    let plateaus = api::plateaus_to_js(&plan, &plateaus).expect("plateaus");
+    let svg = plots::plot_orientation(table3, plateaus.clone()).expect("plot").expect("a gravity-field plan");
+    assert!(svg.contains("+Z up hemisphere: 1") && svg.contains("−Z up hemisphere: 1"), "{svg}");
+    let table2 = api::paper_calibration("table2").expect("table 2");
+    let centrifuge =
+        plateaus_from_model(&accelcal::plan::centrifuge12(), &table3_model(), Physics::PerElement);
+    let centrifuge = api::plateaus_to_js(&accelcal::plan::centrifuge12(), &centrifuge).expect("plateaus");
+    assert_eq!(plots::plot_orientation(table2, centrifuge).expect("no error"), None);
 }
 
 /// A log under a plan it does not fit: the core session refuses it, with the message the CLI
@@ -361,7 +437,9 @@ fn labelled_logs_are_averaged_per_label() {
     session.push(&bytes[1000..]).expect("second part");
     let result = session.finish().expect("finish");
     assert_eq!(get(&result, "labelled").as_bool(), Some(true));
-    assert!(get(&result, "envelope").is_null());
+    let views = log_views(&result);
+    assert!(!views.has_envelope());
+    check_error(plots::plot_detection(&views, "V"), "labelled log");
     let plateaus: js_sys::Array = get(&result, "plateaus").dyn_into().expect("plateaus");
     assert_eq!(plateaus.length(), 6);
     let third = plateaus.get(2);
