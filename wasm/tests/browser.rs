@@ -216,7 +216,13 @@ fn parameter_rows_and_the_orientation_plot() {
     let plateaus = plateaus_from_model(&plan, &table3_model(), Physics::PerElement);
     let plateaus = api::plateaus_to_js(&plan, &plateaus).expect("plateaus");
     let svg = plots::plot_orientation(table3, plateaus.clone()).expect("plot").expect("a gravity-field plan");
-    assert!(svg.contains("+Z up hemisphere: 1") && svg.contains("−Z up hemisphere: 1"), "{svg}");
+    // One direction per position, split between the discs (the horizontal axes lie near the rim).
+    assert!(svg.contains("Gravity directions of 6 intervals"), "{svg}");
+    let count = |disc: &str| -> usize {
+        let at = svg.find(disc).map(|i| i + disc.len()).unwrap_or(0);
+        svg[at..].trim_start().split(|c: char| !c.is_ascii_digit()).next().unwrap_or("").parse().unwrap_or(99)
+    };
+    assert_eq!(count("+Z up hemisphere:") + count("−Z up hemisphere:"), 6);
     let table2 = api::paper_calibration("table2").expect("table 2");
     let centrifuge =
         plateaus_from_model(&accelcal::plan::centrifuge12(), &table3_model(), Physics::PerElement);

@@ -217,6 +217,55 @@ async function savedDownload(page, selector, name) {
   }
 }
 
+/// Issue 10 item 2 and issue 11 item 2: the views are the core's. A tumble6 and a free session show the
+/// core's orientation plot in Results, as the CLI's report does; the parameter tables list the core's
+/// rows in the CLI's order with its digits (its report and its text), at desktop and phone width.
+async function checkViews() {
+  const CLI = env("E2E_CLI");
+  const page = await openPage(BASE, "views");
+  /// A number as the HTML report writes it, in the plain form the CLI and the page print.
+  const plainNumber = (html) => html.replace(/−/g, "-").replace(/×10<sup>([^<]*)<\/sup>/, "e$1");
+  for (const [plan, seed] of [["tumble6", 7], ["free", 4]]) {
+    const log = join(WORK, `views-${plan}.csv`);
+    const report = join(WORK, `views-${plan}.report.html`);
+    const sim = spawnSync(CLI, ["simulate", "--plan", plan, "--seed", String(seed), "-o", log, "--quiet"], { encoding: "utf8" });
+    const cal = spawnSync(CLI, ["calibrate", log, "--quiet", "--report", report], { encoding: "utf8" });
+    check(`views: the CLI simulates and calibrates a ${plan} session with a report`, sim.status === 0 && cal.status === 0,
+      sim.stderr + cal.stderr);
+    if (cal.status !== 0) continue;
+    await dropAndWait(page, log, 120000);
+    await tab(page, "results");
+    const figure = await page.$eval("#orientation-figure", (n) => ({ hidden: n.hidden || n.closest("[hidden]") !== null,
+      image: Boolean(n.querySelector("img")), caption: n.textContent }));
+    const cliHtml = readFileSync(report, "utf8");
+    check(`a ${plan} session shows the core's orientation plot in Results, as the CLI's report does`,
+      !figure.hidden && figure.image && /equal-area/.test(figure.caption)
+        && cliHtml.includes('aria-label="Orientations of the static intervals"'), JSON.stringify(figure));
+    const shown = await page.$$eval("#results [data-param]", (cells) => cells.map((c) => {
+      const [value, sigma] = c.textContent.split(" ± ");
+      return { name: c.dataset.param, value, sigma: sigma || "—" };
+    }));
+    const reportRows = [...cliHtml.matchAll(/<td class="l">[a-z -]+ <b>([^<]+)<\/b><\/td><td>(.*?)<\/td><td>(.*?)<\/td>/g)]
+      .map((m) => ({ name: m[1], value: plainNumber(m[2]), sigma: plainNumber(m[3]) }));
+    const textRows = cal.stdout.split("\n").map((l) => /^  ((?:U0|k_|k2_)[xyz]{1,2})\s+\+?(\S+)(?: ± (\S+))?$/.exec(l))
+      .filter((m) => m !== null).map((m) => ({ name: m[1], value: m[2], sigma: m[3] || "—" }));
+    const names = (rows) => rows.map((r) => r.name).join(" ");
+    check(`${plan}: the page's parameter tables list the core's rows in the order of the CLI's report and text`,
+      shown.length >= 12 && names(shown) === names(reportRows) && names(shown) === names(textRows),
+      `page ${names(shown)} | report ${names(reportRows)} | text ${names(textRows)}`);
+    const differ = shown.filter((r, i) => !reportRows[i] || r.value !== reportRows[i].value || r.sigma !== reportRows[i].sigma
+      || !textRows[i] || r.value !== textRows[i].value);
+    check(`${plan}: … with the same digits as the CLI's report and text`, differ.length === 0, JSON.stringify(differ.slice(0, 3)));
+    await shot(page, `40-views-${plan}-results`);
+    await page.setViewportSize({ width: 390, height: 844 });
+    check(`${plan}: the Results view with the orientation plot fits a phone's width`, await fitsWidth(page));
+    await shot(page, `40-views-${plan}-results-phone`);
+    await page.setViewportSize({ width: 1280, height: 900 });
+  }
+  await axeCheck(page, "results with the orientation plot");
+  await page.close();
+}
+
 if (MODE === "bench") {
   const page = await openPage(BASE, "bench");
   const bytes = statSync(LOG).size;
@@ -295,20 +344,29 @@ const worst = Math.max(
 );
 console.log(`wasm vs native: largest relative difference of a parameter ${worst.toExponential(2)}`);
 check("wasm and native give the same parameters to 1e-12 relative", worst <= 1e-12, String(worst));
-// The page prints seven significant digits: the JSON's numbers rounded so must be what it shows.
-const shownMatrix = await page.$$eval("[data-param^=k_]", (cells) => Object.fromEntries(cells.map((c) => [c.dataset.param,
-  Number(c.textContent.split("=")[1].split("±")[0].trim())])));
+// The page prints the core's digits (down to the uncertainty's second digit): the JSON's numbers rounded
+// to them must be what it shows.
+const shownParams = await page.$$eval("[data-param]", (cells) => Object.fromEntries(cells.map((c) => [c.dataset.param,
+  c.textContent.split(" ± ")[0].trim()])));
+/// True when `text` is `value` rounded to the digits `text` shows.
+const roundsTo = (value, text) => {
+  const [mantissa, exponent] = text.split("e");
+  const decimals = (mantissa.split(".")[1] || "").length;
+  return Math.abs(value - Number(text)) <= 0.5000001 * 10 ** (Number(exponent || 0) - decimals);
+};
 const axes = ["x", "y", "z"];
 const shownMismatch = [];
 exportedParameters.bias.forEach((b, i) => {
-  if (Number(b.toPrecision(7)) !== bias[i]) shownMismatch.push(`U0${axes[i]} ${b} vs ${bias[i]}`);
+  const name = `U0${axes[i]}`;
+  if (!roundsTo(b, shownParams[name] || "NaN")) shownMismatch.push(`${name} ${b} vs ${shownParams[name]}`);
 });
 exportedParameters.matrix.forEach((row, r) => row.forEach((k, c) => {
   const name = `k_${axes[c]}${axes[r]}`;
-  if (Number(k.toPrecision(7)) !== shownMatrix[name]) shownMismatch.push(`${name} ${k} vs ${shownMatrix[name]}`);
+  if (!roundsTo(k, shownParams[name] || "NaN")) shownMismatch.push(`${name} ${k} vs ${shownParams[name]}`);
 }));
-check("the calibration JSON holds the 12 numbers the page shows (to its 7 digits)",
-  shownMismatch.length === 0 && Object.keys(shownMatrix).length === 9, shownMismatch.join("; "));
+check("the calibration JSON holds the 12 numbers the page shows (to its digits)",
+  shownMismatch.length === 0 && Object.keys(shownParams).filter((n) => /^(U0|k_)/.test(n)).length === 12,
+  shownMismatch.join("; "));
 const shownPlateaus = Number(await page.$eval("[data-fit='plateaus used']", (n) => n.textContent));
 const jsonPlateaus = findKey(exportedJson.fit || exportedJson, ["plateaus"]);
 check("the calibration JSON's plateau count is the page's", jsonPlateaus === shownPlateaus, `${jsonPlateaus} vs ${shownPlateaus}`);
@@ -605,6 +663,8 @@ await second.close();
   await axeCheck(auto, "auto plan");
   await auto.close();
 }
+
+await checkViews();
 
 // 5. The permalink restores the values, read-only.
 const shared = await openPage(permalink, "permalink");
