@@ -108,23 +108,24 @@ mod tests {
             names,
             ["U0x", "U0y", "U0z", "k_xx", "k_yy", "k_zz", "k_yx", "k_zx", "k_xy", "k_zy", "k_xz", "k_yz"]
         );
-        assert!(text.contains("  k_yx    -0.000320000\n"), "{text}");
+        let k_yx = text.lines().find(|l| l.starts_with("  k_yx")).unwrap();
+        assert!(k_yx.contains("-0.00032000") && k_yx.contains(" ± "), "{text}");
         assert_eq!(value_with_sigma("2.447730", "0.000011"), "     +2.447730 ± 0.000011");
     }
 
+    /// The paper's Table 2 sensor fitted by least squares on its own noise-free plateaus.
     fn example() -> Calibration {
         let plan = accelcal::plan::centrifuge12();
         let model = accelcal::simulate::plateaus::table2_model();
-        accelcal::solve::Calibration {
-            method: accelcal::solve::Method::Paper,
-            fit: accelcal::solve::FitSummary { condition: 1.0, ..Default::default() },
-            model,
-            output_unit: "V".to_string(),
-            gravity_m_s2: plan.rig.gravity_m_s2(),
-            uncertainty: None,
-            plan,
-            source: String::new(),
-            warnings: Vec::new(),
-        }
+        let plateaus = accelcal::simulate::plateaus::plateaus_from_model(
+            &plan,
+            &model,
+            accelcal::simulate::plateaus::Physics::PerElement,
+        );
+        let options = accelcal::solve::SolveOptions {
+            model: accelcal::solve::ModelChoice::Fixed(accelcal::solve::ModelKind::Linear),
+            ..Default::default()
+        };
+        accelcal::solve::calibrate(&plan, &plateaus, &options).unwrap().calibration
     }
 }

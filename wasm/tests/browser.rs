@@ -152,19 +152,24 @@ fn log_views(result: &JsValue) -> plots::LogViews {
     plots::LogViews::new(&bytes.to_vec()).expect("views open")
 }
 
+/// A simulated centrifuge12 log pushed through a session under `plan_name`, finished.
+fn finished_session(seed: u32, plan_name: &str) -> (session::RawSession, JsValue) {
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan(plan_name)).unwrap();
+    let mut session = session::RawSession::new(options.into()).expect("session");
+    for chunk in &simulated_log(seed) {
+        session.push(chunk).expect("push");
+    }
+    let result = session.finish().expect("finish");
+    (session, result)
+}
+
 /// The plots of a log take the handle the session's result opens into: the detection plot marks
 /// the assigned steps, the time series is compensated by the session's calibration, and the report
 /// of the log holds both; bytes that are not views are an error.
 #[wasm_bindgen_test]
 fn log_plots_take_the_views_handle() {
-    let chunks = simulated_log(5);
-    let options = js_sys::Object::new();
-    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
-    let mut session = session::RawSession::new(options.into()).expect("session");
-    for chunk in &chunks {
-        session.push(chunk).expect("push");
-    }
-    let result = session.finish().expect("finish");
+    let (session, result) = finished_session(5, "centrifuge12");
     let views = log_views(&result);
     let detection = plots::plot_detection(&views, "V").expect("detection plot");
     assert!(detection.starts_with("<svg role=\"img\""), "{}", &detection[..80.min(detection.len())]);
@@ -234,14 +239,7 @@ fn parameter_rows_and_the_orientation_plot() {
 /// prints (cli/tests/cli.rs checks the same sentence), and `calibrate` is a JS Error.
 #[wasm_bindgen_test]
 fn a_log_that_does_not_fit_its_plan_is_refused_with_the_cli_message() {
-    let chunks = simulated_log(4);
-    let options = js_sys::Object::new();
-    Reflect::set(&options, &"plan".into(), &plan("tumble6")).unwrap();
-    let mut session = session::RawSession::new(options.into()).expect("session");
-    for chunk in &chunks {
-        session.push(chunk).expect("push");
-    }
-    let result = session.finish().expect("finish");
+    let (session, result) = finished_session(4, "tumble6");
     let refusal = get(&result, "refusal").as_string().expect("a refusal");
     let cli_sentence =
         "this log looks accelerated (a centrifuge run?) and plan tumble6 expects static positions";
@@ -251,13 +249,7 @@ fn a_log_that_does_not_fit_its_plan_is_refused_with_the_cli_message() {
     assert!(severities.iter().any(|s| s == "error"), "{severities:?}");
     check_error(session.calibrate(object("{}")), cli_sentence);
     // The same log under its own plan calibrates through the session, the model chosen by the F test.
-    let options = js_sys::Object::new();
-    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
-    let mut session = session::RawSession::new(options.into()).expect("session");
-    for chunk in &chunks {
-        session.push(chunk).expect("push");
-    }
-    let result = session.finish().expect("finish");
+    let (session, result) = finished_session(4, "centrifuge12");
     assert!(get(&result, "refusal").is_null());
     let solution = session.calibrate(object("{}")).expect("calibrate");
     let selection = get(&get(&get(&solution, "calibration"), "fit"), "modelSelection");

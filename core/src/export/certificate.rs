@@ -7,7 +7,8 @@
 
 use crate::error::Result;
 use crate::evaluate::evaluate;
-use crate::export::html_report::escape;
+use crate::export::escape::escape;
+use crate::export::format::{self, html};
 use crate::export::svg::reading_uncertainty::reading_uncertainty_svg;
 use crate::formats::calibration_json::{CalibrationExtras, write_calibration_record};
 use crate::solve::Calibration;
@@ -76,18 +77,9 @@ svg { max-width: 100%; height: auto; }
 .keep { page-break-inside: avoid; }
 ";
 
-fn number(value: f64) -> String {
-    if value == 0.0 {
-        "0".to_string()
-    } else if value.abs() >= 1e-2 && value.abs() < 1e4 {
-        format!("{value:.6}")
-    } else {
-        format!("{value:.4e}")
-    }
-}
-
+/// An uncertainty or an error: three significant digits ([`format::significant`], in HTML).
 fn short(value: f64) -> String {
-    if value == 0.0 { "0".to_string() } else { format!("{value:.2e}") }
+    html(&format::significant(value, 3))
 }
 
 /// The certificate. `extras` holds the budget, meta, plateaus and source hash; the calibration
@@ -153,7 +145,7 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
         calibration.method,
         calibration.model_kind().name(),
         if calibration.model.second_order.is_some() { " + K2∘a²" } else { "" },
-        calibration.gravity_m_s2,
+        html(&format::exact(calibration.gravity_m_s2)),
         calibration.fit.plateaus,
         short(calibration.fit.residual_rms),
         calibration.fit.chi2_dof.map(|c| format!(", χ²/dof {c:.2}")).unwrap_or_default(),
@@ -212,14 +204,16 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
         } else {
             format!("{unit}/g")
         };
-        let (u, expanded) = match standard.as_ref().and_then(|s| s.get(p)) {
-            Some(u) => (short(*u), short(k * u)),
+        let sigma = standard.as_ref().and_then(|s| s.get(p)).copied();
+        let (u, expanded) = match sigma {
+            Some(u) => (short(u), short(k * u)),
             None => ("unknown".to_string(), "unknown".to_string()),
         };
+        let (value, _) = format::value_and_sigma(values.get(p).copied().unwrap_or(0.0), sigma);
         let _ = write!(
             out,
             "<tr><td class=\"l\">{name}</td><td>{}</td><td>{param_unit}</td><td>{u}</td><td>{expanded}</td></tr>",
-            number(values.get(p).copied().unwrap_or(0.0))
+            html(&value)
         );
     }
     out.push_str("</table>");
@@ -289,7 +283,7 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
                         out,
                         "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{:.5}</td><td>{:.5}</td><td>{}</td></tr>",
                         escape(label),
-                        row.set_g,
+                        html(&format::input(row.set_g)),
                         AXIS_NAMES[axis],
                         row.input[axis],
                         row.compensated[0][axis],
@@ -313,7 +307,7 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
          <script type=\"application/json\" id=\"calibration\">{}</script>\n</body></html>\n",
         escape(&calibration.source),
         extras.source_sha256.as_deref().unwrap_or("not recorded"),
-        crate::export::html_report::json_for_script(&json)
+        crate::export::escape::json_for_script(&json)
     );
     Ok(out)
 }

@@ -90,8 +90,12 @@ pub fn value_and_sigma(value: f64, sigma: Option<f64>) -> (String, String) {
     }
     let sigma_exponent = exponent_of(sigma);
     let value_exponent = if value == 0.0 { sigma_exponent } else { exponent_of(value) };
-    if !plain_range(value_exponent) || !(-12..6).contains(&sigma_exponent) {
+    if !plain_range(value_exponent) {
         return (format!("{value:.5e}"), significant(sigma, 2));
+    }
+    if !(-12..6).contains(&sigma_exponent) {
+        // An uncertainty beyond fifteen digits (a noise-free fit) or larger than any reading.
+        return (significant(value, 6), significant(sigma, 2));
     }
     let sigma_decimals = (1 - sigma_exponent).clamp(0, 15) as usize;
     let decimals = (sigma_decimals as i32).max(5 - value_exponent).clamp(0, 15) as usize;
@@ -153,6 +157,7 @@ mod tests {
         assert_eq!(value_and_sigma(2.44773, None), pair("2.44773", MISSING));
         assert_eq!(value_and_sigma(-0.00032, Some(3.0e-6)), pair("-0.000320000", "0.0000030"));
         assert_eq!(value_and_sigma(5.7e-7, Some(4.2e-8)), pair("5.70000e-7", "4.2e-8"));
+        assert_eq!(value_and_sigma(2.44773, Some(2.8e-16)), pair("2.44773", "2.8e-16"));
     }
 
     #[test]

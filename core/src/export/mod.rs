@@ -1,4 +1,5 @@
-//! Exporters: SVG plots, the HTML report, the C header, compensated CSV.
+//! Exporters: SVG plots, the HTML report, the certificate, the C header, compensated CSV; and what they
+//! share: number formatting (`format`), escaping (`escape`) and the parameter rows (`parameters`).
 
 pub mod c_header;
 #[cfg(feature = "plots")]

@@ -155,7 +155,8 @@ function parameterTable(id, caption, rows) {
   table.append(el("caption", { text: caption }));
   table.append(el("tr", {}, ...["parameter", "value ± u (k = 1)", "unit"].map((h) => el("th", { scope: "col", text: h }))));
   for (const row of rows) {
-    const text = row.sigma === null ? row.valueText : `${row.valueText} ± ${row.sigmaText}`;
+    // The core writes "—" for an uncertainty that is not known (or a parameter the gauge fixes).
+    const text = row.sigmaText === "—" ? row.valueText : `${row.valueText} ± ${row.sigmaText}`;
     table.append(el("tr", { "data-row": row.group }, el("th", { scope: "row", text: row.name }),
       el("td", { "data-param": row.name, "data-value": String(row.value), text }),
       el("td", { class: "unit", text: row.unit })));
@@ -168,24 +169,24 @@ function parameterTable(id, caption, rows) {
  * @param {import("../types.js").CalibrationItem} item
  */
 function renderOrientation(item) {
-  let figure = document.getElementById("orientation-figure");
-  if (!figure) {
-    figure = el("figure", { id: "orientation-figure", class: "orientation", "data-plot": "orientation" });
-    $("warnings").before(figure);
+  let host = document.getElementById("orientation-figure");
+  if (!host) {
+    host = el("div", { id: "orientation-figure", class: "plots" });
+    $("warnings").before(host);
   }
-  clear(figure);
+  clear(host);
   const plateaus = plateausFor(item);
   /** @type {string | undefined} */
   let svg;
   try {
     svg = plateaus && plateaus.length > 0 ? wasm.plotOrientation(item.calibration, plateaus) : undefined;
   } catch (error) {
-    figure.append(el("p", { class: "error", text: `Orientation plot: ${messageOf(error)}` }));
+    host.append(el("p", { class: "error", text: `Orientation plot: ${messageOf(error)}` }));
   }
-  figure.hidden = !svg && figure.childElementCount === 0;
+  host.hidden = !svg && host.childElementCount === 0;
   if (!svg) return;
   const caption = "Gravity directions of the static plateaus on equal-area discs (upper and lower hemisphere)";
-  figure.append(svgImage(svg, caption), el("figcaption", { text: caption }));
+  host.append(el("figure", { "data-plot": "orientation" }, svgImage(svg, caption), el("figcaption", { text: caption })));
 }
 
 export function renderResults() {
