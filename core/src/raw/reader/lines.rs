@@ -561,8 +561,98 @@ impl FastLayout {
 /// Exact: with at most 19 digits, a mantissa below 2^53 and at most 22 decimals, both the mantissa
 /// and the power of ten are exact doubles, so one division (or none) gives the correctly rounded
 /// value, which is what the general parser returns. Other forms give `None`.
+///
+/// Digit runs of up to seven are read eight bytes at a time (SWAR); longer runs and numbers close
+/// to the end of the region take the byte loop, which gives the same result.
 #[inline(always)]
 fn fast_number(bytes: &[u8], mut at: usize, comma: Option<u8>) -> Option<(f64, usize)> {
+    let start = at;
+    let negative = match bytes.get(at) {
+        Some(b'-') => {
+            at += 1;
+            true
+        }
+        Some(b'+') => {
+            at += 1;
+            false
+        }
+        _ => false,
+    };
+    let mut mantissa: u64 = 0;
+    let integer_start = at;
+    while let Some(&b) = bytes.get(at) {
+        let digit = b.wrapping_sub(b'0');
+        if digit > 9 {
+            break;
+        }
+        mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
+        at += 1;
+    }
+    let integer_digits = at - integer_start;
+    if integer_digits == 0 {
+        return None;
+    }
+    if integer_digits > 7 {
+        return fast_number_bytewise(bytes, start, comma);
+    }
+    let mut decimals = 0;
+    if let Some(&next) = bytes.get(at)
+        && (next == b'.' || Some(next) == comma)
+    {
+        at += 1;
+        let Some(fraction_word) = load_word(bytes, at) else {
+            return fast_number_bytewise(bytes, start, comma);
+        };
+        decimals = leading_digits(fraction_word);
+        if decimals == 0 {
+            return None;
+        }
+        if decimals == 8 {
+            return fast_number_bytewise(bytes, start, comma);
+        }
+        // At most 14 digits in all: the mantissa is below 10^14 < 2^53, exact.
+        mantissa = mantissa * POWERS_OF_TEN_U64[decimals] + digits_value(fraction_word, decimals);
+        at += decimals;
+    }
+    // Below 2^53, so the signed conversion (one instruction) is exact.
+    let magnitude = mantissa as i64 as f64 / POWERS_OF_TEN[decimals];
+    Some((if negative { -magnitude } else { magnitude }, at))
+}
+
+/// Powers of ten up to 10^7, for joining the fraction's digits to the integer's.
+const POWERS_OF_TEN_U64: [u64; 8] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000, 10_000_000];
+
+/// The eight bytes at `at` as a little-endian word (the first byte lowest), if there are eight.
+#[inline(always)]
+fn load_word(bytes: &[u8], at: usize) -> Option<u64> {
+    let eight: [u8; 8] = bytes.get(at..at.checked_add(8)?)?.try_into().ok()?;
+    Some(u64::from_le_bytes(eight))
+}
+
+/// How many of the word's bytes, from the first, are ASCII digits (0 to 8).
+#[inline(always)]
+fn leading_digits(word: u64) -> usize {
+    // A digit byte has the high nibble 3, and adding 6 keeps it 3. A carry out of a byte happens
+    // only from a byte of 0xFA or more, which is not a digit, so it cannot hide an earlier one.
+    let high = word & 0xF0F0_F0F0_F0F0_F0F0;
+    let after_six = (word.wrapping_add(0x0606_0606_0606_0606) & 0xF0F0_F0F0_F0F0_F0F0) >> 4;
+    let not_digit = (high | after_six) ^ 0x3333_3333_3333_3333;
+    (not_digit.trailing_zeros() / 8) as usize
+}
+
+/// The value of the first `count` (1 to 7) digit bytes of the word.
+#[inline(always)]
+fn digits_value(word: u64, count: usize) -> u64 {
+    // Moved to the top so that the bytes left empty are leading zeros, then summed in pairs,
+    // fours and eights (each step multiplies the earlier, more significant, half by 10^k).
+    let digits = (word & 0x0F0F_0F0F_0F0F_0F0F) << (8 * (8 - count));
+    let pairs = (digits.wrapping_mul((10 << 8) + 1) >> 8) & 0x00FF_00FF_00FF_00FF;
+    let fours = (pairs.wrapping_mul((100 << 16) + 1) >> 16) & 0x0000_FFFF_0000_FFFF;
+    fours.wrapping_mul((10_000 << 32) + 1) >> 32
+}
+
+/// The byte-at-a-time form of [`fast_number`], for long digit runs and the region's last bytes.
+fn fast_number_bytewise(bytes: &[u8], mut at: usize, comma: Option<u8>) -> Option<(f64, usize)> {
     let negative = match bytes.get(at) {
         Some(b'-') => {
             at += 1;
@@ -737,6 +827,12 @@ mod tests {
         ] {
             let comma = text.contains(',').then_some(b',');
             let general = parse_number(text.as_bytes(), comma.is_some(), &mut scratch).unwrap();
+            // Alone (the byte loop) and followed by a field (eight bytes at a time).
+            let line = format!("{text};12345678\n");
+            let (in_line, _) = fast_number(line.as_bytes(), 0, comma).unwrap_or((f64::NAN, 0));
+            if !in_line.is_nan() {
+                assert_eq!(in_line.to_bits(), general.to_bits(), "{text} in a line");
+            }
             match fast_number(text.as_bytes(), 0, comma) {
                 Some((value, end)) => {
                     assert_eq!(value.to_bits(), general.to_bits(), "{text}");
@@ -877,6 +973,31 @@ mod tests {
             if let Some((value, end)) = fast_number(text.as_bytes(), 0, comma.then_some(b',')) {
                 prop_assert_eq!(end, text.len());
                 prop_assert_eq!(Ok(value.to_bits()), general.map(f64::to_bits));
+            }
+        }
+
+        /// The word-at-a-time path (a number with bytes after it) against the general parser,
+        /// whatever follows the number.
+        #[test]
+        fn fast_number_in_a_line_is_the_general_parser(
+            text in decimal(),
+            comma in any::<bool>(),
+            after in "[;\t\n\r ,.a-z0-9]{0,12}",
+        ) {
+            let text = if comma { text.replace('.', ",") } else { text };
+            let separator = if comma { ";" } else { "," };
+            let line = format!("{text}{separator}{after}");
+            let mut scratch = Vec::new();
+            let general = parse_number(text.as_bytes(), comma, &mut scratch);
+            if let Some((value, end)) = fast_number(line.as_bytes(), 0, comma.then_some(b',')) {
+                prop_assert_eq!(end, text.len());
+                prop_assert_eq!(Ok(value.to_bits()), general.map(f64::to_bits));
+            }
+            // Everything within the exact range is taken, whatever comes after it.
+            let digits = text.bytes().filter(u8::is_ascii_digit).count();
+            let decimals = text.split([',', '.']).nth(1).map_or(0, str::len);
+            if digits <= 15 && decimals <= 22 {
+                prop_assert!(fast_number(line.as_bytes(), 0, comma.then_some(b',')).is_some(), "{line:?}");
             }
         }
 
