@@ -4,6 +4,7 @@ use crate::checks::with_flags;
 use crate::failure::{CliResult, Failure, InFile};
 use crate::progress::bytes_bar;
 use accelcal::Plan;
+use accelcal::export::certificate::Sha256Stream;
 use accelcal::formats::calibration_json::read_calibration_json;
 use accelcal::formats::imucal_json::read_imucal_json;
 use accelcal::formats::plan_toml::read_plan_toml;
@@ -264,6 +265,9 @@ pub struct ReadArgs {
     /// so (rpm, speed_rpm...), else in rad/s. Default: a column named like rpm, omega or rate_rad_s.
     #[arg(long, value_name = "COL")]
     pub rate_column: Option<String>,
+    /// Not a flag: hash the log's bytes (SHA-256) as they are read, for the calibration's provenance.
+    #[arg(skip)]
+    pub hash_source: bool,
 }
 
 impl ReadArgs {
@@ -334,7 +338,7 @@ pub fn stream_raw(
     quiet: bool,
     each: impl FnMut(&SampleBlock) -> CliResult + Send,
 ) -> CliResult<ReaderHeader> {
-    stream_reader(path, RawReader::new(options), quiet, each)
+    stream_reader(path, RawReader::new(options), quiet, false, each).map(|(header, _)| header)
 }
 
 /// [`stream_raw`] with a reader made elsewhere (the reading half of a core session).
@@ -342,8 +346,9 @@ pub fn stream_reader(
     path: &Path,
     reader: RawReader,
     quiet: bool,
+    hash: bool,
     each: impl FnMut(&SampleBlock) -> CliResult + Send,
-) -> CliResult<ReaderHeader> {
+) -> CliResult<(ReaderHeader, Option<String>)> {
     let (sender, receiver) = std::sync::mpsc::sync_channel::<SampleBlock>(BLOCKS_IN_FLIGHT);
     std::thread::scope(|scope| {
         let consumer = scope.spawn(move || -> CliResult {
@@ -353,7 +358,7 @@ pub fn stream_reader(
             }
             Ok(())
         });
-        let produced = produce_blocks(path, reader, quiet, &sender);
+        let produced = produce_blocks(path, reader, quiet, hash, &sender);
         drop(sender);
         let consumed = consumer.join().unwrap_or_else(|_| {
             Err(Failure::input(format!("{}: internal error while processing", path.display())))
@@ -363,17 +368,25 @@ pub fn stream_reader(
     })
 }
 
-/// The reading half of [`stream_raw`]: stops quietly when the consumer has hung up.
+/// The reading half of [`stream_raw`]: stops quietly when the consumer has hung up. With `hash`,
+/// each piece is also hashed (SHA-256) on the thread pool while it is parsed, so the provenance of a
+/// calibration costs no second read of the file.
 fn produce_blocks(
     path: &Path,
     mut reader: RawReader,
     quiet: bool,
+    hash: bool,
     sender: &std::sync::mpsc::SyncSender<SampleBlock>,
-) -> CliResult<ReaderHeader> {
+) -> CliResult<(ReaderHeader, Option<String>)> {
     let mut consumer_gone = false;
+    let mut hasher = hash.then(Sha256Stream::new);
     for_each_chunk(path, quiet, |chunk| {
         for piece in chunk.chunks(PUSH_BYTES) {
-            let block = reader.push_parallel(piece).in_file(path)?;
+            let block = match hasher.as_mut() {
+                Some(hasher) => rayon::join(|| reader.push_parallel(piece), || hasher.update(piece)).0,
+                None => reader.push_parallel(piece),
+            }
+            .in_file(path)?;
             if !block.is_empty() && sender.send(block).is_err() {
                 consumer_gone = true;
                 // The consumer's own error is what gets reported.
@@ -393,5 +406,5 @@ fn produce_blocks(
     if !block.is_empty() {
         let _ = sender.send(block);
     }
-    Ok(header)
+    Ok((header, hasher.map(Sha256Stream::finish)))
 }

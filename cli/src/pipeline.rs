@@ -129,6 +129,8 @@ pub struct Plateaus {
     pub warnings: Vec<String>,
     /// Why the log does not fit its plan, when it does not (the core session's refusal).
     pub refusal: Option<String>,
+    /// SHA-256 of a raw or labelled log, hashed while it was read (`ReadArgs::hash_source`).
+    pub source_sha256: Option<String>,
 }
 
 impl Plateaus {
@@ -194,6 +196,7 @@ pub fn plateaus_of(
                 envelope: None,
                 warnings: Vec::new(),
                 refusal: None,
+                source_sha256: None,
             })
         }
         DataKind::Labelled | DataKind::Raw => run_session(path, plan, read, label, detect, quiet),
@@ -269,7 +272,9 @@ fn run_session(
     }
     .map_err(|error| with_flags(error, &DETECT_FLAGS, ""))?;
     let (reader, mut analysis) = session.into_parts();
-    let header = stream_reader(path, reader, quiet, |block| analysis.push_block(block).in_file(path))?;
+    let (header, source_sha256) = stream_reader(path, reader, quiet, read.hash_source, |block| {
+        analysis.push_block(block).in_file(path)
+    })?;
     let result = analysis.finish(Some(header)).in_file(path)?;
     let kind = if result.assignment.is_some() { DataKind::Raw } else { DataKind::Labelled };
     let heading = format!("{}: {}\n", path.display(), kind.describe());
@@ -286,6 +291,7 @@ fn run_session(
         summary: format!("{heading}{}", result.summary()),
         warnings: result.warnings(),
         refusal: result.refusal().map(|e| e.to_string()),
+        source_sha256,
         plateaus: result.plateaus,
         envelope,
     })

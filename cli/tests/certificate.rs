@@ -109,3 +109,18 @@ fn calibrate_and_export_write_certificates() {
     assert!(bare.contains(TYPE_A_ONLY), "{bare}");
     assert!(std::fs::read_to_string(dir.join("bare.html")).unwrap().contains(TYPE_A_ONLY));
 }
+
+/// A raw log is hashed while it is read (no second pass): the JSON's `source_sha256` is the file's,
+/// for a log of several read chunks, and a run that writes no calibration does not need it.
+#[test]
+fn a_raw_logs_hash_is_made_while_reading() {
+    let dir = scratch("raw-hash");
+    let simulate = ["simulate", "--plan", "centrifuge12", "--seed", "3", "--rate", "1000", "--hold", "12"];
+    run(&dir, &[&simulate[..], &["-o", "run.csv", "--quiet"]].concat());
+    let bytes = std::fs::read(dir.join("run.csv")).unwrap();
+    assert!(bytes.len() > 2 * (16 << 20), "the log spans several chunks: {} bytes", bytes.len());
+    run(&dir, &["calibrate", "run.csv", "--plan", "centrifuge12", "--quiet", "-o", "cal.json"]);
+    let json = std::fs::read_to_string(dir.join("cal.json")).unwrap();
+    let (_, extras) = read_calibration_record(&json).unwrap();
+    assert_eq!(extras.source_sha256.as_deref(), Some(sha256_hex(&bytes).as_str()));
+}

@@ -160,7 +160,9 @@ fn solve_options(args: &Args, source: String) -> CliResult<SolveOptions> {
 fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
     let (path, file_plan) = split_data_arg(text);
     let spec = args.plan.spec(file_plan.as_deref())?;
-    let found = plateaus_of(&path, &spec, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
+    // The source is hashed while it is read when a calibration file will name it.
+    let read = ReadArgs { hash_source: writes_calibration(args), ..args.read.clone() };
+    let found = plateaus_of(&path, &spec, &read, args.label.as_deref(), &args.detect, args.quiet)?;
     note(args.quiet || args.json, &found.summary());
     if let Some(choice) = &found.plan_choice {
         note(
@@ -171,6 +173,11 @@ fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
     found.warn(args.quiet);
     found.accept(&path)?;
     Ok((path, found))
+}
+
+/// Whether the run writes a calibration (file, JSON on stdout or certificate), which names its source by hash.
+fn writes_calibration(args: &Args) -> bool {
+    args.output.is_some() || args.json || args.exports.certificate.is_some()
 }
 
 fn choice_document(choice: &Option<PlanChoice>) -> Option<PlanChoiceDocument> {
@@ -195,15 +202,18 @@ pub fn run(args: &Args) -> CliResult {
         .map_err(|error| Failure::input(format!("{}: {error}", path.display())))?;
     let mut warnings: Vec<String> = found.warnings.iter().chain(&solution.warnings).cloned().collect();
     // The uncertainty budget (issue 9): the combined uncertainty replaces the solver's noise-only one.
-    let hash_source =
-        (args.output.is_some() || args.json || args.exports.certificate.is_some()).then_some(path.as_path());
+    let source_sha256 = match (writes_calibration(args), &found.source_sha256) {
+        (false, _) => None,
+        (true, Some(hash)) => Some(hash.clone()),
+        (true, None) => Some(crate::commands::export::hash_file(&path)?),
+    };
     let (mut budgeted, mut extras) = crate::commands::export::with_budget(
         &plan,
         &found.plateaus,
         &solution,
         &options,
         &args.exports,
-        hash_source,
+        source_sha256,
         &mut warnings,
     )?;
     extras.provenance = Provenance { plan_choice: choice_document(&found.plan_choice), sources: Vec::new() };

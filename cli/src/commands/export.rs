@@ -120,7 +120,7 @@ pub fn hash_file(path: &Path) -> CliResult<String> {
 }
 
 /// The calibration with its uncertainty budget (the combined uncertainty replacing the solver's) and
-/// the extras of the calibration JSON: `--meta`, the plateaus, and the source's hash when `hash`.
+/// the extras of the calibration JSON: `--meta`, the plateaus, and the source's hash when given.
 /// A budget that cannot be made leaves the solver's uncertainty, with a warning.
 pub fn with_budget(
     plan: &Plan,
@@ -128,7 +128,7 @@ pub fn with_budget(
     solution: &Solution,
     options: &SolveOptions,
     exports: &ExportArgs,
-    source: Option<&Path>,
+    source_sha256: Option<String>,
     warnings: &mut Vec<String>,
 ) -> CliResult<(Calibration, CalibrationExtras)> {
     let mut calibration = solution.calibration.clone();
@@ -147,9 +147,7 @@ pub fn with_budget(
         .filter(|(i, _)| !solution.saturated.contains(i))
         .map(|(_, p)| p.clone())
         .collect();
-    if let Some(path) = source {
-        extras.source_sha256 = Some(hash_file(path)?);
-    }
+    extras.source_sha256 = source_sha256;
     Ok((calibration, extras))
 }
 
