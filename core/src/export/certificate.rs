@@ -123,12 +123,21 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
     out.push_str("</table>");
 
     // Method, plan, traceability.
+    let inputs = |values: &[f64]| values.iter().map(|v| format::input(*v)).collect::<Vec<_>>().join(", ");
     let rig = match &plan.rig {
-        crate::plan::Rig::Centrifuge(c) => format!(
-            "centrifuge, R0 = {} m, g = {} m/s², element offsets {:?} m",
-            c.radius_m, c.gravity_m_s2, c.element_positions_m
-        ),
-        crate::plan::Rig::GravityField { gravity_m_s2 } => format!("gravity field, g = {gravity_m_s2} m/s²"),
+        crate::plan::Rig::Centrifuge(c) => {
+            let offsets: Vec<String> =
+                c.element_positions_m.iter().map(|p| format!("({})", inputs(p))).collect();
+            format!(
+                "centrifuge, R0 = {} m, g = {} m/s², element offsets {} m",
+                format::input(c.radius_m),
+                format::exact(c.gravity_m_s2),
+                offsets.join(", ")
+            )
+        }
+        crate::plan::Rig::GravityField { gravity_m_s2 } => {
+            format!("gravity field, g = {} m/s²", format::exact(*gravity_m_s2))
+        }
     };
     let steps: Vec<String> = plan
         .positions
@@ -141,7 +150,7 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
     let _ = write!(
         out,
         "<h2>Method and plan</h2><p>Method <b>{}</b>, {} model U = K·a + U0{} (a in g of {} m/s², U in {unit}); \
-         {} plateaus used; residual RMS {} {unit}{}.</p><p>Plan <b>{}</b>: {}; {} positions ({}); set points {:?} g.</p>",
+         {} plateaus used; residual RMS {} {unit}{}.</p><p>Plan <b>{}</b>: {}; {} positions ({}); set points {} g.</p>",
         calibration.method,
         calibration.model_kind().name(),
         if calibration.model.second_order.is_some() { " + K2∘a²" } else { "" },
@@ -153,7 +162,7 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
         escape(&rig),
         plan.positions.len(),
         escape(&steps.join("; ")),
-        plan.positions.first().map(|p| p.steps_g.clone()).unwrap_or_default()
+        plan.positions.first().map(|p| inputs(&p.steps_g)).unwrap_or_default()
     );
     let tolerances = plan
         .rig_uncertainty
