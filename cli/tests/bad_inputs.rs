@@ -6,6 +6,12 @@
 //! name and the line and column, or the parameter) and no panic; stdout must hold no NaN or infinity. A harmless variant must print the
 //! same calibration JSON as its reference, apart from the `source` it names.
 
+// The runners share the manifest's reader; each uses a part of it.
+#[allow(dead_code)]
+#[path = "../../tests/src/corpus.rs"]
+mod corpus;
+
+use corpus::{Case, assert_every_case, mentions_all, parse_cases};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -21,36 +27,23 @@ struct Run {
     stderr: String,
 }
 
-fn strings(value: &Value) -> Vec<String> {
-    value
-        .as_array()
-        .map(|a| a.iter().filter_map(Value::as_str).map(str::to_string).collect())
-        .unwrap_or_default()
-}
-
 /// The file a case reads: committed, or generated into the scratch folder.
-fn file_of(case: &Value) -> PathBuf {
-    let name = case["file"].as_str().unwrap_or_default();
-    match case.get("generate") {
-        Some(generate) => {
-            let prefix = generate["prefix"].as_str().unwrap_or_default();
-            let byte = generate["byte"].as_str().and_then(|s| s.bytes().next()).unwrap_or(b'7');
-            let count = generate["count"].as_u64().unwrap_or(0) as usize;
-            let mut bytes = prefix.as_bytes().to_vec();
-            bytes.resize(prefix.len() + count, byte);
-            let path = Path::new(SCRATCH).join(name);
+fn file_of(case: &Case) -> PathBuf {
+    match case.generated_bytes() {
+        Some(bytes) => {
+            let path = Path::new(SCRATCH).join(&case.file);
             std::fs::write(&path, bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             path
         }
-        None => Path::new(BAD).join(name),
+        None => Path::new(BAD).join(&case.file),
     }
 }
 
-fn run(case: &Value) -> Run {
-    let name = case["name"].as_str().unwrap_or_default();
+fn run(case: &Case) -> Run {
     let file = file_of(case);
-    let out = Path::new(SCRATCH).join(format!("{name}.out"));
-    let args: Vec<String> = strings(&case["args"])
+    let out = Path::new(SCRATCH).join(format!("{}.out", case.name));
+    let args: Vec<String> = case
+        .args
         .iter()
         .map(|a| {
             a.replace("{file}", &file.to_string_lossy())
@@ -84,12 +77,10 @@ fn calibration_of(run: &Run) -> Option<Value> {
     Some(json)
 }
 
-fn check(case: &Value, runs: &BTreeMap<String, Run>) -> Result<(), String> {
-    let name = case["name"].as_str().unwrap_or_default();
-    let run = runs.get(name).ok_or("not run")?;
-    let expected = case["exit"].as_i64().map(|c| c as i32);
-    if run.code != expected {
-        return Err(format!("exit {:?}, expected {expected:?}; stderr: {}", run.code, run.stderr.trim()));
+fn check(case: &Case, runs: &BTreeMap<String, Run>) -> Result<(), String> {
+    let run = runs.get(&case.name).ok_or("not run")?;
+    if run.code != case.exit {
+        return Err(format!("exit {:?}, expected {:?}; stderr: {}", run.code, case.exit, run.stderr.trim()));
     }
     if run.stderr.contains("panicked") {
         return Err(format!("panicked: {}", run.stderr.trim()));
@@ -99,14 +90,9 @@ fn check(case: &Value, runs: &BTreeMap<String, Run>) -> Result<(), String> {
     }
     // A rejection explains itself on stderr; an accepted run's warnings may be in its report.
     let said = if run.code == Some(0) { format!("{}{}", run.stdout, run.stderr) } else { run.stderr.clone() };
-    let said = said.to_lowercase();
-    for fragment in strings(&case["messages"]) {
-        if !said.contains(&fragment.to_lowercase()) {
-            return Err(format!("the output does not mention {fragment:?}: {}", run.stderr.trim()));
-        }
-    }
-    if case["expect"] == "same" {
-        let reference = case["same_as"].as_str().ok_or("no same_as")?;
+    mentions_all(&said, &case.messages).map_err(|why| format!("the output: {why}"))?;
+    if case.expect == "same" {
+        let reference = case.same_as.as_deref().ok_or("no same_as")?;
         let want =
             runs.get(reference).and_then(calibration_of).ok_or("its reference printed no calibration")?;
         let got = calibration_of(run).ok_or("printed no calibration JSON")?;
@@ -121,29 +107,14 @@ fn check(case: &Value, runs: &BTreeMap<String, Run>) -> Result<(), String> {
 fn every_case_exits_and_explains_as_listed() {
     let path = Path::new(BAD).join("cases.json");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let doc: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let all = doc["cases"].as_array().cloned().unwrap_or_default();
     // Permalinks are a browser input: the CLI has no command for them, every other kind has args.
-    let (cases, browser_only): (Vec<Value>, Vec<Value>) =
-        all.into_iter().partition(|c| c["kind"] != "permalink");
-    assert!(browser_only.iter().all(|c| strings(&c["args"]).is_empty()), "a permalink case has CLI args");
-    assert!(cases.iter().all(|c| !strings(&c["args"]).is_empty()), "a case has no CLI args");
+    let (cases, browser_only): (Vec<Case>, Vec<Case>) =
+        parse_cases(&text).into_iter().partition(|c| c.kind != "permalink");
+    assert!(browser_only.iter().all(|c| c.args.is_empty()), "a permalink case has CLI args");
+    assert!(cases.iter().all(|c| !c.args.is_empty()), "a case has no CLI args");
     assert!(cases.len() >= 30, "only {} cases", cases.len());
-    let runs: BTreeMap<String, Run> =
-        cases.iter().map(|c| (c["name"].as_str().unwrap_or_default().to_string(), run(c))).collect();
-    let failures: Vec<String> = cases
-        .iter()
-        .filter_map(|c| {
-            check(c, &runs).err().map(|why| format!("{}: {why}", c["name"].as_str().unwrap_or("?")))
-        })
-        .collect();
-    assert!(
-        failures.is_empty(),
-        "{} of {} cases failed:\n{}",
-        failures.len(),
-        cases.len(),
-        failures.join("\n")
-    );
+    let runs: BTreeMap<String, Run> = cases.iter().map(|c| (c.name.clone(), run(c))).collect();
+    assert_every_case(&cases, |c| check(c, &runs));
 }
 
 #[test]

@@ -150,53 +150,15 @@ fn imucal_files_convert_both_ways() {
 #[test]
 fn simulate_then_compensate() {
     let dir = scratch("compensate");
-    check(
-        &dir,
-        &[
-            "simulate",
-            "--plan",
-            "tumble6",
-            "--seed",
-            "7",
-            "--hold",
-            "1",
-            "--rate",
-            "200",
-            "--linear",
-            "--truth",
-            "truth.json",
-            "-o",
-            "run.csv",
-        ],
-        0,
-        &[],
-        &["wrote run.csv", "seed 7"],
-    );
+    let simulate =
+        ["simulate", "--plan", "tumble6", "--seed", "7", "--hold", "1", "--rate", "200", "--linear"];
+    let args = [&simulate[..], &["--truth", "truth.json", "-o", "run.csv"]].concat();
+    check(&dir, &args, 0, &[], &["wrote run.csv", "seed 7"]);
     let log = read(&dir, "run.csv");
     assert!(log.starts_with("t,ux,uy,uz\n"), "{}", &log[..40]);
     assert!(read(&dir, "truth.json").contains("segments"));
     // The same seed gives the same file.
-    check(
-        &dir,
-        &[
-            "simulate",
-            "--plan",
-            "tumble6",
-            "--seed",
-            "7",
-            "--hold",
-            "1",
-            "--rate",
-            "200",
-            "--linear",
-            "-o",
-            "again.csv",
-            "-q",
-        ],
-        0,
-        &[],
-        &[],
-    );
+    check(&dir, &[&simulate[..], &["-o", "again.csv", "-q"]].concat(), 0, &[], &[]);
     assert_eq!(read(&dir, "again.csv"), log);
 
     // Compensating with the true sensor (written as a calibration) gives the plan's inputs back.
@@ -242,56 +204,25 @@ fn simulate_then_compensate() {
             "# logger v1\n\nt,ux,uy,uz\n0.0,{low},{rest}\n# a note\n0.1,{low},{rest}\n\n0.2,{high},{rest}\n0.3,{low},{rest}\n"
         ),
     );
-    check(
-        &dir,
-        &["compensate", "folded.json", "commented.csv", "-o", "x.csv"],
-        1,
-        &[],
-        &["commented.csv: sample 3 (counting from 1), line 8: "],
-    );
 
     // Errors name the file: a bad calibration, a malformed log line.
     write(&dir, "not-cal.json", "{\"format\": \"something-else\", \"version\": 1}");
-    check(
-        &dir,
-        &["compensate", "not-cal.json", "run.csv", "-o", "x.csv"],
-        1,
-        &[],
-        &["not-cal.json: not an accelcal calibration"],
-    );
     write(&dir, "cut.json", &read(&dir, "true.json")[..200]);
-    check(&dir, &["compensate", "cut.json", "run.csv", "-o", "x.csv"], 1, &[], &["cut.json: line"]);
     let mut broken = log.clone();
     broken.insert_str(log.find("\n0.010000").unwrap() + 1, "0.0,1.0,zebra,2.0\n");
     write(&dir, "broken.csv", &broken);
-    check(
-        &dir,
-        &["compensate", "true.json", "broken.csv", "-o", "x.csv"],
-        1,
-        &[],
-        &["broken.csv: line 4", "column 3"],
-    );
-    check(
-        &dir,
-        &["compensate", "true.json", "missing.csv", "-o", "x.csv"],
-        1,
-        &[],
-        &["missing.csv: cannot open"],
-    );
-    check(
-        &dir,
-        &["compensate", "true.json", "run.csv", "-o", "x.csv", "--columns", "ux,uy"],
-        1,
-        &[],
-        &["columns"],
-    );
-    check(
-        &dir,
-        &["compensate", "true.json", "run.csv", "-o", "x.csv", "--rate", "0"],
-        1,
-        &[],
-        &["invalid --rate"],
-    );
+    let refusals: [(&str, &str, &[&str], &[&str]); 7] = [
+        ("folded.json", "commented.csv", &[], &["commented.csv: sample 3 (counting from 1), line 8: "]),
+        ("not-cal.json", "run.csv", &[], &["not-cal.json: not an accelcal calibration"]),
+        ("cut.json", "run.csv", &[], &["cut.json: line"]),
+        ("true.json", "broken.csv", &[], &["broken.csv: line 4", "column 3"]),
+        ("true.json", "missing.csv", &[], &["missing.csv: cannot open"]),
+        ("true.json", "run.csv", &["--columns", "ux,uy"], &["columns"]),
+        ("true.json", "run.csv", &["--rate", "0"], &["invalid --rate"]),
+    ];
+    for (calibration, log, extra, needles) in refusals {
+        check(&dir, &[&["compensate", calibration, log, "-o", "x.csv"][..], extra].concat(), 1, &[], needles);
+    }
     let _ = IMUCAL_SESSION;
 }
 

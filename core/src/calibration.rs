@@ -233,6 +233,28 @@ pub struct Calibration {
 }
 
 impl Calibration {
+    /// A calibration of `model` on `plan` with the plan's gravity, no uncertainty, a default fit
+    /// summary and no warnings; solvers and readers fill in the rest.
+    pub fn new(
+        method: Method,
+        model: SensorModel,
+        plan: Plan,
+        output_unit: &str,
+        source: &str,
+    ) -> Calibration {
+        Calibration {
+            method,
+            model,
+            output_unit: output_unit.to_string(),
+            gravity_m_s2: plan.rig.gravity_m_s2(),
+            uncertainty: None,
+            fit: FitSummary::default(),
+            plan,
+            source: source.to_string(),
+            warnings: Vec::new(),
+        }
+    }
+
     pub fn model_kind(&self) -> ModelKind {
         if self.model.second_order.is_some() { ModelKind::Quadratic } else { ModelKind::Linear }
     }

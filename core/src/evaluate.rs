@@ -299,26 +299,10 @@ mod tests {
     use super::*;
     use crate::plan::{centrifuge12, tumble6};
     use crate::simulate::plateaus::{Physics, plateaus_from_model, table2_model, table3_model};
-    use crate::solve::{FitSummary, Method};
+    use crate::solve::Method;
 
     fn calibration(model: crate::SensorModel) -> Calibration {
-        Calibration {
-            method: Method::Paper,
-            model,
-            output_unit: "V".to_string(),
-            gravity_m_s2: 9.797,
-            uncertainty: None,
-            fit: FitSummary {
-                residual_rms: 0.0,
-                chi2_dof: None,
-                condition: 1.0,
-                plateaus: 0,
-                ..FitSummary::default()
-            },
-            plan: centrifuge12(),
-            source: String::new(),
-            warnings: Vec::new(),
-        }
+        Calibration::new(Method::Paper, model, centrifuge12(), "V", "")
     }
 
     #[test]

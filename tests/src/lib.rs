@@ -3,6 +3,7 @@
 // Loops over the three channels and axes read best with an index.
 #![allow(clippy::needless_range_loop)]
 
+pub mod corpus;
 pub mod gum;
 pub mod monte_carlo;
 pub mod oracle;

@@ -15,7 +15,7 @@ use accelcal::raw::reader::{ColumnRef, ReadOptions};
 use accelcal::session::{Session, SessionOptions};
 use accelcal::solve::{Calibration, Method, SolveOptions, calibrate};
 use accelcal::{Error, Plan, Result};
-use serde_json::Value;
+use accelcal_tests::corpus::{Case, assert_every_case, mentions_all, parse_cases};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -24,62 +24,9 @@ const BAD: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/bad");
 /// Chunk size used to stream raw logs, small enough that every file is cut many times.
 const CHUNK: usize = 4093;
 
-#[derive(Debug)]
-struct Case {
-    name: String,
-    kind: String,
-    file: String,
-    expect: String,
-    same_as: Option<String>,
-    plan: Option<String>,
-    method: Option<String>,
-    columns: Option<String>,
-    label: Option<String>,
-    rails: Option<[f64; 2]>,
-    data: Option<String>,
-    core_messages: Vec<String>,
-    generate: Option<(String, u8, usize)>,
-}
-
-fn text_field(value: &Value, key: &str) -> Option<String> {
-    value.get(key).and_then(Value::as_str).map(str::to_string)
-}
-
 fn load_cases() -> Vec<Case> {
     let path = Path::new(BAD).join("cases.json");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let doc: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert_eq!(doc["format"], "accelcal-bad-inputs");
-    assert_eq!(doc["version"], 1);
-    let cases = doc["cases"].as_array().unwrap_or_else(|| panic!("cases.json has no cases array"));
-    cases
-        .iter()
-        .map(|c| Case {
-            name: text_field(c, "name").unwrap_or_default(),
-            kind: text_field(c, "kind").unwrap_or_default(),
-            file: text_field(c, "file").unwrap_or_default(),
-            expect: text_field(c, "expect").unwrap_or_default(),
-            same_as: text_field(c, "same_as"),
-            plan: text_field(c, "plan"),
-            method: text_field(c, "method"),
-            columns: text_field(c, "columns"),
-            label: text_field(c, "label"),
-            rails: c
-                .get("rails")
-                .and_then(Value::as_array)
-                .map(|r| [r[0].as_f64().unwrap_or(f64::NAN), r[1].as_f64().unwrap_or(f64::NAN)]),
-            data: text_field(c, "data"),
-            core_messages: c["core_messages"]
-                .as_array()
-                .map(|m| m.iter().filter_map(Value::as_str).map(str::to_string).collect())
-                .unwrap_or_default(),
-            generate: c.get("generate").map(|g| {
-                let prefix = g["prefix"].as_str().unwrap_or_default().to_string();
-                let byte = g["byte"].as_str().and_then(|s| s.bytes().next()).unwrap_or(b'7');
-                (prefix, byte, g["count"].as_u64().unwrap_or(0) as usize)
-            }),
-        })
-        .collect()
+    parse_cases(&std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display())))
 }
 
 fn path_of(file: &str) -> PathBuf {
@@ -88,12 +35,9 @@ fn path_of(file: &str) -> PathBuf {
 
 /// The bytes of a case: the committed file, or the generated one.
 fn bytes_of(case: &Case) -> Vec<u8> {
-    if let Some((prefix, byte, count)) = &case.generate {
-        let mut bytes = prefix.as_bytes().to_vec();
-        bytes.resize(prefix.len() + count, *byte);
-        return bytes;
-    }
-    std::fs::read(path_of(&case.file)).unwrap_or_else(|e| panic!("{}: {e}", case.file))
+    case.generated_bytes().unwrap_or_else(|| {
+        std::fs::read(path_of(&case.file)).unwrap_or_else(|e| panic!("{}: {e}", case.file))
+    })
 }
 
 fn text(bytes: &[u8]) -> Result<&str> {
@@ -206,15 +150,7 @@ fn check(
 ) -> std::result::Result<(), String> {
     let outcome = results.get(&case.name).ok_or("not run")?;
     match (case.expect.as_str(), outcome) {
-        ("reject", Err(error)) => {
-            let message = error.to_string();
-            for fragment in &case.core_messages {
-                if !message.to_lowercase().contains(&fragment.to_lowercase()) {
-                    return Err(format!("the error {message:?} does not mention {fragment:?}"));
-                }
-            }
-            Ok(())
-        }
+        ("reject", Err(error)) => mentions_all(&error.to_string(), &case.core_messages),
         ("reject", Ok(_)) => Err("accepted, expected a rejection".to_string()),
         ("accept" | "same", Err(error)) => Err(format!("rejected: {error}")),
         ("accept", Ok(calibration)) => calibration.as_ref().map_or(Ok(()), check_finite),
@@ -241,19 +177,7 @@ fn every_case_gives_its_expected_outcome() {
     let cases = load_cases();
     let results: BTreeMap<String, Result<Option<Calibration>>> =
         cases.iter().map(|case| (case.name.clone(), run(case))).collect();
-    let failures: Vec<String> = cases
-        .iter()
-        .filter_map(|case| {
-            check(case, &results).err().map(|why| format!("{} ({}): {why}", case.name, case.file))
-        })
-        .collect();
-    assert!(
-        failures.is_empty(),
-        "{} of {} cases failed:\n{}",
-        failures.len(),
-        cases.len(),
-        failures.join("\n")
-    );
+    assert_every_case(&cases, |case| check(case, &results));
 }
 
 #[test]
@@ -278,11 +202,25 @@ fn the_corpus_is_large_and_every_file_is_listed() {
         if name == "cases.json" || name == "README.md" {
             continue;
         }
-        let used = cases.iter().any(|c| {
-            c.file == name
-                || c.data.as_deref() == Some(name.as_str())
-                || c.plan.as_deref() == Some(name.as_str())
-        });
+        let used = cases.iter().any(|c| c.uses(&name));
         assert!(used, "{name} is in tests/data/bad but no case uses it");
     }
+}
+
+#[test]
+fn fragments_are_found_in_any_case() {
+    assert!(mentions_all("Line 3, column 2: Bad", &["line 3".to_string(), "bad".to_string()]).is_ok());
+    let missing = mentions_all("line 3", &["column".to_string()]).unwrap_err();
+    assert!(missing.contains("column"), "{missing}");
+}
+
+#[test]
+fn a_generated_case_has_its_prefix_and_length() {
+    let manifest = r#"{"format": "accelcal-bad-inputs", "version": 1, "cases": [
+        {"name": "g", "file": "g.csv", "generate": {"prefix": "x,y\n", "byte": "9", "count": 3},
+         "rails": [1, 2], "exit": 2}]}"#;
+    let case = &parse_cases(manifest)[0];
+    assert_eq!(case.generated_bytes().unwrap(), b"x,y\n999");
+    assert_eq!((case.rails, case.exit), (Some([1.0, 2.0]), Some(2)));
+    assert!(case.uses("g.csv") && !case.uses("h.csv"));
 }

@@ -17,26 +17,19 @@ use std::process::Command;
 fn paper_calibration() -> Calibration {
     let mut model = table2_model();
     model.second_order = Some([0.0000010, 0.0000039, 0.00000057]);
+    let uncertainty =
+        Uncertainty { bias: [1.2e-5; 3], matrix: [[2.5e-6; 3]; 3], second_order: Some([4e-8; 3]) };
+    let fit = FitSummary {
+        residual_rms: 3.1e-5,
+        chi2_dof: Some(1.02),
+        condition: 2.03,
+        plateaus: 48,
+        ..FitSummary::default()
+    };
     Calibration {
-        method: Method::Lsq,
-        model,
-        output_unit: "V".to_string(),
-        gravity_m_s2: 9.797,
-        uncertainty: Some(Uncertainty {
-            bias: [1.2e-5; 3],
-            matrix: [[2.5e-6; 3]; 3],
-            second_order: Some([4e-8; 3]),
-        }),
-        fit: FitSummary {
-            residual_rms: 3.1e-5,
-            chi2_dof: Some(1.02),
-            condition: 2.03,
-            plateaus: 48,
-            ..FitSummary::default()
-        },
-        plan: centrifuge12(),
-        source: "simulated from Table 2".to_string(),
-        warnings: Vec::new(),
+        uncertainty: Some(uncertainty),
+        fit,
+        ..Calibration::new(Method::Lsq, model, centrifuge12(), "V", "simulated from Table 2")
     }
 }
 

@@ -30,23 +30,7 @@ fn check_model(
 }
 
 fn calibration(model: SensorModel) -> Calibration {
-    Calibration {
-        method: Method::Paper,
-        model,
-        output_unit: "V".to_string(),
-        gravity_m_s2: 9.797,
-        uncertainty: None,
-        fit: FitSummary {
-            residual_rms: 0.0,
-            chi2_dof: None,
-            condition: 1.0,
-            plateaus: 0,
-            ..FitSummary::default()
-        },
-        plan: centrifuge12(),
-        source: "Zhang et al. 2022".to_string(),
-        warnings: Vec::new(),
-    }
+    Calibration::new(Method::Paper, model, centrifuge12(), "V", "Zhang et al. 2022")
 }
 
 #[test]

@@ -17,6 +17,13 @@ use wasm_bindgen_test::*;
 
 wasm_bindgen_test_configure!(run_in_browser);
 
+// The runners share the manifest's reader; each uses a part of it.
+#[allow(dead_code)]
+#[path = "../../tests/src/corpus.rs"]
+mod corpus;
+
+use corpus::{Case, assert_every_case, mentions_all, parse_cases};
+
 include!(concat!(env!("OUT_DIR"), "/bad_inputs.rs"));
 
 const MANIFEST: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/bad/cases.json"));
@@ -31,61 +38,12 @@ const KINDS: [&str; 7] = ["raw", "labelled", "plateau", "plan", "calibration", "
 /// Cases the wasm API cannot take, with the reason. Empty: every case runs in the browser.
 const NOT_IN_WASM: &[(&str, &str)] = &[];
 
-#[derive(Debug)]
-struct Case {
-    name: String,
-    kind: String,
-    file: String,
-    expect: String,
-    same_as: Option<String>,
-    plan: Option<String>,
-    method: Option<String>,
-    columns: Option<String>,
-    label: Option<String>,
-    rails: Option<JsValue>,
-    data: Option<String>,
-    core_messages: Vec<String>,
-    generate: Option<(String, u8, usize)>,
+fn load_cases() -> Vec<Case> {
+    parse_cases(MANIFEST)
 }
 
 fn get(value: &JsValue, key: &str) -> JsValue {
     Reflect::get(value, &JsValue::from_str(key)).unwrap_or(JsValue::UNDEFINED)
-}
-
-fn text_of(value: &JsValue, key: &str) -> Option<String> {
-    get(value, key).as_string()
-}
-
-fn load_cases() -> Vec<Case> {
-    let doc = JSON::parse(MANIFEST).expect("cases.json is JSON");
-    assert_eq!(text_of(&doc, "format").as_deref(), Some("accelcal-bad-inputs"));
-    assert_eq!(get(&doc, "version").as_f64(), Some(1.0));
-    let cases: Array = get(&doc, "cases").dyn_into().expect("a cases array");
-    cases
-        .iter()
-        .map(|c| Case {
-            name: text_of(&c, "name").unwrap_or_default(),
-            kind: text_of(&c, "kind").unwrap_or_default(),
-            file: text_of(&c, "file").unwrap_or_default(),
-            expect: text_of(&c, "expect").unwrap_or_default(),
-            same_as: text_of(&c, "same_as"),
-            plan: text_of(&c, "plan"),
-            method: text_of(&c, "method"),
-            columns: text_of(&c, "columns"),
-            label: text_of(&c, "label"),
-            rails: Some(get(&c, "rails")).filter(|r| !r.is_undefined() && !r.is_null()),
-            data: text_of(&c, "data"),
-            core_messages: get(&c, "core_messages")
-                .dyn_into::<Array>()
-                .map(|m| m.iter().filter_map(|v| v.as_string()).collect())
-                .unwrap_or_default(),
-            generate: Some(get(&c, "generate")).filter(|g| g.is_object()).map(|g| {
-                let prefix = text_of(&g, "prefix").unwrap_or_default();
-                let byte = text_of(&g, "byte").and_then(|s| s.bytes().next()).unwrap_or(b'7');
-                (prefix, byte, get(&g, "count").as_f64().unwrap_or(0.0) as usize)
-            }),
-        })
-        .collect()
 }
 
 fn file(name: &str) -> &'static [u8] {
@@ -98,12 +56,7 @@ fn file(name: &str) -> &'static [u8] {
 
 /// The bytes of a case: the committed file, or the generated one.
 fn bytes_of(case: &Case) -> Vec<u8> {
-    if let Some((prefix, byte, count)) = &case.generate {
-        let mut bytes = prefix.as_bytes().to_vec();
-        bytes.resize(prefix.len() + count, *byte);
-        return bytes;
-    }
-    file(&case.file).to_vec()
+    case.generated_bytes().unwrap_or_else(|| file(&case.file).to_vec())
 }
 
 /// Text as the page reads a file (`File.text()`: UTF-8, bad bytes replaced).
@@ -128,7 +81,7 @@ fn solve_options(case: &Case) -> JsValue {
         set(&options, "method", &JsValue::from_str(method));
     }
     if let Some(rails) = &case.rails {
-        set(&options, "rails", rails);
+        set(&options, "rails", &Array::of2(&JsValue::from(rails[0]), &JsValue::from(rails[1])));
     }
     set(&options, "source", &JsValue::from_str(&case.file));
     options
@@ -244,12 +197,7 @@ fn check(case: &Case, results: &BTreeMap<String, Result<Outcome, JsValue>>) -> R
             if message.trim().is_empty() {
                 return Err("the error has an empty message".to_string());
             }
-            for fragment in &case.core_messages {
-                if !message.to_lowercase().contains(&fragment.to_lowercase()) {
-                    return Err(format!("the error {message:?} does not mention {fragment:?}"));
-                }
-            }
-            Ok(())
+            mentions_all(&message, &case.core_messages)
         }
         ("reject", Ok(_)) => Err("accepted, expected a rejection".to_string()),
         ("accept" | "same", Err(error)) => {
@@ -303,19 +251,7 @@ fn check_kinds(kinds: &[&str]) -> usize {
         .collect();
     let results: BTreeMap<String, Result<Outcome, JsValue>> =
         cases.iter().map(|case| (case.name.clone(), run(case).map_err(JsValue::from))).collect();
-    let failures: Vec<String> = cases
-        .iter()
-        .filter_map(|case| {
-            check(case, &results).err().map(|why| format!("{} ({}): {why}", case.name, case.file))
-        })
-        .collect();
-    assert!(
-        failures.is_empty(),
-        "{} of {} cases failed:\n{}",
-        failures.len(),
-        cases.len(),
-        failures.join("\n")
-    );
+    assert_every_case(&cases, |case| check(case, &results));
     cases.len()
 }
 

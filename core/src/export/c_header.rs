@@ -249,14 +249,8 @@ mod tests {
 
     #[test]
     fn the_budget_comment_gives_the_reading_uncertainty() {
-        use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
-        let plan = crate::plan::centrifuge12();
-        let noise = PlateauNoise { std: [1e-3; 3], count: 100, seed: 1 };
-        let plateaus =
-            noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
-        let options = crate::solve::SolveOptions::default();
-        let solution = crate::solve::calibrate(&plan, &plateaus, &options).unwrap();
-        let budget = crate::uncertainty::budget(&plan, &plateaus, &solution, &options).unwrap();
+        let (solution, extras) = crate::export::test_support::budgeted_fit(&crate::plan::centrifuge12(), 1);
+        let budget = extras.budget.unwrap();
         let text = write_c_header_with_budget(&solution.calibration, Some(&budget)).unwrap();
         assert!(text.contains("Uncertainty of a compensated reading"), "{text}");
         assert!(text.contains(crate::uncertainty::TYPE_A_ONLY));

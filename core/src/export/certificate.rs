@@ -341,17 +341,10 @@ mod tests {
 
     #[test]
     fn a_certificate_names_the_serial_and_the_budget() {
-        use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
         let mut plan = crate::plan::centrifuge12();
         plan.rig_uncertainty =
             Some(crate::plan::RigUncertainty { alignment_deg: Some(0.05), ..Default::default() });
-        let noise = PlateauNoise { std: [1e-3; 3], count: 100, seed: 1 };
-        let plateaus =
-            noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
-        let options = crate::solve::SolveOptions::default();
-        let solution = crate::solve::calibrate(&plan, &plateaus, &options).unwrap();
-        let budget = crate::uncertainty::budget(&plan, &plateaus, &solution, &options).unwrap();
-        let mut extras = CalibrationExtras { budget: Some(budget), plateaus, ..Default::default() };
+        let (solution, mut extras) = crate::export::test_support::budgeted_fit(&plan, 1);
         extras.meta.insert("serial".to_string(), "SN<42>".to_string());
         let html = certificate(&solution.calibration, &extras).unwrap();
         assert!(html.contains("serial SN&lt;42&gt;"));

@@ -150,21 +150,8 @@ mod tests {
         );
         model.second_order = second_order;
         Calibration {
-            method: Method::Lsq,
-            model,
-            output_unit: "V".to_string(),
-            gravity_m_s2: 9.797,
-            uncertainty: None,
-            fit: FitSummary {
-                residual_rms: 0.0,
-                chi2_dof: None,
-                condition: 2.0,
-                plateaus: 48,
-                ..FitSummary::default()
-            },
-            plan: centrifuge12(),
-            source: String::new(),
-            warnings: Vec::new(),
+            fit: FitSummary { condition: 2.0, plateaus: 48, ..FitSummary::default() },
+            ..Calibration::new(Method::Lsq, model, centrifuge12(), "V", "")
         }
     }
 

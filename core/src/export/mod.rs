@@ -17,6 +17,7 @@ pub mod svg;
 pub(crate) mod test_support {
     #[cfg(feature = "plots")]
     use crate::export::svg::{EnvelopeTrace, ErrorComparison, ErrorRow, PlateauMark, TimeSeries};
+    use crate::formats::calibration_json::CalibrationExtras;
     use crate::plan::centrifuge12;
     use crate::solve::{Calibration, FitSummary, Method, PlateauResidual, Uncertainty};
     use crate::{Plan, Plateau, SensorModel};
@@ -32,6 +33,19 @@ pub(crate) mod test_support {
             ],
             second_order: Some([0.0000010, 0.0000039, 0.00000057]),
         }
+    }
+
+    /// An lsq fit of noisy centrifuge plateaus on `plan` (the paper's Table 2 model), with its GUM budget
+    /// and the plateaus in the extras.
+    pub fn budgeted_fit(plan: &Plan, seed: u64) -> (crate::solve::Solution, CalibrationExtras) {
+        use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model};
+        let noise = PlateauNoise { std: [1e-3; 3], count: 100, seed };
+        let model = crate::simulate::plateaus::table2_model();
+        let plateaus = noisy_plateaus_from_model(plan, &model, Physics::PerElement, &noise).unwrap();
+        let options = crate::solve::SolveOptions::default();
+        let solution = crate::solve::calibrate(plan, &plateaus, &options).unwrap();
+        let budget = crate::uncertainty::budget(plan, &plateaus, &solution, &options).unwrap();
+        (solution, CalibrationExtras { budget: Some(budget), plateaus, ..CalibrationExtras::default() })
     }
 
     /// Deterministic noise in [−1, 1).
@@ -64,10 +78,6 @@ pub(crate) mod test_support {
         let plan = centrifuge12();
         let model = table2_model();
         Calibration {
-            method: Method::Lsq,
-            model,
-            output_unit: "V".to_string(),
-            gravity_m_s2: 9.797,
             uncertainty: Some(Uncertainty {
                 bias: [1.1e-5, 1.3e-5, 1.2e-5],
                 matrix: [[2.1e-6, 3.0e-6, 3.1e-6], [3.2e-6, 2.2e-6, 3.0e-6], [3.3e-6, 3.1e-6, 2.3e-6]],
@@ -80,9 +90,7 @@ pub(crate) mod test_support {
                 plateaus: 48,
                 ..FitSummary::default()
             },
-            plan,
-            source: "run-07.csv".to_string(),
-            warnings: Vec::new(),
+            ..Calibration::new(Method::Lsq, model, plan, "V", "run-07.csv")
         }
     }
 

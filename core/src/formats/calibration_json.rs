@@ -996,25 +996,14 @@ mod tests {
 
     #[test]
     fn a_record_round_trips() {
-        use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
         let mut plan = centrifuge12();
         plan.rig_uncertainty =
             Some(crate::plan::RigUncertainty { radius_m: Some(2e-4), ..Default::default() });
-        let noise = PlateauNoise { std: [1e-3; 3], count: 100, seed: 1 };
-        let plateaus =
-            noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
-        let options = crate::solve::SolveOptions::default();
-        let solution = crate::solve::calibrate(&plan, &plateaus, &options).unwrap();
-        let budget = crate::uncertainty::budget(&plan, &plateaus, &solution, &options).unwrap();
+        let (solution, fitted) = crate::export::test_support::budgeted_fit(&plan, 1);
+        let (budget, plateaus) = (fitted.budget.clone().unwrap(), fitted.plateaus.clone());
         let mut meta = BTreeMap::new();
         meta.insert("serial".to_string(), "SN-42".to_string());
-        let extras = CalibrationExtras {
-            budget: Some(budget.clone()),
-            meta,
-            plateaus: plateaus.clone(),
-            source_sha256: Some("ab".repeat(32)),
-            provenance: Provenance::default(),
-        };
+        let extras = CalibrationExtras { meta, source_sha256: Some("ab".repeat(32)), ..fitted };
         let text = write_calibration_record(&solution.calibration, &extras);
         let value: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(value["coverage_factor"], 2.0);

@@ -114,23 +114,14 @@ mod tests {
         model.bias[0] = 1.0 / 3.0;
         model.matrix[1][2] = 0.1 + 0.2;
         model.second_order = Some([1e-6, 3.9e-6, 5e-324]);
-        Calibration {
-            method: Method::Lsq,
-            model,
-            output_unit: "V".to_string(),
-            gravity_m_s2: 9.797,
-            uncertainty: None,
-            fit: FitSummary {
-                residual_rms: 1.25e-5,
-                chi2_dof: Some(0.97),
-                condition: 3.5,
-                plateaus: 48,
-                ..FitSummary::default()
-            },
-            plan,
-            source: "run <07>.csv #1 ü".to_string(),
-            warnings: Vec::new(),
-        }
+        let fit = FitSummary {
+            residual_rms: 1.25e-5,
+            chi2_dof: Some(0.97),
+            condition: 3.5,
+            plateaus: 48,
+            ..FitSummary::default()
+        };
+        Calibration { fit, ..Calibration::new(Method::Lsq, model, plan, "V", "run <07>.csv #1 ü") }
     }
 
     fn check_round_trip(calibration: &Calibration) {
@@ -146,20 +137,13 @@ mod tests {
 
     #[test]
     fn a_record_with_its_budget_round_trips() {
-        use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
         let mut plan = crate::plan::centrifuge12();
         plan.rig_uncertainty = Some(crate::plan::RigUncertainty {
             radius_m: Some(2e-4),
             alignment_deg: Some(0.05),
             ..Default::default()
         });
-        let noise = PlateauNoise { std: [1e-3; 3], count: 100, seed: 2 };
-        let plateaus =
-            noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
-        let options = crate::solve::SolveOptions::default();
-        let solution = crate::solve::calibrate(&plan, &plateaus, &options).unwrap();
-        let budget = crate::uncertainty::budget(&plan, &plateaus, &solution, &options).unwrap();
-        let mut extras = CalibrationExtras { budget: Some(budget), plateaus, ..Default::default() };
+        let (solution, mut extras) = crate::export::test_support::budgeted_fit(&plan, 2);
         extras.meta.insert("serial".to_string(), "SN-7".to_string());
         let link = encode_permalink_record(&solution.calibration, &extras);
         let (back, back_extras) = decode_permalink_record(&link).unwrap();

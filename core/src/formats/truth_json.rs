@@ -23,11 +23,16 @@ struct TruthFile {
     second_order: Option<Vec3>,
     noise_std: Vec3,
     bias_walk_per_sqrt_hour: Vec3,
-    segments: Vec<SegmentFile>,
+    segments: Vec<Segment>,
 }
 
+/// One entry of `segments`, written as the bare object.
 #[derive(Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+struct Segment(#[serde(with = "SegmentFile")] TrueSegment);
+
+/// A segment's members: serde's remote derive for the core's [`TrueSegment`], which has no derives.
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "TrueSegment", deny_unknown_fields)]
 struct SegmentFile {
     /// 0-based index into the plan's positions.
     position: usize,
@@ -51,18 +56,7 @@ pub fn write_truth_json(truth: &Truth) -> String {
         second_order: truth.model.second_order,
         noise_std: truth.noise_std,
         bias_walk_per_sqrt_hour: truth.bias_walk_per_sqrt_hour,
-        segments: truth
-            .segments
-            .iter()
-            .map(|s| SegmentFile {
-                position: s.position,
-                set_g: s.set_g,
-                start: s.start,
-                end: s.end,
-                start_time_s: s.start_time_s,
-                end_time_s: s.end_time_s,
-            })
-            .collect(),
+        segments: truth.segments.iter().cloned().map(Segment).collect(),
     };
     let mut text = serde_json::to_string_pretty(&file).unwrap_or_default();
     text.push('\n');
@@ -79,7 +73,7 @@ pub fn read_truth_json(text: &str) -> Result<Truth> {
             file.format_version
         )));
     }
-    for segment in &file.segments {
+    for Segment(segment) in &file.segments {
         if segment.end < segment.start || segment.end > file.total_samples {
             return Err(Error::data(format!(
                 "truth segment {}..{} lies outside the log of {} samples",
@@ -95,18 +89,7 @@ pub fn read_truth_json(text: &str) -> Result<Truth> {
         rate_hz: file.rate_hz,
         seed: file.seed,
         total_samples: file.total_samples,
-        segments: file
-            .segments
-            .into_iter()
-            .map(|s| TrueSegment {
-                position: s.position,
-                set_g: s.set_g,
-                start: s.start,
-                end: s.end,
-                start_time_s: s.start_time_s,
-                end_time_s: s.end_time_s,
-            })
-            .collect(),
+        segments: file.segments.into_iter().map(|Segment(s)| s).collect(),
     })
 }
 

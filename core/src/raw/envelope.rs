@@ -106,39 +106,17 @@ impl Envelope {
             let last_time = time_s.and_then(|t| t.get(i + take - 1).copied());
             let start = self.samples;
             let end = self.samples + take as u64;
+            let bucket = Bucket { start, end, start_time_s: first_time, end_time_s: last_time, min, max };
             match self.buckets.last_mut() {
-                Some(last) if last.end == start && !start.is_multiple_of(self.width) => {
-                    last.merge(&Bucket {
-                        start,
-                        end,
-                        start_time_s: first_time,
-                        end_time_s: last_time,
-                        min,
-                        max,
-                    });
-                }
+                Some(last) if last.end == start && !start.is_multiple_of(self.width) => last.merge(&bucket),
                 _ => {
                     if self.buckets.len() == self.capacity {
                         self.halve();
                     }
                     // After halving the new samples may continue the last (now wider) bucket.
                     match self.buckets.last_mut() {
-                        Some(last) if !start.is_multiple_of(self.width) => last.merge(&Bucket {
-                            start,
-                            end,
-                            start_time_s: first_time,
-                            end_time_s: last_time,
-                            min,
-                            max,
-                        }),
-                        _ => self.buckets.push(Bucket {
-                            start,
-                            end,
-                            start_time_s: first_time,
-                            end_time_s: last_time,
-                            min,
-                            max,
-                        }),
+                        Some(last) if !start.is_multiple_of(self.width) => last.merge(&bucket),
+                        _ => self.buckets.push(bucket),
                     }
                 }
             }

@@ -10,7 +10,7 @@
 //! enabled, the tangential specific force `−α·r_i·(ê_up × ê_in)/g` is added. During handling every
 //! element senses the same gravity vector along a smoothly turning attitude plus vibration.
 
-use super::{SimulationConfig, TrueSegment, Truth};
+use super::{SimulationConfig, TrueSegment, Truth, fill_samples, phase_at};
 use crate::plan::{Rig, element_radius};
 use crate::raw::SampleBlock;
 use crate::{Error, Plan, Result, Vec3};
@@ -235,14 +235,9 @@ impl Simulation {
             .phases
             .iter()
             .filter_map(|phase| match phase.kind {
-                PhaseKind::Hold { position, set_g, step: true } => Some(TrueSegment {
-                    position,
-                    set_g,
-                    start: phase.start,
-                    end: phase.start + phase.len,
-                    start_time_s: phase.start as f64 / rate,
-                    end_time_s: (phase.start + phase.len).saturating_sub(1) as f64 / rate,
-                }),
+                PhaseKind::Hold { position, set_g, step: true } => {
+                    Some(TrueSegment::hold(position, set_g, phase.start, phase.len, rate))
+                }
                 _ => None,
             })
             .collect();
@@ -266,43 +261,23 @@ impl Simulation {
 
     /// As [`Simulation::next_block`], reusing `block`'s buffers. Returns false at the end of the log.
     pub fn fill_block(&mut self, block: &mut SampleBlock, max_samples: usize) -> bool {
-        let count = (max_samples.max(1) as u64).min(self.remaining()) as usize;
-        block.first_sample = self.cursor;
-        block.time_s.clear();
-        block.labels.clear();
-        for channel in &mut block.channels {
-            channel.clear();
-            channel.reserve(count);
-        }
-        if count == 0 {
-            return false;
-        }
-        if self.config.time_column {
-            block.time_s.reserve(count);
-        }
-        let rate = self.config.rate_hz;
-        for _ in 0..count {
-            let sample = self.cursor;
-            while self.phase + 1 < self.phases.len()
-                && sample >= self.phases[self.phase].start + self.phases[self.phase].len
-            {
-                self.phase += 1;
-            }
-            let clean = self.clean_output(sample);
-            for (channel, values) in block.channels.iter_mut().enumerate() {
-                self.bias_offset[channel] +=
-                    self.walk_step[channel] * self.noise.sample::<f64, _>(StandardNormal);
-                let noise: f64 = self.noise.sample(StandardNormal);
-                values.push(
-                    clean[channel] + self.bias_offset[channel] + self.config.noise_std[channel] * noise,
-                );
-            }
-            if self.config.time_column {
-                block.time_s.push(sample as f64 / rate);
-            }
-            self.cursor += 1;
-        }
-        true
+        let (first, count) = (self.cursor, (max_samples.max(1) as u64).min(self.remaining()) as usize);
+        let time_rate = self.config.time_column.then_some(self.config.rate_hz);
+        let filled = fill_samples(block, first, count, time_rate, |sample| self.next_sample(sample));
+        self.cursor += count as u64;
+        filled
+    }
+
+    /// The output at `sample`, the next one, with its noise and bias walk.
+    fn next_sample(&mut self, sample: u64) -> Vec3 {
+        self.phase = phase_at(self.phase, sample, |i| self.phases.get(i).map(|p| p.start + p.len));
+        let clean = self.clean_output(sample);
+        [0, 1, 2].map(|channel| {
+            self.bias_offset[channel] +=
+                self.walk_step[channel] * self.noise.sample::<f64, _>(StandardNormal);
+            let noise: f64 = self.noise.sample(StandardNormal);
+            clean[channel] + self.bias_offset[channel] + self.config.noise_std[channel] * noise
+        })
     }
 
     /// Noiseless output at `sample` in the current phase.

@@ -8,7 +8,7 @@
 //! uniformly over the sphere. Samples are made on demand in sample order, so the output does not depend
 //! on how it is cut into blocks.
 
-use super::{TrueSegment, Truth};
+use super::{TrueSegment, Truth, fill_samples, phase_at};
 use crate::raw::SampleBlock;
 use crate::{Error, Result, SensorModel, Vec3};
 use rand::{RngExt, SeedableRng};
@@ -278,14 +278,7 @@ impl Handheld {
             .iter()
             .filter(|p| matches!(p.kind, Kind::Hold { .. }))
             .enumerate()
-            .map(|(k, p)| TrueSegment {
-                position: k,
-                set_g: 0.0,
-                start: p.start,
-                end: p.start + p.len,
-                start_time_s: p.start as f64 / rate,
-                end_time_s: (p.start + p.len).saturating_sub(1) as f64 / rate,
-            })
+            .map(|(k, p)| TrueSegment::hold(k, 0.0, p.start, p.len, rate))
             .collect();
         Truth {
             plan_name: "free".to_string(),
@@ -306,35 +299,19 @@ impl Handheld {
 
     /// As [`Handheld::next_block`], reusing `block`'s buffers. Returns false at the end of the log.
     pub fn fill_block(&mut self, block: &mut SampleBlock, max_samples: usize) -> bool {
-        let count = (max_samples.max(1) as u64).min(self.total - self.cursor) as usize;
-        block.first_sample = self.cursor;
-        block.time_s.clear();
-        block.labels.clear();
-        for channel in &mut block.channels {
-            channel.clear();
-            channel.reserve(count);
-        }
-        if count == 0 {
-            return false;
-        }
-        for _ in 0..count {
-            let sample = self.cursor;
-            while self.phase + 1 < self.phases.len()
-                && sample >= self.phases[self.phase].start + self.phases[self.phase].len
-            {
-                self.phase += 1;
-            }
+        let (first, count) =
+            (self.cursor, (max_samples.max(1) as u64).min(self.total - self.cursor) as usize);
+        let time_rate = self.config.time_column.then_some(self.config.rate_hz);
+        let filled = fill_samples(block, first, count, time_rate, |sample| {
+            self.phase = phase_at(self.phase, sample, |i| self.phases.get(i).map(|p| p.start + p.len));
             let clean = self.config.model.output(self.specific_force(sample));
-            for (channel, values) in block.channels.iter_mut().enumerate() {
+            [0, 1, 2].map(|channel| {
                 let noise: f64 = self.noise.sample(StandardNormal);
-                values.push(clean[channel] + self.config.noise_std[channel] * noise);
-            }
-            if self.config.time_column {
-                block.time_s.push(sample as f64 / self.config.rate_hz);
-            }
-            self.cursor += 1;
-        }
-        true
+                clean[channel] + self.config.noise_std[channel] * noise
+            })
+        });
+        self.cursor += count as u64;
+        filled
     }
 
     /// Specific force (g, sensor frame) at `sample` in the current phase.

@@ -20,6 +20,7 @@ pub mod plateaus;
 
 pub use campaign::{Phase, PhaseKind, Simulation};
 
+use crate::raw::SampleBlock;
 use crate::{SensorModel, Vec3};
 
 /// Parameters of a simulated calibration campaign.
@@ -114,4 +115,61 @@ pub struct Truth {
     pub total_samples: u64,
     /// The steady holds of the plan's steps, in log order.
     pub segments: Vec<TrueSegment>,
+}
+
+impl TrueSegment {
+    /// A hold of `len` samples from `start`, at `rate_hz`.
+    pub(crate) fn hold(position: usize, set_g: f64, start: u64, len: u64, rate_hz: f64) -> TrueSegment {
+        TrueSegment {
+            position,
+            set_g,
+            start,
+            end: start + len,
+            start_time_s: start as f64 / rate_hz,
+            end_time_s: (start + len).saturating_sub(1) as f64 / rate_hz,
+        }
+    }
+}
+
+/// The phase holding `sample`, moving forward from `current`; `end(i)` is one past the last sample of
+/// phase `i`, `None` past the last phase.
+pub(crate) fn phase_at(mut current: usize, sample: u64, end: impl Fn(usize) -> Option<u64>) -> usize {
+    while end(current + 1).is_some() && end(current).is_some_and(|e| sample >= e) {
+        current += 1;
+    }
+    current
+}
+
+/// Clears `block` and fills it with `count` samples from `first`, each made by `make`; with a rate,
+/// the time column too. False when there is nothing left (`count` is 0).
+pub(crate) fn fill_samples(
+    block: &mut SampleBlock,
+    first: u64,
+    count: usize,
+    time_rate_hz: Option<f64>,
+    mut make: impl FnMut(u64) -> Vec3,
+) -> bool {
+    block.first_sample = first;
+    block.time_s.clear();
+    block.labels.clear();
+    for channel in &mut block.channels {
+        channel.clear();
+        channel.reserve(count);
+    }
+    if count == 0 {
+        return false;
+    }
+    if time_rate_hz.is_some() {
+        block.time_s.reserve(count);
+    }
+    for sample in first..first + count as u64 {
+        let values = make(sample);
+        for (channel, value) in block.channels.iter_mut().zip(values) {
+            channel.push(value);
+        }
+        if let Some(rate) = time_rate_hz {
+            block.time_s.push(sample as f64 / rate);
+        }
+    }
+    true
 }

@@ -74,15 +74,16 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
     }
     let parameter_names = super::lsq::parameter_names(super::ModelKind::Linear);
     let calibration = Calibration {
-        method: parts.method,
-        model: parts.model,
-        output_unit: options.output_unit.clone(),
-        gravity_m_s2: parts.plan.rig.gravity_m_s2(),
         uncertainty,
         fit,
-        plan: parts.plan.clone(),
-        source: options.source.clone(),
         warnings: warnings.clone(),
+        ..Calibration::new(
+            parts.method,
+            parts.model,
+            parts.plan.clone(),
+            &options.output_unit,
+            &options.source,
+        )
     };
     Ok(Solution {
         calibration,

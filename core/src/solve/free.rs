@@ -851,15 +851,9 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
         ..FitSummary::default()
     };
     let calibration = Calibration {
-        method: Method::Ellipsoid,
-        model,
-        output_unit: options.output_unit.clone(),
-        gravity_m_s2: plan.rig.gravity_m_s2(),
         uncertainty,
         fit,
-        plan: plan.clone(),
-        source: options.source.clone(),
-        warnings: Vec::new(),
+        ..Calibration::new(Method::Ellipsoid, model, plan.clone(), &options.output_unit, &options.source)
     };
     let solution = Solution {
         calibration,

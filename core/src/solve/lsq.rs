@@ -644,15 +644,10 @@ fn fit(
         ..FitSummary::default()
     };
     let calibration = Calibration {
-        method: Method::Lsq,
-        model,
-        output_unit: options.output_unit.clone(),
-        gravity_m_s2: plan.rig.gravity_m_s2(),
         uncertainty,
         fit,
-        plan: plan.clone(),
-        source: options.source.clone(),
         warnings: warnings.clone(),
+        ..Calibration::new(Method::Lsq, model, plan.clone(), &options.output_unit, &options.source)
     };
     let solution = Solution {
         calibration,

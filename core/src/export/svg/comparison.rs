@@ -2,8 +2,8 @@
 
 use super::backend::FontMetrics;
 use super::{
-    GRID, LABEL_SIZE, PALETTE, PlotSize, Swatch, TICK_SIZE, draw_legend, finite_range, format_tick, log_axis,
-    render, shortened, text, tick_label, titled,
+    GRID, LABEL_SIZE, PALETTE, PlotSize, Swatch, TICK_SIZE, finite_range, format_tick, log_axis, render,
+    shortened, text, tick_label, titled_with_legend,
 };
 use crate::{AXIS_NAMES, Error, Result};
 use plotters::coord::ranged1d::Ranged;
@@ -62,16 +62,13 @@ pub fn error_comparison(comparison: &ErrorComparison, size: PlotSize) -> Result<
     let logarithmic = positive.is_some_and(|(lo, hi)| hi > 100.0 * lo);
     let bottom = if logarithmic { positive.map_or(0.0, |r| r.0) } else { 0.0 };
     render(size, "Absolute error after compensation", |root| {
-        let (_, body) = titled(root, "Absolute error after compensation", 40);
-        let (legend, body) = body.split_vertically(30);
-        let (legend_width, _) = legend.dim_in_pixel();
         let entries: Vec<(String, RGBColor, Swatch)> = comparison
             .calibrations
             .iter()
             .enumerate()
             .map(|(i, name)| (shortened(name, 32), PALETTE[i], Swatch::Bar))
             .collect();
-        draw_legend(&legend, legend_width as i32 / 2, 15, &entries)?;
+        let body = titled_with_legend(root, "Absolute error after compensation", &entries)?;
         let panels = body.split_evenly((1, 3));
         let metrics = FontMetrics::new();
         for axis in 0..3 {

@@ -2,8 +2,8 @@
 
 use super::backend::FontMetrics;
 use super::{
-    CHANNEL_COLORS, GRID, LABEL_SIZE, PALETTE, PlotSize, Swatch, TICK_SIZE, axis, draw_legend, finite_range,
-    padded, render, shortened, text, tick_label, titled,
+    CHANNEL_COLORS, PALETTE, PlotSize, Swatch, TICK_SIZE, axis, check_channels, draw_mesh, finite_range,
+    padded, render, shortened, text, titled_with_legend,
 };
 use crate::{AXIS_NAMES, Error, Result};
 use plotters::prelude::*;
@@ -81,18 +81,7 @@ fn merged_buckets(trace: &EnvelopeTrace) -> Vec<Bucket> {
 ///
 /// Labels that would overlap go to a second row, and are left out when both rows are taken there.
 pub fn envelope(trace: &EnvelopeTrace, size: PlotSize) -> Result<String> {
-    let n = trace.x.len();
-    if n == 0 {
-        return Err(Error::data("the envelope is empty: there is nothing to plot"));
-    }
-    for ((name, min), max) in AXIS_NAMES.iter().zip(&trace.min).zip(&trace.max) {
-        if min.len() != n || max.len() != n {
-            return Err(Error::invalid(
-                format!("envelope channel {name}"),
-                format!("has {} minima and {} maxima for {n} buckets", min.len(), max.len()),
-            ));
-        }
-    }
+    check_channels("envelope", trace.x.len(), (&trace.min, &trace.max), ("minima", "maxima"), "buckets")?;
     let buckets = merged_buckets(trace);
     let marks: Vec<&PlateauMark> =
         trace.marks.iter().filter(|m| m.start.is_finite() && m.end.is_finite() && m.end >= m.start).collect();
@@ -103,13 +92,9 @@ pub fn envelope(trace: &EnvelopeTrace, size: PlotSize) -> Result<String> {
     let unit = trace.output_unit.as_str();
     let x_label = shortened(&trace.x_label, 40);
     render(size, "Raw channels and detected plateaus", |root| {
-        let (_, body) = titled(root, "Raw channels and detected plateaus", 40);
-        let (legend, body) = body.split_vertically(30);
-        let (legend_width, _) = legend.dim_in_pixel();
-        draw_legend(
-            &legend,
-            legend_width as i32 / 2,
-            15,
+        let body = titled_with_legend(
+            root,
+            "Raw channels and detected plateaus",
             &[
                 ("min–max envelope".to_string(), CHANNEL_COLORS[0], Swatch::Band),
                 ("plateau".to_string(), PALETTE[4], Swatch::Band),
@@ -136,20 +121,7 @@ pub fn envelope(trace: &EnvelopeTrace, size: PlotSize) -> Result<String> {
                 .y_label_area_size(72)
                 .build_cartesian_2d(x_axis, y_axis)?;
             let y_desc = format!("{} ({unit})", AXIS_NAMES[channel]);
-            let x_format = |v: &f64| tick_label(*v, x_step);
-            let y_format = |v: &f64| tick_label(*v, y_step);
-            let mut mesh = chart.configure_mesh();
-            mesh.light_line_style(GRID.mix(0.5))
-                .bold_line_style(GRID)
-                .x_label_formatter(&x_format)
-                .y_label_formatter(&y_format)
-                .label_style(text(TICK_SIZE))
-                .axis_desc_style(text(LABEL_SIZE))
-                .y_desc(y_desc.as_str());
-            if last {
-                mesh.x_desc(x_label.as_str());
-            }
-            mesh.draw()?;
+            draw_mesh(&mut chart, (x_step, y_step), last.then_some(x_label.as_str()), &y_desc)?;
             for mark in &marks {
                 let color = if mark.assigned { PALETTE[4] } else { PALETTE[6] };
                 chart.draw_series(std::iter::once(Rectangle::new(

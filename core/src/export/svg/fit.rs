@@ -2,8 +2,8 @@
 
 use super::{
     AXIS_TEXT, Area, CHANNEL_COLORS, DrawResult, GRID, LABEL_SIZE, PlotSize, Swatch, TICK_SIZE, axis,
-    draw_legend, finite_range, padded, render, rounded_axis, scaled_unit, shortened, text, tick_label,
-    titled,
+    draw_mesh, finite_range, padded, render, rounded_axis, scaled_unit, shortened, text, tick_label,
+    titled_with_legend,
 };
 use crate::solve::{Calibration, PlateauResidual};
 use crate::{AXIS_NAMES, Error, Plan, Plateau, Result, Vec3};
@@ -94,13 +94,9 @@ pub fn output_vs_input(
     );
     let fit_label = if model.second_order.is_some() { "fit: U0 + k·a + k2·a²" } else { "fit: U0 + k·a" };
     render(size, &title, |root| {
-        let (_, body) = titled(root, &title, 40);
-        let (legend, body) = body.split_vertically(30);
-        let (legend_width, _) = legend.dim_in_pixel();
-        draw_legend(
-            &legend,
-            legend_width as i32 / 2,
-            15,
+        let body = titled_with_legend(
+            root,
+            &title,
             &[
                 ("plateau mean".to_string(), AXIS_TEXT, Swatch::Dot),
                 (fit_label.to_string(), AXIS_TEXT, Swatch::Line),
@@ -186,17 +182,7 @@ fn draw_scatter_panel(
         .x_label_area_size(40)
         .y_label_area_size(62)
         .build_cartesian_2d(x_axis, y_axis)?;
-    chart
-        .configure_mesh()
-        .light_line_style(GRID.mix(0.5))
-        .bold_line_style(GRID)
-        .x_label_formatter(&|v| tick_label(*v, x_step))
-        .y_label_formatter(&|v| tick_label(*v, y_step))
-        .label_style(text(TICK_SIZE))
-        .axis_desc_style(text(LABEL_SIZE))
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .draw()?;
+    draw_mesh(&mut chart, (x_step, y_step), Some(x_desc), y_desc)?;
     chart.draw_series(LineSeries::new(line.iter().copied(), AXIS_TEXT.stroke_width(1)))?;
     chart.draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
     Ok(())
@@ -219,17 +205,7 @@ fn draw_residual_panel(
         .x_label_area_size(40)
         .y_label_area_size(62)
         .build_cartesian_2d(x_axis, y_axis)?;
-    chart
-        .configure_mesh()
-        .light_line_style(GRID.mix(0.5))
-        .bold_line_style(GRID)
-        .x_label_formatter(&|v| tick_label(*v, x_step))
-        .y_label_formatter(&|v| tick_label(*v, y_step))
-        .label_style(text(TICK_SIZE))
-        .axis_desc_style(text(LABEL_SIZE))
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .draw()?;
+    draw_mesh(&mut chart, (x_step, y_step), Some(x_desc), y_desc)?;
     chart.draw_series(std::iter::once(PathElement::new(
         vec![(x_range.0, 0.0), (x_range.1, 0.0)],
         AXIS_TEXT.stroke_width(1),
@@ -280,12 +256,9 @@ pub fn residual_per_plateau(
     let y_desc =
         if normalized { "normalized residual (σ)".to_string() } else { format!("residual ({unit})") };
     render(size, &title, |root| {
-        let (_, body) = titled(root, &title, 40);
-        let (legend, body) = body.split_vertically(30);
-        let (legend_width, _) = legend.dim_in_pixel();
         let entries: Vec<(String, RGBColor, Swatch)> =
             (0..3).map(|i| (format!("channel {}", AXIS_NAMES[i]), CHANNEL_COLORS[i], Swatch::Bar)).collect();
-        draw_legend(&legend, legend_width as i32 / 2, 15, &entries)?;
+        let body = titled_with_legend(root, &title, &entries)?;
         let (y_axis, y_step) = rounded_axis((-bound, bound), 8);
         let std::ops::Range { start: y_low, end: y_high } = plotters::coord::ranged1d::Ranged::range(&y_axis);
         let mut chart = ChartBuilder::on(&body)

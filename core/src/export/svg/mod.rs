@@ -461,6 +461,66 @@ pub(crate) fn titled<'a>(area: &Area<'a>, title: &str, height: u32) -> (Area<'a>
     (top, rest)
 }
 
+/// Draws `title`, then a one-row legend of `entries` under it, and returns the rest of `area`.
+pub(crate) fn titled_with_legend<'a>(
+    area: &Area<'a>,
+    title: &str,
+    entries: &[(String, RGBColor, Swatch)],
+) -> std::result::Result<Area<'a>, DrawingAreaErrorKind<std::io::Error>> {
+    let (_, body) = titled(area, title, 40);
+    let (legend, body) = body.split_vertically(30);
+    let (legend_width, _) = legend.dim_in_pixel();
+    draw_legend(&legend, legend_width as i32 / 2, 15, entries)?;
+    Ok(body)
+}
+
+/// A panel's grid, tick labels (`steps` apart on x and y) and axis descriptions in the plots' style;
+/// `x_desc` only on a panel that shows the x axis.
+pub(crate) fn draw_mesh(
+    chart: &mut ChartContext<'_, MeasuredSvg<'_>, Cartesian2d<Ticked, Ticked>>,
+    steps: (f64, f64),
+    x_desc: Option<&str>,
+    y_desc: &str,
+) -> DrawResult {
+    let x_format = |v: &f64| tick_label(*v, steps.0);
+    let y_format = |v: &f64| tick_label(*v, steps.1);
+    let mut mesh = chart.configure_mesh();
+    mesh.light_line_style(GRID.mix(0.5))
+        .bold_line_style(GRID)
+        .x_label_formatter(&x_format)
+        .y_label_formatter(&y_format)
+        .label_style(text(TICK_SIZE))
+        .axis_desc_style(text(LABEL_SIZE))
+        .y_desc(y_desc);
+    if let Some(x_desc) = x_desc {
+        mesh.x_desc(x_desc);
+    }
+    mesh.draw()
+}
+
+/// Checks that a plot's input has `n > 0` x values and, per channel, one value of each of its two
+/// series per x; `what` names the input, `names` the series and `per` the x values in the message.
+pub(crate) fn check_channels(
+    what: &str,
+    n: usize,
+    series: (&[Vec<f64>; 3], &[Vec<f64>; 3]),
+    names: (&str, &str),
+    per: &str,
+) -> Result<()> {
+    if n == 0 {
+        return Err(Error::data(format!("the {what} is empty: there is nothing to plot")));
+    }
+    for ((name, a), b) in crate::AXIS_NAMES.iter().zip(series.0).zip(series.1) {
+        if a.len() != n || b.len() != n {
+            return Err(Error::invalid(
+                format!("{what} channel {name}"),
+                format!("has {} {} and {} {} for {n} {per}", a.len(), names.0, b.len(), names.1),
+            ));
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,8 +1,8 @@
 //! Raw output and compensated acceleration over time (the paper's Fig. 4).
 
 use super::{
-    CHANNEL_COLORS, DrawResult, GRID, LABEL_SIZE, PlotSize, Swatch, TICK_SIZE, axis, draw_legend,
-    finite_range, padded, render, shortened, text, tick_label, titled,
+    Area, CHANNEL_COLORS, DrawResult, LABEL_SIZE, PlotSize, Swatch, axis, check_channels, draw_mesh,
+    finite_range, padded, render, shortened, text, titled_with_legend,
 };
 use crate::{AXIS_NAMES, Error, Result};
 use plotters::prelude::*;
@@ -62,18 +62,8 @@ fn decimated(time: &[f64], values: &[f64]) -> Vec<(f64, f64)> {
 
 /// Two panels sharing the time axis: the raw channels on top, the compensated input below.
 pub fn raw_vs_compensated(series: &TimeSeries, size: PlotSize) -> Result<String> {
-    let n = series.time.len();
-    if n == 0 {
-        return Err(Error::data("the time series is empty: there is nothing to plot"));
-    }
-    for ((name, raw), compensated) in AXIS_NAMES.iter().zip(&series.raw).zip(&series.compensated) {
-        if raw.len() != n || compensated.len() != n {
-            return Err(Error::invalid(
-                format!("time series channel {name}"),
-                format!("has {} raw and {} compensated samples for {n} times", raw.len(), compensated.len()),
-            ));
-        }
-    }
+    let series_pair = (&series.raw, &series.compensated);
+    check_channels("time series", series.time.len(), series_pair, ("raw", "compensated samples"), "times")?;
     let raw: Vec<Vec<(f64, f64)>> = series.raw.iter().map(|v| decimated(&series.time, v)).collect();
     let compensated: Vec<Vec<(f64, f64)>> =
         series.compensated.iter().map(|v| decimated(&series.time, v)).collect();
@@ -82,12 +72,9 @@ pub fn raw_vs_compensated(series: &TimeSeries, size: PlotSize) -> Result<String>
     let x_range = if x_range.1 > x_range.0 { x_range } else { padded(x_range, 0.05) };
     let time_label = shortened(&series.time_label, 40);
     render(size, "Before and after compensation", |root| {
-        let (_, body) = titled(root, "Before and after compensation", 40);
-        let (legend, body) = body.split_vertically(30);
-        let (legend_width, _) = legend.dim_in_pixel();
         let entries: Vec<(String, RGBColor, Swatch)> =
             (0..3).map(|i| (format!("channel {}", AXIS_NAMES[i]), CHANNEL_COLORS[i], Swatch::Line)).collect();
-        draw_legend(&legend, legend_width as i32 / 2, 15, &entries)?;
+        let body = titled_with_legend(root, "Before and after compensation", &entries)?;
         let panels = body.split_evenly((2, 1));
         panel(
             &panels[0],
@@ -102,7 +89,7 @@ pub fn raw_vs_compensated(series: &TimeSeries, size: PlotSize) -> Result<String>
 }
 
 fn panel(
-    area: &plotters::drawing::DrawingArea<super::backend::MeasuredSvg<'_>, plotters::coord::Shift>,
+    area: &Area<'_>,
     caption: &str,
     x_range: (f64, f64),
     lines: &[Vec<(f64, f64)>],
@@ -119,20 +106,7 @@ fn panel(
         .x_label_area_size(if x_desc.is_some() { 44 } else { 26 })
         .y_label_area_size(72)
         .build_cartesian_2d(x_axis, y_axis)?;
-    let x_format = |v: &f64| tick_label(*v, x_step);
-    let y_format = |v: &f64| tick_label(*v, y_step);
-    let mut mesh = chart.configure_mesh();
-    mesh.light_line_style(GRID.mix(0.5))
-        .bold_line_style(GRID)
-        .x_label_formatter(&x_format)
-        .y_label_formatter(&y_format)
-        .label_style(text(TICK_SIZE))
-        .axis_desc_style(text(LABEL_SIZE))
-        .y_desc(y_desc);
-    if let Some(x_desc) = x_desc {
-        mesh.x_desc(x_desc);
-    }
-    mesh.draw()?;
+    draw_mesh(&mut chart, (x_step, y_step), x_desc, y_desc)?;
     for (channel, line) in lines.iter().enumerate() {
         chart.draw_series(LineSeries::new(line.iter().copied(), CHANNEL_COLORS[channel].stroke_width(1)))?;
     }
