@@ -249,15 +249,21 @@ fn plateau_table(plan: &accelcal::Plan, model: &accelcal::SensorModel) -> String
     text
 }
 
+/// A scratch directory for the test `name` holding `file`, a plateau table of `plan` from Table 2.
+fn table_dir(name: &str, plan: &accelcal::Plan, file: &str) -> PathBuf {
+    let dir = scratch(name);
+    write(&dir, file, &plateau_table(plan, &table2()));
+    dir
+}
+
 fn read_calibration(dir: &Path, name: &str) -> accelcal::solve::Calibration {
     accelcal::formats::calibration_json::read_calibration_json(&read(dir, name)).unwrap()
 }
 
 #[test]
 fn calibrate_and_evaluate_plateau_tables() {
-    let dir = scratch("tables");
     let plan = accelcal::plan::centrifuge12();
-    write(&dir, "table.csv", &plateau_table(&plan, &table2()));
+    let dir = table_dir("tables", &plan, "table.csv");
     let report = check(
         &dir,
         &["calibrate", "table.csv", "--plan", "centrifuge12", "-o", "lsq.json"],
@@ -413,38 +419,13 @@ fn labelled_imucal_session_matches_imucal() {
     for (a, b) in ours.model.bias.iter().zip(imucal.model.bias) {
         assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} vs {b}");
     }
-    check(
-        &dir,
-        &[
-            "calibrate",
-            IMUCAL_SESSION,
-            "--plan",
-            "tumble6",
-            "--label",
-            "nope",
-            "--columns",
-            "acc_x,acc_y,acc_z",
-        ],
-        1,
-        &[],
-        &["annotated_session.csv", "nope"],
-    );
-    check(
-        &dir,
-        &[
-            "calibrate",
-            IMUCAL_SESSION,
-            "--plan",
-            "tumble6",
-            "--label",
-            "part",
-            "--columns",
-            "acc_x,acc_y,acc_q",
-        ],
-        1,
-        &[],
-        &["annotated_session.csv", "acc_q"],
-    );
+    // A label or channel column the session lacks is named in the error.
+    for (label, columns, missing) in
+        [("nope", "acc_x,acc_y,acc_z", "nope"), ("part", "acc_x,acc_y,acc_q", "acc_q")]
+    {
+        let args = ["calibrate", IMUCAL_SESSION, "--plan", "tumble6", "--label", label, "--columns", columns];
+        check(&dir, &args, 1, &[], &["annotated_session.csv", missing]);
+    }
 }
 
 #[test]
@@ -492,30 +473,11 @@ fn raw_logs_detect_assign_and_calibrate() {
         assert_eq!(read(&dir, "plateaus.csv"), table);
     }
     // The plateau table and the raw log give the same calibration.
-    check(
-        &dir,
-        &[
-            "calibrate",
-            "plateaus.csv",
-            "--plan",
-            "centrifuge12",
-            "--model",
-            "quadratic",
-            "-o",
-            "table.json",
-            "-q",
-        ],
-        0,
-        &[],
-        &[],
-    );
-    check(
-        &dir,
-        &["calibrate", "run.csv", "--plan", "centrifuge12", "--model", "quadratic", "-o", "raw.json", "-q"],
-        0,
-        &["K2x"],
-        &[],
-    );
+    let quadratic = |data: &'static str, out: &'static str| {
+        ["calibrate", data, "--plan", "centrifuge12", "--model", "quadratic", "-o", out, "-q"]
+    };
+    check(&dir, &quadratic("plateaus.csv", "table.json"), 0, &[], &[]);
+    check(&dir, &quadratic("run.csv", "raw.json"), 0, &["K2x"], &[]);
     let from_table = read_calibration(&dir, "table.json");
     let from_raw = read_calibration(&dir, "raw.json");
     assert_eq!(from_table.model.bias, from_raw.model.bias);
@@ -623,22 +585,17 @@ fn raw_logs_detect_assign_and_calibrate() {
         &[],
         &["--rate has no effect on a plateau table"],
     );
-    check(
-        &dir,
-        &[
-            "calibrate",
-            "plateaus.csv",
-            "--plan",
-            "centrifuge12",
-            "--columns",
-            "ax,ay,az",
-            "--min-duration",
-            "2",
-        ],
-        1,
-        &[],
-        &["--columns, --min-duration have no effect on a plateau table"],
-    );
+    let table_only = [
+        "calibrate",
+        "plateaus.csv",
+        "--plan",
+        "centrifuge12",
+        "--columns",
+        "ax,ay,az",
+        "--min-duration",
+        "2",
+    ];
+    check(&dir, &table_only, 1, &[], &["--columns, --min-duration have no effect on a plateau table"]);
 
     // A centrifuge calibration against a gravity-field one of the same sensor: simulate the tumble
     // with the centrifuge calibration as the sensor, calibrate it, evaluate both on the centrifuge log.
@@ -674,9 +631,8 @@ fn raw_logs_detect_assign_and_calibrate() {
 /// a value that is not a number is a usage error (exit 2). Checked before any file is read.
 #[test]
 fn numeric_flags_are_checked_at_the_edge() {
-    let dir = scratch("flags");
     let plan = accelcal::plan::centrifuge12();
-    write(&dir, "table.csv", &plateau_table(&plan, &table2()));
+    let dir = table_dir("flags", &plan, "table.csv");
     write(
         &dir,
         "cal.json",
@@ -695,52 +651,54 @@ fn numeric_flags_are_checked_at_the_edge() {
     let detect = ["detect", "missing.csv", "--plan", "tumble6"];
     let simulate = ["simulate", "--plan", "tumble6", "-o", "sim.csv"];
     let compensate = ["compensate", "cal.json", "missing.csv", "-o", "out.csv"];
-    for (command, flag, value, message) in [
-        (&calibrate[..], "--settle", "-1", "invalid --settle: must be in [0, 10000000] s, got -1"),
-        (
-            &calibrate,
-            "--min-duration",
-            "-0.5",
-            "invalid --min-duration: must be in [0, 10000000] s, got -0.5",
-        ),
-        (&calibrate, "--noise", "-1", "invalid --noise: must be in (1e-150, 1e150], got -1"),
-        (&calibrate, "--band", "0", "invalid --band: must be in (0.001, 1000000], got 0"),
-        (&calibrate, "--rate", "-5", "invalid --rate: must be in [0.001, 1000000000] Hz, got -5"),
-        (&calibrate, "--gravity", "-1", "invalid --gravity: must be in [0.1, 100] m/s², got -1"),
-        (&calibrate, "--gravity", "nan", "invalid --gravity: must be in [0.1, 100] m/s², got NaN"),
-        (&calibrate, "--max-error", "0", "invalid --max-error: must be in (0, 1000] g, got 0"),
-        (&calibrate, "--max-tilt", "200", "invalid --max-tilt: must be in (0, 90] degrees, got 200"),
-        (&calibrate, "--max-tilt", "0", "invalid --max-tilt: must be in (0, 90] degrees, got 0"),
-        (&calibrate, "--outlier-threshold", "-1", "invalid --outlier-threshold: must be ≥ 0, got -1"),
-        (&detect, "--settle", "inf", "invalid --settle: must be in [0, 10000000] s, got inf"),
-        (&detect, "--max-tilt", "90.5", "invalid --max-tilt"),
-        (&detect, "--rate", "2.2e-308", "invalid --rate: must be in [0.001, 1000000000] Hz, got 2.2e-308"),
-        (&detect, "--gravity", "0.05", "invalid --gravity: must be in [0.1, 100] m/s², got 0.05"),
-        (&detect, "--rate", "0", "invalid --rate: must be in [0.001, 1000000000] Hz, got 0"),
-        (&simulate, "--rate", "-5", "invalid --rate: must be in [0.001, 1000000000] Hz, got -5"),
-        (&simulate, "--hold", "0", "invalid --hold: must be > 0 s, got 0"),
-        (&simulate, "--noise", "-1", "invalid --noise: must be ≥ 0, got -1"),
-        (
-            &simulate,
-            "--seed",
-            "-1",
-            "invalid --seed: must be an integer from 0 to 18446744073709551615, got -1",
-        ),
-        (&simulate, "--seed", "18446744073709551616", "invalid --seed"),
-        (&simulate, "--gravity", "1e-400", "invalid --gravity: must be in [0.1, 100] m/s², got 0"),
-        (&compensate, "--gravity", "-2", "invalid --gravity: must be in [0.1, 100] m/s², got -2"),
-        (&compensate, "--rate", "-5", "invalid --rate: must be in [0.001, 1000000000] Hz, got -5"),
-        (&["export", "cal.json", "-o", "x.json"], "--gravity", "0", "invalid --gravity"),
-        (&["evaluate", "table.csv", "cal.json", "--plan", "centrifuge12"], "--band", "-3", "invalid --band"),
-    ] {
-        let mut args = command.to_vec();
-        args.extend([flag, value]);
-        check(&dir, &args, 1, &[], &[message]);
-        // The same with `--flag=value`.
-        let joined = format!("{flag}={value}");
-        let mut args = command.to_vec();
-        args.push(&joined);
-        check(&dir, &args, 1, &[], &[message]);
+    let export = ["export", "cal.json", "-o", "x.json"];
+    let evaluate = ["evaluate", "table.csv", "cal.json", "--plan", "centrifuge12"];
+    let (rate, gravity) = (
+        "invalid --rate: must be in [0.001, 1000000000] Hz, got",
+        "invalid --gravity: must be in [0.1, 100] m/s², got",
+    );
+    let seed = format!("invalid --seed: must be an integer from 0 to {}, got", u64::MAX);
+    // Each bad value, the commands that take the flag, and the start of the message.
+    let bad_values: [(&[&[&str]], &str, &str, &str); 24] = [
+        (&[&calibrate], "--settle", "-1", "invalid --settle: must be in [0, 10000000] s, got"),
+        (&[&calibrate], "--min-duration", "-0.5", "invalid --min-duration: must be in [0, 10000000] s, got"),
+        (&[&calibrate], "--noise", "-1", "invalid --noise: must be in (1e-150, 1e150], got"),
+        (&[&calibrate], "--band", "0", "invalid --band: must be in (0.001, 1000000], got"),
+        (&[&calibrate, &simulate, &compensate], "--rate", "-5", rate),
+        (&[&calibrate], "--gravity", "-1", gravity),
+        (&[&calibrate], "--gravity", "nan", "invalid --gravity: must be in [0.1, 100] m/s², got NaN"),
+        (&[&calibrate], "--max-error", "0", "invalid --max-error: must be in (0, 1000] g, got"),
+        (&[&calibrate], "--max-tilt", "200", "invalid --max-tilt: must be in (0, 90] degrees, got"),
+        (&[&calibrate], "--max-tilt", "0", "invalid --max-tilt: must be in (0, 90] degrees, got"),
+        (&[&calibrate], "--outlier-threshold", "-1", "invalid --outlier-threshold: must be ≥ 0, got"),
+        (&[&detect], "--settle", "inf", "invalid --settle: must be in [0, 10000000] s, got"),
+        (&[&detect], "--max-tilt", "90.5", "invalid --max-tilt"),
+        (&[&detect], "--rate", "2.2e-308", rate),
+        (&[&detect], "--gravity", "0.05", gravity),
+        (&[&detect], "--rate", "0", rate),
+        (&[&simulate], "--hold", "0", "invalid --hold: must be > 0 s, got"),
+        (&[&simulate], "--noise", "-1", "invalid --noise: must be ≥ 0, got"),
+        (&[&simulate], "--seed", "-1", &seed),
+        (&[&simulate], "--seed", "18446744073709551616", "invalid --seed"),
+        (&[&simulate], "--gravity", "1e-400", "invalid --gravity: must be in [0.1, 100] m/s², got 0"),
+        (&[&compensate], "--gravity", "-2", gravity),
+        (&[&export], "--gravity", "0", "invalid --gravity"),
+        (&[&evaluate], "--band", "-3", "invalid --band"),
+    ];
+    for (commands, flag, value, message) in bad_values {
+        // A message that ends at "got" goes on with the value as given.
+        let message =
+            if message.ends_with("got") { format!("{message} {value}") } else { message.to_string() };
+        for command in commands {
+            let mut args = command.to_vec();
+            args.extend([flag, value]);
+            check(&dir, &args, 1, &[], &[&message]);
+            // The same with `--flag=value`.
+            let joined = format!("{flag}={value}");
+            let mut args = command.to_vec();
+            args.push(&joined);
+            check(&dir, &args, 1, &[], &[&message]);
+        }
     }
     // Only the core knows this limit; its message is given under the flag.
     check(
@@ -766,9 +724,7 @@ fn numeric_flags_are_checked_at_the_edge() {
 /// Numbers in human output keep a sensible length whatever their size.
 #[test]
 fn extreme_numbers_print_short() {
-    let dir = scratch("extreme");
-    let plan = accelcal::plan::tumble6();
-    write(&dir, "tumble.csv", &plateau_table(&plan, &table2()));
+    let dir = table_dir("extreme", &accelcal::plan::tumble6(), "tumble.csv");
     // The core bounds gravity to 0.1..100 m/s²; the refusal still writes 1e308 short.
     let report = check(
         &dir,

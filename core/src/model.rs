@@ -28,6 +28,13 @@ impl SensorModel {
         SensorModel { bias, matrix, second_order: None }
     }
 
+    /// The largest absolute difference from `other` of the biases and of the matrices.
+    pub fn largest_differences(&self, other: &SensorModel) -> (f64, f64) {
+        let bias = (0..3).map(|i| (self.bias[i] - other.bias[i]).abs()).fold(0.0, f64::max);
+        let matrix = self.matrix.iter().flatten().zip(other.matrix.iter().flatten());
+        (bias, matrix.map(|(a, b)| (a - b).abs()).fold(0.0, f64::max))
+    }
+
     /// Output when all three elements sense the same specific force `a` (g).
     pub fn output(&self, a: Vec3) -> Vec3 {
         self.output_per_element(&[a, a, a])

@@ -5,6 +5,7 @@
 
 pub mod corpus;
 pub mod gum;
+pub mod imucal;
 pub mod monte_carlo;
 pub mod oracle;
 pub mod paper;

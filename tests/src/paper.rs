@@ -54,13 +54,5 @@ pub fn rows<'a>(tables: &'a Value, key: &str) -> &'a Vec<Value> {
 
 /// Largest absolute difference of the biases and of the matrices of two models.
 pub fn model_difference(a: &SensorModel, b: &SensorModel) -> (f64, f64) {
-    let mut bias: f64 = 0.0;
-    let mut matrix: f64 = 0.0;
-    for i in 0..3 {
-        bias = bias.max((a.bias[i] - b.bias[i]).abs());
-        for j in 0..3 {
-            matrix = matrix.max((a.matrix[i][j] - b.matrix[i][j]).abs());
-        }
-    }
-    (bias, matrix)
+    a.largest_differences(b)
 }

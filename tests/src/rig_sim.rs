@@ -97,15 +97,9 @@ pub fn plateau_table(rig: &Rig, steps: &[Step], sensor: &Sensor) -> Vec<Plateau>
     plateaus
 }
 
-/// The averaging noise of a plateau table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlateauNoise {
-    /// Standard deviation of one sample per channel (output unit).
-    pub std: Vec3,
-    /// Samples per plateau (≥ 2).
-    pub count: u64,
-    pub seed: u64,
-}
+/// The averaging noise of a plateau table: the core's plain parameter struct (per-channel σ of one
+/// sample, samples per plateau, seed). Only the numbers are shared; the noise is drawn here.
+pub use accelcal::simulate::plateaus::PlateauNoise;
 
 /// As [`plateau_table`], each mean the average of `count` samples of white noise: a normal error of
 /// `σ/√n`, and a sample standard deviation drawn as `σ·√(χ²ₙ₋₁/(n−1))`.

@@ -14,7 +14,6 @@ use accelcal::simulate::{Simulation, SimulationConfig, Truth, csv};
 use accelcal::solve::{Method, ModelKind, SolveOptions, calibrate};
 use accelcal::{AXIS_NAMES, SensorModel};
 
-const IMUCAL_CAL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/example_cal.json");
 const IMUCAL_SESSION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/annotated_session.csv");
 /// imucal's session is sampled at 204.8 Hz (imucal's README).
 const IMUCAL_RATE_HZ: f64 = 204.8;
@@ -245,19 +244,9 @@ fn imucal_session_by_gravity_direction() {
     assert!(worst_matrix / scale < 5e-4, "matrix differs by {worst_matrix} counts/g");
 }
 
-/// imucal's example_cal.json: bias b_a and the output-per-g matrix K_a·R_a·9.81 (its README).
 fn imucal_reference() -> ([f64; 3], [[f64; 3]; 3]) {
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(IMUCAL_CAL).unwrap()).unwrap();
-    let get = |name: &str, i: usize, j: usize| json[name][i][j].as_f64().unwrap();
-    let mut matrix = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            matrix[i][j] = (0..3).map(|k| get("K_a", i, k) * get("R_a", k, j)).sum::<f64>() * 9.81;
-        }
-    }
-    let bias = [0, 1, 2].map(|i| json["b_a"][i].as_f64().unwrap());
-    (bias, matrix)
+    let model = accelcal_tests::imucal::reference_model();
+    (model.bias, model.matrix)
 }
 
 #[test]

@@ -342,8 +342,7 @@ fn simulated_hand_held_sessions_recover_the_sensor() {
 }
 
 const IMUCAL_SESSION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/annotated_session.csv");
-const IMUCAL_CAL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/example_cal.json");
-const IMUCAL_GRAVITY: f64 = 9.81;
+use accelcal_tests::imucal::GRAVITY as IMUCAL_GRAVITY;
 
 /// imucal's session without its labels; with its rate (204.8 Hz, imucal's README) or, as the CLI
 /// reads it without flags, with none.
@@ -358,19 +357,6 @@ fn imucal_detected(rate: bool) -> Vec<accelcal::raw::detect::DetectedPlateau> {
     let mut blocks = vec![reader.push(&bytes).unwrap()];
     blocks.push(reader.finish().unwrap());
     detect_blocks(&blocks, &DetectOptions::default()).unwrap().plateaus
-}
-
-/// imucal's example_cal.json: bias b_a and the output-per-g matrix K_a·R_a·9.81 (its README).
-fn imucal_reference() -> SensorModel {
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(IMUCAL_CAL).unwrap()).unwrap();
-    let get = |name: &str, i: usize, j: usize| json[name][i][j].as_f64().unwrap();
-    let matrix = std::array::from_fn(|i| {
-        std::array::from_fn(|j| {
-            (0..3).map(|k| get("K_a", i, k) * get("R_a", k, j)).sum::<f64>() * IMUCAL_GRAVITY
-        })
-    });
-    SensorModel::linear([0, 1, 2].map(|i| json["b_a"][i].as_f64().unwrap()), matrix)
 }
 
 /// imucal's session holds six static orientations, one per axis direction: six equations for the nine
@@ -391,7 +377,7 @@ fn imucal_session_is_six_positions_not_a_free_session() {
     tumble.rig.set_gravity_m_s2(IMUCAL_GRAVITY);
     let plateaus = assign(&tumble, &detected, &AssignOptions::default()).unwrap().plateaus();
     let solution = calibrate(&tumble, &plateaus, &options()).unwrap();
-    let reference = imucal_reference();
+    let reference = accelcal_tests::imucal::reference_model();
     let difference: Vec3 = [0, 1, 2].map(|c| solution.calibration.model.bias[c] - reference.bias[c]);
     // The bias difference as an acceleration: K⁻¹·Δb in g, times imucal's g.
     let p = inverse(&reference.matrix);
@@ -416,7 +402,7 @@ fn imucal_session_under_free_agrees_with_ferraris() {
     let mut free = plan::free();
     free.rig.set_gravity_m_s2(IMUCAL_GRAVITY);
     let solution = calibrate(&free, &plateaus, &options()).unwrap();
-    let reference = imucal_reference();
+    let reference = accelcal_tests::imucal::reference_model();
     let (value, sigma) = rotation_free(&solution);
     let m = metric_of(&reference);
     let expected = [

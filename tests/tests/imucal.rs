@@ -11,9 +11,7 @@ use accelcal::solve::{Method, SolveOptions};
 use accelcal::{Mat3, Plan, Plateau, Vec3};
 
 const SESSION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/annotated_session.csv");
-const CALIBRATION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/example_cal.json");
-/// The gravity imucal used for this calibration.
-const IMUCAL_GRAVITY: f64 = 9.81;
+use accelcal_tests::imucal::GRAVITY as IMUCAL_GRAVITY;
 const TOLERANCE: f64 = 1e-9;
 
 fn plan() -> Plan {
@@ -24,18 +22,8 @@ fn plan() -> Plan {
 
 /// imucal's result as accelcal parameters: bias, and matrix per g (`K_a·R_a·9.81`).
 fn imucal_expected() -> (Vec3, Mat3) {
-    let text = std::fs::read_to_string(CALIBRATION).unwrap();
-    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let matrix = |name: &str| -> Mat3 {
-        let rows = json[name].as_array().unwrap();
-        std::array::from_fn(|i| std::array::from_fn(|j| rows[i][j].as_f64().unwrap()))
-    };
-    let (k, r) = (matrix("K_a"), matrix("R_a"));
-    let per_g = std::array::from_fn(|i| {
-        std::array::from_fn(|j| (0..3).map(|m| k[i][m] * r[m][j]).sum::<f64>() * IMUCAL_GRAVITY)
-    });
-    let bias = std::array::from_fn(|i| json["b_a"][i].as_f64().unwrap());
-    (bias, per_g)
+    let model = accelcal_tests::imucal::reference_model();
+    (model.bias, model.matrix)
 }
 
 /// The session's six static positions, averaged by its `part` label column.

@@ -4,7 +4,7 @@
 use accelcal::evaluate::{Compensation, evaluate_with};
 use accelcal::plan::{centrifuge12, element_radius};
 use accelcal::simulate::plateaus::{second_order_paper, table2_model, table3_model};
-use accelcal::solve::{Calibration, FitSummary, Method, ModelKind, SolveOptions, lsq, paper};
+use accelcal::solve::{Calibration, Method, ModelKind, SolveOptions, lsq, paper};
 use accelcal::{Plateau, SensorModel};
 use accelcal_tests::oracle::from_plan;
 use accelcal_tests::paper::{model_difference, model_from_table, rows, second_order, tables};

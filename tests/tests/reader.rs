@@ -76,46 +76,46 @@ fn options() -> ReadOptions {
 
 #[test]
 fn delimiters_and_headers() {
-    check(
-        b"t,ux,uy,uz\n0,1,2,3\n0.001,4.5,-5,6e-3\n",
-        options(),
-        "
+    let cases: [(&[u8], &str); 5] = [
+        (
+            &b"t,ux,uy,uz\n0,1,2,3\n0.001,4.5,-5,6e-3\n"[..],
+            "
 ux,uy,uz (named like ux/uy/uz); time from column t (named like a time); comma
 1 2 3 t=0
 4.5 -5 0.006 t=0.001",
-    );
-    check(
-        b"time\tx\ty\tz\n0\t1\t2\t3\n1\t4\t5\t6\n",
-        options(),
-        "
+        ),
+        (
+            &b"time\tx\ty\tz\n0\t1\t2\t3\n1\t4\t5\t6\n"[..],
+            "
 x,y,z (named like x/y/z); time from column time (named like a time); tab
 1 2 3 t=0
 4 5 6 t=1",
-    );
-    check(
-        b"  t   x  y  z\n 0  1 2 3\n0.5 4\t5   6  \n",
-        options(),
-        "
+        ),
+        (
+            &b"  t   x  y  z\n 0  1 2 3\n0.5 4\t5   6  \n"[..],
+            "
 x,y,z (named like x/y/z); time from column t (named like a time); whitespace
 1 2 3 t=0
 4 5 6 t=0.5",
-    );
-    check(
-        b"1,2,3\n4,5,6\n",
-        options(),
-        "
+        ),
+        (
+            &b"1,2,3\n4,5,6\n"[..],
+            "
 column 1,column 2,column 3 (the last three numeric columns (the file has no header)); no time: no column is named like a time and no rate was given; comma
 1 2 3
 4 5 6",
-    );
-    check(
-        b"\"Time [ms]\",\"A\",\"B\",\"C\",\"D\"\n0,9,1,2,3\n2,9,4,5,6\n",
-        options(),
-        "
+        ),
+        (
+            &b"\"Time [ms]\",\"A\",\"B\",\"C\",\"D\"\n0,9,1,2,3\n2,9,4,5,6\n"[..],
+            "
 B,C,D (the last three numeric columns (none are named like ux/uy/uz, x/y/z or acc_x/acc_y/acc_z)); time from column Time [ms] (named like a time), scaled by 0.001 to s; comma
 1 2 3 t=0
 4 5 6 t=0.002",
-    );
+        ),
+    ];
+    for (input, expected) in cases {
+        check(input, options(), expected);
+    }
 }
 
 #[test]

@@ -9,13 +9,12 @@ use accelcal::session::{Session, SessionOptions, SessionResult, calibrate};
 use accelcal::simulate::handheld::{Handheld, HandheldConfig};
 use accelcal::simulate::{Simulation, SimulationConfig};
 use accelcal::solve::{Solution, SolveOptions};
-use accelcal::{Mat3, Plan, SensorModel, Vec3};
+use accelcal::{Plan, Vec3};
 use accelcal_tests::oracle::from_plan;
 use accelcal_tests::rig_sim::{Campaign, campaign_csv, paper_rig};
 
 const IMUCAL_SESSION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/annotated_session.csv");
-const IMUCAL_CAL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/imucal/example_cal.json");
-const IMUCAL_GRAVITY: f64 = 9.81;
+use accelcal_tests::imucal::GRAVITY as IMUCAL_GRAVITY;
 
 /// Sample blocks through a recognising session, as the page's worker feeds them.
 fn recognise_blocks(blocks: &[SampleBlock], gravity: Option<f64>) -> SessionResult {
@@ -93,24 +92,10 @@ fn independent_campaigns_are_recognised() {
     assert_eq!(result.plateaus.len(), 6);
 }
 
-/// imucal's example_cal.json: bias b_a and the output-per-g matrix K_a·R_a·9.81.
-fn imucal_reference() -> (Vec3, Mat3) {
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(IMUCAL_CAL).unwrap()).unwrap();
-    let get = |name: &str, i: usize, j: usize| json[name][i][j].as_f64().unwrap();
-    let matrix = std::array::from_fn(|i| {
-        std::array::from_fn(|j| {
-            (0..3).map(|k| get("K_a", i, k) * get("R_a", k, j)).sum::<f64>() * IMUCAL_GRAVITY
-        })
-    });
-    ([0, 1, 2].map(|i| json["b_a"][i].as_f64().unwrap()), matrix)
-}
-
 /// The bias difference from imucal's as an acceleration (m/s²): K⁻¹·Δb times imucal's g.
 fn bias_error_m_s2(solution: &Solution) -> Vec3 {
-    let (bias, matrix) = imucal_reference();
     // K⁻¹(U − U0) of imucal's model at the fitted bias.
-    let a = SensorModel::linear(bias, matrix).compensate(solution.calibration.model.bias).unwrap();
+    let a = accelcal_tests::imucal::reference_model().compensate(solution.calibration.model.bias).unwrap();
     a.map(|v| v * IMUCAL_GRAVITY)
 }
 

@@ -76,6 +76,11 @@ fn set(object: &Object, key: &str, value: JsValue) -> Result<(), JsError> {
         .map_err(|_| js_error("cannot build a range"))
 }
 
+/// A count (line, column) as a number, or null.
+fn count_or_null(value: Option<u64>) -> JsValue {
+    value.map_or(JsValue::NULL, |v| JsValue::from_f64(v as f64))
+}
+
 fn to_object(range: &ParsedRange) -> Result<JsValue, JsError> {
     let object = Object::new();
     set(&object, "time", Float64Array::from(range.time_s.as_slice()).into())?;
@@ -90,22 +95,14 @@ fn to_object(range: &ParsedRange) -> Result<JsValue, JsError> {
     }
     set(&object, "labelNames", names.into())?;
     set(&object, "lines", JsValue::from_f64(range.lines as f64))?;
-    set(
-        &object,
-        "firstTimeLine",
-        range.first_time_line.map_or(JsValue::NULL, |l| JsValue::from_f64(l as f64)),
-    )?;
+    set(&object, "firstTimeLine", count_or_null(range.first_time_line))?;
     let error = match &range.error {
         None => JsValue::NULL,
         Some(error) => {
             let described = Object::new();
             if let Error::Parse { location, message } = error {
                 set(&described, "line", JsValue::from_f64(location.line as f64))?;
-                set(
-                    &described,
-                    "column",
-                    location.column.map_or(JsValue::NULL, |c| JsValue::from_f64(c as f64)),
-                )?;
+                set(&described, "column", count_or_null(location.column))?;
                 set(&described, "message", JsValue::from_str(message))?;
             } else {
                 set(&described, "message", JsValue::from_str(&error.to_string()))?;

@@ -10,7 +10,7 @@
 //! enabled, the tangential specific force `−α·r_i·(ê_up × ê_in)/g` is added. During handling every
 //! element senses the same gravity vector along a smoothly turning attitude plus vibration.
 
-use super::{SimulationConfig, TrueSegment, Truth, fill_samples, phase_at};
+use super::{SimulationConfig, TrueSegment, Truth, fill_samples, new_block, phase_at};
 use crate::plan::{Rig, element_radius};
 use crate::raw::SampleBlock;
 use crate::{Error, Plan, Result, Vec3};
@@ -255,8 +255,7 @@ impl Simulation {
 
     /// The next block of at most `max_samples` samples (at least 1), or `None` at the end of the log.
     pub fn next_block(&mut self, max_samples: usize) -> Option<SampleBlock> {
-        let mut block = SampleBlock::default();
-        if self.fill_block(&mut block, max_samples) { Some(block) } else { None }
+        new_block(|block| self.fill_block(block, max_samples))
     }
 
     /// As [`Simulation::next_block`], reusing `block`'s buffers. Returns false at the end of the log.

@@ -8,7 +8,7 @@
 //! uniformly over the sphere. Samples are made on demand in sample order, so the output does not depend
 //! on how it is cut into blocks.
 
-use super::{TrueSegment, Truth, fill_samples, phase_at};
+use super::{TrueSegment, Truth, fill_samples, new_block, phase_at};
 use crate::raw::SampleBlock;
 use crate::{Error, Result, SensorModel, Vec3};
 use rand::{RngExt, SeedableRng};
@@ -292,9 +292,9 @@ impl Handheld {
         }
     }
 
+    /// The next block of at most `max_samples` samples (at least 1), or `None` at the end of the log.
     pub fn next_block(&mut self, max_samples: usize) -> Option<SampleBlock> {
-        let mut block = SampleBlock::default();
-        if self.fill_block(&mut block, max_samples) { Some(block) } else { None }
+        new_block(|block| self.fill_block(block, max_samples))
     }
 
     /// As [`Handheld::next_block`], reusing `block`'s buffers. Returns false at the end of the log.

@@ -140,6 +140,12 @@ pub(crate) fn phase_at(mut current: usize, sample: u64, end: impl Fn(usize) -> O
     current
 }
 
+/// A new block filled by `fill`, or `None` when `fill` says the log has ended.
+pub(crate) fn new_block(fill: impl FnOnce(&mut SampleBlock) -> bool) -> Option<SampleBlock> {
+    let mut block = SampleBlock::default();
+    fill(&mut block).then_some(block)
+}
+
 /// Clears `block` and fills it with `count` samples from `first`, each made by `make`; with a rate,
 /// the time column too. False when there is nothing left (`count` is 0).
 pub(crate) fn fill_samples(

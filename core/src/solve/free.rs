@@ -173,23 +173,7 @@ pub fn coverage(directions: &[Vec3]) -> Coverage {
         }
     }
     let design_ratio = if units.len() >= PARAMETERS {
-        let mut design = DMatrix::<f64>::zeros(units.len(), PARAMETERS);
-        for (row, n) in units.iter().enumerate() {
-            let values = [
-                n[0] * n[0],
-                n[1] * n[1],
-                n[2] * n[2],
-                2.0 * n[0] * n[1],
-                2.0 * n[0] * n[2],
-                2.0 * n[1] * n[2],
-                n[0],
-                n[1],
-                n[2],
-            ];
-            for (column, value) in values.iter().enumerate() {
-                design[(row, column)] = *value;
-            }
-        }
+        let design = quadric_design(&units, 1.0);
         let sigma = design.singular_values();
         let max = sigma.max();
         if max > 0.0 { sigma.min() / max } else { 0.0 }
@@ -349,15 +333,11 @@ fn cost(l: &Linearised) -> f64 {
     l.residuals.iter().zip(l.weights.iter()).map(|(r, w)| w * r * r).sum()
 }
 
-/// The algebraic ellipsoid fit: `xᵀAx + 2bᵀx = 1` by linear least squares, then centre and `T`.
-fn algebraic_start(intervals: &[Interval]) -> Option<Parameters> {
-    let n = intervals.len();
-    if n < PARAMETERS {
-        return None;
-    }
-    let mut design = DMatrix::<f64>::zeros(n, PARAMETERS);
-    for (row, interval) in intervals.iter().enumerate() {
-        let x = interval.x;
+/// One row per point of a quadric's design: the six terms of the symmetric `A` (cross terms doubled),
+/// then the three linear terms times `linear`.
+fn quadric_design<P: std::ops::Index<usize, Output = f64>>(points: &[P], linear: f64) -> DMatrix<f64> {
+    let mut design = DMatrix::<f64>::zeros(points.len(), PARAMETERS);
+    for (row, x) in points.iter().enumerate() {
         let values = [
             x[0] * x[0],
             x[1] * x[1],
@@ -365,14 +345,25 @@ fn algebraic_start(intervals: &[Interval]) -> Option<Parameters> {
             2.0 * x[0] * x[1],
             2.0 * x[0] * x[2],
             2.0 * x[1] * x[2],
-            2.0 * x[0],
-            2.0 * x[1],
-            2.0 * x[2],
+            linear * x[0],
+            linear * x[1],
+            linear * x[2],
         ];
         for (column, value) in values.iter().enumerate() {
             design[(row, column)] = *value;
         }
     }
+    design
+}
+
+/// The algebraic ellipsoid fit: `xᵀAx + 2bᵀx = 1` by linear least squares, then centre and `T`.
+fn algebraic_start(intervals: &[Interval]) -> Option<Parameters> {
+    let n = intervals.len();
+    if n < PARAMETERS {
+        return None;
+    }
+    let points: Vec<Vector3<f64>> = intervals.iter().map(|interval| interval.x).collect();
+    let design = quadric_design(&points, 2.0);
     let ones = DVector::from_element(n, 1.0);
     let solution = design.svd(true, true).solve(&ones, 1e-12).ok()?;
     let s = &solution;

@@ -805,17 +805,12 @@ mod tests {
     };
 
     fn max_difference(a: &SensorModel, b: &SensorModel) -> f64 {
-        let mut worst: f64 = 0.0;
-        for i in 0..3 {
-            worst = worst.max((a.bias[i] - b.bias[i]).abs());
-            for j in 0..3 {
-                worst = worst.max((a.matrix[i][j] - b.matrix[i][j]).abs());
-            }
-            if let (Some(x), Some(y)) = (a.second_order, b.second_order) {
-                worst = worst.max((x[i] - y[i]).abs());
-            }
-        }
-        worst
+        let (bias, matrix) = a.largest_differences(b);
+        let k2 = match (a.second_order, b.second_order) {
+            (Some(x), Some(y)) => (0..3).map(|i| (x[i] - y[i]).abs()).fold(0.0, f64::max),
+            _ => 0.0,
+        };
+        bias.max(matrix).max(k2)
     }
 
     fn check_undetermined(plan: &Plan, plateaus: &[Plateau], model: ModelKind, expected: &[&str]) {

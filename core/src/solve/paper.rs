@@ -311,15 +311,7 @@ mod tests {
     use crate::simulate::plateaus::{Physics, plateaus_from_model, table2_model};
 
     fn max_difference(a: &SensorModel, b: &SensorModel) -> (f64, f64) {
-        let mut bias: f64 = 0.0;
-        let mut matrix: f64 = 0.0;
-        for i in 0..3 {
-            bias = bias.max((a.bias[i] - b.bias[i]).abs());
-            for j in 0..3 {
-                matrix = matrix.max((a.matrix[i][j] - b.matrix[i][j]).abs());
-            }
-        }
-        (bias, matrix)
+        a.largest_differences(b)
     }
 
     #[test]

@@ -556,6 +556,20 @@ impl FastLayout {
     }
 }
 
+/// Appends the decimal digits from `at` to `mantissa` (wrapping); returns where they end.
+#[inline(always)]
+fn read_digits(bytes: &[u8], mut at: usize, mantissa: &mut u64) -> usize {
+    while let Some(&b) = bytes.get(at) {
+        let digit = b.wrapping_sub(b'0');
+        if digit > 9 {
+            break;
+        }
+        *mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
+        at += 1;
+    }
+    at
+}
+
 /// Parses `[+-]digits[.digits]` at `at`; the value and where the number ends.
 ///
 /// Exact: with at most 19 digits, a mantissa below 2^53 and at most 22 decimals, both the mantissa
@@ -576,14 +590,7 @@ fn fast_number(bytes: &[u8], mut at: usize, comma: Option<u8>) -> Option<(f64, u
     };
     let mut mantissa: u64 = 0;
     let integer_start = at;
-    while let Some(&b) = bytes.get(at) {
-        let digit = b.wrapping_sub(b'0');
-        if digit > 9 {
-            break;
-        }
-        mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
-        at += 1;
-    }
+    at = read_digits(bytes, at, &mut mantissa);
     let integer_digits = at - integer_start;
     if integer_digits == 0 {
         return None;
@@ -594,14 +601,7 @@ fn fast_number(bytes: &[u8], mut at: usize, comma: Option<u8>) -> Option<(f64, u
     {
         at += 1;
         let fraction_start = at;
-        while let Some(&b) = bytes.get(at) {
-            let digit = b.wrapping_sub(b'0');
-            if digit > 9 {
-                break;
-            }
-            mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
-            at += 1;
-        }
+        at = read_digits(bytes, at, &mut mantissa);
         decimals = at - fraction_start;
         if decimals == 0 {
             return None;
