@@ -4,6 +4,7 @@
 //! conversion from JavaScript checks what the core assumes (finite numbers, known axes, indices in
 //! range), so a malformed object becomes an error and never a panic further in.
 
+use accelcal::formats::calibration_json::{FitFieldsCamel, ModelSelectionDocumentCamel};
 use accelcal::plan::{Centrifuge, Position, Rig, RigUncertainty, SignedAxis};
 use accelcal::plateau::SampleSpan;
 use accelcal::solve::{Calibration, FitSummary, Method, ModelChoice, Solution, SolveOptions, Uncertainty};
@@ -19,7 +20,6 @@ pub struct PlanJs {
     pub rig: RigJs,
     pub positions: Vec<PositionJs>,
     /// The rig's `[rig.uncertainty]` standard uncertainties (k = 1); null when the plan states none.
-    #[serde(default)]
     pub rig_uncertainty: Option<RigUncertaintyJs>,
 }
 
@@ -27,15 +27,10 @@ pub struct PlanJs {
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct RigUncertaintyJs {
-    #[serde(default)]
     pub radius_m: Option<f64>,
-    #[serde(default)]
     pub element_positions_m: Option<f64>,
-    #[serde(default)]
     pub rate_rel: Option<f64>,
-    #[serde(default)]
     pub alignment_deg: Option<f64>,
-    #[serde(default)]
     pub gravity_rel: Option<f64>,
 }
 
@@ -50,7 +45,6 @@ pub enum RigJs {
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct PositionJs {
     pub label: String,
-    #[serde(default)]
     pub toward_centre: Option<String>,
     pub up: String,
     pub steps_g: Vec<f64>,
@@ -150,9 +144,7 @@ impl PlanJs {
 pub struct SpanJs {
     pub start: f64,
     pub end: f64,
-    #[serde(default)]
     pub start_time_s: Option<f64>,
-    #[serde(default)]
     pub end_time_s: Option<f64>,
 }
 
@@ -166,14 +158,10 @@ pub struct PlateauJs {
     pub label: String,
     pub set_g: f64,
     pub mean: Vec3,
-    #[serde(default)]
     pub std: Option<Vec3>,
-    #[serde(default)]
     pub count: Option<f64>,
-    #[serde(default)]
     pub span: Option<SpanJs>,
     /// The rig's measured mean rate (rad/s) over the plateau, when the log carried one.
-    #[serde(default)]
     pub omega_rad_s: Option<f64>,
 }
 
@@ -282,43 +270,14 @@ fn finite(parameter: &str, values: &[f64]) -> Result<()> {
 pub struct ModelJs {
     pub bias: Vec3,
     pub matrix: Mat3,
-    #[serde(default)]
     pub second_order: Option<Vec3>,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase", deny_unknown_fields)]
-pub struct FitJs {
-    pub residual_rms: f64,
-    #[serde(default)]
-    pub chi2_dof: Option<f64>,
-    pub condition: f64,
-    pub plateaus: usize,
-    /// Whether the model passes its χ² test; null when it cannot be tested.
-    #[serde(default)]
-    pub adequate: Option<bool>,
-    /// What the uncertainties rest on (the core's names).
-    #[serde(default)]
-    pub uncertainty_basis: Option<String>,
-    #[serde(default)]
-    pub model_selection: Option<ModelSelectionJs>,
-    #[serde(default)]
-    pub excluded: Vec<ExclusionJs>,
-}
+/// The fit summary: the calibration JSON's `"fit"` member in camelCase, with the page's exclusions.
+pub type FitJs = FitFieldsCamel<ModelSelectionJs, ExclusionJs>;
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase", deny_unknown_fields)]
-pub struct ModelSelectionJs {
-    pub criterion: String,
-    #[serde(default)]
-    pub linear_chi2_dof: Option<f64>,
-    #[serde(default)]
-    pub quadratic_chi2_dof: Option<f64>,
-    pub statistic: Vec3,
-    #[serde(default)]
-    pub threshold: Option<Vec3>,
-    pub chosen: String,
-}
+/// The calibration JSON's `"fit.model_selection"` in camelCase.
+pub type ModelSelectionJs = ModelSelectionDocumentCamel;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
@@ -333,56 +292,34 @@ pub struct ExclusionJs {
     pub reason: String,
 }
 
-impl FitJs {
-    fn from_core(fit: &FitSummary) -> FitJs {
-        FitJs {
-            residual_rms: fit.residual_rms,
-            chi2_dof: fit.chi2_dof,
-            condition: fit.condition,
-            plateaus: fit.plateaus,
-            adequate: fit.adequate,
-            uncertainty_basis: Some(fit.uncertainty_basis.name().to_string()),
-            model_selection: fit.model_selection.as_ref().map(|m| ModelSelectionJs {
-                criterion: m.criterion.name().to_string(),
-                linear_chi2_dof: m.linear_chi2_dof,
-                quadratic_chi2_dof: m.quadratic_chi2_dof,
-                statistic: m.statistic,
-                threshold: m.threshold,
-                chosen: m.chosen.name().to_string(),
-            }),
-            excluded: fit
-                .excluded
-                .iter()
-                .map(|e| ExclusionJs {
-                    plateau: e.plateau,
-                    position: e.position,
-                    set_g: e.set_g,
-                    kind: e.reason.kind().to_string(),
-                    reason: e.reason.describe(),
-                })
-                .collect(),
-        }
-    }
+fn fit_from_core(fit: &FitSummary) -> FitJs {
+    FitJs::from_summary(fit, |e| ExclusionJs {
+        plateau: e.plateau,
+        position: e.position,
+        set_g: e.set_g,
+        kind: e.reason.kind().to_string(),
+        reason: e.reason.describe(),
+    })
+}
 
-    /// The fit summary; the model selection and exclusions are records of how it was made and do
-    /// not come back from the page.
-    fn to_core(&self) -> Result<FitSummary> {
-        let uncertainty_basis = match &self.uncertainty_basis {
-            Some(text) => accelcal::solve::UncertaintyBasis::parse(text).ok_or_else(|| {
-                Error::invalid("fit.uncertaintyBasis", format!("{text:?} is not a known basis"))
-            })?,
-            None => accelcal::solve::UncertaintyBasis::Unknown,
-        };
-        Ok(FitSummary {
-            residual_rms: self.residual_rms,
-            chi2_dof: self.chi2_dof,
-            condition: self.condition,
-            plateaus: self.plateaus,
-            adequate: self.adequate,
-            uncertainty_basis,
-            ..FitSummary::default()
-        })
-    }
+/// The fit summary; the model selection and exclusions are records of how it was made and do not
+/// come back from the page.
+fn fit_to_core(fit: &FitJs) -> Result<FitSummary> {
+    let uncertainty_basis = match &fit.uncertainty_basis {
+        Some(text) => accelcal::solve::UncertaintyBasis::parse(text).ok_or_else(|| {
+            Error::invalid("fit.uncertaintyBasis", format!("{text:?} is not a known basis"))
+        })?,
+        None => accelcal::solve::UncertaintyBasis::Unknown,
+    };
+    Ok(FitSummary {
+        residual_rms: fit.residual_rms,
+        chi2_dof: fit.chi2_dof,
+        condition: fit.condition,
+        plateaus: fit.plateaus,
+        adequate: fit.adequate,
+        uncertainty_basis,
+        ..FitSummary::default()
+    })
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -392,7 +329,6 @@ pub struct CalibrationJs {
     pub model: ModelJs,
     pub output_unit: String,
     pub gravity_m_s2: f64,
-    #[serde(default)]
     pub uncertainty: Option<ModelJs>,
     pub fit: FitJs,
     pub plan: PlanJs,
@@ -414,7 +350,7 @@ impl From<&Calibration> for CalibrationJs {
                 matrix: u.matrix,
                 second_order: u.second_order,
             }),
-            fit: FitJs::from_core(&c.fit),
+            fit: fit_from_core(&c.fit),
             plan: PlanJs::from(&c.plan),
             source: c.source.clone(),
             warnings: c.warnings.clone(),
@@ -459,7 +395,7 @@ impl CalibrationJs {
                 matrix: u.matrix,
                 second_order: u.second_order,
             }),
-            fit: self.fit.to_core()?,
+            fit: fit_to_core(&self.fit)?,
             plan,
             source: self.source.clone(),
             warnings: self.warnings.clone(),
@@ -472,24 +408,17 @@ impl CalibrationJs {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct SolveOptionsJs {
-    #[serde(default)]
     pub method: Option<String>,
-    #[serde(default)]
     pub model: Option<String>,
-    #[serde(default)]
     pub output_unit: Option<String>,
-    #[serde(default)]
     pub source: Option<String>,
     /// Output rails `[low, high]`: plateaus at or beyond them are saturated and left out.
-    #[serde(default)]
     pub rails: Option<[f64; 2]>,
     /// Studentized residual above which a plateau is a candidate outlier (lsq); 0 turns it off.
-    #[serde(default)]
     pub outlier_threshold: Option<f64>,
     /// Plateaus to leave out by hand.
     #[serde(default)]
     pub exclude: Vec<ExcludeJs>,
-    #[serde(default)]
     pub allow_exact: Option<bool>,
 }
 

@@ -46,8 +46,9 @@ pub fn from_js<T: DeserializeOwned>(what: &str, value: JsValue) -> Result<T, JsE
     serde_wasm_bindgen::from_value(value).map_err(|e| js_error(format!("{what}: {e}")))
 }
 
-#[wasm_bindgen(typescript_custom_section)]
-pub const TYPESCRIPT: &'static str = r#"
+/// The TypeScript shapes of the boundary objects, written out by hand; `wasm/tests/typescript.rs`
+/// checks them against the boundary structs.
+pub const TYPESCRIPT: &str = r#"
 /** A vector in the sensor frame: x, y, z. */
 export type Vec3 = [number, number, number];
 /** A 3×3 matrix, row-major; row = output axis, column = input axis. */
@@ -149,11 +150,11 @@ export interface Calibration {
 }
 
 export interface SolveOptions {
-  method?: MethodName;
+  method?: MethodName | null;
   /** "auto" (the default) fits both and chooses by the F test or BIC. */
-  model?: ModelName | "auto";
-  outputUnit?: string;
-  source?: string;
+  model?: ModelName | "auto" | null;
+  outputUnit?: string | null;
+  source?: string | null;
   /** Output rails [low, high]: plateaus at or beyond them are saturated and left out. */
   rails?: [number, number] | null;
   /** When the model fails its χ² test, a plateau above this studentized residual is left out if that makes the test pass (lsq, default 4); 0 turns it off. */
@@ -324,3 +325,6 @@ export interface Solution {
   outliers: number[];
 }
 "#;
+
+#[wasm_bindgen(typescript_custom_section)]
+const TYPESCRIPT_SECTION: &'static str = TYPESCRIPT;

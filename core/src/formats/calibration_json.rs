@@ -111,49 +111,99 @@ pub struct UnitsDocument {
 pub struct UncertaintyDocument {
     pub bias: Vec3,
     pub matrix: Mat3,
-    #[serde(default)]
     pub second_order: Option<Vec3>,
 }
 
-/// The `"fit"` member.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FitDocument {
-    pub residual_rms: f64,
-    #[serde(default)]
-    pub chi2_dof: Option<f64>,
-    pub condition: f64,
-    pub plateaus: usize,
-    /// Whether the model passes its χ² test; null when it cannot be tested.
-    #[serde(default)]
-    pub adequate: Option<bool>,
-    /// What the uncertainties rest on: "plateau variances", "plateau variances scaled for misfit",
-    /// "residual scatter" or "unknown".
-    #[serde(default)]
-    pub uncertainty_basis: Option<String>,
-    #[serde(default)]
-    pub model_selection: Option<ModelSelectionDocument>,
-    #[serde(default)]
-    pub excluded: Vec<ExclusionDocument>,
+twin_structs! {
+    /// The `"fit"` member's shape; `S` is the model selection's, `E` an exclusion's.
+    #[serde(bound(
+        serialize = "S: serde::Serialize, E: serde::Serialize",
+        deserialize = "S: serde::Deserialize<'de>, E: serde::Deserialize<'de>"
+    ))]
+    FitFields / FitFieldsCamel<S, E> {
+        pub residual_rms: f64,
+        pub chi2_dof: Option<f64>,
+        pub condition: f64,
+        pub plateaus: usize,
+        /// Whether the model passes its χ² test; null when it cannot be tested.
+        pub adequate: Option<bool>,
+        /// What the uncertainties rest on: "plateau variances", "plateau variances scaled for misfit",
+        /// "residual scatter" or "unknown".
+        pub uncertainty_basis: Option<String>,
+        pub model_selection: Option<S>,
+        /// The plateaus left out; the page's entries name them by index.
+        #[serde(default)]
+        pub excluded: Vec<E>,
+    }
 }
 
-/// `"fit.model_selection"`: both candidate fits and the choice.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ModelSelectionDocument {
-    /// "F test" or "BIC".
-    pub criterion: String,
-    #[serde(default)]
-    pub linear_chi2_dof: Option<f64>,
-    #[serde(default)]
-    pub quadratic_chi2_dof: Option<f64>,
-    /// Per channel: F statistic, or BIC(linear) − BIC(quadratic).
-    pub statistic: Vec3,
-    /// The F test's 99.9% critical values; null for BIC.
-    #[serde(default)]
-    pub threshold: Option<Vec3>,
-    /// "linear" or "quadratic".
-    pub chosen: String,
+/// The `"fit"` member.
+pub type FitDocument = FitFields<ModelSelectionDocument, ExclusionDocument>;
+
+twin_structs! {
+    /// `"fit.model_selection"`: both candidate fits and the choice.
+    ModelSelectionDocument / ModelSelectionDocumentCamel {
+        /// "F test" or "BIC".
+        pub criterion: String,
+        pub linear_chi2_dof: Option<f64>,
+        pub quadratic_chi2_dof: Option<f64>,
+        /// Per channel: F statistic, or BIC(linear) − BIC(quadratic).
+        pub statistic: Vec3,
+        /// The F test's 99.9% critical values; null for BIC.
+        pub threshold: Option<Vec3>,
+        /// "linear" or "quadratic".
+        pub chosen: String,
+    }
+}
+
+impl From<&ModelSelection> for ModelSelectionDocument {
+    fn from(m: &ModelSelection) -> ModelSelectionDocument {
+        ModelSelectionDocument {
+            criterion: m.criterion.name().to_string(),
+            linear_chi2_dof: m.linear_chi2_dof,
+            quadratic_chi2_dof: m.quadratic_chi2_dof,
+            statistic: m.statistic,
+            threshold: m.threshold,
+            chosen: m.chosen.name().to_string(),
+        }
+    }
+}
+
+impl From<ModelSelectionDocument> for ModelSelectionDocumentCamel {
+    fn from(m: ModelSelectionDocument) -> ModelSelectionDocumentCamel {
+        let ModelSelectionDocument {
+            criterion,
+            linear_chi2_dof,
+            quadratic_chi2_dof,
+            statistic,
+            threshold,
+            chosen,
+        } = m;
+        ModelSelectionDocumentCamel {
+            criterion,
+            linear_chi2_dof,
+            quadratic_chi2_dof,
+            statistic,
+            threshold,
+            chosen,
+        }
+    }
+}
+
+impl<E> FitFieldsCamel<ModelSelectionDocumentCamel, E> {
+    /// The fit summary's figures for JavaScript, with the exclusions made by `exclusion`.
+    pub fn from_summary(fit: &FitSummary, exclusion: impl Fn(&Exclusion) -> E) -> Self {
+        FitFieldsCamel {
+            residual_rms: fit.residual_rms,
+            chi2_dof: fit.chi2_dof,
+            condition: fit.condition,
+            plateaus: fit.plateaus,
+            adequate: fit.adequate,
+            uncertainty_basis: Some(fit.uncertainty_basis.name().to_string()),
+            model_selection: fit.model_selection.as_ref().map(|m| ModelSelectionDocument::from(m).into()),
+            excluded: fit.excluded.iter().map(exclusion).collect(),
+        }
+    }
 }
 
 /// One entry of `"fit.excluded"`.
@@ -168,7 +218,6 @@ pub struct ExclusionDocument {
     /// In words.
     pub reason: String,
     /// For outliers, the studentized residual.
-    #[serde(default)]
     pub studentized: Option<f64>,
 }
 
@@ -183,9 +232,7 @@ pub struct CalibrationDocument {
     pub units: UnitsDocument,
     pub bias: Vec3,
     pub matrix: Mat3,
-    #[serde(default)]
     pub second_order: Option<Vec3>,
-    #[serde(default)]
     pub uncertainty: Option<UncertaintyDocument>,
     pub fit: FitDocument,
     pub plan: PlanDocument,
@@ -241,7 +288,6 @@ pub struct SourceDocument {
     pub file: String,
     pub plan: String,
     pub plateaus: usize,
-    #[serde(default)]
     pub plan_choice: Option<PlanChoiceDocument>,
 }
 
@@ -259,19 +305,12 @@ pub struct Provenance {
 #[serde(deny_unknown_fields)]
 pub struct BudgetRowDocument {
     pub parameter: String,
-    #[serde(default)]
     pub noise: Option<f64>,
-    #[serde(default)]
     pub radius: Option<f64>,
-    #[serde(default)]
     pub element_positions: Option<f64>,
-    #[serde(default)]
     pub rate: Option<f64>,
-    #[serde(default)]
     pub alignment: Option<f64>,
-    #[serde(default)]
     pub gravity: Option<f64>,
-    #[serde(default)]
     pub closed_form_bias: Option<f64>,
 }
 
@@ -297,11 +336,8 @@ pub struct PlateauDocument {
     pub position: String,
     pub set_g: f64,
     pub mean: Vec3,
-    #[serde(default)]
     pub std: Option<Vec3>,
-    #[serde(default)]
     pub count: Option<u64>,
-    #[serde(default)]
     pub omega_rad_s: Option<f64>,
 }
 
@@ -355,14 +391,7 @@ impl CalibrationDocument {
                 plateaus: calibration.fit.plateaus,
                 adequate: calibration.fit.adequate,
                 uncertainty_basis: Some(calibration.fit.uncertainty_basis.name().to_string()),
-                model_selection: calibration.fit.model_selection.as_ref().map(|m| ModelSelectionDocument {
-                    criterion: m.criterion.name().to_string(),
-                    linear_chi2_dof: m.linear_chi2_dof,
-                    quadratic_chi2_dof: m.quadratic_chi2_dof,
-                    statistic: m.statistic,
-                    threshold: m.threshold,
-                    chosen: m.chosen.name().to_string(),
-                }),
+                model_selection: calibration.fit.model_selection.as_ref().map(ModelSelectionDocument::from),
                 excluded: calibration
                     .fit
                     .excluded

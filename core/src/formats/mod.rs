@@ -1,5 +1,33 @@
 //! File formats: bytes or text in, core values out, and back. Serialization lives here, not in the types.
 
+/// Declares one serialized shape as two structs from one field list: the files' (snake_case member
+/// names) and its camelCase twin for JavaScript (the wasm boundary), so the two cannot drift apart.
+/// Type parameters stand for nested shapes that differ between the twins.
+macro_rules! twin_structs {
+    (
+        $(#[$meta:meta])*
+        $snake:ident / $camel:ident $(<$($param:ident),+>)? {
+            $($(#[$field_meta:meta])* pub $field:ident: $type:ty,)*
+        }
+    ) => {
+        #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+        $(#[$meta])*
+        #[serde(deny_unknown_fields)]
+        pub struct $snake $(<$($param),+>)? {
+            $($(#[$field_meta])* pub $field: $type,)*
+        }
+
+        #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+        $(#[$meta])*
+        ///
+        /// The camelCase twin of the file's struct, for JavaScript.
+        #[serde(rename_all = "camelCase", deny_unknown_fields)]
+        pub struct $camel $(<$($param),+>)? {
+            $($(#[$field_meta])* pub $field: $type,)*
+        }
+    };
+}
+
 pub mod calibration_json;
 pub mod imucal_json;
 pub mod permalink;

@@ -241,15 +241,17 @@ impl Simulation {
                 _ => None,
             })
             .collect();
+        let config = &self.config;
         Truth {
-            plan_name: self.plan.name.clone(),
-            model: self.config.model.clone(),
-            noise_std: self.config.noise_std,
-            bias_walk_per_sqrt_hour: self.config.bias_walk_per_sqrt_hour,
-            rate_hz: rate,
-            seed: self.config.seed,
-            total_samples: self.total,
-            segments,
+            bias_walk_per_sqrt_hour: config.bias_walk_per_sqrt_hour,
+            ..Truth::new(
+                &self.plan.name,
+                &config.model,
+                config.noise_std,
+                (rate, self.total),
+                config.seed,
+                segments,
+            )
         }
     }
 

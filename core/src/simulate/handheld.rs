@@ -280,16 +280,14 @@ impl Handheld {
             .enumerate()
             .map(|(k, p)| TrueSegment::hold(k, 0.0, p.start, p.len, rate))
             .collect();
-        Truth {
-            plan_name: "free".to_string(),
-            model: self.config.model.clone(),
-            noise_std: self.config.noise_std,
-            bias_walk_per_sqrt_hour: [0.0; 3],
-            rate_hz: rate,
-            seed: self.config.seed,
-            total_samples: self.total,
+        Truth::new(
+            "free",
+            &self.config.model,
+            self.config.noise_std,
+            (rate, self.total),
+            self.config.seed,
             segments,
-        }
+        )
     }
 
     /// The next block of at most `max_samples` samples (at least 1), or `None` at the end of the log.

@@ -117,6 +117,31 @@ pub struct Truth {
     pub segments: Vec<TrueSegment>,
 }
 
+impl Truth {
+    /// What a log of `total_samples` at `rate_hz` holds, without a bias walk.
+    pub(crate) fn new(
+        plan_name: &str,
+        model: &SensorModel,
+        noise_std: Vec3,
+        (rate_hz, total_samples): (f64, u64),
+        seed: u64,
+        segments: Vec<TrueSegment>,
+    ) -> Truth {
+        let plan_name = plan_name.to_string();
+        let model = model.clone();
+        Truth {
+            plan_name,
+            model,
+            noise_std,
+            bias_walk_per_sqrt_hour: [0.0; 3],
+            rate_hz,
+            seed,
+            total_samples,
+            segments,
+        }
+    }
+}
+
 impl TrueSegment {
     /// A hold of `len` samples from `start`, at `rate_hz`.
     pub(crate) fn hold(position: usize, set_g: f64, start: u64, len: u64, rate_hz: f64) -> TrueSegment {
