@@ -15,6 +15,26 @@ use accelcal::session::{Session, SessionOptions};
 use accelcal::{Plan, Plateau};
 use std::path::Path;
 
+/// What every command that reads a log takes: quiet, how to read the log, how to find its plateaus.
+#[derive(Debug, Clone, clap::Args)]
+pub struct LogArgs {
+    /// No notes or progress on stderr.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub read: ReadArgs,
+    #[command(flatten)]
+    pub detect: DetectArgs,
+}
+
+impl LogArgs {
+    /// Checks the reading and detection flags before any file is read.
+    pub fn validate(&self) -> CliResult {
+        self.read.validate()?;
+        self.detect.validate()
+    }
+}
+
 /// Thresholds of the plateau detector and the assignment; each has a default that suits simulated
 /// campaigns and imucal's real session.
 #[derive(Debug, Clone, Default, clap::Args)]

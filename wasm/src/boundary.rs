@@ -405,7 +405,7 @@ impl CalibrationJs {
     }
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct SolveOptionsJs {
     pub method: Option<String>,
@@ -592,16 +592,7 @@ mod tests {
         let mut plan = PlanJs::from(&preset("tumble6").unwrap());
         plan.rig = RigJs::GravityField { gravity_m_s2: f64::NAN };
         assert!(plan.to_core().unwrap_err().to_string().contains("gravity"));
-        let options = SolveOptionsJs {
-            method: Some("magic".to_string()),
-            model: None,
-            output_unit: None,
-            source: None,
-            rails: None,
-            outlier_threshold: None,
-            exclude: Vec::new(),
-            allow_exact: None,
-        };
+        let options = SolveOptionsJs { method: Some("magic".to_string()), ..SolveOptionsJs::default() };
         assert!(options.to_core().unwrap_err().to_string().contains("method"));
         let options = SolveOptionsJs { method: None, rails: Some([1.0, 0.0]), ..options };
         assert!(options.to_core().unwrap_err().to_string().contains("rails"));

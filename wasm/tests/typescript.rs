@@ -241,12 +241,14 @@ fn check_both<T: Serialize + DeserializeOwned>(ts: &Declarations, name: &str, sa
 /// model selection, uncertainties and residuals.
 fn solution() -> (accelcal::Plan, Vec<accelcal::Plateau>, accelcal::solve::Solution) {
     let mut plan = preset("centrifuge12").unwrap();
+    // Every tolerance stated, so each member of RigUncertainty holds a number.
+    let stated = 1e-4;
     plan.rig_uncertainty = Some(RigUncertainty {
-        radius_m: Some(2e-4),
-        element_positions_m: Some(1e-4),
-        rate_rel: Some(5e-5),
-        alignment_deg: Some(0.05),
-        gravity_rel: Some(1e-5),
+        radius_m: Some(stated),
+        element_positions_m: Some(stated),
+        rate_rel: Some(stated),
+        alignment_deg: Some(stated),
+        gravity_rel: Some(stated),
     });
     let noise = PlateauNoise { std: [1e-3; 3], count: 200, seed: 3 };
     let mut plateaus =
@@ -308,17 +310,7 @@ fn the_typescript_matches_the_boundary_structs() {
     errors.extend(check_both(&ts, "Plateau", &PlateauJs::from_core(&plan, &bare_plateau)));
     let span = SpanJs { start: 0.0, end: 1.0, start_time_s: None, end_time_s: None };
     errors.extend(check_both(&ts, "SampleSpan", &span));
-    let options = SolveOptionsJs {
-        method: None,
-        model: None,
-        output_unit: None,
-        source: None,
-        rails: None,
-        outlier_threshold: None,
-        exclude: Vec::new(),
-        allow_exact: None,
-    };
-    errors.extend(check_both(&ts, "SolveOptions", &options));
+    errors.extend(check_both(&ts, "SolveOptions", &SolveOptionsJs::default()));
     assert!(errors.is_empty(), "the TypeScript and the boundary structs disagree:\n{}", errors.join("\n"));
 }
 

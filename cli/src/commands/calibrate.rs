@@ -3,18 +3,18 @@
 use crate::checks::non_negative;
 use crate::commands::export::ExportArgs;
 use crate::failure::{CliResult, Failure};
-use crate::input::{PlanArgs, ReadArgs, display, split_data_arg};
+use crate::input::{PlanArgs, display, split_data_arg};
 use crate::output::{note, print, write_file};
-use crate::pipeline::{DetectArgs, Plateaus, plateau_table_text, plateaus_of};
+use crate::pipeline::{LogArgs, Plateaus, plateau_table_text, plateaus_of};
 use crate::report::describe;
 use accelcal::export::html_report::Report;
 use accelcal::formats::calibration_json::{
-    PlanChoiceDocument, Provenance, SourceDocument, write_calibration_record,
+    CalibrationExtras, PlanChoiceDocument, Provenance, SourceDocument, write_calibration_record,
 };
 use accelcal::recognise::PlanChoice;
 use accelcal::solve::joint::{Source, merge, sigma_table, solve as solve_joint};
 use accelcal::solve::{Method, ModelChoice, ModelKind, SolveOptions, calibrate};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum MethodArg {
@@ -93,13 +93,8 @@ pub struct Args {
     /// Also write the plateau table that was fitted.
     #[arg(long, value_name = "FILE")]
     pub save_plateaus: Option<PathBuf>,
-    /// No notes or progress on stderr.
-    #[arg(long, short = 'q')]
-    pub quiet: bool,
     #[command(flatten)]
-    pub read: ReadArgs,
-    #[command(flatten)]
-    pub detect: DetectArgs,
+    pub log: LogArgs,
     #[command(flatten)]
     pub exports: ExportArgs,
 }
@@ -160,15 +155,16 @@ fn solve_options(args: &Args, source: String) -> CliResult<SolveOptions> {
 fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
     let (path, file_plan) = split_data_arg(text);
     let spec = args.plan.spec(file_plan.as_deref())?;
-    let found = plateaus_of(&path, &spec, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
-    note(args.quiet || args.json, &found.summary());
+    let found =
+        plateaus_of(&path, &spec, &args.log.read, args.label.as_deref(), &args.log.detect, args.log.quiet)?;
+    note(args.log.quiet || args.json, &found.summary());
     if let Some(choice) = &found.plan_choice {
         note(
-            args.quiet || args.json,
+            args.log.quiet || args.json,
             &format!("accelcal: note: {}: plan {} recognised", path.display(), choice.plan.name),
         );
     }
-    found.warn(args.quiet);
+    found.warn(args.log.quiet);
     found.accept(&path)?;
     Ok((path, found))
 }
@@ -179,8 +175,7 @@ fn choice_document(choice: &Option<PlanChoice>) -> Option<PlanChoiceDocument> {
 
 pub fn run(args: &Args) -> CliResult {
     non_negative("--outlier-threshold", args.outlier_threshold, "")?;
-    args.read.validate()?;
-    args.detect.validate()?;
+    args.log.validate()?;
     if args.data.len() > 1 {
         return run_joint(args);
     }
@@ -210,42 +205,54 @@ pub fn run(args: &Args) -> CliResult {
     solution.calibration.warnings = warnings.clone();
     budgeted.warnings = warnings.clone();
     let calibration = &budgeted;
-    let json = write_calibration_record(calibration, &extras);
-    if let Some(path) = &args.output {
-        write_file(path, json.as_bytes())?;
-        note(args.quiet, &format!("wrote {}", path.display()));
-    }
-    let files = [match &found.plan_choice {
-        Some(choice) => {
-            format!("{} (plan {} recognised: {})", display(&path), choice.plan.name, choice.reason)
-        }
-        None => display(&path),
-    }];
+    let files = [file_label(&path, &found, false)];
     let mut envelope = found.envelope.clone();
     if let Some(trace) = &mut envelope {
         trace.output_unit = calibration.output_unit.clone();
     }
     let report = Report {
-        calibration,
-        title: "",
         plateaus: &found.plateaus,
         residuals: Some(&solution.residuals),
         warnings: &warnings,
         files: &files,
-        comparison: None,
         envelope: envelope.as_ref(),
-        time_series: None,
         budget: extras.budget.as_ref(),
+        ..Report::new(calibration)
     };
-    args.exports.write_with(calibration, &extras, &report, args.quiet)?;
+    let tail = match &found.plan_choice {
+        Some(choice) => format!("\nplan {} recognised: {}\n", choice.plan.name, choice.reason),
+        None => String::new(),
+    };
+    finish(args, &extras, &report, &tail)
+}
+
+/// A data file as the report names it: with the plan recognised for it and why, or (`name_plan`) the
+/// plan given.
+fn file_label(path: &Path, found: &Plateaus, name_plan: bool) -> String {
+    match &found.plan_choice {
+        Some(choice) => {
+            format!("{} (plan {} recognised: {})", display(path), choice.plan.name, choice.reason)
+        }
+        None if name_plan => format!("{} (plan {})", display(path), found.plan.name),
+        None => display(path),
+    }
+}
+
+/// The end of a calibration, of one file or joint: the calibration JSON to `--output`, the exports,
+/// then the JSON (`--json`) or the parameter report followed by `tail` on stdout.
+fn finish(args: &Args, extras: &CalibrationExtras, report: &Report<'_>, tail: &str) -> CliResult {
+    let calibration = report.calibration;
+    let json = write_calibration_record(calibration, extras);
+    if let Some(path) = &args.output {
+        write_file(path, json.as_bytes())?;
+        note(args.log.quiet, &format!("wrote {}", path.display()));
+    }
+    args.exports.write_with(calibration, extras, report, args.log.quiet)?;
     if args.json {
         print(&json)
     } else {
-        let mut text = describe(calibration, &warnings) + &crate::commands::export::scope_lines(&extras);
-        if let Some(choice) = &found.plan_choice {
-            text.push_str(&format!("\nplan {} recognised: {}\n", choice.plan.name, choice.reason));
-        }
-        print(&text)
+        let text = describe(calibration, report.warnings) + &crate::commands::export::scope_lines(extras);
+        print(&(text + tail))
     }
 }
 
@@ -300,41 +307,18 @@ fn run_joint(args: &Args) -> CliResult {
             .collect(),
     };
     extras.provenance = provenance;
-    let json = write_calibration_record(calibration, &extras);
-    if let Some(path) = &args.output {
-        write_file(path, json.as_bytes())?;
-        note(args.quiet, &format!("wrote {}", path.display()));
-    }
-    let files: Vec<String> = read
-        .iter()
-        .map(|(path, found)| match &found.plan_choice {
-            Some(choice) => {
-                format!("{} (plan {} recognised: {})", display(path), choice.plan.name, choice.reason)
-            }
-            None => format!("{} (plan {})", display(path), found.plan.name),
-        })
-        .collect();
+    let files: Vec<String> = read.iter().map(|(path, found)| file_label(path, found, true)).collect();
     let report = Report {
-        calibration,
-        title: "",
         plateaus: &joint.plateaus,
         residuals: Some(&joint.solution.residuals),
         warnings: &warnings,
         files: &files,
-        comparison: None,
-        envelope: None,
-        time_series: None,
         budget: extras.budget.as_ref(),
+        ..Report::new(calibration)
     };
-    args.exports.write_with(calibration, &extras, &report, args.quiet)?;
-    if args.json {
-        print(&json)
-    } else {
-        let mut text = describe(calibration, &warnings) + &crate::commands::export::scope_lines(&extras);
-        text.push_str(
-            "\nJoint fit: each parameter's standard uncertainty with all files, and with each file alone\n",
-        );
-        text.push_str(&sigma_table(&joint));
-        print(&text)
-    }
+    let tail = format!(
+        "\nJoint fit: each parameter's standard uncertainty with all files, and with each file alone\n{}",
+        sigma_table(&joint)
+    );
+    finish(args, &extras, &report, &tail)
 }

@@ -623,15 +623,8 @@ impl CalibrationDocument {
     /// The calibration, after checking every value.
     pub fn to_calibration(&self) -> Result<Calibration> {
         check_header(Some(&serde_json::Value::from(self.format.clone())), Some(&self.version.into()))?;
-        let method = Method::parse(&self.method).ok_or_else(|| {
-            Error::invalid(
-                "method",
-                format!("\"{}\" is not one of lsq, paper, ferraris, ellipsoid", self.method),
-            )
-        })?;
-        let kind = ModelKind::parse(&self.model).ok_or_else(|| {
-            Error::invalid("model", format!("\"{}\" is not one of linear, quadratic", self.model))
-        })?;
+        let method = named("method", &self.method, Method::parse, "one of lsq, paper, ferraris, ellipsoid")?;
+        let kind = model_kind("model", &self.model)?;
         match (kind, self.second_order.is_some()) {
             (ModelKind::Linear, true) => {
                 return Err(Error::invalid("second_order", "must be null for a linear model"));
@@ -702,18 +695,13 @@ impl CalibrationDocument {
         let model_selection = match &fit.model_selection {
             None => None,
             Some(m) => {
-                let criterion = SelectionCriterion::parse(&m.criterion).ok_or_else(|| {
-                    Error::invalid(
-                        "fit.model_selection.criterion",
-                        format!("\"{}\" is not \"F test\" or \"BIC\"", m.criterion),
-                    )
-                })?;
-                let chosen = ModelKind::parse(&m.chosen).ok_or_else(|| {
-                    Error::invalid(
-                        "fit.model_selection.chosen",
-                        format!("\"{}\" is not one of linear, quadratic", m.chosen),
-                    )
-                })?;
+                let criterion = named(
+                    "fit.model_selection.criterion",
+                    &m.criterion,
+                    SelectionCriterion::parse,
+                    "\"F test\" or \"BIC\"",
+                )?;
+                let chosen = model_kind("fit.model_selection.chosen", &m.chosen)?;
                 check_finite("fit.model_selection.statistic", &m.statistic)?;
                 Some(ModelSelection {
                     criterion,
@@ -771,6 +759,16 @@ impl CalibrationDocument {
         calibration.validate()?;
         Ok(calibration)
     }
+}
+
+/// A name read with `parse`; the error names the member (`parameter`) and the `choices`.
+fn named<T>(parameter: &str, text: &str, parse: impl Fn(&str) -> Option<T>, choices: &str) -> Result<T> {
+    parse(text).ok_or_else(|| Error::invalid(parameter, format!("\"{text}\" is not {choices}")))
+}
+
+/// A model name: linear or quadratic; `parameter` names the member in the error.
+fn model_kind(parameter: &str, text: &str) -> Result<ModelKind> {
+    named(parameter, text, ModelKind::parse, "one of linear, quadratic")
 }
 
 fn prefix_plan(error: Error) -> Error {

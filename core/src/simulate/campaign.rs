@@ -10,7 +10,10 @@
 //! enabled, the tangential specific force `−α·r_i·(ê_up × ê_in)/g` is added. During handling every
 //! element senses the same gravity vector along a smoothly turning attitude plus vibration.
 
-use super::{SimulationConfig, TrueSegment, Truth, fill_samples, new_block, phase_at};
+use super::{
+    SimulationConfig, TrueSegment, Truth, check_model, check_noise, check_rate, fill_samples, new_block,
+    phase_at,
+};
 use crate::plan::{Rig, element_radius};
 use crate::raw::SampleBlock;
 use crate::{Error, Plan, Result, Vec3};
@@ -149,12 +152,7 @@ impl Simulation {
     /// Builds the schedule of `plan` under `config`.
     pub fn new(plan: &Plan, config: &SimulationConfig) -> Result<Simulation> {
         plan.validate()?;
-        if !(config.rate_hz.is_finite() && config.rate_hz > 0.0) {
-            return Err(Error::invalid(
-                "rate",
-                format!("must be a positive number of Hz, got {}", config.rate_hz),
-            ));
-        }
+        check_rate(config.rate_hz)?;
         for (name, value) in [
             ("hold", config.hold_s),
             ("ramp", config.ramp_s),
@@ -165,20 +163,12 @@ impl Simulation {
         ] {
             check_duration(name, value)?;
         }
+        check_noise(&config.noise_std)?;
         let finite = |v: &Vec3| v.iter().all(|x| x.is_finite());
-        if !(finite(&config.noise_std) && config.noise_std.iter().all(|&s| s >= 0.0)) {
-            return Err(Error::invalid("noise", "must be finite and ≥ 0 per channel"));
-        }
         if !finite(&config.bias_walk_per_sqrt_hour) || !config.vibration_g.is_finite() {
             return Err(Error::invalid("bias walk or vibration", "must be finite"));
         }
-        let model = &config.model;
-        if !(finite(&model.bias)
-            && model.matrix.iter().all(finite)
-            && model.second_order.as_ref().is_none_or(finite))
-        {
-            return Err(Error::invalid("model", "contains a value that is not finite"));
-        }
+        check_model(&config.model)?;
         let per_position =
             config.hold_s.max(config.rest_s) * 8.0 + config.ramp_s * 8.0 + config.pause_s + config.handling_s;
         let estimate = per_position * config.rate_hz * plan.step_count().max(plan.positions.len()) as f64;

@@ -8,7 +8,7 @@
 //! uniformly over the sphere. Samples are made on demand in sample order, so the output does not depend
 //! on how it is cut into blocks.
 
-use super::{TrueSegment, Truth, fill_samples, new_block, phase_at};
+use super::{TrueSegment, Truth, check_model, check_noise, check_rate, fill_samples, new_block, phase_at};
 use crate::raw::SampleBlock;
 use crate::{Error, Result, SensorModel, Vec3};
 use rand::{RngExt, SeedableRng};
@@ -175,12 +175,7 @@ fn random_unit(rng: &mut Pcg64Mcg) -> Vec3 {
 
 impl Handheld {
     pub fn new(config: &HandheldConfig) -> Result<Handheld> {
-        if !(config.rate_hz.is_finite() && config.rate_hz > 0.0) {
-            return Err(Error::invalid(
-                "rate",
-                format!("must be a positive number of Hz, got {}", config.rate_hz),
-            ));
-        }
+        check_rate(config.rate_hz)?;
         for (name, value) in [
             ("hold", config.hold_s),
             ("move", config.move_s),
@@ -194,15 +189,8 @@ impl Handheld {
                 return Err(Error::invalid(name, format!("must be a finite number ≥ 0, got {value}")));
             }
         }
-        if !config.noise_std.iter().all(|s| s.is_finite() && *s >= 0.0) {
-            return Err(Error::invalid("noise", "must be finite and ≥ 0 per channel"));
-        }
-        let model = &config.model;
-        if !(model.bias.iter().chain(model.matrix.iter().flatten()).all(|v| v.is_finite())
-            && model.second_order.is_none_or(|k| k.iter().all(|v| v.is_finite())))
-        {
-            return Err(Error::invalid("model", "contains a value that is not finite"));
-        }
+        check_noise(&config.noise_std)?;
+        check_model(&config.model)?;
         if config.orientations == 0 {
             return Err(Error::invalid("orientations", "must be at least 1"));
         }

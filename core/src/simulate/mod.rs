@@ -156,6 +156,35 @@ impl TrueSegment {
     }
 }
 
+/// A simulated log's sample rate: positive and finite.
+pub(crate) fn check_rate(rate_hz: f64) -> crate::Result<()> {
+    if rate_hz.is_finite() && rate_hz > 0.0 {
+        Ok(())
+    } else {
+        Err(crate::Error::invalid("rate", format!("must be a positive number of Hz, got {rate_hz}")))
+    }
+}
+
+/// A simulated sensor's white noise per channel: finite and ≥ 0.
+pub(crate) fn check_noise(noise_std: &Vec3) -> crate::Result<()> {
+    if noise_std.iter().all(|s| s.is_finite() && *s >= 0.0) {
+        Ok(())
+    } else {
+        Err(crate::Error::invalid("noise", "must be finite and ≥ 0 per channel"))
+    }
+}
+
+/// A simulated sensor's model: every parameter finite.
+pub(crate) fn check_model(model: &SensorModel) -> crate::Result<()> {
+    let parameters =
+        model.bias.iter().chain(model.matrix.iter().flatten()).chain(model.second_order.iter().flatten());
+    if parameters.into_iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(crate::Error::invalid("model", "contains a value that is not finite"))
+    }
+}
+
 /// The phase holding `sample`, moving forward from `current`; `end(i)` is one past the last sample of
 /// phase `i`, `None` past the last phase.
 pub(crate) fn phase_at(mut current: usize, sample: u64, end: impl Fn(usize) -> Option<u64>) -> usize {
