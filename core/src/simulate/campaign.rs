@@ -10,7 +10,10 @@
 //! enabled, the tangential specific force `−α·r_i·(ê_up × ê_in)/g` is added. During handling every
 //! element senses the same gravity vector along a smoothly turning attitude plus vibration.
 
-use super::{SimulationConfig, TrueSegment, Truth};
+use super::{
+    SimulationConfig, TrueSegment, Truth, check_model, check_noise, check_rate, fill_samples, new_block,
+    phase_at,
+};
 use crate::plan::{Rig, element_radius};
 use crate::raw::SampleBlock;
 use crate::{Error, Plan, Result, Vec3};
@@ -149,12 +152,7 @@ impl Simulation {
     /// Builds the schedule of `plan` under `config`.
     pub fn new(plan: &Plan, config: &SimulationConfig) -> Result<Simulation> {
         plan.validate()?;
-        if !(config.rate_hz.is_finite() && config.rate_hz > 0.0) {
-            return Err(Error::invalid(
-                "rate",
-                format!("must be a positive number of Hz, got {}", config.rate_hz),
-            ));
-        }
+        check_rate(config.rate_hz)?;
         for (name, value) in [
             ("hold", config.hold_s),
             ("ramp", config.ramp_s),
@@ -165,20 +163,12 @@ impl Simulation {
         ] {
             check_duration(name, value)?;
         }
+        check_noise(&config.noise_std)?;
         let finite = |v: &Vec3| v.iter().all(|x| x.is_finite());
-        if !(finite(&config.noise_std) && config.noise_std.iter().all(|&s| s >= 0.0)) {
-            return Err(Error::invalid("noise", "must be finite and ≥ 0 per channel"));
-        }
         if !finite(&config.bias_walk_per_sqrt_hour) || !config.vibration_g.is_finite() {
             return Err(Error::invalid("bias walk or vibration", "must be finite"));
         }
-        let model = &config.model;
-        if !(finite(&model.bias)
-            && model.matrix.iter().all(finite)
-            && model.second_order.as_ref().is_none_or(finite))
-        {
-            return Err(Error::invalid("model", "contains a value that is not finite"));
-        }
+        check_model(&config.model)?;
         let per_position =
             config.hold_s.max(config.rest_s) * 8.0 + config.ramp_s * 8.0 + config.pause_s + config.handling_s;
         let estimate = per_position * config.rate_hz * plan.step_count().max(plan.positions.len()) as f64;
@@ -235,74 +225,50 @@ impl Simulation {
             .phases
             .iter()
             .filter_map(|phase| match phase.kind {
-                PhaseKind::Hold { position, set_g, step: true } => Some(TrueSegment {
-                    position,
-                    set_g,
-                    start: phase.start,
-                    end: phase.start + phase.len,
-                    start_time_s: phase.start as f64 / rate,
-                    end_time_s: (phase.start + phase.len).saturating_sub(1) as f64 / rate,
-                }),
+                PhaseKind::Hold { position, set_g, step: true } => {
+                    Some(TrueSegment::hold(position, set_g, phase.start, phase.len, rate))
+                }
                 _ => None,
             })
             .collect();
+        let config = &self.config;
         Truth {
-            plan_name: self.plan.name.clone(),
-            model: self.config.model.clone(),
-            noise_std: self.config.noise_std,
-            bias_walk_per_sqrt_hour: self.config.bias_walk_per_sqrt_hour,
-            rate_hz: rate,
-            seed: self.config.seed,
-            total_samples: self.total,
-            segments,
+            bias_walk_per_sqrt_hour: config.bias_walk_per_sqrt_hour,
+            ..Truth::new(
+                &self.plan.name,
+                &config.model,
+                config.noise_std,
+                (rate, self.total),
+                config.seed,
+                segments,
+            )
         }
     }
 
     /// The next block of at most `max_samples` samples (at least 1), or `None` at the end of the log.
     pub fn next_block(&mut self, max_samples: usize) -> Option<SampleBlock> {
-        let mut block = SampleBlock::default();
-        if self.fill_block(&mut block, max_samples) { Some(block) } else { None }
+        new_block(|block| self.fill_block(block, max_samples))
     }
 
     /// As [`Simulation::next_block`], reusing `block`'s buffers. Returns false at the end of the log.
     pub fn fill_block(&mut self, block: &mut SampleBlock, max_samples: usize) -> bool {
-        let count = (max_samples.max(1) as u64).min(self.remaining()) as usize;
-        block.first_sample = self.cursor;
-        block.time_s.clear();
-        block.labels.clear();
-        for channel in &mut block.channels {
-            channel.clear();
-            channel.reserve(count);
-        }
-        if count == 0 {
-            return false;
-        }
-        if self.config.time_column {
-            block.time_s.reserve(count);
-        }
-        let rate = self.config.rate_hz;
-        for _ in 0..count {
-            let sample = self.cursor;
-            while self.phase + 1 < self.phases.len()
-                && sample >= self.phases[self.phase].start + self.phases[self.phase].len
-            {
-                self.phase += 1;
-            }
-            let clean = self.clean_output(sample);
-            for (channel, values) in block.channels.iter_mut().enumerate() {
-                self.bias_offset[channel] +=
-                    self.walk_step[channel] * self.noise.sample::<f64, _>(StandardNormal);
-                let noise: f64 = self.noise.sample(StandardNormal);
-                values.push(
-                    clean[channel] + self.bias_offset[channel] + self.config.noise_std[channel] * noise,
-                );
-            }
-            if self.config.time_column {
-                block.time_s.push(sample as f64 / rate);
-            }
-            self.cursor += 1;
-        }
-        true
+        let (first, count) = (self.cursor, (max_samples.max(1) as u64).min(self.remaining()) as usize);
+        let time_rate = self.config.time_column.then_some(self.config.rate_hz);
+        let filled = fill_samples(block, first, count, time_rate, |sample| self.next_sample(sample));
+        self.cursor += count as u64;
+        filled
+    }
+
+    /// The output at `sample`, the next one, with its noise and bias walk.
+    fn next_sample(&mut self, sample: u64) -> Vec3 {
+        self.phase = phase_at(self.phase, sample, |i| self.phases.get(i).map(|p| p.start + p.len));
+        let clean = self.clean_output(sample);
+        [0, 1, 2].map(|channel| {
+            self.bias_offset[channel] +=
+                self.walk_step[channel] * self.noise.sample::<f64, _>(StandardNormal);
+            let noise: f64 = self.noise.sample(StandardNormal);
+            clean[channel] + self.bias_offset[channel] + self.config.noise_std[channel] * noise
+        })
     }
 
     /// Noiseless output at `sample` in the current phase.

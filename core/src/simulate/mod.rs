@@ -20,6 +20,7 @@ pub mod plateaus;
 
 pub use campaign::{Phase, PhaseKind, Simulation};
 
+use crate::raw::SampleBlock;
 use crate::{SensorModel, Vec3};
 
 /// Parameters of a simulated calibration campaign.
@@ -114,4 +115,121 @@ pub struct Truth {
     pub total_samples: u64,
     /// The steady holds of the plan's steps, in log order.
     pub segments: Vec<TrueSegment>,
+}
+
+impl Truth {
+    /// What a log of `total_samples` at `rate_hz` holds, without a bias walk.
+    pub(crate) fn new(
+        plan_name: &str,
+        model: &SensorModel,
+        noise_std: Vec3,
+        (rate_hz, total_samples): (f64, u64),
+        seed: u64,
+        segments: Vec<TrueSegment>,
+    ) -> Truth {
+        let plan_name = plan_name.to_string();
+        let model = model.clone();
+        Truth {
+            plan_name,
+            model,
+            noise_std,
+            bias_walk_per_sqrt_hour: [0.0; 3],
+            rate_hz,
+            seed,
+            total_samples,
+            segments,
+        }
+    }
+}
+
+impl TrueSegment {
+    /// A hold of `len` samples from `start`, at `rate_hz`.
+    pub(crate) fn hold(position: usize, set_g: f64, start: u64, len: u64, rate_hz: f64) -> TrueSegment {
+        TrueSegment {
+            position,
+            set_g,
+            start,
+            end: start + len,
+            start_time_s: start as f64 / rate_hz,
+            end_time_s: (start + len).saturating_sub(1) as f64 / rate_hz,
+        }
+    }
+}
+
+/// A simulated log's sample rate: positive and finite.
+pub(crate) fn check_rate(rate_hz: f64) -> crate::Result<()> {
+    if rate_hz.is_finite() && rate_hz > 0.0 {
+        Ok(())
+    } else {
+        Err(crate::Error::invalid("rate", format!("must be a positive number of Hz, got {rate_hz}")))
+    }
+}
+
+/// A simulated sensor's white noise per channel: finite and ≥ 0.
+pub(crate) fn check_noise(noise_std: &Vec3) -> crate::Result<()> {
+    if noise_std.iter().all(|s| s.is_finite() && *s >= 0.0) {
+        Ok(())
+    } else {
+        Err(crate::Error::invalid("noise", "must be finite and ≥ 0 per channel"))
+    }
+}
+
+/// A simulated sensor's model: every parameter finite.
+pub(crate) fn check_model(model: &SensorModel) -> crate::Result<()> {
+    let parameters =
+        model.bias.iter().chain(model.matrix.iter().flatten()).chain(model.second_order.iter().flatten());
+    if parameters.into_iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(crate::Error::invalid("model", "contains a value that is not finite"))
+    }
+}
+
+/// The phase holding `sample`, moving forward from `current`; `end(i)` is one past the last sample of
+/// phase `i`, `None` past the last phase.
+pub(crate) fn phase_at(mut current: usize, sample: u64, end: impl Fn(usize) -> Option<u64>) -> usize {
+    while end(current + 1).is_some() && end(current).is_some_and(|e| sample >= e) {
+        current += 1;
+    }
+    current
+}
+
+/// A new block filled by `fill`, or `None` when `fill` says the log has ended.
+pub(crate) fn new_block(fill: impl FnOnce(&mut SampleBlock) -> bool) -> Option<SampleBlock> {
+    let mut block = SampleBlock::default();
+    fill(&mut block).then_some(block)
+}
+
+/// Clears `block` and fills it with `count` samples from `first`, each made by `make`; with a rate,
+/// the time column too. False when there is nothing left (`count` is 0).
+pub(crate) fn fill_samples(
+    block: &mut SampleBlock,
+    first: u64,
+    count: usize,
+    time_rate_hz: Option<f64>,
+    mut make: impl FnMut(u64) -> Vec3,
+) -> bool {
+    block.first_sample = first;
+    block.time_s.clear();
+    block.labels.clear();
+    for channel in &mut block.channels {
+        channel.clear();
+        channel.reserve(count);
+    }
+    if count == 0 {
+        return false;
+    }
+    if time_rate_hz.is_some() {
+        block.time_s.reserve(count);
+    }
+    for sample in first..first + count as u64 {
+        let values = make(sample);
+        for (channel, value) in block.channels.iter_mut().zip(values) {
+            channel.push(value);
+        }
+        if let Some(rate) = time_rate_hz {
+            block.time_s.push(sample as f64 / rate);
+        }
+    }
+    true
 }
