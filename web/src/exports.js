@@ -4,7 +4,7 @@
 
 import * as wasm from "../pkg/accelcal_wasm.js";
 import { $, inputEl, messageOf } from "./dom.js";
-import { download } from "./download.js";
+import { download, MEMORY_WARNING_BYTES, openSaveStream } from "./download.js";
 import { formatBytes, safeFileStem } from "./format.js";
 import { runJob } from "./jobs.js";
 import { readOptions, solveOptions } from "./options.js";
@@ -138,6 +138,48 @@ async function certificate(say) {
   throw new Error("a certificate needs a calibration computed in this page (its budget and plateaus)");
 }
 
+/**
+ * The compensated CSV of the current log, made in the worker slice by slice: written to disk as it is
+ * made where the browser has the File System Access API, else collected as Blob parts and downloaded,
+ * with a warning when that holds more than 1 GB in memory.
+ * @param {import("./types.js").CalibrationItem} item
+ * @param {HTMLElement} status
+ */
+async function compensatedCsv(item, status) {
+  const dataset = state.dataset;
+  if (!dataset || !dataset.file) throw new Error("no log to compensate");
+  const file = dataset.file;
+  const name = `${safeFileStem(dataset.name)}.compensated.csv`;
+  /** @type {import("./download.js").SaveStream | null} */
+  let target = null;
+  try {
+    target = await openSaveStream(name, "text/csv", "Compensated CSV", ".csv");
+  } catch (error) {
+    if (error instanceof DOMException && error.name === "AbortError") {
+      status.textContent = "Not saved: the save dialog was closed.";
+      return;
+    }
+    throw error;
+  }
+  const how = target ? `writing ${target.name} to disk as it is made`
+    : "held in memory until it is saved (this browser cannot write a file as it is made)";
+  const big = !target && file.size > MEMORY_WARNING_BYTES
+    ? ` Warning: a ${formatBytes(file.size)} log makes a CSV of more than 1 GB, all of it in memory.` : "";
+  status.textContent = `Compensating: ${how}.${big}`;
+  const job = runJob({ type: "compensate", file, calibration: item.calibration, options: readOptions(),
+    sink: target ? target.stream : null }, (p) => {
+    status.textContent = `Compensating ${formatBytes(p.bytes)} of ${formatBytes(p.total)}: ${how}.${big}`;
+  }, target ? [target.stream] : []);
+  const result = (await job.promise).result;
+  if (target) {
+    status.textContent = `Wrote ${target.name} (${formatBytes(result.written || 0)}) to disk as it was made.`;
+    return;
+  }
+  if (!result.blob) throw new Error("the worker sent no CSV");
+  download(name, result.blob, "text/csv");
+  status.textContent += ` It was held in memory until saved${result.warning ? `: warning, ${result.warning}` : ""}.`;
+}
+
 /** @param {string} kind */
 async function exportAction(kind) {
   const item = activeItem();
@@ -170,17 +212,7 @@ async function exportAction(kind) {
       const html = await certificate((text) => { status.textContent = text; });
       download(`${stem}.certificate.html`, html, "text/html");
     } else if (kind === "compensated-csv") {
-      const dataset = state.dataset;
-      if (!dataset || !dataset.file) throw new Error("no log to compensate");
-      status.textContent = "Compensating…";
-      const job = runJob({ type: "compensate", file: dataset.file, calibration: item.calibration,
-        options: readOptions() }, (p) => {
-        status.textContent = `Compensating ${formatBytes(p.bytes)} of ${formatBytes(p.total)}…`;
-      });
-      const message = await job.promise;
-      const blob = message.result.blob;
-      if (!blob) throw new Error("the worker sent no CSV");
-      download(`${safeFileStem(dataset.name)}.compensated.csv`, blob, "text/csv");
+      await compensatedCsv(item, status);
     }
   } catch (error) {
     status.textContent = `Export failed: ${messageOf(error)}`;

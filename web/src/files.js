@@ -11,7 +11,8 @@ import { planError, showPlan } from "./plan-editor.js";
 import { addCalibration, currentPlan, removeCalibrations, state } from "./state.js";
 import { unitOfRaw, guessUnit } from "./units.js";
 import { leaveReadonly } from "./share.js";
-import { refresh, resolveDataset, selectEntry } from "./pipeline.js";
+import { jointInputsChanged, setupJoint } from "./joint.js";
+import { rereadNote, resolveDataset, selectEntry } from "./pipeline.js";
 import { showTab } from "./tabs.js";
 
 /** @typedef {import("./types.js").FileEntry} FileEntry */
@@ -68,8 +69,9 @@ export function addFileEntry(file, origin) {
   planMode.addEventListener("change", () => {
     entry.planMode = planMode.value === "auto" ? "auto" : "plan";
     if (entry.status === "loading") return;
-    state.selected = entry.id;
-    parseLog(entry).catch((e) => failEntry(entry, messageOf(e)));
+    // In a joint fit the file's new plan refits the joint; otherwise the file is shown.
+    if (!state.joint) state.selected = entry.id;
+    parseLog(entry, true).catch((e) => failEntry(entry, messageOf(e)));
   });
   select.addEventListener("click", () => selectEntry(entry));
   remove.addEventListener("click", () => removeEntry(entry));
@@ -131,8 +133,9 @@ export function failEntry(entry, message) {
   entry.job = null;
   removeCalibrations((c) => c.entryId === entry.id);
   setStatus(`${entry.name} failed: ${message}`);
+  rereadNote("");
   if (state.selected === entry.id) selectEntry(entry);
-  else refresh();
+  else jointInputsChanged();
 }
 
 /**
@@ -152,8 +155,10 @@ export function removeEntry(entry) {
     state.datasetError = null;
     state.solveError = null;
   }
-  setStatus(`Removed ${entry.name}.`);
-  refresh();
+  // A removed file drops out of a shown joint fit.
+  jointInputsChanged();
+  if (!state.joint) setStatus(`Removed ${entry.name}.`);
+  else if (state.dataset) setStatus(`Removed ${entry.name}: the joint fit is now of the files left.`);
   const focusTarget = next ? next.querySelector("button.file-name") : null;
   if (focusTarget instanceof HTMLElement) focusTarget.focus();
   else inputEl("file-input").focus();
@@ -266,10 +271,12 @@ async function loadFile(entry) {
 
 /**
  * Reads a raw log in the worker with the current plan and settings; the entry shows the progress.
- * A failure is thrown (the caller marks the entry).
+ * A failure is thrown (the caller marks the entry). `again`: a re-read for new settings or a new plan,
+ * which the Detection view announces with its own progress bar (the first pass keeps no samples).
  * @param {FileEntry} entry
+ * @param {boolean} [again]
  */
-export async function parseLog(entry) {
+export async function parseLog(entry, again = false) {
   const view = entry.view;
   entry.status = "loading";
   entry.error = null;
@@ -277,9 +284,15 @@ export async function parseLog(entry) {
   fileMeta(entry, "reading…");
   const started = performance.now();
   const options = sessionOptions(entry.planMode === "auto");
+  const rereading = (/** @type {number} */ bytes) => rereadNote(`Reading ${entry.name} again with the new `
+    + "settings: the first pass kept its plateaus, envelope and a preview, not the samples, so detection reads "
+    + `the whole file again (${formatBytes(bytes)} of ${formatBytes(entry.file.size)}).`,
+  entry.file.size > 0 ? bytes / entry.file.size : 1);
+  if (again) rereading(0);
   const job = runJob({ type: "parse", file: entry.file, options }, (p) => {
     view.bar.value = p.total > 0 ? p.bytes / p.total : 0;
     fileMeta(entry, `${p.phase} ${formatBytes(p.bytes)} of ${formatBytes(p.total)}`);
+    if (again) rereading(p.bytes);
   });
   entry.job = job.id;
   view.cancel.onclick = () => cancelJob(job.id);
@@ -289,6 +302,7 @@ export async function parseLog(entry) {
     message = await job.promise;
   } catch (error) {
     entry.job = null;
+    if (again) rereadNote("");
     if (!state.files.includes(entry)) return;
     if (messageOf(error) === CANCELLED) {
       entry.status = "cancelled";
@@ -297,7 +311,7 @@ export async function parseLog(entry) {
       fileMeta(entry, "cancelled");
       setStatus(`Cancelled reading ${entry.name}.`);
       if (state.selected === entry.id) selectEntry(entry);
-      else renderEntry(entry);
+      else jointInputsChanged();
       return;
     }
     throw error;
@@ -317,11 +331,16 @@ export async function parseLog(entry) {
   const timings = /** @type {{ accelcalTimings?: Record<string, { seconds: number, bytes: number }> }} */ (
     /** @type {unknown} */ (window));
   timings.accelcalTimings = { ...(timings.accelcalTimings || {}), [entry.name]: { seconds, bytes: entry.file.size } };
+  if (again) {
+    rereadNote(`Read ${entry.name} again (the whole file, ${formatBytes(entry.file.size)}) in ${seconds.toFixed(2)} s `
+      + "with the new settings: the first pass keeps no samples to detect on.");
+  }
   if (state.selected === entry.id) selectEntry(entry);
-  else renderEntry(entry);
+  else jointInputsChanged();
 }
 
 export function setupFiles() {
+  setupJoint();
   const input = inputEl("file-input");
   input.addEventListener("change", () => {
     if (input.files) handleFiles([...input.files]);

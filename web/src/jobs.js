@@ -14,7 +14,7 @@
 /**
  * What a finished job posts: the result, and for the example the simulated file.
  * @typedef {object} JobDone
- * @property {RawResult & { blob?: Blob }} result
+ * @property {RawResult & { blob?: Blob, written?: number, warning?: string | null }} result
  * @property {File} [file]
  * @property {number} [seconds]
  */
@@ -73,18 +73,19 @@ function getWorker() {
 }
 
 /**
- * Starts a job.
+ * Starts a job; `transfer` lists what moves to the worker (a WritableStream to write into).
  * @param {Record<string, unknown>} message
  * @param {(progress: Progress) => void} [onProgress]
+ * @param {Transferable[]} [transfer]
  * @returns {{ id: number, promise: Promise<JobDone> }}
  */
-export function runJob(message, onProgress) {
+export function runJob(message, onProgress, transfer = []) {
   const id = jobCounter++;
   /** @type {Promise<JobDone>} */
   const promise = new Promise((resolve, reject) => {
     jobs.set(id, { resolve, reject, onProgress });
   });
-  getWorker().postMessage({ ...message, id });
+  getWorker().postMessage({ ...message, id }, transfer);
   return { id, promise };
 }
 

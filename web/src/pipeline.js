@@ -3,7 +3,7 @@
 // that redraws the views after any change. An error clears everything it invalidates.
 
 import * as wasm from "../pkg/accelcal_wasm.js";
-import { inputEl, messageOf, setStatus } from "./dom.js";
+import { $, inputEl, messageOf, setStatus, typed } from "./dom.js";
 import { parseLog, failEntry, renderEntry } from "./files.js";
 import { model, solveOptions } from "./options.js";
 import { showPlan } from "./plan-editor.js";
@@ -15,14 +15,17 @@ import { renderDetection } from "./views/detection.js";
 import { ensurePlots } from "./views/plots.js";
 import { renderResults } from "./views/results.js";
 import { renderExport } from "./exports.js";
+import { renderJointControl, renderJointResults, solveJoint } from "./joint.js";
 
 /** @typedef {import("./types.js").FileEntry} FileEntry */
 
 /** Redraws every view from the state. */
 export function refresh() {
   for (const entry of state.files) renderEntry(entry);
+  renderJointControl();
   renderDetection();
   renderResults();
+  renderJointResults();
   renderCompare();
   renderExport();
   state.plotsStale = true;
@@ -54,6 +57,7 @@ export function selectEntry(entry) {
     return;
   }
   state.selected = entry.id;
+  state.joint = false;
   state.solveError = null;
   if (entry.status === "ready" && entry.dataset) {
     state.dataset = entry.dataset;
@@ -72,6 +76,10 @@ export function selectEntry(entry) {
 
 /** Fits the data set with the solver settings; a failure removes the old fit and says why. */
 export function solveDataset() {
+  if (state.joint) {
+    solveJoint();
+    return;
+  }
   const dataset = state.dataset;
   if (!dataset) {
     refresh();
@@ -128,21 +136,39 @@ export function solveDataset() {
  */
 export function budgetOf(plan, plateaus, options, meta = {}, sourceSha256 = undefined) {
   const budgeted = wasm.calibrateWithBudget(wasm.planToToml(plan), plateaus, options, meta, sourceSha256);
-  const u = plan.rigUncertainty;
-  const stated = Boolean(u) && Object.values(u || {}).some((v) => typeof v === "number");
-  const record = /** @type {import("./types.js").BudgetRecord} */ (JSON.parse(budgeted.calibrationJson));
   return {
     json: budgeted.calibrationJson,
-    info: { json: budgeted.calibrationJson, scope: budgeted.scope, notes: budgeted.notes, stated, record },
+    info: budgetInfo(budgeted.calibrationJson, budgeted.scope, budgeted.notes, plan),
     warnings: budgeted.warnings,
   };
 }
 
 /**
- * Reads the selected log again (new detection settings or plan); the tab stays.
+ * What the page keeps of a version 2 calibration JSON made here.
+ * @param {string} json
+ * @param {string} scope
+ * @param {string[]} notes
+ * @param {import("./types.js").Plan} plan  The plan it was fitted under (its rig tolerances).
+ * @returns {import("./types.js").BudgetInfo}
+ */
+export function budgetInfo(json, scope, notes, plan) {
+  const u = plan.rigUncertainty;
+  const stated = Boolean(u) && Object.values(u || {}).some((v) => typeof v === "number");
+  const record = /** @type {import("./types.js").BudgetRecord} */ (JSON.parse(json));
+  return { json, scope, notes, stated, record };
+}
+
+/**
+ * Reads the selected log again (new detection settings or plan); the tab stays. The first pass keeps
+ * the plateaus, the envelope and a decimated preview, not the samples, so new settings read the whole
+ * file again, and the Detection view says so with a progress bar.
  */
 export function rerunDetection() {
   const entry = state.selected === null ? null : entryById(state.selected);
+  if (!entry && state.joint) {
+    rereadNote("Detection settings apply to one file: select it in the Files panel, then re-run.");
+    return;
+  }
   if (!entry || entry.kind !== "data" || entry.status === "loading") return;
   if (entry.dataset && !entry.dataset.raw) {
     // A plateau table: nothing to detect; the plan may have changed.
@@ -150,7 +176,20 @@ export function rerunDetection() {
     selectEntry(entry);
     return;
   }
-  parseLog(entry).catch((error) => failEntry(entry, messageOf(error)));
+  parseLog(entry, true).catch((error) => failEntry(entry, messageOf(error)));
+}
+
+/**
+ * The line above the Detection view's progress bar for a re-read; the bar shows only while reading.
+ * @param {string} text
+ * @param {number | null} [fraction]  Read so far (0 to 1) while reading, null when done.
+ */
+export function rereadNote(text, fraction = null) {
+  $("reread").hidden = text === "";
+  $("reread-text").textContent = text;
+  const bar = typed("reread-bar", HTMLProgressElement);
+  bar.hidden = fraction === null;
+  bar.value = fraction === null ? 0 : fraction;
 }
 
 /** After a plan change: re-read the current log with the new plan, or re-fit the table. */

@@ -30,6 +30,7 @@
  * @property {boolean} assignOptions  True when the engine takes maxErrorG and maxTiltDeg.
  * @property {boolean} autoPlan  Plan "auto": new logs' plans are recognised by the core.
  * @property {Plan | null} lastCentrifuge  The centrifuge plan last chosen, the candidate for "auto".
+ * @property {boolean} joint  The joint fit of the files in the list is shown (no single file selected).
  */
 
 /** @type {State} */
@@ -52,6 +53,7 @@ export const state = {
   assignOptions: false,
   autoPlan: true,
   lastCentrifuge: null,
+  joint: false,
 };
 
 /** @returns {Plan} */

@@ -30,7 +30,8 @@
  * @property {Plateau[]} plateaus
  * @property {RawResult | null} raw
  * @property {File | null} file  The log, for re-runs and the compensated CSV.
- * @property {number} entryId  The file entry it came from.
+ * @property {number} entryId  The file entry it came from (-1 for a joint fit's).
+ * @property {import("./joint.js").JointInfo | null} [joint]  For a joint fit of several files: its files.
  */
 
 /**
@@ -86,6 +87,7 @@
  * @property {"computed" | "loaded" | "stored" | "shared" | "paper"} origin
  * @property {number | null} entryId  The file it came from.
  * @property {BudgetInfo | null} [budget]  The uncertainty budget made here (calibrateWithBudget).
+ * @property {import("./joint.js").JointInfo | null} [joint]  For a joint fit: its files and each one's σ.
  */
 
 /**

@@ -1,0 +1,227 @@
+//! Joint fits for the page: several files, each with its own plan, fitted as one model through the
+//! core's [`accelcal::solve::joint`], with the uncertainty budget of the merged plan and each
+//! parameter's σ with every file and with each file alone, as `accelcal calibrate A@PLAN B@PLAN` does.
+
+use crate::boundary::{PlanJs, PlateauJs, SolutionJs, SolveOptionsJs, plateaus_from_core, plateaus_to_core};
+use crate::{from_js, js_error, to_js};
+use accelcal::formats::calibration_json::{
+    CalibrationExtras, PlanChoiceDocument, Provenance, SourceDocument, write_calibration_record,
+};
+use accelcal::solve::joint::{JointSolution, Source, sigma_table, sigmas, solve};
+use accelcal::uncertainty::{TYPE_A_ONLY, budget};
+use serde::{Deserialize, Serialize};
+use wasm_bindgen::prelude::*;
+
+/// One file of a joint fit, as the page holds it.
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+struct JointSourceJs {
+    name: String,
+    plan: PlanJs,
+    plateaus: Vec<PlateauJs>,
+    /// Why the file does not fit its plan (its session's refusal), or null.
+    #[serde(default)]
+    refusal: Option<String>,
+    /// The warnings of its session, which lead the fit's as in the CLI.
+    #[serde(default)]
+    warnings: Vec<String>,
+    /// Why its plan was recognised, when it was (plan "auto").
+    #[serde(default)]
+    plan_reason: Option<String>,
+}
+
+#[derive(Debug, Serialize)]
+#[serde(rename_all = "camelCase")]
+struct JointSourceFitJs {
+    name: String,
+    plan: String,
+    /// Its plateaus in the merged table: `first..first + count`.
+    first: usize,
+    count: usize,
+    chi2_per_equation: Option<f64>,
+    /// Why the file cannot be fitted alone with the joint model, or null.
+    alone_error: Option<String>,
+    /// Each parameter's σ fitted alone (the joint fit's order), null without one.
+    alone_sigmas: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Serialize)]
+#[serde(rename_all = "camelCase")]
+struct JointJs {
+    /// The joint solution; with a budget, its uncertainty is the combined one (as the CLI's JSON).
+    solution: SolutionJs,
+    /// The merged plan and plateau table that were fitted.
+    plan: PlanJs,
+    plateaus: Vec<PlateauJs>,
+    /// The version 2 calibration JSON (budget, sources, plateaus), as `calibrate -o` writes it.
+    calibration_json: String,
+    scope: String,
+    notes: Vec<String>,
+    /// The files and their plans in the CLI's words.
+    files: Vec<String>,
+    sources: Vec<JointSourceFitJs>,
+    /// Each parameter's σ in the joint fit (the solver's, from its covariance), null without one.
+    sigmas: Option<Vec<f64>>,
+    /// The CLI's table of σ with all files and with each alone.
+    sigma_table: String,
+}
+
+/// Fits one model to the plateaus of several files (lsq). A file that does not fit its plan is
+/// refused with its session's message, and the joint fit's own errors name the files, as in the CLI.
+#[wasm_bindgen(js_name = calibrateJoint, unchecked_return_type = "JointFit")]
+pub fn calibrate_joint(
+    #[wasm_bindgen(unchecked_param_type = "JointSource[]")] sources: JsValue,
+    #[wasm_bindgen(unchecked_param_type = "SolveOptions")] options: JsValue,
+) -> Result<JsValue, JsError> {
+    let given: Vec<JointSourceJs> = from_js("joint sources", sources)?;
+    let options: SolveOptionsJs = from_js("solve options", options)?;
+    let mut sources = Vec::new();
+    for source in &given {
+        if let Some(refusal) = &source.refusal {
+            return Err(js_error(format!("{}: {refusal}", source.name)));
+        }
+        let plan = source.plan.to_core().map_err(|e| js_error(format!("{}: plan: {e}", source.name)))?;
+        let plateaus = plateaus_to_core(&plan, &source.plateaus)
+            .map_err(|e| js_error(format!("{}: {e}", source.name)))?;
+        sources.push(Source { name: source.name.clone(), plan, plateaus });
+    }
+    let names: Vec<String> = sources.iter().map(|s| s.name.clone()).collect();
+    let fail = |error: accelcal::Error| js_error(format!("joint fit of {}: {error}", names.join(", ")));
+    let mut options = options.to_core().map_err(js_error)?;
+    options.source = names.join(" + ");
+    let joint = solve(&sources, &options).map_err(fail)?;
+    let mut warnings: Vec<String> =
+        given.iter().flat_map(|s| s.warnings.iter()).chain(&joint.solution.warnings).cloned().collect();
+    let mut calibration = joint.solution.calibration.clone();
+    let mut extras = CalibrationExtras::default();
+    match budget(&joint.plan, &joint.plateaus, &joint.solution, &options) {
+        Ok(b) => {
+            calibration.uncertainty = Some(b.as_uncertainty());
+            extras.budget = Some(b);
+        }
+        Err(error) => warnings.push(format!("no uncertainty budget: {error}")),
+    }
+    calibration.warnings = warnings.clone();
+    extras.plateaus = fitted_plateaus(&joint);
+    extras.provenance = Provenance {
+        plan_choice: None,
+        sources: given
+            .iter()
+            .zip(&sources)
+            .map(|(g, s)| SourceDocument {
+                file: s.name.clone(),
+                plan: s.plan.name.clone(),
+                plateaus: s.plateaus.len(),
+                plan_choice: g
+                    .plan_reason
+                    .as_ref()
+                    .map(|reason| PlanChoiceDocument { plan: s.plan.name.clone(), reason: reason.clone() }),
+            })
+            .collect(),
+    };
+    let scope = extras.budget.as_ref().map_or(TYPE_A_ONLY.to_string(), |b| b.scope.statement());
+    let notes = extras.budget.as_ref().map(|b| b.notes.clone()).unwrap_or_default();
+    let mut solution = SolutionJs::from(&joint.solution);
+    solution.calibration = (&calibration).into();
+    solution.warnings = warnings;
+    let files = given
+        .iter()
+        .zip(&sources)
+        .map(|(g, s)| match &g.plan_reason {
+            Some(reason) => format!("{} (plan {} recognised: {reason})", s.name, s.plan.name),
+            None => format!("{} (plan {})", s.name, s.plan.name),
+        })
+        .collect();
+    let fits = joint
+        .sources
+        .iter()
+        .map(|s| JointSourceFitJs {
+            name: s.name.clone(),
+            plan: s.plan_name.clone(),
+            first: s.first,
+            count: s.count,
+            chi2_per_equation: s.chi2_per_equation.filter(|v| v.is_finite()),
+            alone_error: s.alone.as_ref().err().cloned(),
+            alone_sigmas: s.alone.as_ref().ok().and_then(sigmas).and_then(finite_or_nothing),
+        })
+        .collect();
+    to_js(&JointJs {
+        solution,
+        plan: PlanJs::from(&joint.plan),
+        plateaus: plateaus_from_core(&joint.plan, &joint.plateaus),
+        calibration_json: write_calibration_record(&calibration, &extras),
+        scope,
+        notes,
+        files,
+        sources: fits,
+        sigmas: sigmas(&joint.solution).and_then(finite_or_nothing),
+        sigma_table: sigma_table(&joint),
+    })
+}
+
+/// The plateaus the joint fit used (not saturated, not left out), as the calibration JSON stores them.
+fn fitted_plateaus(joint: &JointSolution) -> Vec<accelcal::Plateau> {
+    let solution = &joint.solution;
+    joint
+        .plateaus
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| {
+            !solution.saturated.contains(i)
+                && !solution.calibration.fit.excluded.iter().any(|e| e.plateau == *i)
+        })
+        .map(|(_, p)| p.clone())
+        .collect()
+}
+
+/// σ values that are all finite, or none (no NaN reaches the page).
+fn finite_or_nothing(values: Vec<f64>) -> Option<Vec<f64>> {
+    values.iter().all(|v| v.is_finite()).then_some(values)
+}
+
+#[wasm_bindgen(typescript_custom_section)]
+pub const JOINT_TYPESCRIPT: &'static str = r#"
+/** One file of a joint fit: its plan and plateaus as the page holds them. */
+export interface JointSource {
+  name: string;
+  plan: Plan;
+  plateaus: Plateau[];
+  /** Why the file does not fit its plan (its session's refusal), or null. */
+  refusal?: string | null;
+  /** Its session's warnings, which lead the fit's. */
+  warnings?: string[];
+  /** Why its plan was recognised (plan "auto"), or null. */
+  planReason?: string | null;
+}
+
+export interface JointSourceFit {
+  name: string;
+  plan: string;
+  /** Its plateaus in the merged table: first .. first + count. */
+  first: number;
+  count: number;
+  chi2PerEquation: number | null;
+  /** Why the file cannot be fitted alone with the joint model, or null. */
+  aloneError: string | null;
+  /** Each parameter's σ fitted alone, in solution.parameterNames order; null without one. */
+  aloneSigmas: number[] | null;
+}
+
+export interface JointFit {
+  /** The joint solution; with a budget its uncertainty is the combined one. */
+  solution: Solution;
+  plan: Plan;
+  plateaus: Plateau[];
+  /** The version 2 calibration JSON with the budget and the sources. */
+  calibrationJson: string;
+  scope: string;
+  notes: string[];
+  /** The files and their plans, in the CLI's words. */
+  files: string[];
+  sources: JointSourceFit[];
+  /** Each parameter's σ in the joint fit (solver's, from its covariance), in parameterNames order. */
+  sigmas: number[] | null;
+  /** The CLI's table of each parameter's σ with all files and with each file alone. */
+  sigmaTable: string;
+}
+"#;
