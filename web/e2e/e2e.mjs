@@ -397,6 +397,9 @@ if (tarPath) {
       && members.every((m) => m.checksumOk && m.magic === "ustar"), `${names.join(", ")}; ${plotCount} plots shown`);
 }
 
+// Headless Chromium has the File System Access API and closes its save dialog at once: without it, the
+// page takes the download path (checkJoint exercises both).
+await page.evaluate(() => { window.showSaveFilePicker = undefined; });
 const compensated = await savedDownload(page, "[data-export=compensated-csv]", "exported.compensated.csv");
 if (compensated) {
   const outLines = readFileSync(compensated, "utf8").split("\n").filter((l) => l.length > 0);
@@ -874,6 +877,243 @@ check("float columns that read about 9.8 at rest default to m/s²",
 await units.click("#tab-results");
 await shot(units, "27-unit-from-columns");
 await units.close();
+
+// 8d. Issue 11 item 5, issue 12 item 4, issue 10 item 6 with joint fits: a centrifuge log and a tumble log
+// fitted jointly as the CLI does (`calibrate run.csv tumble.csv`), refusals in the CLI's words, a removed
+// file leaving the joint fit; the compensated CSV written to disk as it is made (the File System Access
+// API stubbed) and by download; re-running detection says that it reads the file again, with progress.
+async function checkJoint() {
+  const CLI = env("E2E_CLI");
+  const runName = LOG.split(/[\\/]/).pop();
+  const tumble = "joint-tumble.csv";
+  const extra = "joint-tumble-b.csv";
+  for (const [name, seed] of [[tumble, 5], [extra, 9]]) {
+    const sim = spawnSync(CLI, ["simulate", "--plan", "tumble6", "--seed", String(seed), "-o", join(WORK, name), "--quiet"],
+      { encoding: "utf8" });
+    check(`the CLI simulates the tumble log ${name}`, sim.status === 0, sim.stderr);
+  }
+  // The CLI in the data folder, so that it names the files as the page does.
+  const cli = (args) => spawnSync(CLI, args, { encoding: "utf8", cwd: WORK });
+  const nativeJoint = cli(["calibrate", runName, tumble, "-o", "joint-native.json"]);
+  check("the CLI fits the centrifuge and the tumble log jointly", nativeJoint.status === 0, nativeJoint.stderr);
+  const nativeJson = JSON.parse(readFileSync(join(WORK, "joint-native.json"), "utf8"));
+  const refusedRun = cli(["calibrate", runName, `${tumble}@centrifuge12`]);
+  const cliRefusal = (refusedRun.stderr.split("\n").find((l) => l.includes("error:")) || "").replace(/^.*?error:\s*/, "").trim();
+  check("the CLI refuses the tumble log under centrifuge12, naming it", refusedRun.status === 1 && cliRefusal.startsWith(tumble),
+    refusedRun.stderr);
+
+  const joint = await openPage(BASE, "joint");
+  await dropAndWait(joint, LOG, 5 * 60 * 1000);
+  check("one file: no joint fit offered", await joint.$eval("#joint-control", (n) => n.hidden));
+  const aloneBias = await shownBias(joint);
+  await dropAndWait(joint, join(WORK, tumble), 120000);
+  const control = await joint.evaluate(() => ({ hidden: document.getElementById("joint-control").hidden,
+    button: document.getElementById("joint-fit").textContent,
+    files: [...document.querySelectorAll("#joint-files li")].map((li) => li.textContent) }));
+  check("two files with plateaus: “Fit 2 files jointly” is offered, listing each file's plan",
+    !control.hidden && control.button === "Fit 2 files jointly" && control.files.length === 2
+      && control.files.includes(`${runName} (plan centrifuge12)`) && control.files.includes(`${tumble} (plan tumble6)`),
+    JSON.stringify(control));
+  await joint.click("#joint-fit");
+  await joint.waitForSelector("#joint-results:not([hidden])", { timeout: 60000 });
+  await tab(joint, "results");
+  const shown = await joint.evaluate(() => ({
+    source: document.getElementById("results-source").textContent,
+    files: [...document.querySelectorAll("#joint-results-files li")].map((li) => li.textContent),
+    status: document.getElementById("app-status").textContent,
+    pressed: document.getElementById("joint-fit").getAttribute("aria-pressed"),
+    selectedFiles: document.querySelectorAll("#file-list li.selected").length,
+  }));
+  const nativeSources = nativeJson.sources || [];
+  check("the joint results name both files with their plans, as the CLI's JSON does",
+    shown.source.includes(`${runName} + ${tumble}`) && shown.source.includes("plan joint(centrifuge12 + tumble6)")
+      && shown.files.length === 2 && shown.files[0].startsWith(`1. ${runName} (plan centrifuge12 recognised: `)
+      && shown.files[1].startsWith(`2. ${tumble} (plan tumble6 recognised: `) && nativeSources.length === 2
+      && shown.files.every((line, k) => line.includes(nativeSources[k].plan_choice.reason)
+        && line.endsWith(`, ${nativeSources[k].plateaus} plateaus`)),
+    JSON.stringify(shown));
+  check("the joint fit is the one shown: no single file is selected", shown.pressed === "true" && shown.selectedFiles === 0
+    && /^Calibrated jointly/.test(shown.status), JSON.stringify(shown));
+  const jointBias = await shownBias(joint);
+  const nativeBias = parametersOf(nativeJson).bias;
+  check("the joint biases equal the CLI's joint fit to 5 significant digits",
+    jointBias.every((b, i) => significantEqual(b, nativeBias[i], 5)), `${jointBias} vs ${nativeBias}`);
+  // σ with all files and with each alone: the CLI's table (4 decimals of the mantissa), the page's exact.
+  const sigmaRows = await joint.$$eval("#joint-sigma-table tr[data-sigma]", (rows) => rows.map((tr) => ({
+    name: tr.dataset.sigma, values: [...tr.querySelectorAll("td")].map((td) => Number(td.dataset.full)) })));
+  const cliRows = Object.fromEntries(nativeJoint.stdout.split("\n").map((l) => l.trim().split(/\s+/))
+    .filter((cells) => sigmaRows.some((r) => r.name === cells[0])).map((cells) => [cells[0], cells.slice(1).map(Number)]));
+  let sigmaWorst = 0;
+  for (const row of sigmaRows) {
+    row.values.forEach((v, k) => {
+      // The CLI prints "—" where a file alone cannot be fitted with the joint model; the page leaves it empty.
+      const expected = cliRows[row.name] ? cliRows[row.name][k] : undefined;
+      const same = Number.isFinite(expected) && Number.isFinite(v) ? relativeDifference(v, expected)
+        : Number.isNaN(expected) && Number.isNaN(v) ? 0 : Infinity;
+      sigmaWorst = Math.max(sigmaWorst, same);
+    });
+  }
+  check("the σ table (all files, each file alone) is the CLI's to its printed digits",
+    sigmaRows.length >= 12 && sigmaRows.every((r) => r.values.length === 3) && sigmaWorst <= 1e-4,
+    `${sigmaRows.length} rows, worst ${sigmaWorst}`);
+  const biasSigma = sigmaRows.filter((r) => r.name.startsWith("U0"));
+  check("the joint fit's bias σ is smaller than the centrifuge's alone (what the static data added)",
+    biasSigma.length === 3 && biasSigma.every((r) => r.values[0] < r.values[1]),
+    biasSigma.map((r) => `${r.name} ${r.values[0]} vs ${r.values[1]}`).join("; "));
+  const jointU = await joint.$$eval("[data-param^=U0]", (cells) => cells.map((c) => c.textContent));
+  console.log(`joint fit: bias σ ${biasSigma.map((r) => `${r.name} ${r.values[0].toPrecision(3)} (centrifuge alone `
+    + `${r.values[1].toPrecision(3)})`).join(", ")}; shown ${jointU.join(" | ")}`);
+  await tab(joint, "export");
+  const jointPath = await savedDownload(joint, "[data-export=calibration-json]", "exported.joint.calibration.json");
+  if (jointPath) {
+    const exportedJoint = JSON.parse(readFileSync(jointPath, "utf8"));
+    const mine = parametersOf(exportedJoint);
+    const nativeMatrix = parametersOf(nativeJson).matrix;
+    const worstJoint = Math.max(...mine.bias.map((b, i) => relativeDifference(b, nativeBias[i])),
+      ...mine.matrix.flatMap((row, r) => row.map((k, c) => relativeDifference(k, nativeMatrix[r][c]))),
+      ...exportedJoint.uncertainty.bias.map((u, i) => relativeDifference(u, nativeJson.uncertainty.bias[i])));
+    check("the joint calibration JSON is the CLI's: parameters, uncertainties (1e-12), sources and plateau count",
+      worstJoint <= 1e-12 && JSON.stringify(exportedJoint.sources) === JSON.stringify(nativeJson.sources)
+        && exportedJoint.fit.plateaus === nativeJson.fit.plateaus && exportedJoint.uncertainty_scope === nativeJson.uncertainty_scope,
+      `${worstJoint}; ${JSON.stringify(exportedJoint.sources)}`);
+  }
+  check("a joint fit has no log to compensate", await joint.$eval("[data-export=compensated-csv]", (b) => b.disabled));
+  await tab(joint, "detection");
+  const merged = await joint.$eval("#plateau-count", (n) => Number(n.textContent));
+  check("Detection shows the merged plateau table of the joint fit", merged === nativeJson.fit.plateaus, String(merged));
+  await tab(joint, "results");
+  await shot(joint, "40-joint-results");
+  await axeCheck(joint, "joint results");
+  await joint.setViewportSize({ width: 390, height: 844 });
+  await joint.$eval("#joint-results", (n) => n.scrollIntoView());
+  await shot(joint, "41-phone-joint-results");
+  check("phone (390 px): the joint results fit the width", await fitsWidth(joint),
+    String(await joint.evaluate(() => document.documentElement.scrollWidth)));
+  await joint.setViewportSize({ width: 1280, height: 900 });
+
+  // Solver settings refit the joint fit; lsq only, in the core's words.
+  await joint.selectOption("#solve-method", "paper");
+  await joint.waitForSelector("#results-error:not([hidden])", { timeout: 20000 });
+  const paperError = await joint.$eval("#results-error", (n) => n.textContent);
+  check("a joint fit with the paper's method is refused in the core's words (lsq only), clearing the numbers",
+    /Could not fit jointly: .*uses lsq/.test(paperError) && await joint.$eval("#results", (n) => n.hidden), paperError);
+  await joint.selectOption("#solve-method", "lsq");
+  await joint.waitForSelector("#results:not([hidden])", { timeout: 20000 });
+
+  // A file that does not fit its plan: the joint fit is refused with the CLI's message; plots go too.
+  await joint.selectOption("#file-list li:first-child .file-plan-mode", "plan");
+  await joint.waitForFunction(() => !document.getElementById("results-error").hidden
+    && document.querySelector("#file-list li:first-child progress").hidden, null, { timeout: 120000 }).catch(() => {});
+  const refusal = await joint.evaluate(() => ({ error: document.getElementById("results-error").textContent,
+    results: !document.getElementById("results").hidden, status: document.getElementById("app-status").textContent,
+    joint: !document.getElementById("joint-results").hidden }));
+  check("a file that does not fit its plan refuses the joint fit with the CLI's message, and no numbers are shown",
+    cliRefusal.length > 20 && refusal.error === `Could not fit jointly: ${cliRefusal}` && !refusal.results && !refusal.joint
+      && !/^Calibrated/.test(refusal.status), `${JSON.stringify(refusal)} vs ${cliRefusal}`);
+  await tab(joint, "plots");
+  check("… and leaves no plots", (await joint.$$("#plots img")).length === 0);
+  await shot(joint, "42-joint-refused");
+  await joint.selectOption("#file-list li:first-child .file-plan-mode", "auto");
+  await joint.waitForSelector("#results:not([hidden])", { timeout: 120000 }).catch(() => {});
+  check("back to auto, the joint numbers return", (await shownBias(joint)).every((b, i) => b === jointBias[i]));
+
+  // A failed file takes no part; a third file joins; removing it leaves the joint fit of the two others.
+  await joint.setInputFiles("#file-input", { name: "joint-broken.csv", mimeType: "text/csv", buffer: Buffer.from("a,b\nfoo,bar\n") });
+  await joint.waitForFunction(() => !document.querySelector("#file-list li .error").hidden, null, { timeout: 20000 });
+  const failed = await joint.evaluate(() => ({ results: !document.getElementById("results").hidden,
+    pressed: document.getElementById("joint-fit").getAttribute("aria-pressed") }));
+  check("a failed file is shown with its error only, the joint results cleared from view", !failed.results && failed.pressed === "false",
+    JSON.stringify(failed));
+  await dropAndWait(joint, join(WORK, extra), 120000);
+  check("a third file: “Fit 3 files jointly” (the failed one takes no part)",
+    await joint.$eval("#joint-fit", (b) => b.textContent) === "Fit 3 files jointly");
+  await joint.click("#joint-fit");
+  await joint.waitForFunction(() => document.querySelectorAll("#joint-results-files li").length === 3, null, { timeout: 60000 });
+  const threeBias = await shownBias(joint);
+  await joint.click(`#file-list li:has(.file-name:text-is("${extra}")) .remove`);
+  await joint.waitForFunction(() => document.querySelectorAll("#joint-results-files li").length === 2, null, { timeout: 60000 }).catch(() => {});
+  const afterRemove = await joint.evaluate(() => ({
+    files: [...document.querySelectorAll("#joint-results-files li")].map((li) => li.textContent),
+    status: document.getElementById("app-status").textContent }));
+  check("removing a file drops it from the joint fit, which is made again from the files left",
+    afterRemove.files.length === 2 && afterRemove.files.every((f) => !f.includes(extra)) && /^Removed .*files left/.test(afterRemove.status)
+      && (await shownBias(joint)).every((b, i) => b === jointBias[i]) && threeBias.some((b, i) => b !== jointBias[i]),
+    JSON.stringify(afterRemove));
+  await joint.click(`#file-list li:has(.file-name:text-is("${tumble}")) .remove`);
+  await joint.waitForSelector("#results-error:not([hidden])", { timeout: 20000 }).catch(() => {});
+  const single = await joint.evaluate(() => ({ error: document.getElementById("results-error").textContent,
+    results: !document.getElementById("results").hidden, plots: document.querySelectorAll("#plots img").length }));
+  check("with one file left the joint fit is gone, and the page says why",
+    !single.results && /needs two or more files/.test(single.error) && single.plots === 0, JSON.stringify(single));
+  await joint.click(`#file-list li:has(.file-name:text-is("${runName}")) .file-name`);
+  await joint.waitForSelector("#results:not([hidden])", { timeout: 20000 });
+  check("selecting the remaining file shows its own results again", (await shownBias(joint)).every((b, i) => b === aloneBias[i]));
+
+  // The compensated CSV: to disk as it is made (the picker stubbed), then by download (no picker).
+  await tab(joint, "export");
+  await joint.evaluate(() => {
+    window.__saved = { chunks: [], closed: false, name: null };
+    window.showSaveFilePicker = async (options) => {
+      window.__saved.name = options.suggestedName;
+      return { name: options.suggestedName, createWritable: async () => new WritableStream({
+        write(chunk) { window.__saved.chunks.push(new Uint8Array(chunk)); },
+        close() { window.__saved.closed = true; },
+      }) };
+    };
+  });
+  let downloads = 0;
+  const countDownload = () => { downloads++; };
+  joint.on("download", countDownload);
+  await joint.click("[data-export=compensated-csv]");
+  await joint.waitForFunction(() => window.__saved.closed, null, { timeout: 120000 }).catch(() => {});
+  const streamed = await joint.evaluate(async () => {
+    const blob = new Blob(window.__saved.chunks);
+    const digest = await crypto.subtle.digest("SHA-256", await blob.arrayBuffer());
+    return { chunks: window.__saved.chunks.length, bytes: blob.size, closed: window.__saved.closed, name: window.__saved.name,
+      sha: [...new Uint8Array(digest)].map((b) => b.toString(16).padStart(2, "0")).join(""),
+      status: document.getElementById("export-status").textContent };
+  });
+  joint.off("download", countDownload);
+  check("with the File System Access API the compensated CSV is written to disk as it is made, with no download",
+    streamed.closed && streamed.bytes > 0 && downloads === 0 && /^Wrote .*compensated\.csv .* to disk as it was made/.test(streamed.status),
+    JSON.stringify({ ...streamed, downloads }));
+  await joint.evaluate(() => { window.showSaveFilePicker = undefined; });
+  const fallback = await savedDownload(joint, "[data-export=compensated-csv]", "exported.joint-page.compensated.csv");
+  if (fallback) {
+    const bytes = readFileSync(fallback);
+    const status = await joint.$eval("#export-status", (n) => n.textContent);
+    check("without it the CSV is collected as Blob parts and downloaded, the same bytes, and the page says it was held in memory",
+      createHash("sha256").update(bytes).digest("hex") === streamed.sha && bytes.length === streamed.bytes
+        && /held in memory/.test(status), `${bytes.length} vs ${streamed.bytes}; ${status}`);
+  }
+  await shot(joint, "43-compensated-streamed");
+
+  // Re-running detection reads the whole file again, and the Detection view says so with a progress bar.
+  await tab(joint, "detection");
+  await joint.evaluate(() => {
+    window.__reread = [];
+    const box = document.getElementById("reread");
+    new MutationObserver(() => {
+      const bar = document.getElementById("reread-bar");
+      if (!box.hidden) window.__reread.push({ text: document.getElementById("reread-text").textContent, bar: !bar.hidden });
+    }).observe(box, { subtree: true, childList: true, attributes: true, characterData: true });
+  });
+  await joint.click("#detect-rerun");
+  await joint.waitForFunction((name) => document.getElementById("reread-text").textContent.startsWith(`Read ${name} again`),
+    runName, { timeout: 120000 }).catch(() => {});
+  const reread = await joint.evaluate(() => ({ seen: window.__reread, final: document.getElementById("reread-text").textContent,
+    bar: !document.getElementById("reread-bar").hidden, box: !document.getElementById("reread").hidden }));
+  check("re-running detection says it reads the file again, with a progress bar while it reads",
+    reread.seen.some((s) => s.bar && s.text.startsWith(`Reading ${runName} again`) && /reads the whole file again/.test(s.text))
+      && reread.box && !reread.bar && reread.final.startsWith(`Read ${runName} again`),
+    JSON.stringify({ ...reread, seen: reread.seen.slice(0, 3) }));
+  check("… and gives the same numbers", (await shownBias(joint)).every((b, i) => b === aloneBias[i]));
+  await shot(joint, "44-reread");
+  await axeCheck(joint, "re-read note");
+  await joint.close();
+}
+
+await checkJoint();
 
 // 9. Stored calibrations are listed after a reload.
 await example.reload();

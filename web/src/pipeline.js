@@ -56,6 +56,7 @@ export function selectEntry(entry) {
     }
     return;
   }
+  if (state.selected !== entry.id) rereadNote("");
   state.selected = entry.id;
   state.joint = false;
   state.solveError = null;
