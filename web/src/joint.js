@@ -142,8 +142,8 @@ export function renderJointControl() {
 export function renderJointResults() {
   const item = activeItem();
   const info = item && item.joint ? item.joint : null;
-  const section = $("joint-results");
-  section.hidden = !info;
+  $("joint-results").hidden = !info;
+  $("joint-sigma").hidden = !info;
   const files = $("joint-results-files");
   clear(files);
   const table = tableEl("joint-sigma-table");
@@ -165,13 +165,10 @@ export function renderJointResults() {
   }
   $("joint-sigma-wrap").hidden = false;
   const unit = item.calibration.outputUnit;
-  table.append(el("caption", { text: `Each parameter's standard uncertainty σ (${unit}, ${unit}/g; noise only, from `
-    + "the fit's covariance) with all files and with each file alone, as the CLI prints it: a file's column is "
-    + "the fit without the others, so it shows what they added" }));
-  const heads = ["parameter", "σ, all files", ...fit.sources.map((s, k) => {
-    const kind = info.kinds[k] === "gravityField" ? "static" : info.kinds[k] === "centrifuge" ? "centrifuge" : "";
-    return `σ, ${k + 1}. ${s.name} alone${kind ? ` (${kind}, ${s.plan})` : ` (${s.plan})`}`;
-  })];
+  table.append(el("caption", { text: `Standard uncertainty σ (${unit}, ${unit}/g; noise only, from the fit's `
+    + "covariance), as the CLI prints it. A file's column is the same model fitted to that file alone: the "
+    + "difference from the first column is what the other files added." }));
+  const heads = ["σ", "all files", ...fit.sources.map((s, k) => `${k + 1}. ${s.name} alone`)];
   table.append(el("tr", {}, ...heads.map((h) => el("th", { scope: "col", text: h }))));
   const sigmas = fit.sigmas;
   names.forEach((name, i) => {
@@ -186,7 +183,9 @@ export function renderJointResults() {
   fit.sources.forEach((s, k) => {
     const chi2 = s.chi2PerEquation === null ? "" : `; χ² per equation in the joint fit ${num(s.chi2PerEquation, 3)}`;
     const alone = s.aloneError ? `; alone: ${s.aloneError}` : "";
-    notes.append(el("li", { class: "hint", text: `${k + 1}. ${s.name} (${s.plan}, ${s.count} plateaus${chi2}${alone})` }));
+    const kind = info.kinds[k] === "gravityField" ? "static, " : info.kinds[k] === "centrifuge" ? "centrifuge, " : "";
+    notes.append(el("li", { class: "hint",
+      text: `${k + 1}. ${s.name} (${kind}plan ${s.plan}, ${s.count} plateaus${chi2}${alone})` }));
   });
 }
 
