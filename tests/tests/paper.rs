@@ -4,7 +4,7 @@
 use accelcal::evaluate::{Compensation, evaluate_with};
 use accelcal::plan::{centrifuge12, element_radius};
 use accelcal::simulate::plateaus::{second_order_paper, table2_model, table3_model};
-use accelcal::solve::{Calibration, FitSummary, Method, ModelKind, SolveOptions, lsq, paper};
+use accelcal::solve::{Calibration, Method, ModelKind, SolveOptions, lsq, paper};
 use accelcal::{Plateau, SensorModel};
 use accelcal_tests::oracle::from_plan;
 use accelcal_tests::paper::{model_difference, model_from_table, rows, second_order, tables};
@@ -30,23 +30,7 @@ fn check_model(
 }
 
 fn calibration(model: SensorModel) -> Calibration {
-    Calibration {
-        method: Method::Paper,
-        model,
-        output_unit: "V".to_string(),
-        gravity_m_s2: 9.797,
-        uncertainty: None,
-        fit: FitSummary {
-            residual_rms: 0.0,
-            chi2_dof: None,
-            condition: 1.0,
-            plateaus: 0,
-            ..FitSummary::default()
-        },
-        plan: centrifuge12(),
-        source: "Zhang et al. 2022".to_string(),
-        warnings: Vec::new(),
-    }
+    Calibration::new(Method::Paper, model, centrifuge12(), "V", "Zhang et al. 2022")
 }
 
 #[test]
