@@ -275,6 +275,23 @@ fn residuals_from(value: JsValue, plateaus: usize) -> Result<Option<Vec<PlateauR
     Ok(Some(out))
 }
 
+/// What the fit plots read: the plan, its plateau table, the calibration and the solver's residuals
+/// (none when not given).
+type FitInputs = (Plan, Vec<Plateau>, Calibration, Option<Vec<PlateauResidual>>);
+
+fn fit_inputs(
+    plan: JsValue,
+    plateaus: JsValue,
+    calibration: JsValue,
+    residuals: JsValue,
+) -> Result<FitInputs, JsError> {
+    let plan = read_plan(plan)?;
+    let plateaus = read_plateaus(&plan, plateaus)?;
+    let calibration = read_calibration(calibration)?;
+    let residuals = residuals_from(residuals, plateaus.len())?;
+    Ok((plan, plateaus, calibration, residuals))
+}
+
 /// Output against input per axis with the fit and its residuals.
 #[wasm_bindgen(js_name = plotFit)]
 pub fn plot_fit(
@@ -283,10 +300,7 @@ pub fn plot_fit(
     #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
     #[wasm_bindgen(unchecked_param_type = "PlateauResidual[] | null")] residuals: JsValue,
 ) -> Result<String, JsError> {
-    let plan = read_plan(plan)?;
-    let plateaus = read_plateaus(&plan, plateaus)?;
-    let calibration = read_calibration(calibration)?;
-    let residuals = residuals_from(residuals, plateaus.len())?;
+    let (plan, plateaus, calibration, residuals) = fit_inputs(plan, plateaus, calibration, residuals)?;
     svg::output_vs_input(&plan, &plateaus, &calibration, residuals.as_deref(), size()).map_err(js_error)
 }
 
@@ -298,13 +312,8 @@ pub fn plot_residuals(
     #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
     #[wasm_bindgen(unchecked_param_type = "PlateauResidual[] | null")] residuals: JsValue,
 ) -> Result<String, JsError> {
-    let plan = read_plan(plan)?;
-    let plateaus = read_plateaus(&plan, plateaus)?;
-    let calibration = read_calibration(calibration)?;
-    let residuals = match residuals_from(residuals, plateaus.len())? {
-        Some(r) => r,
-        None => model_residuals(&plan, &calibration.model, &plateaus),
-    };
+    let (plan, plateaus, calibration, residuals) = fit_inputs(plan, plateaus, calibration, residuals)?;
+    let residuals = residuals.unwrap_or_else(|| model_residuals(&plan, &calibration.model, &plateaus));
     svg::residual_per_plateau(&plan, &plateaus, &residuals, &calibration.output_unit, size())
         .map_err(js_error)
 }
