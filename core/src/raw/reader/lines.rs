@@ -570,17 +570,10 @@ fn read_digits(bytes: &[u8], mut at: usize, mantissa: &mut u64) -> usize {
     at
 }
 
-/// Parses `[+-]digits[.digits]` at `at`; the value and where the number ends.
-///
-/// Exact: with at most 19 digits, a mantissa below 2^53 and at most 22 decimals, both the mantissa
-/// and the power of ten are exact doubles, so one division (or none) gives the correctly rounded
-/// value, which is what the general parser returns. Other forms give `None`.
-///
-/// Digit runs of up to seven are read eight bytes at a time (SWAR); longer runs and numbers close
-/// to the end of the region take the byte loop, which gives the same result.
+/// The optional sign and the integer digits at `at`: whether negative, their value, how many there
+/// are and where they end; `None` without a digit.
 #[inline(always)]
-fn fast_number(bytes: &[u8], mut at: usize, comma: Option<u8>) -> Option<(f64, usize)> {
-    let start = at;
+fn sign_and_integer(bytes: &[u8], mut at: usize) -> Option<(bool, u64, usize, usize)> {
     let negative = match bytes.get(at) {
         Some(b'-') => {
             at += 1;
@@ -592,20 +585,24 @@ fn fast_number(bytes: &[u8], mut at: usize, comma: Option<u8>) -> Option<(f64, u
         }
         _ => false,
     };
-    let mut mantissa: u64 = 0;
+    let mut mantissa = 0;
     let integer_start = at;
-    while let Some(&b) = bytes.get(at) {
-        let digit = b.wrapping_sub(b'0');
-        if digit > 9 {
-            break;
-        }
-        mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
-        at += 1;
-    }
-    let integer_digits = at - integer_start;
-    if integer_digits == 0 {
-        return None;
-    }
+    at = read_digits(bytes, at, &mut mantissa);
+    let digits = at - integer_start;
+    (digits > 0).then_some((negative, mantissa, digits, at))
+}
+
+/// Parses `[+-]digits[.digits]` at `start`; the value and where the number ends.
+///
+/// Exact: with at most 19 digits, a mantissa below 2^53 and at most 22 decimals, both the mantissa
+/// and the power of ten are exact doubles, so one division (or none) gives the correctly rounded
+/// value, which is what the general parser returns. Other forms give `None`.
+///
+/// Digit runs of up to seven are read eight bytes at a time (SWAR); longer runs and numbers close
+/// to the end of the region take the byte loop, which gives the same result.
+#[inline(always)]
+fn fast_number(bytes: &[u8], start: usize, comma: Option<u8>) -> Option<(f64, usize)> {
+    let (negative, mut mantissa, integer_digits, mut at) = sign_and_integer(bytes, start)?;
     if integer_digits > 7 {
         return fast_number_bytewise(bytes, start, comma);
     }
@@ -666,25 +663,8 @@ fn digits_value(word: u64, count: usize) -> u64 {
 }
 
 /// The byte-at-a-time form of [`fast_number`], for long digit runs and the region's last bytes.
-fn fast_number_bytewise(bytes: &[u8], mut at: usize, comma: Option<u8>) -> Option<(f64, usize)> {
-    let negative = match bytes.get(at) {
-        Some(b'-') => {
-            at += 1;
-            true
-        }
-        Some(b'+') => {
-            at += 1;
-            false
-        }
-        _ => false,
-    };
-    let mut mantissa: u64 = 0;
-    let integer_start = at;
-    at = read_digits(bytes, at, &mut mantissa);
-    let integer_digits = at - integer_start;
-    if integer_digits == 0 {
-        return None;
-    }
+fn fast_number_bytewise(bytes: &[u8], start: usize, comma: Option<u8>) -> Option<(f64, usize)> {
+    let (negative, mut mantissa, integer_digits, mut at) = sign_and_integer(bytes, start)?;
     let mut decimals = 0;
     if let Some(&b) = bytes.get(at)
         && (b == b'.' || Some(b) == comma)
