@@ -11,7 +11,8 @@ import * as wasm from "../../pkg/accelcal_wasm.js";
 let opened = null;
 
 /**
- * The handle of a log's views, opened on first use; the previous log's handle is freed.
+ * The handle of a log's views, opened on first use; the previous log's handle is freed. Null when the
+ * result has no views or they do not open (the views that need them then show no log plots).
  * @param {RawResult | null | undefined} raw
  * @returns {wasm.LogViews | null}
  */
@@ -20,6 +21,11 @@ export function logViews(raw) {
   if (opened && opened.raw === raw) return opened.views;
   if (opened) opened.views.free();
   opened = null;
-  opened = { raw, views: new wasm.LogViews(raw.views) };
+  try {
+    opened = { raw, views: new wasm.LogViews(raw.views) };
+  } catch (error) {
+    console.warn(`the log's plot inputs do not open: ${error instanceof Error ? error.message : String(error)}`);
+    return null;
+  }
   return opened.views;
 }
