@@ -169,27 +169,6 @@ impl From<&ModelSelection> for ModelSelectionDocument {
     }
 }
 
-impl From<ModelSelectionDocument> for ModelSelectionDocumentCamel {
-    fn from(m: ModelSelectionDocument) -> ModelSelectionDocumentCamel {
-        let ModelSelectionDocument {
-            criterion,
-            linear_chi2_dof,
-            quadratic_chi2_dof,
-            statistic,
-            threshold,
-            chosen,
-        } = m;
-        ModelSelectionDocumentCamel {
-            criterion,
-            linear_chi2_dof,
-            quadratic_chi2_dof,
-            statistic,
-            threshold,
-            chosen,
-        }
-    }
-}
-
 impl<E> FitFieldsCamel<ModelSelectionDocumentCamel, E> {
     /// The fit summary's figures for JavaScript, with the exclusions made by `exclusion`.
     pub fn from_summary(fit: &FitSummary, exclusion: impl Fn(&Exclusion) -> E) -> Self {

@@ -2,7 +2,8 @@
 
 /// Declares one serialized shape as two structs from one field list: the files' (snake_case member
 /// names) and its camelCase twin for JavaScript (the wasm boundary), so the two cannot drift apart.
-/// Type parameters stand for nested shapes that differ between the twins.
+/// Type parameters stand for nested shapes that differ between the twins. The file's converts into
+/// the twin.
 macro_rules! twin_structs {
     (
         $(#[$meta:meta])*
@@ -24,6 +25,12 @@ macro_rules! twin_structs {
         #[serde(rename_all = "camelCase", deny_unknown_fields)]
         pub struct $camel $(<$($param),+>)? {
             $($(#[$field_meta])* pub $field: $type,)*
+        }
+
+        impl $(<$($param),+>)? From<$snake $(<$($param),+>)?> for $camel $(<$($param),+>)? {
+            fn from(value: $snake $(<$($param),+>)?) -> Self {
+                $camel { $($field: value.$field,)* }
+            }
         }
     };
 }

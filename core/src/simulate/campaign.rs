@@ -11,8 +11,8 @@
 //! element senses the same gravity vector along a smoothly turning attitude plus vibration.
 
 use super::{
-    SimulationConfig, TrueSegment, Truth, check_model, check_noise, check_rate, fill_samples, new_block,
-    phase_at,
+    SimulationConfig, TrueSegment, Truth, check_model, check_noise, check_non_negative, check_rate,
+    fill_samples, new_block, phase_at,
 };
 use crate::plan::{Rig, element_radius};
 use crate::raw::SampleBlock;
@@ -75,14 +75,6 @@ pub struct Simulation {
     walk_step: Vec3,
     /// Noiseless output of the current hold, computed once per phase.
     hold_output: Option<(usize, Vec3)>,
-}
-
-fn check_duration(name: &str, value: f64) -> Result<()> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(Error::invalid(name, format!("must be a duration ≥ 0 s, got {value}")))
-    }
 }
 
 fn samples_for(seconds: f64, rate_hz: f64) -> u64 {
@@ -153,16 +145,15 @@ impl Simulation {
     pub fn new(plan: &Plan, config: &SimulationConfig) -> Result<Simulation> {
         plan.validate()?;
         check_rate(config.rate_hz)?;
-        for (name, value) in [
+        let durations = [
             ("hold", config.hold_s),
             ("ramp", config.ramp_s),
             ("rest", config.rest_s),
             ("pause", config.pause_s),
             ("handling", config.handling_s),
             ("handling stop", config.handling_stop_s),
-        ] {
-            check_duration(name, value)?;
-        }
+        ];
+        check_non_negative(&durations, "a duration ≥ 0 s")?;
         check_noise(&config.noise_std)?;
         let finite = |v: &Vec3| v.iter().all(|x| x.is_finite());
         if !finite(&config.bias_walk_per_sqrt_hour) || !config.vibration_g.is_finite() {

@@ -8,7 +8,10 @@
 //! uniformly over the sphere. Samples are made on demand in sample order, so the output does not depend
 //! on how it is cut into blocks.
 
-use super::{TrueSegment, Truth, check_model, check_noise, check_rate, fill_samples, new_block, phase_at};
+use super::{
+    TrueSegment, Truth, check_model, check_noise, check_non_negative, check_rate, fill_samples, new_block,
+    phase_at,
+};
 use crate::raw::SampleBlock;
 use crate::{Error, Result, SensorModel, Vec3};
 use rand::{RngExt, SeedableRng};
@@ -176,7 +179,7 @@ fn random_unit(rng: &mut Pcg64Mcg) -> Vec3 {
 impl Handheld {
     pub fn new(config: &HandheldConfig) -> Result<Handheld> {
         check_rate(config.rate_hz)?;
-        for (name, value) in [
+        let parameters = [
             ("hold", config.hold_s),
             ("move", config.move_s),
             ("settle", config.settle_s),
@@ -184,11 +187,8 @@ impl Handheld {
             ("tremor", config.tremor_deg),
             ("tremor acceleration", config.tremor_g),
             ("move acceleration", config.move_g),
-        ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(Error::invalid(name, format!("must be a finite number ≥ 0, got {value}")));
-            }
-        }
+        ];
+        check_non_negative(&parameters, "a finite number ≥ 0")?;
         check_noise(&config.noise_std)?;
         check_model(&config.model)?;
         if config.orientations == 0 {

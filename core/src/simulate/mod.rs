@@ -165,6 +165,14 @@ pub(crate) fn check_rate(rate_hz: f64) -> crate::Result<()> {
     }
 }
 
+/// Each named value finite and ≥ 0; else an error naming it, saying it must be `what`.
+pub(crate) fn check_non_negative(values: &[(&str, f64)], what: &str) -> crate::Result<()> {
+    match values.iter().find(|(_, value)| !(value.is_finite() && *value >= 0.0)) {
+        Some((name, value)) => Err(crate::Error::invalid(*name, format!("must be {what}, got {value}"))),
+        None => Ok(()),
+    }
+}
+
 /// A simulated sensor's white noise per channel: finite and ≥ 0.
 pub(crate) fn check_noise(noise_std: &Vec3) -> crate::Result<()> {
     if noise_std.iter().all(|s| s.is_finite() && *s >= 0.0) {
