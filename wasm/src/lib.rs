@@ -41,9 +41,27 @@ pub fn to_js<T: Serialize + ?Sized>(value: &T) -> Result<JsValue, JsError> {
     value.serialize(&serde_wasm_bindgen::Serializer::json_compatible()).map_err(js_error)
 }
 
-/// Reads a boundary value from JavaScript; `what` names it in the error.
+/// Reads a boundary value from JavaScript; `what` names it in the error. A member the struct does not
+/// know is refused, as `deny_unknown_fields` says ([`refuse_unknown_members`]).
 pub fn from_js<T: DeserializeOwned>(what: &str, value: JsValue) -> Result<T, JsError> {
-    serde_wasm_bindgen::from_value(value).map_err(|e| js_error(format!("{what}: {e}")))
+    let parsed =
+        serde_wasm_bindgen::from_value(value.clone()).map_err(|e| js_error(format!("{what}: {e}")))?;
+    refuse_unknown_members::<T>(what, value)?;
+    Ok(parsed)
+}
+
+/// serde-wasm-bindgen reads a struct by asking the object for each member the struct names, so an
+/// unknown member (a typo such as `setg`) is never seen and `deny_unknown_fields` never fires. The
+/// same value read through serde_json sees every member; only its unknown-member error counts here,
+/// since the value was read already (and serde_json would take a NaN for null).
+fn refuse_unknown_members<T: DeserializeOwned>(what: &str, value: JsValue) -> Result<(), JsError> {
+    let Ok(json) = serde_wasm_bindgen::from_value::<serde_json::Value>(value) else { return Ok(()) };
+    match serde_json::from_value::<T>(json) {
+        Err(error) if error.to_string().starts_with("unknown field") => {
+            Err(js_error(format!("{what}: {error}")))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// The TypeScript shapes of the boundary objects, written out by hand; `wasm/tests/typescript.rs`

@@ -77,6 +77,16 @@ fn bad_inputs_are_js_errors_with_the_core_message() {
     check_error(formats::calibration_from_json("{\"format\": \"something-else\"}"), "format");
     check_error(formats::calibration_from_json("\u{0}\u{1}garbage"), "line 1, column 1");
     check_error(api::paper_calibration("table9"), "table2 or table3");
+    // A member the boundary struct does not know is refused, at any depth, not dropped.
+    let typo = js_sys::JSON::stringify(&plan("centrifuge12")).unwrap().as_string().unwrap();
+    check_error(
+        api::validate_plan(object(&typo.replacen("\"name\"", "\"nmae\":1,\"name\"", 1))),
+        "unknown field `nmae`",
+    );
+    check_error(
+        api::validate_plan(object(&typo.replacen("\"stepsG\"", "\"steps_g\":[],\"stepsG\"", 1))),
+        "unknown field `steps_g`",
+    );
 }
 
 #[wasm_bindgen_test]
