@@ -477,7 +477,7 @@ fn raw_logs_detect_assign_and_calibrate() {
         ["calibrate", data, "--plan", "centrifuge12", "--model", "quadratic", "-o", out, "-q"]
     };
     check(&dir, &quadratic("plateaus.csv", "table.json"), 0, &[], &[]);
-    check(&dir, &quadratic("run.csv", "raw.json"), 0, &["K2x"], &[]);
+    check(&dir, &quadratic("run.csv", "raw.json"), 0, &["k2_x"], &[]);
     let from_table = read_calibration(&dir, "table.json");
     let from_raw = read_calibration(&dir, "raw.json");
     assert_eq!(from_table.model.bias, from_raw.model.bias);

@@ -217,6 +217,55 @@ async function savedDownload(page, selector, name) {
   }
 }
 
+/// Issue 10 item 2 and issue 11 item 2: the views are the core's. A tumble6 and a free session show the
+/// core's orientation plot in Results, as the CLI's report does; the parameter tables list the core's
+/// rows in the CLI's order with its digits (its report and its text), at desktop and phone width.
+async function checkViews() {
+  const CLI = env("E2E_CLI");
+  const page = await openPage(BASE, "views");
+  /// A number as the HTML report writes it, in the plain form the CLI and the page print.
+  const plainNumber = (html) => html.replace(/−/g, "-").replace(/×10<sup>([^<]*)<\/sup>/, "e$1");
+  for (const [plan, seed] of [["tumble6", 7], ["free", 4]]) {
+    const log = join(WORK, `views-${plan}.csv`);
+    const report = join(WORK, `views-${plan}.report.html`);
+    const sim = spawnSync(CLI, ["simulate", "--plan", plan, "--seed", String(seed), "-o", log, "--quiet"], { encoding: "utf8" });
+    const cal = spawnSync(CLI, ["calibrate", log, "--quiet", "--report", report], { encoding: "utf8" });
+    check(`views: the CLI simulates and calibrates a ${plan} session with a report`, sim.status === 0 && cal.status === 0,
+      sim.stderr + cal.stderr);
+    if (cal.status !== 0) continue;
+    await dropAndWait(page, log, 120000);
+    await tab(page, "results");
+    const figure = await page.$eval("#orientation-figure", (n) => ({ hidden: n.hidden || n.closest("[hidden]") !== null,
+      image: Boolean(n.querySelector("img")), caption: n.textContent }));
+    const cliHtml = readFileSync(report, "utf8");
+    check(`a ${plan} session shows the core's orientation plot in Results, as the CLI's report does`,
+      !figure.hidden && figure.image && /equal-area/.test(figure.caption)
+        && cliHtml.includes('aria-label="Orientations of the static intervals"'), JSON.stringify(figure));
+    const shown = await page.$$eval("#results [data-param]", (cells) => cells.map((c) => {
+      const [value, sigma] = c.textContent.split(" ± ");
+      return { name: c.dataset.param, value, sigma: sigma || "—" };
+    }));
+    const reportRows = [...cliHtml.matchAll(/<td class="l">[a-z -]+ <b>([^<]+)<\/b><\/td><td>(.*?)<\/td><td>(.*?)<\/td>/g)]
+      .map((m) => ({ name: m[1], value: plainNumber(m[2]), sigma: plainNumber(m[3]) }));
+    const textRows = cal.stdout.split("\n").map((l) => /^  ((?:U0|k_|k2_)[xyz]{1,2})\s+\+?(\S+)(?: ± (\S+))?$/.exec(l))
+      .filter((m) => m !== null).map((m) => ({ name: m[1], value: m[2], sigma: m[3] || "—" }));
+    const names = (rows) => rows.map((r) => r.name).join(" ");
+    check(`${plan}: the page's parameter tables list the core's rows in the order of the CLI's report and text`,
+      shown.length >= 12 && names(shown) === names(reportRows) && names(shown) === names(textRows),
+      `page ${names(shown)} | report ${names(reportRows)} | text ${names(textRows)}`);
+    const differ = shown.filter((r, i) => !reportRows[i] || r.value !== reportRows[i].value || r.sigma !== reportRows[i].sigma
+      || !textRows[i] || r.value !== textRows[i].value);
+    check(`${plan}: … with the same digits as the CLI's report and text`, differ.length === 0, JSON.stringify(differ.slice(0, 3)));
+    await shot(page, `40-views-${plan}-results`);
+    await page.setViewportSize({ width: 390, height: 844 });
+    check(`${plan}: the Results view with the orientation plot fits a phone's width`, await fitsWidth(page));
+    await shot(page, `40-views-${plan}-results-phone`);
+    await page.setViewportSize({ width: 1280, height: 900 });
+  }
+  await axeCheck(page, "results with the orientation plot");
+  await page.close();
+}
+
 if (MODE === "bench") {
   const page = await openPage(BASE, "bench");
   const bytes = statSync(LOG).size;
@@ -295,20 +344,29 @@ const worst = Math.max(
 );
 console.log(`wasm vs native: largest relative difference of a parameter ${worst.toExponential(2)}`);
 check("wasm and native give the same parameters to 1e-12 relative", worst <= 1e-12, String(worst));
-// The page prints seven significant digits: the JSON's numbers rounded so must be what it shows.
-const shownMatrix = await page.$$eval("[data-param^=k_]", (cells) => Object.fromEntries(cells.map((c) => [c.dataset.param,
-  Number(c.textContent.split("=")[1].split("±")[0].trim())])));
+// The page prints the core's digits (down to the uncertainty's second digit): the JSON's numbers rounded
+// to them must be what it shows.
+const shownParams = await page.$$eval("[data-param]", (cells) => Object.fromEntries(cells.map((c) => [c.dataset.param,
+  c.textContent.split(" ± ")[0].trim()])));
+/// True when `text` is `value` rounded to the digits `text` shows.
+const roundsTo = (value, text) => {
+  const [mantissa, exponent] = text.split("e");
+  const decimals = (mantissa.split(".")[1] || "").length;
+  return Math.abs(value - Number(text)) <= 0.5000001 * 10 ** (Number(exponent || 0) - decimals);
+};
 const axes = ["x", "y", "z"];
 const shownMismatch = [];
 exportedParameters.bias.forEach((b, i) => {
-  if (Number(b.toPrecision(7)) !== bias[i]) shownMismatch.push(`U0${axes[i]} ${b} vs ${bias[i]}`);
+  const name = `U0${axes[i]}`;
+  if (!roundsTo(b, shownParams[name] || "NaN")) shownMismatch.push(`${name} ${b} vs ${shownParams[name]}`);
 });
 exportedParameters.matrix.forEach((row, r) => row.forEach((k, c) => {
   const name = `k_${axes[c]}${axes[r]}`;
-  if (Number(k.toPrecision(7)) !== shownMatrix[name]) shownMismatch.push(`${name} ${k} vs ${shownMatrix[name]}`);
+  if (!roundsTo(k, shownParams[name] || "NaN")) shownMismatch.push(`${name} ${k} vs ${shownParams[name]}`);
 }));
-check("the calibration JSON holds the 12 numbers the page shows (to its 7 digits)",
-  shownMismatch.length === 0 && Object.keys(shownMatrix).length === 9, shownMismatch.join("; "));
+check("the calibration JSON holds the 12 numbers the page shows (to its digits)",
+  shownMismatch.length === 0 && Object.keys(shownParams).filter((n) => /^(U0|k_)/.test(n)).length === 12,
+  shownMismatch.join("; "));
 const shownPlateaus = Number(await page.$eval("[data-fit='plateaus used']", (n) => n.textContent));
 const jsonPlateaus = findKey(exportedJson.fit || exportedJson, ["plateaus"]);
 check("the calibration JSON's plateau count is the page's", jsonPlateaus === shownPlateaus, `${jsonPlateaus} vs ${shownPlateaus}`);
@@ -397,6 +455,9 @@ if (tarPath) {
       && members.every((m) => m.checksumOk && m.magic === "ustar"), `${names.join(", ")}; ${plotCount} plots shown`);
 }
 
+// Headless Chromium has the File System Access API and closes its save dialog at once: without it, the
+// page takes the download path (checkJoint exercises both).
+await page.evaluate(() => { window.showSaveFilePicker = undefined; });
 const compensated = await savedDownload(page, "[data-export=compensated-csv]", "exported.compensated.csv");
 if (compensated) {
   const outLines = readFileSync(compensated, "utf8").split("\n").filter((l) => l.length > 0);
@@ -605,6 +666,8 @@ await second.close();
   await axeCheck(auto, "auto plan");
   await auto.close();
 }
+
+await checkViews();
 
 // 5. The permalink restores the values, read-only.
 const shared = await openPage(permalink, "permalink");
@@ -874,6 +937,247 @@ check("float columns that read about 9.8 at rest default to m/s²",
 await units.click("#tab-results");
 await shot(units, "27-unit-from-columns");
 await units.close();
+
+// 8d. Issue 11 item 5, issue 12 item 4, issue 10 item 6 with joint fits: a centrifuge log and a tumble log
+// fitted jointly as the CLI does (`calibrate run.csv tumble.csv`), refusals in the CLI's words, a removed
+// file leaving the joint fit; the compensated CSV written to disk as it is made (the File System Access
+// API stubbed) and by download; re-running detection says that it reads the file again, with progress.
+async function checkJoint() {
+  const CLI = env("E2E_CLI");
+  const runName = LOG.split(/[\\/]/).pop();
+  const tumble = "joint-tumble.csv";
+  const extra = "joint-tumble-b.csv";
+  for (const [name, seed] of [[tumble, 5], [extra, 9]]) {
+    const sim = spawnSync(CLI, ["simulate", "--plan", "tumble6", "--seed", String(seed), "-o", join(WORK, name), "--quiet"],
+      { encoding: "utf8" });
+    check(`the CLI simulates the tumble log ${name}`, sim.status === 0, sim.stderr);
+  }
+  // The CLI in the data folder, so that it names the files as the page does.
+  const cli = (args) => spawnSync(CLI, args, { encoding: "utf8", cwd: WORK });
+  const nativeJoint = cli(["calibrate", runName, tumble, "-o", "joint-native.json"]);
+  check("the CLI fits the centrifuge and the tumble log jointly", nativeJoint.status === 0, nativeJoint.stderr);
+  const nativeJson = JSON.parse(readFileSync(join(WORK, "joint-native.json"), "utf8"));
+  const refusedRun = cli(["calibrate", runName, `${tumble}@centrifuge12`]);
+  const cliRefusal = (refusedRun.stderr.split("\n").find((l) => l.includes("error:")) || "").replace(/^.*?error:\s*/, "").trim();
+  check("the CLI refuses the tumble log under centrifuge12, naming it", refusedRun.status === 1 && cliRefusal.startsWith(tumble),
+    refusedRun.stderr);
+
+  const joint = await openPage(BASE, "joint");
+  await dropAndWait(joint, LOG, 5 * 60 * 1000);
+  check("one file: no joint fit offered", await joint.$eval("#joint-control", (n) => n.hidden));
+  const aloneBias = await shownBias(joint);
+  await dropAndWait(joint, join(WORK, tumble), 120000);
+  const control = await joint.evaluate(() => ({ hidden: document.getElementById("joint-control").hidden,
+    button: document.getElementById("joint-fit").textContent,
+    files: [...document.querySelectorAll("#joint-files li")].map((li) => li.textContent) }));
+  check("two files with plateaus: “Fit 2 files jointly” is offered, listing each file's plan",
+    !control.hidden && control.button === "Fit 2 files jointly" && control.files.length === 2
+      && control.files.includes(`${runName} (plan centrifuge12)`) && control.files.includes(`${tumble} (plan tumble6)`),
+    JSON.stringify(control));
+  await joint.click("#joint-fit");
+  await joint.waitForSelector("#joint-results:not([hidden])", { timeout: 60000 });
+  await tab(joint, "results");
+  const shown = await joint.evaluate(() => ({
+    source: document.getElementById("results-source").textContent,
+    files: [...document.querySelectorAll("#joint-results-files li")].map((li) => li.textContent),
+    status: document.getElementById("app-status").textContent,
+    pressed: document.getElementById("joint-fit").getAttribute("aria-pressed"),
+    selectedFiles: document.querySelectorAll("#file-list li.selected").length,
+  }));
+  const nativeSources = nativeJson.sources || [];
+  check("the joint results name both files with their plans, as the CLI's JSON does",
+    shown.source.includes(`${runName} + ${tumble}`) && shown.source.includes("plan joint(centrifuge12 + tumble6)")
+      && shown.files.length === 2 && shown.files[0].startsWith(`1. ${runName} (plan centrifuge12 recognised: `)
+      && shown.files[1].startsWith(`2. ${tumble} (plan tumble6 recognised: `) && nativeSources.length === 2
+      && shown.files.every((line, k) => line.includes(nativeSources[k].plan_choice.reason)
+        && line.endsWith(`, ${nativeSources[k].plateaus} plateaus`)),
+    JSON.stringify(shown));
+  check("the joint fit is the one shown: no single file is selected", shown.pressed === "true" && shown.selectedFiles === 0
+    && /^Calibrated jointly/.test(shown.status), JSON.stringify(shown));
+  const jointBias = await shownBias(joint);
+  const nativeBias = parametersOf(nativeJson).bias;
+  check("the joint biases equal the CLI's joint fit to 5 significant digits",
+    jointBias.every((b, i) => significantEqual(b, nativeBias[i], 5)), `${jointBias} vs ${nativeBias}`);
+  // σ with all files and with each alone: the CLI's table (4 decimals of the mantissa), the page's exact.
+  const sigmaRows = await joint.$$eval("#joint-sigma-table tr[data-sigma]", (rows) => rows.map((tr) => ({
+    name: tr.dataset.sigma, values: [...tr.querySelectorAll("td")].map((td) => Number(td.dataset.full)) })));
+  const cliRows = Object.fromEntries(nativeJoint.stdout.split("\n").map((l) => l.trim().split(/\s+/))
+    .filter((cells) => sigmaRows.some((r) => r.name === cells[0])).map((cells) => [cells[0], cells.slice(1).map(Number)]));
+  let sigmaWorst = 0;
+  for (const row of sigmaRows) {
+    row.values.forEach((v, k) => {
+      // The CLI prints "—" where a file alone cannot be fitted with the joint model; the page leaves it empty.
+      const expected = cliRows[row.name] ? cliRows[row.name][k] : undefined;
+      const same = Number.isFinite(expected) && Number.isFinite(v) ? relativeDifference(v, expected)
+        : Number.isNaN(expected) && Number.isNaN(v) ? 0 : Infinity;
+      sigmaWorst = Math.max(sigmaWorst, same);
+    });
+  }
+  check("the σ table (all files, each file alone) is the CLI's to its printed digits",
+    sigmaRows.length >= 12 && sigmaRows.every((r) => r.values.length === 3) && sigmaWorst <= 1e-4,
+    `${sigmaRows.length} rows, worst ${sigmaWorst}`);
+  const biasSigma = sigmaRows.filter((r) => r.name.startsWith("U0"));
+  check("the joint fit's bias σ is smaller than the centrifuge's alone (what the static data added)",
+    biasSigma.length === 3 && biasSigma.every((r) => r.values[0] < r.values[1]),
+    biasSigma.map((r) => `${r.name} ${r.values[0]} vs ${r.values[1]}`).join("; "));
+  const jointU = await joint.$$eval("[data-param^=U0]", (cells) => cells.map((c) => c.textContent));
+  console.log(`joint fit: bias σ ${biasSigma.map((r) => `${r.name} ${r.values[0].toPrecision(3)} (centrifuge alone `
+    + `${r.values[1].toPrecision(3)})`).join(", ")}; shown ${jointU.join(" | ")}`);
+  await tab(joint, "export");
+  const jointPath = await savedDownload(joint, "[data-export=calibration-json]", "exported.joint.calibration.json");
+  if (jointPath) {
+    const exportedJoint = JSON.parse(readFileSync(jointPath, "utf8"));
+    const mine = parametersOf(exportedJoint);
+    const nativeMatrix = parametersOf(nativeJson).matrix;
+    const worstJoint = Math.max(...mine.bias.map((b, i) => relativeDifference(b, nativeBias[i])),
+      ...mine.matrix.flatMap((row, r) => row.map((k, c) => relativeDifference(k, nativeMatrix[r][c]))),
+      ...exportedJoint.uncertainty.bias.map((u, i) => relativeDifference(u, nativeJson.uncertainty.bias[i])));
+    // The merged system is larger than one file's: wasm and native differ in the last bits (measured 4e-12).
+    console.log(`joint fit, wasm vs native: largest relative difference ${worstJoint.toExponential(2)}`);
+    check("the joint calibration JSON is the CLI's: parameters, uncertainties (1e-10), sources and plateau count",
+      worstJoint <= 1e-10 && JSON.stringify(exportedJoint.sources) === JSON.stringify(nativeJson.sources)
+        && exportedJoint.fit.plateaus === nativeJson.fit.plateaus && exportedJoint.uncertainty_scope === nativeJson.uncertainty_scope,
+      `${worstJoint}; ${JSON.stringify(exportedJoint.sources)}`);
+  }
+  check("a joint fit has no log to compensate", await joint.$eval("[data-export=compensated-csv]", (b) => b.disabled));
+  await tab(joint, "detection");
+  const merged = await joint.$eval("#plateau-count", (n) => Number(n.textContent));
+  check("Detection shows the merged plateau table of the joint fit", merged === nativeJson.fit.plateaus, String(merged));
+  await tab(joint, "results");
+  await shot(joint, "40-joint-results");
+  await axeCheck(joint, "joint results");
+  await joint.setViewportSize({ width: 390, height: 844 });
+  await joint.$eval("#joint-results", (n) => n.scrollIntoView());
+  await shot(joint, "41-phone-joint-results");
+  await joint.locator("#joint-sigma").screenshot({ path: join(SCREENS, "41-phone-joint-sigma.png") });
+  check("phone (390 px): the joint results fit the width", await fitsWidth(joint),
+    String(await joint.evaluate(() => document.documentElement.scrollWidth)));
+  await joint.setViewportSize({ width: 1280, height: 900 });
+
+  // Solver settings refit the joint fit; lsq only, in the core's words.
+  await joint.selectOption("#solve-method", "paper");
+  await joint.waitForSelector("#results-error:not([hidden])", { timeout: 20000 });
+  const paperError = await joint.$eval("#results-error", (n) => n.textContent);
+  check("a joint fit with the paper's method is refused in the core's words (lsq only), clearing the numbers",
+    /Could not fit jointly: .*uses lsq/.test(paperError) && await joint.$eval("#results", (n) => n.hidden), paperError);
+  await joint.selectOption("#solve-method", "lsq");
+  await joint.waitForSelector("#results:not([hidden])", { timeout: 20000 });
+
+  // A file that does not fit its plan: the joint fit is refused with the CLI's message; plots go too.
+  await joint.selectOption("#file-list li:first-child .file-plan-mode", "plan");
+  await joint.waitForFunction(() => !document.getElementById("results-error").hidden
+    && document.querySelector("#file-list li:first-child progress").hidden, null, { timeout: 120000 }).catch(() => {});
+  const refusal = await joint.evaluate(() => ({ error: document.getElementById("results-error").textContent,
+    results: !document.getElementById("results").hidden, status: document.getElementById("app-status").textContent,
+    joint: !document.getElementById("joint-results").hidden }));
+  check("a file that does not fit its plan refuses the joint fit with the CLI's message, and no numbers are shown",
+    cliRefusal.length > 20 && refusal.error === `Could not fit jointly: ${cliRefusal}` && !refusal.results && !refusal.joint
+      && !/^Calibrated/.test(refusal.status), `${JSON.stringify(refusal)} vs ${cliRefusal}`);
+  await tab(joint, "plots");
+  check("… and leaves no plots", (await joint.$$("#plots img")).length === 0);
+  await shot(joint, "42-joint-refused");
+  await joint.selectOption("#file-list li:first-child .file-plan-mode", "auto");
+  await joint.waitForSelector("#results:not([hidden])", { timeout: 120000 }).catch(() => {});
+  check("back to auto, the joint numbers return", (await shownBias(joint)).every((b, i) => b === jointBias[i]));
+
+  // A failed file takes no part; a third file joins; removing it leaves the joint fit of the two others.
+  await joint.setInputFiles("#file-input", { name: "joint-broken.csv", mimeType: "text/csv", buffer: Buffer.from("a,b\nfoo,bar\n") });
+  await joint.waitForFunction(() => !document.querySelector("#file-list li .error").hidden, null, { timeout: 20000 });
+  const failed = await joint.evaluate(() => ({ results: !document.getElementById("results").hidden,
+    pressed: document.getElementById("joint-fit").getAttribute("aria-pressed") }));
+  check("a failed file is shown with its error only, the joint results cleared from view", !failed.results && failed.pressed === "false",
+    JSON.stringify(failed));
+  await dropAndWait(joint, join(WORK, extra), 120000);
+  check("a third file: “Fit 3 files jointly” (the failed one takes no part)",
+    await joint.$eval("#joint-fit", (b) => b.textContent) === "Fit 3 files jointly");
+  await joint.click("#joint-fit");
+  await joint.waitForFunction(() => document.querySelectorAll("#joint-results-files li").length === 3, null, { timeout: 60000 });
+  const threeBias = await shownBias(joint);
+  await joint.click(`#file-list li:has(.file-name:text-is("${extra}")) .remove`);
+  await joint.waitForFunction(() => document.querySelectorAll("#joint-results-files li").length === 2, null, { timeout: 60000 }).catch(() => {});
+  const afterRemove = await joint.evaluate(() => ({
+    files: [...document.querySelectorAll("#joint-results-files li")].map((li) => li.textContent),
+    status: document.getElementById("app-status").textContent }));
+  check("removing a file drops it from the joint fit, which is made again from the files left",
+    afterRemove.files.length === 2 && afterRemove.files.every((f) => !f.includes(extra)) && /^Removed .*files left/.test(afterRemove.status)
+      && (await shownBias(joint)).every((b, i) => b === jointBias[i]) && threeBias.some((b, i) => b !== jointBias[i]),
+    JSON.stringify(afterRemove));
+  await joint.click(`#file-list li:has(.file-name:text-is("${tumble}")) .remove`);
+  await joint.waitForSelector("#results-error:not([hidden])", { timeout: 20000 }).catch(() => {});
+  await tab(joint, "plots");
+  const single = await joint.evaluate(() => ({ error: document.getElementById("results-error").textContent,
+    results: !document.getElementById("results").hidden, plots: document.querySelectorAll("#plots img").length }));
+  check("with one file left the joint fit is gone, and the page says why",
+    !single.results && /needs two or more files/.test(single.error) && single.plots === 0, JSON.stringify(single));
+  await joint.click(`#file-list li:has(.file-name:text-is("${runName}")) .file-name`);
+  await joint.waitForSelector("#results:not([hidden])", { timeout: 20000 });
+  check("selecting the remaining file shows its own results again", (await shownBias(joint)).every((b, i) => b === aloneBias[i]));
+
+  // The compensated CSV: to disk as it is made (the picker stubbed), then by download (no picker).
+  await tab(joint, "export");
+  await joint.evaluate(() => {
+    window.__saved = { chunks: [], closed: false, name: null };
+    window.showSaveFilePicker = async (options) => {
+      window.__saved.name = options.suggestedName;
+      return { name: options.suggestedName, createWritable: async () => new WritableStream({
+        write(chunk) { window.__saved.chunks.push(new Uint8Array(chunk)); },
+        close() { window.__saved.closed = true; },
+      }) };
+    };
+  });
+  let downloads = 0;
+  const countDownload = () => { downloads++; };
+  joint.on("download", countDownload);
+  await joint.click("[data-export=compensated-csv]");
+  await joint.waitForFunction(() => window.__saved.closed, null, { timeout: 120000 }).catch(() => {});
+  const streamed = await joint.evaluate(async () => {
+    const blob = new Blob(window.__saved.chunks);
+    const digest = await crypto.subtle.digest("SHA-256", await blob.arrayBuffer());
+    return { chunks: window.__saved.chunks.length, bytes: blob.size, closed: window.__saved.closed, name: window.__saved.name,
+      sha: [...new Uint8Array(digest)].map((b) => b.toString(16).padStart(2, "0")).join(""),
+      status: document.getElementById("export-status").textContent };
+  });
+  joint.off("download", countDownload);
+  check("with the File System Access API the compensated CSV is written to disk as it is made, with no download",
+    streamed.closed && streamed.bytes > 0 && downloads === 0 && /^Wrote .*compensated\.csv .* to disk as it was made/.test(streamed.status),
+    JSON.stringify({ ...streamed, downloads }));
+  await joint.evaluate(() => { window.showSaveFilePicker = undefined; });
+  const fallback = await savedDownload(joint, "[data-export=compensated-csv]", "exported.joint-page.compensated.csv");
+  if (fallback) {
+    const bytes = readFileSync(fallback);
+    const status = await joint.$eval("#export-status", (n) => n.textContent);
+    check("without it the CSV is collected as Blob parts and downloaded, the same bytes, and the page says it was held in memory",
+      createHash("sha256").update(bytes).digest("hex") === streamed.sha && bytes.length === streamed.bytes
+        && /held in memory/.test(status), `${bytes.length} vs ${streamed.bytes}; ${status}`);
+  }
+  await shot(joint, "43-compensated-streamed");
+
+  // Re-running detection reads the whole file again, and the Detection view says so with a progress bar.
+  await tab(joint, "detection");
+  await joint.evaluate(() => {
+    window.__reread = [];
+    const box = document.getElementById("reread");
+    new MutationObserver(() => {
+      const bar = document.getElementById("reread-bar");
+      if (!box.hidden) window.__reread.push({ text: document.getElementById("reread-text").textContent, bar: !bar.hidden });
+    }).observe(box, { subtree: true, childList: true, attributes: true, characterData: true });
+  });
+  await joint.click("#detect-rerun");
+  await joint.waitForFunction((name) => document.getElementById("reread-text").textContent.startsWith(`Read ${name} again`),
+    runName, { timeout: 120000 }).catch(() => {});
+  const reread = await joint.evaluate(() => ({ seen: window.__reread, final: document.getElementById("reread-text").textContent,
+    bar: !document.getElementById("reread-bar").hidden, box: !document.getElementById("reread").hidden }));
+  check("re-running detection says it reads the file again, with a progress bar while it reads",
+    reread.seen.some((s) => s.bar && s.text.startsWith(`Reading ${runName} again`) && /reads the whole file again/.test(s.text))
+      && reread.box && !reread.bar && reread.final.startsWith(`Read ${runName} again`),
+    JSON.stringify({ ...reread, seen: reread.seen.slice(0, 3) }));
+  check("… and gives the same numbers", (await shownBias(joint)).every((b, i) => b === aloneBias[i]));
+  await shot(joint, "44-reread");
+  await axeCheck(joint, "re-read note");
+  await joint.close();
+}
+
+await checkJoint();
 
 // 9. Stored calibrations are listed after a reload.
 await example.reload();

@@ -1,11 +1,15 @@
-//! Exporters: SVG plots, the HTML report, the C header, compensated CSV.
+//! Exporters: SVG plots, the HTML report, the certificate, the C header, compensated CSV; and what they
+//! share: number formatting (`format`), escaping (`escape`) and the parameter rows (`parameters`).
 
 pub mod c_header;
 #[cfg(feature = "plots")]
 pub mod certificate;
 pub mod compensated_csv;
+pub mod escape;
+pub mod format;
 #[cfg(feature = "plots")]
 pub mod html_report;
+pub mod parameters;
 #[cfg(feature = "plots")]
 pub mod svg;
 

@@ -6,8 +6,9 @@ use crate::raw::SampleBlock;
 use crate::raw::assign::Assignment;
 use crate::raw::detect::DetectedPlateau;
 use crate::raw::envelope::Envelope;
+use crate::session::SessionResult;
 use crate::solve::Calibration;
-use crate::{Error, Result};
+use crate::{Error, Plateau, Result, Vec3};
 
 /// Inputs closer than this (g) are the same reference input in a comparison.
 const SAME_INPUT_G: f64 = 0.005;
@@ -55,7 +56,10 @@ impl EnvelopeTrace {
                 PlateauMark {
                     start,
                     end,
-                    label: step.map_or_else(|| "?".to_string(), |s| format!("{} · {} g", s.label, s.set_g)),
+                    label: step.map_or_else(
+                        || "?".to_string(),
+                        |s| format!("{} · {} g", s.label, crate::export::format::input(s.set_g)),
+                    ),
                     assigned: step.is_some(),
                 }
             })
@@ -69,6 +73,28 @@ impl EnvelopeTrace {
             marks,
         }
     }
+
+    /// The envelope of a session's raw log with its plateaus marked; `None` for a labelled log,
+    /// which is not scanned for plateaus.
+    pub fn from_session(result: &SessionResult, output_unit: &str) -> Option<EnvelopeTrace> {
+        let detection = result.detection.as_ref()?;
+        Some(EnvelopeTrace::from_detection(
+            &detection.envelope,
+            &detection.plateaus,
+            result.assignment.as_ref(),
+            output_unit,
+        ))
+    }
+}
+
+/// The gravity directions of the plateaus (the axis that pointed up, in the sensor frame, by the
+/// calibration's model) for the orientation plot; `None` unless the plan is a gravity-field one
+/// (tumble6, free), where the directions are what the fit rests on.
+pub fn gravity_directions(calibration: &Calibration, plateaus: &[Plateau]) -> Option<Vec<Vec3>> {
+    if !matches!(calibration.plan.rig, crate::plan::Rig::GravityField { .. }) || plateaus.is_empty() {
+        return None;
+    }
+    Some(crate::solve::free::directions(&calibration.model, plateaus))
 }
 
 impl ErrorComparison {
@@ -114,25 +140,45 @@ impl TimeSeries {
     ///
     /// The x axis is the block's time when it has one, else the sample index.
     pub fn from_block(block: &SampleBlock, calibration: &Calibration) -> Result<TimeSeries> {
-        let inverse = calibration.model.inverse_matrix()?;
         let [x, y, z] = &block.channels;
         let n = x.len().min(y.len()).min(z.len());
         let timed = block.time_s.len() == n;
+        let along = if timed {
+            block.time_s.clone()
+        } else {
+            (0..n as u64).map(|k| (block.first_sample + k) as f64).collect()
+        };
+        TimeSeries::from_samples(
+            along,
+            timed,
+            [x[..n].to_vec(), y[..n].to_vec(), z[..n].to_vec()],
+            calibration,
+        )
+    }
+
+    /// Samples at `x` (seconds when `timed`, else sample numbers; as many as each channel) with their
+    /// compensation, as [`TimeSeries::from_block`]; for a decimated preview of a log.
+    pub fn from_samples(
+        x: Vec<f64>,
+        timed: bool,
+        raw: [Vec<f64>; 3],
+        calibration: &Calibration,
+    ) -> Result<TimeSeries> {
+        if raw.iter().any(|c| c.len() != x.len()) {
+            return Err(Error::data("the time series' channels differ in length"));
+        }
+        let inverse = calibration.model.inverse_matrix()?;
         let mut compensated: [Vec<f64>; 3] = Default::default();
-        for ((&ux, &uy), &uz) in x.iter().zip(y).zip(z) {
-            let u = [ux, uy, uz];
-            let a = calibration.model.compensate_with_inverse(&inverse, u).unwrap_or([f64::NAN; 3]);
+        for ((&ux, &uy), &uz) in raw[0].iter().zip(&raw[1]).zip(&raw[2]) {
+            let a =
+                calibration.model.compensate_with_inverse(&inverse, [ux, uy, uz]).unwrap_or([f64::NAN; 3]);
             for (column, value) in compensated.iter_mut().zip(a) {
                 column.push(value);
             }
         }
         Ok(TimeSeries {
-            time: if timed {
-                block.time_s.clone()
-            } else {
-                (0..n as u64).map(|k| (block.first_sample + k) as f64).collect()
-            },
-            raw: [x[..n].to_vec(), y[..n].to_vec(), z[..n].to_vec()],
+            time: x,
+            raw,
             compensated,
             output_unit: calibration.output_unit.clone(),
             time_label: if timed { "time (s)".to_string() } else { "sample".to_string() },
