@@ -1049,6 +1049,7 @@ async function checkJoint() {
     results: !document.getElementById("results").hidden, plots: document.querySelectorAll("#plots img").length }));
   check("with one file left the joint fit is gone, and the page says why",
     !single.results && /needs two or more files/.test(single.error) && single.plots === 0, JSON.stringify(single));
+  await tab(joint, "results");
   await joint.click(`#file-list li:has(.file-name:text-is("${runName}")) .file-name`);
   await joint.waitForSelector("#results:not([hidden])", { timeout: 20000 });
   check("selecting the remaining file shows its own results again", (await shownBias(joint)).every((b, i) => b === aloneBias[i]));
