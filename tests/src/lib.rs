@@ -3,7 +3,9 @@
 // Loops over the three channels and axes read best with an index.
 #![allow(clippy::needless_range_loop)]
 
+pub mod corpus;
 pub mod gum;
+pub mod imucal;
 pub mod monte_carlo;
 pub mod oracle;
 pub mod paper;

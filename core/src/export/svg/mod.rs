@@ -29,12 +29,14 @@ mod orientation;
 pub mod reading_uncertainty;
 mod time_series;
 
+pub use adapters::gravity_directions;
 pub use comparison::{ErrorComparison, ErrorRow, error_comparison};
 pub use envelope::{EnvelopeTrace, PlateauMark, envelope};
 pub use fit::{output_vs_input, residual_per_plateau};
 pub use orientation::orientation_plot;
 pub use time_series::{TimeSeries, raw_vs_compensated};
 
+use crate::export::escape::escape;
 use crate::{Error, Result};
 use backend::{FontMetrics, MeasuredSvg};
 use plotters::coord::Shift;
@@ -123,26 +125,10 @@ pub(crate) fn render(
     let opening = buffer.find('>').and_then(|end| Some((buffer.get(5..=end)?, buffer.get(end + 1..)?)));
     match opening {
         Some((attributes, rest)) if buffer.starts_with("<svg ") => {
-            Ok(format!("<svg role=\"img\" {attributes}<title>{}</title>{rest}", xml_escape(title)))
+            Ok(format!("<svg role=\"img\" {attributes}<title>{}</title>{rest}", escape(title)))
         }
         _ => Ok(buffer),
     }
-}
-
-/// Escapes text for XML content and attribute values.
-pub(crate) fn xml_escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            c if c.is_control() => out.push(' '),
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 fn draw_error(error: DrawingAreaErrorKind<std::io::Error>) -> Error {
@@ -459,6 +445,66 @@ pub(crate) fn titled<'a>(area: &Area<'a>, title: &str, height: u32) -> (Area<'a>
     // A failed title is not worth failing the plot over; the SVG backend does not fail here.
     let _ = top.draw(&Text::new(title.to_string(), (width as i32 / 2, height as i32 / 2), style));
     (top, rest)
+}
+
+/// Draws `title`, then a one-row legend of `entries` under it, and returns the rest of `area`.
+pub(crate) fn titled_with_legend<'a>(
+    area: &Area<'a>,
+    title: &str,
+    entries: &[(String, RGBColor, Swatch)],
+) -> std::result::Result<Area<'a>, DrawingAreaErrorKind<std::io::Error>> {
+    let (_, body) = titled(area, title, 40);
+    let (legend, body) = body.split_vertically(30);
+    let (legend_width, _) = legend.dim_in_pixel();
+    draw_legend(&legend, legend_width as i32 / 2, 15, entries)?;
+    Ok(body)
+}
+
+/// A panel's grid, tick labels (`steps` apart on x and y) and axis descriptions in the plots' style;
+/// `x_desc` only on a panel that shows the x axis.
+pub(crate) fn draw_mesh(
+    chart: &mut ChartContext<'_, MeasuredSvg<'_>, Cartesian2d<Ticked, Ticked>>,
+    steps: (f64, f64),
+    x_desc: Option<&str>,
+    y_desc: &str,
+) -> DrawResult {
+    let x_format = |v: &f64| tick_label(*v, steps.0);
+    let y_format = |v: &f64| tick_label(*v, steps.1);
+    let mut mesh = chart.configure_mesh();
+    mesh.light_line_style(GRID.mix(0.5))
+        .bold_line_style(GRID)
+        .x_label_formatter(&x_format)
+        .y_label_formatter(&y_format)
+        .label_style(text(TICK_SIZE))
+        .axis_desc_style(text(LABEL_SIZE))
+        .y_desc(y_desc);
+    if let Some(x_desc) = x_desc {
+        mesh.x_desc(x_desc);
+    }
+    mesh.draw()
+}
+
+/// Checks that a plot's input has `n > 0` x values and, per channel, one value of each of its two
+/// series per x; `what` names the input, `names` the series and `per` the x values in the message.
+pub(crate) fn check_channels(
+    what: &str,
+    n: usize,
+    series: (&[Vec<f64>; 3], &[Vec<f64>; 3]),
+    names: (&str, &str),
+    per: &str,
+) -> Result<()> {
+    if n == 0 {
+        return Err(Error::data(format!("the {what} is empty: there is nothing to plot")));
+    }
+    for ((name, a), b) in crate::AXIS_NAMES.iter().zip(series.0).zip(series.1) {
+        if a.len() != n || b.len() != n {
+            return Err(Error::invalid(
+                format!("{what} channel {name}"),
+                format!("has {} {} and {} {} for {n} {per}", a.len(), names.0, b.len(), names.1),
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
