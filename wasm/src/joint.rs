@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use wasm_bindgen::prelude::*;
 
 /// One file of a joint fit, as the page holds it.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 struct JointSourceJs {
     name: String,
@@ -75,19 +75,24 @@ pub fn calibrate_joint(
 ) -> Result<JsValue, JsError> {
     let given: Vec<JointSourceJs> = from_js("joint sources", sources)?;
     let options: SolveOptionsJs = from_js("solve options", options)?;
+    to_js(&joint_fit(&given, &options).map_err(js_error)?)
+}
+
+/// The joint fit of the page's files; the error is the message the page shows.
+fn joint_fit(given: &[JointSourceJs], options: &SolveOptionsJs) -> Result<JointJs, String> {
     let mut sources = Vec::new();
-    for source in &given {
+    for source in given {
         if let Some(refusal) = &source.refusal {
-            return Err(js_error(format!("{}: {refusal}", source.name)));
+            return Err(format!("{}: {refusal}", source.name));
         }
-        let plan = source.plan.to_core().map_err(|e| js_error(format!("{}: plan: {e}", source.name)))?;
-        let plateaus = plateaus_to_core(&plan, &source.plateaus)
-            .map_err(|e| js_error(format!("{}: {e}", source.name)))?;
+        let plan = source.plan.to_core().map_err(|e| format!("{}: plan: {e}", source.name))?;
+        let plateaus =
+            plateaus_to_core(&plan, &source.plateaus).map_err(|e| format!("{}: {e}", source.name))?;
         sources.push(Source { name: source.name.clone(), plan, plateaus });
     }
     let names: Vec<String> = sources.iter().map(|s| s.name.clone()).collect();
-    let fail = |error: accelcal::Error| js_error(format!("joint fit of {}: {error}", names.join(", ")));
-    let mut options = options.to_core().map_err(js_error)?;
+    let fail = |error: accelcal::Error| format!("joint fit of {}: {error}", names.join(", "));
+    let mut options = options.to_core().map_err(|e| e.to_string())?;
     options.source = names.join(" + ");
     let joint = solve(&sources, &options).map_err(fail)?;
     let mut warnings: Vec<String> =
@@ -145,7 +150,7 @@ pub fn calibrate_joint(
             alone_sigmas: s.alone.as_ref().ok().and_then(sigmas).and_then(finite_or_nothing),
         })
         .collect();
-    to_js(&JointJs {
+    Ok(JointJs {
         solution,
         plan: PlanJs::from(&joint.plan),
         plateaus: plateaus_from_core(&joint.plan, &joint.plateaus),
@@ -179,8 +184,7 @@ fn finite_or_nothing(values: Vec<f64>) -> Option<Vec<f64>> {
     values.iter().all(|v| v.is_finite()).then_some(values)
 }
 
-#[wasm_bindgen(typescript_custom_section)]
-pub const JOINT_TYPESCRIPT: &'static str = r#"
+pub const JOINT_TYPESCRIPT: &str = r#"
 /** One file of a joint fit: its plan and plateaus as the page holds them. */
 export interface JointSource {
   name: string;
@@ -225,3 +229,77 @@ export interface JointFit {
   sigmaTable: string;
 }
 "#;
+
+#[wasm_bindgen(typescript_custom_section)]
+const JOINT_TYPESCRIPT_SECTION: &'static str = JOINT_TYPESCRIPT;
+
+#[cfg(all(test, not(target_arch = "wasm32")))]
+mod tests {
+    use super::*;
+    use accelcal::plan::{centrifuge12, tumble6};
+    use accelcal::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
+    use std::collections::BTreeSet;
+
+    fn source(name: &str, plan: &accelcal::Plan, seed: u64) -> JointSourceJs {
+        let noise = PlateauNoise { std: [2e-3; 3], count: 1500, seed };
+        let plateaus = noisy_plateaus_from_model(plan, &table2_model(), Physics::PerElement, &noise).unwrap();
+        JointSourceJs {
+            name: name.into(),
+            plan: PlanJs::from(plan),
+            plateaus: plateaus_from_core(plan, &plateaus),
+            refusal: None,
+            warnings: vec!["a warning of the session".into()],
+            plan_reason: Some("recognised".into()),
+        }
+    }
+
+    /// The member names of `interface` in [`JOINT_TYPESCRIPT`].
+    fn members(interface: &str) -> BTreeSet<String> {
+        let start = JOINT_TYPESCRIPT.find(&format!("export interface {interface} {{")).unwrap();
+        let body = &JOINT_TYPESCRIPT[start..];
+        let body = &body[body.find('{').unwrap() + 1..body.find("\n}").unwrap()];
+        body.lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with("/**") && !l.starts_with('*'))
+            .map(|l| l.split([':', '?']).next().unwrap().trim().to_string())
+            .collect()
+    }
+
+    fn keys(value: &serde_json::Value) -> BTreeSet<String> {
+        value.as_object().unwrap().keys().cloned().collect()
+    }
+
+    /// The TypeScript the page is checked against says what the structs carry, both ways.
+    #[test]
+    fn the_typescript_names_every_member() {
+        let given = [source("run.csv", &centrifuge12(), 1), source("tumble.csv", &tumble6(), 2)];
+        let fit = joint_fit(&given, &SolveOptionsJs::default()).unwrap();
+        let json = serde_json::to_value(&fit).unwrap();
+        assert_eq!(keys(&json), members("JointFit"));
+        assert_eq!(keys(&json["sources"][0]), members("JointSourceFit"));
+        assert_eq!(keys(&serde_json::to_value(&given[0]).unwrap()), members("JointSource"));
+        // The session's warnings lead the fit's; the files are in the CLI's words.
+        assert_eq!(fit.solution.warnings[0], "a warning of the session");
+        assert_eq!(fit.files[1], "tumble.csv (plan tumble6 recognised: recognised)");
+        assert!(fit.calibration_json.contains("\"plan_choice\""));
+    }
+
+    #[test]
+    fn a_refused_file_is_named_first() {
+        let mut given = vec![source("run.csv", &centrifuge12(), 1), source("tumble.csv", &tumble6(), 2)];
+        given[1].refusal = Some("does not fit".into());
+        assert_eq!(joint_fit(&given, &SolveOptionsJs::default()).unwrap_err(), "tumble.csv: does not fit");
+        given[1].refusal = None;
+        given.truncate(1);
+        given.push(JointSourceJs {
+            plan: PlanJs::from(&accelcal::plan::preset("free").unwrap()),
+            plateaus: vec![],
+            ..source("hand.csv", &tumble6(), 3)
+        });
+        let error = joint_fit(&given, &SolveOptionsJs::default()).unwrap_err();
+        assert!(
+            error.starts_with("joint fit of run.csv, hand.csv: ") && error.contains("free plan"),
+            "{error}"
+        );
+    }
+}
