@@ -4,6 +4,7 @@
 
 use crate::boundary::{PlanJs, PlateauJs, SolutionJs, SolveOptionsJs, plateaus_from_core, plateaus_to_core};
 use crate::{from_js, js_error, to_js};
+use accelcal::export::parameters::paper_order;
 use accelcal::formats::calibration_json::{
     CalibrationExtras, PlanChoiceDocument, Provenance, SourceDocument, write_calibration_record,
 };
@@ -41,7 +42,7 @@ struct JointSourceFitJs {
     chi2_per_equation: Option<f64>,
     /// Why the file cannot be fitted alone with the joint model, or null.
     alone_error: Option<String>,
-    /// Each parameter's σ fitted alone (the joint fit's order), null without one.
+    /// Each parameter's σ fitted alone (in `JointJs::names` order), null without one.
     alone_sigmas: Option<Vec<f64>>,
 }
 
@@ -60,6 +61,8 @@ struct JointJs {
     /// The files and their plans in the CLI's words.
     files: Vec<String>,
     sources: Vec<JointSourceFitJs>,
+    /// The parameter names in the paper's order, the order of `sigmas` and `alone_sigmas`.
+    names: Vec<String>,
     /// Each parameter's σ in the joint fit (the solver's, from its covariance), null without one.
     sigmas: Option<Vec<f64>>,
     /// The CLI's table of σ with all files and with each alone.
@@ -137,6 +140,9 @@ fn joint_fit(given: &[JointSourceJs], options: &SolveOptionsJs) -> Result<JointJ
             None => format!("{} (plan {})", s.name, s.plan.name),
         })
         .collect();
+    let order = paper_order(&joint.solution.parameter_names);
+    let in_order =
+        |values: Vec<f64>| -> Vec<f64> { order.iter().filter_map(|&i| values.get(i).copied()).collect() };
     let fits = joint
         .sources
         .iter()
@@ -147,7 +153,7 @@ fn joint_fit(given: &[JointSourceJs], options: &SolveOptionsJs) -> Result<JointJ
             count: s.count,
             chi2_per_equation: s.chi2_per_equation.filter(|v| v.is_finite()),
             alone_error: s.alone.as_ref().err().cloned(),
-            alone_sigmas: s.alone.as_ref().ok().and_then(sigmas).and_then(finite_or_nothing),
+            alone_sigmas: s.alone.as_ref().ok().and_then(sigmas).and_then(finite_or_nothing).map(in_order),
         })
         .collect();
     Ok(JointJs {
@@ -159,7 +165,8 @@ fn joint_fit(given: &[JointSourceJs], options: &SolveOptionsJs) -> Result<JointJ
         notes,
         files,
         sources: fits,
-        sigmas: sigmas(&joint.solution).and_then(finite_or_nothing),
+        names: order.iter().map(|&i| joint.solution.parameter_names[i].clone()).collect(),
+        sigmas: sigmas(&joint.solution).and_then(finite_or_nothing).map(in_order),
         sigma_table: sigma_table(&joint),
     })
 }
@@ -207,7 +214,7 @@ export interface JointSourceFit {
   chi2PerEquation: number | null;
   /** Why the file cannot be fitted alone with the joint model, or null. */
   aloneError: string | null;
-  /** Each parameter's σ fitted alone, in solution.parameterNames order; null without one. */
+  /** Each parameter's σ fitted alone, in JointFit.names order; null without one. */
   aloneSigmas: number[] | null;
 }
 
@@ -223,7 +230,9 @@ export interface JointFit {
   /** The files and their plans, in the CLI's words. */
   files: string[];
   sources: JointSourceFit[];
-  /** Each parameter's σ in the joint fit (solver's, from its covariance), in parameterNames order. */
+  /** The parameter names in the paper's order (Zhang et al. 2022, Table 2), the order of the σ lists. */
+  names: string[];
+  /** Each parameter's σ in the joint fit (solver's, from its covariance), in names order. */
   sigmas: number[] | null;
   /** The CLI's table of each parameter's σ with all files and with each file alone. */
   sigmaTable: string;

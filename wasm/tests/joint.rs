@@ -69,15 +69,18 @@ fn the_joint_fit_is_the_cores_and_the_static_data_shrink_the_bias_sigma() {
     let core = solve(&sources, &options).expect("core joint fit");
     let bias = numbers(&get(&get(&get(&get(&fit, "solution"), "calibration"), "model"), "bias"));
     assert_eq!(bias, core.solution.calibration.model.bias.to_vec());
+    // The σ lists come in the paper's order (biases, scale factors, cross-couplings), named by `names`.
+    let names: Vec<String> = Array::from(&get(&fit, "names")).iter().filter_map(|v| v.as_string()).collect();
+    assert_eq!(names[..6], ["U0x", "U0y", "U0z", "k_xx", "k_yy", "k_zz"]);
     let joint_sigmas = numbers(&get(&fit, "sigmas"));
-    assert_eq!(Some(joint_sigmas.clone()), sigmas(&core.solution));
+    let core_sigmas = sigmas(&core.solution).expect("core σ");
+    for (name, sigma) in names.iter().zip(&joint_sigmas) {
+        let i = core.solution.parameter_names.iter().position(|n| n == name).expect("a core parameter");
+        assert_eq!(*sigma, core_sigmas[i], "{name}");
+    }
     let fits = Array::from(&get(&fit, "sources"));
     assert_eq!(fits.length(), 2);
     let alone = numbers(&get(&fits.get(0), "aloneSigmas"));
-    let names: Vec<String> = Array::from(&get(&get(&fit, "solution"), "parameterNames"))
-        .iter()
-        .filter_map(|v| v.as_string())
-        .collect();
     for axis in ["U0x", "U0y", "U0z"] {
         let i = names.iter().position(|n| n == axis).expect("bias parameter");
         assert!(joint_sigmas[i] < alone[i], "{axis}: {} vs {}", joint_sigmas[i], alone[i]);

@@ -158,7 +158,7 @@ export function renderJointResults() {
     files.append(el("li", { "data-joint-file": source ? source.name : "", text: `${k + 1}. ${line}`
       + (source ? `, ${source.count} plateaus` : "") }));
   }
-  const names = item.solution ? item.solution.parameterNames : [];
+  const names = fit.names;
   if (!fit.sigmas || names.length === 0) {
     notes.append(el("li", { class: "hint", text: "The joint fit has no uncertainties to compare." }));
     return;

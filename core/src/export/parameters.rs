@@ -55,6 +55,24 @@ pub fn matrix_name(output: usize, input: usize) -> String {
     format!("k_{}{}", AXIS_NAMES[input % 3], AXIS_NAMES[output % 3])
 }
 
+/// Every parameter name of the full model (with second-order terms) in the paper's order.
+pub fn paper_names() -> Vec<String> {
+    let mut names: Vec<String> = AXIS_NAMES.iter().map(|a| format!("U0{a}")).collect();
+    names.extend((0..3).map(|axis| matrix_name(axis, axis)));
+    names.extend(CROSS_COUPLINGS.iter().map(|&(output, input)| matrix_name(output, input)));
+    names.extend(AXIS_NAMES.iter().map(|a| format!("k2_{a}")));
+    names
+}
+
+/// The indexes of `names` (a solver's `parameter_names`) in the paper's order; names it does not
+/// know keep their order after the known ones.
+pub fn paper_order(names: &[String]) -> Vec<usize> {
+    let paper = paper_names();
+    let mut order: Vec<usize> = (0..names.len()).collect();
+    order.sort_by_key(|&i| paper.iter().position(|p| *p == names[i]).unwrap_or(paper.len()));
+    order
+}
+
 /// Every parameter of the calibration in the paper's order.
 pub fn parameter_rows(calibration: &Calibration) -> Vec<ParameterRow> {
     let model = &calibration.model;
@@ -100,6 +118,21 @@ pub fn parameter_rows(calibration: &Calibration) -> Vec<ParameterRow> {
 mod tests {
     use super::*;
     use crate::export::test_support;
+
+    #[test]
+    fn solver_order_becomes_the_papers() {
+        // lsq lists each output axis's equation in turn.
+        let solver: Vec<String> =
+            ["U0x", "k_xx", "k_yx", "k_zx", "k2_x", "U0y", "k_xy", "k_yy", "k_zy", "k2_y"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+        let ordered: Vec<&str> = paper_order(&solver).iter().map(|&i| solver[i].as_str()).collect();
+        assert_eq!(ordered, ["U0x", "U0y", "k_xx", "k_yy", "k_yx", "k_zx", "k_xy", "k_zy", "k2_x", "k2_y"]);
+        let calibration = test_support::calibration();
+        let rows: Vec<String> = parameter_rows(&calibration).into_iter().map(|r| r.name).collect();
+        assert_eq!(rows, paper_names(), "the rows and the names agree");
+    }
 
     #[test]
     fn rows_follow_the_papers_table_2() {

@@ -252,7 +252,8 @@ pub fn sigmas(solution: &Solution) -> Option<Vec<f64>> {
     )
 }
 
-/// A table of each parameter's σ in the joint fit and in each source's fit alone.
+/// A table of each parameter's σ in the joint fit and in each source's fit alone, in the paper's
+/// parameter order.
 pub fn sigma_table(joint: &JointSolution) -> String {
     use std::fmt::Write;
     let mut text = String::new();
@@ -271,7 +272,8 @@ pub fn sigma_table(joint: &JointSolution) -> String {
         );
     }
     text.push('\n');
-    for (i, name) in names.iter().enumerate() {
+    for i in crate::export::parameters::paper_order(names) {
+        let name = &names[i];
         let _ = write!(text, "{:<8} {:>12.4e}", name, together.get(i).copied().unwrap_or(0.0));
         for sigmas in &alone {
             match sigmas.as_ref().and_then(|s| s.get(i)).filter(|v| v.is_finite()) {
