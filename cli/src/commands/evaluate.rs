@@ -3,9 +3,9 @@
 
 use crate::checks::{fixed, number};
 use crate::failure::{CliResult, Failure, Plain};
-use crate::input::{PlanArgs, ReadArgs, display, file_name, load_calibration, split_data_arg};
+use crate::input::{PlanArgs, display, file_name, load_calibration, split_data_arg};
 use crate::output::{note, print, write_file};
-use crate::pipeline::{DetectArgs, plateaus_of};
+use crate::pipeline::{LogArgs, plateaus_of};
 use accelcal::AXIS_NAMES;
 use accelcal::evaluate::{Evaluation, evaluate};
 use accelcal::export::html_report::{Report, html_report};
@@ -31,18 +31,13 @@ pub struct Args {
     /// Also write an HTML report of the first calibration with the error comparison plot and table.
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
-    /// No notes or progress on stderr.
-    #[arg(long, short = 'q')]
-    pub quiet: bool,
     #[command(flatten)]
-    pub read: ReadArgs,
-    #[command(flatten)]
-    pub detect: DetectArgs,
+    pub log: LogArgs,
 }
 
 pub fn run(args: &Args) -> CliResult {
-    args.read.validate()?;
-    args.detect.validate()?;
+    args.log.validate()?;
+    let quiet = args.log.quiet;
     let (data, file_plan) = split_data_arg(&args.data);
     let spec = args.plan.spec(file_plan.as_deref())?;
     let calibrations = args
@@ -50,9 +45,9 @@ pub fn run(args: &Args) -> CliResult {
         .iter()
         .map(|path| load_calibration(path, args.plan.gravity))
         .collect::<CliResult<Vec<Calibration>>>()?;
-    let found = plateaus_of(&data, &spec, &args.read, args.label.as_deref(), &args.detect, args.quiet)?;
-    note(args.quiet, &found.summary());
-    found.warn(args.quiet);
+    let found = plateaus_of(&data, &spec, &args.log.read, args.label.as_deref(), &args.log.detect, quiet)?;
+    note(quiet, &found.summary());
+    found.warn(quiet);
     found.accept(&data)?;
     let plan = found.plan.clone();
     let references: Vec<&Calibration> = calibrations.iter().collect();
@@ -70,7 +65,7 @@ pub fn run(args: &Args) -> CliResult {
             ..Report::new(first)
         };
         write_file(path, html_report(&report).plain()?.as_bytes())?;
-        note(args.quiet, &format!("wrote {} (HTML report)", path.display()));
+        note(quiet, &format!("wrote {} (HTML report)", path.display()));
     }
     print(&table(&evaluation, &plan, &names))
 }
@@ -110,25 +105,18 @@ pub fn table(evaluation: &Evaluation, plan: &Plan, names: &[String]) -> String {
     let _ =
         writeln!(text, "{:<6} {:>12} {:>12} {:>12} {:>12} {:>14}", "", "x", "y", "z", "all", "active axis");
     for (index, summary) in evaluation.summaries.iter().enumerate() {
-        let _ = writeln!(
-            text,
-            "[{}] max {} {} {} {} {}",
-            index + 1,
-            fixed(summary.max[0], 12, 6),
-            fixed(summary.max[1], 12, 6),
-            fixed(summary.max[2], 12, 6),
-            fixed(summary.max_all, 12, 6),
-            fixed(summary.max_active, 14, 6)
-        );
-        let _ = writeln!(
-            text,
-            "[{}] rms {} {} {} {}",
-            index + 1,
-            fixed(summary.rms[0], 12, 6),
-            fixed(summary.rms[1], 12, 6),
-            fixed(summary.rms[2], 12, 6),
-            fixed(summary.rms_all, 12, 6)
-        );
+        let max = [summary.max[0], summary.max[1], summary.max[2], summary.max_all];
+        let rms = [summary.rms[0], summary.rms[1], summary.rms[2], summary.rms_all];
+        for (what, values, active) in [("max", max, Some(summary.max_active)), ("rms", rms, None)] {
+            let _ = write!(text, "[{}] {what}", index + 1);
+            for value in values {
+                let _ = write!(text, " {}", fixed(value, 12, 6));
+            }
+            if let Some(active) = active {
+                let _ = write!(text, " {}", fixed(active, 14, 6));
+            }
+            text.push('\n');
+        }
     }
     text
 }
