@@ -30,8 +30,8 @@ pub fn describe(calibration: &Calibration, warnings: &[String]) -> String {
         "Model: U = K·a + U0{} (a in g, U in {unit})",
         if model.second_order.is_some() { " + K2·a²" } else { "" }
     );
-    if calibration.method == accelcal::solve::Method::Ellipsoid {
-        let _ = writeln!(text, "Gauge: {}", accelcal::solve::free::GAUGE);
+    if let Some(gauge) = calibration.gauge() {
+        let _ = writeln!(text, "Gauge: {gauge}");
     }
 
     let rows = parameter_rows(calibration);

@@ -233,6 +233,12 @@ pub struct Calibration {
 }
 
 impl Calibration {
+    /// How the frame was fixed, for a fit that determines only the bias and the metric (the
+    /// hand-held ellipsoid fit); `None` for the others, which determine every parameter.
+    pub fn gauge(&self) -> Option<&'static str> {
+        (self.method == Method::Ellipsoid).then_some(crate::solve::free::GAUGE)
+    }
+
     /// A calibration of `model` on `plan` with the plan's gravity, no uncertainty, a default fit
     /// summary and no warnings; solvers and readers fill in the rest.
     pub fn new(

@@ -112,3 +112,12 @@ pub fn paper_calibration(name: &str) -> Result<JsValue, JsError> {
     };
     to_js(&CalibrationJs::from(&calibration))
 }
+
+/// How the calibration's frame was fixed (the hand-held ellipsoid fit: imu_tk's gauge), or null for
+/// a fit that determines every parameter; the page shows it beside the parameters, as the CLI does.
+#[wasm_bindgen(js_name = calibrationGauge)]
+pub fn calibration_gauge(
+    #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
+) -> Result<Option<String>, JsError> {
+    Ok(read_calibration(calibration)?.gauge().map(str::to_string))
+}

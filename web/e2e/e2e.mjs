@@ -256,6 +256,14 @@ async function checkViews() {
     const differ = shown.filter((r, i) => !reportRows[i] || r.value !== reportRows[i].value || r.sigma !== reportRows[i].sigma
       || !textRows[i] || r.value !== textRows[i].value);
     check(`${plan}: … with the same digits as the CLI's report and text`, differ.length === 0, JSON.stringify(differ.slice(0, 3)));
+    // The free fit fixes its frame (imu_tk's gauge): the page says so, as the CLI's text and report do.
+    const gauge = await page.$eval("#results-gauge", (n) => (n.hidden ? "" : n.textContent));
+    const gaugeLine = (cal.stdout.split("\n").find((l) => l.startsWith("Gauge: ")) || "");
+    check(`${plan}: the gauge is ${plan === "free" ? "stated as the CLI and the report state it" : "not stated (every parameter is determined)"}`,
+      plan === "free"
+        ? gauge !== "" && gauge === gaugeLine && gauge.includes("upper triangular") && cliHtml.includes("Gauge: ")
+        : gauge === "" && gaugeLine === "" && !cliHtml.includes("Gauge: "),
+      `page ${JSON.stringify(gauge)} | text ${JSON.stringify(gaugeLine)}`);
     await shot(page, `40-views-${plan}-results`);
     await page.setViewportSize({ width: 390, height: 844 });
     check(`${plan}: the Results view with the orientation plot fits a phone's width`, await fitsWidth(page));

@@ -200,6 +200,9 @@ fn write_document(
         if c.model.second_order.is_some() { " + K2∘a²" } else { "" },
         exact(c.gravity_m_s2)
     )?;
+    if let Some(gauge) = c.gauge() {
+        writeln!(out, "<p class=\"meta\">Gauge: {}</p>", escape(gauge))?;
+    }
     let scope = match report.budget {
         Some(budget) => format!(
             "Each ± is a standard uncertainty (k = 1), {}; the expanded uncertainties (k = {}) and the budget per \

@@ -394,7 +394,7 @@ impl CalibrationDocument {
             plan: PlanDocument::from_plan(&calibration.plan),
             source: calibration.source.clone(),
             warnings: calibration.warnings.clone(),
-            gauge: (calibration.method == Method::Ellipsoid).then(|| crate::solve::free::GAUGE.to_string()),
+            gauge: calibration.gauge().map(str::to_string),
             plan_choice: None,
             sources: Vec::new(),
             uncertainty_scope: calibration.uncertainty.as_ref().map(|_| TYPE_A_ONLY.to_string()),

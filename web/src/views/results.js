@@ -203,6 +203,9 @@ export function renderResults() {
     + `g = ${c.gravityMS2} m/s², unit ${unit}, source ${c.source || "–"}`;
 
   $("uncertainty-scope").textContent = scopeText(item);
+  const gauge = wasm.calibrationGauge(c);
+  $("results-gauge").hidden = !gauge;
+  $("results-gauge").textContent = gauge ? `Gauge: ${gauge}` : "";
   /** @type {ParameterRow[]} */
   let rows = [];
   try {
