@@ -19,8 +19,9 @@ use std::fs::File;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-/// Raw files are read in chunks of this size, so memory stays bounded whatever the file size.
-pub const CHUNK_BYTES: usize = 16 << 20;
+/// Raw files are read in chunks of this size (two in memory: one read while the other is parsed),
+/// so memory stays bounded whatever the file size.
+pub const CHUNK_BYTES: usize = 8 << 20;
 
 /// Each chunk is handed to the reader in pieces of this size, so the sample blocks it returns (and
 /// the parallel parser's per-thread rows) stay a few megabytes.
@@ -205,11 +206,52 @@ pub fn sniff_kind(path: &Path, label: Option<&str>) -> CliResult<DataKind> {
 
 /// Streams `path` in [`CHUNK_BYTES`] chunks through `each`, with a progress bar for long files.
 pub fn for_each_chunk(path: &Path, quiet: bool, mut each: impl FnMut(&[u8]) -> CliResult) -> CliResult {
-    let mut file = File::open(path).map_err(|error| Failure::io(path, "open", error))?;
+    let file = File::open(path).map_err(|error| Failure::io(path, "open", error))?;
     let total = file.metadata().map(|m| m.len()).unwrap_or(0);
     let bar = bytes_bar(total, quiet, &file_name(path));
-    let mut buffer = vec![0u8; CHUNK_BYTES];
-    loop {
+    // A reading thread fills the next buffer while `each` works on this one; two buffers go round.
+    let (full_sender, full) = std::sync::mpsc::sync_channel::<std::io::Result<Vec<u8>>>(1);
+    let (empty_sender, empty) = std::sync::mpsc::sync_channel::<Vec<u8>>(READ_BUFFERS);
+    for _ in 0..READ_BUFFERS {
+        let _ = empty_sender.send(vec![0u8; CHUNK_BYTES]);
+    }
+    let outcome = std::thread::scope(|scope| {
+        scope.spawn(move || fill_buffers(file, empty, full_sender));
+        // Owned here, so that any return (an error of `each` too) drops it and stops the reader.
+        let empty_sender = empty_sender;
+        for filled in full {
+            let buffer = filled.map_err(|error| Failure::io(path, "read", error))?;
+            if buffer.is_empty() {
+                break;
+            }
+            each(&buffer)?;
+            bar.inc(buffer.len() as u64);
+            if buffer.len() < CHUNK_BYTES {
+                break;
+            }
+            // Back to the reading thread. It may have stopped already after sending the last
+            // (short) chunk, which is still waiting in `full`: so a refused buffer is no reason to stop.
+            let _ = empty_sender.send(buffer);
+        }
+        Ok(())
+    });
+    bar.finish_and_clear();
+    outcome
+}
+
+/// Buffers in turn between the reading thread and the parser: one read while the other is parsed.
+const READ_BUFFERS: usize = 2;
+
+/// The reading thread of [`for_each_chunk`]: fills each buffer it is given (to [`CHUNK_BYTES`], or
+/// less at the end of the file) and sends it on; stops after the last, after an error, or when the
+/// other side hangs up.
+fn fill_buffers(
+    mut file: File,
+    empty: std::sync::mpsc::Receiver<Vec<u8>>,
+    full: std::sync::mpsc::SyncSender<std::io::Result<Vec<u8>>>,
+) {
+    for mut buffer in empty {
+        buffer.resize(CHUNK_BYTES, 0);
         let mut filled = 0;
         while filled < buffer.len() {
             match file.read(&mut buffer[filled..]) {
@@ -217,25 +259,17 @@ pub fn for_each_chunk(path: &Path, quiet: bool, mut each: impl FnMut(&[u8]) -> C
                 Ok(n) => filled += n,
                 Err(error) if error.kind() == std::io::ErrorKind::Interrupted => {}
                 Err(error) => {
-                    bar.finish_and_clear();
-                    return Err(Failure::io(path, "read", error));
+                    let _ = full.send(Err(error));
+                    return;
                 }
             }
         }
-        if filled == 0 {
-            break;
-        }
-        if let Err(failure) = each(&buffer[..filled]) {
-            bar.finish_and_clear();
-            return Err(failure);
-        }
-        bar.inc(filled as u64);
-        if filled < buffer.len() {
-            break;
+        buffer.truncate(filled);
+        let last = filled < CHUNK_BYTES;
+        if full.send(Ok(buffer)).is_err() || last {
+            return;
         }
     }
-    bar.finish_and_clear();
-    Ok(())
 }
 
 pub fn file_name(path: &Path) -> String {
@@ -407,4 +441,39 @@ fn produce_blocks(
         let _ = sender.send(block);
     }
     Ok((header, hasher.map(Sha256Stream::finish)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every byte reaches `each`, in order, once, whatever the file's size against the chunk size
+    /// (the reading thread hands over the last, short chunk after its buffers have gone round).
+    #[test]
+    fn chunks_cover_the_file() {
+        let dir = std::env::temp_dir().join(format!("accelcal-chunks-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for size in
+            [0, 1, CHUNK_BYTES - 1, CHUNK_BYTES, CHUNK_BYTES + 1, 3 * CHUNK_BYTES, 4 * CHUNK_BYTES + 7]
+        {
+            let bytes: Vec<u8> = (0..size).map(|i| (i % 251) as u8).collect();
+            let path = dir.join(format!("{size}.bin"));
+            std::fs::write(&path, &bytes).unwrap();
+            let mut seen = Vec::with_capacity(size);
+            for_each_chunk(&path, true, |chunk| {
+                seen.extend_from_slice(chunk);
+                Ok(())
+            })
+            .unwrap();
+            assert!(seen == bytes, "{size} bytes: {} seen", seen.len());
+            // An error of `each` stops the reading (and the reading thread) at once.
+            let mut calls = 0;
+            let stopped = for_each_chunk(&path, true, |_| {
+                calls += 1;
+                Err(Failure::input("stop".to_string()))
+            });
+            assert_eq!((stopped.is_err(), calls), (size > 0, usize::from(size > 0)), "{size} bytes");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
