@@ -5,6 +5,7 @@
 //! uncertainty plot, the Table 4 style check on the calibration's own plateaus, and the SHA-256 of the
 //! calibration JSON and of the source file.
 
+use super::parameters::paper_order;
 use crate::error::Result;
 use crate::evaluate::evaluate;
 use crate::export::escape::escape;
@@ -205,7 +206,9 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
          <table><tr><th class=\"l\">parameter</th><th>value</th><th>unit</th><th>u (k = 1)</th><th>U (k = {k})</th></tr>",
         escape(&scope)
     );
-    for (p, name) in names.iter().enumerate() {
+    // Rows in the paper's order (the vectors are in the solver's).
+    for p in paper_order(&names) {
+        let name = &names[p];
         let param_unit = if name.starts_with("U0") {
             unit.clone()
         } else if name.starts_with("k2") {
@@ -237,8 +240,8 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
         }
         out.push_str("<th>combined</th></tr>");
         let combined = b.standard();
-        for (p, name) in b.parameter_names.iter().enumerate() {
-            let _ = write!(out, "<tr><td class=\"l\">{}</td>", escape(name));
+        for p in paper_order(&b.parameter_names) {
+            let _ = write!(out, "<tr><td class=\"l\">{}</td>", escape(&b.parameter_names[p]));
             for s in &sources {
                 let value = b.contribution(*s).and_then(|c| c.standard.get(p)).copied().unwrap_or(0.0);
                 let _ = write!(out, "<td>{}</td>", short(value));
@@ -355,6 +358,15 @@ mod tests {
         assert!(html.contains("Table 4 style"));
         let json = write_calibration_record(&solution.calibration, &extras);
         assert!(html.contains(&sha256_hex(json.as_bytes())));
+        // Both tables list the parameters in the paper's order (Zhang et al. 2022, Table 2).
+        let results = &html[html.find("<h2>Results").unwrap()..];
+        let budget = &html[html.find("<h2>Uncertainty budget").unwrap()..];
+        for table in [results, budget] {
+            let at = |name: &str| table.find(&format!(">{name}</td>")).unwrap_or(usize::MAX);
+            let order =
+                ["U0x", "U0y", "U0z", "k_xx", "k_yy", "k_zz", "k_yx", "k_zx", "k_xy", "k_zy", "k_xz", "k_yz"];
+            assert!(order.windows(2).all(|w| at(w[0]) < at(w[1])), "{}", &table[..400.min(table.len())]);
+        }
         // Without a budget: type A only, next to the numbers.
         let bare = certificate(&solution.calibration, &CalibrationExtras::default()).unwrap();
         assert!(bare.contains(TYPE_A_ONLY));
