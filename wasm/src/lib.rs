@@ -151,7 +151,7 @@ export interface FitSummary {
   excluded?: Exclusion[];
 }
 
-export type MethodName = "lsq" | "paper" | "ferraris";
+export type MethodName = "lsq" | "paper" | "ferraris" | "ellipsoid";
 export type ModelName = "linear" | "quadratic";
 
 export interface Calibration {
