@@ -43,6 +43,17 @@ impl Rows {
         self.channels[0].len()
     }
 
+    /// Empties every column, keeping their capacity.
+    pub fn clear(&mut self) {
+        self.time_s.clear();
+        self.first_time_line = None;
+        for channel in &mut self.channels {
+            channel.clear();
+        }
+        self.labels.clear();
+        self.omega.clear();
+    }
+
     pub fn reserve(&mut self, additional: usize, time: bool, labels: bool) {
         if time {
             self.time_s.reserve(additional);
@@ -53,18 +64,6 @@ impl Rows {
         if labels {
             self.labels.reserve(additional);
         }
-    }
-
-    pub fn append(&mut self, other: &mut Rows) {
-        if self.first_time_line.is_none() {
-            self.first_time_line = other.first_time_line;
-        }
-        self.time_s.append(&mut other.time_s);
-        for (mine, theirs) in self.channels.iter_mut().zip(other.channels.iter_mut()) {
-            mine.append(theirs);
-        }
-        self.labels.append(&mut other.labels);
-        self.omega.append(&mut other.omega);
     }
 }
 

@@ -267,6 +267,9 @@ pub struct RawReader {
     /// How far the sniff buffer was scanned for line ends, and the content lines found in it.
     sniff_scanned: usize,
     sniff_content: usize,
+    /// The parallel path's per-part rows, kept between pushes for their capacity.
+    #[cfg(feature = "parallel")]
+    parallel_scratch: Vec<ParsedRange>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -296,6 +299,8 @@ impl RawReader {
             state: State::Reading,
             sniff_scanned: 0,
             sniff_content: 0,
+            #[cfg(feature = "parallel")]
+            parallel_scratch: Vec::new(),
         }
     }
 
@@ -458,6 +463,7 @@ impl RawReader {
                 rows,
                 &mut self.labels,
                 previous_time,
+                &mut self.parallel_scratch,
             )?;
             self.lines_done += lines;
             if let Some(&time) = rows.time_s.last() {

@@ -22,6 +22,7 @@ pub(crate) fn parse_region(
     rows: &mut Rows,
     labels: &mut LabelTable,
     previous_time: Option<f64>,
+    scratch: &mut Vec<ParsedRange>,
 ) -> Result<u64> {
     let threads = rayon::current_num_threads().max(1);
     if threads == 1 || region.len() < MIN_PARALLEL_BYTES {
@@ -31,12 +32,19 @@ pub(crate) fn parse_region(
     }
     let parts = split_at_lines(region, threads);
     let parser = RangeParser { layout: layout.clone() };
-    let results: Vec<ParsedRange> = parts.par_iter().map(|part| parser.parse(part)).collect();
-    let total: usize = results.iter().map(ParsedRange::len).sum();
+    // Each part parses into a range kept from the last call, so no part allocates once they are big
+    // enough: freeing and allocating megabytes per push costs page faults, and with several threads
+    // every core's TLB flush.
+    if scratch.len() < parts.len() {
+        scratch.resize_with(parts.len(), ParsedRange::default);
+    }
+    parts.par_iter().zip(scratch.par_iter_mut()).for_each(|(part, range)| parser.parse_into(part, range));
+    let used = &mut scratch[..parts.len()];
+    let total: usize = used.iter().map(ParsedRange::len).sum();
     rows.reserve(total, layout.time.is_some(), layout.label.is_some());
     let time_column = layout.time.map(|(column, _)| column);
     let mut lines_before = 0;
-    for range in results {
+    for range in used {
         lines_before +=
             merge_range(rows, labels, range, first_line, lines_before, previous_time, time_column)?;
     }

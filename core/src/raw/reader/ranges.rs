@@ -67,8 +67,23 @@ pub fn split_whole_lines(bytes: &[u8]) -> (usize, usize) {
 impl RangeParser {
     /// Parses `bytes`, whole lines (the last may lack its `\n` only at the end of the input).
     pub fn parse(&self, bytes: &[u8]) -> ParsedRange {
+        let mut out = ParsedRange::default();
+        self.parse_into(bytes, &mut out);
+        out
+    }
+
+    /// [`RangeParser::parse`] into `out`, whose vectors are cleared and reused (their capacity kept),
+    /// so that a caller parsing range after range allocates only while the ranges grow.
+    pub fn parse_into(&self, bytes: &[u8], out: &mut ParsedRange) {
         let mut parser = LineParser::new(self.layout.delimiter);
-        let mut rows = Rows::default();
+        let mut rows = Rows {
+            time_s: std::mem::take(&mut out.time_s),
+            first_time_line: None,
+            channels: std::mem::take(&mut out.channels),
+            labels: std::mem::take(&mut out.labels),
+            omega: std::mem::take(&mut out.omega_rad_s),
+        };
+        rows.clear();
         let mut labels = LabelTable::default();
         let outcome = parser.parse_region(&self.layout, bytes, 1, &mut rows, &mut labels);
         let (lines, error) = match outcome {
@@ -81,7 +96,7 @@ impl RangeParser {
                 (line, Some(error))
             }
         };
-        ParsedRange {
+        *out = ParsedRange {
             time_s: rows.time_s,
             channels: rows.channels,
             omega_rad_s: rows.omega,
@@ -90,7 +105,7 @@ impl RangeParser {
             lines,
             first_time_line: rows.first_time_line,
             error,
-        }
+        };
     }
 
     /// The layout as text, to hand to another worker ([`RangeParser::from_text`] reads it back).
@@ -163,7 +178,7 @@ impl RawReader {
     /// Merges a range parsed by a [`RangeParser`] of this reader; returns its rows as a block.
     ///
     /// The range must follow the bytes pushed so far directly, and those must end at a line end.
-    pub fn push_parsed(&mut self, range: ParsedRange) -> Result<SampleBlock> {
+    pub fn push_parsed(&mut self, mut range: ParsedRange) -> Result<SampleBlock> {
         self.guarded(|reader| {
             if !reader.pending.is_empty() || reader.layout.is_none() {
                 return Err(Error::data("a parsed range must follow a line end, after the layout is known"));
@@ -175,7 +190,7 @@ impl RawReader {
             let lines = merge_range(
                 &mut merged,
                 &mut reader.labels,
-                range,
+                &mut range,
                 first_line,
                 0,
                 previous_time,
@@ -198,7 +213,7 @@ impl RawReader {
 pub(crate) fn merge_range(
     rows: &mut Rows,
     labels: &mut LabelTable,
-    mut range: ParsedRange,
+    range: &mut ParsedRange,
     first_line: u64,
     lines_before: u64,
     previous_time: Option<f64>,
@@ -225,7 +240,7 @@ pub(crate) fn merge_range(
         let line = range.first_time_line.unwrap_or(1) + shift;
         return Err(time_goes_back(line, column, previous, first));
     }
-    if let Some(error) = range.error {
+    if let Some(error) = range.error.take() {
         return Err(match error {
             Error::Parse { mut location, message } => {
                 location.line += shift;
@@ -234,13 +249,15 @@ pub(crate) fn merge_range(
             other => other,
         });
     }
-    let mut part = Rows {
-        time_s: range.time_s,
-        first_time_line: range.first_time_line.map(|line| line + shift),
-        channels: range.channels,
-        labels: range.labels,
-        omega: range.omega_rad_s,
-    };
-    rows.append(&mut part);
+    // Moved out element by element: the range keeps its vectors' capacity for the next one.
+    if rows.first_time_line.is_none() {
+        rows.first_time_line = range.first_time_line.map(|line| line + shift);
+    }
+    rows.time_s.append(&mut range.time_s);
+    for (mine, theirs) in rows.channels.iter_mut().zip(range.channels.iter_mut()) {
+        mine.append(theirs);
+    }
+    rows.labels.append(&mut range.labels);
+    rows.omega.append(&mut range.omega_rad_s);
     Ok(range.lines)
 }
