@@ -4,7 +4,7 @@
 //! `accelcal calibrate`.
 
 use crate::failure::{CliResult, Failure, InFile, Plain};
-use crate::input::{check_gravity, display, load_calibration, read_text};
+use crate::input::{check_gravity, display, for_each_chunk, load_calibration, read_text};
 use crate::output::{note, write_file};
 use accelcal::export::c_header::write_c_header_with_budget;
 use accelcal::export::certificate::{Sha256Stream, certificate, parse_meta};
@@ -16,7 +16,6 @@ use accelcal::formats::imucal_json::write_imucal_json;
 use accelcal::solve::{Calibration, Solution, SolveOptions};
 use accelcal::uncertainty::{TYPE_A_ONLY, budget};
 use accelcal::{Plan, Plateau};
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 fn meta_argument(text: &str) -> Result<(String, String), String> {
@@ -104,18 +103,13 @@ impl ExportArgs {
     }
 }
 
-/// SHA-256 (hex) of a file, read in 16 MiB pieces.
+/// SHA-256 (hex) of a file, read chunk by chunk as the logs are ([`for_each_chunk`]).
 pub fn hash_file(path: &Path) -> CliResult<String> {
-    let mut file = std::fs::File::open(path).map_err(|error| Failure::io(path, "read", error))?;
     let mut stream = Sha256Stream::new();
-    let mut buffer = vec![0u8; 16 << 20];
-    loop {
-        let read = file.read(&mut buffer).map_err(|error| Failure::io(path, "read", error))?;
-        if read == 0 {
-            break;
-        }
-        stream.update(&buffer[..read]);
-    }
+    for_each_chunk(path, true, |chunk| {
+        stream.update(chunk);
+        Ok(())
+    })?;
     Ok(stream.finish())
 }
 
