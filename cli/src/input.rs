@@ -11,7 +11,8 @@ use accelcal::formats::plan_toml::read_plan_toml;
 use accelcal::plan::{PRESET_NAMES, preset};
 use accelcal::raw::SampleBlock;
 use accelcal::raw::reader::{
-    ColumnRef, Delimiter, RateSource, RawReader, ReadOptions, ReaderHeader, TimeSource,
+    ColumnRef, Delimiter, ParsedRange, RateSource, RawReader, ReadOptions, ReaderHeader, TimeSource,
+    split_whole_lines,
 };
 use accelcal::recognise::Candidates;
 use accelcal::solve::Calibration;
@@ -206,52 +207,90 @@ pub fn sniff_kind(path: &Path, label: Option<&str>) -> CliResult<DataKind> {
 
 /// Streams `path` in [`CHUNK_BYTES`] chunks through `each`, with a progress bar for long files.
 pub fn for_each_chunk(path: &Path, quiet: bool, mut each: impl FnMut(&[u8]) -> CliResult) -> CliResult {
-    let file = File::open(path).map_err(|error| Failure::io(path, "open", error))?;
-    let total = file.metadata().map(|m| m.len()).unwrap_or(0);
-    let bar = bytes_bar(total, quiet, &file_name(path));
-    // A reading thread fills the next buffer while `each` works on this one; two buffers go round.
-    let (full_sender, full) = std::sync::mpsc::sync_channel::<std::io::Result<Vec<u8>>>(1);
-    let (empty_sender, empty) = std::sync::mpsc::sync_channel::<Vec<u8>>(READ_BUFFERS);
-    for _ in 0..READ_BUFFERS {
-        let _ = empty_sender.send(vec![0u8; CHUNK_BYTES]);
-    }
-    let outcome = std::thread::scope(|scope| {
-        scope.spawn(move || fill_buffers(file, empty, full_sender));
-        // Owned here, so that any return (an error of `each` too) drops it and stops the reader.
-        let empty_sender = empty_sender;
-        for filled in full {
-            let buffer = filled.map_err(|error| Failure::io(path, "read", error))?;
-            if buffer.is_empty() {
-                break;
-            }
+    with_chunks(path, quiet, READ_BUFFERS, CHUNK_BYTES, |chunks| {
+        while let Some(buffer) = chunks.next()? {
             each(&buffer)?;
-            bar.inc(buffer.len() as u64);
-            if buffer.len() < CHUNK_BYTES {
-                break;
-            }
-            // Back to the reading thread. It may have stopped already after sending the last
-            // (short) chunk, which is still waiting in `full`: so a refused buffer is no reason to stop.
-            let _ = empty_sender.send(buffer);
+            chunks.recycle(buffer);
         }
         Ok(())
-    });
-    bar.finish_and_clear();
-    outcome
+    })
 }
 
 /// Buffers in turn between the reading thread and the parser: one read while the other is parsed.
 const READ_BUFFERS: usize = 2;
 
-/// The reading thread of [`for_each_chunk`]: fills each buffer it is given (to [`CHUNK_BYTES`], or
-/// less at the end of the file) and sends it on; stops after the last, after an error, or when the
-/// other side hangs up.
+/// The filled buffers of a file in order, from a reading thread that fills the buffers given back.
+pub struct Chunks<'a> {
+    path: &'a Path,
+    chunk_bytes: usize,
+    full: std::sync::mpsc::Receiver<std::io::Result<Vec<u8>>>,
+    empty: std::sync::mpsc::SyncSender<Vec<u8>>,
+    bar: &'a indicatif::ProgressBar,
+    done: bool,
+}
+
+impl Chunks<'_> {
+    /// The next filled buffer, `None` after the last.
+    pub fn next(&mut self) -> CliResult<Option<Vec<u8>>> {
+        if self.done {
+            return Ok(None);
+        }
+        let Ok(filled) = self.full.recv() else {
+            self.done = true;
+            return Ok(None);
+        };
+        let buffer = filled.map_err(|error| Failure::io(self.path, "read", error))?;
+        // A short buffer is the file's last.
+        self.done = buffer.len() < self.chunk_bytes;
+        self.bar.inc(buffer.len() as u64);
+        Ok((!buffer.is_empty()).then_some(buffer))
+    }
+
+    /// Gives a buffer back to the reading thread, which may have stopped already after the last
+    /// (short) chunk: so a refused buffer is no error.
+    pub fn recycle(&self, buffer: Vec<u8>) {
+        let _ = self.empty.send(buffer);
+    }
+}
+
+/// Runs `body` on the chunks of `path` (`buffers` of `chunk_bytes` go round between the reading
+/// thread and `body`); any return of `body`, an error too, stops the reading thread.
+fn with_chunks<T>(
+    path: &Path,
+    quiet: bool,
+    buffers: usize,
+    chunk_bytes: usize,
+    body: impl FnOnce(&mut Chunks<'_>) -> CliResult<T>,
+) -> CliResult<T> {
+    let file = File::open(path).map_err(|error| Failure::io(path, "open", error))?;
+    let total = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let bar = bytes_bar(total, quiet, &file_name(path));
+    let (full_sender, full) = std::sync::mpsc::sync_channel::<std::io::Result<Vec<u8>>>(1);
+    let (empty, empty_receiver) = std::sync::mpsc::sync_channel::<Vec<u8>>(buffers);
+    for _ in 0..buffers {
+        let _ = empty.send(vec![0u8; chunk_bytes]);
+    }
+    let outcome = std::thread::scope(|scope| {
+        scope.spawn(move || fill_buffers(file, chunk_bytes, empty_receiver, full_sender));
+        // Owned here, so that any return of `body` drops both ends and stops the reader.
+        let mut chunks = Chunks { path, chunk_bytes, full, empty, bar: &bar, done: false };
+        body(&mut chunks)
+    });
+    bar.finish_and_clear();
+    outcome
+}
+
+/// The reading thread of [`with_chunks`]: fills each buffer it is given (to `chunk_bytes`, or less
+/// at the end of the file) and sends it on; stops after the last, after an error, or when the other
+/// side hangs up.
 fn fill_buffers(
     mut file: File,
+    chunk_bytes: usize,
     empty: std::sync::mpsc::Receiver<Vec<u8>>,
     full: std::sync::mpsc::SyncSender<std::io::Result<Vec<u8>>>,
 ) {
     for mut buffer in empty {
-        buffer.resize(CHUNK_BYTES, 0);
+        buffer.resize(chunk_bytes, 0);
         let mut filled = 0;
         while filled < buffer.len() {
             match file.read(&mut buffer[filled..]) {
@@ -265,7 +304,7 @@ fn fill_buffers(
             }
         }
         buffer.truncate(filled);
-        let last = filled < CHUNK_BYTES;
+        let last = filled < chunk_bytes;
         if full.send(Ok(buffer)).is_err() || last {
             return;
         }
@@ -403,7 +442,7 @@ pub fn stream_reader(
 }
 
 /// The reading half of [`stream_raw`]: stops quietly when the consumer has hung up. With `hash`,
-/// each piece is also hashed (SHA-256) on the thread pool while it is parsed, so the provenance of a
+/// each chunk is also hashed (SHA-256) while the chunks before it are parsed, so the provenance of a
 /// calibration costs no second read of the file.
 fn produce_blocks(
     path: &Path,
@@ -414,33 +453,150 @@ fn produce_blocks(
 ) -> CliResult<(ReaderHeader, Option<String>)> {
     let mut consumer_gone = false;
     let mut hasher = hash.then(Sha256Stream::new);
-    for_each_chunk(path, quiet, |chunk| {
-        for piece in chunk.chunks(PUSH_BYTES) {
-            let block = match hasher.as_mut() {
-                Some(hasher) => rayon::join(|| reader.push_parallel(piece), || hasher.update(piece)).0,
-                None => reader.push_parallel(piece),
-            }
-            .in_file(path)?;
-            if !block.is_empty() && sender.send(block).is_err() {
-                consumer_gone = true;
-                // The consumer's own error is what gets reported.
-                return Err(Failure::input(String::new()));
-            }
+    let mut deliver = |block: accelcal::Result<SampleBlock>| -> CliResult {
+        let block = block.in_file(path)?;
+        if !block.is_empty() && sender.send(block).is_err() {
+            consumer_gone = true;
+            // The consumer's own error is what gets reported.
+            return Err(Failure::input(String::new()));
         }
         Ok(())
-    })
-    .or_else(|failure| if consumer_gone { Ok(()) } else { Err(failure) })?;
+    };
+    let workers = rayon::current_num_threads();
+    let read = if workers > 1 {
+        with_chunks(path, quiet, RANGES_IN_FLIGHT + workers, RANGE_BYTES, |chunks| {
+            parse_in_ranges(chunks, &mut reader, workers, hasher.as_mut(), &mut deliver)
+        })
+    } else {
+        for_each_chunk(path, quiet, |chunk| {
+            if let Some(hasher) = hasher.as_mut() {
+                hasher.update(chunk);
+            }
+            for piece in chunk.chunks(PUSH_BYTES) {
+                deliver(reader.push(piece))?;
+            }
+            Ok(())
+        })
+    };
+    let finished = read.and_then(|()| deliver(reader.finish()));
     if consumer_gone {
         return Err(Failure::input(String::new()));
     }
-    let block = reader.finish().in_file(path)?;
+    finished?;
     let Some(header) = reader.header().cloned() else {
         return Err(Failure::input(format!("{}: no samples found", path.display())));
     };
-    if !block.is_empty() {
-        let _ = sender.send(block);
-    }
     Ok((header, hasher.map(Sha256Stream::finish)))
+}
+
+/// Bytes per range in the parallel path: small enough that the ranges in flight, their rows and the
+/// blocks waiting for detection stay within a few tens of megabytes.
+const RANGE_BYTES: usize = 4 << 20;
+
+/// Ranges read ahead of the parsing threads (besides one per thread).
+const RANGES_IN_FLIGHT: usize = 2;
+
+/// One range of the parallel path: a chunk, where its whole lines are, and their rows once parsed.
+struct RangeJob {
+    index: usize,
+    buffer: Vec<u8>,
+    /// The chunk's bytes up to its first line end finish the line before; those from `whole.1` on
+    /// start the next. The lines between are parsed on a worker.
+    whole: (usize, usize),
+    range: ParsedRange,
+}
+
+/// The parallel path: chunk after chunk is parsed on `workers` threads, whichever is free, and the
+/// parsed ranges are merged in file order as the page's worker merges its helpers' ranges
+/// ([`RawReader::push_parsed`] between the heads and tails that [`RawReader::push`] takes). No
+/// thread waits for the others at every chunk, so reading, parsing, merging and detection overlap;
+/// the blocks, line numbers and errors are those of a sequential read.
+fn parse_in_ranges(
+    chunks: &mut Chunks<'_>,
+    reader: &mut RawReader,
+    workers: usize,
+    mut hasher: Option<&mut Sha256Stream>,
+    deliver: &mut impl FnMut(accelcal::Result<SampleBlock>) -> CliResult,
+) -> CliResult {
+    // Sequentially until the start of the file has given the layout.
+    let parser = loop {
+        if let Some(parser) = reader.range_parser() {
+            break parser;
+        }
+        let Some(buffer) = chunks.next()? else {
+            return Ok(());
+        };
+        if let Some(hasher) = hasher.as_mut() {
+            hasher.update(&buffer);
+        }
+        deliver(reader.push(&buffer))?;
+        chunks.recycle(buffer);
+    };
+    let (job_sender, jobs) = std::sync::mpsc::channel::<RangeJob>();
+    let jobs = std::sync::Mutex::new(jobs);
+    let (done_sender, done) = std::sync::mpsc::channel::<RangeJob>();
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            let (jobs, done_sender, parser) = (&jobs, done_sender.clone(), &parser);
+            scope.spawn(move || {
+                loop {
+                    let next = jobs.lock().map_err(|_| ()).and_then(|jobs| jobs.recv().map_err(|_| ()));
+                    let Ok(mut job) = next else { return };
+                    parser.parse_into(&job.buffer[job.whole.0..job.whole.1], &mut job.range);
+                    if done_sender.send(job).is_err() {
+                        return;
+                    }
+                }
+            });
+        }
+        drop(done_sender);
+        // Dropping the job sender (at any return) ends the workers.
+        let job_sender = job_sender;
+        let in_flight = RANGES_IN_FLIGHT + workers - 1;
+        let mut parsed = std::collections::BTreeMap::new();
+        let mut spare_ranges: Vec<ParsedRange> = Vec::new();
+        let (mut handed_out, mut merged, mut end_of_file) = (0, 0, false);
+        loop {
+            while let Some(mut job) = parsed.remove(&merged) {
+                let RangeJob { ref buffer, whole: (head, tail), .. } = job;
+                deliver(reader.push(&buffer[..head]))?;
+                if tail > head {
+                    deliver(reader.push_parsed(&mut job.range))?;
+                }
+                deliver(reader.push(&buffer[tail..]))?;
+                chunks.recycle(job.buffer);
+                spare_ranges.push(job.range);
+                merged += 1;
+            }
+            if !end_of_file && handed_out - merged < in_flight {
+                match chunks.next()? {
+                    None => end_of_file = true,
+                    Some(buffer) => {
+                        if let Some(hasher) = hasher.as_mut() {
+                            hasher.update(&buffer);
+                        }
+                        let whole = split_whole_lines(&buffer);
+                        let range = spare_ranges.pop().unwrap_or_default();
+                        let job = RangeJob { index: handed_out, buffer, whole, range };
+                        if job_sender.send(job).is_err() {
+                            return Err(Failure::input("the parsing threads stopped".to_string()));
+                        }
+                        handed_out += 1;
+                    }
+                }
+                continue;
+            }
+            if handed_out == merged {
+                return Ok(());
+            }
+            match done.recv() {
+                Ok(job) => {
+                    parsed.insert(job.index, job);
+                }
+                Err(_) => return Err(Failure::input("the parsing threads stopped".to_string())),
+            }
+        }
+    })
 }
 
 #[cfg(test)]

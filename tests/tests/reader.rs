@@ -570,7 +570,7 @@ fn read_in_ranges(
         let (head, whole) = split_whole_lines(part);
         append_block(&mut all, reader.push(&part[..head])?);
         if whole > head {
-            append_block(&mut all, reader.push_parsed(parser.parse(&part[head..whole]))?);
+            append_block(&mut all, reader.push_parsed(&mut parser.parse(&part[head..whole]))?);
         }
         append_block(&mut all, reader.push(&part[whole..])?);
     }

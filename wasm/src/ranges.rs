@@ -59,7 +59,7 @@ impl RawSession {
             return Err(js_error("the session already failed or finished; start a new one"));
         }
         let taken = from_object(&range)
-            .and_then(|range| self.reader.push_parsed(range))
+            .and_then(|mut range| self.reader.push_parsed(&mut range))
             .and_then(|block| self.take(block));
         if let Err(error) = taken {
             self.failed = true;

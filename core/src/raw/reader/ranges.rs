@@ -178,7 +178,8 @@ impl RawReader {
     /// Merges a range parsed by a [`RangeParser`] of this reader; returns its rows as a block.
     ///
     /// The range must follow the bytes pushed so far directly, and those must end at a line end.
-    pub fn push_parsed(&mut self, mut range: ParsedRange) -> Result<SampleBlock> {
+    /// Its rows move into the block; the range is left empty, to be parsed into again.
+    pub fn push_parsed(&mut self, range: &mut ParsedRange) -> Result<SampleBlock> {
         self.guarded(|reader| {
             if !reader.pending.is_empty() || reader.layout.is_none() {
                 return Err(Error::data("a parsed range must follow a line end, after the layout is known"));
@@ -190,7 +191,7 @@ impl RawReader {
             let lines = merge_range(
                 &mut merged,
                 &mut reader.labels,
-                &mut range,
+                range,
                 first_line,
                 0,
                 previous_time,
@@ -204,6 +205,16 @@ impl RawReader {
             }
             Ok(reader.block(merged))
         })
+    }
+}
+
+/// Appends `theirs` to `mine`, leaving `theirs` empty: into a vector without room the whole vector
+/// moves (no copy), else the elements do and `theirs` keeps its capacity.
+fn move_rows<T>(mine: &mut Vec<T>, theirs: &mut Vec<T>) {
+    if mine.is_empty() && mine.capacity() < theirs.len() {
+        std::mem::swap(mine, theirs);
+    } else {
+        mine.append(theirs);
     }
 }
 
@@ -253,11 +264,11 @@ pub(crate) fn merge_range(
     if rows.first_time_line.is_none() {
         rows.first_time_line = range.first_time_line.map(|line| line + shift);
     }
-    rows.time_s.append(&mut range.time_s);
+    move_rows(&mut rows.time_s, &mut range.time_s);
     for (mine, theirs) in rows.channels.iter_mut().zip(range.channels.iter_mut()) {
-        mine.append(theirs);
+        move_rows(mine, theirs);
     }
-    rows.labels.append(&mut range.labels);
-    rows.omega.append(&mut range.omega_rad_s);
+    move_rows(&mut rows.labels, &mut range.labels);
+    move_rows(&mut rows.omega, &mut range.omega_rad_s);
     Ok(range.lines)
 }
