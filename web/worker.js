@@ -17,6 +17,12 @@ const RANGE_BYTES = 8 * 1024 * 1024;
 /// Ranges in flight per helper (bounds memory: each is at most RANGE_BYTES of text and its rows).
 const RANGES_PER_HELPER = 2;
 const ready = init();
+/// Where the last parse job's time went (seconds by phase), for the speed measurement.
+let profile = {};
+const now = () => performance.now() / 1000;
+function add(key, since) {
+  profile[key] = (profile[key] || 0) + now() - since;
+}
 
 self.onmessage = async (event) => {
   const job = event.data;
@@ -79,6 +85,7 @@ function transfers(result) {
 
 async function parse(job) {
   const started = performance.now();
+  profile = {};
   const session = new RawSession(job.options);
   try {
     const file = job.file;
@@ -92,9 +99,11 @@ async function parse(job) {
     } finally {
       for (const helper of helpers) helper.worker.terminate();
     }
+    let t = now();
     const result = session.finish();
+    add("finish", t);
     const seconds = (performance.now() - started) / 1000;
-    self.postMessage({ type: "done", id: job.id, result, seconds }, transfers(result));
+    self.postMessage({ type: "done", id: job.id, result, seconds, profile }, transfers(result));
   } finally {
     session.free();
   }
@@ -116,7 +125,12 @@ async function parseFile(job, session, file, helpers) {
     // Sequentially until the layout is known (the first slice, for any ordinary log).
     while (offset < total && session.rangeLayout() === undefined) {
       const end = Math.min(offset + CHUNK_BYTES, total);
-      session.push(new Uint8Array(await file.slice(offset, end).arrayBuffer()));
+      let t = now();
+      const bytes = new Uint8Array(await file.slice(offset, end).arrayBuffer());
+      add("read", t);
+      t = now();
+      session.push(bytes);
+      add("push", t);
       offset = end;
       progress(job.id, offset, total, "reading");
     }
@@ -178,13 +192,22 @@ async function parseInRanges(id, session, file, from, layout, helpers) {
       if (failure) throw failure;
       const part = done.get(merged);
       if (part === undefined) {
+        const t = now();
         await new Promise((resolve) => { wake = resolve; });
+        add("wait", t);
         continue;
       }
       done.delete(merged);
+      for (const [key, value] of Object.entries(part.profile)) profile[key] = (profile[key] || 0) + value;
+      let t = now();
       if (part.head.length > 0) session.push(part.head);
+      add("push", t);
+      t = now();
       if (part.parsed) session.pushParsed(part.parsed, part.wholeBytes);
+      add("pushParsed", t);
+      t = now();
       if (part.tail.length > 0) session.push(part.tail);
+      add("push", t);
       merged += 1;
       progress(id, ranges[merged - 1][1], total, "reading");
       // Room for more ranges now that one is merged.
@@ -196,26 +219,31 @@ async function parseInRanges(id, session, file, from, layout, helpers) {
 let rangeWorker = null;
 let rangeLayout = null;
 
-/// A helper's job: one range of the file, cut at its first and last line end, the lines between parsed.
+/// A helper's job: one range of the file, streamed into the RangeWorker (one copy, no whole-range
+/// ArrayBuffer), cut at its first and last line end, the lines between parsed.
 async function parseRange(job) {
   if (rangeLayout !== job.layout) {
     if (rangeWorker) rangeWorker.free();
     rangeWorker = new RangeWorker(job.layout);
     rangeLayout = job.layout;
   }
-  const bytes = new Uint8Array(await job.file.slice(job.start, job.end).arrayBuffer());
-  const first = bytes.indexOf(10);
+  const part = {};
+  let t = now();
+  const reader = job.file.slice(job.start, job.end).stream().getReader();
+  for (;;) {
+    const { done, value } = await reader.read();
+    if (done) break;
+    rangeWorker.append(value);
+  }
+  part.helperRead = now() - t;
+  t = now();
   // The head finishes the line before; the tail is the start of the next range's first line. The last
   // range's unterminated final line is parsed by the coordinator too, through its tail, as push would.
-  const headEnd = first < 0 ? bytes.length : first + 1;
-  const wholeEnd = first < 0 ? bytes.length : bytes.lastIndexOf(10) + 1;
-  const parsed = wholeEnd > headEnd ? rangeWorker.parse(bytes.subarray(headEnd, wholeEnd)) : null;
-  const head = bytes.slice(0, headEnd);
-  const tail = bytes.slice(wholeEnd);
+  const { head, tail, parsed, wholeBytes } = rangeWorker.takeRange();
+  part.helperParse = now() - t;
   const transfer = [head.buffer, tail.buffer];
-  if (parsed) for (const key of ["time", "x", "y", "z", "labels"]) transfer.push(parsed[key].buffer);
-  self.postMessage({ type: "range", index: job.index, head, tail, parsed, wholeBytes: wholeEnd - headEnd },
-    transfer);
+  if (parsed) for (const key of ["time", "x", "y", "z", "omega", "labels"]) transfer.push(parsed[key].buffer);
+  self.postMessage({ type: "range", index: job.index, head, tail, parsed, wholeBytes, profile: part }, transfer);
 }
 
 async function example(job) {

@@ -11,8 +11,8 @@
 use crate::js_error;
 use crate::session::RawSession;
 use accelcal::Error;
-use accelcal::raw::reader::{ParsedRange, RangeParser};
-use js_sys::{Array, Float64Array, Object, Reflect, Uint32Array};
+use accelcal::raw::reader::{ParsedRange, RangeParser, split_whole_lines};
+use js_sys::{Array, Float64Array, Object, Reflect, Uint8Array, Uint32Array};
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
 
@@ -21,6 +21,10 @@ use wasm_bindgen::prelude::*;
 #[derive(Debug)]
 pub struct RangeWorker {
     parser: RangeParser,
+    /// The bytes of the range being read ([`RangeWorker::append`]).
+    bytes: Vec<u8>,
+    /// The rows of the last range, kept so that the next one parses into their vectors.
+    rows: ParsedRange,
 }
 
 #[wasm_bindgen]
@@ -28,7 +32,38 @@ impl RangeWorker {
     /// `layout`: what [`RawSession::range_layout`] gave.
     #[wasm_bindgen(constructor)]
     pub fn new(layout: &str) -> Result<RangeWorker, JsError> {
-        Ok(RangeWorker { parser: RangeParser::from_text(layout).map_err(js_error)? })
+        let parser = RangeParser::from_text(layout).map_err(js_error)?;
+        Ok(RangeWorker { parser, bytes: Vec::new(), rows: ParsedRange::default() })
+    }
+
+    /// Appends bytes of the range being read (a `File.slice(...).stream()` chunk, say), so that the
+    /// range is copied once, from the stream into this worker.
+    pub fn append(&mut self, chunk: &Uint8Array) {
+        // Copied straight from the JavaScript array into the range (no staging copy in between).
+        let at = self.bytes.len();
+        self.bytes.resize(at + chunk.length() as usize, 0);
+        chunk.copy_to(&mut self.bytes[at..]);
+    }
+
+    /// Cuts the appended bytes at their first and last line end and parses the whole lines between;
+    /// returns `{ head, tail, parsed, wholeBytes }` (`parsed` null without whole lines) and starts
+    /// the next range. The head finishes the line before the range; the tail starts the next one.
+    #[wasm_bindgen(js_name = takeRange, unchecked_return_type = "RangeParts")]
+    pub fn take_range(&mut self) -> Result<JsValue, JsError> {
+        let (head, whole) = split_whole_lines(&self.bytes);
+        let parts = Object::new();
+        set(&parts, "head", Uint8Array::from(&self.bytes[..head]).into())?;
+        set(&parts, "tail", Uint8Array::from(&self.bytes[whole..]).into())?;
+        set(&parts, "wholeBytes", JsValue::from_f64((whole - head) as f64))?;
+        let parsed = if whole > head {
+            self.parser.parse_into(&self.bytes[head..whole], &mut self.rows);
+            to_object(&self.rows)?
+        } else {
+            JsValue::NULL
+        };
+        set(&parts, "parsed", parsed)?;
+        self.bytes.clear();
+        Ok(parts.into())
     }
 
     /// Parses whole lines; returns the rows as typed arrays, ready to transfer to the coordinator.
@@ -199,5 +234,14 @@ export interface ParsedRange {
   lines: number;
   firstTimeLine: number | null;
   error: { line?: number; column?: number | null; message: string } | null;
+}
+
+/** A range a RangeWorker read: the bytes before its first line end and after its last, the whole
+ * lines between parsed (null when there are none) and how many bytes those lines are. */
+export interface RangeParts {
+  head: Uint8Array;
+  tail: Uint8Array;
+  parsed: ParsedRange | null;
+  wholeBytes: number;
 }
 "#;

@@ -10,7 +10,7 @@
 import { chromium } from "playwright-core";
 import { readFileSync, writeFileSync, mkdtempSync, statSync, readdirSync, rmSync } from "node:fs";
 import { join } from "node:path";
-import { tmpdir } from "node:os";
+import { availableParallelism, tmpdir } from "node:os";
 import { spawnSync } from "node:child_process";
 import { createHash } from "node:crypto";
 import { createRequire } from "node:module";
@@ -29,7 +29,17 @@ const SCREENS = env("E2E_SCREENS");
 const WORK = env("E2E_WORK");
 const MODE = process.env.E2E_MODE || "full";
 const native = JSON.parse(readFileSync(env("E2E_NATIVE_JSON"), "utf8"));
-const nativeSeconds = Number(env("E2E_NATIVE_SECONDS"));
+
+/// Busy CPU seconds of the whole machine so far (user, nice, system, irq, softirq in /proc/stat);
+/// NaN where there is no /proc/stat.
+function machineBusySeconds() {
+  try {
+    const fields = readFileSync("/proc/stat", "utf8").split("\n")[0].trim().split(/\s+/).slice(1).map(Number);
+    return (fields[0] + fields[1] + fields[2] + fields[5] + fields[6]) / 100;
+  } catch {
+    return NaN;
+  }
+}
 
 let passed = 0;
 let failed = 0;
@@ -275,22 +285,67 @@ async function checkViews() {
 }
 
 if (MODE === "bench") {
+  // Like against like, in one run: the native CLI, the page and Chromium reading the file alone take
+  // turns, three times each, and each is given its best time (the machine's noise only slows a run).
+  const CLI = env("E2E_CLI");
   const page = await openPage(BASE, "bench");
   const bytes = statSync(LOG).size;
-  const seconds = await dropAndWait(page, LOG, 30 * 60 * 1000);
-  const browserRate = bytes / seconds / 1e6;
-  const nativeRate = bytes / nativeSeconds / 1e6;
-  console.log(`browser: ${(bytes / 1e6).toFixed(1)} MB from drop to results in ${seconds.toFixed(2)} s `
-    + `(${browserRate.toFixed(1)} MB/s)`);
-  console.log(`native CLI: ${nativeSeconds.toFixed(2)} s (${nativeRate.toFixed(1)} MB/s)`);
-  console.log(`browser throughput / native throughput = ${(browserRate / nativeRate).toFixed(2)}`);
-  // The page's own timing of the parse job (worker start to results), without the drop and the polling.
-  const timings = Object.values(await page.evaluate(() => window.accelcalTimings || {}));
-  if (timings.length > 0) {
-    const job = timings[timings.length - 1].seconds;
-    console.log(`page parse job: ${job.toFixed(2)} s (${(bytes / job / 1e6).toFixed(1)} MB/s), `
-      + `${(bytes / job / 1e6 / nativeRate).toFixed(2)} of native`);
+  const runs = 3;
+  let nativeBest = Infinity, dropped = Infinity, job = Infinity, read = Infinity, phases = {};
+  // CPU seconds of the whole machine (browser processes, workers, the CLI), best of the runs.
+  const cpu = { native: Infinity, page: Infinity, read: Infinity };
+  for (let run = 0; run < runs; run++) {
+    const started = process.hrtime.bigint();
+    let busy = machineBusySeconds();
+    const cal = spawnSync(CLI, ["calibrate", LOG, "--plan", "centrifuge12", "--quiet"], { encoding: "utf8" });
+    cpu.native = Math.min(cpu.native, machineBusySeconds() - busy);
+    nativeBest = Math.min(nativeBest, Number(process.hrtime.bigint() - started) / 1e9);
+    check(`bench: the native CLI calibrates the log (run ${run + 1})`, cal.status === 0, cal.stderr);
+    busy = machineBusySeconds();
+    dropped = Math.min(dropped, await dropAndWait(page, LOG, 30 * 60 * 1000));
+    cpu.page = Math.min(cpu.page, machineBusySeconds() - busy);
+    // The page's own timing of the parse job (worker start to results), without the drop and the polling.
+    const timings = Object.values(await page.evaluate(() => window.accelcalTimings || {}));
+    const last = timings[timings.length - 1];
+    if (last && last.seconds < job) {
+      job = last.seconds;
+      phases = last.profile || {};
+    }
+    // The floor under any page: the browser streaming the file it was given, nothing else done.
+    // (A file input of the measurement's own: the page's empties itself once it has the files.)
+    await page.evaluate(() => {
+      if (document.getElementById("bench-read")) return;
+      const input = Object.assign(document.createElement("input"), { type: "file", id: "bench-read", hidden: true });
+      document.body.append(input);
+    });
+    await page.setInputFiles("#bench-read", LOG);
+    busy = machineBusySeconds();
+    read = Math.min(read, await page.evaluate(async () => {
+      const input = /** @type {HTMLInputElement} */ (document.getElementById("bench-read"));
+      const file = input.files[0];
+      const started = performance.now();
+      const reader = file.stream().getReader();
+      for (;;) if ((await reader.read()).done) break;
+      return (performance.now() - started) / 1000;
+    }));
+    cpu.read = Math.min(cpu.read, machineBusySeconds() - busy);
   }
+  const rate = (seconds) => `${(bytes / seconds / 1e6).toFixed(1)} MB/s`;
+  console.log(`file: ${(bytes / 1e6).toFixed(1)} MB; best of ${runs} runs each, taken in turn`);
+  console.log(`native CLI (accelcal calibrate): ${nativeBest.toFixed(2)} s (${rate(nativeBest)})`);
+  console.log(`page, drop to results: ${dropped.toFixed(2)} s (${rate(dropped)}), ${(nativeBest / dropped).toFixed(2)} of native`);
+  console.log(`page, parse job (worker start to results): ${job.toFixed(2)} s (${rate(job)}), `
+    + `${(nativeBest / job).toFixed(2)} of native (target 0.8)`);
+  console.log(`  by phase (the helpers' times summed over helpers): ${Object.entries(phases)
+    .map(([k, v]) => `${k} ${v.toFixed(3)} s`).join(", ")}`);
+  console.log(`Chromium streaming the file alone, no parsing: ${read.toFixed(2)} s (${rate(read)}), `
+    + `so no page here can beat ${(nativeBest / read).toFixed(2)} of native`);
+  const cores = availableParallelism();
+  const allowed = nativeBest / 0.8;
+  console.log(`CPU seconds of the whole machine (/proc/stat, ${cores} cores): native ${cpu.native.toFixed(2)}, `
+    + `page from drop to results ${cpu.page.toFixed(2)}, Chromium streaming the file alone ${cpu.read.toFixed(2)}`);
+  console.log(`  a page at 0.8 of native has ${allowed.toFixed(2)} s on ${cores} cores, ${(allowed * cores).toFixed(2)} `
+    + `CPU seconds, of which reading the file takes ${cpu.read.toFixed(2)} (${(100 * cpu.read / (allowed * cores)).toFixed(0)} %)`);
   const bias = await shownBias(page);
   check("bench: biases equal the native CLI's to 5 significant digits",
     bias.every((b, i) => significantEqual(b, nativeParameters.bias[i], 5)), `${bias} vs ${nativeParameters.bias}`);

@@ -328,9 +328,10 @@ export async function parseLog(entry, again = false) {
   const rate = entry.file.size / Math.max(seconds, 1e-9);
   fileMeta(entry, `${result.samples.toLocaleString("en")} samples, ${result.plateaus.length} plateaus, `
     + `${seconds.toFixed(2)} s (${formatBytes(rate)}/s)`);
-  const timings = /** @type {{ accelcalTimings?: Record<string, { seconds: number, bytes: number }> }} */ (
+  const timings = /** @type {{ accelcalTimings?: Record<string, import("./types.js").JobTiming> }} */ (
     /** @type {unknown} */ (window));
-  timings.accelcalTimings = { ...(timings.accelcalTimings || {}), [entry.name]: { seconds, bytes: entry.file.size } };
+  timings.accelcalTimings = { ...(timings.accelcalTimings || {}),
+    [entry.name]: { seconds, bytes: entry.file.size, profile: message.profile || {} } };
   if (again) {
     rereadNote(`Read ${entry.name} again (the whole file, ${formatBytes(entry.file.size)}) in ${seconds.toFixed(2)} s `
       + "with the new settings: the first pass keeps no samples to detect on.");

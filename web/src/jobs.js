@@ -17,6 +17,7 @@
  * @property {RawResult & { blob?: Blob, written?: number, warning?: string | null }} result
  * @property {File} [file]
  * @property {number} [seconds]
+ * @property {Record<string, number>} [profile]  A parse job's seconds by phase (the speed measurement).
  */
 
 /**

@@ -117,4 +117,12 @@
  * @typedef {{ name: string, svg: string }} PlotFile
  */
 
+/**
+ * How long reading a file took, kept on `window.accelcalTimings` for the speed measurement.
+ * @typedef {object} JobTiming
+ * @property {number} seconds  From the start of the job to its result.
+ * @property {number} bytes
+ * @property {Record<string, number>} profile  Seconds by phase, as the parsing worker counted them.
+ */
+
 export {};

@@ -193,7 +193,11 @@ impl Detector {
                 e[c] = v[c] - previous[c];
                 diff2[c] += e[c] * e[c];
                 let step = e[c].abs();
-                resolution[c] = if step > 0.0 { resolution[c].min(step) } else { resolution[c] };
+                // A comparison, not `f64::min`, which is a libm call in WebAssembly; the same for
+                // every step, NaN included (it compares false and is skipped).
+                if step > 0.0 && step < resolution[c] {
+                    resolution[c] = step;
+                }
             }
             let inlier = d[0].abs() <= band[0] && d[1].abs() <= band[1] && d[2].abs() <= band[2];
             if inlier && previous_inlier {
