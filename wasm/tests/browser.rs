@@ -455,3 +455,83 @@ fn labelled_logs_are_averaged_per_label() {
     assert!((mean_x - 2.2).abs() < 1e-9, "mean x of y_p {mean_x}");
     assert_eq!(number_at(&third, &["count"], &[]), 50.0);
 }
+
+/// Pushes `log` through a session the way the page's worker does with helper workers: sequentially
+/// until the layout is known, then in `range`-byte ranges that a `RangeWorker` is handed in
+/// `piece`-byte stream chunks, merged in order. Returns the result, or the first error's message.
+fn ranged_read(log: &[u8], range: usize, piece: usize) -> Result<JsValue, String> {
+    let message = |error: JsError| {
+        let error: JsErrorObject = JsValue::from(error).dyn_into().expect("a JS Error object");
+        String::from(error.message())
+    };
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
+    let mut session = session::RawSession::new(options.into()).expect("session");
+    let mut offset = 0;
+    while session.range_layout().is_none() && offset < log.len() {
+        let end = (offset + 1000).min(log.len());
+        session.push(&log[offset..end]).map_err(message)?;
+        offset = end;
+    }
+    let layout = session.range_layout().expect("the layout is known after the first lines");
+    let mut worker = accelcal_wasm::ranges::RangeWorker::new(&layout).expect("range worker");
+    while offset < log.len() {
+        let end = (offset + range).min(log.len());
+        for chunk in log[offset..end].chunks(piece) {
+            worker.append(&js_sys::Uint8Array::from(chunk));
+        }
+        let parts = worker.take_range().expect("take range");
+        let bytes = |key: &str| get(&parts, key).dyn_into::<js_sys::Uint8Array>().expect(key).to_vec();
+        let (head, tail) = (bytes("head"), bytes("tail"));
+        session.push(&head).map_err(message)?;
+        let parsed = get(&parts, "parsed");
+        if !parsed.is_null() {
+            session.push_parsed(parsed, get(&parts, "wholeBytes").as_f64().unwrap()).map_err(message)?;
+        }
+        session.push(&tail).map_err(message)?;
+        offset = end;
+    }
+    session.finish().map_err(message)
+}
+
+/// The page's parallel read (ranges cut anywhere, streamed into helpers in any piece size, merged in
+/// order) gives the sequential read's samples, plateaus and report, and its first error.
+#[wasm_bindgen_test]
+fn ranges_merged_in_order_are_the_sequential_read() {
+    let log: Vec<u8> = simulated_log(5).concat();
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
+    let mut sequential = session::RawSession::new(options.into()).expect("session");
+    sequential.push(&log).expect("push");
+    let expected = sequential.finish().expect("finish");
+    let summary = |result: &JsValue| {
+        let keep = js_sys::Object::new();
+        for key in ["samples", "plateaus", "report", "findings"] {
+            Reflect::set(&keep, &key.into(), &get(result, key)).unwrap();
+        }
+        String::from(js_sys::JSON::stringify(&keep).unwrap())
+    };
+    for (range, piece) in [(7919, 1000), (65_536, 65_536), (100_003, 4096), (31, 7)] {
+        let ranged = ranged_read(&log, range, piece).expect("ranged read");
+        assert_eq!(summary(&ranged), summary(&expected), "ranges of {range} bytes, pieces of {piece}");
+    }
+    // A bad number far into the log: the same first error, with the same line and column.
+    let mut broken = log.clone();
+    let at = broken.len() * 3 / 4;
+    let line_start = at + broken[at..].iter().position(|&b| b == b'\n').unwrap() + 1;
+    let field = line_start + broken[line_start..].iter().position(|&b| b == b',').unwrap() + 1;
+    broken[field] = b'z';
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"plan".into(), &plan("centrifuge12")).unwrap();
+    let mut sequential = session::RawSession::new(options.into()).expect("session");
+    let error = JsValue::from(sequential.push(&broken).expect_err("a bad number is an error"));
+    let expected: String = error.dyn_into::<JsErrorObject>().unwrap().message().into();
+    assert!(expected.contains("column 2"), "{expected}");
+    for range in [7919, 100_003] {
+        assert_eq!(
+            ranged_read(&broken, range, 1000).expect_err("ranged"),
+            expected,
+            "ranges of {range} bytes"
+        );
+    }
+}
