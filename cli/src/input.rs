@@ -462,9 +462,11 @@ fn produce_blocks(
         }
         Ok(())
     };
-    let workers = rayon::current_num_threads();
+    // Past a few threads the merge and detection, in order on one thread each, are what limit.
+    let workers = rayon::current_num_threads().min(MAX_PARSING_THREADS);
     let read = if workers > 1 {
-        with_chunks(path, quiet, RANGES_IN_FLIGHT + workers, RANGE_BYTES, |chunks| {
+        let range_bytes = (TEXT_IN_FLIGHT_BYTES / (RANGES_IN_FLIGHT + workers)).clamp(1 << 20, 4 << 20);
+        with_chunks(path, quiet, RANGES_IN_FLIGHT + workers, range_bytes, |chunks| {
             parse_in_ranges(chunks, &mut reader, workers, hasher.as_mut(), &mut deliver)
         })
     } else {
@@ -489,9 +491,13 @@ fn produce_blocks(
     Ok((header, hasher.map(Sha256Stream::finish)))
 }
 
-/// Bytes per range in the parallel path: small enough that the ranges in flight, their rows and the
-/// blocks waiting for detection stay within a few tens of megabytes.
-const RANGE_BYTES: usize = 4 << 20;
+/// Text in flight in the parallel path (ranges being read, parsed or waiting to be merged), whatever
+/// the number of threads: with the ranges' rows and the blocks waiting for detection, peak memory
+/// stays within a few tens of megabytes. Ranges are 4 MiB on two threads, smaller on more.
+const TEXT_IN_FLIGHT_BYTES: usize = 16 << 20;
+
+/// Parsing threads at most in the parallel path.
+const MAX_PARSING_THREADS: usize = 8;
 
 /// Ranges read ahead of the parsing threads (besides one per thread).
 const RANGES_IN_FLIGHT: usize = 2;

@@ -70,12 +70,13 @@ fn line_of(text: &str, offset: usize) -> usize {
 #[test]
 fn several_threads_read_as_one() {
     let dir = scratch("threads");
-    // Five ranges and a bit (the CLI's ranges are 4 MiB).
+    // Five ranges and a bit on two threads, thirteen on eight.
     let (text, _) = log(21 << 20);
     std::fs::write(dir.join("run.csv"), &text).unwrap();
     std::fs::copy(IMUCAL_CAL, dir.join("cal.json")).unwrap();
     let mut outputs = Vec::new();
-    for threads in [1, 2, 3] {
+    // Two threads read 4 MiB ranges, three 3.2 MiB, eight 1.6 MiB.
+    for threads in [1, 2, 3, 8] {
         let out = format!("g{threads}.csv");
         let (code, _, stderr) = run(&dir, threads, &["compensate", "cal.json", "run.csv", "-o", &out]);
         assert_eq!(code, Some(0), "{threads} threads: {stderr}");
@@ -86,7 +87,7 @@ fn several_threads_read_as_one() {
     let rows = text.lines().filter(|l| l.starts_with(|c: char| c.is_ascii_digit())).count();
     let compensated = outputs[0].0.split(|&b| b == b'\n').filter(|l| !l.is_empty()).count() - 1;
     assert_eq!(compensated, rows, "one thread compensates every data row");
-    for (threads, output) in [2, 3].iter().zip(&outputs[1..]) {
+    for (threads, output) in [2, 3, 8].iter().zip(&outputs[1..]) {
         assert!(output.0 == outputs[0].0, "{threads} threads: the compensated CSV differs");
         assert_eq!((&output.1, &output.2, output.3), (&outputs[0].1, &outputs[0].2, outputs[0].3));
     }

@@ -144,6 +144,18 @@ pub fn run(args: &[String]) -> Outcome {
         }
     }
 
+    // Memory must not grow with the machine: the parallel read's buffers are sized by its thread count.
+    for threads in ["8", "32"] {
+        let run = measure(&cli, &calibrate_args, Some(("RAYON_NUM_THREADS", threads)))?;
+        if run.success {
+            worst_rss_mib = worst_rss_mib.max(run.peak_rss_kib as f64 / 1024.0);
+            println!(
+                "  calibrate {threads:>2} threads (more than this machine's cores): peak RSS {:>6.1} MiB",
+                run.peak_rss_kib as f64 / 1024.0
+            );
+        }
+    }
+
     println!(
         "\npolars.read_csv on the same file (best of {RUNS} runs, each timed inside Python, between the CLI's):"
     );
