@@ -548,7 +548,18 @@ fn parse_in_ranges(
                 loop {
                     let next = jobs.lock().map_err(|_| ()).and_then(|jobs| jobs.recv().map_err(|_| ()));
                     let Ok(mut job) = next else { return };
-                    parser.parse_into(&job.buffer[job.whole.0..job.whole.1], &mut job.range);
+                    let text = &job.buffer[job.whole.0..job.whole.1];
+                    // A panic must not leave the merge waiting for this range for ever: it comes
+                    // back as the range's error.
+                    let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        parser.parse_into(text, &mut job.range);
+                    }));
+                    if parsed.is_err() {
+                        job.range = ParsedRange {
+                            error: Some(accelcal::Error::data("internal error while parsing")),
+                            ..ParsedRange::default()
+                        };
+                    }
                     if done_sender.send(job).is_err() {
                         return;
                     }
