@@ -885,6 +885,8 @@ mod tests {
                 let channels = [order[0], order[1], order[2]];
                 let time = (time && field_count > 3).then(|| (order[3], 1e-3));
                 let label = (label && field_count > 4).then(|| order[4]);
+                // Sometimes a rate column where no label is.
+                let omega = (label.is_none() && field_count > 4 && seed % 2 == 0).then(|| (order[4], 0.5));
                 let decimal_comma = delimiter != Delimiter::Comma && seed % 3 == 0;
                 let layout = Layout {
                     delimiter,
@@ -893,7 +895,7 @@ mod tests {
                     channels,
                     time,
                     label,
-                    omega: None,
+                    omega,
                     min_line_bytes: 4,
                 };
                 let line = proptest::collection::vec(field(), field_count - 1..field_count + 2).prop_map(
