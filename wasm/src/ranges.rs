@@ -21,8 +21,10 @@ use wasm_bindgen::prelude::*;
 #[derive(Debug)]
 pub struct RangeWorker {
     parser: RangeParser,
-    /// The bytes of the range being read ([`RangeWorker::append`]).
+    /// The bytes of the range being read ([`RangeWorker::append`]): the first `filled`. The buffer
+    /// keeps its size between ranges, so that a chunk is copied in without zeroing room for it first.
     bytes: Vec<u8>,
+    filled: usize,
     /// The rows of the last range, kept so that the next one parses into their vectors.
     rows: ParsedRange,
 }
@@ -33,16 +35,19 @@ impl RangeWorker {
     #[wasm_bindgen(constructor)]
     pub fn new(layout: &str) -> Result<RangeWorker, JsError> {
         let parser = RangeParser::from_text(layout).map_err(js_error)?;
-        Ok(RangeWorker { parser, bytes: Vec::new(), rows: ParsedRange::default() })
+        Ok(RangeWorker { parser, bytes: Vec::new(), filled: 0, rows: ParsedRange::default() })
     }
 
     /// Appends bytes of the range being read (a `File.slice(...).stream()` chunk, say), so that the
     /// range is copied once, from the stream into this worker.
     pub fn append(&mut self, chunk: &Uint8Array) {
         // Copied straight from the JavaScript array into the range (no staging copy in between).
-        let at = self.bytes.len();
-        self.bytes.resize(at + chunk.length() as usize, 0);
-        chunk.copy_to(&mut self.bytes[at..]);
+        let (at, end) = (self.filled, self.filled + chunk.length() as usize);
+        if self.bytes.len() < end {
+            self.bytes.resize(end, 0);
+        }
+        chunk.copy_to(&mut self.bytes[at..end]);
+        self.filled = end;
     }
 
     /// Cuts the appended bytes at their first and last line end and parses the whole lines between;
@@ -50,19 +55,20 @@ impl RangeWorker {
     /// the next range. The head finishes the line before the range; the tail starts the next one.
     #[wasm_bindgen(js_name = takeRange, unchecked_return_type = "RangeParts")]
     pub fn take_range(&mut self) -> Result<JsValue, JsError> {
-        let (head, whole) = split_whole_lines(&self.bytes);
+        let bytes = &self.bytes[..self.filled];
+        self.filled = 0;
+        let (head, whole) = split_whole_lines(bytes);
         let parts = Object::new();
-        set(&parts, "head", Uint8Array::from(&self.bytes[..head]).into())?;
-        set(&parts, "tail", Uint8Array::from(&self.bytes[whole..]).into())?;
+        set(&parts, "head", Uint8Array::from(&bytes[..head]).into())?;
+        set(&parts, "tail", Uint8Array::from(&bytes[whole..]).into())?;
         set(&parts, "wholeBytes", JsValue::from_f64((whole - head) as f64))?;
         let parsed = if whole > head {
-            self.parser.parse_into(&self.bytes[head..whole], &mut self.rows);
+            self.parser.parse_into(&bytes[head..whole], &mut self.rows);
             to_object(&self.rows)?
         } else {
             JsValue::NULL
         };
         set(&parts, "parsed", parsed)?;
-        self.bytes.clear();
         Ok(parts.into())
     }
 
