@@ -32,6 +32,10 @@ self.onmessage = async (event) => {
       await parseRange(job);
       return;
     }
+    if (job.type === "file") {
+      takeFile(job);
+      return;
+    }
     if (job.type === "parse") {
       await parse(job);
     } else if (job.type === "example") {
@@ -168,7 +172,7 @@ async function parseInRanges(id, session, file, from, layout, helpers) {
     const index = next++;
     helper.busy = true;
     const [start, end] = ranges[index];
-    helper.worker.postMessage({ type: "range", index, layout, file, start, end });
+    helper.worker.postMessage({ type: "range", index, start, end });
   };
   {
     for (const helper of helpers) {
@@ -187,6 +191,9 @@ async function parseInRanges(id, session, file, from, layout, helpers) {
         signal();
       };
     }
+    // The file and the layout go to each helper once: cloning a File for every range costs the
+    // coordinator milliseconds each time.
+    for (const helper of helpers) helper.worker.postMessage({ type: "file", file, layout });
     for (const helper of helpers) handOut(helper);
     while (merged < ranges.length) {
       if (failure) throw failure;
@@ -218,18 +225,25 @@ async function parseInRanges(id, session, file, from, layout, helpers) {
 
 let rangeWorker = null;
 let rangeLayout = null;
+let rangeFile = null;
 
-/// A helper's job: one range of the file, streamed into the RangeWorker (one copy, no whole-range
-/// ArrayBuffer), cut at its first and last line end, the lines between parsed.
-async function parseRange(job) {
+/// A helper's first message of a job: the file its ranges come from and the layout to parse them with.
+function takeFile(job) {
   if (rangeLayout !== job.layout) {
     if (rangeWorker) rangeWorker.free();
     rangeWorker = new RangeWorker(job.layout);
     rangeLayout = job.layout;
   }
+  rangeFile = job.file;
+}
+
+/// A helper's job: one range of the file, streamed into the RangeWorker (one copy, no whole-range
+/// ArrayBuffer), cut at its first and last line end, the lines between parsed.
+async function parseRange(job) {
+  if (!rangeWorker || !rangeFile) throw new Error("a range came before its file");
   const part = {};
   let t = now();
-  const reader = job.file.slice(job.start, job.end).stream().getReader();
+  const reader = rangeFile.slice(job.start, job.end).stream().getReader();
   for (;;) {
     const { done, value } = await reader.read();
     if (done) break;

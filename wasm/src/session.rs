@@ -188,14 +188,16 @@ impl Preview {
     fn push(&mut self, block: &SampleBlock) {
         let has_time = block.time_s.len() == block.len();
         self.timed &= has_time;
-        for i in 0..block.len() {
+        // Only the kept samples are visited: the next multiple of the stride, then stride by stride.
+        let next_kept = |sample: u64, stride: u64| (stride - sample % stride) % stride;
+        let mut i = next_kept(block.first_sample, self.stride) as usize;
+        while i < block.len() {
             let sample = block.first_sample + i as u64;
-            if !sample.is_multiple_of(self.stride) {
-                continue;
-            }
             if self.channels[0].len() >= PREVIEW_POINTS {
                 self.halve();
-                if !sample.is_multiple_of(self.stride) {
+                let skip = next_kept(sample, self.stride) as usize;
+                if skip > 0 {
+                    i += skip;
                     continue;
                 }
             }
@@ -203,6 +205,7 @@ impl Preview {
             for (axis, channel) in self.channels.iter_mut().enumerate() {
                 channel.push(block.channels[axis][i]);
             }
+            i += self.stride as usize;
         }
     }
 
@@ -487,4 +490,61 @@ pub(crate) fn set(object: &Object, key: &str, value: JsValue) -> Result<(), JsEr
     Reflect::set(object, &JsValue::from_str(key), &value)
         .map(|_| ())
         .map_err(|_| js_error(format!("cannot set {key}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every sample looked at: keeps those on the stride, halving when full (the plain form).
+    fn plain_preview(blocks: &[SampleBlock]) -> (Vec<f64>, [Vec<f64>; 3]) {
+        let mut preview = Preview::new();
+        for block in blocks {
+            for i in 0..block.len() {
+                let sample = block.first_sample + i as u64;
+                if !sample.is_multiple_of(preview.stride) {
+                    continue;
+                }
+                if preview.channels[0].len() >= PREVIEW_POINTS {
+                    preview.halve();
+                    if !sample.is_multiple_of(preview.stride) {
+                        continue;
+                    }
+                }
+                preview.time.push(block.time_s[i]);
+                for (axis, channel) in preview.channels.iter_mut().enumerate() {
+                    channel.push(block.channels[axis][i]);
+                }
+            }
+        }
+        (preview.time, preview.channels)
+    }
+
+    #[test]
+    fn the_preview_keeps_the_samples_the_plain_form_keeps() {
+        for sizes in
+            [&[1usize, 7, 1000, 33_333, 2, 90_001][..], &[20_000, 20_000, 20_001, 65_536], &[3; 40_000]]
+        {
+            let mut blocks = Vec::new();
+            let mut first = 0u64;
+            for &size in sizes {
+                let values = |axis: f64| (0..size).map(|i| (first + i as u64) as f64 + axis / 4.0).collect();
+                blocks.push(SampleBlock {
+                    first_sample: first,
+                    time_s: values(0.0),
+                    channels: [values(1.0), values(2.0), values(3.0)],
+                    labels: Vec::new(),
+                    omega_rad_s: Vec::new(),
+                });
+                first += size as u64;
+            }
+            let mut preview = Preview::new();
+            for block in &blocks {
+                preview.push(block);
+            }
+            let (time, channels) = plain_preview(&blocks);
+            assert!(preview.time.len() > PREVIEW_POINTS / 2, "{sizes:?}: {}", preview.time.len());
+            assert_eq!((&preview.time, &preview.channels), (&time, &channels), "{sizes:?}");
+        }
+    }
 }
