@@ -571,7 +571,6 @@ fn parse_in_ranges(
         let job_sender = job_sender;
         let in_flight = RANGES_IN_FLIGHT + workers - 1;
         let mut parsed = std::collections::BTreeMap::new();
-        let mut spare_ranges: Vec<ParsedRange> = Vec::new();
         let (mut handed_out, mut merged, mut end_of_file) = (0, 0, false);
         loop {
             while let Some(mut job) = parsed.remove(&merged) {
@@ -582,7 +581,6 @@ fn parse_in_ranges(
                 }
                 deliver(reader.push(&buffer[tail..]))?;
                 chunks.recycle(job.buffer);
-                spare_ranges.push(job.range);
                 merged += 1;
             }
             if !end_of_file && handed_out - merged < in_flight {
@@ -593,7 +591,8 @@ fn parse_in_ranges(
                             hasher.update(&buffer);
                         }
                         let whole = split_whole_lines(&buffer);
-                        let range = spare_ranges.pop().unwrap_or_default();
+                        // A new range each time: a merged one gave its vectors to its block.
+                        let range = ParsedRange::default();
                         let job = RangeJob { index: handed_out, buffer, whole, range };
                         if job_sender.send(job).is_err() {
                             return Err(Failure::input("the parsing threads stopped".to_string()));

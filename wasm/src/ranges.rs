@@ -1,9 +1,9 @@
 //! The page's parallel parse: byte ranges of one file parsed by several workers, merged in order.
 //!
 //! The coordinating worker pushes the start of the file through its [`RawSession`] until the layout
-//! is known, then hands [`RawSession::range_layout`] to helper workers. Each helper reads its own
-//! `File.slice`, cuts it at its first and last line end, and parses the whole lines between with a
-//! [`RangeWorker`]. The coordinator takes the ranges in file order: it pushes a range's head (which
+//! is known, then hands [`RawSession::range_layout`] to helper workers. Each helper streams its own
+//! `File.slice` into a [`RangeWorker`], which cuts it at its first and last line end and parses the
+//! whole lines between ([`RangeWorker::take_range`]). The coordinator takes the ranges in file order: it pushes a range's head (which
 //! finishes the line left from the range before), merges the parsed lines with
 //! [`RawSession::push_parsed`], and pushes the tail. That is the native parallel path's rule (parts
 //! end at a line end) and gives the blocks, labels, line numbers and errors of a sequential read.
@@ -70,12 +70,6 @@ impl RangeWorker {
         };
         set(&parts, "parsed", parsed)?;
         Ok(parts.into())
-    }
-
-    /// Parses whole lines; returns the rows as typed arrays, ready to transfer to the coordinator.
-    #[wasm_bindgen(unchecked_return_type = "ParsedRange")]
-    pub fn parse(&self, bytes: &[u8]) -> Result<JsValue, JsError> {
-        to_object(&self.parser.parse(bytes))
     }
 }
 

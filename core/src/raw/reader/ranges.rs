@@ -260,7 +260,8 @@ pub(crate) fn merge_range(
             other => other,
         });
     }
-    // Moved out element by element: the range keeps its vectors' capacity for the next one.
+    // Into rows with room (the parallel path's, reserved for all parts) the elements move and the
+    // range keeps its capacity for the next part; into empty rows (a block) the vectors move.
     if rows.first_time_line.is_none() {
         rows.first_time_line = range.first_time_line.map(|line| line + shift);
     }
