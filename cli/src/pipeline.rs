@@ -4,12 +4,13 @@
 
 use crate::checks::with_flags;
 use crate::failure::{CliResult, Failure, InFile};
-use crate::input::{DataKind, PlanSpec, ReadArgs, read_text, sniff_kind, stream_reader};
+use crate::input::{DataKind, PlanSpec, ReadArgs, display, read_text, sniff_kind, stream_reader};
 use accelcal::export::svg::EnvelopeTrace;
 use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
 use accelcal::raw::assign::AssignOptions;
 use accelcal::raw::detect::DetectOptions;
-use accelcal::recognise::{PlanChoice, recognise_labels};
+use accelcal::recognise::recognise_labels;
+use accelcal::record::DataSet;
 use accelcal::session::{Session, SessionOptions};
 use accelcal::{Plan, Plateau};
 use std::path::Path;
@@ -133,23 +134,15 @@ impl DetectArgs {
 /// The plateaus of a data file, and text describing how they were found.
 #[derive(Debug)]
 pub struct Plateaus {
-    /// The plan the plateaus belong to: given, or recognised.
-    pub plan: Plan,
-    /// The plan recognised and why, when none was given.
-    pub plan_choice: Option<PlanChoice>,
-    pub plateaus: Vec<Plateau>,
+    /// The plan (given or recognised), the plateau table, the session's findings and the source's
+    /// hash, as the core's calibration record takes them.
+    pub data: DataSet,
     /// What was read and chosen (columns, assignment report...).
     pub report: String,
     /// The report without per-step detail.
     pub summary: String,
     /// For raw logs: the channels' envelope with the plateaus marked, for the HTML report.
     pub envelope: Option<EnvelopeTrace>,
-    /// Doubts about the data that do not stop the run (shown on stderr and in the report).
-    pub warnings: Vec<String>,
-    /// Why the log does not fit its plan, when it does not (the core session's refusal).
-    pub refusal: Option<String>,
-    /// SHA-256 of a raw or labelled log, hashed while it was read (`ReadArgs::hash_source`).
-    pub source_sha256: Option<String>,
 }
 
 impl Plateaus {
@@ -160,15 +153,15 @@ impl Plateaus {
 
     /// Prints the warnings on stderr unless quiet.
     pub fn warn(&self, quiet: bool) {
-        for warning in &self.warnings {
+        for warning in self.data.warnings() {
             crate::output::note(quiet, &format!("accelcal: warning: {warning}"));
         }
     }
 
     /// An error when the log does not fit its plan.
     pub fn accept(&self, path: &Path) -> CliResult {
-        match &self.refusal {
-            Some(message) => Err(Failure::input(format!("{}: {message}", path.display()))),
+        match self.data.refusal() {
+            Some(finding) => Err(Failure::input(format!("{}: {}", path.display(), finding.message))),
             None => Ok(()),
         }
     }
@@ -206,17 +199,8 @@ pub fn plateaus_of(
                 DataKind::PlateauTable.describe(),
                 plateaus.len()
             );
-            Ok(Plateaus {
-                plan,
-                plan_choice,
-                plateaus,
-                summary: report.clone(),
-                report,
-                envelope: None,
-                warnings: Vec::new(),
-                refusal: None,
-                source_sha256: None,
-            })
+            let data = DataSet { plan_choice, ..DataSet::table(display(path), plan, plateaus) };
+            Ok(Plateaus { data, summary: report.clone(), report, envelope: None })
         }
         DataKind::Labelled | DataKind::Raw => run_session(path, plan, read, label, detect, quiet),
     }
@@ -299,14 +283,9 @@ fn run_session(
     let heading = format!("{}: {}\n", path.display(), kind.describe());
     let envelope = result.assignment.as_ref().and(EnvelopeTrace::from_session(&result, ""));
     Ok(Plateaus {
-        plan: result.plan.clone(),
-        plan_choice: result.plan_choice.clone(),
+        data: DataSet { source_sha256, ..DataSet::from_session(display(path), &result) },
         report: format!("{heading}{}", result.report()),
         summary: format!("{heading}{}", result.summary()),
-        warnings: result.warnings(),
-        refusal: result.refusal().map(|e| e.to_string()),
-        source_sha256,
-        plateaus: result.plateaus,
         envelope,
     })
 }

@@ -29,6 +29,25 @@ impl Method {
     pub fn parse(text: &str) -> Option<Method> {
         Method::ALL.into_iter().find(|m| m.name() == text)
     }
+
+    /// What the method does, in a sentence (the CLI's help, the page's selector).
+    pub fn describe(self) -> &'static str {
+        match self {
+            Method::Lsq => "joint weighted least squares with per-element inputs and uncertainties",
+            Method::Paper => "the paper's closed form (Zhang et al. 2022, eq. 9-20)",
+            Method::Ferraris => "imucal's closed form for six static positions",
+            Method::Ellipsoid => "|K⁻¹(U − U0)| = 1 g over static intervals in any orientations",
+        }
+    }
+
+    /// The method names joined with `sep`, for messages ("lsq, paper, ferraris or ellipsoid").
+    pub fn names(last: &str) -> String {
+        let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+        match names.split_last() {
+            Some((tail, head)) if !head.is_empty() => format!("{} {last} {tail}", head.join(", ")),
+            _ => names.join(", "),
+        }
+    }
 }
 
 impl fmt::Display for Method {

@@ -51,6 +51,11 @@ impl Error {
     pub fn data(message: impl Into<String>) -> Error {
         Error::Data(message.into())
     }
+
+    /// The error with `context` ("joint fit of a.csv, b.csv") put before its message, as data.
+    pub fn context(self, context: impl fmt::Display) -> Error {
+        Error::Data(format!("{context}: {self}"))
+    }
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -93,6 +93,19 @@ pub struct EvaluationSummary {
     pub active_rows: [usize; 3],
 }
 
+impl EvaluationSummary {
+    /// The one headline figure of a check, with its RMS: the active-axis errors (Table 4's) when
+    /// some row has an active axis, else every component's. The certificate, the report, the page
+    /// and the batch summary all show this.
+    pub fn headline(&self) -> (f64, f64) {
+        if self.active_rows.iter().any(|&n| n > 0) {
+            (self.max_active, self.rms_active)
+        } else {
+            (self.max_all, self.rms_all)
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluation {
     pub rows: Vec<EvaluationRow>,

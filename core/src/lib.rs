@@ -27,6 +27,7 @@ pub mod plan;
 pub mod plateau;
 pub mod raw;
 pub mod recognise;
+pub mod record;
 pub mod session;
 // The unit tests use the simulator whatever the features (its dependencies are dev-dependencies too).
 #[cfg(any(feature = "simulate", test))]

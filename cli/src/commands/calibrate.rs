@@ -1,20 +1,18 @@
 //! `accelcal calibrate`: data in, calibration out, printed in the paper's layout.
 
 use crate::checks::non_negative;
+use crate::checks::with_flags;
 use crate::commands::export::ExportArgs;
 use crate::failure::{CliResult, Failure};
-use crate::input::{PlanArgs, ReadArgs, display, split_data_arg};
+use crate::input::{PlanArgs, ReadArgs, split_data_arg};
 use crate::output::{note, print, write_file};
 use crate::pipeline::{LogArgs, Plateaus, plateau_table_text, plateaus_of};
 use crate::report::describe;
 use accelcal::export::html_report::Report;
-use accelcal::formats::calibration_json::{
-    CalibrationExtras, PlanChoiceDocument, Provenance, SourceDocument, write_calibration_record,
-};
-use accelcal::recognise::PlanChoice;
-use accelcal::solve::joint::{Source, merge, sigma_table, solve as solve_joint};
-use accelcal::solve::{Method, ModelChoice, ModelKind, SolveOptions, calibrate};
-use std::path::{Path, PathBuf};
+use accelcal::record::{self, CalibrationRecord, DataSet, RecordOptions};
+use accelcal::solve::joint::{Source, merge};
+use accelcal::solve::{Method, ModelChoice, ModelKind, SolveOptions};
+use std::path::PathBuf;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum MethodArg {
@@ -134,8 +132,8 @@ fn parse_exclude(plan: &accelcal::Plan, text: &str) -> CliResult<(usize, f64)> {
     Ok((index, set_g))
 }
 
-fn solve_options(args: &Args, source: String) -> CliResult<SolveOptions> {
-    Ok(SolveOptions {
+fn solve_options(args: &Args) -> CliResult<SolveOptions> {
+    let options = SolveOptions {
         method: args.method.method(),
         model: match (args.method, args.model) {
             (MethodArg::Lsq, ModelArg::Auto) => ModelChoice::Auto,
@@ -143,13 +141,23 @@ fn solve_options(args: &Args, source: String) -> CliResult<SolveOptions> {
             (_, ModelArg::Quadratic) => ModelChoice::Fixed(ModelKind::Quadratic),
         },
         output_unit: args.unit.clone(),
-        source,
+        source: String::new(),
         rails: args.rails.as_deref().map(parse_rails).transpose()?,
         outlier_threshold: (args.outlier_threshold > 0.0).then_some(args.outlier_threshold),
         exclude: Vec::new(),
         allow_exact: args.allow_exact,
-    })
+    };
+    options.validate().map_err(|error| with_flags(error, &SOLVE_FLAGS, ""))?;
+    Ok(options)
 }
+
+/// Core names of solver options, and the flags that set them.
+const SOLVE_FLAGS: [(&str, &str); 4] = [
+    ("rails", "--rails"),
+    ("outlier threshold", "--outlier-threshold"),
+    ("output unit", "--unit"),
+    ("exclude", "--exclude"),
+];
 
 /// Reads one data file with its plan (given or recognised), refusing it when it does not fit.
 fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
@@ -157,9 +165,10 @@ fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
     let spec = args.plan.spec(file_plan.as_deref())?;
     // The source is hashed while it is read when a calibration file will name it.
     let read = ReadArgs { hash_source: writes_calibration(args), ..args.log.read.clone() };
-    let found = plateaus_of(&path, &spec, &read, args.label.as_deref(), &args.log.detect, args.log.quiet)?;
+    let mut found =
+        plateaus_of(&path, &spec, &read, args.label.as_deref(), &args.log.detect, args.log.quiet)?;
     note(args.log.quiet || args.json, &found.summary());
-    if let Some(choice) = &found.plan_choice {
+    if let Some(choice) = &found.data.plan_choice {
         note(
             args.log.quiet || args.json,
             &format!("accelcal: note: {}: plan {} recognised", path.display(), choice.plan.name),
@@ -167,6 +176,9 @@ fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
     }
     found.warn(args.log.quiet);
     found.accept(&path)?;
+    if writes_calibration(args) && found.data.source_sha256.is_none() && args.data.len() == 1 {
+        found.data.source_sha256 = Some(crate::commands::export::hash_file(&path)?);
+    }
     Ok((path, found))
 }
 
@@ -175,159 +187,80 @@ fn writes_calibration(args: &Args) -> bool {
     args.output.is_some() || args.json || args.exports.certificate.is_some()
 }
 
-fn choice_document(choice: &Option<PlanChoice>) -> Option<PlanChoiceDocument> {
-    choice.as_ref().map(|c| PlanChoiceDocument { plan: c.plan.name.clone(), reason: c.reason.clone() })
-}
-
+/// Every file read, then one call of the core for the whole record (one file, or a joint fit).
 pub fn run(args: &Args) -> CliResult {
     non_negative("--outlier-threshold", args.outlier_threshold, "")?;
     args.log.validate()?;
-    if args.data.len() > 1 {
-        return run_joint(args);
+    let mut solve = solve_options(args)?;
+    let mut read = Vec::new();
+    for text in &args.data {
+        read.push(read_data(args, text)?);
     }
-    let (path, found) = read_data(args, &args.data[0])?;
-    let plan = found.plan.clone();
-    let mut options = solve_options(args, display(&path))?;
-    options.exclude = args.exclude.iter().map(|text| parse_exclude(&plan, text)).collect::<CliResult<_>>()?;
-    if let Some(path) = &args.save_plateaus {
-        write_file(path, plateau_table_text(&plan, &found.plateaus)?.as_bytes())?;
-    }
-    let mut solution = calibrate(&plan, &found.plateaus, &options)
-        .map_err(|error| Failure::input(format!("{}: {error}", path.display())))?;
-    let mut warnings: Vec<String> = found.warnings.iter().chain(&solution.warnings).cloned().collect();
-    // The uncertainty budget (issue 9): the combined uncertainty replaces the solver's noise-only one.
-    let source_sha256 = match (writes_calibration(args), &found.source_sha256) {
-        (false, _) => None,
-        (true, Some(hash)) => Some(hash.clone()),
-        (true, None) => Some(crate::commands::export::hash_file(&path)?),
-    };
-    let (mut budgeted, mut extras) = crate::commands::export::with_budget(
-        &plan,
-        &found.plateaus,
-        &solution,
-        &options,
-        &args.exports,
-        source_sha256,
-        &mut warnings,
-    )?;
-    extras.provenance = Provenance { plan_choice: choice_document(&found.plan_choice), sources: Vec::new() };
-    solution.calibration.warnings = warnings.clone();
-    budgeted.warnings = warnings.clone();
-    let calibration = &budgeted;
-    let files = [file_label(&path, &found, false)];
-    let mut envelope = found.envelope.clone();
-    if let Some(trace) = &mut envelope {
-        trace.output_unit = calibration.output_unit.clone();
-    }
-    let report = Report {
-        plateaus: &found.plateaus,
-        residuals: Some(&solution.residuals),
-        warnings: &warnings,
-        files: &files,
-        envelope: envelope.as_ref(),
-        budget: extras.budget.as_ref(),
-        ..Report::new(calibration)
-    };
-    let tail = match &found.plan_choice {
-        Some(choice) => format!("\nplan {} recognised: {}\n", choice.plan.name, choice.reason),
-        None => String::new(),
-    };
-    finish(args, &extras, &report, &tail)
-}
-
-/// A data file as the report names it: with the plan recognised for it and why, or (`name_plan`) the
-/// plan given.
-fn file_label(path: &Path, found: &Plateaus, name_plan: bool) -> String {
-    match &found.plan_choice {
-        Some(choice) => {
-            format!("{} (plan {} recognised: {})", display(path), choice.plan.name, choice.reason)
+    let data: Vec<DataSet> = read.iter().map(|(_, found)| found.data.clone()).collect();
+    let fitted_plan = match data.as_slice() {
+        [one] => one.plan.clone(),
+        many => {
+            let sources: Vec<Source> = many
+                .iter()
+                .map(|s| Source { name: s.name.clone(), plan: s.plan.clone(), plateaus: s.plateaus.clone() })
+                .collect();
+            merge(&sources)
+                .map_err(|error| Failure::input(format!("joint fit of {}: {error}", joined(&data))))?
+                .0
         }
-        None if name_plan => format!("{} (plan {})", display(path), found.plan.name),
-        None => display(path),
+    };
+    solve.exclude =
+        args.exclude.iter().map(|text| parse_exclude(&fitted_plan, text)).collect::<CliResult<_>>()?;
+    let meta = args.exports.meta();
+    let record =
+        record::calibrate(&data, &RecordOptions { solve, meta }).map_err(|error| match data.as_slice() {
+            [one] => Failure::input(format!("{}: {error}", one.name)),
+            _ => Failure::input(error.to_string()),
+        })?;
+    if let Some(path) = &args.save_plateaus {
+        write_file(path, plateau_table_text(&record.calibration.plan, &record.plateaus)?.as_bytes())?;
     }
+    let mut report = Report::of_record(&record);
+    let mut envelope = None;
+    if let [(_, found)] = read.as_slice() {
+        envelope = found.envelope.clone();
+        if let Some(trace) = &mut envelope {
+            trace.output_unit = record.calibration.output_unit.clone();
+        }
+    }
+    report.envelope = envelope.as_ref();
+    let tail = match (&record.joint, data.as_slice()) {
+        (Some(joint), _) => format!(
+            "\nJoint fit: each parameter's standard uncertainty with all files, and with each file alone\n{}",
+            joint.sigma_table
+        ),
+        (None, [one]) => match &one.plan_choice {
+            Some(choice) => format!("\nplan {} recognised: {}\n", choice.plan.name, choice.reason),
+            None => String::new(),
+        },
+        (None, _) => String::new(),
+    };
+    finish(args, &record, &report, &tail)
 }
 
-/// The end of a calibration, of one file or joint: the calibration JSON to `--output`, the exports,
-/// then the JSON (`--json`) or the parameter report followed by `tail` on stdout.
-fn finish(args: &Args, extras: &CalibrationExtras, report: &Report<'_>, tail: &str) -> CliResult {
-    let calibration = report.calibration;
-    let json = write_calibration_record(calibration, extras);
+fn joined(data: &[DataSet]) -> String {
+    data.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", ")
+}
+
+/// The end of a calibration: the calibration JSON to `--output`, the exports, then the JSON
+/// (`--json`) or the parameter report followed by `tail` on stdout.
+fn finish(args: &Args, record: &CalibrationRecord, report: &Report<'_>, tail: &str) -> CliResult {
+    let json = record.to_json();
     if let Some(path) = &args.output {
         write_file(path, json.as_bytes())?;
         note(args.log.quiet, &format!("wrote {}", path.display()));
     }
-    args.exports.write_with(calibration, extras, report, args.log.quiet)?;
+    args.exports.write_with(record, report, args.log.quiet)?;
     if args.json {
         print(&json)
     } else {
-        let text = describe(calibration, report.warnings) + &crate::commands::export::scope_lines(extras);
+        let text = describe(&record.calibration, record.warnings())
+            + &crate::commands::export::scope_lines(&record.extras);
         print(&(text + tail))
     }
-}
-
-/// Several files, each with its own plan: one model fitted to all their plateaus.
-fn run_joint(args: &Args) -> CliResult {
-    let mut sources = Vec::new();
-    let mut read = Vec::new();
-    for text in &args.data {
-        let (path, found) = read_data(args, text)?;
-        sources.push(Source {
-            name: display(&path),
-            plan: found.plan.clone(),
-            plateaus: found.plateaus.clone(),
-        });
-        read.push((path, found));
-    }
-    let names: Vec<String> = sources.iter().map(|s| s.name.clone()).collect();
-    let fail = |error: accelcal::Error| Failure::input(format!("joint fit of {}: {error}", names.join(", ")));
-    let (merged, _, _) = merge(&sources).map_err(fail)?;
-    let mut options = solve_options(args, names.join(" + "))?;
-    options.exclude =
-        args.exclude.iter().map(|text| parse_exclude(&merged, text)).collect::<CliResult<_>>()?;
-    let mut joint = solve_joint(&sources, &options).map_err(fail)?;
-    if let Some(path) = &args.save_plateaus {
-        write_file(path, plateau_table_text(&joint.plan, &joint.plateaus)?.as_bytes())?;
-    }
-    let mut warnings: Vec<String> =
-        read.iter().flat_map(|(_, f)| f.warnings.iter()).chain(&joint.solution.warnings).cloned().collect();
-    // The same budget as one file's, on the merged plan (one rig's tolerances).
-    let (mut budgeted, mut extras) = crate::commands::export::with_budget(
-        &joint.plan,
-        &joint.plateaus,
-        &joint.solution,
-        &options,
-        &args.exports,
-        None,
-        &mut warnings,
-    )?;
-    joint.solution.calibration.warnings = warnings.clone();
-    budgeted.warnings = warnings.clone();
-    let calibration = &budgeted;
-    let provenance = Provenance {
-        plan_choice: None,
-        sources: read
-            .iter()
-            .map(|(path, found)| SourceDocument {
-                file: display(path),
-                plan: found.plan.name.clone(),
-                plateaus: found.plateaus.len(),
-                plan_choice: choice_document(&found.plan_choice),
-            })
-            .collect(),
-    };
-    extras.provenance = provenance;
-    let files: Vec<String> = read.iter().map(|(path, found)| file_label(path, found, true)).collect();
-    let report = Report {
-        plateaus: &joint.plateaus,
-        residuals: Some(&joint.solution.residuals),
-        warnings: &warnings,
-        files: &files,
-        budget: extras.budget.as_ref(),
-        ..Report::new(calibration)
-    };
-    let tail = format!(
-        "\nJoint fit: each parameter's standard uncertainty with all files, and with each file alone\n{}",
-        sigma_table(&joint)
-    );
-    finish(args, &extras, &report, &tail)
 }

@@ -24,14 +24,14 @@ pub fn run(args: &Args) -> CliResult {
     args.log.validate()?;
     let spec = args.plan.spec(None)?;
     let found = detect_and_assign(&args.raw, &spec, &args.log.read, &args.log.detect, args.log.quiet)?;
-    let plan = &found.plan;
+    let plan = &found.data.plan;
     found.warn(args.log.quiet);
     // The report is printed even when the log does not fit its plan: it shows what was found.
     print(&found.report)?;
     found.accept(&args.raw)?;
     if let Some(path) = &args.output {
-        write_file(path, plateau_table_text(plan, &found.plateaus)?.as_bytes())?;
-        note(args.log.quiet, &format!("wrote {} ({} plateaus)", path.display(), found.plateaus.len()));
+        write_file(path, plateau_table_text(plan, &found.data.plateaus)?.as_bytes())?;
+        note(args.log.quiet, &format!("wrote {} ({} plateaus)", path.display(), found.data.plateaus.len()));
     }
     Ok(())
 }

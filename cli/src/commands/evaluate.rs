@@ -49,9 +49,9 @@ pub fn run(args: &Args) -> CliResult {
     note(quiet, &found.summary());
     found.warn(quiet);
     found.accept(&data)?;
-    let plan = found.plan.clone();
+    let plan = found.data.plan.clone();
     let references: Vec<&Calibration> = calibrations.iter().collect();
-    let evaluation = evaluate(&plan, &found.plateaus, &references)
+    let evaluation = evaluate(&plan, &found.data.plateaus, &references)
         .map_err(|error| Failure::input(format!("{}: {error}", data.display())))?;
     let names: Vec<String> = args.calibrations.iter().map(|p| file_name(p)).collect();
     if let (Some(path), Some(first)) = (&args.report, calibrations.first()) {
@@ -59,7 +59,7 @@ pub fn run(args: &Args) -> CliResult {
         let files: Vec<String> =
             std::iter::once(&data).chain(&args.calibrations).map(|p| display(p)).collect();
         let report = Report {
-            plateaus: &found.plateaus,
+            plateaus: &found.data.plateaus,
             files: &files,
             comparison: Some(&comparison),
             ..Report::new(first)

@@ -9,13 +9,10 @@ use crate::output::{note, write_file};
 use accelcal::export::c_header::write_c_header_with_budget;
 use accelcal::export::certificate::{Sha256Stream, certificate, parse_meta};
 use accelcal::export::html_report::{Report, html_report};
-use accelcal::formats::calibration_json::{
-    CalibrationExtras, read_calibration_record, write_calibration_record,
-};
+use accelcal::formats::calibration_json::CalibrationExtras;
 use accelcal::formats::imucal_json::write_imucal_json;
-use accelcal::solve::{Calibration, Solution, SolveOptions};
-use accelcal::uncertainty::{TYPE_A_ONLY, budget};
-use accelcal::{Plan, Plateau};
+use accelcal::record::CalibrationRecord;
+use accelcal::uncertainty::TYPE_A_ONLY;
 use std::path::{Path, PathBuf};
 
 fn meta_argument(text: &str) -> Result<(String, String), String> {
@@ -57,49 +54,42 @@ impl ExportArgs {
             || self.orientation_svg.is_some()
     }
 
-    /// Writes every requested file; `report` holds what the HTML report shows beyond the calibration,
-    /// `extras` the budget, metadata and plateaus of a version 2 calibration.
-    pub fn write_with(
-        &self,
-        calibration: &Calibration,
-        extras: &CalibrationExtras,
-        report: &Report<'_>,
-        quiet: bool,
-    ) -> CliResult {
+    /// Writes every requested file of a record; `report` holds what the HTML report shows beyond
+    /// the record (the log's envelope).
+    pub fn write_with(&self, record: &CalibrationRecord, report: &Report<'_>, quiet: bool) -> CliResult {
+        let calibration = &record.calibration;
         if let Some(path) = &self.imucal {
             let text = write_imucal_json(calibration).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (imucal calibration JSON)", path.display()));
         }
         if let Some(path) = &self.report {
-            let text = html_report(&Report { calibration, ..*report }).plain()?;
+            let text = html_report(report).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (HTML report)", path.display()));
         }
         if let Some(path) = &self.orientation_svg {
-            let directions = accelcal::solve::free::directions(&calibration.model, report.plateaus);
+            let directions = accelcal::solve::free::directions(&calibration.model, &record.plateaus);
             let text = accelcal::export::svg::orientation_plot(&directions, Default::default()).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (orientation plot)", path.display()));
         }
         if let Some(path) = &self.c_header {
-            let text = write_c_header_with_budget(calibration, extras.budget.as_ref()).plain()?;
+            let text = write_c_header_with_budget(calibration, record.extras.budget.as_ref()).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (C header)", path.display()));
         }
         if let Some(path) = &self.certificate {
-            let text = certificate(calibration, extras).plain()?;
+            let text = certificate(calibration, &record.extras).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (calibration certificate)", path.display()));
         }
         Ok(())
     }
 
-    /// `--meta` pairs added to (and replacing) those in `extras`.
-    pub fn add_meta(&self, extras: &mut CalibrationExtras) {
-        for (key, value) in &self.meta {
-            extras.meta.insert(key.clone(), value.clone());
-        }
+    /// The `--meta` pairs.
+    pub fn meta(&self) -> std::collections::BTreeMap<String, String> {
+        self.meta.iter().cloned().collect()
     }
 }
 
@@ -111,38 +101,6 @@ pub fn hash_file(path: &Path) -> CliResult<String> {
         Ok(())
     })?;
     Ok(stream.finish())
-}
-
-/// The calibration with its uncertainty budget (the combined uncertainty replacing the solver's) and
-/// the extras of the calibration JSON: `--meta`, the plateaus, and the source's hash when given.
-/// A budget that cannot be made leaves the solver's uncertainty, with a warning.
-pub fn with_budget(
-    plan: &Plan,
-    plateaus: &[Plateau],
-    solution: &Solution,
-    options: &SolveOptions,
-    exports: &ExportArgs,
-    source_sha256: Option<String>,
-    warnings: &mut Vec<String>,
-) -> CliResult<(Calibration, CalibrationExtras)> {
-    let mut calibration = solution.calibration.clone();
-    let mut extras = CalibrationExtras::default();
-    match budget(plan, plateaus, solution, options) {
-        Ok(b) => {
-            calibration.uncertainty = Some(b.as_uncertainty());
-            extras.budget = Some(b);
-        }
-        Err(error) => warnings.push(format!("no uncertainty budget: {error}")),
-    }
-    exports.add_meta(&mut extras);
-    extras.plateaus = plateaus
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| !solution.saturated.contains(i))
-        .map(|(_, p)| p.clone())
-        .collect();
-    extras.source_sha256 = source_sha256;
-    Ok((calibration, extras))
 }
 
 /// The lines the text report adds about the uncertainties: what they cover, and the budget's notes.
@@ -189,20 +147,21 @@ pub fn run(args: &Args) -> CliResult {
     if let Some(gravity) = args.gravity {
         check_gravity(gravity)?;
     }
-    let (calibration, mut extras) = {
+    let record = {
         let text = read_text(&args.calibration)?;
         if text.contains("\"accelcal-calibration\"") {
-            read_calibration_record(&text).in_file(&args.calibration)?
+            CalibrationRecord::from_json(&text).in_file(&args.calibration)?
         } else {
-            (load_calibration(&args.calibration, args.gravity)?, CalibrationExtras::default())
+            let calibration = load_calibration(&args.calibration, args.gravity)?;
+            CalibrationRecord::from_parts(calibration, Default::default())
         }
-    };
-    args.exports.add_meta(&mut extras);
+    }
+    .with_meta(&args.exports.meta());
     if let Some(path) = &args.output {
-        write_file(path, write_calibration_record(&calibration, &extras).as_bytes())?;
+        write_file(path, record.to_json().as_bytes())?;
         note(args.quiet, &format!("wrote {} (accelcal calibration JSON)", path.display()));
     }
     let files = [display(&args.calibration)];
-    let report = Report { files: &files, ..Report::new(&calibration) };
-    args.exports.write_with(&calibration, &extras, &report, args.quiet)
+    let report = Report { files: &files, ..Report::of_record(&record) };
+    args.exports.write_with(&record, &report, args.quiet)
 }

@@ -280,8 +280,8 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
                     "<h2>Check on the calibration's own plateaus (Table 4 style)</h2><p>Compensated input against \
                      the plan's specific force at the active element: largest error {} g, RMS {} g over {} plateaus \
                      (per axis, largest: x {} g, y {} g, z {} g).</p>",
-                    short(if summary.max_active > 0.0 { summary.max_active } else { summary.max_all }),
-                    short(if summary.rms_active > 0.0 { summary.rms_active } else { summary.rms_all }),
+                    short(summary.headline().0),
+                    short(summary.headline().1),
                     evaluation.rows.len(),
                     short(summary.max_active_by_axis[0]),
                     short(summary.max_active_by_axis[1]),

@@ -60,6 +60,18 @@ impl<'a> Report<'a> {
             budget: None,
         }
     }
+
+    /// What a calibration record shows: its plateaus, residuals, warnings, files and budget.
+    pub fn of_record(record: &'a crate::record::CalibrationRecord) -> Report<'a> {
+        Report {
+            plateaus: &record.plateaus,
+            residuals: Some(&record.residuals),
+            warnings: record.warnings(),
+            files: &record.files,
+            budget: record.extras.budget.as_ref(),
+            ..Report::new(&record.calibration)
+        }
+    }
 }
 
 /// Id of the script element that holds the calibration JSON.

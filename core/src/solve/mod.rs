@@ -121,6 +121,28 @@ pub struct SolveOptions {
 }
 
 impl SolveOptions {
+    /// Checks every option against its domain; [`crate::record::calibrate`] calls it, and front ends
+    /// map the parameter names to their flags.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(rails) = self.rails
+            && !(rails.iter().all(|r| r.is_finite()) && rails[0] < rails[1])
+        {
+            return Err(Error::invalid("rails", "must be two finite numbers, low < high"));
+        }
+        if let Some(threshold) = self.outlier_threshold
+            && !(threshold.is_finite() && threshold > 0.0)
+        {
+            return Err(Error::invalid("outlier threshold", "must be a number > 0 (or off)"));
+        }
+        if self.output_unit.trim().is_empty() {
+            return Err(Error::invalid("output unit", "must not be empty"));
+        }
+        if let Some((_, set_g)) = self.exclude.iter().find(|(_, s)| !(s.is_finite() && *s >= 0.0)) {
+            return Err(Error::invalid("exclude", format!("the set point {set_g} is not a number ≥ 0")));
+        }
+        Ok(())
+    }
+
     /// The options with the model fixed (closed forms are linear).
     pub fn with_model(self, model: ModelKind) -> SolveOptions {
         SolveOptions { model: ModelChoice::Fixed(model), ..self }
