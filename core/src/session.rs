@@ -64,6 +64,12 @@ pub enum Severity {
 }
 
 impl Severity {
+    pub const ALL: [Severity; 3] = [Severity::Note, Severity::Warning, Severity::Error];
+
+    pub fn parse(text: &str) -> Option<Severity> {
+        Severity::ALL.into_iter().find(|s| s.name() == text)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Severity::Note => "note",
@@ -93,6 +99,20 @@ pub enum FindingKind {
 }
 
 impl FindingKind {
+    pub const ALL: [FindingKind; 7] = [
+        FindingKind::GravitySessionOnCentrifugePlan,
+        FindingKind::AcceleratedLogOnGravityPlan,
+        FindingKind::OffPlanOrientations,
+        FindingKind::MissingSteps,
+        FindingKind::NoPlateaus,
+        FindingKind::RejectedSegment,
+        FindingKind::FlatChannel,
+    ];
+
+    pub fn parse(text: &str) -> Option<FindingKind> {
+        FindingKind::ALL.into_iter().find(|k| k.name() == text)
+    }
+
     /// A stable machine name for files and the page.
     pub fn name(self) -> &'static str {
         match self {

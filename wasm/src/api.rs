@@ -1,11 +1,10 @@
 //! Functions on plans, plateau tables and calibrations.
 
 use crate::boundary::{
-    CalibrationJs, PlanJs, PlateauJs, SolutionJs, SolveOptionsJs, plateaus_from_core, plateaus_to_core,
+    CalibrationJs, PlanJs, PlateauJs, SolveOptionsJs, plateaus_from_core, plateaus_to_core,
 };
 use crate::{from_js, js_error, to_js};
 use accelcal::plan::{PRESET_NAMES, preset};
-use accelcal::solve;
 use wasm_bindgen::prelude::*;
 
 /// The crate version.
@@ -38,7 +37,8 @@ pub fn validate_plan(
     to_js(&PlanJs::from(&plan))
 }
 
-/// Fits a calibration to a plateau table.
+/// Fits a calibration to a plateau table: the solution of the core's record (combined uncertainty,
+/// every warning), as [`crate::record::calibrate_record`] gives it with the rest of the record.
 #[wasm_bindgen(unchecked_return_type = "Solution")]
 pub fn calibrate(
     #[wasm_bindgen(unchecked_param_type = "Plan")] plan: JsValue,
@@ -49,8 +49,14 @@ pub fn calibrate(
     let plateaus = read_plateaus(&plan, plateaus)?;
     let options: SolveOptionsJs = from_js("options", options)?;
     let options = options.to_core().map_err(js_error)?;
-    let solution = solve::calibrate(&plan, &plateaus, &options).map_err(js_error)?;
-    to_js(&SolutionJs::from(&solution))
+    let name = options.source.clone();
+    let data = [accelcal::record::DataSet::table(name, plan, plateaus)];
+    let record = accelcal::record::calibrate(
+        &data,
+        &accelcal::record::RecordOptions { solve: options, meta: Default::default() },
+    )
+    .map_err(js_error)?;
+    to_js(&crate::record::RecordJs::from(&record).solution)
 }
 
 pub(crate) fn read_plan(plan: JsValue) -> Result<accelcal::Plan, JsError> {

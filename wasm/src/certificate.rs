@@ -1,84 +1,30 @@
-//! The uncertainty budget and the certificate for the page (issue 9). Plans come as TOML text, so
-//! that the `[rig.uncertainty]` table travels with them; calibrations as version 2 JSON text.
+//! The certificate and the compensated-reading plot for the page, from version 2 calibration JSON text
+//! (the record [`crate::record::calibrate_record`] made).
 
-use crate::api::read_plateaus;
-use crate::boundary::SolveOptionsJs;
-use crate::{from_js, js_error, to_js};
+use crate::{from_js, js_error};
 use accelcal::export::certificate::{Sha256Stream, certificate, sha256_hex};
 use accelcal::export::svg::reading_uncertainty::reading_uncertainty_svg;
-use accelcal::formats::calibration_json::{
-    CalibrationExtras, read_calibration_record, write_calibration_record,
-};
-use accelcal::formats::plan_toml::read_plan_toml;
-use accelcal::uncertainty::{TYPE_A_ONLY, budget, calibrated_range};
-use serde::Serialize;
+use accelcal::formats::calibration_json::read_calibration_record;
+use accelcal::record::CalibrationRecord;
+use accelcal::uncertainty::calibrated_range;
 use std::collections::BTreeMap;
 use wasm_bindgen::prelude::*;
 
-#[derive(Debug, Serialize)]
-#[serde(rename_all = "camelCase")]
-struct BudgetedJs {
-    /// The version 2 calibration JSON: combined uncertainty, covariance, budget, meta, plateaus.
-    calibration_json: String,
-    /// What the uncertainties cover; "type A only: ..." when the plan states no tolerances.
-    scope: String,
-    notes: Vec<String>,
-    warnings: Vec<String>,
-}
-
-/// Calibrates and makes the uncertainty budget from the plan's `[rig.uncertainty]`.
-#[wasm_bindgen(js_name = calibrateWithBudget, unchecked_return_type = "Budgeted")]
-pub fn calibrate_with_budget(
-    plan_toml: &str,
-    #[wasm_bindgen(unchecked_param_type = "Plateau[]")] plateaus: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "SolveOptions")] options: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "Record<string, string>")] meta: JsValue,
-    source_sha256: Option<String>,
-) -> Result<JsValue, JsError> {
-    let plan = read_plan_toml(plan_toml).map_err(|e| js_error(format!("plan: {e}")))?;
-    let plateaus = read_plateaus(&plan, plateaus)?;
-    let options: SolveOptionsJs = from_js("options", options)?;
-    let options = options.to_core().map_err(js_error)?;
-    let meta: BTreeMap<String, String> = from_js("meta", meta)?;
-    let solution = accelcal::solve::calibrate(&plan, &plateaus, &options).map_err(js_error)?;
-    let mut calibration = solution.calibration.clone();
-    let mut warnings = solution.warnings.clone();
-    let mut extras = CalibrationExtras { meta, source_sha256, ..CalibrationExtras::default() };
-    match budget(&plan, &plateaus, &solution, &options) {
-        Ok(b) => {
-            calibration.uncertainty = Some(b.as_uncertainty());
-            extras.budget = Some(b);
-        }
-        Err(error) => warnings.push(format!("no uncertainty budget: {error}")),
-    }
-    extras.plateaus = plateaus
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| {
-            !solution.saturated.contains(i) && !calibration.fit.excluded.iter().any(|e| e.plateau == *i)
-        })
-        .map(|(_, p)| p.clone())
-        .collect();
-    let scope = extras.budget.as_ref().map_or(TYPE_A_ONLY.to_string(), |b| b.scope.statement());
-    let notes = extras.budget.as_ref().map(|b| b.notes.clone()).unwrap_or_default();
-    to_js(&BudgetedJs {
-        calibration_json: write_calibration_record(&calibration, &extras),
-        scope,
-        notes,
-        warnings,
-    })
-}
-
-/// The certificate (HTML) of a version 2 calibration JSON; `meta` adds to (and replaces) its meta.
+/// The certificate (HTML) of a version 2 calibration JSON; `meta` adds to (and replaces) its meta,
+/// and `source_sha256` names the source when the record does not (the page hashes the file when
+/// the certificate is asked for).
 #[wasm_bindgen(js_name = certificateHtml)]
 pub fn certificate_html(
     calibration_json: &str,
     #[wasm_bindgen(unchecked_param_type = "Record<string, string>")] meta: JsValue,
+    source_sha256: Option<String>,
 ) -> Result<String, JsError> {
-    let (calibration, mut extras) = read_calibration_record(calibration_json).map_err(js_error)?;
     let meta: BTreeMap<String, String> = from_js("meta", meta)?;
-    extras.meta.extend(meta);
-    certificate(&calibration, &extras).map_err(js_error)
+    let mut record = CalibrationRecord::from_json(calibration_json).map_err(js_error)?.with_meta(&meta);
+    if record.extras.source_sha256.is_none() {
+        record.extras.source_sha256 = source_sha256;
+    }
+    certificate(&record.calibration, &record.extras).map_err(js_error)
 }
 
 /// The compensated-reading uncertainty plot (SVG) of a version 2 calibration JSON with a budget.
@@ -131,13 +77,3 @@ impl Sha256Hasher {
             .ok_or_else(|| js_error("this hasher has already finished"))
     }
 }
-
-#[wasm_bindgen(typescript_custom_section)]
-pub const BUDGET_TYPESCRIPT: &'static str = r#"
-export interface Budgeted {
-  calibrationJson: string;
-  scope: string;
-  notes: string[];
-  warnings: string[];
-}
-"#;

@@ -15,9 +15,9 @@ pub mod certificate;
 pub mod compensate;
 pub mod exports;
 pub mod formats;
-pub mod joint;
 pub mod plots;
 pub mod ranges;
+pub mod record;
 pub mod session;
 pub mod simulation;
 

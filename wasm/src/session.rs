@@ -9,6 +9,7 @@
 
 use crate::boundary::{PlanJs, SolutionJs, SolveOptionsJs};
 use crate::boundary::{PlateauJs, plateaus_from_core};
+use crate::record::FindingJs;
 use crate::{from_js, js_error};
 use accelcal::raw::SampleBlock;
 use accelcal::raw::assign::AssignOptions;
@@ -243,15 +244,6 @@ pub struct RawSession {
 
 #[derive(Debug, Serialize)]
 #[serde(rename_all = "camelCase")]
-struct FindingJs {
-    kind: String,
-    severity: String,
-    message: String,
-    plateaus: Vec<usize>,
-}
-
-#[derive(Debug, Serialize)]
-#[serde(rename_all = "camelCase")]
 struct DetectedJs {
     start: f64,
     end: f64,
@@ -424,16 +416,7 @@ fn summary_js(plan: &Plan, result: &SessionResult, samples: u64, bytes: f64) -> 
         report: result.report().lines().map(str::to_string).collect(),
         noise: None,
         labelled: result.assignment.is_none(),
-        findings: result
-            .findings
-            .iter()
-            .map(|f| FindingJs {
-                kind: f.kind.name().to_string(),
-                severity: f.severity.name().to_string(),
-                message: f.message.clone(),
-                plateaus: f.plateaus.clone(),
-            })
-            .collect(),
+        findings: result.findings.iter().map(FindingJs::from).collect(),
         refusal: result.refusal().map(|e| e.to_string()),
         plan_choice: result
             .plan_choice

@@ -1,7 +1,7 @@
 //! The wasm API in a real browser (headless Chromium through chromedriver): `cargo xtask test` runs it.
 #![cfg(target_arch = "wasm32")]
 
-use accelcal_wasm::{api, certificate, compensate, exports, formats, plots, session, simulation};
+use accelcal_wasm::{api, compensate, exports, formats, plots, record, session, simulation};
 use js_sys::{Error as JsErrorObject, Reflect};
 use wasm_bindgen::{JsCast, JsError, JsValue};
 use wasm_bindgen_test::*;
@@ -313,8 +313,12 @@ fn plan_auto_recognises_the_log_with_the_centrifuge_plan_last_chosen() {
         session.push(chunk).expect("push");
     }
     let plateaus = get(&session.finish().expect("finish"), "plateaus");
-    let budgeted = certificate::calibrate_with_budget(&toml, plateaus, object("{}"), object("{}"), None)
-        .expect("budget");
+    let data_set = js_sys::Object::new();
+    Reflect::set(&data_set, &"name".into(), &"run.csv".into()).unwrap();
+    Reflect::set(&data_set, &"plan".into(), &own).unwrap();
+    Reflect::set(&data_set, &"plateaus".into(), &plateaus).unwrap();
+    let data = js_sys::Array::of1(&data_set);
+    let budgeted = record::calibrate_record(data.into(), object("{}"), object("{}")).expect("budget");
     let scope = get(&budgeted, "scope").as_string().unwrap_or_default();
     assert!(scope.contains("type B") && scope.contains("radius_m"), "{scope}");
 }

@@ -7,8 +7,7 @@ import { $, inputEl, messageOf } from "./dom.js";
 import { download, MEMORY_WARNING_BYTES, openSaveStream } from "./download.js";
 import { formatBytes, safeFileStem } from "./format.js";
 import { runJob } from "./jobs.js";
-import { readOptions, solveOptions } from "./options.js";
-import { budgetOf } from "./pipeline.js";
+import { readOptions } from "./options.js";
 import { activeItem, plateausFor, state } from "./state.js";
 import { comparable } from "./views/compare.js";
 import { logViews } from "./views/log-views.js";
@@ -117,8 +116,8 @@ function certificateMeta() {
 }
 
 /**
- * The certificate of the shown calibration: remade from its data set with the meta and the source's
- * SHA-256 when it was computed from the current file, else from its stored budget.
+ * The certificate of the shown calibration's record, with the meta typed in and, when it was computed
+ * from the current file, the source's SHA-256.
  * @param {(text: string) => void} say
  * @returns {Promise<string>}
  */
@@ -131,11 +130,10 @@ async function certificate(say) {
     const file = dataset.file;
     const sha = file ? await fileSha256(file, (b) => say(`Hashing ${formatBytes(b)} of ${formatBytes(file.size)}…`))
       : undefined;
-    const made = budgetOf(dataset.plan, dataset.plateaus, solveOptions(dataset.name), meta, sha);
-    if (!made) throw new Error("no uncertainty budget");
-    return wasm.certificateHtml(made.json, {});
+    if (!item.budget) throw new Error("no uncertainty budget");
+    return wasm.certificateHtml(item.budget.json, meta, sha);
   }
-  if (item.budget) return wasm.certificateHtml(item.budget.json, meta);
+  if (item.budget) return wasm.certificateHtml(item.budget.json, meta, undefined);
   throw new Error("a certificate needs a calibration computed in this page (its budget and plateaus)");
 }
 

@@ -4,22 +4,23 @@
 // Files panel offers it once two files have their plateaus; Results then lists the files and plans it
 // used and each parameter's σ with all files and with each file alone (what the static data added).
 
-import * as wasm from "../pkg/accelcal_wasm.js";
 import { $, buttonEl, clear, el, messageOf, setStatus, tableEl } from "./dom.js";
 import { num } from "./format.js";
 import { model, solveOptions } from "./options.js";
-import { budgetInfo, refresh } from "./pipeline.js";
+import { refresh } from "./pipeline.js";
+import { budgetInfo, calibrateRecord, dataSetOf } from "./record.js";
 import { activeItem, addCalibration, removeCalibrations, state } from "./state.js";
 import { saveCalibration } from "./storage.js";
 
 /** @typedef {import("./types.js").FileEntry} FileEntry */
-/** @typedef {import("../pkg/accelcal_wasm.js").JointFit} JointFit */
-/** @typedef {import("../pkg/accelcal_wasm.js").JointSource} JointSource */
+/** @typedef {import("../pkg/accelcal_wasm.js").CalibrationRecord} CalibrationRecord */
+/** @typedef {import("../pkg/accelcal_wasm.js").JointPart} JointPart */
 
 /**
  * What the page keeps of a joint fit, with its calibration and its data set.
  * @typedef {object} JointInfo
- * @property {JointFit} fit
+ * @property {CalibrationRecord} record
+ * @property {JointPart} part
  * @property {number[]} entryIds  The file entries that took part, in order.
  * @property {string[]} kinds  Each file's rig: "centrifuge" or "gravityField".
  */
@@ -44,20 +45,10 @@ function jointItem() {
 /**
  * A file as the core's joint fit takes it.
  * @param {FileEntry} entry
- * @returns {JointSource}
  */
 function sourceOf(entry) {
-  const dataset = entry.dataset;
-  if (!dataset) throw new Error(`${entry.name} has no plateaus`);
-  const raw = dataset.raw;
-  return {
-    name: entry.name,
-    plan: dataset.plan,
-    plateaus: dataset.plateaus,
-    refusal: raw ? raw.refusal : null,
-    warnings: raw ? raw.findings.filter((f) => f.severity === "warning").map((f) => f.message) : [],
-    planReason: raw && raw.planChoice ? raw.planChoice.reason : null,
-  };
+  if (!entry.dataset) throw new Error(`${entry.name} has no plateaus`);
+  return dataSetOf(entry.name, entry.dataset);
 }
 
 /** Shows the joint fit of the files in the list (the "Fit jointly" button). */
@@ -88,10 +79,11 @@ export function solveJoint() {
   }
   const names = entries.map((e) => e.name);
   try {
-    const fit = wasm.calibrateJoint(entries.map(sourceOf), solveOptions(names.join(" + ")));
+    const fit = calibrateRecord(entries.map(sourceOf), solveOptions(names.join(" + ")));
     const solution = fit.solution;
+    if (!fit.joint) throw new Error("the core made no joint fit of these files");
     /** @type {JointInfo} */
-    const info = { fit, entryIds: entries.map((e) => e.id),
+    const info = { record: fit, part: fit.joint, entryIds: entries.map((e) => e.id),
       kinds: entries.map((e) => (e.dataset ? e.dataset.plan.rig.kind : "")) };
     state.dataset = { name: `joint fit of ${names.join(" + ")}`, plan: fit.plan, plateaus: fit.plateaus, raw: null,
       file: null, entryId: JOINT_ENTRY, joint: info };
@@ -102,7 +94,7 @@ export function solveJoint() {
     item.solution = solution;
     item.plateaus = fit.plateaus;
     item.joint = info;
-    item.budget = budgetInfo(fit.calibrationJson, fit.scope, fit.notes, fit.plan);
+    item.budget = budgetInfo(fit);
     const kind = solution.calibration.model.secondOrder ? "quadratic" : "linear";
     item.name = `joint fit of ${names.join(" + ")} (${solution.calibration.method}, ${kind}${model() ? "" : ", auto"})`;
     state.active = item.id;
@@ -152,8 +144,8 @@ export function renderJointResults() {
   const notes = $("joint-sigma-notes");
   clear(notes);
   if (!item || !info) return;
-  const fit = info.fit;
-  for (const [k, line] of fit.files.entries()) {
+  const fit = info.part;
+  for (const [k, line] of info.record.files.entries()) {
     const source = fit.sources[k];
     files.append(el("li", { "data-joint-file": source ? source.name : "", text: `${k + 1}. ${line}`
       + (source ? `, ${source.count} plateaus` : "") }));

@@ -2,12 +2,12 @@
 // From the selected file to what every view shows: the data set, its calibration, and the one refresh
 // that redraws the views after any change. An error clears everything it invalidates.
 
-import * as wasm from "../pkg/accelcal_wasm.js";
 import { $, inputEl, messageOf, setStatus, typed } from "./dom.js";
 import { parseLog, failEntry, renderEntry } from "./files.js";
 import { model, solveOptions } from "./options.js";
 import { showPlan } from "./plan-editor.js";
 import { addCalibration, currentPlan, entryById, removeCalibrations, state } from "./state.js";
+import { budgetInfo, calibrateRecord, dataSetOf } from "./record.js";
 import { saveCalibration } from "./storage.js";
 import { isShown } from "./tabs.js";
 import { renderCompare } from "./views/compare.js";
@@ -87,29 +87,16 @@ export function solveDataset() {
     return;
   }
   try {
-    // The core's session refuses a log that does not fit its plan, with the CLI's message; its
-    // warnings lead the solver's, as in the CLI.
-    const raw = dataset.raw;
-    if (raw && raw.refusal) throw new Error(raw.refusal);
-    const solution = wasm.calibrate(dataset.plan, dataset.plateaus, solveOptions(dataset.name));
-    if (raw) {
-      const found = raw.findings.filter((f) => f.severity === "warning").map((f) => f.message);
-      solution.warnings = [...found, ...solution.warnings];
-      solution.calibration.warnings = [...found, ...(solution.calibration.warnings || [])];
-    }
-    const budget = budgetOf(dataset.plan, dataset.plateaus, solveOptions(dataset.name));
-    if (budget) {
-      // The combined standard uncertainty (k = 1) replaces the noise-only one, as in the CLI's JSON.
-      solution.calibration.uncertainty = wasm.calibrationFromJson(budget.json).uncertainty;
-      const extra = budget.warnings.filter((w) => !solution.warnings.includes(w));
-      solution.warnings = [...solution.warnings, ...extra];
-    }
+    // One call of the core: the session's refusal and warnings, the fit, the budget and the version 2
+    // JSON, as the CLI's `calibrate` makes them.
+    const record = calibrateRecord([dataSetOf(dataset.name, dataset)], solveOptions(dataset.name));
+    const solution = record.solution;
     const computed = state.calibrations.find((c) => c.origin === "computed" && c.entryId === dataset.entryId);
     const item = computed || addCalibration(solution.calibration, solution, dataset.name, "computed", dataset.entryId);
     item.calibration = solution.calibration;
     item.solution = solution;
     item.plateaus = dataset.plateaus;
-    item.budget = budget ? budget.info : null;
+    item.budget = budgetInfo(record);
     const kind = solution.calibration.model.secondOrder ? "quadratic" : "linear";
     item.name = `${dataset.name} (${solution.calibration.method}, ${kind}${model() ? "" : ", auto"})`;
     state.active = item.id;
@@ -123,40 +110,6 @@ export function solveDataset() {
     setStatus(state.solveError);
   }
   refresh();
-}
-
-/**
- * The uncertainty budget from the plan's rig tolerances (the CLI's calibrate -o, version 2 JSON), or
- * null when the engine cannot make one; meta and the source's SHA-256 are added at the certificate.
- * @param {import("./types.js").Plan} plan
- * @param {import("./types.js").Plateau[]} plateaus
- * @param {import("./types.js").SolveOptions} options
- * @param {Record<string, string>} [meta]
- * @param {string} [sourceSha256]
- * @returns {{ json: string, info: import("./types.js").BudgetInfo, warnings: string[] } | null}
- */
-export function budgetOf(plan, plateaus, options, meta = {}, sourceSha256 = undefined) {
-  const budgeted = wasm.calibrateWithBudget(wasm.planToToml(plan), plateaus, options, meta, sourceSha256);
-  return {
-    json: budgeted.calibrationJson,
-    info: budgetInfo(budgeted.calibrationJson, budgeted.scope, budgeted.notes, plan),
-    warnings: budgeted.warnings,
-  };
-}
-
-/**
- * What the page keeps of a version 2 calibration JSON made here.
- * @param {string} json
- * @param {string} scope
- * @param {string[]} notes
- * @param {import("./types.js").Plan} plan  The plan it was fitted under (its rig tolerances).
- * @returns {import("./types.js").BudgetInfo}
- */
-export function budgetInfo(json, scope, notes, plan) {
-  const u = plan.rigUncertainty;
-  const stated = Boolean(u) && Object.values(u || {}).some((v) => typeof v === "number");
-  const record = /** @type {import("./types.js").BudgetRecord} */ (JSON.parse(json));
-  return { json, scope, notes, stated, record };
 }
 
 /**

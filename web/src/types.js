@@ -86,7 +86,7 @@
  * @property {Plateau[] | null} plateaus  The table it was fitted to.
  * @property {"computed" | "loaded" | "stored" | "shared" | "paper"} origin
  * @property {number | null} entryId  The file it came from.
- * @property {BudgetInfo | null} [budget]  The uncertainty budget made here (calibrateWithBudget).
+ * @property {BudgetInfo | null} [budget]  The record's budget and version 2 JSON (calibrateRecord).
  * @property {import("./joint.js").JointInfo | null} [joint]  For a joint fit: its files and each one's σ.
  */
 

@@ -1,5 +1,5 @@
-//! The page's joint fit (`calibrateJoint`) in a real browser: the core's joint fit across the boundary,
-//! the σ with all files and each alone, and refusals in the CLI's words.
+//! The page's calibration record (`calibrateRecord`) in a real browser: the core's joint fit across the
+//! boundary, the σ with all files and each alone, and refusals in the CLI's words.
 #![cfg(target_arch = "wasm32")]
 
 use accelcal::plan::{centrifuge12, tumble6};
@@ -8,7 +8,7 @@ use accelcal::solve::SolveOptions;
 use accelcal::solve::joint::{Source, sigmas, solve};
 use accelcal::{Plan, Plateau};
 use accelcal_wasm::boundary::{PlanJs, plateaus_from_core};
-use accelcal_wasm::joint::calibrate_joint;
+use accelcal_wasm::record::calibrate_record;
 use js_sys::{Array, Error as JsErrorObject, Object, Reflect};
 use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_test::*;
@@ -34,7 +34,14 @@ fn source_js(name: &str, plan: &Plan, plateaus: &[Plateau], refusal: Option<&str
     set("name", name.into());
     set("plan", accelcal_wasm::to_js(&PlanJs::from(plan)).expect("plan"));
     set("plateaus", accelcal_wasm::to_js(&plateaus_from_core(plan, plateaus)).expect("plateaus"));
-    set("refusal", refusal.map_or(JsValue::NULL, JsValue::from));
+    let findings = Array::new();
+    if let Some(message) = refusal {
+        let finding = js_sys::JSON::parse(r#"{"kind":"no-plateaus","severity":"error","plateaus":[]}"#)
+            .expect("finding");
+        Reflect::set(&finding, &"message".into(), &JsValue::from(message)).expect("set");
+        findings.push(&finding);
+    }
+    set("findings", findings.into());
     object.into()
 }
 
@@ -56,7 +63,7 @@ fn the_joint_fit_is_the_cores_and_the_static_data_shrink_the_bias_sigma() {
     let given = Array::new();
     given.push(&source_js("run.csv", &centrifuge12(), &run, None));
     given.push(&source_js("tumble.csv", &tumble, &still, None));
-    let fit = calibrate_joint(given.into(), linear()).expect("joint fit");
+    let fit = calibrate_record(given.into(), linear(), Object::new().into()).expect("joint fit");
 
     let sources = vec![
         Source { name: "run.csv".into(), plan: centrifuge12(), plateaus: run.clone() },
@@ -70,15 +77,17 @@ fn the_joint_fit_is_the_cores_and_the_static_data_shrink_the_bias_sigma() {
     let bias = numbers(&get(&get(&get(&get(&fit, "solution"), "calibration"), "model"), "bias"));
     assert_eq!(bias, core.solution.calibration.model.bias.to_vec());
     // The σ lists come in the paper's order (biases, scale factors, cross-couplings), named by `names`.
-    let names: Vec<String> = Array::from(&get(&fit, "names")).iter().filter_map(|v| v.as_string()).collect();
+    let joint = get(&fit, "joint");
+    let names: Vec<String> =
+        Array::from(&get(&joint, "names")).iter().filter_map(|v| v.as_string()).collect();
     assert_eq!(names[..6], ["U0x", "U0y", "U0z", "k_xx", "k_yy", "k_zz"]);
-    let joint_sigmas = numbers(&get(&fit, "sigmas"));
+    let joint_sigmas = numbers(&get(&joint, "sigmas"));
     let core_sigmas = sigmas(&core.solution).expect("core σ");
     for (name, sigma) in names.iter().zip(&joint_sigmas) {
         let i = core.solution.parameter_names.iter().position(|n| n == name).expect("a core parameter");
         assert_eq!(*sigma, core_sigmas[i], "{name}");
     }
-    let fits = Array::from(&get(&fit, "sources"));
+    let fits = Array::from(&get(&joint, "sources"));
     assert_eq!(fits.length(), 2);
     let alone = numbers(&get(&fits.get(0), "aloneSigmas"));
     for axis in ["U0x", "U0y", "U0z"] {
@@ -100,19 +109,21 @@ fn refusals_name_the_file_as_the_cli_does() {
     let refused = Array::new();
     refused.push(&source_js("run.csv", &centrifuge12(), &run, None));
     refused.push(&source_js("tumble.csv", &tumble6(), &still, Some("this log does not fit")));
-    let error = message(calibrate_joint(refused.into(), linear()).expect_err("refused"));
+    let error =
+        message(calibrate_record(refused.into(), linear(), Object::new().into()).expect_err("refused"));
     assert_eq!(error, "tumble.csv: this log does not fit");
 
     let free = Array::new();
     free.push(&source_js("run.csv", &centrifuge12(), &run, None));
     free.push(&source_js("hand.csv", &accelcal::plan::preset("free").expect("free"), &[], None));
-    let error = message(calibrate_joint(free.into(), linear()).expect_err("free plan"));
+    let error =
+        message(calibrate_record(free.into(), linear(), Object::new().into()).expect_err("free plan"));
     assert!(error.starts_with("joint fit of run.csv, hand.csv: ") && error.contains("free plan"), "{error}");
 
     let paper = Array::new();
     paper.push(&source_js("run.csv", &centrifuge12(), &run, None));
     paper.push(&source_js("tumble.csv", &tumble6(), &still, None));
     let options = js_sys::JSON::parse(r#"{"method":"paper"}"#).expect("options");
-    let error = message(calibrate_joint(paper.into(), options).expect_err("paper"));
+    let error = message(calibrate_record(paper.into(), options, Object::new().into()).expect_err("paper"));
     assert!(error.contains("uses lsq"), "{error}");
 }

@@ -1,0 +1,48 @@
+// @ts-check
+// The core's calibration record for the page: the files as the core takes them (plan, plateaus, the
+// session's findings), one call for one file or a joint fit, and what the page keeps of the result.
+// Nothing is assembled here: the record, its budget and its JSON are the core's.
+
+import * as wasm from "../pkg/accelcal_wasm.js";
+
+/** @typedef {import("../pkg/accelcal_wasm.js").CalibrationRecord} CalibrationRecord */
+/** @typedef {import("../pkg/accelcal_wasm.js").DataSet} DataSet */
+
+/**
+ * A data set as the core's record takes it.
+ * @param {string} name
+ * @param {import("./types.js").Dataset} dataset
+ * @returns {DataSet}
+ */
+export function dataSetOf(name, dataset) {
+  const raw = dataset.raw;
+  return {
+    name,
+    plan: dataset.plan,
+    plateaus: dataset.plateaus,
+    findings: raw ? raw.findings : [],
+    planReason: raw && raw.planChoice ? raw.planChoice.reason : null,
+  };
+}
+
+/**
+ * The record of one data set or several (a joint fit), as the CLI's `calibrate` makes it.
+ * @param {DataSet[]} dataSets
+ * @param {import("./types.js").SolveOptions} options
+ * @returns {CalibrationRecord}
+ */
+export function calibrateRecord(dataSets, options) {
+  return wasm.calibrateRecord(dataSets, options, {});
+}
+
+/**
+ * What the page keeps of a record's version 2 JSON: what the ± covers, the budget's notes and rows.
+ * @param {CalibrationRecord} record
+ * @returns {import("./types.js").BudgetInfo}
+ */
+export function budgetInfo(record) {
+  const u = record.plan.rigUncertainty;
+  const stated = Boolean(u) && Object.values(u || {}).some((v) => typeof v === "number");
+  const parsed = /** @type {import("./types.js").BudgetRecord} */ (JSON.parse(record.calibrationJson));
+  return { json: record.calibrationJson, scope: record.scope, notes: record.notes, stated, record: parsed };
+}
