@@ -8,6 +8,7 @@ use accelcal::export::certificate::Sha256Stream;
 use accelcal::formats::calibration_json::read_calibration_json;
 use accelcal::formats::imucal_json::read_imucal_json;
 use accelcal::formats::plan_toml::read_plan_toml;
+use accelcal::formats::sniff::{InputKind, SNIFF_BYTES, sniff};
 use accelcal::plan::{PRESET_NAMES, preset};
 use accelcal::raw::SampleBlock;
 use accelcal::raw::reader::{
@@ -169,11 +170,12 @@ impl DataKind {
     }
 }
 
-/// Decides from the first content line: a header starting with `position` is a plateau table; else a
-/// labelled log when `--label` is given; else a raw log.
+/// What a data file holds, by the core's [`sniff`] (the page and Python take the same decision).
+/// imucal's recorded session without `--label` is read as a raw log (its plateaus detected); a
+/// calibration or plan file is an error naming what it is.
 pub fn sniff_kind(path: &Path, label: Option<&str>) -> CliResult<DataKind> {
     let mut file = File::open(path).map_err(|error| Failure::io(path, "open", error))?;
-    let mut head = vec![0u8; 64 << 10];
+    let mut head = vec![0u8; SNIFF_BYTES];
     let mut filled = 0;
     while filled < head.len() {
         match file.read(&mut head[filled..]) {
@@ -183,26 +185,18 @@ pub fn sniff_kind(path: &Path, label: Option<&str>) -> CliResult<DataKind> {
             Err(error) => return Err(Failure::io(path, "read", error)),
         }
     }
-    let text = String::from_utf8_lossy(&head[..filled]);
-    let first = text
-        .trim_start_matches('\u{feff}')
-        .lines()
-        .map(str::trim)
-        .find(|line| !line.is_empty() && !line.starts_with('#'))
-        .unwrap_or("");
-    let first_field = first
-        .split([',', ';', '\t', ' '])
-        .next()
-        .unwrap_or("")
-        .trim_matches(|c| c == '"' || c == '\'')
-        .to_ascii_lowercase();
-    Ok(if first_field == "position" {
-        DataKind::PlateauTable
-    } else if label.is_some() {
-        DataKind::Labelled
-    } else {
-        DataKind::Raw
-    })
+    let sniffed = sniff(&display(path), &head[..filled], label).in_file(path)?;
+    match sniffed.kind {
+        InputKind::PlateauTable => Ok(DataKind::PlateauTable),
+        InputKind::LabelledLog => Ok(DataKind::Labelled),
+        InputKind::RawLog | InputKind::ImucalSession => Ok(DataKind::Raw),
+        other => Err(Failure::input(format!(
+            "{}: this is {} {}, not data (a log or a plateau table)",
+            path.display(),
+            if other == InputKind::ImucalJson || other == InputKind::CalibrationJson { "an" } else { "a" },
+            other.describe()
+        ))),
+    }
 }
 
 /// Streams `path` in [`CHUNK_BYTES`] chunks through `each`, with a progress bar for long files.
@@ -618,6 +612,34 @@ fn parse_in_ranges(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The core's shared sniffing cases (tests/data/sniff.json), each written to a file: the CLI takes
+    /// the core's decision, reading a log or table as data and refusing calibrations, plans and near
+    /// misses of JSON.
+    #[test]
+    fn the_cli_sniffs_as_the_core_does() {
+        let cases: Vec<serde_json::Value> =
+            serde_json::from_str(include_str!("../../tests/data/sniff.json")).unwrap();
+        let dir = std::env::temp_dir().join(format!("accelcal-sniff-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (i, case) in cases.iter().enumerate() {
+            let path = dir.join(format!("{i}-{}", case["name"].as_str().unwrap()));
+            std::fs::write(&path, case["text"].as_str().unwrap()).unwrap();
+            let found = sniff_kind(&path, case["label"].as_str());
+            let expected = match case["kind"].as_str() {
+                Some("raw-log" | "imucal-session") => Some(DataKind::Raw),
+                Some("labelled-log") => Some(DataKind::Labelled),
+                Some("plateau-table") => Some(DataKind::PlateauTable),
+                _ => None,
+            };
+            assert_eq!(found.as_ref().ok().copied(), expected, "{}", case["what"]);
+            if let (Err(error), Some(kind)) = (&found, case["kind"].as_str()) {
+                let kind = InputKind::ALL.into_iter().find(|k| k.name() == kind).unwrap();
+                assert!(error.to_string().contains(kind.describe()), "{error}");
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     /// Every byte reaches `each`, in order, once, whatever the file's size against the chunk size
     /// (the reading thread hands over the last, short chunk after its buffers have gone round).

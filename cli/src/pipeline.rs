@@ -226,26 +226,9 @@ fn refuse_unused_flags(kind: DataKind, read: &ReadArgs, detect: &DetectArgs) -> 
     }
 }
 
-/// The distinct values of a plateau table's `position` column (its first), with `@set_g` when the
-/// set point is not 0, for recognising the plan.
+/// The labels of a plateau table's positions, for recognising the plan (the core's rule).
 fn plateau_table_labels(path: &Path) -> CliResult<Vec<String>> {
-    let text = read_text(path)?;
-    let mut labels: Vec<String> = Vec::new();
-    let rows = text
-        .trim_start_matches('\u{feff}')
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && !l.starts_with('#'));
-    for line in rows.skip(1) {
-        let mut fields = line.split([',', ';', '\t']).map(|f| f.trim().trim_matches('"'));
-        let position = fields.next().unwrap_or("");
-        let set = fields.next().and_then(|s| s.parse::<f64>().ok()).unwrap_or(0.0);
-        let label = if set > 0.0 { format!("{position}@{set}") } else { position.to_string() };
-        if !labels.contains(&label) {
-            labels.push(label);
-        }
-    }
-    Ok(labels)
+    Ok(accelcal::formats::sniff::plateau_table_labels(&read_text(path)?))
 }
 
 pub fn read_plateau_table(path: &Path, plan: &Plan) -> CliResult<Vec<Plateau>> {

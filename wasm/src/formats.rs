@@ -57,3 +57,65 @@ pub fn imucal_from_json(
     let calibration = imucal_json::read_imucal_json(text, gravity).map_err(js_error)?;
     to_js(&CalibrationJs::from(&calibration))
 }
+
+/// What [`sniff_input`] found.
+#[derive(Debug, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct SniffedJs {
+    /// The core's machine name: raw-log, labelled-log, imucal-session, plateau-table, calibration-json,
+    /// imucal-json or plan-toml.
+    pub kind: String,
+    pub description: String,
+    /// The label column of a labelled log (given, or `part` for imucal's session).
+    pub label: Option<String>,
+}
+
+/// The core's decision ([`accelcal::formats::sniff::sniff`]), as the page takes it.
+pub fn sniffed(name: &str, head: &[u8], label: Option<&str>) -> accelcal::Result<SniffedJs> {
+    let found = accelcal::formats::sniff::sniff(name, head, label)?;
+    Ok(SniffedJs {
+        kind: found.kind.name().to_string(),
+        description: found.kind.describe().to_string(),
+        label: found.label,
+    })
+}
+
+/// What a dropped file is, from its name and first bytes (up to 64 KiB): the CLI's decision.
+#[wasm_bindgen(js_name = sniffInput, unchecked_return_type = "Sniffed")]
+pub fn sniff_input(name: &str, head: &[u8], label: Option<String>) -> Result<JsValue, JsError> {
+    to_js(&sniffed(name, head, label.as_deref()).map_err(js_error)?)
+}
+
+/// The plan a plateau table's position labels name (`x_p`… → tumble6, `3@20` → centrifuge12), and
+/// why, as the CLI recognises it; `centrifuge` is the centrifuge plan to take (the page's current one).
+#[wasm_bindgen(js_name = recognisePlateauTable, unchecked_return_type = "PlanChoice")]
+pub fn recognise_plateau_table(
+    text: &str,
+    #[wasm_bindgen(unchecked_param_type = "Plan")] centrifuge: JsValue,
+) -> Result<JsValue, JsError> {
+    let candidates = crate::session::candidates_with(&read_plan(centrifuge)?);
+    let labels = accelcal::formats::sniff::plateau_table_labels(text);
+    let choice = accelcal::recognise::recognise_labels(&labels, &candidates).map_err(js_error)?;
+    to_js(&crate::session::PlanChoiceJs { plan: PlanJs::from(&choice.plan), reason: choice.reason })
+}
+
+#[cfg(test)]
+mod tests {
+    /// The core's shared sniffing cases give the same kinds across the boundary.
+    #[test]
+    fn the_page_sniffs_as_the_core_does() {
+        let cases: Vec<serde_json::Value> =
+            serde_json::from_str(include_str!("../../tests/data/sniff.json")).unwrap();
+        for case in &cases {
+            let text = case["text"].as_str().unwrap();
+            let found =
+                super::sniffed(case["name"].as_str().unwrap(), text.as_bytes(), case["label"].as_str());
+            assert_eq!(
+                found.ok().map(|s| s.kind),
+                case["kind"].as_str().map(String::from),
+                "{}",
+                case["what"]
+            );
+        }
+    }
+}

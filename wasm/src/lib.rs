@@ -240,6 +240,8 @@ export interface RawSessionOptions {
 
 /** The plan recognised for a log and why. */
 export interface PlanChoice { plan: Plan; reason: string }
+/** What a dropped file is, by the core's sniffing (the CLI's decision). */
+export interface Sniffed { kind: "raw-log" | "labelled-log" | "imucal-session" | "plateau-table" | "calibration-json" | "imucal-json" | "plan-toml"; description: string; label: string | null }
 
 export interface ReaderInfo {
   delimiter: string;

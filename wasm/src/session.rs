@@ -280,9 +280,9 @@ struct SummaryJs {
 
 #[derive(Debug, Serialize)]
 #[serde(rename_all = "camelCase")]
-struct PlanChoiceJs {
-    plan: PlanJs,
-    reason: String,
+pub(crate) struct PlanChoiceJs {
+    pub(crate) plan: PlanJs,
+    pub(crate) reason: String,
 }
 
 #[wasm_bindgen]
@@ -302,11 +302,7 @@ impl RawSession {
             allow_partial: options.detect.allow_partial.unwrap_or(false),
         };
         let session = if options.recognise.unwrap_or(false) {
-            let mut candidates = Candidates::presets(Some(plan.rig.gravity_m_s2()));
-            if matches!(plan.rig, accelcal::plan::Rig::Centrifuge(_)) {
-                candidates.centrifuge = plan.clone();
-            }
-            Session::recognising(candidates, session_options)
+            Session::recognising(candidates_with(&plan), session_options)
         } else {
             Session::new(plan.clone(), session_options)
         };
@@ -473,6 +469,16 @@ pub(crate) fn set(object: &Object, key: &str, value: JsValue) -> Result<(), JsEr
     Reflect::set(object, &JsValue::from_str(key), &value)
         .map(|_| ())
         .map_err(|_| js_error(format!("cannot set {key}")))
+}
+
+/// The preset plans to recognise among, with `plan` as the centrifuge plan when it is one (the page's
+/// plan panel holds the user's rig).
+pub(crate) fn candidates_with(plan: &accelcal::Plan) -> Candidates {
+    let mut candidates = Candidates::presets(Some(plan.rig.gravity_m_s2()));
+    if matches!(plan.rig, accelcal::plan::Rig::Centrifuge(_)) {
+        candidates.centrifuge = plan.clone();
+    }
+    candidates
 }
 
 #[cfg(test)]

@@ -40,5 +40,6 @@ pub mod imucal_json;
 pub mod permalink;
 pub mod plan_toml;
 pub mod plateau_csv;
+pub mod sniff;
 #[cfg(any(feature = "simulate", test))]
 pub mod truth_json;
