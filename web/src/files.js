@@ -191,16 +191,6 @@ export async function handleFiles(fileList) {
 }
 
 /**
- * @param {string} head  The first bytes of the file as text.
- * @returns {boolean}
- */
-function looksLikePlateauTable(head) {
-  const firstLine = head.split(/\r?\n/).find((line) => line.trim().length > 0 && !line.startsWith("#")) || "";
-  const lower = firstLine.toLowerCase();
-  return lower.includes("position") && (lower.includes("set_g") || lower.includes("setg"));
-}
-
-/**
  * The budget a version 2 calibration JSON carries (what its ± covers, u, U, each source), or null.
  * @param {string} text
  * @returns {import("./types.js").BudgetInfo | null}
@@ -220,7 +210,12 @@ export function storedBudget(text) {
 
 /** @param {FileEntry} entry */
 async function loadFile(entry) {
-  if (entry.kind === "plan") {
+  // What the file is: the core's decision from its name and first bytes, as the CLI takes it.
+  const head = new Uint8Array(await entry.file.slice(0, 64 * 1024).arrayBuffer());
+  const sniffed = wasm.sniffInput(entry.name, head, undefined);
+  entry.kind = sniffed.kind === "plan-toml" ? "plan"
+    : sniffed.kind === "calibration-json" || sniffed.kind === "imucal-json" ? "json" : "data";
+  if (sniffed.kind === "plan-toml") {
     const plan = wasm.planFromToml(await entry.file.text());
     entry.plan = plan;
     entry.status = "ready";
@@ -235,33 +230,29 @@ async function loadFile(entry) {
   if (entry.kind === "json") {
     if (entry.file.size > PLATEAU_TABLE_LIMIT) throw new Error("a calibration file this large is not a calibration");
     const text = await entry.file.text();
-    let calibration;
-    try {
-      calibration = wasm.calibrationFromJson(text);
-    } catch (first) {
-      try {
-        calibration = wasm.imucalFromJson(text, currentPlan());
-      } catch (second) {
-        throw new Error(`not a calibration JSON (${messageOf(first)}) nor an imucal JSON (${messageOf(second)})`);
-      }
-    }
+    const calibration = sniffed.kind === "calibration-json" ? wasm.calibrationFromJson(text)
+      : wasm.imucalFromJson(text, currentPlan());
     entry.status = "ready";
-    fileMeta(entry, `calibration (${calibration.method}, unit ${calibration.outputUnit})`);
+    fileMeta(entry, `${sniffed.description} (${calibration.method}, unit ${calibration.outputUnit})`);
     const item = addCalibration(calibration, null, entry.name, "loaded", entry.id);
     item.budget = storedBudget(text);
     entry.calibrationId = item.id;
     selectEntry(entry);
     return;
   }
-  const head = new TextDecoder().decode(await entry.file.slice(0, 4096).arrayBuffer());
-  if (looksLikePlateauTable(head)) {
+  if (sniffed.kind === "plateau-table") {
     if (entry.file.size > PLATEAU_TABLE_LIMIT) throw new Error("too large for a plateau table");
-    const plan = currentPlan();
-    const plateaus = wasm.readPlateauCsv(new Uint8Array(await entry.file.arrayBuffer()), plan);
+    const bytes = new Uint8Array(await entry.file.arrayBuffer());
+    // Plan "auto": the plan the table's position labels name, as the CLI recognises it.
+    const choice = entry.planMode === "auto" ? wasm.recognisePlateauTable(new TextDecoder().decode(bytes), currentPlan())
+      : null;
+    const plan = choice ? choice.plan : currentPlan();
+    const plateaus = wasm.readPlateauCsv(bytes, plan);
     entry.status = "ready";
-    entry.dataset = { name: entry.name, plan, plateaus, raw: null, file: null, entryId: entry.id };
+    entry.dataset = { name: entry.name, plan, plateaus, raw: null, file: null, entryId: entry.id,
+      planReason: choice ? choice.reason : null };
     if (!entry.unit || !entry.unit.edited) entry.unit = guessUnit([], null, plateaus);
-    fileMeta(entry, `plateau table, ${plateaus.length} plateaus`);
+    fileMeta(entry, `plateau table, ${plateaus.length} plateaus${choice ? `, plan ${plan.name} recognised` : ""}`);
     if (state.selected === entry.id) selectEntry(entry);
     else renderEntry(entry);
     return;

@@ -21,7 +21,7 @@ export function dataSetOf(name, dataset) {
     plan: dataset.plan,
     plateaus: dataset.plateaus,
     findings: raw ? raw.findings : [],
-    planReason: raw && raw.planChoice ? raw.planChoice.reason : null,
+    planReason: raw && raw.planChoice ? raw.planChoice.reason : dataset.planReason || null,
   };
 }
 

@@ -31,6 +31,7 @@
  * @property {RawResult | null} raw
  * @property {File | null} file  The log, for re-runs and the compensated CSV.
  * @property {number} entryId  The file entry it came from (-1 for a joint fit's).
+ * @property {string | null} [planReason]  A plateau table's plan recognised from its labels, and why.
  * @property {import("./joint.js").JointInfo | null} [joint]  For a joint fit of several files: its files.
  */
 
