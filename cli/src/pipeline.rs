@@ -5,7 +5,7 @@
 use crate::checks::with_flags;
 use crate::failure::{CliResult, Failure, InFile};
 use crate::input::{DataKind, PlanSpec, ReadArgs, display, read_text, sniff_kind, stream_reader};
-use accelcal::export::svg::EnvelopeTrace;
+use accelcal::export::views::LogViews;
 use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
 use accelcal::raw::assign::AssignOptions;
 use accelcal::raw::detect::DetectOptions;
@@ -141,8 +141,9 @@ pub struct Plateaus {
     pub report: String,
     /// The report without per-step detail.
     pub summary: String,
-    /// For raw logs: the channels' envelope with the plateaus marked, for the HTML report.
-    pub envelope: Option<EnvelopeTrace>,
+    /// For logs: the core's views (the envelope with the plateaus marked for a raw log, the preview
+    /// samples), for the HTML report's detection and raw-versus-compensated plots.
+    pub views: Option<LogViews>,
 }
 
 impl Plateaus {
@@ -200,7 +201,7 @@ pub fn plateaus_of(
                 plateaus.len()
             );
             let data = DataSet { plan_choice, ..DataSet::table(display(path), plan, plateaus) };
-            Ok(Plateaus { data, summary: report.clone(), report, envelope: None })
+            Ok(Plateaus { data, summary: report.clone(), report, views: None })
         }
         DataKind::Labelled | DataKind::Raw => run_session(path, plan, read, label, detect, quiet),
     }
@@ -264,12 +265,12 @@ fn run_session(
     let result = analysis.finish(Some(header)).in_file(path)?;
     let kind = if result.assignment.is_some() { DataKind::Raw } else { DataKind::Labelled };
     let heading = format!("{}: {}\n", path.display(), kind.describe());
-    let envelope = result.assignment.as_ref().and(EnvelopeTrace::from_session(&result, ""));
+    let views = Some(LogViews::from_session(&result));
     Ok(Plateaus {
         data: DataSet { source_sha256, ..DataSet::from_session(display(path), &result) },
         report: format!("{heading}{}", result.report()),
         summary: format!("{heading}{}", result.summary()),
-        envelope,
+        views,
     })
 }
 

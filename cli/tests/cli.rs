@@ -524,6 +524,10 @@ fn raw_logs_detect_assign_and_calibrate() {
         html.contains("id=\"accelcal-calibration\"") && html.matches("<svg").count() >= 2,
         "report lacks plots"
     );
+    // A raw log's report has its detection and its raw-versus-compensated plot (the core's views).
+    for caption in ["Detected plateaus", "Before and after compensation"] {
+        assert!(html.contains(caption), "the report lacks {caption}");
+    }
     assert!(read(&dir, "cal.h").contains("accelcal_compensate"));
     assert!(read(&dir, "im.json").contains("\"K_a\""));
     check(&dir, &["export", "raw.json", "--imucal", "no.json"], 1, &[], &["second-order"]);

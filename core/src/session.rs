@@ -45,6 +45,7 @@ use crate::raw::SampleBlock;
 use crate::raw::assign::{AssignOptions, Assignment, assign};
 use crate::raw::detect::{DetectOptions, Detection, Detector};
 use crate::raw::labelled::LabelAverager;
+use crate::raw::preview::Preview;
 use crate::raw::reader::{RawReader, ReadOptions, ReaderHeader};
 use crate::recognise::{Candidates, PlanChoice, recognise, recognise_labels};
 use crate::solve::{Solution, SolveOptions};
@@ -165,6 +166,7 @@ pub struct Analysis {
     allow_partial: bool,
     samples: u64,
     rate: RateSums,
+    preview: Preview,
 }
 
 /// Samples per run of [`RateSums`].
@@ -242,6 +244,7 @@ impl Session {
                 allow_partial: options.allow_partial,
                 samples: 0,
                 rate: RateSums::default(),
+                preview: Preview::new(),
             },
         })
     }
@@ -293,6 +296,7 @@ impl Analysis {
         }
         self.samples += block.len() as u64;
         self.rate.push(block);
+        self.preview.push(block);
         match &mut self.sink {
             Sink::Detect(detector) => detector.push(block),
             Sink::Labelled(averager) => averager.push(block),
@@ -327,6 +331,7 @@ impl Analysis {
                     notes: averaged.notes,
                     findings: Vec::new(),
                     plan_choice,
+                    preview: self.preview,
                 })
             }
             Sink::Detect(detector) => {
@@ -367,6 +372,7 @@ impl Analysis {
                     notes: Vec::new(),
                     findings,
                     plan_choice,
+                    preview: self.preview,
                 })
             }
         }
@@ -377,6 +383,8 @@ impl Analysis {
 #[derive(Debug, Clone)]
 pub struct SessionResult {
     pub plan: Plan,
+    /// Evenly spaced samples of the whole log, for the raw-versus-compensated plot.
+    pub preview: Preview,
     pub header: Option<ReaderHeader>,
     pub samples: u64,
     /// Raw logs: the detector's result.

@@ -2,12 +2,10 @@
 //!
 //! The page's worker slices the file and pushes each slice; nothing holds the whole log. The core
 //! session does the reading, detection, assignment and the checks that the log fits its plan; this
-//! wrapper only keeps a decimated preview of the channels (at most [`PREVIEW_POINTS`] samples, evenly
-//! spaced) for the raw-versus-compensated plot, and translates the result. [`RawSession::calibrate`]
-//! calibrates the session's plateaus through the core, which refuses a log that does not fit its
-//! plan with the CLI's message.
+//! wrapper translates the result (with the core's preview and views); the page calibrates through
+//! [`crate::record::calibrate_record`].
 
-use crate::boundary::{PlanJs, SolutionJs, SolveOptionsJs};
+use crate::boundary::{PlanJs, SolveOptionsJs};
 use crate::boundary::{PlateauJs, plateaus_from_core};
 use crate::record::FindingJs;
 use crate::{from_js, js_error};
@@ -22,9 +20,6 @@ use js_sys::{Float64Array, Object, Reflect};
 use serde::{Deserialize, Serialize};
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
-
-/// Samples kept for the preview plot.
-pub const PREVIEW_POINTS: usize = 20_000;
 
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
@@ -170,62 +165,6 @@ impl HeaderJs {
     }
 }
 
-/// Evenly spaced samples of the whole log: keeps every `stride`-th sample, doubling the stride (and
-/// dropping every other kept sample) whenever the buffer is full.
-#[derive(Debug, Default)]
-struct Preview {
-    stride: u64,
-    time: Vec<f64>,
-    channels: [Vec<f64>; 3],
-    /// True while every block had times (`time` then holds seconds, else sample numbers).
-    timed: bool,
-}
-
-impl Preview {
-    fn new() -> Preview {
-        Preview { stride: 1, timed: true, ..Default::default() }
-    }
-
-    fn push(&mut self, block: &SampleBlock) {
-        let has_time = block.time_s.len() == block.len();
-        self.timed &= has_time;
-        // Only the kept samples are visited: the next multiple of the stride, then stride by stride.
-        let next_kept = |sample: u64, stride: u64| (stride - sample % stride) % stride;
-        let mut i = next_kept(block.first_sample, self.stride) as usize;
-        while i < block.len() {
-            let sample = block.first_sample + i as u64;
-            if self.channels[0].len() >= PREVIEW_POINTS {
-                self.halve();
-                let skip = next_kept(sample, self.stride) as usize;
-                if skip > 0 {
-                    i += skip;
-                    continue;
-                }
-            }
-            self.time.push(if has_time { block.time_s[i] } else { sample as f64 });
-            for (axis, channel) in self.channels.iter_mut().enumerate() {
-                channel.push(block.channels[axis][i]);
-            }
-            i += self.stride as usize;
-        }
-    }
-
-    fn halve(&mut self) {
-        let keep = |v: &mut Vec<f64>| {
-            let mut index = 0;
-            v.retain(|_| {
-                index += 1;
-                (index - 1) % 2 == 0
-            });
-        };
-        keep(&mut self.time);
-        for channel in &mut self.channels {
-            keep(channel);
-        }
-        self.stride *= 2;
-    }
-}
-
 /// A raw log read chunk by chunk.
 #[wasm_bindgen]
 #[derive(Debug)]
@@ -236,7 +175,6 @@ pub struct RawSession {
     analysis: Option<Analysis>,
     /// The core's result once the log has ended.
     result: Option<SessionResult>,
-    preview: Preview,
     pub(crate) samples: u64,
     pub(crate) bytes: f64,
     pub(crate) failed: bool,
@@ -312,7 +250,6 @@ impl RawSession {
             reader,
             analysis: Some(analysis),
             result: None,
-            preview: Preview::new(),
             samples: 0,
             bytes: 0.0,
             failed: false,
@@ -349,18 +286,23 @@ impl RawSession {
         // A recognised plan replaces the candidate the session started with.
         self.plan = result.plan.clone();
         let summary = summary_js(&self.plan, &result, self.samples, self.bytes);
-        let p = &self.preview;
-        let views = crate::plots::LogViews::from_session(&result, &p.time, &p.channels, p.timed).pack();
+        let views = accelcal::export::views::LogViews::from_session(&result).pack();
         self.result = Some(result);
         let object: Object = crate::to_js(&summary)?.unchecked_into();
         set(&object, "views", js_sys::Uint8Array::from(views.as_slice()).into())?;
-        set(&object, "preview", self.preview_js()?)?;
+        set(
+            &object,
+            "preview",
+            preview_js(&self.result.as_ref().map(|r| r.preview.clone()).unwrap_or_default())?,
+        )?;
         Ok(object.into())
     }
+}
 
-    /// Calibrates the plateaus of the finished session through the core: a log that does not fit its
-    /// plan is refused (a JS `Error` with the CLI's message), and the findings' warnings lead the
-    /// solution's.
+#[wasm_bindgen]
+impl RawSession {
+    /// The solution of the core's record of the finished session (as [`crate::record::calibrate_record`]
+    /// makes it): a log that does not fit its plan is refused with the CLI's message.
     #[wasm_bindgen(unchecked_return_type = "Solution")]
     pub fn calibrate(
         &self,
@@ -368,9 +310,11 @@ impl RawSession {
     ) -> Result<JsValue, JsError> {
         let result = self.result.as_ref().ok_or_else(|| js_error("the session has not finished"))?;
         let options: SolveOptionsJs = from_js("solve options", options)?;
-        let options = options.to_core().map_err(js_error)?;
-        let solution = accelcal::session::calibrate(result, &options).map_err(js_error)?;
-        crate::to_js(&SolutionJs::from(&solution))
+        let solve = options.to_core().map_err(js_error)?;
+        let data = [accelcal::record::DataSet::from_session(solve.source.clone(), result)];
+        let options = accelcal::record::RecordOptions { solve, meta: Default::default() };
+        let record = accelcal::record::calibrate(&data, &options).map_err(js_error)?;
+        crate::to_js(&crate::record::RecordJs::from(&record).solution)
     }
 }
 
@@ -380,22 +324,10 @@ impl RawSession {
             return Ok(());
         }
         self.samples += block.len() as u64;
-        self.preview.push(&block);
         match &mut self.analysis {
             Some(analysis) => analysis.push_block(&block),
             None => Err(Error::data("the session already finished")),
         }
-    }
-
-    fn preview_js(&self) -> Result<JsValue, JsError> {
-        let preview = Object::new();
-        set(&preview, "time", Float64Array::from(self.preview.time.as_slice()).into())?;
-        let channels = js_sys::Array::new();
-        for channel in &self.preview.channels {
-            channels.push(&Float64Array::from(channel.as_slice()));
-        }
-        set(&preview, "channels", channels.into())?;
-        Ok(preview.into())
     }
 }
 
@@ -481,59 +413,14 @@ pub(crate) fn candidates_with(plan: &accelcal::Plan) -> Candidates {
     candidates
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Every sample looked at: keeps those on the stride, halving when full (the plain form).
-    fn plain_preview(blocks: &[SampleBlock]) -> (Vec<f64>, [Vec<f64>; 3]) {
-        let mut preview = Preview::new();
-        for block in blocks {
-            for i in 0..block.len() {
-                let sample = block.first_sample + i as u64;
-                if !sample.is_multiple_of(preview.stride) {
-                    continue;
-                }
-                if preview.channels[0].len() >= PREVIEW_POINTS {
-                    preview.halve();
-                    if !sample.is_multiple_of(preview.stride) {
-                        continue;
-                    }
-                }
-                preview.time.push(block.time_s[i]);
-                for (axis, channel) in preview.channels.iter_mut().enumerate() {
-                    channel.push(block.channels[axis][i]);
-                }
-            }
-        }
-        (preview.time, preview.channels)
+/// The core's preview of a log as `{time, channels}` of `Float64Array`s.
+fn preview_js(p: &accelcal::raw::preview::Preview) -> Result<JsValue, JsError> {
+    let preview = Object::new();
+    set(&preview, "time", Float64Array::from(p.time.as_slice()).into())?;
+    let channels = js_sys::Array::new();
+    for channel in &p.channels {
+        channels.push(&Float64Array::from(channel.as_slice()));
     }
-
-    #[test]
-    fn the_preview_keeps_the_samples_the_plain_form_keeps() {
-        for sizes in
-            [&[1usize, 7, 1000, 33_333, 2, 90_001][..], &[20_000, 20_000, 20_001, 65_536], &[3; 40_000]]
-        {
-            let mut blocks = Vec::new();
-            let mut first = 0u64;
-            for &size in sizes {
-                let values = |axis: f64| (0..size).map(|i| (first + i as u64) as f64 + axis / 4.0).collect();
-                blocks.push(SampleBlock {
-                    first_sample: first,
-                    time_s: values(0.0),
-                    channels: [values(1.0), values(2.0), values(3.0)],
-                    labels: Vec::new(),
-                    omega_rad_s: Vec::new(),
-                });
-                first += size as u64;
-            }
-            let mut preview = Preview::new();
-            for block in &blocks {
-                preview.push(block);
-            }
-            let (time, channels) = plain_preview(&blocks);
-            assert!(preview.time.len() > PREVIEW_POINTS / 2, "{sizes:?}: {}", preview.time.len());
-            assert_eq!((&preview.time, &preview.channels), (&time, &channels), "{sizes:?}");
-        }
-    }
+    set(&preview, "channels", channels.into())?;
+    Ok(preview.into())
 }

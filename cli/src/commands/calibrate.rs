@@ -221,14 +221,17 @@ pub fn run(args: &Args) -> CliResult {
         write_file(path, plateau_table_text(&record.calibration.plan, &record.plateaus)?.as_bytes())?;
     }
     let mut report = Report::of_record(&record);
-    let mut envelope = None;
-    if let [(_, found)] = read.as_slice() {
-        envelope = found.envelope.clone();
-        if let Some(trace) = &mut envelope {
-            trace.output_unit = record.calibration.output_unit.clone();
-        }
-    }
+    // One log's views: its detection envelope, and its preview compensated by the calibration.
+    let views = match read.as_slice() {
+        [(_, found)] => found.views.as_ref(),
+        _ => None,
+    };
+    let unit = &record.calibration.output_unit;
+    let envelope = views.and_then(|v| v.has_envelope().then(|| v.trace(unit).ok()).flatten());
+    let series =
+        views.filter(|v| !v.preview_x.is_empty()).and_then(|v| v.time_series(&record.calibration).ok());
     report.envelope = envelope.as_ref();
+    report.time_series = series.as_ref();
     let tail = match (&record.joint, data.as_slice()) {
         (Some(joint), _) => format!(
             "\nJoint fit: each parameter's standard uncertainty with all files, and with each file alone\n{}",

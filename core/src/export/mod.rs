@@ -12,6 +12,8 @@ pub mod html_report;
 pub mod parameters;
 #[cfg(feature = "plots")]
 pub mod svg;
+#[cfg(feature = "plots")]
+pub mod views;
 
 /// Values the exporters' tests share: the paper's plan and Table 2 parameters.
 #[cfg(test)]

@@ -10,6 +10,7 @@ pub mod detect;
 pub mod envelope;
 pub mod free;
 pub mod labelled;
+pub mod preview;
 pub mod reader;
 
 /// Consecutive samples of the three output channels, columnar.
