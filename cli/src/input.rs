@@ -220,7 +220,7 @@ pub fn for_each_chunk(path: &Path, quiet: bool, mut each: impl FnMut(&[u8]) -> C
 const READ_BUFFERS: usize = 2;
 
 /// The filled buffers of a file in order, from a reading thread that fills the buffers given back.
-pub struct Chunks<'a> {
+pub(crate) struct Chunks<'a> {
     path: &'a Path,
     chunk_bytes: usize,
     full: std::sync::mpsc::Receiver<std::io::Result<Vec<u8>>>,
@@ -243,6 +243,7 @@ impl Chunks<'_> {
         // A short buffer is the file's last.
         self.done = buffer.len() < self.chunk_bytes;
         self.bar.inc(buffer.len() as u64);
+        crate::progress::report(self.bar)?;
         Ok((!buffer.is_empty()).then_some(buffer))
     }
 

@@ -4,15 +4,7 @@
 //! Exit codes: 0 success, 1 bad input (the message names the file and the line and column, or the
 //! parameter), 2 usage.
 
-mod checks;
-mod commands;
-mod failure;
-mod input;
-mod output;
-mod pipeline;
-mod progress;
-mod report;
-
+use accelcal_cli::commands;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 

@@ -262,19 +262,7 @@ fn run_session(
     detect: &DetectArgs,
     quiet: bool,
 ) -> CliResult<Plateaus> {
-    detect.validate()?;
-    let options = SessionOptions {
-        read: read.options(label)?,
-        detect: detect.detect_options(read.rate),
-        assign: detect.assign_options(),
-        allow_partial: detect.allow_partial,
-    };
-    let session = match plan {
-        PlanSpec::Given(plan) => Session::new((**plan).clone(), options),
-        PlanSpec::Recognise(candidates) => Session::recognising((**candidates).clone(), options),
-    }
-    .map_err(|error| with_flags(error, &DETECT_FLAGS, ""))?;
-    let (reader, mut analysis) = session.into_parts();
+    let (reader, mut analysis) = session_of(plan, read, label, detect)?.into_parts();
     let (header, source_sha256) = stream_reader(path, reader, quiet, read.hash_source, |block| {
         analysis.push_block(block).in_file(path)
     })?;
@@ -288,6 +276,28 @@ fn run_session(
         summary: format!("{heading}{}", result.summary()),
         envelope,
     })
+}
+
+/// The core's session for `plan` under the reading and detection flags: what reads a log, and what
+/// the Python package feeds with the samples of an array.
+pub fn session_of(
+    plan: &PlanSpec,
+    read: &ReadArgs,
+    label: Option<&str>,
+    detect: &DetectArgs,
+) -> CliResult<Session> {
+    detect.validate()?;
+    let options = SessionOptions {
+        read: read.options(label)?,
+        detect: detect.detect_options(read.rate),
+        assign: detect.assign_options(),
+        allow_partial: detect.allow_partial,
+    };
+    match plan {
+        PlanSpec::Given(plan) => Session::new((**plan).clone(), options),
+        PlanSpec::Recognise(candidates) => Session::recognising((**candidates).clone(), options),
+    }
+    .map_err(|error| with_flags(error, &DETECT_FLAGS, ""))
 }
 
 /// A raw log: detection and assignment in one streaming pass.

@@ -1,7 +1,8 @@
 //! `cargo xtask test`: every check, in order, each step printed; the first failure stops with status 1.
 //!
 //! 1. `cargo fmt --check`, 2. clippy with `-D warnings` (native, and the wasm crate for wasm32),
-//! 3. `cargo test --workspace`, 4. the wasm API tests in headless Chromium (wasm-bindgen-test),
+//! 3. `cargo test --workspace`, 3b. the Python package's pytest suite (`python/tests`, in its own venv
+//!    under `target/`, against the release CLI), 4. the wasm API tests in headless Chromium (wasm-bindgen-test),
 //! 5. the page's modules type-checked against the generated `.d.ts` (`tsc --noEmit`, with no `any`),
 //! 6. `dist/` and the browser end-to-end test (playwright-core on the system Chromium, axe-core).
 //!
@@ -9,7 +10,7 @@
 //! Debian's chromium and chromium-driver (as root), and playwright-core, axe-core and typescript from npm
 //! (the versions in `web/e2e/package-lock.json`).
 //!
-//! `--only STEP` runs one step (fmt, clippy, native, wasm, typecheck, e2e). `--browser-bench` runs the E2E speed
+//! `--only STEP` runs one step (fmt, clippy, native, python, wasm, typecheck, e2e). `--browser-bench` runs the E2E speed
 //! measurement instead: a log of at least 300 MB, timed in the page and with the native CLI;
 //! `--hold S` sets its hold per step (60 s by default; 220 s gives a log of about 1 GB).
 
@@ -19,7 +20,10 @@ use crate::tools::{cargo, ensure_wasm_bindgen, ensure_wasm_target, output_of, re
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const STEPS: [&str; 6] = ["fmt", "clippy", "native", "wasm", "typecheck", "e2e"];
+const STEPS: [&str; 7] = ["fmt", "clippy", "native", "python", "wasm", "typecheck", "e2e"];
+
+/// What the Python step installs from PyPI into its venv besides the package itself.
+const PYTHON_PACKAGES: [&str; 5] = ["maturin", "pytest", "numpy", "pandas", "imucal"];
 
 /// The npm packages of `web/e2e` the steps need; a missing one runs `npm ci`.
 const NPM_PACKAGES: [&str; 3] = ["playwright-core", "axe-core", "typescript"];
@@ -101,6 +105,9 @@ pub fn run(args: &[String]) -> Outcome {
             "cargo test --workspace",
             Command::new(cargo()).current_dir(&root).args(["test", "--workspace"]),
         )?;
+    }
+    if wanted("python") {
+        python_tests(&root)?;
     }
     if wanted("wasm") {
         wasm_tests(&root)?;
@@ -224,8 +231,48 @@ fn collect_js(folder: &Path, out: &mut Vec<PathBuf>) -> Result<(), String> {
     Ok(())
 }
 
+/// The Python package's tests: a venv under `target/` with maturin, pytest, numpy, pandas and imucal
+/// from PyPI, `pip install ./python` (the wheel built by maturin, as a user's clone builds it), then
+/// pytest with the release CLI as the peer the results are compared with. Fails, never skips.
+fn python_tests(root: &Path) -> Result<(), String> {
+    let cli = native_cli(root)?;
+    let venv = python_venv(root)?;
+    step(
+        "pip install ./python (maturin, release)",
+        Command::new(venv.join("bin").join("pip")).current_dir(root).args([
+            "install",
+            "--quiet",
+            "--force-reinstall",
+            "--no-deps",
+            "./python",
+        ]),
+    )?;
+    step(
+        "pytest python/tests",
+        Command::new(venv.join("bin").join("python")).current_dir(root).env("ACCELCAL_CLI", &cli).args([
+            "-m",
+            "pytest",
+            "-q",
+            "python/tests",
+        ]),
+    )
+}
+
+/// The venv of the Python step (made once), with [`PYTHON_PACKAGES`] installed.
+pub fn python_venv(root: &Path) -> Result<PathBuf, String> {
+    let venv = target_dir(root).join("python-venv");
+    if !venv.join("bin").join("python").exists() {
+        step("python3 -m venv target/python-venv", Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
+    }
+    step(
+        "pip install maturin pytest numpy pandas imucal",
+        Command::new(venv.join("bin").join("pip")).args(["install", "--quiet"]).args(PYTHON_PACKAGES),
+    )?;
+    Ok(venv)
+}
+
 /// The native CLI, built in release mode.
-fn native_cli(root: &Path) -> Result<PathBuf, String> {
+pub fn native_cli(root: &Path) -> Result<PathBuf, String> {
     step(
         "build the native CLI (release)",
         Command::new(cargo()).current_dir(root).args(["build", "--release", "--package", "accelcal-cli"]),

@@ -12,7 +12,7 @@ use accelcal::export::html_report::Report;
 use accelcal::record::{self, CalibrationRecord, DataSet, RecordOptions};
 use accelcal::solve::joint::{Source, merge};
 use accelcal::solve::{Method, ModelChoice, ModelKind, SolveOptions};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum MethodArg {
@@ -162,11 +162,18 @@ const SOLVE_FLAGS: [(&str, &str); 4] = [
 /// Reads one data file with its plan (given or recognised), refusing it when it does not fit.
 fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
     let (path, file_plan) = split_data_arg(text);
-    let spec = args.plan.spec(file_plan.as_deref())?;
+    let found = read_file(args, &path, file_plan.as_deref())?;
+    found.accept(&path)?;
+    Ok((path, found))
+}
+
+/// Reads one data file of `args.data` with its own plan (`file_plan`, else `--plan`, else
+/// recognised), hashed when a calibration will name it; a refusal is left in its findings.
+pub fn read_file(args: &Args, path: &Path, file_plan: Option<&str>) -> CliResult<Plateaus> {
+    let spec = args.plan.spec(file_plan)?;
     // The source is hashed while it is read when a calibration file will name it.
     let read = ReadArgs { hash_source: writes_calibration(args), ..args.log.read.clone() };
-    let mut found =
-        plateaus_of(&path, &spec, &read, args.label.as_deref(), &args.log.detect, args.log.quiet)?;
+    let mut found = plateaus_of(path, &spec, &read, args.label.as_deref(), &args.log.detect, args.log.quiet)?;
     note(args.log.quiet || args.json, &found.summary());
     if let Some(choice) = &found.data.plan_choice {
         note(
@@ -175,11 +182,14 @@ fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
         );
     }
     found.warn(args.log.quiet);
-    found.accept(&path)?;
-    if writes_calibration(args) && found.data.source_sha256.is_none() && args.data.len() == 1 {
-        found.data.source_sha256 = Some(crate::commands::export::hash_file(&path)?);
+    if found.data.refusal().is_none()
+        && writes_calibration(args)
+        && found.data.source_sha256.is_none()
+        && args.data.len() == 1
+    {
+        found.data.source_sha256 = Some(crate::commands::export::hash_file(path)?);
     }
-    Ok((path, found))
+    Ok(found)
 }
 
 /// Whether the run writes a calibration (file, JSON on stdout or certificate), which names its source by hash.
@@ -187,17 +197,30 @@ fn writes_calibration(args: &Args) -> bool {
     args.output.is_some() || args.json || args.exports.certificate.is_some()
 }
 
-/// Every file read, then one call of the core for the whole record (one file, or a joint fit).
-pub fn run(args: &Args) -> CliResult {
+/// The flags of `args` within their domains, checked before any file is read.
+pub fn check(args: &Args) -> CliResult {
     non_negative("--outlier-threshold", args.outlier_threshold, "")?;
     args.log.validate()?;
-    let mut solve = solve_options(args)?;
+    solve_options(args).map(drop)
+}
+
+/// The options checked, every file of `args.data` read (refused when it does not fit its plan), and
+/// the record of them all: what `run` prints or writes.
+pub fn record_of_files(args: &Args) -> CliResult<(CalibrationRecord, Vec<(PathBuf, Plateaus)>)> {
+    check(args)?;
     let mut read = Vec::new();
     for text in &args.data {
         read.push(read_data(args, text)?);
     }
     let data: Vec<DataSet> = read.iter().map(|(_, found)| found.data.clone()).collect();
-    let fitted_plan = match data.as_slice() {
+    Ok((record_of(args, &data)?, read))
+}
+
+/// One record of data sets (read by [`read_file`], or made from samples by a library caller) under
+/// the solver flags, `--exclude` and `--meta` of `args`.
+pub fn record_of(args: &Args, data: &[DataSet]) -> CliResult<CalibrationRecord> {
+    let mut solve = solve_options(args)?;
+    let fitted_plan = match data {
         [one] => one.plan.clone(),
         many => {
             let sources: Vec<Source> = many
@@ -205,18 +228,23 @@ pub fn run(args: &Args) -> CliResult {
                 .map(|s| Source { name: s.name.clone(), plan: s.plan.clone(), plateaus: s.plateaus.clone() })
                 .collect();
             merge(&sources)
-                .map_err(|error| Failure::input(format!("joint fit of {}: {error}", joined(&data))))?
+                .map_err(|error| Failure::input(format!("joint fit of {}: {error}", joined(data))))?
                 .0
         }
     };
     solve.exclude =
         args.exclude.iter().map(|text| parse_exclude(&fitted_plan, text)).collect::<CliResult<_>>()?;
     let meta = args.exports.meta();
-    let record =
-        record::calibrate(&data, &RecordOptions { solve, meta }).map_err(|error| match data.as_slice() {
-            [one] => Failure::input(format!("{}: {error}", one.name)),
-            _ => Failure::input(error.to_string()),
-        })?;
+    record::calibrate(data, &RecordOptions { solve, meta }).map_err(|error| match data {
+        [one] => Failure::input(format!("{}: {error}", one.name)),
+        _ => Failure::input(error.to_string()),
+    })
+}
+
+/// Every file read, then one call of the core for the whole record (one file, or a joint fit).
+pub fn run(args: &Args) -> CliResult {
+    let (record, read) = record_of_files(args)?;
+    let data: Vec<DataSet> = read.iter().map(|(_, found)| found.data.clone()).collect();
     if let Some(path) = &args.save_plateaus {
         write_file(path, plateau_table_text(&record.calibration.plan, &record.plateaus)?.as_bytes())?;
     }

@@ -1,0 +1,179 @@
+"""Calibration of tri-axial accelerometers (centrifuge and gravity-field methods).
+
+One call, ``calibrate``, reads the data (a path, a numpy array, a pandas DataFrame, or a list of
+``(data, plan)`` pairs for a joint fit) and returns a ``Calibration``: the core's calibration record,
+the same for the same input and options as ``accelcal calibrate ... --json`` writes.
+"""
+
+import os
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+PathLike = Union[str, "os.PathLike[str]"]
+#: A path, an N×3 / N×4 (time first) array, or a pandas DataFrame.
+Data = Union[PathLike, npt.ArrayLike, Any]
+#: A preset name (centrifuge12, tumble6, free), a plan TOML file, or a Plan.
+PlanLike = Union[str, "os.PathLike[str]", "Plan"]
+#: Called with (done, total): bytes of a file or rows of an array.
+Progress = Callable[[int, int], object]
+
+class AccelcalError(ValueError):
+    """Bad input or options; the message names the file and line, the row, or the keyword."""
+
+class RefusedError(AccelcalError):
+    """The data does not fit its plan; the message names the plan to try."""
+
+class Calibration:
+    """A calibration and everything shown or written about it (the core's record)."""
+
+    @property
+    def bias(self) -> npt.NDArray[np.float64]:
+        """U0, the output at zero input (output unit), x y z."""
+    @property
+    def matrix(self) -> npt.NDArray[np.float64]:
+        """K (output unit per g), 3×3, row = output axis, column = input axis."""
+    @property
+    def k2(self) -> Optional[npt.NDArray[np.float64]]:
+        """Own-axis second-order terms (output unit per g²), or None for a linear model."""
+    @property
+    def covariance(self) -> Optional[npt.NDArray[np.float64]]:
+        """Combined covariance (k = 1) in ``parameter_names`` order, or None."""
+    @property
+    def parameter_names(self) -> List[str]: ...
+    @property
+    def u(self) -> Dict[str, float]:
+        """Standard uncertainties by parameter name (U0x, k_xx, k_yx, ..., k2_x)."""
+    @property
+    def budget(self) -> Optional[Dict[str, Any]]:
+        """The GUM uncertainty budget, as in the calibration JSON."""
+    @property
+    def fit(self) -> Optional[Dict[str, Any]]:
+        """The fit summary, as in the calibration JSON."""
+    @property
+    def warnings(self) -> List[str]: ...
+    @property
+    def findings(self) -> List[Dict[str, Any]]:
+        """The sessions' findings: kind, severity, message, plateaus."""
+    @property
+    def adequate(self) -> Optional[bool]:
+        """Whether the model passed its χ² test (None without plateau variances)."""
+    @property
+    def model(self) -> str:
+        """"linear" or "quadratic"."""
+    @property
+    def method(self) -> str:
+        """"lsq", "paper", "ferraris" or "ellipsoid"."""
+    @property
+    def plan(self) -> str:
+        """The name of the plan fitted."""
+    @property
+    def gravity(self) -> float: ...
+    @property
+    def unit(self) -> str: ...
+    @property
+    def source(self) -> str: ...
+    @property
+    def meta(self) -> Dict[str, str]: ...
+    @property
+    def plateaus(self) -> List[Dict[str, Any]]: ...
+    @property
+    def headline_error(self) -> Optional[float]: ...
+    def to_json(self) -> str:
+        """The version 2 calibration JSON (the CLI's ``--json`` for the same input and options)."""
+    @staticmethod
+    def from_json(text: str) -> "Calibration": ...
+    def compensate(self, array: npt.ArrayLike, temperature: None = None) -> npt.NDArray[np.float64]:
+        """Inputs in g (N×3, or 3) for outputs ``array``: the model's inverse."""
+    def to_imucal(self) -> str:
+        """imucal's calibration JSON (linear models only)."""
+    def report(self, path: Optional[PathLike] = None) -> Optional[str]:
+        """The HTML report, written to ``path`` or returned."""
+    def certificate(self, path: Optional[PathLike] = None, meta: Optional[Mapping[str, str]] = None) -> Optional[str]:
+        """The calibration certificate (HTML, A4), written to ``path`` or returned."""
+    def _repr_html_(self) -> str: ...
+
+class Plan:
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def rig(self) -> str: ...
+    @property
+    def gravity(self) -> float: ...
+    @property
+    def positions(self) -> List[str]: ...
+    @property
+    def steps(self) -> List[Tuple[str, List[float]]]: ...
+    def to_toml(self) -> str: ...
+
+def calibrate(
+    data: Union[Data, Sequence[Union[Data, Tuple[Data, Optional[PlanLike]]]]],
+    plan: Optional[PlanLike] = None,
+    method: str = "lsq",
+    model: str = "auto",
+    columns: Optional[Union[str, Sequence[str]]] = None,
+    label: Optional[str] = None,
+    rate: Optional[float] = None,
+    gravity: Optional[float] = None,
+    unit: Optional[str] = None,
+    meta: Optional[Mapping[str, object]] = None,
+    *,
+    exclude: Optional[Sequence[str]] = None,
+    rails: Optional[Tuple[float, float]] = None,
+    outlier_threshold: Optional[float] = None,
+    allow_exact: bool = False,
+    allow_partial: bool = False,
+    delimiter: Optional[str] = None,
+    rate_column: Optional[str] = None,
+    min_duration: Optional[float] = None,
+    noise: Optional[float] = None,
+    settle: Optional[float] = None,
+    band: Optional[float] = None,
+    max_error: Optional[float] = None,
+    max_tilt: Optional[float] = None,
+    name: Optional[str] = None,
+    progress: Optional[Progress] = None,
+) -> Calibration:
+    """Calibrates from ``data``; keywords are the flags of ``accelcal calibrate``."""
+
+def detect(
+    data: Data,
+    plan: Optional[PlanLike] = None,
+    columns: Optional[Union[str, Sequence[str]]] = None,
+    label: Optional[str] = None,
+    rate: Optional[float] = None,
+    gravity: Optional[float] = None,
+    *,
+    allow_partial: bool = False,
+    delimiter: Optional[str] = None,
+    rate_column: Optional[str] = None,
+    min_duration: Optional[float] = None,
+    noise: Optional[float] = None,
+    settle: Optional[float] = None,
+    band: Optional[float] = None,
+    max_error: Optional[float] = None,
+    max_tilt: Optional[float] = None,
+    name: Optional[str] = None,
+    progress: Optional[Progress] = None,
+) -> Dict[str, Any]:
+    """The plateaus of ``data`` for its plan: plan, plan_choice, plateaus, findings, report."""
+
+def plans() -> List[str]: ...
+def plan(name_or_toml: str, gravity: Optional[float] = None) -> Plan: ...
+def simulate(
+    plan: str = "centrifuge12",
+    *,
+    seed: int = 1,
+    rate: Optional[float] = None,
+    hold: Optional[float] = None,
+    noise: Optional[float] = None,
+    linear: bool = False,
+    time: bool = True,
+    gravity: Optional[float] = None,
+) -> npt.NDArray[np.float64]:
+    """A simulated campaign: N×4 (t, ux, uy, uz), or N×3 without time."""

@@ -1,0 +1,191 @@
+//! `accelcal.plans()`, `accelcal.plan(...)`, the `Plan` object, and `accelcal.simulate(...)`.
+
+use crate::errors;
+use accelcal::formats::plan_toml::{read_plan_toml, write_plan_toml};
+use accelcal::plan::{PRESET_NAMES, Rig, preset};
+use accelcal::raw::SampleBlock;
+use accelcal::simulate::handheld::{Handheld, HandheldConfig};
+use accelcal::simulate::{Simulation, SimulationConfig};
+use numpy::IntoPyArray;
+use numpy::ndarray::Array2;
+use pyo3::prelude::*;
+
+/// A calibration plan: the rig, the positions and their steps. Pass it as `plan=` or print its
+/// TOML (`to_toml()`) to edit.
+#[derive(Debug)]
+#[pyclass(frozen, module = "accelcal")]
+pub struct Plan {
+    plan: accelcal::Plan,
+}
+
+impl Plan {
+    pub fn toml(&self) -> String {
+        write_plan_toml(&self.plan)
+    }
+}
+
+#[pymethods]
+impl Plan {
+    #[getter]
+    fn name(&self) -> String {
+        self.plan.name.clone()
+    }
+
+    #[getter]
+    fn description(&self) -> String {
+        self.plan.description.clone()
+    }
+
+    /// "centrifuge" or "gravity field".
+    #[getter]
+    fn rig(&self) -> &'static str {
+        match self.plan.rig {
+            Rig::Centrifuge(_) => "centrifuge",
+            Rig::GravityField { .. } => "gravity field",
+        }
+    }
+
+    /// Local gravity (m/s²).
+    #[getter]
+    fn gravity(&self) -> f64 {
+        self.plan.rig.gravity_m_s2()
+    }
+
+    /// The positions' labels.
+    #[getter]
+    fn positions(&self) -> Vec<String> {
+        self.plan.positions.iter().map(|p| p.label.clone()).collect()
+    }
+
+    /// Each position's set points (g).
+    #[getter]
+    fn steps(&self) -> Vec<(String, Vec<f64>)> {
+        self.plan.positions.iter().map(|p| (p.label.clone(), p.steps_g.clone())).collect()
+    }
+
+    /// The plan as TOML (what `accelcal plan show` prints).
+    fn to_toml(&self) -> String {
+        self.toml()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "<accelcal.Plan {} ({}, {} positions, {} steps)>",
+            self.plan.name,
+            self.rig(),
+            self.plan.positions.len(),
+            self.plan.step_count()
+        )
+    }
+}
+
+/// The preset plans' names: centrifuge12 (the paper's), tumble6 (imucal's six positions), free.
+#[pyfunction]
+pub fn plans() -> Vec<&'static str> {
+    PRESET_NAMES.to_vec()
+}
+
+/// A plan: a preset name, a plan TOML file, or plan TOML text; `gravity` (m/s²) overrides the plan's.
+#[pyfunction]
+#[pyo3(signature = (name_or_toml, gravity=None))]
+pub fn plan(name_or_toml: &str, gravity: Option<f64>) -> PyResult<Plan> {
+    let looks_like_toml = name_or_toml.contains('\n') || name_or_toml.trim_start().starts_with('[');
+    if preset(name_or_toml).is_some() || !looks_like_toml {
+        return accelcal_cli::input::load_plan(name_or_toml, gravity)
+            .map(|plan| Plan { plan })
+            .map_err(errors::failure);
+    }
+    let mut plan = read_plan_toml(name_or_toml).map_err(errors::core)?;
+    if let Some(gravity) = gravity {
+        accelcal_cli::input::check_gravity(gravity).map_err(errors::failure)?;
+        plan.rig.set_gravity_m_s2(gravity);
+    }
+    plan.validate().map_err(errors::core)?;
+    Ok(Plan { plan })
+}
+
+/// Samples per block taken from the simulator.
+const BLOCK_SAMPLES: usize = 1 << 16;
+
+/// A simulated campaign under a plan (the paper's sensor by default, with its K2), as the CLI's
+/// `accelcal simulate` writes it: an N×4 array (t in s, ux, uy, uz), or N×3 with `time=False`.
+/// A free plan gives a hand-held session in random orientations.
+#[pyfunction]
+#[pyo3(signature = (plan="centrifuge12", *, seed=1, rate=None, hold=None, noise=None, linear=false, time=true, gravity=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    plan: &str,
+    seed: u64,
+    rate: Option<f64>,
+    hold: Option<f64>,
+    noise: Option<f64>,
+    linear: bool,
+    time: bool,
+    gravity: Option<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let plan = accelcal_cli::input::load_plan(plan, gravity).map_err(errors::failure)?;
+    for (name, value, positive) in [("hold", hold, true), ("noise", noise, false)] {
+        if let Some(value) = value
+            && !(value.is_finite() && (value > 0.0 || (!positive && value == 0.0)))
+        {
+            let domain = if positive { "> 0" } else { "≥ 0" };
+            return Err(errors::message(format!("invalid {name}: must be finite and {domain}, got {value}")));
+        }
+    }
+    if let Some(rate) = rate {
+        accelcal::limits::check_rate("rate", rate).map_err(errors::core)?;
+    }
+    let mut config = SimulationConfig { seed, time_column: time, ..SimulationConfig::default() };
+    if linear {
+        config.model.second_order = None;
+    }
+    if let Some(rate) = rate {
+        config.rate_hz = rate;
+    }
+    if let Some(hold) = hold {
+        config.hold_s = hold;
+        config.rest_s = hold;
+    }
+    if let Some(noise) = noise {
+        config.noise_std = [noise; 3];
+    }
+    let width = if time { 4 } else { 3 };
+    let values = py.detach(|| -> accelcal::Result<Vec<f64>> {
+        let mut block = SampleBlock::default();
+        let mut values = Vec::new();
+        let mut take = |block: &SampleBlock| {
+            for i in 0..block.len() {
+                if time {
+                    values.push(block.time_s.get(i).copied().unwrap_or(0.0));
+                }
+                values.extend(block.channels.iter().map(|c| c[i]));
+            }
+        };
+        if plan.is_free() {
+            let defaults = HandheldConfig::default();
+            let mut handheld = Handheld::new(&HandheldConfig {
+                model: config.model.clone(),
+                noise_std: noise.map_or(defaults.noise_std, |n| [n; 3]),
+                rate_hz: rate.unwrap_or(defaults.rate_hz),
+                hold_s: hold.unwrap_or(defaults.hold_s),
+                seed,
+                time_column: time,
+                ..defaults
+            })?;
+            while handheld.fill_block(&mut block, BLOCK_SAMPLES) {
+                take(&block);
+            }
+        } else {
+            let mut simulation = Simulation::new(&plan, &config)?;
+            while simulation.fill_block(&mut block, BLOCK_SAMPLES) {
+                take(&block);
+            }
+        }
+        Ok(values)
+    });
+    let values = values.map_err(errors::core)?;
+    let rows = values.len() / width;
+    let array = Array2::from_shape_vec((rows, width), values).map_err(|e| errors::message(e.to_string()))?;
+    Ok(array.into_pyarray(py).into_any())
+}

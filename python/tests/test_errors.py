@@ -1,0 +1,139 @@
+"""Bad input raises, with the core's message; nothing is returned, nothing panics, no NaN comes out.
+The GIL is released while a log is calibrated, and `progress=` is called as it is read."""
+
+import threading
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import accelcal
+
+
+def check_raises(kind, pattern, data, **options):
+    with pytest.raises(kind, match=pattern) as raised:
+        accelcal.calibrate(data, **options)
+    return str(raised.value)
+
+
+def test_errors_are_value_errors():
+    assert issubclass(accelcal.AccelcalError, ValueError)
+    assert issubclass(accelcal.RefusedError, accelcal.AccelcalError)
+
+
+def test_wrong_plan_is_refused_naming_the_plan_to_try(logs):
+    message = check_raises(accelcal.RefusedError, "tumble6", logs["centrifuge"], plan="tumble6")
+    assert 'plan="centrifuge12"' in message
+    message = check_raises(accelcal.RefusedError, "centrifuge12", logs["tumble"], plan="centrifuge12")
+    assert 'plan="tumble6"' in message
+
+
+def test_wrong_plan_for_an_array_is_refused(logs):
+    array = np.loadtxt(logs["tumble"], delimiter=",", skiprows=1)
+    check_raises(accelcal.RefusedError, "tumble6", array, plan="centrifuge12")
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_value_names_the_row(logs, bad):
+    array = np.loadtxt(logs["centrifuge"], delimiter=",", skiprows=1)
+    array[12345, 2] = bad
+    message = check_raises(accelcal.AccelcalError, "row 12345", array, plan="centrifuge12")
+    assert "not a finite number" in message and '"y"' in message
+
+
+def test_time_going_back_names_the_row(logs):
+    array = np.loadtxt(logs["centrifuge"], delimiter=",", skiprows=1)
+    array[500, 0] = array[498, 0]
+    array[501, 0] = 0.0
+    check_raises(accelcal.AccelcalError, "row 501.*time goes back", array, plan="centrifuge12")
+
+
+def test_non_finite_dataframe_value_names_the_row_and_column():
+    frame = pd.DataFrame({"part": ["x_p"] * 4, "acc_x": [1.0, 2.0, float("nan"), 1.0], "acc_y": 0.0, "acc_z": 0.0})
+    check_raises(accelcal.AccelcalError, 'row 2, column "acc_x"', frame, label="part", method="ferraris")
+
+
+def test_bad_shapes_and_types():
+    check_raises(accelcal.AccelcalError, "N×3", np.zeros((10, 5)), plan="tumble6")
+    check_raises(accelcal.AccelcalError, "two-dimensional", np.zeros(10), plan="tumble6")
+    check_raises(accelcal.AccelcalError, "0 rows", np.zeros((0, 3)), plan="tumble6", rate=100)
+    check_raises(accelcal.AccelcalError, "data must be", 42)
+    check_raises(accelcal.AccelcalError, "empty", [])
+
+
+def test_bad_options_name_the_keyword(logs):
+    path = logs["centrifuge"]
+    check_raises(accelcal.AccelcalError, "method", path, method="newton")
+    check_raises(accelcal.AccelcalError, "rails", path, plan="centrifuge12", rails=(1.0, 0.0))
+    check_raises(accelcal.AccelcalError, "max_error", path, plan="centrifuge12", max_error=-1.0)
+    check_raises(accelcal.AccelcalError, "gravity", path, plan="centrifuge12", gravity=float("nan"))
+    check_raises(accelcal.AccelcalError, "neither a preset", path, plan="no-such-plan")
+    check_raises(accelcal.AccelcalError, "exclude", path, plan="centrifuge12", exclude=["99:20"])
+    check_raises(accelcal.AccelcalError, "label", pd.DataFrame({"a": [1.0]}), label="part")
+
+
+def test_missing_and_malformed_files(tmp_path):
+    check_raises(accelcal.AccelcalError, "cannot open", tmp_path / "missing.csv", plan="tumble6")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,ux,uy,uz\n0,1,2,3\n0.001,1,x,3\n")
+    check_raises(accelcal.AccelcalError, "line 3", bad, plan="tumble6")
+
+
+def test_calibration_json_refuses_garbage():
+    with pytest.raises(accelcal.AccelcalError):
+        accelcal.Calibration.from_json('{"format": "accelcal-calibration", "version": 2}')
+
+
+def test_no_nan_comes_out(logs):
+    calibration = accelcal.calibrate(logs["centrifuge"], plan="centrifuge12")
+    values = [calibration.bias, calibration.matrix, calibration.k2, calibration.covariance, list(calibration.u.values())]
+    assert all(np.isfinite(np.asarray(v, dtype=float)).all() for v in values)
+    with pytest.raises(accelcal.AccelcalError, match="row 1"):
+        calibration.compensate(np.array([[1.0, 2.0, 3.0], [np.nan, 0.0, 0.0]]))
+
+
+def test_gil_is_released_while_calibrating(logs):
+    # A Python thread counts while a raw log is read and fitted; with the GIL held it could not.
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.001)
+
+    thread = threading.Thread(target=count)
+    thread.start()
+    time.sleep(0.05)
+    start = time.perf_counter()
+    accelcal.calibrate(logs["centrifuge"], plan="centrifuge12")
+    end = time.perf_counter()
+    stop.set()
+    thread.join()
+    during = [t for t in ticks if start < t < end]
+    assert end - start > 0.05
+    assert len(during) >= 10, f"{len(during)} ticks in {end - start:.3f} s"
+
+
+def test_progress_is_called_with_rows_and_bytes(logs):
+    calls = []
+    array = np.loadtxt(logs["centrifuge"], delimiter=",", skiprows=1)
+    accelcal.calibrate(array, plan="centrifuge12", progress=lambda done, total: calls.append((done, total)))
+    assert calls and calls[-1] == (len(array), len(array))
+    assert all(a[0] <= b[0] for a, b in zip(calls, calls[1:]))
+    calls.clear()
+    size = logs["centrifuge"].stat().st_size
+    accelcal.calibrate(logs["centrifuge"], plan="centrifuge12", progress=lambda done, total: calls.append((done, total)))
+    assert calls and calls[-1] == (size, size)
+
+
+def test_progress_exception_stops_the_work(logs):
+    class Stop(Exception):
+        pass
+
+    def stop(done, total):
+        raise Stop(f"{done} of {total}")
+
+    with pytest.raises(Stop):
+        accelcal.calibrate(logs["centrifuge"], plan="centrifuge12", progress=stop)
