@@ -44,9 +44,8 @@ def test_non_finite_value_names_the_row(logs, bad):
 
 def test_time_going_back_names_the_row(logs):
     array = np.loadtxt(logs["centrifuge"], delimiter=",", skiprows=1)
-    array[500, 0] = array[498, 0]
-    array[501, 0] = 0.0
-    check_raises(accelcal.AccelcalError, "row 501.*time goes back", array, plan="centrifuge12")
+    array[500, 0] = array[499, 0] - 0.25
+    check_raises(accelcal.AccelcalError, 'row 500, column "time_s": the time goes back', array, plan="centrifuge12")
 
 
 def test_non_finite_dataframe_value_names_the_row_and_column():
