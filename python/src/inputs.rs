@@ -51,9 +51,8 @@ impl Source<'_> {
                     3 => ["x", "y", "z"].map(String::from).to_vec(),
                     _ => ["time_s", "x", "y", "z"].map(String::from).to_vec(),
                 };
-                let columns = (0..view.ncols())
-                    .map(|j| Column::Numbers(view.index_axis_move(Axis(1), j)))
-                    .collect();
+                let columns =
+                    (0..view.ncols()).map(|j| Column::Numbers(view.index_axis_move(Axis(1), j))).collect();
                 Some(Samples { name: name.clone(), names, columns, rows: view.nrows() })
             }
             Source::Frame { name, names, columns, rows } => Some(Samples {

@@ -9,6 +9,10 @@
 //! 4. Times `polars.read_csv` on the same file, on one thread (`POLARS_MAX_THREADS=1`) and on all, when
 //!    `python3` can import polars (it says so when it cannot), and prints the pipeline/polars ratios
 //!    next to the targets of issue 12.
+//! 5. Installs the Python package (`pip install ./python` into the venv of `cargo xtask test --only
+//!    python`) and times `accelcal.calibrate(path, plan="centrifuge12")` against `accelcal calibrate
+//!    --json` on the same file, run by run in turn (issue 17: at most 1.15×), and accelcal's ferraris
+//!    fit of imucal's labelled session as a DataFrame against imucal's own `FerrarisCalibration`.
 //!
 //! Prints MB/s (10⁶ bytes per second of wall time) and the peak resident set of each step; for the
 //! in-process steps also MB per CPU second, which a busy machine disturbs less than wall time. Every
@@ -178,6 +182,7 @@ pub fn run(args: &[String]) -> Outcome {
         [Some(Err(reason)), _] | [_, Some(Err(reason))] => println!("  polars not measured: {reason}"),
         _ => println!("  polars not measured"),
     }
+    python_against_cli(&root, &cli, &log_text)?;
     println!("\ntargets of issue 12:");
     println!(
         "  parse on one thread {parse_one_thread:.0} MB/s (target 1000): {}",
@@ -315,4 +320,88 @@ fn measure(program: &Path, args: &[&str], env: Option<(&str, &str)>) -> Result<M
     let seconds = start.elapsed().as_secs_f64();
     let stderr = stderr_reader.and_then(|thread| thread.join().ok()).unwrap_or_default();
     Ok(Measured { success: status.success(), seconds, cpu_seconds, peak_rss_kib, stderr })
+}
+
+/// Times one `accelcal.calibrate` of `path` inside Python (after the import), the best of the runs
+/// asked; with `imucal`, instead times accelcal's ferraris fit of imucal's session as a DataFrame and
+/// imucal's `FerrarisCalibration` on the same frame (best of 20 each).
+const PYTHON_SCRIPT: &str = "import sys, time\n\
+import accelcal\n\
+if sys.argv[1] == 'imucal':\n    \
+    import pandas\n    \
+    from imucal import FerrarisCalibration, ferraris_regions_from_df\n    \
+    frame = pandas.read_csv(sys.argv[2])\n    \
+    def ours():\n        \
+        accelcal.calibrate(frame, label='part', method='ferraris', gravity=9.81, unit='a.u.')\n    \
+    def theirs():\n        \
+        regions = ferraris_regions_from_df(frame.set_index('part'))\n        \
+        FerrarisCalibration(grav=9.81).compute(regions, sampling_rate_hz=204.8, from_acc_unit='a.u.', from_gyr_unit='a.u.')\n    \
+    for f in (ours, theirs):\n        \
+        best = None\n        \
+        for _ in range(20):\n            \
+            start = time.perf_counter(); f(); seconds = time.perf_counter() - start\n            \
+            best = seconds if best is None or seconds < best else best\n        \
+        print(best)\n\
+else:\n    \
+    start = time.perf_counter()\n    \
+    accelcal.calibrate(sys.argv[2], plan='centrifuge12')\n    \
+    print(time.perf_counter() - start)\n";
+
+/// The Python package against the CLI on the same log, in turns, and against imucal on its session.
+fn python_against_cli(root: &Path, cli: &Path, log: &str) -> Outcome {
+    println!("\nPython package (accelcal.calibrate, timed inside Python after the import):");
+    let venv = crate::test::python_venv(root)?;
+    crate::tools::step(
+        "pip install ./python (maturin, release)",
+        Command::new(venv.join("bin").join("pip")).current_dir(root).args([
+            "install",
+            "--quiet",
+            "--force-reinstall",
+            "--no-deps",
+            "./python",
+        ]),
+    )?;
+    let python = venv.join("bin").join("python");
+    let run_python = |args: &[&str]| -> Result<Vec<f64>, String> {
+        let output = Command::new(&python)
+            .args(["-c", PYTHON_SCRIPT])
+            .args(args)
+            .output()
+            .map_err(|e| format!("{}: {e}", python.display()))?;
+        if !output.status.success() {
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            return Err(format!("python {args:?} failed: {}", stderr.lines().last().unwrap_or("")));
+        }
+        Ok(String::from_utf8_lossy(&output.stdout).lines().filter_map(|l| l.trim().parse().ok()).collect())
+    };
+    // The CLI with --json hashes the source as the package does; both write nothing to disk.
+    let cli_args = ["calibrate", log, "--plan", "centrifuge12", "--json", "--quiet"];
+    let (mut best_cli, mut best_python) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..RUNS {
+        let run = measure(cli, &cli_args, None)?;
+        if !run.success {
+            return Err(format!("accelcal calibrate failed: {}", run.stderr));
+        }
+        best_cli = best_cli.min(run.seconds);
+        let seconds = run_python(&["log", log])?.first().copied().ok_or("python printed no time")?;
+        best_python = best_python.min(seconds);
+    }
+    let ratio = best_python / best_cli;
+    println!("  accelcal calibrate --json (CLI process) : {best_cli:.2} s");
+    println!("  accelcal.calibrate(path) (Python)       : {best_python:.2} s");
+    println!(
+        "  ratio Python / CLI: {ratio:.3}x (must show at most 1.15x): {}",
+        if ratio <= 1.15 { "met" } else { "not met" }
+    );
+    let session = root.join("tests").join("data").join("imucal").join("annotated_session.csv");
+    match run_python(&["imucal", &session.to_string_lossy()])?.as_slice() {
+        [ours, theirs] => println!(
+            "  imucal's session as a DataFrame, ferraris: accelcal {:.2} ms, imucal FerrarisCalibration {:.2} ms ({:.1}x)",
+            ours * 1e3,
+            theirs * 1e3,
+            theirs / ours
+        ),
+        _ => println!("  imucal not measured: the script printed no times"),
+    }
+    Ok(())
 }
