@@ -49,7 +49,8 @@ class Calibration:
         """Standard uncertainties by parameter name (U0x, k_xx, k_yx, ..., k2_x)."""
     @property
     def budget(self) -> Optional[Dict[str, Any]]:
-        """The GUM uncertainty budget, as in the calibration JSON."""
+        """The GUM uncertainty budget: the JSON's uncertainty_scope, uncertainty_budget,
+        coverage_factor, expanded, parameter_names and covariance."""
     @property
     def fit(self) -> Optional[Dict[str, Any]]:
         """The fit summary, as in the calibration JSON."""

@@ -207,7 +207,7 @@ pub fn plateaus_of(
 }
 
 /// A flag that does nothing for this kind of input is an error naming it.
-fn refuse_unused_flags(kind: DataKind, read: &ReadArgs, detect: &DetectArgs) -> CliResult {
+pub fn refuse_unused_flags(kind: DataKind, read: &ReadArgs, detect: &DetectArgs) -> CliResult {
     let unused: Vec<&str> = match kind {
         DataKind::PlateauTable => read.given().into_iter().chain(detect.given()).collect(),
         // Samples are averaged per label: nothing is detected or assigned.

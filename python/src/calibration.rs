@@ -58,6 +58,16 @@ fn written(py: Python<'_>, text: String, path: Option<PathBuf>) -> PyResult<Opti
     }
 }
 
+/// The members of the calibration JSON that the budget writes.
+const BUDGET_MEMBERS: [&str; 6] = [
+    "uncertainty_scope",
+    "uncertainty_budget",
+    "coverage_factor",
+    "expanded",
+    "parameter_names",
+    "covariance",
+];
+
 #[pymethods]
 impl Calibration {
     /// The bias U0 (output unit), x y z.
@@ -114,10 +124,21 @@ impl Calibration {
         Ok(out)
     }
 
-    /// The GUM uncertainty budget (the calibration JSON's `budget`), or None.
+    /// The GUM uncertainty budget, or None: the calibration JSON's members `uncertainty_scope`
+    /// (what it covers), `uncertainty_budget` (each parameter's components), `coverage_factor`,
+    /// `expanded`, `parameter_names` and `covariance`, in one dict.
     #[getter]
-    fn budget<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
-        self.json_member(py, "budget")
+    fn budget<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        if self.record.extras.budget.is_none() {
+            return Ok(None);
+        }
+        let out = PyDict::new(py);
+        for member in BUDGET_MEMBERS {
+            if let Some(value) = self.json_member(py, member)? {
+                out.set_item(member, value)?;
+            }
+        }
+        Ok(Some(out))
     }
 
     /// The fit summary (the calibration JSON's `fit`): residual rms, χ² per degree of freedom,

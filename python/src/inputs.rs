@@ -10,7 +10,8 @@ use accelcal::export::svg::EnvelopeTrace;
 use accelcal::record::{CalibrationRecord, DataSet};
 use accelcal_cli::commands::calibrate::{self as cli, Args};
 use accelcal_cli::failure::{CliResult, Failure};
-use accelcal_cli::pipeline::session_of;
+use accelcal_cli::input::DataKind;
+use accelcal_cli::pipeline::{refuse_unused_flags, session_of};
 use numpy::ndarray::Axis;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -279,6 +280,9 @@ fn read_item(
             Read { data: found.data, envelope: found.envelope, report: found.report }
         }
         Prepared::Samples(samples) => {
+            // As for a file: a flag with no effect on this kind of data is an error naming it.
+            let kind = if args.label.is_some() { DataKind::Labelled } else { DataKind::Raw };
+            refuse_unused_flags(kind, &args.log.read, &args.log.detect)?;
             let spec = args.plan.spec(plan)?;
             let session = session_of(&spec, &args.log.read, args.label.as_deref(), &args.log.detect)?;
             let mut tell = |done, total| progress.tell(done, total);

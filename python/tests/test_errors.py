@@ -136,3 +136,37 @@ def test_progress_exception_stops_the_work(logs):
 
     with pytest.raises(Stop):
         accelcal.calibrate(logs["centrifuge"], plan="centrifuge12", progress=stop)
+
+
+def test_flags_without_effect_on_labelled_samples_are_refused():
+    frame = pd.DataFrame({"part": ["x_p"] * 4, "acc_x": 1.0, "acc_y": 0.0, "acc_z": 0.0})
+    check_raises(accelcal.AccelcalError, "max_error has no effect on a labelled log", frame, label="part", max_error=0.1)
+
+
+def test_missing_label_names_the_row():
+    frame = pd.DataFrame({"part": ["x_p", None, "x_p"], "acc_x": 1.0, "acc_y": 0.0, "acc_z": 0.0})
+    check_raises(accelcal.AccelcalError, "row 1: the sample has no label", frame, label="part", method="ferraris")
+
+
+def test_other_dtypes_are_converted(logs):
+    array = np.loadtxt(logs["centrifuge"], delimiter=",", skiprows=1)
+    as_float32 = accelcal.calibrate(array.astype(np.float32), plan="centrifuge12")
+    assert as_float32.plan == "centrifuge12" and np.all(np.isfinite(as_float32.bias))
+
+
+def test_ctrl_c_interrupts_the_work(logs):
+    import _thread
+
+    timer = threading.Timer(0.05, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        accelcal.calibrate(logs["centrifuge"], plan="centrifuge12")
+    timer.join()
+
+
+def test_detect_on_an_array_refuses_a_wrong_plan(logs):
+    array = np.loadtxt(logs["tumble"], delimiter=",", skiprows=1)
+    found = accelcal.detect(array, plan="tumble6")
+    assert found["plan"] == "tumble6" and len(found["plateaus"]) == 6
+    with pytest.raises(accelcal.RefusedError):
+        accelcal.detect(array, plan="centrifuge12")
