@@ -111,8 +111,47 @@ impl Options {
                 let text = error.to_string();
                 let first = text.split("\n\n").next().unwrap_or(&text).trim();
                 let first = first.strip_prefix("error: ").unwrap_or(first);
-                Err(errors::message(errors::pythonic(&first.replace('\'', "\""))))
+                let lines: Vec<&str> = first.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+                let text = without_value_names(&lines.join("; ").replace('\'', "\""));
+                Err(errors::message(errors::pythonic(&text)))
             }
         }
+    }
+}
+
+/// clap's message without the value names of flags (`--model <MODEL>` reads `--model`).
+fn without_value_names(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find(" <") {
+        let after = &rest[start + 2..];
+        match after.find('>') {
+            Some(end)
+                if end > 0 && after[..end].chars().all(|c| c.is_ascii_uppercase() || "_:,.|".contains(c)) =>
+            {
+                out.push_str(&rest[..start]);
+                rest = &after[end + 1..];
+            }
+            _ => {
+                out.push_str(&rest[..start + 2]);
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::without_value_names;
+
+    #[test]
+    fn value_names_are_left_out() {
+        assert_eq!(
+            without_value_names("invalid value \"cubic\" for \"--model <MODEL>\"; [possible values: a, b]"),
+            "invalid value \"cubic\" for \"--model\"; [possible values: a, b]"
+        );
+        assert_eq!(without_value_names("a < b <c>"), "a < b <c>");
     }
 }

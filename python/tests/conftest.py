@@ -41,18 +41,20 @@ def cli():
 @pytest.fixture(scope="session")
 def logs(tmp_path_factory, cli):
     """Raw logs simulated by the CLI: a centrifuge12 campaign (with time, and without at 1000 Hz), a
-    second one with another seed, a tumble6 session, and the plateau table the CLI detects in the first."""
+    second one with another seed, a tumble6 session, a hand-held (free) session, and the plateau table the CLI detects in the first."""
     root = tmp_path_factory.mktemp("logs")
     paths = {
         "centrifuge": root / "centrifuge12.csv",
         "centrifuge_seed2": root / "centrifuge12_seed2.csv",
         "no_time": root / "centrifuge12_no_time.csv",
         "tumble": root / "tumble6.csv",
+        "handheld": root / "free.csv",
         "table": root / "plateaus.csv",
     }
     cli("simulate", "--plan", "centrifuge12", "-o", paths["centrifuge"], "-q")
     cli("simulate", "--plan", "centrifuge12", "--seed", "2", "-o", paths["centrifuge_seed2"], "-q")
     cli("simulate", "--plan", "centrifuge12", "--no-time", "-o", paths["no_time"], "-q")
     cli("simulate", "--plan", "tumble6", "-o", paths["tumble"], "-q")
+    cli("simulate", "--plan", "free", "-o", paths["handheld"], "-q")
     cli("detect", paths["centrifuge"], "--plan", "centrifuge12", "-o", paths["table"], "-q")
     return paths

@@ -27,6 +27,11 @@ def test_path_objects_and_recognised_plan_equal_cli(cli, logs):
     assert '"plan_choice"' in text
 
 
+def test_handheld_ellipsoid_fit_equals_cli(cli, logs):
+    path = logs["handheld"]
+    check_like_cli(cli, [path, "--plan", "free", "--method", "ellipsoid"], data=path, plan="free", method="ellipsoid")
+
+
 def test_plateau_table_equals_cli(cli, logs):
     path = logs["table"]
     check_like_cli(cli, [path, "--plan", "centrifuge12", "--method", "paper"], data=path, plan="centrifuge12", method="paper")

@@ -64,6 +64,10 @@ def test_bad_shapes_and_types():
 def test_bad_options_name_the_keyword(logs):
     path = logs["centrifuge"]
     check_raises(accelcal.AccelcalError, "method", path, method="newton")
+    check_raises(
+        accelcal.AccelcalError, r'^invalid value "cubic" for "model"; \[possible values: auto, linear, quadratic\]$',
+        path, model="cubic",
+    )
     check_raises(accelcal.AccelcalError, "rails", path, plan="centrifuge12", rails=(1.0, 0.0))
     check_raises(accelcal.AccelcalError, "max_error", path, plan="centrifuge12", max_error=-1.0)
     check_raises(accelcal.AccelcalError, "gravity", path, plan="centrifuge12", gravity=float("nan"))
