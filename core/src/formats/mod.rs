@@ -36,9 +36,11 @@ macro_rules! twin_structs {
 }
 
 pub mod calibration_json;
+pub mod history_json;
 pub mod imucal_json;
 pub mod permalink;
 pub mod plan_toml;
 pub mod plateau_csv;
+pub mod tolerance_toml;
 #[cfg(any(feature = "simulate", test))]
 pub mod truth_json;

@@ -23,6 +23,7 @@
 mod adapters;
 pub mod backend;
 mod comparison;
+pub mod drift;
 mod envelope;
 mod fit;
 mod orientation;
