@@ -55,6 +55,25 @@ pub fn identity(extras: &CalibrationExtras) -> Result<(String, Date)> {
     Ok((serial.to_string(), date))
 }
 
+/// A stored record's document read: a version 2 calibration JSON with `meta.serial` and `meta.date`.
+/// Returns the calibration, its extras, the serial and the date.
+pub fn read_record(text: &str) -> Result<(Calibration, CalibrationExtras, String, Date)> {
+    #[derive(serde::Deserialize)]
+    struct Version {
+        version: u64,
+    }
+    let (calibration, extras) = crate::formats::calibration_json::read_calibration_record(text)?;
+    let version: Version = serde_json::from_str(text).map_err(|e| Error::Format(e.to_string()))?;
+    if version.version != 2 {
+        return Err(Error::invalid(
+            "version",
+            format!("a record must be a version 2 calibration JSON, this one is version {}", version.version),
+        ));
+    }
+    let (serial, date) = identity(&extras)?;
+    Ok((calibration, extras, serial, date))
+}
+
 /// The sensor model a calibration names (`meta.sensor`, else `meta.model`).
 pub fn sensor_model(extras: &CalibrationExtras) -> Option<&str> {
     extras
