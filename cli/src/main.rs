@@ -49,6 +49,8 @@ enum Command {
     Plan(commands::plan::Args),
     /// Convert a calibration to other formats (imucal JSON, C header, HTML report).
     Export(commands::export::Args),
+    /// The calibration record store: add, list, show, verify, export, and a static site of it.
+    History(commands::history::Args),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +63,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Plan(args) => commands::plan::run(args),
         Command::Export(args) => commands::export::run(args),
+        Command::History(args) => commands::history::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -97,6 +97,11 @@ pub struct Args {
     pub log: LogArgs,
     #[command(flatten)]
     pub exports: ExportArgs,
+    /// Add the calibration to the record store (needs --meta serial=… --meta date=…).
+    #[arg(long)]
+    pub record: bool,
+    #[command(flatten)]
+    pub store: crate::commands::history::StoreArgs,
 }
 
 fn parse_rails(text: &str) -> CliResult<[f64; 2]> {
@@ -172,7 +177,7 @@ fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
 
 /// Whether the run writes a calibration (file, JSON on stdout or certificate), which names its source by hash.
 fn writes_calibration(args: &Args) -> bool {
-    args.output.is_some() || args.json || args.exports.certificate.is_some()
+    args.output.is_some() || args.json || args.exports.certificate.is_some() || args.record
 }
 
 fn choice_document(choice: &Option<PlanChoice>) -> Option<PlanChoiceDocument> {
@@ -257,6 +262,9 @@ fn finish(args: &Args, extras: &CalibrationExtras, report: &Report<'_>, tail: &s
         note(args.log.quiet, &format!("wrote {}", path.display()));
     }
     args.exports.write_with(calibration, extras, report, args.log.quiet)?;
+    if args.record {
+        crate::commands::history::record_calibration(&args.store, &json, &calibration.source, args.log.quiet)?;
+    }
     if args.json {
         print(&json)
     } else {

@@ -8,6 +8,8 @@ pub mod compensated_csv;
 pub mod escape;
 pub mod format;
 #[cfg(feature = "plots")]
+pub mod history_site;
+#[cfg(feature = "plots")]
 pub mod html_report;
 pub mod parameters;
 #[cfg(feature = "plots")]

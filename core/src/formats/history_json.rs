@@ -244,3 +244,35 @@ pub fn to_json<T: Serialize>(document: &T) -> String {
         Err(error) => format!("{{\"error\": \"{error}\"}}\n"),
     }
 }
+
+/// One stored record in an export.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordDocument {
+    pub id: i64,
+    pub serial: String,
+    pub date: String,
+    pub sha256: String,
+    pub source_sha256: Option<String>,
+    pub added_at: String,
+    pub added_by: String,
+    pub supersedes: Option<i64>,
+    pub reason: Option<String>,
+    /// The calibration JSON, as stored.
+    pub document: String,
+}
+
+/// `accelcal history export`: every sensor's history and every record, superseded ones too.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HistoryExportDocument {
+    /// `accelcal-history`.
+    pub format: String,
+    pub version: u64,
+    pub today: String,
+    pub sensors: Vec<SensorDocument>,
+    pub records: Vec<RecordDocument>,
+}
+
+/// Value of an export's `"format"`.
+pub const EXPORT_FORMAT: &str = "accelcal-history";
