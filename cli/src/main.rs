@@ -49,6 +49,8 @@ enum Command {
     Plan(commands::plan::Args),
     /// Convert a calibration to other formats (imucal JSON, C header, HTML report).
     Export(commands::export::Args),
+    /// Calibrate many files, each on its own, in parallel; one summary line per file.
+    Batch(commands::batch::BatchArgs),
     /// The calibration record store: add, list, show, verify, export, and a static site of it.
     History(commands::history::Args),
 }
@@ -64,6 +66,7 @@ fn main() -> ExitCode {
         Command::Plan(args) => commands::plan::run(args),
         Command::Export(args) => commands::export::run(args),
         Command::History(args) => commands::history::run(args),
+        Command::Batch(args) => commands::batch::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

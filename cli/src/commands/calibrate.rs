@@ -190,7 +190,44 @@ pub fn run(args: &Args) -> CliResult {
     if args.data.len() > 1 {
         return run_joint(args);
     }
-    let (path, found) = read_data(args, &args.data[0])?;
+    let OneFile { path, found, solution, calibration: budgeted, extras, warnings } =
+        calibrate_file(args, &args.data[0])?;
+    let calibration = &budgeted;
+    let files = [file_label(&path, &found, false)];
+    let mut envelope = found.envelope.clone();
+    if let Some(trace) = &mut envelope {
+        trace.output_unit = calibration.output_unit.clone();
+    }
+    let report = Report {
+        plateaus: &found.plateaus,
+        residuals: Some(&solution.residuals),
+        warnings: &warnings,
+        files: &files,
+        envelope: envelope.as_ref(),
+        budget: extras.budget.as_ref(),
+        ..Report::new(calibration)
+    };
+    let tail = match &found.plan_choice {
+        Some(choice) => format!("\nplan {} recognised: {}\n", choice.plan.name, choice.reason),
+        None => String::new(),
+    };
+    finish(args, &extras, &report, &tail)
+}
+
+/// One data file calibrated: the calibration with its budget and extras, as `run` prints and writes
+/// it (and `batch` records it).
+pub struct OneFile {
+    pub path: PathBuf,
+    pub found: Plateaus,
+    pub solution: accelcal::solve::Solution,
+    pub calibration: accelcal::solve::Calibration,
+    pub extras: CalibrationExtras,
+    pub warnings: Vec<String>,
+}
+
+/// Reads and fits one data file (`data`, maybe `FILE@PLAN`) with `args`' options.
+pub fn calibrate_file(args: &Args, data: &str) -> CliResult<OneFile> {
+    let (path, found) = read_data(args, data)?;
     let plan = found.plan.clone();
     let mut options = solve_options(args, display(&path))?;
     options.exclude = args.exclude.iter().map(|text| parse_exclude(&plan, text)).collect::<CliResult<_>>()?;
@@ -218,26 +255,7 @@ pub fn run(args: &Args) -> CliResult {
     extras.provenance = Provenance { plan_choice: choice_document(&found.plan_choice), sources: Vec::new() };
     solution.calibration.warnings = warnings.clone();
     budgeted.warnings = warnings.clone();
-    let calibration = &budgeted;
-    let files = [file_label(&path, &found, false)];
-    let mut envelope = found.envelope.clone();
-    if let Some(trace) = &mut envelope {
-        trace.output_unit = calibration.output_unit.clone();
-    }
-    let report = Report {
-        plateaus: &found.plateaus,
-        residuals: Some(&solution.residuals),
-        warnings: &warnings,
-        files: &files,
-        envelope: envelope.as_ref(),
-        budget: extras.budget.as_ref(),
-        ..Report::new(calibration)
-    };
-    let tail = match &found.plan_choice {
-        Some(choice) => format!("\nplan {} recognised: {}\n", choice.plan.name, choice.reason),
-        None => String::new(),
-    };
-    finish(args, &extras, &report, &tail)
+    Ok(OneFile { path, found, solution, calibration: budgeted, extras, warnings })
 }
 
 /// A data file as the report names it: with the plan recognised for it and why, or (`name_plan`) the
@@ -263,7 +281,12 @@ fn finish(args: &Args, extras: &CalibrationExtras, report: &Report<'_>, tail: &s
     }
     args.exports.write_with(calibration, extras, report, args.log.quiet)?;
     if args.record {
-        crate::commands::history::record_calibration(&args.store, &json, &calibration.source, args.log.quiet)?;
+        crate::commands::history::record_calibration(
+            &args.store,
+            &json,
+            &calibration.source,
+            args.log.quiet,
+        )?;
     }
     if args.json {
         print(&json)

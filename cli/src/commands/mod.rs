@@ -1,5 +1,6 @@
 //! One module per subcommand: its clap arguments and its `run`.
 
+pub mod batch;
 pub mod calibrate;
 pub mod compensate;
 pub mod detect;
