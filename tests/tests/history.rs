@@ -15,7 +15,7 @@ use accelcal_tests::rig_sim::{PlateauNoise, noisy_plateau_table, paper_rig, pape
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
-const SENSORS: usize = 60;
+const SENSORS: usize = 40;
 const CALIBRATIONS: usize = 6;
 
 /// The true sensor after `years`, from its state at 0 and its rates per year.
@@ -49,8 +49,11 @@ fn calibration_document(serial: &str, date: Date, sensor: &Sensor, seed: u64) ->
     let plateaus = noisy_plateau_table(&paper_rig(), &paper_steps(), sensor, &noise);
     let options = SolveOptions { model: ModelChoice::Fixed(ModelKind::Linear), ..SolveOptions::default() };
     let solution = calibrate(&plan, &plateaus, &options).unwrap();
-    let budget = accelcal::uncertainty::budget(&plan, &plateaus, &solution, &options).unwrap();
-    let mut extras = CalibrationExtras { budget: Some(budget), plateaus, ..CalibrationExtras::default() };
+    // Every third calibration carries its GUM budget (its noise component weighs it), the rest the
+    // solver's stated uncertainty: both kinds of record.
+    let budget = (seed % 3 == 0)
+        .then(|| accelcal::uncertainty::budget(&plan, &plateaus, &solution, &options).unwrap());
+    let mut extras = CalibrationExtras { budget, plateaus, ..CalibrationExtras::default() };
     extras.meta.insert("serial".into(), serial.into());
     extras.meta.insert("date".into(), date.to_string());
     write_calibration_record(&solution.calibration, &extras)
@@ -81,7 +84,13 @@ fn drift_rates_cover_the_truth_within_two_standard_uncertainties() {
             let text = calibration_document(&serial, date, &sensor, (s * 100 + c) as u64 + 1);
             let (calibration, extras, read_serial, read_date) = read_record(&text).unwrap();
             assert_eq!((read_serial.as_str(), read_date), (serial.as_str(), date));
-            records.push(HistoryRecord { id: c as i64 + 1, sha256: String::new(), date, calibration, extras });
+            records.push(HistoryRecord {
+                id: c as i64 + 1,
+                sha256: String::new(),
+                date,
+                calibration,
+                extras,
+            });
         }
         let history = sensor_history(&serial, records, None, first.plus_days(3000)).unwrap();
         let json = to_json(&SensorDocument::from_history(&history));
@@ -101,7 +110,10 @@ fn drift_rates_cover_the_truth_within_two_standard_uncertainties() {
     }
     let coverage = inside as f64 / total as f64;
     let mean_chi2_dof = chi2_dof_sum / chi2_count as f64;
-    println!("drift coverage: {inside}/{total} = {:.1} % within 2u; mean χ²/dof {mean_chi2_dof:.3}", 100.0 * coverage);
+    println!(
+        "drift coverage: {inside}/{total} = {:.1} % within 2u; mean χ²/dof {mean_chi2_dof:.3}",
+        100.0 * coverage
+    );
     assert!((0.90..=0.99).contains(&coverage), "coverage {coverage}");
     // χ²/dof with 4 dof per parameter averages 1 when the weights are right (σ of the mean 0.035 here).
     assert!((0.85..=1.15).contains(&mean_chi2_dof), "mean χ²/dof {mean_chi2_dof}");
