@@ -140,6 +140,14 @@ impl RecordStore for PgStore {
         let fail =
             |e: postgres::Error| StoreError(format!("{name}: adding a record of {}: {e}", record.serial));
         let mut transaction = self.client.transaction().map_err(fail)?;
+        // Checked first so that a duplicate uses no id (a sequence value taken is never given back),
+        // and ids run as SQLite's do; the ON CONFLICT below settles a race with another writer.
+        if let Some(row) = transaction
+            .query_opt("SELECT id FROM records WHERE sha256 = $1", &[&record.sha256])
+            .map_err(fail)?
+        {
+            return Ok(Added::Duplicate(row.get(0)));
+        }
         if let Some((target, _)) = &record.supersedes {
             if transaction
                 .query_opt("SELECT id FROM records WHERE id = $1 FOR UPDATE", &[target])

@@ -51,7 +51,8 @@ fn calibration_document(serial: &str, date: Date, sensor: &Sensor, seed: u64) ->
     let solution = calibrate(&plan, &plateaus, &options).unwrap();
     // Every third calibration carries its GUM budget (its noise component weighs it), the rest the
     // solver's stated uncertainty: both kinds of record.
-    let budget = (seed % 3 == 0)
+    let budget = seed
+        .is_multiple_of(3)
         .then(|| accelcal::uncertainty::budget(&plan, &plateaus, &solution, &options).unwrap());
     let mut extras = CalibrationExtras { budget, plateaus, ..CalibrationExtras::default() };
     extras.meta.insert("serial".into(), serial.into());

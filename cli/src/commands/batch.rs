@@ -160,12 +160,11 @@ pub fn run(args: &BatchArgs) -> CliResult {
         return Err(Failure::usage("--jobs must be at least 1"));
     }
     options.log.validate()?;
-    if let Some(pattern) = &args.name_pattern {
-        if let Err(error) = match_name(pattern, "")
-            && !error.contains("does not match")
-        {
-            return Err(Failure::usage(error));
-        }
+    if let Some(pattern) = &args.name_pattern
+        && let Err(error) = match_name(pattern, "")
+        && !error.contains("does not match")
+    {
+        return Err(Failure::usage(error));
     }
     if let Some(dir) = &args.out_dir {
         std::fs::create_dir_all(dir).map_err(|e| Failure::io(dir, "create the folder", e))?;
@@ -193,7 +192,7 @@ pub fn run(args: &BatchArgs) -> CliResult {
                 loop {
                     let index = next.fetch_add(1, Ordering::Relaxed);
                     let Some(data) = files.get(index) else { break };
-                    let path = PathBuf::from(crate::input::split_data_arg(data).0);
+                    let path = crate::input::split_data_arg(data).0;
                     let outcome = (|| -> CliResult<Done> {
                         let meta = match &args.name_pattern {
                             Some(pattern) => match_name(pattern, &stem(&path)).map_err(Failure::input)?,

@@ -216,10 +216,11 @@ fn add(
     }
 }
 
+/// Notes per serial.
+type Notes = BTreeMap<String, Vec<String>>;
+
 /// The current records grouped by serial (in serial order), with a note per superseded record.
-fn grouped(
-    store: &mut dyn RecordStore,
-) -> CliResult<(BTreeMap<String, Vec<StoredRecord>>, BTreeMap<String, Vec<String>>)> {
+fn grouped(store: &mut dyn RecordStore) -> CliResult<(BTreeMap<String, Vec<StoredRecord>>, Notes)> {
     let all = store.records().map_err(|e| Failure::input(e.to_string()))?;
     let mut notes: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for record in &all {

@@ -113,7 +113,7 @@ pub fn index_page(sensors: &[SensorSummaryDocument], generated: &str) -> String 
             escape(&s.method)
         );
     }
-    let _ = write!(out, "</tbody></table><script>{SORT_SCRIPT}</script></body></html>\n");
+    let _ = writeln!(out, "</tbody></table><script>{SORT_SCRIPT}</script></body></html>");
     out
 }
 
