@@ -24,7 +24,7 @@ th button{font:inherit;font-weight:bold;background:none;border:none;cursor:point
 .num{text-align:right;font-variant-numeric:tabular-nums}.status{font-weight:bold}\
 .s-overdue,.s-out{color:#b00020}.s-due{color:#a55a00}.s-drifting{color:#7a4b00}.s-in{color:#1b6e20}\
 figure{margin:0 0 1rem;max-width:100%;overflow-x:auto}svg{max-width:100%;height:auto}\
-.note{color:#555}@media (max-width:420px){body{margin:0.6rem}th,td{padding:0.2rem}}";
+.note{color:#555}.scroll{overflow-x:auto;max-width:100%}@media (max-width:420px){body{margin:0.6rem}th,td{padding:0.2rem}}";
 
 /// Sorts the index table by a column: numbers and dates by `data-sort`, text otherwise.
 const SORT_SCRIPT: &str = "\"use strict\";document.querySelectorAll(\"th button[data-column]\").forEach(function(b){\
@@ -84,7 +84,7 @@ pub fn index_page(sensors: &[SensorSummaryDocument], generated: &str) -> String 
     let _ = write!(
         out,
         "<h1>Calibration records</h1><p class=\"note\">{} sensors; status on {}. Click a heading to sort.</p>\
-         <table><thead><tr>",
+         <div class=\"scroll\"><table><thead><tr>",
         sensors.len(),
         escape(generated)
     );
@@ -113,7 +113,7 @@ pub fn index_page(sensors: &[SensorSummaryDocument], generated: &str) -> String 
             escape(&s.method)
         );
     }
-    let _ = writeln!(out, "</tbody></table><script>{SORT_SCRIPT}</script></body></html>");
+    let _ = writeln!(out, "</tbody></table></div><script>{SORT_SCRIPT}</script></body></html>");
     out
 }
 
@@ -141,7 +141,7 @@ pub fn sensor_page(history: &SensorHistory) -> String {
         history.interval.interval_days,
         escape(&history.interval.explanation)
     );
-    out.push_str("<h2>Calibrations</h2><table><thead><tr><th>record</th><th>date</th><th>method</th><th>model</th><th>as found</th><th>interval after (days)</th><th>report</th><th>certificate</th><th>SHA-256</th></tr></thead><tbody>");
+    out.push_str("<h2>Calibrations</h2><div class=\"scroll\"><table><thead><tr><th>record</th><th>date</th><th>method</th><th>model</th><th>as found</th><th>interval after (days)</th><th>report</th><th>certificate</th><th>SHA-256</th></tr></thead><tbody>");
     for (record, step) in history.records.iter().zip(&history.interval.steps) {
         let (report, certificate) = record_page_names(record.id);
         let found = match step.in_tolerance {
@@ -161,9 +161,9 @@ pub fn sensor_page(history: &SensorHistory) -> String {
             escape(&record.sha256)
         );
     }
-    out.push_str("</tbody></table><h2>Drift</h2><p class=\"note\">Weighted linear trend of each parameter against time; \
+    out.push_str("</tbody></table></div><h2>Drift</h2><p class=\"note\">Weighted linear trend of each parameter against time; \
         the weights are the uncertainty components that vary between calibrations (noise, alignment). \
-        Rates per year of 365.2425 days.</p><table><thead><tr><th>parameter</th><th>unit</th><th>rate / year</th>\
+        Rates per year of 365.2425 days.</p><div class=\"scroll\"><table><thead><tr><th>parameter</th><th>unit</th><th>rate / year</th>\
         <th>u(rate) / year</th><th>χ²/dof</th><th>p</th><th>leaves tolerance</th></tr></thead><tbody>");
     for d in &document.drift {
         let leaves = match (&d.leaves_tolerance, d.u_leaves_tolerance_days) {
@@ -181,7 +181,7 @@ pub fn sensor_page(history: &SensorHistory) -> String {
             number(d.p_value)
         );
     }
-    out.push_str("</tbody></table><h2>History of each parameter</h2>");
+    out.push_str("</tbody></table></div><h2>History of each parameter</h2>");
     let origin = history.records.first().map(|r| r.date).unwrap_or(history.today);
     for drift in &history.drift {
         match drift_plot(drift, origin, 720, 300) {

@@ -133,7 +133,8 @@ pub struct ParameterDrift {
     pub trend: Option<Trend>,
     /// The tolerance band, in the parameter's unit.
     pub band: Option<(f64, f64)>,
-    /// The date at which the trend leaves the band, and its standard uncertainty in days.
+    /// The date at which the trend leaves the band, and its standard uncertainty in days; only for a
+    /// significant trend (|rate| > 2·u(rate)).
     pub leaves: Option<(Date, f64)>,
 }
 
@@ -342,7 +343,8 @@ pub fn sensor_history(
         let trend = if fit_points.len() >= 2 { drift::fit(&fit_points).ok() } else { None };
         let band = tolerance.as_ref().and_then(|t| t.band(reference_row, last_scale(reference_row.output)));
         let leaves = match (&trend, band) {
-            (Some(trend), Some((low, high))) => trend
+            // Only a trend that differs from zero (|rate| > 2u) says when the band is left.
+            (Some(trend), Some((low, high))) if trend.significant(2.0) => trend
                 .leaves(low, high, origin.years_since(origin))
                 .map(|(years, u_years)| {
                     (origin.plus_days((years * DAYS_PER_YEAR).round() as i64), u_years * DAYS_PER_YEAR)

@@ -68,6 +68,9 @@ pub fn drift_plot(drift: &ParameterDrift, origin: Date, width: u32, height: u32)
         svg,
         "<rect x=\"{left}\" y=\"{top}\" width=\"{plot_w:.1}\" height=\"{plot_h:.1}\" fill=\"none\" stroke=\"#333\"/>"
     );
+    // Enough digits that neighbouring ticks differ.
+    let digits =
+        ((y_lo.abs().max(y_hi.abs()) / ((y_hi - y_lo) / 4.0)).log10().ceil().max(0.0) as usize + 2).min(12);
     for i in 0..=4 {
         let value = y_lo + (y_hi - y_lo) * f64::from(i) / 4.0;
         let _ = write!(
@@ -78,15 +81,20 @@ pub fn drift_plot(drift: &ParameterDrift, origin: Date, width: u32, height: u32)
             y(value),
             left - 4.0,
             y(value) + 4.0,
-            crate::export::format::significant(value, 5)
+            crate::export::format::significant(value, digits)
         );
     }
     for i in 0..=4 {
         let days = x_lo + (x_hi - x_lo) * f64::from(i) / 4.0;
         let date = Date { days: days.round() as i64 };
+        let anchor = match i {
+            0 => "start",
+            4 => "end",
+            _ => "middle",
+        };
         let _ = write!(
             svg,
-            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{date}</text>",
+            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"{anchor}\">{date}</text>",
             x(days),
             top + plot_h + 16.0
         );
