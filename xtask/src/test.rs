@@ -101,6 +101,7 @@ pub fn run(args: &[String]) -> Outcome {
             "cargo test --workspace",
             Command::new(cargo()).current_dir(&root).args(["test", "--workspace"]),
         )?;
+        postgres_tests(&root)?;
     }
     if wanted("wasm") {
         wasm_tests(&root)?;
@@ -113,6 +114,25 @@ pub fn run(args: &[String]) -> Outcome {
     }
     println!("xtask test: all steps passed");
     Ok(())
+}
+
+/// The record store's PostgreSQL half (the tests marked ignored for want of a server), against the
+/// server of `ACCELCAL_TEST_POSTGRES` or one started here; without one it says so and goes on.
+fn postgres_tests(root: &Path) -> Result<(), String> {
+    let server = match crate::postgres::find_or_start() {
+        Ok(server) => server,
+        Err(why) => {
+            println!("SKIPPED the PostgreSQL half of the record store's tests: no server was found ({why})");
+            return Ok(());
+        }
+    };
+    step(
+        "the record store's tests against PostgreSQL",
+        Command::new(cargo())
+            .current_dir(root)
+            .args(["test", "--package", "accelcal-store", "--package", "accelcal-cli", "--", "--ignored"])
+            .env(crate::postgres::URL_VARIABLE, &server.url),
+    )
 }
 
 /// Installs Debian's chromium and chromium-driver when missing (as root; otherwise says what to do).
@@ -280,6 +300,7 @@ fn e2e(root: &Path, bench: bool, hold_s: f64) -> Result<(), String> {
     let url = crate::serve::spawn(dist)?;
     if !bench {
         certificate(&cli, &folder, &data, &log_text)?;
+        history_site(&cli, &folder, &data, &screens)?;
     }
     step(
         if bench {
@@ -299,6 +320,55 @@ fn e2e(root: &Path, bench: bool, hold_s: f64) -> Result<(), String> {
             .env("E2E_SCREENS", &screens)
             .env("E2E_WORK", &data)
             .env("E2E_MODE", if bench { "bench" } else { "full" }),
+    )
+}
+
+/// A record store of five calibrations of a sensor with a hostile serial, made with the native CLI,
+/// written as a static site and opened from file:// in headless Chromium (web/e2e/history-site.mjs).
+fn history_site(cli: &Path, folder: &Path, data: &Path, screens: &Path) -> Result<(), String> {
+    let work = data.join("history");
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).map_err(|e| format!("cannot create {}: {e}", work.display()))?;
+    let serial = "<img src=x onerror=alert(1)>";
+    for (i, date) in ["2021-02-01", "2022-02-03", "2023-02-01", "2024-01-30", "2025-02-04"].iter().enumerate()
+    {
+        let log = format!("cal{i}.csv");
+        let seed = (20 + i).to_string();
+        let simulate = [
+            "simulate", "--plan", "tumble6", "-o", &log, "--seed", &seed, "--hold", "4", "--rate", "100",
+            "-q",
+        ];
+        step("simulate a log for the record store", Command::new(cli).current_dir(&work).args(simulate))?;
+        let (serial, date) = (format!("serial={serial}"), format!("date={date}"));
+        let calibrate = [
+            "calibrate",
+            &log,
+            "--plan",
+            "tumble6",
+            "-q",
+            "--meta",
+            &serial,
+            "--meta",
+            &date,
+            "--record",
+            "--db",
+            "lab.db",
+        ];
+        step("calibrate it into the record store", Command::new(cli).current_dir(&work).args(calibrate))?;
+    }
+    step(
+        "write the store's static site",
+        Command::new(cli).current_dir(&work).args(["history", "site", "site", "--db", "lab.db", "-q"]),
+    )?;
+    step(
+        "the static site from file:// in headless Chromium",
+        Command::new("node")
+            .current_dir(folder)
+            .arg("history-site.mjs")
+            .env("E2E_CHROMIUM", CHROMIUM)
+            .env("SITE_DIR", work.join("site"))
+            .env("SITE_SERIAL", serial)
+            .env("SITE_SCREENS", screens),
     )
 }
 
