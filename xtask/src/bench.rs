@@ -10,6 +10,11 @@
 //!    `python3` can import polars (it says so when it cannot), and prints the pipeline/polars ratios
 //!    next to the targets of issue 12.
 //!
+//! `cargo xtask bench --batch` instead measures `accelcal batch` (issue 18): eight centrifuge12 logs of
+//! about 7 MB each against one `calibrate` of a single log of their total size (the same campaign at
+//! eight times the sample rate), best of three runs each, and prints the ratio of their MB/s (target
+//! ≥ 0.8: many small files cost no more per byte than one big one).
+//!
 //! Prints MB/s (10⁶ bytes per second of wall time) and the peak resident set of each step; for the
 //! in-process steps also MB per CPU second, which a busy machine disturbs less than wall time. Every
 //! figure is the best of a few runs, because the machine may be shared.
@@ -29,11 +34,16 @@ pub fn run(args: &[String]) -> Outcome {
     let mut rest = args.iter();
     while let Some(arg) = rest.next() {
         match arg.as_str() {
+            "--batch" => return batch_bench(&repo_root()),
             "--size" => {
                 let value = rest.next().ok_or("--size needs a value in MB")?;
                 size_mb = value.parse().map_err(|_| format!("bad --size {value:?}"))?;
             }
-            other => return Err(format!("unknown argument {other:?}; usage: cargo xtask bench [--size MB]")),
+            other => {
+                return Err(format!(
+                    "unknown argument {other:?}; usage: cargo xtask bench [--size MB | --batch]"
+                ));
+            }
         }
     }
     let root = repo_root();
@@ -315,4 +325,66 @@ fn measure(program: &Path, args: &[&str], env: Option<(&str, &str)>) -> Result<M
     let seconds = start.elapsed().as_secs_f64();
     let stderr = stderr_reader.and_then(|thread| thread.join().ok()).unwrap_or_default();
     Ok(Measured { success: status.success(), seconds, cpu_seconds, peak_rss_kib, stderr })
+}
+
+/// `accelcal batch` over eight logs of about 7 MB against `calibrate` of one log of their total size.
+fn batch_bench(root: &Path) -> Outcome {
+    let status = Command::new(cargo())
+        .current_dir(root)
+        .args(["build", "--release", "--package", "accelcal-cli"])
+        .status()
+        .map_err(|e| format!("cargo build: {e}"))?;
+    if !status.success() {
+        return Err("cargo build --release --package accelcal-cli failed".into());
+    }
+    let cli = root.join("target").join("release").join("accelcal");
+    let dir = root.join("target").join("bench").join("batch");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let simulate = |name: &str, rate: &str, seed: &str| -> Result<u64, String> {
+        let path = dir.join(name);
+        if !path.exists() {
+            let text = path.to_string_lossy().into_owned();
+            let args =
+                ["simulate", "--plan", "centrifuge12", "--rate", rate, "--seed", seed, "-o", &text, "-q"];
+            let measured = measure(&cli, &args, None)?;
+            if !measured.success {
+                return Err(format!("simulate {name}: {}", measured.stderr));
+            }
+        }
+        std::fs::metadata(&path).map(|m| m.len()).map_err(|e| format!("{name}: {e}"))
+    };
+    let mut small = Vec::new();
+    let mut small_bytes = 0;
+    for i in 0..8 {
+        let name = format!("small-{i}.csv");
+        small_bytes += simulate(&name, "250", &(i + 1).to_string())?;
+        small.push(dir.join(name).to_string_lossy().into_owned());
+    }
+    let big_bytes = simulate("big.csv", "2000", "1")?;
+    let big = dir.join("big.csv").to_string_lossy().into_owned();
+    let best = |args: &[&str]| -> Result<f64, String> {
+        let mut best = f64::INFINITY;
+        for _ in 0..RUNS {
+            let measured = measure(&cli, args, None)?;
+            if !measured.success {
+                return Err(format!("accelcal {}: {}", args.join(" "), measured.stderr));
+            }
+            best = best.min(measured.seconds);
+        }
+        Ok(best)
+    };
+    let mut batch_args = vec!["batch", "--plan", "centrifuge12", "-q"];
+    batch_args.extend(small.iter().map(String::as_str));
+    let batch_s = best(&batch_args)?;
+    let single_s = best(&["calibrate", &big, "--plan", "centrifuge12", "-q"])?;
+    let batch_rate = small_bytes as f64 / 1e6 / batch_s;
+    let single_rate = big_bytes as f64 / 1e6 / single_s;
+    println!(
+        "batch of 8 logs ({:.1} MB in all): {batch_s:.2} s, {batch_rate:.1} MB/s; one calibrate of {:.1} MB: \
+         {single_s:.2} s, {single_rate:.1} MB/s; ratio {:.2} (target ≥ 0.8; best of {RUNS} runs each)",
+        small_bytes as f64 / 1e6,
+        big_bytes as f64 / 1e6,
+        batch_rate / single_rate
+    );
+    Ok(())
 }
