@@ -91,6 +91,11 @@ pub struct Args {
     /// Also write the plateau table that was fitted.
     #[arg(long, value_name = "FILE")]
     pub save_plateaus: Option<PathBuf>,
+    /// Add the calibration to the record store (needs --meta serial=… --meta date=…).
+    #[arg(long)]
+    pub record: bool,
+    #[command(flatten)]
+    pub store: crate::commands::history::StoreArgs,
     #[command(flatten)]
     pub log: LogArgs,
     #[command(flatten)]
@@ -160,7 +165,7 @@ const SOLVE_FLAGS: [(&str, &str); 4] = [
 ];
 
 /// Reads one data file with its plan (given or recognised), refusing it when it does not fit.
-fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
+pub fn read_data(args: &Args, text: &str) -> CliResult<(PathBuf, Plateaus)> {
     let (path, file_plan) = split_data_arg(text);
     let found = read_file(args, &path, file_plan.as_deref())?;
     found.accept(&path)?;
@@ -185,7 +190,7 @@ pub fn read_file(args: &Args, path: &Path, file_plan: Option<&str>) -> CliResult
     if found.data.refusal().is_none()
         && writes_calibration(args)
         && found.data.source_sha256.is_none()
-        && args.data.len() == 1
+        && args.data.len() <= 1
     {
         found.data.source_sha256 = Some(crate::commands::export::hash_file(path)?);
     }
@@ -194,7 +199,7 @@ pub fn read_file(args: &Args, path: &Path, file_plan: Option<&str>) -> CliResult
 
 /// Whether the run writes a calibration (file, JSON on stdout or certificate), which names its source by hash.
 fn writes_calibration(args: &Args) -> bool {
-    args.output.is_some() || args.json || args.exports.certificate.is_some()
+    args.output.is_some() || args.json || args.exports.certificate.is_some() || args.record
 }
 
 /// The flags of `args` within their domains, checked before any file is read.
@@ -287,6 +292,14 @@ fn finish(args: &Args, record: &CalibrationRecord, report: &Report<'_>, tail: &s
         note(args.log.quiet, &format!("wrote {}", path.display()));
     }
     args.exports.write_with(record, report, args.log.quiet)?;
+    if args.record {
+        crate::commands::history::record_calibration(
+            &args.store,
+            &json,
+            &record.calibration.source,
+            args.log.quiet,
+        )?;
+    }
     if args.json {
         print(&json)
     } else {
