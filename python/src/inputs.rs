@@ -277,7 +277,10 @@ fn read_item(
     let read = match source {
         Prepared::Path(path) => {
             let found = cli::read_file(args, path, plan)?;
-            Read { data: found.data, envelope: found.envelope, report: found.report }
+            {
+                let envelope = found.views.as_ref().and_then(|v| v.trace("").ok());
+                Read { data: found.data, envelope, report: found.report }
+            }
         }
         Prepared::Samples(samples) => {
             // As for a file: a flag with no effect on this kind of data is an error naming it.
