@@ -23,6 +23,7 @@ pub mod export;
 pub mod formats;
 pub mod limits;
 pub mod model;
+pub mod noise;
 pub mod plan;
 pub mod plateau;
 pub mod raw;

@@ -3,6 +3,8 @@
 // Loops over the three channels and axes read best with an index.
 #![allow(clippy::needless_range_loop)]
 
+pub mod allantools;
+pub mod coloured_noise;
 pub mod corpus;
 pub mod gum;
 pub mod imucal;
