@@ -49,6 +49,8 @@ enum Command {
     Plan(commands::plan::Args),
     /// Convert a calibration to other formats (imucal JSON, C header, HTML report).
     Export(commands::export::Args),
+    /// Allan deviation and noise terms (IEEE 952 / 1293) of a static record.
+    Noise(commands::noise::Args),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +63,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Plan(args) => commands::plan::run(args),
         Command::Export(args) => commands::export::run(args),
+        Command::Noise(args) => commands::noise::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

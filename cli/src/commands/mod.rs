@@ -5,5 +5,6 @@ pub mod compensate;
 pub mod detect;
 pub mod evaluate;
 pub mod export;
+pub mod noise;
 pub mod plan;
 pub mod simulate;

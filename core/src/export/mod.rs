@@ -9,6 +9,8 @@ pub mod escape;
 pub mod format;
 #[cfg(feature = "plots")]
 pub mod html_report;
+#[cfg(feature = "plots")]
+pub mod noise_report;
 pub mod parameters;
 #[cfg(feature = "plots")]
 pub mod svg;

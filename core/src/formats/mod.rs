@@ -37,6 +37,7 @@ macro_rules! twin_structs {
 
 pub mod calibration_json;
 pub mod imucal_json;
+pub mod noise_json;
 pub mod permalink;
 pub mod plan_toml;
 pub mod plateau_csv;

@@ -37,6 +37,9 @@ pub struct BiasInstability {
     pub high: f64,
     /// τ of the floor (s).
     pub tau_s: f64,
+    /// False when the lowest point is the longest τ: the record ends before the floor, and B is an
+    /// upper bound.
+    pub floor_reached: bool,
 }
 
 /// Noise terms of one channel. Units: N in unit·√s (unit/√Hz), B in unit, K in unit/√s.
@@ -64,7 +67,9 @@ impl NoiseTerms {
 /// Fits the terms to an Allan deviation.
 pub fn noise_terms(allan: &AllanDeviation) -> NoiseTerms {
     let points: Vec<_> = allan.points.iter().filter(|p| p.adev > 0.0 && p.edf > 0.0).collect();
+    let longest = points.last().map_or(0.0, |p| p.tau_s);
     let bias_instability = points.iter().min_by(|a, b| a.adev.total_cmp(&b.adev)).map(|p| BiasInstability {
+        floor_reached: p.tau_s < longest,
         value: p.adev / BIAS_INSTABILITY_FACTOR,
         low: p.adev_low / BIAS_INSTABILITY_FACTOR,
         high: p.adev_high / BIAS_INSTABILITY_FACTOR,

@@ -21,6 +21,7 @@
 //! `role="img"` and a `<title>`.
 
 mod adapters;
+pub mod allan;
 pub mod backend;
 mod comparison;
 mod envelope;
