@@ -45,6 +45,8 @@ enum Command {
     Batch(commands::batch::BatchArgs),
     /// The calibration record store: add, list, show, verify, export, and a static site of it.
     History(commands::history::Args),
+    /// Allan deviation and noise terms (IEEE 952 / 1293) of a static record.
+    Noise(commands::noise::Args),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +61,7 @@ fn main() -> ExitCode {
         Command::Export(args) => commands::export::run(args),
         Command::History(args) => commands::history::run(args),
         Command::Batch(args) => commands::batch::run(args),
+        Command::Noise(args) => commands::noise::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

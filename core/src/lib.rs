@@ -24,6 +24,7 @@ pub mod formats;
 pub mod history;
 pub mod limits;
 pub mod model;
+pub mod noise;
 pub mod plan;
 pub mod plateau;
 pub mod raw;

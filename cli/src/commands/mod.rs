@@ -7,5 +7,6 @@ pub mod detect;
 pub mod evaluate;
 pub mod export;
 pub mod history;
+pub mod noise;
 pub mod plan;
 pub mod simulate;

@@ -11,6 +11,8 @@ pub mod format;
 pub mod history_site;
 #[cfg(feature = "plots")]
 pub mod html_report;
+#[cfg(feature = "plots")]
+pub mod noise_report;
 pub mod parameters;
 #[cfg(feature = "plots")]
 pub mod svg;

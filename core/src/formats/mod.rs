@@ -38,6 +38,7 @@ macro_rules! twin_structs {
 pub mod calibration_json;
 pub mod history_json;
 pub mod imucal_json;
+pub mod noise_json;
 pub mod permalink;
 pub mod plan_toml;
 pub mod plateau_csv;
