@@ -6,7 +6,9 @@ the same for the same input and options as ``accelcal calibrate ... --json`` wri
 """
 
 import os
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, TypedDict, Union
+
+from typing_extensions import Unpack
 
 import numpy as np
 import numpy.typing as npt
@@ -112,56 +114,50 @@ class Plan:
     def steps(self) -> List[Tuple[str, List[float]]]: ...
     def to_toml(self) -> str: ...
 
+class ReadingKeywords(TypedDict, total=False):
+    """How to read the data and find its plateaus: the reading and detection flags of the CLI."""
+
+    columns: Union[str, Sequence[str], None]
+    label: Optional[str]
+    rate: Optional[float]
+    gravity: Optional[float]
+    allow_partial: bool
+    delimiter: Optional[str]
+    rate_column: Optional[str]
+    min_duration: Optional[float]
+    noise: Optional[float]
+    settle: Optional[float]
+    band: Optional[float]
+    max_error: Optional[float]
+    max_tilt: Optional[float]
+    #: How messages name an array or DataFrame.
+    name: Optional[str]
+    progress: Optional[Progress]
+
+class SolvingKeywords(ReadingKeywords, total=False):
+    """The solver flags of ``accelcal calibrate`` (besides method, model, unit and meta)."""
+
+    exclude: Union[str, Sequence[str], None]
+    rails: Optional[Tuple[float, float]]
+    outlier_threshold: Optional[float]
+    allow_exact: bool
+
 def calibrate(
     data: Union[Data, Sequence[Union[Data, Tuple[Data, Optional[PlanLike]]]]],
     plan: Optional[PlanLike] = None,
-    method: str = "lsq",
-    model: str = "auto",
-    columns: Optional[Union[str, Sequence[str]]] = None,
+    method: Optional[str] = "lsq",
+    model: Optional[str] = "auto",
+    columns: Union[str, Sequence[str], None] = None,
     label: Optional[str] = None,
     rate: Optional[float] = None,
     gravity: Optional[float] = None,
     unit: Optional[str] = None,
     meta: Optional[Mapping[str, object]] = None,
-    *,
-    exclude: Optional[Sequence[str]] = None,
-    rails: Optional[Tuple[float, float]] = None,
-    outlier_threshold: Optional[float] = None,
-    allow_exact: bool = False,
-    allow_partial: bool = False,
-    delimiter: Optional[str] = None,
-    rate_column: Optional[str] = None,
-    min_duration: Optional[float] = None,
-    noise: Optional[float] = None,
-    settle: Optional[float] = None,
-    band: Optional[float] = None,
-    max_error: Optional[float] = None,
-    max_tilt: Optional[float] = None,
-    name: Optional[str] = None,
-    progress: Optional[Progress] = None,
+    **keywords: Unpack[SolvingKeywords],
 ) -> Calibration:
     """Calibrates from ``data``; keywords are the flags of ``accelcal calibrate``."""
 
-def detect(
-    data: Data,
-    plan: Optional[PlanLike] = None,
-    columns: Optional[Union[str, Sequence[str]]] = None,
-    label: Optional[str] = None,
-    rate: Optional[float] = None,
-    gravity: Optional[float] = None,
-    *,
-    allow_partial: bool = False,
-    delimiter: Optional[str] = None,
-    rate_column: Optional[str] = None,
-    min_duration: Optional[float] = None,
-    noise: Optional[float] = None,
-    settle: Optional[float] = None,
-    band: Optional[float] = None,
-    max_error: Optional[float] = None,
-    max_tilt: Optional[float] = None,
-    name: Optional[str] = None,
-    progress: Optional[Progress] = None,
-) -> Dict[str, Any]:
+def detect(data: Data, plan: Optional[PlanLike] = None, **keywords: Unpack[ReadingKeywords]) -> Dict[str, Any]:
     """The plateaus of ``data`` for its plan: plan, plan_choice, plateaus, findings, report."""
 
 def plans() -> List[str]: ...

@@ -14,9 +14,9 @@ use accelcal_cli::input::DataKind;
 use accelcal_cli::pipeline::{refuse_unused_flags, session_of};
 use numpy::ndarray::Axis;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -327,51 +327,113 @@ fn items<'py>(
     Ok(vec![(source(data, label, name)?, None)])
 }
 
-/// The keyword arguments shared by `calibrate` and `detect`, as given from Python.
-#[allow(clippy::too_many_arguments)]
-fn options(
-    plan: Option<&PlanText>,
-    method: &str,
-    model: &str,
-    columns: Option<&Bound<'_, PyAny>>,
-    label: Option<String>,
-    rate: Option<f64>,
-    gravity: Option<f64>,
-    unit: Option<String>,
-    meta: Option<&Bound<'_, PyDict>>,
-) -> PyResult<Options> {
-    let columns = match columns {
-        None => None,
-        Some(value) => match value.extract::<String>() {
-            Ok(text) => Some(text),
-            Err(_) => {
-                let mut parts = Vec::new();
-                for item in value.try_iter()? {
-                    parts.push(item?.str()?.extract::<String>()?);
-                }
-                Some(parts.join(","))
+/// The keywords `detect` takes; `calibrate` takes them too, with [`SOLVING_KEYWORDS`].
+const READING_KEYWORDS: [&str; 15] = [
+    "columns",
+    "label",
+    "rate",
+    "gravity",
+    "allow_partial",
+    "delimiter",
+    "rate_column",
+    "min_duration",
+    "noise",
+    "settle",
+    "band",
+    "max_error",
+    "max_tilt",
+    "name",
+    "progress",
+];
+
+/// The keywords of the solver, `calibrate`'s only.
+const SOLVING_KEYWORDS: [&str; 8] =
+    ["method", "model", "unit", "meta", "exclude", "rails", "outlier_threshold", "allow_exact"];
+
+/// The keyword arguments as the CLI's flags take them, the item name and the progress callback.
+/// A keyword that is not in `allowed` is a `TypeError`, as Python's own; None leaves a default.
+fn keywords(
+    function: &str,
+    given: &Bound<'_, PyDict>,
+    allowed: &[&str],
+) -> PyResult<(Options, Option<String>, Option<Py<PyAny>>)> {
+    let mut options =
+        Options { method: "lsq".to_string(), model: "auto".to_string(), hash: true, ..Options::default() };
+    let (mut name, mut progress) = (None, None);
+    for (key, value) in given.iter() {
+        let key: String = key.extract()?;
+        if !allowed.contains(&key.as_str()) {
+            return Err(PyTypeError::new_err(format!(
+                "{function}() got an unexpected keyword argument '{key}'"
+            )));
+        }
+        if value.is_none() {
+            continue;
+        }
+        let kind = || value.get_type().name().map(|n| n.to_string()).unwrap_or_default();
+        let text = || {
+            value
+                .extract::<String>()
+                .map_err(|_| errors::message(format!("{key}: expected a str, got {}", kind())))
+        };
+        let flag = || {
+            value
+                .extract::<bool>()
+                .map_err(|_| errors::message(format!("{key}: expected a bool, got {}", kind())))
+        };
+        let number = || {
+            value
+                .extract::<f64>()
+                .map_err(|_| errors::message(format!("{key}: expected a number, got {}", kind())))
+        };
+        let texts = || -> PyResult<Vec<String>> {
+            if let Ok(one) = value.extract::<String>() {
+                return Ok(vec![one]);
             }
-        },
-    };
-    let mut meta_map = BTreeMap::new();
-    if let Some(meta) = meta {
-        for (key, value) in meta.iter() {
-            meta_map.insert(key.str()?.extract::<String>()?, value.str()?.extract::<String>()?);
+            value.try_iter()?.map(|item| item?.str()?.extract::<String>()).collect()
+        };
+        match key.as_str() {
+            "method" => options.method = text()?,
+            "model" => options.model = text()?,
+            "unit" => options.unit = Some(text()?),
+            "label" => options.label = Some(text()?),
+            "delimiter" => options.delimiter = Some(text()?),
+            "rate_column" => options.rate_column = Some(text()?),
+            "name" => name = Some(text()?),
+            "columns" => options.columns = Some(texts()?.join(",")),
+            "exclude" => options.exclude = texts()?,
+            "allow_exact" => options.allow_exact = flag()?,
+            "allow_partial" => options.allow_partial = flag()?,
+            "rails" => {
+                options.rails =
+                    Some(value.extract::<(f64, f64)>().map_err(|_| {
+                        errors::message(format!("rails: expected (low, high), got {}", kind()))
+                    })?)
+            }
+            "meta" => {
+                let meta = value.cast::<PyDict>().map_err(|_| errors::message("meta: expected a dict"))?;
+                for (key, value) in meta.iter() {
+                    options.meta.insert(key.str()?.extract()?, value.str()?.extract()?);
+                }
+            }
+            "progress" => progress = Some(value.unbind()),
+            numeric => {
+                let slot = match numeric {
+                    "rate" => &mut options.rate,
+                    "gravity" => &mut options.gravity,
+                    "outlier_threshold" => &mut options.outlier_threshold,
+                    "min_duration" => &mut options.min_duration,
+                    "noise" => &mut options.noise,
+                    "settle" => &mut options.settle,
+                    "band" => &mut options.band,
+                    "max_error" => &mut options.max_error,
+                    _ => &mut options.max_tilt,
+                };
+                *slot = Some(number()?);
+            }
         }
     }
-    Ok(Options {
-        plan: plan.map(|p| p.text.clone()),
-        method: method.to_string(),
-        model: model.to_string(),
-        columns,
-        label,
-        rate,
-        gravity,
-        unit,
-        meta: meta_map,
-        hash: true,
-        ..Options::default()
-    })
+    Ok((options, name, progress))
 }
 
 /// Runs `work` without the GIL, with the progress hook on the CLI's byte bars, and raises what it
@@ -401,59 +463,43 @@ fn run<T: Send>(
 /// `data` is a path (plateau table, labelled log with `label=`, or raw log), a numpy array (N×3, or
 /// N×4 with time in s first), a pandas DataFrame (columns by name; `label=` for a labelled
 /// session), or a list of `(data, plan)` pairs fitted jointly. Keywords are the flags of
-/// `accelcal calibrate` (`max_error=` is `--max-error`), with the same defaults and checks.
+/// `accelcal calibrate` (`max_error=` is `--max-error`), with the same defaults and checks; besides
+/// those, `name=` names an array in messages and `progress=` is called with (done, total): bytes of
+/// a file, rows of an array.
 #[pyfunction]
 #[pyo3(signature = (
-    data, plan=None, method="lsq", model="auto", columns=None, label=None, rate=None, gravity=None,
-    unit=None, meta=None, *, exclude=None, rails=None, outlier_threshold=None, allow_exact=false,
-    allow_partial=false, delimiter=None, rate_column=None, min_duration=None, noise=None, settle=None,
-    band=None, max_error=None, max_tilt=None, name=None, progress=None
+    data, plan=None, method=None, model=None, columns=None, label=None, rate=None, gravity=None,
+    unit=None, meta=None, **keywords
 ))]
 #[allow(clippy::too_many_arguments)]
-pub fn calibrate(
-    py: Python<'_>,
-    data: &Bound<'_, PyAny>,
-    plan: Option<&Bound<'_, PyAny>>,
-    method: &str,
-    model: &str,
-    columns: Option<&Bound<'_, PyAny>>,
-    label: Option<String>,
-    rate: Option<f64>,
-    gravity: Option<f64>,
-    unit: Option<String>,
-    meta: Option<&Bound<'_, PyDict>>,
-    exclude: Option<Vec<String>>,
-    rails: Option<(f64, f64)>,
-    outlier_threshold: Option<f64>,
-    allow_exact: bool,
-    allow_partial: bool,
-    delimiter: Option<String>,
-    rate_column: Option<String>,
-    min_duration: Option<f64>,
-    noise: Option<f64>,
-    settle: Option<f64>,
-    band: Option<f64>,
-    max_error: Option<f64>,
-    max_tilt: Option<f64>,
-    name: Option<String>,
-    progress: Option<Py<PyAny>>,
+pub fn calibrate<'py>(
+    py: Python<'py>,
+    data: &Bound<'py, PyAny>,
+    plan: Option<&Bound<'py, PyAny>>,
+    method: Option<&Bound<'py, PyAny>>,
+    model: Option<&Bound<'py, PyAny>>,
+    columns: Option<&Bound<'py, PyAny>>,
+    label: Option<&Bound<'py, PyAny>>,
+    rate: Option<&Bound<'py, PyAny>>,
+    gravity: Option<&Bound<'py, PyAny>>,
+    unit: Option<&Bound<'py, PyAny>>,
+    meta: Option<&Bound<'py, PyAny>>,
+    keywords: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Calibration> {
+    let given = PyDict::new(py);
+    let named =
+        [("method", method), ("model", model), ("columns", columns), ("label", label), ("rate", rate)];
+    for (key, value) in named.into_iter().chain([("gravity", gravity), ("unit", unit), ("meta", meta)]) {
+        given.set_item(key, value)?;
+    }
+    if let Some(keywords) = keywords {
+        given.update(keywords.as_mapping())?;
+    }
+    let allowed: Vec<&str> = READING_KEYWORDS.iter().chain(&SOLVING_KEYWORDS).copied().collect();
+    let (mut options, name, progress) = self::keywords("calibrate", &given, &allowed)?;
     let plan = plan.filter(|p| !p.is_none()).map(plan_text).transpose()?;
-    let items = items(data, label.as_deref(), name.as_deref())?;
-    let mut options = options(plan.as_ref(), method, model, columns, label, rate, gravity, unit, meta)?;
-    options.exclude = exclude.unwrap_or_default();
-    options.rails = rails;
-    options.outlier_threshold = outlier_threshold;
-    options.allow_exact = allow_exact;
-    options.allow_partial = allow_partial;
-    options.delimiter = delimiter;
-    options.rate_column = rate_column;
-    options.min_duration = min_duration;
-    options.noise = noise;
-    options.settle = settle;
-    options.band = band;
-    options.max_error = max_error;
-    options.max_tilt = max_tilt;
+    options.plan = plan.as_ref().map(|p| p.text.clone());
+    let items = items(data, options.label.as_deref(), name.as_deref())?;
     let names: Vec<String> = items.iter().map(|(source, _)| source.name()).collect();
     let args = options.args(&names)?;
     let prepared: Vec<(Prepared<'_>, Option<&str>)> = items
@@ -480,51 +526,26 @@ pub fn calibrate(
     Ok(Calibration::new(record, envelope))
 }
 
-/// Finds the plateaus of `data` (or averages a labelled session) for its plan, without fitting.
+/// Finds the plateaus of `data` (or averages a labelled session) for its plan, without fitting;
+/// takes the reading and detection keywords of `calibrate`.
 ///
 /// Returns a dict: `plan`, `plan_choice` (the plan recognised and why, or None), `plateaus` (one
 /// dict per plateau: position, label, set_g, mean, std, count), `findings`, `report`. A log that
 /// does not fit its plan raises `RefusedError`.
 #[pyfunction]
-#[pyo3(signature = (
-    data, plan=None, columns=None, label=None, rate=None, gravity=None, *, allow_partial=false,
-    delimiter=None, rate_column=None, min_duration=None, noise=None, settle=None, band=None,
-    max_error=None, max_tilt=None, name=None, progress=None
-))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (data, plan=None, **keywords))]
 pub fn detect<'py>(
     py: Python<'py>,
     data: &Bound<'py, PyAny>,
     plan: Option<&Bound<'py, PyAny>>,
-    columns: Option<&Bound<'py, PyAny>>,
-    label: Option<String>,
-    rate: Option<f64>,
-    gravity: Option<f64>,
-    allow_partial: bool,
-    delimiter: Option<String>,
-    rate_column: Option<String>,
-    min_duration: Option<f64>,
-    noise: Option<f64>,
-    settle: Option<f64>,
-    band: Option<f64>,
-    max_error: Option<f64>,
-    max_tilt: Option<f64>,
-    name: Option<String>,
-    progress: Option<Py<PyAny>>,
+    keywords: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let plan = plan.filter(|p| !p.is_none()).map(plan_text).transpose()?;
-    let source = source(data, label.as_deref(), name.as_deref())?;
-    let mut options = options(plan.as_ref(), "lsq", "auto", columns, label, rate, gravity, None, None)?;
+    let given = keywords.cloned().unwrap_or_else(|| PyDict::new(py));
+    let (mut options, name, progress) = self::keywords("detect", &given, &READING_KEYWORDS)?;
     options.hash = false;
-    options.allow_partial = allow_partial;
-    options.delimiter = delimiter;
-    options.rate_column = rate_column;
-    options.min_duration = min_duration;
-    options.noise = noise;
-    options.settle = settle;
-    options.band = band;
-    options.max_error = max_error;
-    options.max_tilt = max_tilt;
+    let plan = plan.filter(|p| !p.is_none()).map(plan_text).transpose()?;
+    options.plan = plan.as_ref().map(|p| p.text.clone());
+    let source = source(data, options.label.as_deref(), name.as_deref())?;
     let args = options.args(&[source.name()])?;
     let prepared = source.prepared();
     let read = run(py, progress, |progress| {

@@ -174,3 +174,12 @@ def test_detect_on_an_array_refuses_a_wrong_plan(logs):
     assert found["plan"] == "tumble6" and len(found["plateaus"]) == 6
     with pytest.raises(accelcal.RefusedError):
         accelcal.detect(array, plan="centrifuge12")
+
+
+def test_unknown_keywords_and_wrong_types(logs):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'max_errors'"):
+        accelcal.calibrate(logs["centrifuge"], plan="centrifuge12", max_errors=0.1)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'method'"):
+        accelcal.detect(logs["centrifuge"], plan="centrifuge12", method="lsq")
+    check_raises(accelcal.AccelcalError, "max_error: expected a number, got str", logs["centrifuge"], max_error="big")
+    check_raises(accelcal.AccelcalError, r"rails: expected \(low, high\)", logs["centrifuge"], rails=3)

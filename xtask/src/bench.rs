@@ -350,18 +350,7 @@ else:\n    \
 /// The Python package against the CLI on the same log, in turns, and against imucal on its session.
 fn python_against_cli(root: &Path, cli: &Path, log: &str) -> Outcome {
     println!("\nPython package (accelcal.calibrate, timed inside Python after the import):");
-    let venv = crate::test::python_venv(root)?;
-    crate::tools::step(
-        "pip install ./python (maturin, release)",
-        Command::new(venv.join("bin").join("pip")).current_dir(root).args([
-            "install",
-            "--quiet",
-            "--force-reinstall",
-            "--no-deps",
-            "./python",
-        ]),
-    )?;
-    let python = venv.join("bin").join("python");
+    let python = crate::test::python_with_package(root)?;
     let run_python = |args: &[&str]| -> Result<Vec<f64>, String> {
         let output = Command::new(&python)
             .args(["-c", PYTHON_SCRIPT])

@@ -236,6 +236,20 @@ fn collect_js(folder: &Path, out: &mut Vec<PathBuf>) -> Result<(), String> {
 /// pytest with the release CLI as the peer the results are compared with. Fails, never skips.
 fn python_tests(root: &Path) -> Result<(), String> {
     let cli = native_cli(root)?;
+    let python = python_with_package(root)?;
+    step(
+        "pytest python/tests",
+        Command::new(python).current_dir(root).env("ACCELCAL_CLI", &cli).args([
+            "-m",
+            "pytest",
+            "-q",
+            "python/tests",
+        ]),
+    )
+}
+
+/// The Python of the venv, with the package built from this tree installed (`pip install ./python`).
+pub fn python_with_package(root: &Path) -> Result<PathBuf, String> {
     let venv = python_venv(root)?;
     step(
         "pip install ./python (maturin, release)",
@@ -247,19 +261,11 @@ fn python_tests(root: &Path) -> Result<(), String> {
             "./python",
         ]),
     )?;
-    step(
-        "pytest python/tests",
-        Command::new(venv.join("bin").join("python")).current_dir(root).env("ACCELCAL_CLI", &cli).args([
-            "-m",
-            "pytest",
-            "-q",
-            "python/tests",
-        ]),
-    )
+    Ok(venv.join("bin").join("python"))
 }
 
 /// The venv of the Python step (made once), with [`PYTHON_PACKAGES`] installed.
-pub fn python_venv(root: &Path) -> Result<PathBuf, String> {
+fn python_venv(root: &Path) -> Result<PathBuf, String> {
     let venv = target_dir(root).join("python-venv");
     if !venv.join("bin").join("python").exists() {
         step("python3 -m venv target/python-venv", Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
