@@ -73,6 +73,10 @@ fn help_on_every_command() {
         check(&dir, &args, 0, &[fragment, "Usage: accelcal"], &[]);
     }
     check(&dir, &["--version"], 0, &[env!("CARGO_PKG_VERSION")], &[]);
+    // `--method` offers the core's registry, each method with its description.
+    for method in accelcal::solve::Method::ALL {
+        check(&dir, &["calibrate", "--help"], 0, &[&format!("- {}:", method.name()), method.describe()], &[]);
+    }
 }
 
 #[test]

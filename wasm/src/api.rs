@@ -1,7 +1,7 @@
 //! Functions on plans, plateau tables and calibrations.
 
 use crate::boundary::{
-    CalibrationJs, PlanJs, PlateauJs, SolveOptionsJs, plateaus_from_core, plateaus_to_core,
+    CalibrationJs, MethodInfoJs, PlanJs, PlateauJs, SolveOptionsJs, plateaus_from_core, plateaus_to_core,
 };
 use crate::{from_js, js_error, to_js};
 use accelcal::plan::{PRESET_NAMES, preset};
@@ -17,6 +17,12 @@ pub fn version() -> String {
 #[wasm_bindgen(js_name = planPresetNames)]
 pub fn plan_preset_names() -> Vec<String> {
     PRESET_NAMES.iter().map(|n| n.to_string()).collect()
+}
+
+/// The solvers the core offers (`Method::ALL`), in its order: each one's name and what it does.
+#[wasm_bindgen(unchecked_return_type = "MethodInfo[]")]
+pub fn methods() -> Result<JsValue, JsError> {
+    to_js(&accelcal::solve::Method::ALL.map(MethodInfoJs::from))
 }
 
 /// A preset plan by name.

@@ -372,7 +372,7 @@ fn check_model(parameter: &str, m: &ModelJs) -> Result<()> {
 impl CalibrationJs {
     pub fn to_core(&self) -> Result<Calibration> {
         let method = Method::parse(&self.method).ok_or_else(|| {
-            Error::invalid("method", format!("{:?} is not lsq, paper or ferraris", self.method))
+            Error::invalid("method", format!("{:?} is not {}", self.method, Method::names("or")))
         })?;
         check_model("model", &self.model)?;
         if let Some(u) = &self.uncertainty {
@@ -405,6 +405,20 @@ impl CalibrationJs {
     }
 }
 
+/// One solver of the core's registry (`Method::ALL`), as the page's selector offers it.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct MethodInfoJs {
+    pub name: String,
+    pub description: String,
+}
+
+impl From<Method> for MethodInfoJs {
+    fn from(method: Method) -> MethodInfoJs {
+        MethodInfoJs { name: method.name().to_string(), description: method.describe().to_string() }
+    }
+}
+
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct SolveOptionsJs {
@@ -433,8 +447,9 @@ impl SolveOptionsJs {
     pub fn to_core(&self) -> Result<SolveOptions> {
         let mut options = SolveOptions { model: ModelChoice::Auto, ..SolveOptions::default() };
         if let Some(text) = &self.method {
-            options.method = Method::parse(text)
-                .ok_or_else(|| Error::invalid("method", format!("{text:?} is not lsq, paper or ferraris")))?;
+            options.method = Method::parse(text).ok_or_else(|| {
+                Error::invalid("method", format!("{text:?} is not {}", Method::names("or")))
+            })?;
         }
         if let Some(text) = &self.model {
             options.model = ModelChoice::parse(text).ok_or_else(|| {

@@ -151,7 +151,10 @@ export interface FitSummary {
   excluded?: Exclusion[];
 }
 
+/** The core's solvers (`Method::ALL`); wasm/tests/typescript.rs checks the list. */
 export type MethodName = "lsq" | "paper" | "ferraris" | "ellipsoid";
+/** One solver as methods() gives it: its name and what it does, in the core's words. */
+export interface MethodInfo { name: MethodName; description: string }
 export type ModelName = "linear" | "quadratic";
 
 export interface Calibration {

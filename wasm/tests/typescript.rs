@@ -13,9 +13,10 @@ use accelcal::plateau::SampleSpan;
 use accelcal::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
 use accelcal::solve::{Method, ModelChoice, SolveOptions, calibrate};
 use accelcal_wasm::boundary::{
-    CalibrationJs, ExclusionJs, FitJs, ModelJs, ModelSelectionJs, PlanJs, PlateauJs, PositionJs, RigJs,
-    RigUncertaintyJs, SolutionJs, SolveOptionsJs, SpanJs,
+    CalibrationJs, ExclusionJs, FitJs, MethodInfoJs, ModelJs, ModelSelectionJs, PlanJs, PlateauJs,
+    PositionJs, RigJs, RigUncertaintyJs, SolutionJs, SolveOptionsJs, SpanJs, plateaus_from_core,
 };
+use accelcal_wasm::record::{DataSetJs, FindingJs, record_of};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use serde_json::Value;
@@ -201,8 +202,22 @@ impl Declarations {
     }
 }
 
+/// The crate's TypeScript and its record's (`calibrateRecord`).
+fn typescript_text() -> String {
+    format!("{}\n{}", accelcal_wasm::TYPESCRIPT, accelcal_wasm::record::RECORD_TYPESCRIPT)
+}
+
 fn typescript() -> Declarations {
-    declarations(accelcal_wasm::TYPESCRIPT)
+    declarations(&typescript_text())
+}
+
+/// The string literals of `export type NAME = "a" | "b";`, in order.
+fn string_union(typescript: &str, name: &str) -> Vec<String> {
+    let text = without_comments(typescript);
+    let start = text.find(&format!("export type {name} =")).unwrap_or_else(|| panic!("no type {name}"));
+    let body = text[start..].split_once('=').map(|(_, b)| b).unwrap_or_default();
+    let body = body.split(';').next().unwrap_or_default();
+    split_top(body, '|').iter().map(|v| v.trim_matches('"').to_string()).collect()
 }
 
 /// A struct the page only receives: its serialized sample against the interface.
@@ -275,6 +290,66 @@ fn solve_options() -> SolveOptionsJs {
     }
 }
 
+/// A data set as the page sends it: a log's plan, plateaus, a finding of its session, the plan's reason.
+fn data_set(name: &str, plan: &accelcal::Plan, plateaus: &[accelcal::Plateau]) -> DataSetJs {
+    DataSetJs {
+        name: name.to_string(),
+        plan: PlanJs::from(plan),
+        plateaus: plateaus_from_core(plan, plateaus),
+        findings: vec![FindingJs {
+            kind: "missing-steps".to_string(),
+            severity: "warning".to_string(),
+            message: "two steps were not seen".to_string(),
+            plateaus: vec![3],
+        }],
+        plan_reason: Some("accelerated plateaus".to_string()),
+        source_sha256: Some("00".repeat(32)),
+    }
+}
+
+/// The page's method selector and its `MethodName` are the core's registry, in its order.
+#[test]
+fn the_methods_are_the_cores_registry() {
+    let names: Vec<String> = Method::ALL.iter().map(|m| m.name().to_string()).collect();
+    assert_eq!(string_union(&typescript_text(), "MethodName"), names);
+    let ts = typescript();
+    for method in Method::ALL {
+        let errors = check_output(&ts, "MethodInfo", &MethodInfoJs::from(method));
+        assert!(errors.is_empty(), "{errors:?}");
+    }
+}
+
+/// The record the page reads (`calibrateRecord`): one file, with no joint part, and a joint fit of two,
+/// whose part and sources are followed; the data sets the page sends, with and without their extras.
+#[test]
+fn the_typescript_matches_the_record() {
+    let ts = typescript();
+    let (plan, plateaus, _) = solution();
+    let tumble = preset("tumble6").unwrap();
+    let noise = PlateauNoise { std: [1e-3; 3], count: 200, seed: 4 };
+    let static_plateaus =
+        noisy_plateaus_from_model(&tumble, &table2_model(), Physics::PerElement, &noise).unwrap();
+    let one = [data_set("run.csv", &plan, &plateaus)];
+    let two = [data_set("run.csv", &plan, &plateaus), data_set("tumble.csv", &tumble, &static_plateaus)];
+    let mut errors = Vec::new();
+    for (given, joint) in [(&one[..], false), (&two[..], true)] {
+        let record = record_of(given, &SolveOptionsJs::default(), BTreeMap::new()).unwrap();
+        let value = serde_json::to_value(&record).unwrap();
+        assert_eq!(value["joint"].is_object(), joint, "{}", value["joint"]);
+        errors.extend(check_output(&ts, "CalibrationRecord", &record));
+    }
+    errors.extend(check_both(&ts, "DataSet", &one[0]));
+    let bare = DataSetJs {
+        findings: vec![],
+        plan_reason: None,
+        source_sha256: None,
+        ..data_set("t.csv", &plan, &plateaus)
+    };
+    errors.extend(check_both(&ts, "DataSet", &bare));
+    errors.extend(check_both(&ts, "Finding", &one[0].findings[0]));
+    assert!(errors.is_empty(), "the TypeScript and the record's structs disagree:\n{}", errors.join("\n"));
+}
+
 #[test]
 fn the_typescript_matches_the_boundary_structs() {
     let ts = typescript();
@@ -340,4 +415,9 @@ fn the_check_finds_each_kind_of_disagreement() {
         assert!(real.interfaces.contains_key(name), "{name} not parsed");
     }
     assert_eq!(real.unions.get("Rig").map(Vec::len), Some(2));
+    for name in ["CalibrationRecord", "JointPart", "JointSourceFit", "DataSet", "MethodInfo"] {
+        assert!(real.interfaces.contains_key(name), "{name} not parsed");
+    }
+    // A union of names is read in order, so a name missing or added is seen.
+    assert_eq!(string_union("export type M = \"a\" | \"b\";\nexport type N = \"c\";", "M"), ["a", "b"]);
 }

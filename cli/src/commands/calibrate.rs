@@ -14,27 +14,11 @@ use accelcal::solve::joint::{Source, merge};
 use accelcal::solve::{Method, ModelChoice, ModelKind, SolveOptions};
 use std::path::PathBuf;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum MethodArg {
-    /// Joint weighted least squares with per-element inputs and uncertainties.
-    Lsq,
-    /// The paper's closed form (Zhang et al. 2022, eq. 9-20).
-    Paper,
-    /// imucal's closed form for six static positions.
-    Ferraris,
-    /// |K⁻¹(U − U0)| = 1 g over static intervals in any orientations (what lsq does on a free plan).
-    Ellipsoid,
-}
-
-impl MethodArg {
-    pub fn method(self) -> Method {
-        match self {
-            MethodArg::Lsq => Method::Lsq,
-            MethodArg::Paper => Method::Paper,
-            MethodArg::Ferraris => Method::Ferraris,
-            MethodArg::Ellipsoid => Method::Ellipsoid,
-        }
-    }
+/// `--method`: the core's solvers (`Method::ALL`), each with its description as the help.
+fn method_parser() -> impl clap::builder::TypedValueParser<Value = Method> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new(Method::ALL.map(|m| PossibleValue::new(m.name()).help(m.describe())))
+        .try_map(|name| Method::parse(&name).ok_or("not a method of the core"))
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -57,8 +41,8 @@ pub struct Args {
     #[command(flatten)]
     pub plan: PlanArgs,
     /// Solver.
-    #[arg(long, value_enum, default_value_t = MethodArg::Lsq)]
-    pub method: MethodArg,
+    #[arg(long, value_parser = method_parser(), default_value = Method::Lsq.name())]
+    pub method: Method,
     /// Error model (lsq); the closed forms are linear.
     #[arg(long, value_enum, default_value_t = ModelArg::Auto)]
     pub model: ModelArg,
@@ -134,9 +118,9 @@ fn parse_exclude(plan: &accelcal::Plan, text: &str) -> CliResult<(usize, f64)> {
 
 fn solve_options(args: &Args) -> CliResult<SolveOptions> {
     let options = SolveOptions {
-        method: args.method.method(),
+        method: args.method,
         model: match (args.method, args.model) {
-            (MethodArg::Lsq, ModelArg::Auto) => ModelChoice::Auto,
+            (Method::Lsq, ModelArg::Auto) => ModelChoice::Auto,
             (_, ModelArg::Auto | ModelArg::Linear) => ModelChoice::Fixed(ModelKind::Linear),
             (_, ModelArg::Quadratic) => ModelChoice::Fixed(ModelKind::Quadratic),
         },

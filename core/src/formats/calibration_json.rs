@@ -602,7 +602,7 @@ impl CalibrationDocument {
     /// The calibration, after checking every value.
     pub fn to_calibration(&self) -> Result<Calibration> {
         check_header(Some(&serde_json::Value::from(self.format.clone())), Some(&self.version.into()))?;
-        let method = named("method", &self.method, Method::parse, "one of lsq, paper, ferraris, ellipsoid")?;
+        let method = named("method", &self.method, Method::parse, &Method::names("or"))?;
         let kind = model_kind("model", &self.model)?;
         match (kind, self.second_order.is_some()) {
             (ModelKind::Linear, true) => {
