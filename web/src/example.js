@@ -3,17 +3,17 @@
 // calibrated like a dropped log, with the paper's gravity-field calibration (Table 3) to compare.
 
 import * as wasm from "../pkg/accelcal_wasm.js";
+import { failEntry, selectEntry } from "./controller.js";
 import { buttonEl, messageOf, setStatus } from "./dom.js";
+import { addFileEntry, fileMeta, renderEntry } from "./files.js";
 import { formatBytes } from "./format.js";
 import { cancelJob, CANCELLED, runJob } from "./jobs.js";
 import { sessionOptions } from "./options.js";
 import { showPlan } from "./plan-editor.js";
-import { addCalibration, currentPlan, state } from "./state.js";
-import { addFileEntry, failEntry, fileMeta, renderEntry } from "./files.js";
 import { leaveReadonly } from "./share.js";
-import { selectEntry } from "./pipeline.js";
-import { unitOfRaw } from "./units.js";
+import { addCalibration, currentPlan, state } from "./state.js";
 import { showTab } from "./tabs.js";
+import { unitOfRaw } from "./units.js";
 
 let running = false;
 

@@ -9,9 +9,9 @@ import { formatBytes, safeFileStem } from "./format.js";
 import { runJob } from "./jobs.js";
 import { readOptions } from "./options.js";
 import { activeItem, plateausFor, state } from "./state.js";
-import { comparable } from "./views/compare.js";
-import { logViews } from "./views/log-views.js";
-import { ensurePlots } from "./views/plots.js";
+import { comparable } from "./comparison.js";
+import { figures } from "./figures.js";
+import { logViews } from "./log-views.js";
 import { tar } from "./tar.js";
 
 /** @typedef {import("./types.js").ReportOptions} ReportOptions */
@@ -199,8 +199,11 @@ async function exportAction(kind) {
     } else if (kind === "c-header") {
       download(`${stem}.h`, wasm.cHeader(item.calibration), "text/x-c");
     } else if (kind === "svg") {
-      ensurePlots();
-      const files = state.plots.map((p) => ({ name: `${stem}.${p.name}.svg`, text: p.svg }));
+      // The figures as the Plots view shows them (drawn now when it has not drawn them yet).
+      const drawn = state.plotsStale
+        ? figures().flatMap((f) => (f.svg === null ? [] : [{ name: f.name, svg: f.svg }]))
+        : state.plots;
+      const files = drawn.map((p) => ({ name: `${stem}.${p.name}.svg`, text: p.svg }));
       if (state.detectionSvg) files.push({ name: `${stem}.detection.svg`, text: state.detectionSvg });
       if (files.length === 0) throw new Error("no plots to save");
       download(`${stem}.plots.tar`, tar(files), "application/x-tar");

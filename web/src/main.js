@@ -7,18 +7,21 @@
 // them can run.
 
 import init, * as wasm from "../pkg/accelcal_wasm.js";
+import {
+  openPermalink, refresh, rerunDetection, resolveDataset, showStored, solveDataset, startController, unitEdited,
+} from "./controller.js";
 import { $, inputEl, messageOf, setStatus } from "./dom.js";
 import { setupExample } from "./example.js";
 import { setupExport } from "./exports.js";
 import { setupFiles } from "./files.js";
-import { probeAssignOptions } from "./options.js";
-import { refresh, rerunDetection, resolveDataset, solveDataset, unitEdited } from "./pipeline.js";
+import { probeAssignOptions, setupMethods } from "./options.js";
 import { setupPlanPanel } from "./plan-editor.js";
-import { leaveReadonly, openPermalink } from "./share.js";
-import { addCalibration, state } from "./state.js";
+import { setupReadonly } from "./share.js";
+import { state } from "./state.js";
 import { setupSaved } from "./storage.js";
-import { setupTabs, showTab, whenShown } from "./tabs.js";
-import { onCompareChoice, renderCompareBars } from "./views/compare.js";
+import { setupTabs, whenShown } from "./tabs.js";
+import { renderCompareBars } from "./views/compare.js";
+import { setupJoint } from "./views/joint.js";
 import { ensurePlots } from "./views/plots.js";
 
 /** Max error and max tilt are offered; an engine that does not take them yet says so. */
@@ -36,15 +39,15 @@ export async function main() {
     return;
   }
   $("version").textContent = wasm.version();
+  startController();
   setupTabs();
   whenShown("plots", ensurePlots);
   whenShown("compare", renderCompareBars);
-  onCompareChoice(() => {
-    if (!$("view-plots").hidden) ensurePlots();
-  });
   setupPlanPanel(resolveDataset);
   setupAssignFields();
+  setupMethods();
   setupFiles();
+  setupJoint();
   setupExport();
   setupExample();
   $("detect-form").addEventListener("submit", (event) => {
@@ -56,14 +59,8 @@ export async function main() {
     $(id).addEventListener("change", solveDataset);
   }
   $("solve-unit").addEventListener("change", unitEdited);
-  setupSaved((name, calibration) => {
-    const existing = state.calibrations.find((c) => c.name === name);
-    const item = existing || addCalibration(calibration, null, name, "stored", null);
-    state.active = item.id;
-    refresh();
-    showTab("results");
-  });
-  $("readonly-leave").addEventListener("click", leaveReadonly);
+  setupSaved(showStored);
+  setupReadonly();
   refresh();
   const fragment = location.hash.slice(1);
   if (fragment) openPermalink(fragment);

@@ -1,7 +1,9 @@
 // @ts-check
-// The settings forms: detection and reading (the CLI's detect and read flags) and the solver.
+// The settings forms: detection and reading (the CLI's detect and read flags) and the solver, whose
+// methods are the core's registry (`Method::ALL`, through `methods()`).
 
-import { inputEl, selectEl } from "./dom.js";
+import * as wasm from "../pkg/accelcal_wasm.js";
+import { el, inputEl, selectEl } from "./dom.js";
 import { currentPlan, state } from "./state.js";
 
 /** @typedef {import("./types.js").RawSessionOptions} RawSessionOptions */
@@ -93,10 +95,18 @@ function rails() {
   return [parts[0], parts[1]];
 }
 
+/** The solver selector's options: every method of the core, named and described by it; lsq first. */
+export function setupMethods() {
+  const select = selectEl("solve-method");
+  select.replaceChildren(...wasm.methods().map((m) => el("option", { value: m.name, text: `${m.name}: ${m.description}` })));
+  select.value = "lsq";
+}
+
 /** @returns {MethodName} */
 function method() {
   const value = selectEl("solve-method").value;
-  return value === "paper" || value === "ferraris" ? value : "lsq";
+  const known = wasm.methods().find((m) => m.name === value);
+  return known ? known.name : "lsq";
 }
 
 /**

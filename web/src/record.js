@@ -46,3 +46,21 @@ export function budgetInfo(record) {
   const parsed = /** @type {import("./types.js").BudgetRecord} */ (JSON.parse(record.calibrationJson));
   return { json: record.calibrationJson, scope: record.scope, notes: record.notes, stated, record: parsed };
 }
+
+/**
+ * The budget a version 2 calibration JSON carries (what its ± covers, u, U, each source), or null.
+ * @param {string} text
+ * @returns {import("./types.js").BudgetInfo | null}
+ */
+export function storedBudget(text) {
+  try {
+    const record = JSON.parse(text);
+    const scope = record && record.uncertainty_scope;
+    if (typeof scope !== "string") return null;
+    const notes = Array.isArray(record.budget_notes) ? record.budget_notes.map(String) : [];
+    const stated = Array.isArray(record.uncertainty_budget) && !scope.startsWith("type A only");
+    return { json: text, scope, notes, stated, record };
+  } catch {
+    return null;
+  }
+}

@@ -1,5 +1,7 @@
 // @ts-check
-// The page's one state object and the queries on it. Views read it; src/app.js changes it.
+// The page's one state object, the queries on it, and `actions`: what a panel calls to announce a user
+// action. The controller (controller.js) changes the state and registers the actions; panels read the
+// state and call the actions, so no panel imports the controller.
 
 /** @typedef {import("./types.js").Plan} Plan */
 /** @typedef {import("./types.js").Plateau} Plateau */
@@ -130,3 +132,46 @@ export function removeCalibrations(which) {
   }
   state.calibrations = state.calibrations.filter((c) => !which(c));
 }
+
+/** The data set of a joint fit has no file entry of its own. */
+export const JOINT_ENTRY = -1;
+
+/**
+ * The files that can take part in a joint fit: data files read to a plateau table (refused ones too,
+ * so that the fit says why), in the order they were dropped.
+ * @returns {FileEntry[]}
+ */
+export function jointEntries() {
+  return state.files.filter((f) => f.kind === "data" && f.status === "ready" && f.dataset !== null);
+}
+
+/**
+ * The user actions panels announce; the controller registers them at startup.
+ * @typedef {object} Actions
+ * @property {(files: File[]) => void} openFiles  Files dropped or chosen.
+ * @property {(entry: FileEntry) => void} selectFile  A file of the list chosen to show.
+ * @property {(entry: FileEntry) => void} removeFile
+ * @property {(entry: FileEntry, mode: FileEntry["planMode"]) => void} choosePlanMode  A file's plan: auto or the panel's.
+ * @property {() => void} fitJointly  The "Fit jointly" button.
+ * @property {(id: number, chosen: boolean) => void} chooseCompared  A calibration ticked or unticked in Compare.
+ */
+
+/**
+ * @param {string} name
+ * @returns {() => never}
+ */
+function unregistered(name) {
+  return () => {
+    throw new Error(`the action ${name} ran before the controller registered it`);
+  };
+}
+
+/** @type {Actions} */
+export const actions = {
+  openFiles: unregistered("openFiles"),
+  selectFile: unregistered("selectFile"),
+  removeFile: unregistered("removeFile"),
+  choosePlanMode: unregistered("choosePlanMode"),
+  fitJointly: unregistered("fitJointly"),
+  chooseCompared: unregistered("chooseCompared"),
+};

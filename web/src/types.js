@@ -31,7 +31,16 @@
  * @property {RawResult | null} raw
  * @property {File | null} file  The log, for re-runs and the compensated CSV.
  * @property {number} entryId  The file entry it came from (-1 for a joint fit's).
- * @property {import("./joint.js").JointInfo | null} [joint]  For a joint fit of several files: its files.
+ * @property {JointInfo | null} [joint]  For a joint fit of several files: its files.
+ */
+
+/**
+ * What the page keeps of a joint fit, with its calibration and its data set.
+ * @typedef {object} JointInfo
+ * @property {import("../pkg/accelcal_wasm.js").CalibrationRecord} record
+ * @property {import("../pkg/accelcal_wasm.js").JointPart} part
+ * @property {number[]} entryIds  The file entries that took part, in order.
+ * @property {string[]} kinds  Each file's rig: "centrifuge" or "gravityField".
  */
 
 /**
@@ -87,7 +96,7 @@
  * @property {"computed" | "loaded" | "stored" | "shared" | "paper"} origin
  * @property {number | null} entryId  The file it came from.
  * @property {BudgetInfo | null} [budget]  The record's budget and version 2 JSON (calibrateRecord).
- * @property {import("./joint.js").JointInfo | null} [joint]  For a joint fit: its files and each one's σ.
+ * @property {JointInfo | null} [joint]  For a joint fit: its files and each one's σ.
  */
 
 /**

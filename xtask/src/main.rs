@@ -5,6 +5,7 @@
 mod bench;
 mod dist;
 mod fuzz;
+mod imports;
 mod serve;
 mod test;
 mod tools;

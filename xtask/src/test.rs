@@ -2,7 +2,8 @@
 //!
 //! 1. `cargo fmt --check`, 2. clippy with `-D warnings` (native, and the wasm crate for wasm32),
 //! 3. `cargo test --workspace`, 4. the wasm API tests in headless Chromium (wasm-bindgen-test),
-//! 5. the page's modules type-checked against the generated `.d.ts` (`tsc --noEmit`, with no `any`),
+//! 5. the page's import graph (no circle, layers one way: `imports.rs`), and its modules type-checked
+//!    against the generated `.d.ts` (`tsc --noEmit`, with no `any`),
 //! 6. `dist/` and the browser end-to-end test (playwright-core on the system Chromium, axe-core).
 //!
 //! It installs what it needs when missing: the wasm32 target, wasm-bindgen-cli at the locked version,
@@ -169,9 +170,11 @@ fn e2e_folder(root: &Path) -> Result<PathBuf, String> {
 /// The page's modules checked by TypeScript (`web/tsconfig.json`: strict, JSDoc types) against the
 /// wasm crate's generated declarations; then no `any` may be written in a JSDoc type.
 fn typecheck(root: &Path) -> Result<(), String> {
+    let web = root.join("web");
+    println!("==> the page's imports: no circle, one way through the layers (xtask/src/imports.rs)");
+    crate::imports::check(&web.join("src"))?;
     let folder = e2e_folder(root)?;
     crate::tools::build_pkg(root)?;
-    let web = root.join("web");
     step(
         "type-check the page (tsc --noEmit -p web)",
         Command::new("node")

@@ -1,58 +1,13 @@
 // @ts-check
-// The Compare view: every chosen calibration evaluated on one plateau table (the paper's Table 4). Each
-// calibration is evaluated on its own, so one that cannot be evaluated on this data shows its error in
-// its own column and the others still compare.
+// The Compare view: every chosen calibration evaluated on one plateau table (the paper's Table 4, from
+// comparison.js); one that cannot be evaluated on this data shows its error in its own column.
 
 import * as wasm from "../../pkg/accelcal_wasm.js";
 import { $, clear, el, messageOf, svgImage, tableEl } from "../dom.js";
 import { AXES, num, short } from "../format.js";
-import { compareItems, comparisonBasis, state } from "../state.js";
+import { comparable, evaluateEach } from "../comparison.js";
+import { actions, compareItems, comparisonBasis, state } from "../state.js";
 import { isShown } from "../tabs.js";
-
-/** @typedef {import("../types.js").CalibrationItem} CalibrationItem */
-/** @typedef {import("../types.js").Evaluation} Evaluation */
-/** @typedef {import("../types.js").Plan} Plan */
-/** @typedef {import("../types.js").Plateau} Plateau */
-
-/**
- * One column of the comparison.
- * @typedef {{ item: CalibrationItem, evaluation: Evaluation | null, error: string | null }} Column
- */
-
-/**
- * Evaluates each calibration on the table by itself.
- * @param {{ plan: Plan, plateaus: Plateau[] }} basis
- * @param {CalibrationItem[]} items
- * @returns {Column[]}
- */
-export function evaluateEach(basis, items) {
-  return items.map((item) => {
-    try {
-      return { item, evaluation: wasm.evaluate(basis.plan, basis.plateaus, [item.calibration]), error: null };
-    } catch (error) {
-      return { item, evaluation: null, error: messageOf(error) };
-    }
-  });
-}
-
-/**
- * The chosen calibrations that can be evaluated on the comparison table, with that table.
- * @returns {{ plan: Plan, plateaus: Plateau[], items: CalibrationItem[] } | null}
- */
-export function comparable() {
-  const basis = comparisonBasis();
-  if (!basis) return null;
-  const items = evaluateEach(basis, compareItems()).filter((c) => c.evaluation).map((c) => c.item);
-  return items.length > 0 ? { plan: basis.plan, plateaus: basis.plateaus, items } : null;
-}
-
-/** @type {() => void} */
-let choicesChanged = () => {};
-
-/** @param {() => void} action */
-export function onCompareChoice(action) {
-  choicesChanged = action;
-}
 
 export function renderCompare() {
   const choices = $("compare-choices");
@@ -60,13 +15,7 @@ export function renderCompare() {
   for (const item of state.calibrations) {
     const box = el("input", { type: "checkbox", id: `compare-${item.id}` });
     box.checked = state.compareIds.has(item.id);
-    box.addEventListener("change", () => {
-      if (box.checked) state.compareIds.add(item.id);
-      else state.compareIds.delete(item.id);
-      state.plotsStale = true;
-      renderCompare();
-      choicesChanged();
-    });
+    box.addEventListener("change", () => actions.chooseCompared(item.id, box.checked));
     choices.append(el("li", {}, box, " ", el("label", { for: `compare-${item.id}`, text: item.name })));
   }
   const table = tableEl("compare-table");

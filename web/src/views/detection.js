@@ -2,10 +2,10 @@
 // The Detection view: what was read, the envelope plot, missing steps, unused plateaus, the plateau table.
 
 import * as wasm from "../../pkg/accelcal_wasm.js";
-import { $, clear, el, inputEl, messageOf, svgImage, tableEl } from "../dom.js";
+import { $, clear, el, inputEl, messageOf, svgImage, tableEl, typed } from "../dom.js";
 import { num, short } from "../format.js";
+import { logViews } from "../log-views.js";
 import { state } from "../state.js";
-import { logViews } from "./log-views.js";
 
 /** @typedef {import("../types.js").Plan} Plan */
 
@@ -102,4 +102,17 @@ export function renderDetection() {
       el("td", { text: p.count === null ? "–" : String(p.count) })));
   }
   table.append(body);
+}
+
+/**
+ * The line above the Detection view's progress bar for a re-read; the bar shows only while reading.
+ * @param {string} text
+ * @param {number | null} [fraction]  Read so far (0 to 1) while reading, null when done.
+ */
+export function rereadNote(text, fraction = null) {
+  $("reread").hidden = text === "";
+  $("reread-text").textContent = text;
+  const bar = typed("reread-bar", HTMLProgressElement);
+  bar.hidden = fraction === null;
+  bar.value = fraction === null ? 0 : fraction;
 }

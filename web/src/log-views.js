@@ -3,9 +3,9 @@
 // the worker's session packs them into the RawResult's `views` bytes; here they are opened once into the
 // wasm handle that plotDetection, plotTimeSeries and the HTML report take.
 
-import * as wasm from "../../pkg/accelcal_wasm.js";
+import * as wasm from "../pkg/accelcal_wasm.js";
 
-/** @typedef {import("../types.js").RawResult} RawResult */
+/** @typedef {import("./types.js").RawResult} RawResult */
 
 /** @type {{ raw: RawResult, views: wasm.LogViews } | null} */
 let opened = null;
