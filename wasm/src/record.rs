@@ -238,6 +238,32 @@ export interface JointPart {
   sigmaTable: string;
 }
 
+/** The members of the version 2 calibration JSON (`calibrationJson`) that the page reads; the file has
+ *  more. Absent without a budget. */
+export interface CalibrationDocument {
+  /** What the ± covers. */
+  uncertainty_scope?: string;
+  budget_notes?: string[];
+  coverage_factor?: number;
+  /** The expanded uncertainties U = k·u, in the model's layout. */
+  expanded?: UncertaintyDocument;
+  uncertainty_budget?: BudgetRowDocument[];
+}
+
+export interface UncertaintyDocument { bias: Vec3; matrix: Mat3; second_order: Vec3 | null }
+
+/** One parameter's row of the budget: each source's standard uncertainty (k = 1), null where it has none. */
+export interface BudgetRowDocument {
+  parameter: string;
+  noise: number | null;
+  radius: number | null;
+  element_positions: number | null;
+  rate: number | null;
+  alignment: number | null;
+  gravity: number | null;
+  closed_form_bias: number | null;
+}
+
 /** The core's calibration record: what the CLI's calibrate makes of the same data. */
 export interface CalibrationRecord {
   /** The solution; with a budget its uncertainty is the combined one, its warnings every warning. */

@@ -165,6 +165,13 @@ impl Declarations {
     /// Compares a serialized value with the object type `ty`, following nested values; `path` names
     /// the place in the error.
     fn compare(&self, path: &str, ty: &str, value: &Value, errors: &mut Vec<String>) {
+        self.compare_as(path, ty, value, false, errors);
+    }
+
+    /// As [`Self::compare`]; `part`: the TypeScript declares only the members the page reads, so a
+    /// member Rust writes beyond them is no error, nor is an optional one Rust leaves out (nested
+    /// values are compared whole).
+    fn compare_as(&self, path: &str, ty: &str, value: &Value, part: bool, errors: &mut Vec<String>) {
         let Some(expected) = self.object(ty, value) else {
             errors.push(format!("{path}: no TypeScript object type {ty:?}"));
             return;
@@ -173,12 +180,13 @@ impl Declarations {
             errors.push(format!("{path}: {value} is not an object, the TypeScript says {ty}"));
             return;
         };
-        for key in object.keys().filter(|k| !expected.contains_key(*k)) {
+        for key in object.keys().filter(|k| !part && !expected.contains_key(*k)) {
             errors.push(format!("{path}.{key}: written by Rust, missing from the TypeScript {ty}"));
         }
         for (key, member) in &expected {
             let place = format!("{path}.{key}");
             match object.get(key) {
+                None if part && member.optional => {}
                 None => errors.push(format!("{place}: in the TypeScript {ty}, never written by Rust")),
                 Some(Value::Null) if !nullable(&member.ty) => {
                     errors.push(format!("{place}: Rust writes null, the TypeScript type is {}", member.ty))
@@ -347,6 +355,21 @@ fn the_typescript_matches_the_record() {
     };
     errors.extend(check_both(&ts, "DataSet", &bare));
     errors.extend(check_both(&ts, "Finding", &one[0].findings[0]));
+    // The members of the version 2 JSON the page reads, with a budget (stated rig tolerances) and
+    // without one (a plateau table of a plan that states none).
+    let bare_plan = preset("centrifuge12").unwrap();
+    let without = [data_set("bare.csv", &bare_plan, &plateaus)];
+    for (given, budget) in [(&one[..], true), (&without[..], false)] {
+        let record = record_of(given, &SolveOptionsJs::default(), BTreeMap::new()).unwrap();
+        let json = serde_json::to_value(&record).unwrap()["calibrationJson"].as_str().unwrap().to_string();
+        let document: Value = serde_json::from_str(&json).unwrap();
+        ts.compare_as("calibrationJson", "CalibrationDocument", &document, true, &mut errors);
+        // With a budget, every member the page reads is written (a renamed one would hide as optional).
+        let read = ts.interfaces.get("CalibrationDocument").cloned().unwrap_or_default();
+        for key in read.keys().filter(|k| budget && document.get(k.as_str()).is_none()) {
+            errors.push(format!("calibrationJson.{key}: the page reads it, a record with a budget lacks it"));
+        }
+    }
     assert!(errors.is_empty(), "the TypeScript and the record's structs disagree:\n{}", errors.join("\n"));
 }
 
@@ -415,9 +438,21 @@ fn the_check_finds_each_kind_of_disagreement() {
         assert!(real.interfaces.contains_key(name), "{name} not parsed");
     }
     assert_eq!(real.unions.get("Rig").map(Vec::len), Some(2));
-    for name in ["CalibrationRecord", "JointPart", "JointSourceFit", "DataSet", "MethodInfo"] {
+    for name in
+        ["CalibrationRecord", "JointPart", "JointSourceFit", "DataSet", "MethodInfo", "CalibrationDocument"]
+    {
         assert!(real.interfaces.contains_key(name), "{name} not parsed");
     }
+    // A partial interface: extra members of Rust are fine, a member it lacks or nulls is not.
+    let ts = declarations(
+        "export interface Part { start: number; gone?: number; endTimeS: number; missing: string }",
+    );
+    let mut errors = Vec::new();
+    ts.compare_as("span", "Part", &serde_json::to_value(&span).unwrap(), true, &mut errors);
+    assert_eq!(errors.len(), 2, "{errors:?}");
+    assert!(
+        errors[0].contains("endTimeS: Rust writes null") && errors[1].contains("missing: in the TypeScript")
+    );
     // A union of names is read in order, so a name missing or added is seen.
     assert_eq!(string_union("export type M = \"a\" | \"b\";\nexport type N = \"c\";", "M"), ["a", "b"]);
 }

@@ -100,16 +100,9 @@
  */
 
 /**
- * One row of the calibration JSON's "uncertainty_budget": each source's standard uncertainty (k = 1).
- * @typedef {{ parameter: string, [source: string]: string | number | null | undefined }} BudgetRow
- */
-
-/**
- * What the version 2 calibration JSON adds that the page shows.
- * @typedef {object} BudgetRecord
- * @property {number | null} [coverage_factor]
- * @property {{ bias: number[], matrix: number[][], second_order: number[] | null } | null} [expanded]
- * @property {BudgetRow[] | null} [uncertainty_budget]
+ * What the version 2 calibration JSON holds that the page shows (checked against the core's document
+ * by wasm/tests/typescript.rs).
+ * @typedef {import("../pkg/accelcal_wasm.js").CalibrationDocument} BudgetRecord
  */
 
 /**
