@@ -32,7 +32,16 @@
  * @property {File | null} file  The log, for re-runs and the compensated CSV.
  * @property {number} entryId  The file entry it came from (-1 for a joint fit's).
  * @property {string | null} [planReason]  A plateau table's plan recognised from its labels, and why.
- * @property {import("./joint.js").JointInfo | null} [joint]  For a joint fit of several files: its files.
+ * @property {JointInfo | null} [joint]  For a joint fit of several files: its files.
+ */
+
+/**
+ * What the page keeps of a joint fit, with its calibration and its data set.
+ * @typedef {object} JointInfo
+ * @property {import("../pkg/accelcal_wasm.js").CalibrationRecord} record
+ * @property {import("../pkg/accelcal_wasm.js").JointPart} part
+ * @property {number[]} entryIds  The file entries that took part, in order.
+ * @property {string[]} kinds  Each file's rig: "centrifuge" or "gravityField".
  */
 
 /**
@@ -88,20 +97,13 @@
  * @property {"computed" | "loaded" | "stored" | "shared" | "paper"} origin
  * @property {number | null} entryId  The file it came from.
  * @property {BudgetInfo | null} [budget]  The record's budget and version 2 JSON (calibrateRecord).
- * @property {import("./joint.js").JointInfo | null} [joint]  For a joint fit: its files and each one's σ.
+ * @property {JointInfo | null} [joint]  For a joint fit: its files and each one's σ.
  */
 
 /**
- * One row of the calibration JSON's "uncertainty_budget": each source's standard uncertainty (k = 1).
- * @typedef {{ parameter: string, [source: string]: string | number | null | undefined }} BudgetRow
- */
-
-/**
- * What the version 2 calibration JSON adds that the page shows.
- * @typedef {object} BudgetRecord
- * @property {number | null} [coverage_factor]
- * @property {{ bias: number[], matrix: number[][], second_order: number[] | null } | null} [expanded]
- * @property {BudgetRow[] | null} [uncertainty_budget]
+ * What the version 2 calibration JSON holds that the page shows (checked against the core's document
+ * by wasm/tests/typescript.rs).
+ * @typedef {import("../pkg/accelcal_wasm.js").CalibrationDocument} BudgetRecord
  */
 
 /**
