@@ -7,11 +7,9 @@ use crate::failure::{CliResult, Failure, InFile};
 use crate::input::{DataKind, PlanSpec, ReadArgs, display, read_text, sniff_kind, stream_reader};
 use accelcal::export::views::LogViews;
 use accelcal::formats::plateau_csv::{read_plateau_csv, write_plateau_csv};
-use accelcal::raw::assign::AssignOptions;
-use accelcal::raw::detect::DetectOptions;
 use accelcal::recognise::recognise_labels;
 use accelcal::record::DataSet;
-use accelcal::session::{Session, SessionOptions};
+use accelcal::session::{DetectionSettings, Session};
 use accelcal::{Plan, Plateau};
 use std::path::Path;
 
@@ -98,36 +96,22 @@ impl DetectArgs {
     /// (`DetectOptions::validate`, `AssignOptions::validate`), reported under the flags.
     pub fn validate(&self) -> CliResult {
         let under_flags = |error| with_flags(error, &DETECT_FLAGS, "");
-        self.detect_options(None).validate().map_err(under_flags)?;
-        self.assign_options().validate().map_err(under_flags)
+        let settings = self.settings();
+        settings.detect_options(None).validate().map_err(under_flags)?;
+        settings.assign_options().validate().map_err(under_flags)
     }
 
-    fn detect_options(&self, rate: Option<f64>) -> DetectOptions {
-        let mut options = DetectOptions { rate_hz: rate, ..DetectOptions::default() };
-        if let Some(value) = self.min_duration {
-            options.min_duration_s = value;
+    /// The settings in the core's terms (every unset flag keeps the core's default).
+    pub fn settings(&self) -> DetectionSettings {
+        DetectionSettings {
+            min_duration_s: self.min_duration,
+            noise: self.noise,
+            settle_s: self.settle,
+            band_k: self.band,
+            max_error_g: self.max_error,
+            max_tilt_deg: self.max_tilt,
+            allow_partial: self.allow_partial,
         }
-        if let Some(value) = self.noise {
-            options.noise = Some([value; 3]);
-        }
-        if let Some(value) = self.settle {
-            options.trim_s = value;
-        }
-        if let Some(value) = self.band {
-            options.band_k = value;
-        }
-        options
-    }
-
-    fn assign_options(&self) -> AssignOptions {
-        let mut options = AssignOptions::default();
-        if let Some(value) = self.max_error {
-            options.max_error_g = value;
-        }
-        if let Some(value) = self.max_tilt {
-            options.max_tilt_deg = value;
-        }
-        options
     }
 }
 
@@ -271,12 +255,7 @@ pub fn session_of(
     detect: &DetectArgs,
 ) -> CliResult<Session> {
     detect.validate()?;
-    let options = SessionOptions {
-        read: read.options(label)?,
-        detect: detect.detect_options(read.rate),
-        assign: detect.assign_options(),
-        allow_partial: detect.allow_partial,
-    };
+    let options = detect.settings().session_options(read.options(label)?);
     match plan {
         PlanSpec::Given(plan) => Session::new((**plan).clone(), options),
         PlanSpec::Recognise(candidates) => Session::recognising((**candidates).clone(), options),

@@ -344,3 +344,53 @@ impl CalibrationRecord {
         self.self_check().and_then(|e| e.summaries.first().map(|s| s.headline().0))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::centrifuge12;
+    use crate::session::FindingKind;
+    use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
+
+    fn run(seed: u64) -> DataSet {
+        let plan = centrifuge12();
+        let noise = PlateauNoise { std: [2e-3; 3], count: 1500, seed };
+        let plateaus = noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
+        DataSet::table("run.csv", plan, plateaus)
+    }
+
+    /// A plateau left out by hand stays in the JSON's plateaus and is named in `fit.excluded`; the
+    /// record reads back to the same JSON.
+    #[test]
+    fn excluded_plateaus_are_kept_and_the_json_reads_back() {
+        let data = [run(1)];
+        let exclude = (data[0].plateaus[5].position, data[0].plateaus[5].set_g);
+        let solve = SolveOptions { exclude: vec![exclude], ..SolveOptions::default() };
+        let record = calibrate(&data, &RecordOptions { solve, meta: BTreeMap::new() }).unwrap();
+        assert_eq!(record.extras.plateaus.len(), data[0].plateaus.len());
+        assert_eq!(record.calibration.fit.excluded.len(), 1);
+        assert_eq!(record.used().len(), data[0].plateaus.len() - 1);
+        let json = record.to_json();
+        assert_eq!(CalibrationRecord::from_json(&json).unwrap().to_json(), json);
+        assert!(record.headline_error().is_some_and(|e| e.is_finite() && e < 0.01));
+    }
+
+    /// A data set whose session refused it gives the refusal, not a calibration; an empty list and
+    /// options out of their domain are errors naming the parameter.
+    #[test]
+    fn refusals_and_bad_options() {
+        let mut refused = run(2);
+        refused.findings.push(Finding {
+            kind: FindingKind::NoPlateaus,
+            severity: Severity::Error,
+            message: "no plateau matches a step".into(),
+            plateaus: Vec::new(),
+        });
+        let error = calibrate(&[refused], &RecordOptions::default()).unwrap_err();
+        assert_eq!(error.to_string(), "no plateau matches a step");
+        assert!(calibrate(&[], &RecordOptions::default()).unwrap_err().to_string().contains("data"));
+        let solve = SolveOptions { rails: Some([1.0, 0.0]), ..SolveOptions::default() };
+        let error = calibrate(&[run(3)], &RecordOptions { solve, meta: BTreeMap::new() }).unwrap_err();
+        assert!(error.to_string().starts_with("invalid rails"), "{error}");
+    }
+}

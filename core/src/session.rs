@@ -148,6 +148,60 @@ pub struct SessionOptions {
     pub allow_partial: bool,
 }
 
+/// The detection and assignment settings a user can give (the CLI's flags, the page's detection
+/// panel, Python's keywords): each unset value keeps the core's default.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DetectionSettings {
+    pub min_duration_s: Option<f64>,
+    /// The same noise standard deviation on every channel, instead of the estimate from the data.
+    pub noise: Option<f64>,
+    pub settle_s: Option<f64>,
+    pub band_k: Option<f64>,
+    pub max_error_g: Option<f64>,
+    pub max_tilt_deg: Option<f64>,
+    pub allow_partial: bool,
+}
+
+impl DetectionSettings {
+    /// The detector's options, with the log's sample rate when one was given.
+    pub fn detect_options(&self, rate_hz: Option<f64>) -> DetectOptions {
+        let defaults = DetectOptions::default();
+        DetectOptions {
+            rate_hz,
+            min_duration_s: self.min_duration_s.unwrap_or(defaults.min_duration_s),
+            noise: self.noise.map(|n| [n; 3]),
+            trim_s: self.settle_s.unwrap_or(defaults.trim_s),
+            band_k: self.band_k.unwrap_or(defaults.band_k),
+            ..defaults
+        }
+    }
+
+    /// The assignment's options.
+    pub fn assign_options(&self) -> AssignOptions {
+        let defaults = AssignOptions::default();
+        AssignOptions {
+            max_error_g: self.max_error_g.unwrap_or(defaults.max_error_g),
+            max_tilt_deg: self.max_tilt_deg.unwrap_or(defaults.max_tilt_deg),
+            ..defaults
+        }
+    }
+
+    /// A session's options: how to read the log (a given sample rate also times the detector), and
+    /// these settings.
+    pub fn session_options(&self, read: ReadOptions) -> SessionOptions {
+        let rate_hz = match read.time {
+            crate::raw::reader::TimeSource::Rate(rate) => Some(rate),
+            _ => None,
+        };
+        SessionOptions {
+            detect: self.detect_options(rate_hz),
+            assign: self.assign_options(),
+            allow_partial: self.allow_partial,
+            read,
+        }
+    }
+}
+
 /// What consumes the samples: plateau detection, or per-label averages.
 #[derive(Debug)]
 enum Sink {

@@ -462,20 +462,12 @@ impl SolveOptionsJs {
         if let Some(source) = &self.source {
             options.source = source.clone();
         }
-        if let Some(rails) = self.rails {
-            if !(rails.iter().all(|r| r.is_finite()) && rails[0] < rails[1]) {
-                return Err(Error::invalid("rails", "must be two finite numbers, low < high"));
-            }
-            options.rails = Some(rails);
-        }
-        if let Some(threshold) = self.outlier_threshold {
-            if !(threshold.is_finite() && threshold >= 0.0) {
-                return Err(Error::invalid("outlier threshold", "must be a number ≥ 0"));
-            }
-            options.outlier_threshold = (threshold > 0.0).then_some(threshold);
-        }
+        options.rails = self.rails;
+        // 0 turns the outlier search off; the core's check refuses anything else that is not > 0.
+        options.outlier_threshold = self.outlier_threshold.filter(|t| *t != 0.0);
         options.exclude = self.exclude.iter().map(|e| (e.position, e.set_g)).collect();
         options.allow_exact = self.allow_exact.unwrap_or(false);
+        options.validate()?;
         Ok(options)
     }
 }

@@ -219,29 +219,4 @@ fn from_object(object: &JsValue) -> accelcal::Result<ParsedRange> {
 }
 
 #[wasm_bindgen(typescript_custom_section)]
-pub const RANGE_TYPESCRIPT: &'static str = r#"
-/** Rows of a range of whole lines, parsed on its own by a RangeWorker (lines counted from 1). */
-export interface ParsedRange {
-  time: Float64Array;
-  x: Float64Array;
-  y: Float64Array;
-  z: Float64Array;
-  /** The measured rate (rad/s) per row; empty without a rate column. */
-  omega: Float64Array;
-  /** Indexes into labelNames. */
-  labels: Uint32Array;
-  labelNames: string[];
-  lines: number;
-  firstTimeLine: number | null;
-  error: { line?: number; column?: number | null; message: string } | null;
-}
-
-/** A range a RangeWorker read: the bytes before its first line end and after its last, the whole
- * lines between parsed (null when there are none) and how many bytes those lines are. */
-export interface RangeParts {
-  head: Uint8Array;
-  tail: Uint8Array;
-  parsed: ParsedRange | null;
-  wholeBytes: number;
-}
-"#;
+pub const RANGE_TYPESCRIPT: &'static str = include_str!("../ts/ranges.d.ts");

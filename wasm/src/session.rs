@@ -10,11 +10,9 @@ use crate::boundary::{PlateauJs, plateaus_from_core};
 use crate::record::FindingJs;
 use crate::{from_js, js_error};
 use accelcal::raw::SampleBlock;
-use accelcal::raw::assign::AssignOptions;
-use accelcal::raw::detect::DetectOptions;
 use accelcal::raw::reader::{ColumnRef, RawReader, ReadOptions, ReaderHeader, TimeSource};
 use accelcal::recognise::Candidates;
-use accelcal::session::{Analysis, Session, SessionOptions, SessionResult};
+use accelcal::session::{Analysis, DetectionSettings, Session, SessionResult};
 use accelcal::{Error, Plan, Result, Vec3};
 use js_sys::{Float64Array, Object, Reflect};
 use serde::{Deserialize, Serialize};
@@ -91,36 +89,19 @@ pub struct DetectOptionsJs {
     pub allow_partial: Option<bool>,
 }
 
-/// The core's assignment options from the page's, defaults kept for unset values.
-pub fn assign_options(options: &DetectOptionsJs) -> AssignOptions {
-    let mut assign = AssignOptions::default();
-    if let Some(value) = options.max_error_g {
-        assign.max_error_g = value;
+impl DetectOptionsJs {
+    /// The settings in the core's terms; every unset value keeps the core's default, as in the CLI.
+    pub fn settings(&self) -> DetectionSettings {
+        DetectionSettings {
+            min_duration_s: self.min_duration_s,
+            noise: self.noise,
+            settle_s: self.settle_s,
+            band_k: self.band,
+            max_error_g: self.max_error_g,
+            max_tilt_deg: self.max_tilt_deg,
+            allow_partial: self.allow_partial.unwrap_or(false),
+        }
     }
-    if let Some(value) = options.max_tilt_deg {
-        assign.max_tilt_deg = value;
-    }
-    assign
-}
-
-/// The core's detector options from the page's; every unset value keeps the core's default, as the
-/// CLI does.
-pub fn detect_options(options: &DetectOptionsJs, rate_hz: Option<f64>) -> DetectOptions {
-    let mut detect = DetectOptions::default();
-    if let Some(band) = options.band {
-        detect.band_k = band;
-    }
-    if let Some(min) = options.min_duration_s {
-        detect.min_duration_s = min;
-    }
-    if let Some(noise) = options.noise {
-        detect.noise = Some([noise; 3]);
-    }
-    if let Some(settle) = options.settle_s {
-        detect.trim_s = settle;
-    }
-    detect.rate_hz = rate_hz;
-    detect
 }
 
 #[derive(Debug, Deserialize)]
@@ -233,12 +214,7 @@ impl RawSession {
         let options: SessionOptionsJs = from_js("session options", options)?;
         let plan = options.plan.to_core().map_err(js_error)?;
         let read = read_options(&options.read).map_err(js_error)?;
-        let session_options = SessionOptions {
-            read,
-            detect: detect_options(&options.detect, options.read.rate_hz),
-            assign: assign_options(&options.detect),
-            allow_partial: options.detect.allow_partial.unwrap_or(false),
-        };
+        let session_options = options.detect.settings().session_options(read);
         let session = if options.recognise.unwrap_or(false) {
             Session::recognising(candidates_with(&plan), session_options)
         } else {
