@@ -15,6 +15,7 @@ pub mod certificate;
 pub mod compensate;
 pub mod exports;
 pub mod formats;
+pub mod history;
 pub mod joint;
 pub mod plots;
 pub mod ranges;

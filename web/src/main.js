@@ -19,6 +19,7 @@ import { addCalibration, state } from "./state.js";
 import { setupSaved } from "./storage.js";
 import { setupTabs, showTab, whenShown } from "./tabs.js";
 import { onCompareChoice, renderCompareBars } from "./views/compare.js";
+import { setupHistory } from "./views/history.js";
 import { ensurePlots } from "./views/plots.js";
 
 /** Max error and max tilt are offered; an engine that does not take them yet says so. */
@@ -63,6 +64,7 @@ export async function main() {
     refresh();
     showTab("results");
   });
+  setupHistory();
   $("readonly-leave").addEventListener("click", leaveReadonly);
   refresh();
   const fragment = location.hash.slice(1);

@@ -32,6 +32,11 @@ function storedList() {
   }
 }
 
+/** The calibration JSONs kept in this browser, for the history view. */
+export function storedDocuments() {
+  return storedList().map((s) => s.json);
+}
+
 /** @type {(name: string, calibration: Calibration) => void} */
 let show = () => {};
 

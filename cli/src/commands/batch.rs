@@ -189,6 +189,10 @@ pub fn run(args: &BatchArgs) -> CliResult {
             let sender = sender.clone();
             let (next, quiet, args) = (&next, &quiet, args);
             scope.spawn(move || {
+                // With several files at once, each is read on its own thread (a pool of one): the
+                // parallelism is over files, and the cores are not shared by two levels of it.
+                let pool =
+                    (jobs > 1).then(|| rayon::ThreadPoolBuilder::new().num_threads(1).build().ok()).flatten();
                 loop {
                     let index = next.fetch_add(1, Ordering::Relaxed);
                     let Some(data) = files.get(index) else { break };
@@ -198,7 +202,10 @@ pub fn run(args: &BatchArgs) -> CliResult {
                             Some(pattern) => match_name(pattern, &stem(&path)).map_err(Failure::input)?,
                             None => Vec::new(),
                         };
-                        let (json, line) = calibrate_one(quiet, data, &meta)?;
+                        let (json, line) = match &pool {
+                            Some(pool) => pool.install(|| calibrate_one(quiet, data, &meta))?,
+                            None => calibrate_one(quiet, data, &meta)?,
+                        };
                         if let Some(dir) = &args.out_dir {
                             write_file(&dir.join(format!("{}.json", stem(&path))), json.as_bytes())?;
                         }
