@@ -23,7 +23,8 @@ const today = () => new Date().toISOString().slice(0, 10);
 
 /** @param {number | null} value */
 function number(value) {
-  return value === null ? "–" : value.toPrecision(4);
+  if (value === null) return "–";
+  return value !== 0 && Math.abs(value) < 1e-3 ? value.toExponential(3) : value.toPrecision(4);
 }
 
 /** @param {string} serial */
