@@ -15,6 +15,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc;
 
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("data", |arg| arg
+    .value_name("LOG")
+    .help("The logs (or plateau tables), each calibrated alone; LOG@PLAN gives one its own plan")))]
 pub struct BatchArgs {
     /// Take each file's meta (serial, date, or any KEY) from its name without extension, e.g.
     /// '{serial}_{date}' for A123_2025-03-01.csv.
