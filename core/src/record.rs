@@ -355,7 +355,8 @@ mod tests {
     fn run(seed: u64) -> DataSet {
         let plan = centrifuge12();
         let noise = PlateauNoise { std: [2e-3; 3], count: 1500, seed };
-        let plateaus = noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
+        let plateaus =
+            noisy_plateaus_from_model(&plan, &table2_model(), Physics::PerElement, &noise).unwrap();
         DataSet::table("run.csv", plan, plateaus)
     }
 

@@ -18,10 +18,11 @@ import { probeAssignOptions, setupMethods } from "./options.js";
 import { setupPlanPanel } from "./plan-editor.js";
 import { setupReadonly } from "./share.js";
 import { state } from "./state.js";
-import { setupSaved } from "./storage.js";
+import { setupSaved, storedDocuments } from "./storage.js";
 import { setupTabs, whenShown } from "./tabs.js";
 import { renderCompareBars } from "./views/compare.js";
 import { setupJoint } from "./views/joint.js";
+import { setupHistory } from "./views/history.js";
 import { ensurePlots } from "./views/plots.js";
 
 /** Max error and max tilt are offered; an engine that does not take them yet says so. */
@@ -61,6 +62,7 @@ export async function main() {
   $("solve-unit").addEventListener("change", unitEdited);
   setupSaved(showStored);
   setupReadonly();
+  setupHistory(storedDocuments);
   refresh();
   const fragment = location.hash.slice(1);
   if (fragment) openPermalink(fragment);

@@ -37,7 +37,7 @@ impl Layer {
 }
 
 /// Each module of `web/src` by its path there. A new module must be placed here.
-pub const LAYERS: [(&str, Layer); 28] = [
+pub const LAYERS: [(&str, Layer); 29] = [
     ("dom.js", Layer::Leaf),
     ("format.js", Layer::Leaf),
     ("download.js", Layer::Leaf),
@@ -59,6 +59,7 @@ pub const LAYERS: [(&str, Layer); 28] = [
     ("files.js", Layer::Panel),
     ("views/compare.js", Layer::Panel),
     ("views/detection.js", Layer::Panel),
+    ("views/history.js", Layer::Panel),
     ("views/joint.js", Layer::Panel),
     ("views/plots.js", Layer::Panel),
     ("views/results.js", Layer::Panel),

@@ -14,6 +14,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc;
 
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("data", |arg| arg
+    .value_name("LOG")
+    .help("The logs (or plateau tables), each calibrated alone; LOG@PLAN gives one its own plan")))]
 pub struct BatchArgs {
     /// Take each file's meta (serial, date, or any KEY) from its name without extension, e.g.
     /// '{serial}_{date}' for A123_2025-03-01.csv.
@@ -186,6 +189,10 @@ pub fn run(args: &BatchArgs) -> CliResult {
             let sender = sender.clone();
             let (next, quiet, args) = (&next, &quiet, args);
             scope.spawn(move || {
+                // With several files at once, each is read on its own thread (a pool of one): the
+                // parallelism is over files, and the cores are not shared by two levels of it.
+                let pool =
+                    (jobs > 1).then(|| rayon::ThreadPoolBuilder::new().num_threads(1).build().ok()).flatten();
                 loop {
                     let index = next.fetch_add(1, Ordering::Relaxed);
                     let Some(data) = files.get(index) else { break };
@@ -195,7 +202,10 @@ pub fn run(args: &BatchArgs) -> CliResult {
                             Some(pattern) => match_name(pattern, &stem(&path)).map_err(Failure::input)?,
                             None => Vec::new(),
                         };
-                        let (json, line) = calibrate_one(quiet, data, &meta)?;
+                        let (json, line) = match &pool {
+                            Some(pool) => pool.install(|| calibrate_one(quiet, data, &meta))?,
+                            None => calibrate_one(quiet, data, &meta)?,
+                        };
                         if let Some(dir) = &args.out_dir {
                             write_file(&dir.join(format!("{}.json", stem(&path))), json.as_bytes())?;
                         }
