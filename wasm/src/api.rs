@@ -1,8 +1,6 @@
 //! Functions on plans, plateau tables and calibrations.
 
-use crate::boundary::{
-    CalibrationJs, MethodInfoJs, PlanJs, PlateauJs, SolveOptionsJs, plateaus_from_core, plateaus_to_core,
-};
+use crate::boundary::{CalibrationJs, MethodInfoJs, PlanJs, PlateauJs, plateaus_from_core, plateaus_to_core};
 use crate::{from_js, js_error, to_js};
 use accelcal::plan::{PRESET_NAMES, preset};
 use wasm_bindgen::prelude::*;
@@ -53,16 +51,7 @@ pub fn calibrate(
 ) -> Result<JsValue, JsError> {
     let plan = read_plan(plan)?;
     let plateaus = read_plateaus(&plan, plateaus)?;
-    let options: SolveOptionsJs = from_js("options", options)?;
-    let options = options.to_core().map_err(js_error)?;
-    let name = options.source.clone();
-    let data = [accelcal::record::DataSet::table(name, plan, plateaus)];
-    let record = accelcal::record::calibrate(
-        &data,
-        &accelcal::record::RecordOptions { solve: options, meta: Default::default() },
-    )
-    .map_err(js_error)?;
-    to_js(&crate::record::RecordJs::from(&record).solution)
+    crate::record::solution_of(accelcal::record::DataSet::table("", plan, plateaus), options)
 }
 
 pub(crate) fn read_plan(plan: JsValue) -> Result<accelcal::Plan, JsError> {

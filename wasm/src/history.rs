@@ -5,50 +5,15 @@
 
 use crate::js_error;
 use accelcal::export::svg::drift::drift_plot;
-use accelcal::formats::history_json::{
-    EXPORT_FORMAT, HistoryExportDocument, SensorDocument, SensorSummaryDocument, to_json,
-};
-use accelcal::history::{Date, HistoryRecord, SensorHistory, read_record, sensor_history};
+use accelcal::formats::history_json::{SensorDocument, SensorSummaryDocument, documents_of_export, to_json};
+use accelcal::history::{Date, SensorHistory, histories_of_documents};
 use serde::Serialize;
-use std::collections::BTreeMap;
 use wasm_bindgen::prelude::*;
 
-/// The calibration documents of an exported history, superseded ones left out.
-pub fn documents_of_export(text: &str) -> Result<Vec<String>, String> {
-    let export: HistoryExportDocument =
-        serde_json::from_str(text).map_err(|e| format!("not an accelcal history export: {e}"))?;
-    if export.format != EXPORT_FORMAT || export.version != 1 {
-        return Err(format!("not an accelcal history export of version 1 (format {:?})", export.format));
-    }
-    let superseded: Vec<i64> = export.records.iter().filter_map(|r| r.supersedes).collect();
-    Ok(export.records.into_iter().filter(|r| !superseded.contains(&r.id)).map(|r| r.document).collect())
-}
-
-/// Every sensor's history from `documents`; those without a serial and date (or not version 2) are
-/// counted as skipped.
+/// Every sensor's history from `documents` (the core's grouping), with the documents skipped.
 pub fn histories(documents: &[String], today: &str) -> Result<(Vec<SensorHistory>, usize), String> {
     let today = Date::parse(today, "today").map_err(|e| e.to_string())?;
-    let mut groups: BTreeMap<String, Vec<HistoryRecord>> = BTreeMap::new();
-    let mut skipped = 0;
-    for (index, text) in documents.iter().enumerate() {
-        match read_record(text) {
-            Ok((calibration, extras, serial, date)) => {
-                groups.entry(serial).or_default().push(HistoryRecord {
-                    id: index as i64 + 1,
-                    sha256: accelcal::export::certificate::sha256_hex(text.as_bytes()),
-                    date,
-                    calibration,
-                    extras,
-                })
-            }
-            Err(_) => skipped += 1,
-        }
-    }
-    let mut out = Vec::with_capacity(groups.len());
-    for (serial, records) in groups {
-        out.push(sensor_history(&serial, records, None, today).map_err(|e| e.to_string())?);
-    }
-    Ok((out, skipped))
+    histories_of_documents(documents, None, today).map_err(|e| e.to_string())
 }
 
 #[derive(Serialize)]
@@ -98,6 +63,7 @@ pub fn history_plots(documents: Vec<String>, serial: &str, today: &str) -> Resul
 mod tests {
     use super::*;
     use accelcal::formats::calibration_json::{CalibrationExtras, write_calibration_record};
+    use accelcal::formats::history_json::{EXPORT_FORMAT, HistoryExportDocument};
     use accelcal::plan::tumble6;
     use accelcal::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
     use accelcal::solve::{SolveOptions, calibrate};

@@ -195,6 +195,16 @@ pub fn record_of(
     Ok(RecordJs::from(&record))
 }
 
+/// The solution of the record of one data set (the combined uncertainty, every warning), for the
+/// calls that return only the solution.
+pub(crate) fn solution_of(data: DataSet, options: JsValue) -> Result<JsValue, JsError> {
+    let options: SolveOptionsJs = from_js("solve options", options)?;
+    let solve = options.to_core().map_err(js_error)?;
+    let data = [DataSet { name: solve.source.clone(), ..data }];
+    let record = calibrate(&data, &RecordOptions { solve, meta: BTreeMap::new() }).map_err(js_error)?;
+    to_js(&RecordJs::from(&record).solution)
+}
+
 /// The record of a calibration JSON (version 1 or 2), as the page shows a loaded file.
 #[wasm_bindgen(js_name = recordFromJson, unchecked_return_type = "CalibrationRecord")]
 pub fn record_from_json(text: &str) -> Result<JsValue, JsError> {

@@ -5,7 +5,7 @@
 //! wrapper translates the result (with the core's preview and views); the page calibrates through
 //! [`crate::record::calibrate_record`].
 
-use crate::boundary::{PlanJs, SolveOptionsJs};
+use crate::boundary::PlanJs;
 use crate::boundary::{PlateauJs, plateaus_from_core};
 use crate::record::FindingJs;
 use crate::{from_js, js_error};
@@ -285,12 +285,7 @@ impl RawSession {
         #[wasm_bindgen(unchecked_param_type = "SolveOptions")] options: JsValue,
     ) -> Result<JsValue, JsError> {
         let result = self.result.as_ref().ok_or_else(|| js_error("the session has not finished"))?;
-        let options: SolveOptionsJs = from_js("solve options", options)?;
-        let solve = options.to_core().map_err(js_error)?;
-        let data = [accelcal::record::DataSet::from_session(solve.source.clone(), result)];
-        let options = accelcal::record::RecordOptions { solve, meta: Default::default() };
-        let record = accelcal::record::calibrate(&data, &options).map_err(js_error)?;
-        crate::to_js(&crate::record::RecordJs::from(&record).solution)
+        crate::record::solution_of(accelcal::record::DataSet::from_session("", result), options)
     }
 }
 

@@ -276,3 +276,18 @@ pub struct HistoryExportDocument {
 
 /// Value of an export's `"format"`.
 pub const EXPORT_FORMAT: &str = "accelcal-history";
+
+/// The calibration documents of an exported history (`accelcal history export`), superseded ones
+/// left out.
+pub fn documents_of_export(text: &str) -> crate::Result<Vec<String>> {
+    let export: HistoryExportDocument = serde_json::from_str(text)
+        .map_err(|e| crate::Error::Format(format!("not an accelcal history export: {e}")))?;
+    if export.format != EXPORT_FORMAT || export.version != 1 {
+        return Err(crate::Error::Format(format!(
+            "not an accelcal history export of version 1 (format {:?})",
+            export.format
+        )));
+    }
+    let superseded: Vec<i64> = export.records.iter().filter_map(|r| r.supersedes).collect();
+    Ok(export.records.into_iter().filter(|r| !superseded.contains(&r.id)).map(|r| r.document).collect())
+}

@@ -430,6 +430,43 @@ pub fn sensor_history(
     })
 }
 
+/// Lowercase hex SHA-256 of a document, as the record store keeps it.
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Every sensor's history from calibration documents (JSON texts; the page's stored calibrations or
+/// an exported history), grouped by serial; documents without a serial and date, or not version 2, are
+/// counted as skipped. Records are numbered by their place in `documents`.
+pub fn histories_of_documents(
+    documents: &[String],
+    spec: Option<&ToleranceSpec>,
+    today: Date,
+) -> Result<(Vec<SensorHistory>, usize)> {
+    let mut groups: std::collections::BTreeMap<String, Vec<HistoryRecord>> = Default::default();
+    let mut skipped = 0;
+    for (index, text) in documents.iter().enumerate() {
+        match read_record(text) {
+            Ok((calibration, extras, serial, date)) => {
+                groups.entry(serial).or_default().push(HistoryRecord {
+                    id: index as i64 + 1,
+                    sha256: sha256_hex(text.as_bytes()),
+                    date,
+                    calibration,
+                    extras,
+                })
+            }
+            Err(_) => skipped += 1,
+        }
+    }
+    let histories = groups
+        .into_iter()
+        .map(|(serial, records)| sensor_history(&serial, records, spec, today))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((histories, skipped))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
