@@ -28,7 +28,7 @@
 //! axes, and the same for the active axis of each row (overall and split by which axis is active).
 
 use crate::solve::Calibration;
-use crate::{AXIS_NAMES, Error, Mat3, Plan, Plateau, Result, SensorModel, Vec3};
+use crate::{Error, Mat3, Plan, Plateau, Result, SensorModel, Vec3};
 
 /// How outputs are turned back into inputs for the comparison.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -60,6 +60,16 @@ pub struct EvaluationRow {
 }
 
 impl EvaluationRow {
+    /// The row's headline error for calibration `k` (g): on the active axis, as Table 4 reports it,
+    /// or the largest component without one; the rule [`EvaluationSummary::headline`] summarises.
+    pub fn headline(&self, k: usize) -> f64 {
+        let Some(error) = self.error.get(k) else { return 0.0 };
+        match self.active_axis {
+            Some(axis) => error.get(axis).copied().unwrap_or(0.0),
+            None => error.iter().fold(0.0, |m: f64, v| m.max(*v)),
+        }
+    }
+
     /// The axis a comparison shows for this row: the active axis, or else the one with the largest input.
     pub fn main_axis(&self) -> usize {
         self.active_axis.filter(|a| *a < 3).unwrap_or_else(|| {
@@ -264,49 +274,6 @@ fn summarize(rows: &[EvaluationRow], calibration: usize) -> EvaluationSummary {
     }
 }
 
-/// A plain-text table of an evaluation (for logs and the CLI's fallback).
-pub fn format_table(evaluation: &Evaluation, plan: &Plan, names: &[&str]) -> String {
-    let mut out = String::from("position  set_g  axis    input");
-    for name in names {
-        out.push_str(&format!("  {name:>12}"));
-    }
-    out.push('\n');
-    for row in &evaluation.rows {
-        let label = plan.positions.get(row.position).map(|p| p.label.as_str()).unwrap_or("?");
-        let axis = row.active_axis.filter(|a| *a < 3).unwrap_or(0);
-        out.push_str(&format!(
-            "{label:>8}  {:>5}  {:>4}  {:>7.3}",
-            row.set_g, AXIS_NAMES[axis], row.input[axis]
-        ));
-        for error in &row.error {
-            out.push_str(&format!("  {:>12.6}", error[axis]));
-        }
-        out.push('\n');
-    }
-    out.push_str("\nactive axis      ");
-    for name in names {
-        out.push_str(&format!("  {name:>12}"));
-    }
-    out.push('\n');
-    for (axis, axis_name) in AXIS_NAMES.iter().enumerate() {
-        out.push_str(&format!("{axis_name:>4} max (g)     "));
-        for summary in &evaluation.summaries {
-            out.push_str(&format!("  {:>12.6}", summary.max_active_by_axis[axis]));
-        }
-        out.push('\n');
-    }
-    out.push_str(" all max (g)     ");
-    for summary in &evaluation.summaries {
-        out.push_str(&format!("  {:>12.6}", summary.max_active));
-    }
-    out.push_str("\n all rms (g)     ");
-    for summary in &evaluation.summaries {
-        out.push_str(&format!("  {:>12.6}", summary.rms_active));
-    }
-    out.push('\n');
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -329,9 +296,15 @@ mod tests {
         assert!(evaluation.summaries[0].max_all < 1e-12);
         assert!(evaluation.summaries[1].max_active > 0.05);
         assert!(evaluation.summaries[1].rms_all <= evaluation.summaries[1].max_all);
-        let table = format_table(&evaluation, &plan, &["table 2", "table 3"]);
-        assert_eq!(table.lines().count(), 49 + 7);
-        assert!(table.contains(&format!("{:>12.6}", evaluation.summaries[1].max_active)), "{table}");
+        // Every row has an active axis on a centrifuge: the headline is the active-axis figure, and a
+        // row's headline is its error on that axis.
+        assert_eq!(
+            evaluation.summaries[1].headline(),
+            (evaluation.summaries[1].max_active, evaluation.summaries[1].rms_active)
+        );
+        let row = &evaluation.rows[3];
+        assert_eq!(row.headline(1), row.error[1][row.active_axis.unwrap()]);
+        assert_eq!(row.headline(7), 0.0);
     }
 
     fn check_perfect(

@@ -73,15 +73,9 @@ pub fn evaluate(
             set_g: row.set_g,
             active_axis: row.active_axis,
             input: row.input,
-            errors: row
-                .error
-                .iter()
-                .zip(&row.compensated)
-                .map(|(error, compensated)| EvaluationErrorJs {
-                    absolute: match row.active_axis {
-                        Some(axis) => error.get(axis).copied().unwrap_or(f64::NAN),
-                        None => error.iter().fold(0.0, |m: f64, v| m.max(*v)),
-                    },
+            errors: (row.error.iter().zip(&row.compensated).enumerate())
+                .map(|(k, (error, compensated))| EvaluationErrorJs {
+                    absolute: row.headline(k),
                     error: *error,
                     compensated: *compensated,
                 })
@@ -91,15 +85,9 @@ pub fn evaluate(
     let summaries = evaluation
         .summaries
         .iter()
-        .map(|s| EvaluationSummaryJs {
-            max_absolute: if evaluation.rows.iter().any(|r| r.active_axis.is_some()) {
-                s.max_active
-            } else {
-                s.max_all
-            },
-            rms_absolute: s.rms_all,
-            max: s.max,
-            rms: s.rms,
+        .map(|s| {
+            let (max_absolute, rms_absolute) = s.headline();
+            EvaluationSummaryJs { max_absolute, rms_absolute, max: s.max, rms: s.rms }
         })
         .collect();
     to_js(&EvaluationJs { rows, summaries })

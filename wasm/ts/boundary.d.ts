@@ -247,6 +247,7 @@ export interface EvaluationRow {
   /** One per calibration, in the order given. */
   errors: EvaluationError[];
 }
+/** maxAbsolute and rmsAbsolute: the core's headline rule (active-axis errors when a row has an active axis, else every component). */
 export interface EvaluationSummary { maxAbsolute: number; rmsAbsolute: number; max: Vec3; rms: Vec3 }
 export interface Evaluation { rows: EvaluationRow[]; summaries: EvaluationSummary[] }
 

@@ -75,7 +75,7 @@ export function renderCompare() {
   if (reference) {
     const foot = el("tfoot");
     for (const [key, label] of /** @type {const} */ ([["maxAbsolute", "max |error| (g), active axis"],
-      ["rmsAbsolute", "RMS |error| (g), all axes"]])) {
+      ["rmsAbsolute", "RMS |error| (g), active axis"]])) {
       const tr = el("tr", {}, el("th", { scope: "row", colspan: "3", text: label }));
       for (const column of columns) {
         const s = column.evaluation ? column.evaluation.summaries[0] : null;
