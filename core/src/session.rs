@@ -404,6 +404,19 @@ impl SessionResult {
                 noise[1],
                 noise[2]
             );
+            let correlated: Vec<String> = (0..3)
+                .filter(|&c| detection.floor_basis[c] == crate::raw::detect::FloorBasis::WindowMeans)
+                .map(|c| format!("{} {:.3e}", crate::AXIS_NAMES[c], detection.mean_noise[c]))
+                .collect();
+            let _ = if correlated.is_empty() {
+                writeln!(text, "noise floor from sample differences (white noise)")
+            } else {
+                writeln!(
+                    text,
+                    "noise floor from window means (correlated noise) on {}",
+                    correlated.join(", ")
+                )
+            };
             let _ = writeln!(
                 text,
                 "{} plateaus detected, {} rejected by the detector",

@@ -127,8 +127,11 @@ pub struct Campaign {
     pub rig: Rig,
     pub steps: Vec<Step>,
     pub sensor: Sensor,
-    /// White noise per channel (output unit).
+    /// Noise per channel (output unit): the standard deviation of each sample.
     pub noise_std: Vec3,
+    /// AR(1) coefficient φ of the noise (a logger's first-order low-pass filter): each channel's
+    /// noise is `x_k = φ·x_{k−1} + √(1 − φ²)·σ·z_k`, so its σ stays `noise_std`; 0 is white.
+    pub noise_ar1: f64,
     pub rate_hz: f64,
     /// Each set point, the at-rest one included (s).
     pub hold_s: f64,
@@ -154,6 +157,7 @@ impl Campaign {
             steps: paper_steps(),
             sensor: table2_sensor(second_order),
             noise_std: [2e-3; 3],
+            noise_ar1: 0.0,
             rate_hz: 250.0,
             hold_s: 6.0,
             ramp_s: 3.0,
@@ -210,6 +214,8 @@ struct Writer<'a, W: Write> {
     rng: Pcg64,
     sample: u64,
     theta: f64,
+    /// The AR(1) noise per channel, in units of σ.
+    filtered: Vec3,
 }
 
 impl<W: Write> Writer<'_, W> {
@@ -217,9 +223,16 @@ impl<W: Write> Writer<'_, W> {
         let clean = self.campaign.sensor.output(forces);
         let t = self.sample as f64 / self.campaign.rate_hz;
         write!(self.out, "{t:.4}")?;
+        let phi = self.campaign.noise_ar1;
         for (c, value) in clean.iter().enumerate() {
             let z: f64 = StandardNormal.sample(&mut self.rng);
-            write!(self.out, ",{:.7}", value + self.campaign.noise_std[c] * z)?;
+            let noise = if phi == 0.0 {
+                z
+            } else {
+                self.filtered[c] = phi * self.filtered[c] + (1.0 - phi * phi).sqrt() * z;
+                self.filtered[c]
+            };
+            write!(self.out, ",{:.7}", value + self.campaign.noise_std[c] * noise)?;
         }
         if self.campaign.rpm_column {
             write!(self.out, ",{:.6}", omega * 60.0 / TAU)?;
@@ -299,8 +312,14 @@ impl<W: Write> Writer<'_, W> {
 
 fn generate<W: Write>(campaign: &Campaign, out: &mut W) -> Result<CampaignTruth, std::fmt::Error> {
     out.write_str(if campaign.rpm_column { "t,ux,uy,uz,rpm\n" } else { "t,ux,uy,uz\n" })?;
-    let mut writer =
-        Writer { campaign, out, rng: Pcg64::seed_from_u64(campaign.seed), sample: 0, theta: 0.0 };
+    let mut writer = Writer {
+        campaign,
+        out,
+        rng: Pcg64::seed_from_u64(campaign.seed),
+        sample: 0,
+        theta: 0.0,
+        filtered: [0.0; 3],
+    };
     let rig = &campaign.rig;
     let mut holds = Vec::new();
     for (index, step) in campaign.steps.iter().enumerate() {

@@ -11,6 +11,13 @@
 //!   corrected for the spread of a single window's estimate. The first `warmup_samples` samples are
 //!   buffered to seed it, then replayed. On a quantised channel the floor is at least half the smallest
 //!   non-zero step. `DetectOptions::noise` replaces the estimate.
+//! - **Correlated noise.** The spread of window means is estimated too (the standard deviation of 16
+//!   consecutive window means about their average, the same low quantile), with the within-window
+//!   standard deviation. When the means spread more than 1.5 times what the difference floor predicts for white
+//!   noise (a low-pass filtered logger, flicker, a slow walk), that channel's window-mean test uses the
+//!   window-mean floor (as a per-sample σ, √window times it), its band `√(within² + means²/window)`
+//!   and its stationarity test the within-window floor; [`Detection::floor_basis`] says which.
+//!   For white noise nothing changes.
 //! - **Plateaus.** A segment starts with a quiet, stationary window: its difference noise is at most
 //!   `max_noise_ratio` times the floor and its standard deviation at most 1.5 times its difference noise
 //!   (a trend inflates the latter, not the former). Later windows join when (a) every sample lies within
@@ -144,6 +151,24 @@ impl DetectOptions {
     }
 }
 
+/// Which floor a channel's tests used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FloorBasis {
+    /// The difference noise of the samples (white noise, or the noise given).
+    SampleDifferences,
+    /// The spread of window means at the window's length (correlated noise).
+    WindowMeans,
+}
+
+impl FloorBasis {
+    pub fn name(self) -> &'static str {
+        match self {
+            FloorBasis::SampleDifferences => "sample differences",
+            FloorBasis::WindowMeans => "window means",
+        }
+    }
+}
+
 /// One steady segment found in a log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DetectedPlateau {
@@ -187,6 +212,10 @@ pub struct Detection {
     pub noise: Vec3,
     /// True when the noise floor was estimated from the data.
     pub noise_estimated: bool,
+    /// Per channel, the floor the window tests used.
+    pub floor_basis: [FloorBasis; 3],
+    /// Per channel, the window-mean floor as a per-sample σ (equal to `noise` for white noise).
+    pub mean_noise: Vec3,
     /// Samples seen.
     pub samples: u64,
     /// Rate used for durations (Hz), when known.
@@ -212,6 +241,19 @@ pub struct Detector {
     /// Smallest non-zero absolute first difference per channel (the resolution).
     resolution: Vec3,
     floor: Vec3,
+    /// Histograms of the within-window standard deviation and of the window-mean spread.
+    within_histogram: Vec<[u64; HISTOGRAM_BINS]>,
+    within_windows: u64,
+    mean_histogram: Vec<[u64; HISTOGRAM_BINS]>,
+    mean_groups: u64,
+    /// The open group of window means.
+    mean_group: noise_floor::MeanGroup,
+    /// Floors of the band and of the window-mean test (per-sample σ), and the factor of the
+    /// stationarity test; the difference floor, its σ and 1 for white noise.
+    band_floor: Vec3,
+    mean_floor: Vec3,
+    stationary_factor: Vec3,
+    floor_basis: [FloorBasis; 3],
     previous: Option<Vec3>,
     previous_inlier: bool,
     current_run: usize,
@@ -239,6 +281,15 @@ impl Detector {
             histogram_windows: 0,
             resolution: [f64::INFINITY; 3],
             floor,
+            within_histogram: vec![[0u64; HISTOGRAM_BINS]; 3],
+            within_windows: 0,
+            mean_histogram: vec![[0u64; HISTOGRAM_BINS]; 3],
+            mean_groups: 0,
+            mean_group: noise_floor::MeanGroup::default(),
+            band_floor: floor,
+            mean_floor: floor,
+            stationary_factor: [1.0; 3],
+            floor_basis: [FloorBasis::SampleDifferences; 3],
             previous: None,
             previous_inlier: false,
             current_run: 0,
@@ -354,6 +405,8 @@ impl Detector {
             rejected,
             noise: self.floor,
             noise_estimated: self.options.noise.is_none(),
+            floor_basis: self.floor_basis,
+            mean_noise: self.mean_floor,
             samples: self.next,
             rate_hz: self.rate_hz,
             envelope: self.envelope,

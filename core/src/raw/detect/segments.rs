@@ -35,23 +35,31 @@ pub(super) struct OpenSegment {
 }
 
 impl Detector {
-    /// Noise used for the tests of the open segment: the floor, or the segment's own difference noise
-    /// when larger (a rig that vibrates at speed).
-    pub(super) fn segment_sigma(&self, segment: &OpenSegment) -> Vec3 {
-        let mut sigma = self.floor;
+    /// Noise used for the tests of the open segment, per sample: for the band and for the window-mean
+    /// test. Each is its floor, or the segment's own difference noise scaled by the floor's ratio to the
+    /// difference floor when larger (a rig that vibrates at speed). For white noise both are the
+    /// difference floor.
+    pub(super) fn segment_sigma(&self, segment: &OpenSegment) -> (Vec3, Vec3) {
+        let mut band = self.band_floor;
+        let mut mean = self.mean_floor;
         if segment.own_diffs > 0 {
-            for (c, value) in sigma.iter_mut().enumerate() {
+            for c in 0..3 {
                 let own = (segment.own_diff2[c] / (2.0 * segment.own_diffs as f64)).sqrt();
-                *value = value.max(own);
+                let ratio = own / self.floor[c];
+                if ratio.is_finite() && ratio > 1.0 {
+                    // Exactly the larger of the two for white noise, as before the window-mean floor.
+                    band[c] = if band[c] == self.floor[c] { own } else { band[c] * ratio };
+                    mean[c] = if mean[c] == self.floor[c] { own } else { mean[c] * ratio };
+                }
             }
         }
-        sigma
+        (band, mean)
     }
 
     pub(super) fn set_band(&mut self) {
         self.band = match &self.segment {
             Some(segment) => {
-                let sigma = self.segment_sigma(segment);
+                let (sigma, _) = self.segment_sigma(segment);
                 [
                     sigma[0] * self.options.band_k,
                     sigma[1] * self.options.band_k,
@@ -68,7 +76,7 @@ impl Detector {
             self.try_start(&stats);
             return;
         };
-        let sigma = self.segment_sigma(&segment);
+        let (_, sigma) = self.segment_sigma(&segment);
         let n = stats.inliers.n;
         let mut pass = n * 2 >= stats.all.n
             && stats.longest_run <= self.options.spike_run
@@ -107,7 +115,7 @@ impl Detector {
             if diff_sigma > self.options.max_noise_ratio * self.floor[c] {
                 return;
             }
-            if std > STATIONARY_RATIO * diff_sigma.max(self.floor[c]) {
+            if std > STATIONARY_RATIO * diff_sigma.max(self.floor[c]) * self.stationary_factor[c] {
                 return;
             }
         }

@@ -287,6 +287,9 @@ impl Detector {
         let stats = self.take_window();
         if stats.end > self.seeded_until && stats.all.n == self.options.window as u64 {
             self.add_to_histogram(stats.diff2, stats.diffs);
+            let dof = (stats.all.n - 1) as f64;
+            let std = stats.all.m2.map(|m2| (m2 / dof).sqrt());
+            self.add_window_shape(stats.all.mean, std);
             if self.histogram_windows.is_multiple_of(FLOOR_REFRESH_WINDOWS) {
                 self.refresh_floor();
             }
