@@ -61,6 +61,10 @@ pub struct DetectArgs {
     /// redundancy (recorded in the calibration's warnings).
     #[arg(long)]
     pub allow_partial: bool,
+    /// Take each plateau mean's type A as s/√n even where batch means show correlated noise (for
+    /// comparison; s/√n understates the uncertainty of a filtered logger's means).
+    #[arg(long)]
+    pub white_noise_type_a: bool,
 }
 
 /// Core names of detection and assignment options, and the flags that set them.
@@ -89,6 +93,9 @@ impl DetectArgs {
             values.iter().filter(|(_, v)| v.is_some()).map(|(f, _)| *f).collect();
         if self.allow_partial {
             flags.push("--allow-partial");
+        }
+        if self.white_noise_type_a {
+            flags.push("--white-noise-type-a");
         }
         flags
     }
@@ -294,7 +301,12 @@ fn run_session(
     let (header, source_sha256) = stream_reader(path, reader, quiet, read.hash_source, |block| {
         analysis.push_block(block).in_file(path)
     })?;
-    let result = analysis.finish(Some(header)).in_file(path)?;
+    let mut result = analysis.finish(Some(header)).in_file(path)?;
+    if detect.white_noise_type_a {
+        for plateau in &mut result.plateaus {
+            plateau.mean_variance = None;
+        }
+    }
     let kind = if result.assignment.is_some() { DataKind::Raw } else { DataKind::Labelled };
     let heading = format!("{}: {}\n", path.display(), kind.describe());
     let envelope = result.assignment.as_ref().and(EnvelopeTrace::from_session(&result, ""));

@@ -27,6 +27,9 @@ pub struct Plateau {
     pub std: Option<Vec3>,
     /// Number of samples averaged, when known.
     pub count: Option<u64>,
+    /// The variance of the mean per channel from an estimator that holds for correlated noise (batch
+    /// means, [`crate::raw::batch`]), when the data showed correlation; `None`: `s²/n` holds.
+    pub mean_variance: Option<Vec3>,
     /// The segment of the raw log, when detected from one.
     pub span: Option<SampleSpan>,
     /// The rig's measured mean angular rate (rad/s) over the plateau, when the log carried one. The
@@ -36,11 +39,31 @@ pub struct Plateau {
 
 impl Plateau {
     pub fn new(position: usize, set_g: f64, mean: Vec3) -> Plateau {
-        Plateau { position, set_g, mean, std: None, count: None, span: None, omega_rad_s: None }
+        Plateau {
+            position,
+            set_g,
+            mean,
+            std: None,
+            count: None,
+            mean_variance: None,
+            span: None,
+            omega_rad_s: None,
+        }
     }
 
-    /// Variance of the mean per channel (`s²/n`), when both are known and positive.
+    /// What the type A of the mean rests on: the batch means, or `s²/n` (white noise).
+    pub fn uncertainty_basis(&self) -> &'static str {
+        if self.mean_variance.is_some() { "batch means" } else { "s/sqrt(n)" }
+    }
+
+    /// Variance of the mean per channel: from batch means when recorded, else `s²/n` when both are
+    /// known and positive.
     pub fn variance_of_mean(&self) -> Option<Vec3> {
+        if let Some(variance) = self.mean_variance
+            && variance.iter().all(|v| v.is_finite() && *v > 0.0)
+        {
+            return Some(variance);
+        }
         let std = self.std?;
         let count = self.count? as f64;
         if count < 2.0 || !std.iter().all(|s| s.is_finite() && *s > 0.0) {

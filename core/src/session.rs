@@ -433,6 +433,13 @@ impl SessionResult {
         }
         if let Some(assignment) = &self.assignment {
             text.push_str(&assignment.report());
+            let batch = self.plateaus.iter().filter(|p| p.mean_variance.is_some()).count();
+            let _ = writeln!(
+                text,
+                "type A of the plateau means: batch means (correlated noise) on {batch} of {} plateaus, s/sqrt(n) on \
+                 the rest",
+                self.plateaus.len()
+            );
         } else {
             let _ = writeln!(text, "{} plateaus from {} samples", self.plateaus.len(), self.samples);
             for note in &self.notes {

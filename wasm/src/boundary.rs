@@ -233,6 +233,7 @@ impl PlateauJs {
             mean: self.mean,
             std: self.std,
             count,
+            mean_variance: None,
             span,
             omega_rad_s: match self.omega_rad_s {
                 Some(omega) if omega.is_finite() && (0.0..=1e4).contains(&omega) => Some(omega),

@@ -514,6 +514,7 @@ impl CalibrationDocument {
                 mean: p.mean,
                 std: p.std,
                 count: p.count,
+                mean_variance: None,
                 span: None,
                 omega_rad_s: p.omega_rad_s,
             });

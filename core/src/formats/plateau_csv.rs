@@ -4,7 +4,8 @@
 //! in g; `ux,uy,uz` the mean outputs; `n` the sample count and `sx,sy,sz` the standard deviations.
 //! A centrifuge table may carry the rig's measured mean rate per plateau, `omega_rad_s` (rad/s) or
 //! `rpm`: the inputs then follow from it ([`crate::Plan::plateau_inputs`]) and the set point only
-//! names the step.
+//! names the step. `vx,vy,vz` carry the variance of each mean when batch means gave it for
+//! correlated noise ([`Plateau::mean_variance`]); without them the variance is `s²/n`.
 //! Columns may come in any order; optional cells may be empty. Blank lines and `#` comment lines
 //! are skipped. Numbers are written in Rust's shortest round-trip form, so writing and reading
 //! back gives the same values bit for bit.
@@ -15,7 +16,7 @@ use crate::{Error, Plan, Plateau, Result};
 use std::fmt::Write;
 
 const REQUIRED: [&str; 5] = ["position", "set_g", "ux", "uy", "uz"];
-const OPTIONAL: [&str; 6] = ["n", "sx", "sy", "sz", "omega_rad_s", "rpm"];
+const OPTIONAL: [&str; 9] = ["n", "sx", "sy", "sz", "omega_rad_s", "rpm", "vx", "vy", "vz"];
 
 /// Column indexes (0-based) of each known name.
 #[derive(Debug, Default)]
@@ -25,11 +26,13 @@ struct Columns {
     std: Option<[usize; 3]>,
     /// The measured rate's column and its factor to rad/s.
     rate: Option<(usize, f64)>,
+    /// The variance of the mean per channel (batch means).
+    mean_variance: Option<[usize; 3]>,
     total: usize,
 }
 
 fn header_columns(parser: &LineParser, count: usize, line_no: u64) -> Result<Columns> {
-    let mut found: [Option<usize>; 11] = [None; 11];
+    let mut found: [Option<usize>; 14] = [None; 14];
     for index in 0..count {
         let name = String::from_utf8_lossy(parser.field(index)).to_ascii_lowercase();
         let Some(slot) = REQUIRED.iter().chain(OPTIONAL.iter()).position(|known| *known == name) else {
@@ -70,7 +73,12 @@ fn header_columns(parser: &LineParser, count: usize, line_no: u64) -> Result<Col
         (None, Some(index)) => Some((index, std::f64::consts::TAU / 60.0)),
         (None, None) => None,
     };
-    Ok(Columns { required, count: found[5], std, rate, total: count })
+    let mean_variance = match (found[11], found[12], found[13]) {
+        (Some(x), Some(y), Some(z)) => Some([x, y, z]),
+        (None, None, None) => None,
+        _ => return Err(Error::parse(line_no, None, "give all of vx, vy, vz or none of them")),
+    };
+    Ok(Columns { required, count: found[5], std, rate, mean_variance, total: count })
 }
 
 /// The delimiter of a table, from its header: a tab or a semicolon when it has one, else a comma.
@@ -137,6 +145,24 @@ pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
                     }
                 }
                 Some(std)
+            }
+            None => None,
+        };
+        let mean_variance = match columns.mean_variance {
+            Some(indexes) if indexes.iter().all(|&i| parser.field(i).is_empty()) => None,
+            Some(indexes) => {
+                let mut variance = [0.0; 3];
+                for (value, index) in variance.iter_mut().zip(indexes) {
+                    *value = number(index)?;
+                    if *value <= 0.0 {
+                        return Err(Error::parse(
+                            line_no,
+                            column_no(index),
+                            "a variance of the mean must be positive",
+                        ));
+                    }
+                }
+                Some(variance)
             }
             None => None,
         };
@@ -220,7 +246,7 @@ pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
             }
             None => None,
         };
-        plateaus.push(Plateau { position, set_g, mean, std, count, span: None, omega_rad_s });
+        plateaus.push(Plateau { position, set_g, mean, std, count, mean_variance, span: None, omega_rad_s });
     }
     if columns.is_none() {
         return Err(Error::Format(format!(
@@ -239,6 +265,7 @@ pub fn write_plateau_csv(plan: &Plan, plateaus: &[Plateau]) -> String {
     let with_count = plateaus.iter().any(|p| p.count.is_some());
     let with_std = plateaus.iter().any(|p| p.std.is_some());
     let with_rate = plateaus.iter().any(|p| p.omega_rad_s.is_some());
+    let with_variance = plateaus.iter().any(|p| p.mean_variance.is_some());
     let mut text = String::from("position,set_g,ux,uy,uz");
     if with_count {
         text.push_str(",n");
@@ -248,6 +275,9 @@ pub fn write_plateau_csv(plan: &Plan, plateaus: &[Plateau]) -> String {
     }
     if with_rate {
         text.push_str(",omega_rad_s");
+    }
+    if with_variance {
+        text.push_str(",vx,vy,vz");
     }
     text.push('\n');
     for plateau in plateaus {
@@ -275,6 +305,14 @@ pub fn write_plateau_csv(plan: &Plan, plateaus: &[Plateau]) -> String {
             text.push(',');
             if let Some(omega) = plateau.omega_rad_s {
                 let _ = write!(text, "{omega}");
+            }
+        }
+        if with_variance {
+            match plateau.mean_variance {
+                Some([vx, vy, vz]) => {
+                    let _ = write!(text, ",{vx},{vy},{vz}");
+                }
+                None => text.push_str(",,,"),
             }
         }
         text.push('\n');
@@ -356,5 +394,16 @@ mod tests {
             assert_eq!((a.position, a.set_g.to_bits(), a.count), (b.position, b.set_g.to_bits(), b.count));
         }
         assert!(text.starts_with("position,set_g,ux,uy,uz,n,sx,sy,sz\n1,0,"));
+        // Batch-means variances of the means round-trip too.
+        plateaus[3].mean_variance = Some([0.1 + 0.2, 1e-300, 2.5e-7]);
+        let text = write_plateau_csv(&plan, &plateaus);
+        assert!(text.starts_with("position,set_g,ux,uy,uz,n,sx,sy,sz,vx,vy,vz\n"));
+        let back = read_plateau_csv(text.as_bytes(), &plan).unwrap();
+        let bits = |p: &Plateau| p.mean_variance.map(|v| v.map(f64::to_bits));
+        assert!(back.iter().zip(&plateaus).all(|(a, b)| bits(a) == bits(b)));
+        let bad = "position,set_g,ux,uy,uz,vx,vy,vz\nx_p,0,1,2,3,1e-9,0,1e-9\n";
+        assert!(
+            read_plateau_csv(bad.as_bytes(), &plan).unwrap_err().to_string().contains("must be positive")
+        );
     }
 }

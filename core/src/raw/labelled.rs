@@ -240,6 +240,7 @@ impl LabelAverager {
                 mean: stats.stats.mean(),
                 std: stats.stats.std(),
                 count: Some(stats.stats.count),
+                mean_variance: None,
                 span: stats.span(),
                 omega_rad_s: None,
             });

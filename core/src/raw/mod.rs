@@ -6,6 +6,7 @@
 //! fixed-size chunks, natively and in the browser alike.
 
 pub mod assign;
+pub mod batch;
 pub mod detect;
 pub mod envelope;
 pub mod free;

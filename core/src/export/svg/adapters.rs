@@ -240,6 +240,7 @@ mod tests {
             mean: [1.0; 3],
             std: [0.0; 3],
             noise: [0.0; 3],
+            mean_variance: None,
         };
         let trace = EnvelopeTrace::from_detection(&envelope, &[plateau], None, "V");
         assert_eq!(trace.x_label, "time (s)");

@@ -130,6 +130,7 @@ impl Assignment {
                     mean: combined.mean,
                     std: Some(combined.std),
                     count: Some(combined.count),
+                    mean_variance: combined.mean_variance,
                     span: Some(SampleSpan {
                         start: combined.start,
                         end: combined.end,
@@ -164,6 +165,13 @@ pub fn merge_plateaus(a: &DetectedPlateau, b: &DetectedPlateau) -> DetectedPlate
     merged.end_time_s = if a.end >= b.end { a.end_time_s } else { b.end_time_s };
     merged.count = n;
     merged.spikes = a.spikes + b.spikes;
+    // The variance of the pooled mean: (na²·va + nb²·vb)/n², each from batch means or s²/n.
+    merged.mean_variance = (a.mean_variance.is_some() || b.mean_variance.is_some()).then(|| {
+        let of = |p: &DetectedPlateau, c: usize| {
+            p.mean_variance.map_or(p.std[c] * p.std[c] / (p.count.max(1) as f64), |v| v[c])
+        };
+        std::array::from_fn(|c| (na * na * of(a, c) + nb * nb * of(b, c)) / (nf * nf).max(1.0))
+    });
     merged
 }
 
@@ -230,6 +238,7 @@ mod tests {
             mean,
             std: [1e-4; 3],
             noise: [1e-4; 3],
+            mean_variance: None,
         }
     }
 

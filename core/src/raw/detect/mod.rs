@@ -187,6 +187,9 @@ pub struct DetectedPlateau {
     pub std: Vec3,
     /// The segment's own difference noise per channel.
     pub noise: Vec3,
+    /// The variance of the mean per channel from batch means, when the batches show correlated noise
+    /// ([`crate::raw::batch`]); `None` when `std²/count` holds (white noise, or too few batches).
+    pub mean_variance: Option<Vec3>,
 }
 
 impl DetectedPlateau {

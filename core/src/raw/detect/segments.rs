@@ -27,6 +27,8 @@ pub(super) struct OpenSegment {
     pub(super) kept_spikes: u64,
     pub(super) kept_inlier_diff2: Vec3,
     pub(super) kept_inlier_diffs: u64,
+    /// Batch sums of the kept windows, for the variance of the mean.
+    pub(super) kept_batches: crate::raw::batch::BatchMeans,
     /// Own difference noise over all accepted windows.
     pub(super) own_diff2: Vec3,
     pub(super) own_diffs: u64,
@@ -129,6 +131,7 @@ impl Detector {
             kept_spikes: 0,
             kept_inlier_diff2: [0.0; 3],
             kept_inlier_diffs: 0,
+            kept_batches: Default::default(),
             own_diff2: [0.0; 3],
             own_diffs: 0,
             failures: 0,
@@ -161,6 +164,7 @@ impl Detector {
             // Windows 0..trim of the segment are the start trim.
             if segment.windows - (segment.recent.len() as u64) > self.trim_windows {
                 segment.kept.merge(&oldest.inliers);
+                segment.kept_batches.push(oldest.inliers.n, oldest.inliers.mean);
                 if segment.kept_first.is_none() {
                     segment.kept_first = Some((oldest.first, oldest.first_time));
                 }
@@ -202,6 +206,7 @@ impl Detector {
             mean: kept.mean,
             std,
             noise,
+            mean_variance: segment.kept_batches.chosen_variance(std, kept.n),
         });
     }
 }
