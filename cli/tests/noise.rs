@@ -106,3 +106,27 @@ fn longest_static_interval_and_given_times() {
     let (_, stderr) = check(&dir, &["noise", "missing.csv"], 1);
     assert!(stderr.contains("missing.csv"), "{stderr}");
 }
+
+/// `simulate --low-pass`: a filtered logger's tumble is still detected and calibrated, its plateau means
+/// on batch means; `--white-noise-type-a` goes back to s/√n; bad values name their flag.
+#[test]
+fn simulated_low_pass_logger() {
+    let dir = scratch("low-pass");
+    let simulate = ["simulate", "--plan", "tumble6", "--noise", "2e-4", "--low-pass", "0.95", "--hold", "30"];
+    check(&dir, &[&simulate[..], &["-o", "tumble.csv", "-q"]].concat(), 0);
+    let (stdout, _) = check(&dir, &["detect", "tumble.csv", "--plan", "tumble6"], 0);
+    assert!(stdout.contains("noise floor from window means"), "{stdout}");
+    assert!(
+        stdout.contains("type A of the plateau means: batch means (correlated noise) on 6 of 6"),
+        "{stdout}"
+    );
+    let (stdout, _) = check(&dir, &["detect", "tumble.csv", "--plan", "tumble6", "--white-noise-type-a"], 0);
+    assert!(stdout.contains("batch means (correlated noise) on 0 of 6"), "{stdout}");
+    check(&dir, &["calibrate", "tumble.csv", "--plan", "tumble6", "-o", "cal.json", "-q"], 0);
+    let (_, stderr) = check(&dir, &["simulate", "--plan", "tumble6", "--low-pass", "1", "-o", "x.csv"], 1);
+    assert!(stderr.contains("--low-pass"), "{stderr}");
+    let (_, stderr) = check(&dir, &["simulate", "--plan", "tumble6", "--flicker", "-1", "-o", "x.csv"], 1);
+    assert!(stderr.contains("--flicker"), "{stderr}");
+    let (_, stderr) = check(&dir, &["simulate", "--plan", "free", "--random-walk", "1", "-o", "x.csv"], 1);
+    assert!(stderr.contains("not to a free plan"), "{stderr}");
+}

@@ -38,6 +38,17 @@ pub struct Args {
     /// White noise per channel (output unit, standard deviation, ≥ 0).
     #[arg(long, value_name = "STD", allow_negative_numbers = true)]
     pub noise: Option<f64>,
+    /// A logger's first-order low-pass filter on the white noise: AR(1) coefficient in [0, 1); the
+    /// σ of a sample stays --noise.
+    #[arg(long, value_name = "PHI", allow_negative_numbers = true)]
+    pub low_pass: Option<f64>,
+    /// Flicker (bias instability) noise: σ of each of 16 first-order components with time constants
+    /// of 1 to 32768 samples (output unit, ≥ 0).
+    #[arg(long, value_name = "STD", allow_negative_numbers = true)]
+    pub flicker: Option<f64>,
+    /// Random walk of the bias (output unit per √hour, ≥ 0).
+    #[arg(long, value_name = "PER_SQRT_HOUR", allow_negative_numbers = true)]
+    pub random_walk: Option<f64>,
     /// Simulate this calibration's sensor instead of the paper's Table 2 sensor (with its K2).
     #[arg(long, value_name = "CAL.json")]
     pub sensor: Option<PathBuf>,
@@ -89,7 +100,9 @@ impl Source {
 }
 
 /// Core names of simulation parameters, and the flags that set them.
-const SIMULATE_FLAGS: [(&str, &str); 5] = [
+const SIMULATE_FLAGS: [(&str, &str); 7] = [
+    ("low pass", "--low-pass"),
+    ("flicker", "--flicker"),
     ("rate", "--rate"),
     ("hold", "--hold"),
     ("rest", "--hold"),
@@ -103,7 +116,10 @@ pub fn run(args: &Args) -> CliResult {
             .map_err(|error| with_flags(error, &[("rate", "--rate")], ""))?;
     }
     each_given(&[("--hold", args.hold)], |flag, value| positive(flag, value, "s"))?;
-    each_given(&[("--noise", args.noise)], |flag, value| non_negative(flag, value, ""))?;
+    each_given(
+        &[("--noise", args.noise), ("--flicker", args.flicker), ("--random-walk", args.random_walk)],
+        |flag, value| non_negative(flag, value, ""),
+    )?;
     let seed = u64::try_from(args.seed).map_err(|_| {
         Failure::input(format!(
             "invalid --seed: must be an integer from 0 to {}, got {}",
@@ -128,6 +144,21 @@ pub fn run(args: &Args) -> CliResult {
     }
     if let Some(noise) = args.noise {
         config.noise_std = [noise; 3];
+    }
+    if let Some(phi) = args.low_pass {
+        config.noise_low_pass = phi;
+    }
+    if let Some(flicker) = args.flicker {
+        config.flicker_std = [flicker; 3];
+    }
+    if let Some(walk) = args.random_walk {
+        config.bias_walk_per_sqrt_hour = [walk; 3];
+    }
+    if plan.is_free() && (args.low_pass.is_some() || args.flicker.is_some() || args.random_walk.is_some()) {
+        return Err(Failure::input(
+            "--low-pass, --flicker and --random-walk apply to centrifuge and tumble campaigns, not to a free plan's \
+             hand-held session",
+        ));
     }
     // A free plan has no positions: a hand-held session in random orientations instead.
     let mut simulation = if plan.is_free() {

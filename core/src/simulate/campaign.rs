@@ -10,6 +10,9 @@
 //! enabled, the tangential specific force `−α·r_i·(ê_up × ê_in)/g` is added. During handling every
 //! element senses the same gravity vector along a smoothly turning attitude plus vibration.
 
+/// First-order components summed into flicker noise (time constants 1 to 2^15 samples).
+pub const FLICKER_COMPONENTS: usize = 16;
+
 use super::{
     SimulationConfig, TrueSegment, Truth, check_model, check_noise, check_non_negative, check_rate,
     fill_samples, new_block, phase_at,
@@ -73,6 +76,10 @@ pub struct Simulation {
     noise: Pcg64Mcg,
     bias_offset: Vec3,
     walk_step: Vec3,
+    /// The low-pass filtered white noise per channel, in units of σ.
+    filtered: Vec3,
+    /// The flicker components per channel.
+    flicker: Vec<[f64; FLICKER_COMPONENTS]>,
     /// Noiseless output of the current hold, computed once per phase.
     hold_output: Option<(usize, Vec3)>,
 }
@@ -156,6 +163,15 @@ impl Simulation {
         check_non_negative(&durations, "a duration ≥ 0 s")?;
         check_noise(&config.noise_std)?;
         let finite = |v: &Vec3| v.iter().all(|x| x.is_finite());
+        if !(0.0..1.0).contains(&config.noise_low_pass) {
+            return Err(Error::invalid(
+                "low pass",
+                format!("must be an AR(1) coefficient from 0 to below 1, got {}", config.noise_low_pass),
+            ));
+        }
+        if config.flicker_std.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(Error::invalid("flicker", "must be finite and not negative"));
+        }
         if !finite(&config.bias_walk_per_sqrt_hour) || !config.vibration_g.is_finite() {
             return Err(Error::invalid("bias walk or vibration", "must be finite"));
         }
@@ -187,6 +203,8 @@ impl Simulation {
             noise: Pcg64Mcg::seed_from_u64(config.seed ^ NOISE_STREAM),
             bias_offset: [0.0; 3],
             walk_step: [walk[0] * walk_scale, walk[1] * walk_scale, walk[2] * walk_scale],
+            filtered: [0.0; 3],
+            flicker: vec![[0.0; FLICKER_COMPONENTS]; 3],
             hold_output: None,
         })
     }
@@ -257,8 +275,23 @@ impl Simulation {
         [0, 1, 2].map(|channel| {
             self.bias_offset[channel] +=
                 self.walk_step[channel] * self.noise.sample::<f64, _>(StandardNormal);
-            let noise: f64 = self.noise.sample(StandardNormal);
-            clean[channel] + self.bias_offset[channel] + self.config.noise_std[channel] * noise
+            let mut noise: f64 = self.noise.sample(StandardNormal);
+            let phi = self.config.noise_low_pass;
+            if phi > 0.0 {
+                self.filtered[channel] = phi * self.filtered[channel] + (1.0 - phi * phi).sqrt() * noise;
+                noise = self.filtered[channel];
+            }
+            let mut flicker = 0.0;
+            let flicker_std = self.config.flicker_std[channel];
+            if flicker_std > 0.0 {
+                for (k, state) in self.flicker[channel].iter_mut().enumerate() {
+                    let a = (-1.0 / f64::from(1u32 << k)).exp();
+                    let z: f64 = self.noise.sample(StandardNormal);
+                    *state = a * *state + (1.0 - a * a).sqrt() * flicker_std * z;
+                    flicker += *state;
+                }
+            }
+            clean[channel] + self.bias_offset[channel] + self.config.noise_std[channel] * noise + flicker
         })
     }
 
@@ -431,6 +464,35 @@ mod tests {
             }
         }
         all
+    }
+
+    /// The low-pass option: within a hold the noise's lag-1 autocorrelation is φ and its σ stays
+    /// `noise_std` (the AR(1) process's analytic values); flicker adds variance.
+    #[test]
+    fn low_pass_noise_has_its_autocorrelation() {
+        let plan = crate::plan::tumble6();
+        let config =
+            SimulationConfig { noise_low_pass: 0.9, noise_std: [1e-3; 3], hold_s: 60.0, ..short_config() };
+        let mut simulation = Simulation::new(&plan, &config).unwrap();
+        let blocks: Vec<SampleBlock> = std::iter::from_fn(|| simulation.next_block(1 << 16)).collect();
+        let truth = simulation.truth();
+        let segment = &truth.segments[0];
+        let samples: Vec<f64> = blocks
+            .iter()
+            .flat_map(|b| b.channels[0].iter().copied())
+            .skip(segment.start as usize)
+            .take((segment.end - segment.start) as usize)
+            .collect();
+        let n = samples.len() as f64;
+        let mean = samples.iter().sum::<f64>() / n;
+        let variance = samples.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+        let lag1 =
+            samples.windows(2).map(|p| (p[0] - mean) * (p[1] - mean)).sum::<f64>() / (n - 1.0) / variance;
+        assert!((lag1 - 0.9).abs() < 0.02, "lag-1 autocorrelation {lag1}");
+        assert!((variance.sqrt() / 1e-3 - 1.0).abs() < 0.15, "σ {}", variance.sqrt());
+        assert!(Simulation::new(&plan, &SimulationConfig { noise_low_pass: 1.0, ..config.clone() }).is_err());
+        let flicker = SimulationConfig { noise_low_pass: 0.0, flicker_std: [1e-3, 0.0, 0.0], ..config };
+        assert!(Simulation::new(&plan, &flicker).is_ok());
     }
 
     fn short_config() -> SimulationConfig {

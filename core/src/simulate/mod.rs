@@ -32,6 +32,13 @@ pub struct SimulationConfig {
     pub noise_std: Vec3,
     /// Random walk of the bias per channel (output unit per √hour); zero for a stable sensor.
     pub bias_walk_per_sqrt_hour: Vec3,
+    /// A logger's first-order low-pass filter on the white noise: AR(1) coefficient φ in [0, 1), the
+    /// σ of a sample kept (`x_k = φ·x_{k−1} + √(1 − φ²)·σ·z_k`); 0 leaves the noise white.
+    pub noise_low_pass: f64,
+    /// Flicker (bias instability) noise per channel: the σ (output unit) of each of
+    /// `FLICKER_COMPONENTS` first-order processes with time constants 1, 2, 4, … samples, whose sum has
+    /// a 1/f spectrum between them (Keshner 1982); zero for none.
+    pub flicker_std: Vec3,
     /// Sample rate (Hz).
     pub rate_hz: f64,
     /// Duration of each non-zero set point, and of each static position in the gravity field (s).
@@ -72,6 +79,8 @@ impl Default for SimulationConfig {
             model: paper_sensor(),
             noise_std: [0.0002; 3],
             bias_walk_per_sqrt_hour: [0.0; 3],
+            noise_low_pass: 0.0,
+            flicker_std: [0.0; 3],
             rate_hz: 1000.0,
             hold_s: 8.0,
             ramp_s: 4.0,
