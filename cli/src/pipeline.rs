@@ -234,7 +234,7 @@ fn refuse_unused_flags(kind: DataKind, read: &ReadArgs, detect: &DetectArgs) -> 
     let unused: Vec<&str> = match kind {
         DataKind::PlateauTable => read.given().into_iter().chain(detect.given()).collect(),
         // Samples are averaged per label: nothing is detected or assigned.
-        DataKind::Labelled => detect.given(),
+        DataKind::Labelled => detect.given().into_iter().filter(|f| *f != "--white-noise-type-a").collect(),
         DataKind::Raw => Vec::new(),
     };
     match unused.as_slice() {

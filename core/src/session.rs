@@ -442,6 +442,13 @@ impl SessionResult {
             );
         } else {
             let _ = writeln!(text, "{} plateaus from {} samples", self.plateaus.len(), self.samples);
+            let batch = self.plateaus.iter().filter(|p| p.mean_variance.is_some()).count();
+            let _ = writeln!(
+                text,
+                "type A of the plateau means: batch means (correlated noise) on {batch} of {} plateaus, s/sqrt(n) on \
+                 the rest",
+                self.plateaus.len()
+            );
             for note in &self.notes {
                 let _ = writeln!(text, "note: {note}");
             }

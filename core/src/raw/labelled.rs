@@ -144,6 +144,8 @@ pub struct LabelledPlateaus {
 #[derive(Debug, Clone, Default)]
 pub struct LabelAverager {
     labels: Vec<LabelStats>,
+    /// Batch means per label, for the variance of its mean under correlated noise.
+    batches: Vec<crate::raw::batch::BatchMeans>,
 }
 
 impl LabelAverager {
@@ -172,6 +174,9 @@ impl LabelAverager {
                 }
                 self.labels.resize(label + 1, LabelStats::default());
             }
+            if label >= self.batches.len() {
+                self.batches.resize(label + 1, Default::default());
+            }
             let sample = block.first_sample + i as u64;
             let time = if has_time { Some(block.time_s[i]) } else { None };
             let entry = &mut self.labels[label];
@@ -181,7 +186,9 @@ impl LabelAverager {
             }
             entry.end_sample = sample + 1;
             entry.last_time_s = time;
-            entry.stats.push([block.channels[0][i], block.channels[1][i], block.channels[2][i]]);
+            let value = [block.channels[0][i], block.channels[1][i], block.channels[2][i]];
+            entry.stats.push(value);
+            self.batches[label].push(1, value);
         }
         Ok(())
     }
@@ -201,6 +208,8 @@ impl LabelAverager {
             .collect();
         let mut per_step: Vec<(LabelStats, Vec<&str>)> =
             vec![(LabelStats::default(), Vec::new()); steps.len()];
+        // The label of a step named by exactly one label, for its batch means.
+        let mut only_label: Vec<Option<usize>> = vec![None; steps.len()];
         let mut notes = Vec::new();
         for (index, stats) in self.labels.iter().enumerate() {
             if stats.stats.count == 0 {
@@ -216,6 +225,7 @@ impl LabelAverager {
                     };
                     per_step[slot].0.merge(stats);
                     per_step[slot].1.push(name);
+                    only_label[slot] = (per_step[slot].1.len() == 1).then_some(index);
                 }
                 Err(reason) => {
                     notes.push(format!("label {name:?} ({} samples) left out: {reason}", stats.stats.count))
@@ -224,7 +234,7 @@ impl LabelAverager {
         }
         let mut missing = Vec::new();
         let mut plateaus = Vec::with_capacity(steps.len());
-        for (&(position, set_g), (stats, names)) in steps.iter().zip(&per_step) {
+        for (slot, (&(position, set_g), (stats, names))) in steps.iter().zip(&per_step).enumerate() {
             let step_name = step_name(plan, position, set_g);
             if stats.stats.count == 0 {
                 missing.push(step_name);
@@ -240,7 +250,12 @@ impl LabelAverager {
                 mean: stats.stats.mean(),
                 std: stats.stats.std(),
                 count: Some(stats.stats.count),
-                mean_variance: None,
+                mean_variance: match (only_label[slot], stats.stats.std()) {
+                    (Some(label), Some(std)) => {
+                        self.batches.get(label).and_then(|b| b.chosen_variance(std, stats.stats.count))
+                    }
+                    _ => None,
+                },
                 span: stats.span(),
                 omega_rad_s: None,
             });
