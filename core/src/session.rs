@@ -486,6 +486,19 @@ impl SessionResult {
                 noise[1],
                 noise[2]
             );
+            let correlated: Vec<String> = (0..3)
+                .filter(|&c| detection.floor_basis[c] == crate::raw::detect::FloorBasis::WindowMeans)
+                .map(|c| format!("{} {:.3e}", crate::AXIS_NAMES[c], detection.mean_noise[c]))
+                .collect();
+            let _ = if correlated.is_empty() {
+                writeln!(text, "noise floor from sample differences (white noise)")
+            } else {
+                writeln!(
+                    text,
+                    "noise floor from window means (correlated noise) on {}",
+                    correlated.join(", ")
+                )
+            };
             let _ = writeln!(
                 text,
                 "{} plateaus detected, {} rejected by the detector",
@@ -502,8 +515,22 @@ impl SessionResult {
         }
         if let Some(assignment) = &self.assignment {
             text.push_str(&assignment.report());
+            let batch = self.plateaus.iter().filter(|p| p.mean_variance.is_some()).count();
+            let _ = writeln!(
+                text,
+                "type A of the plateau means: batch means (correlated noise) on {batch} of {} plateaus, s/sqrt(n) on \
+                 the rest",
+                self.plateaus.len()
+            );
         } else {
             let _ = writeln!(text, "{} plateaus from {} samples", self.plateaus.len(), self.samples);
+            let batch = self.plateaus.iter().filter(|p| p.mean_variance.is_some()).count();
+            let _ = writeln!(
+                text,
+                "type A of the plateau means: batch means (correlated noise) on {batch} of {} plateaus, s/sqrt(n) on \
+                 the rest",
+                self.plateaus.len()
+            );
             for note in &self.notes {
                 let _ = writeln!(text, "note: {note}");
             }
