@@ -513,24 +513,19 @@ impl SessionResult {
                 );
             }
         }
+        // Which estimator gave each plateau mean's type A (see `Plateau::mean_variance`).
+        let batch = self.plateaus.iter().filter(|p| p.mean_variance.is_some()).count();
+        let type_a = format!(
+            "type A of the plateau means: batch means (correlated noise) on {batch} of {} plateaus, s/sqrt(n) on \
+             the rest\n",
+            self.plateaus.len()
+        );
         if let Some(assignment) = &self.assignment {
             text.push_str(&assignment.report());
-            let batch = self.plateaus.iter().filter(|p| p.mean_variance.is_some()).count();
-            let _ = writeln!(
-                text,
-                "type A of the plateau means: batch means (correlated noise) on {batch} of {} plateaus, s/sqrt(n) on \
-                 the rest",
-                self.plateaus.len()
-            );
+            text.push_str(&type_a);
         } else {
             let _ = writeln!(text, "{} plateaus from {} samples", self.plateaus.len(), self.samples);
-            let batch = self.plateaus.iter().filter(|p| p.mean_variance.is_some()).count();
-            let _ = writeln!(
-                text,
-                "type A of the plateau means: batch means (correlated noise) on {batch} of {} plateaus, s/sqrt(n) on \
-                 the rest",
-                self.plateaus.len()
-            );
+            text.push_str(&type_a);
             for note in &self.notes {
                 let _ = writeln!(text, "note: {note}");
             }
