@@ -80,37 +80,7 @@ pub fn plateaus_to_js(plan: &accelcal::Plan, plateaus: &[accelcal::Plateau]) -> 
 /// Zhang et al. (2022), Table 3, on the six-position plan; "table2" their centrifuge result, Table 2.
 #[wasm_bindgen(js_name = paperCalibration, unchecked_return_type = "Calibration")]
 pub fn paper_calibration(name: &str) -> Result<JsValue, JsError> {
-    use accelcal::simulate::plateaus::{table2_model, table3_model};
-    use accelcal::solve::{Calibration, FitSummary, Method};
-    let (model, plan, method, source) = match name {
-        "table2" => {
-            (table2_model(), accelcal::plan::centrifuge12(), Method::Paper, "Zhang et al. 2022, Table 2")
-        }
-        "table3" => {
-            let mut plan = accelcal::plan::tumble6();
-            // The paper's gravity-field test ran at the same site as its centrifuge (g = 9.797 m/s²).
-            plan.rig.set_gravity_m_s2(9.797);
-            (table3_model(), plan, Method::Ferraris, "Zhang et al. 2022, Table 3 (gravity field)")
-        }
-        _ => return Err(js_error(format!("no published calibration {name:?}; use table2 or table3"))),
-    };
-    let calibration = Calibration {
-        method,
-        fit: FitSummary {
-            residual_rms: 0.0,
-            chi2_dof: None,
-            condition: accelcal::model::condition_number(&model.matrix),
-            plateaus: 0,
-            ..FitSummary::default()
-        },
-        model,
-        output_unit: "V".to_string(),
-        gravity_m_s2: plan.rig.gravity_m_s2(),
-        uncertainty: None,
-        plan,
-        source: source.to_string(),
-        warnings: Vec::new(),
-    };
+    let calibration = accelcal::simulate::plateaus::paper_calibration(name).map_err(js_error)?;
     to_js(&CalibrationJs::from(&calibration))
 }
 

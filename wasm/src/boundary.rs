@@ -370,21 +370,24 @@ fn check_model(parameter: &str, m: &ModelJs) -> Result<()> {
     Ok(())
 }
 
+impl ModelJs {
+    /// The sensor model, every number checked finite (`parameter` names it in the error).
+    pub fn to_core(&self, parameter: &str) -> Result<SensorModel> {
+        check_model(parameter, self)?;
+        Ok(SensorModel { bias: self.bias, matrix: self.matrix, second_order: self.second_order })
+    }
+}
+
 impl CalibrationJs {
     pub fn to_core(&self) -> Result<Calibration> {
         let method = Method::parse(&self.method).ok_or_else(|| {
             Error::invalid("method", format!("{:?} is not {}", self.method, Method::names("or")))
         })?;
-        check_model("model", &self.model)?;
+        let model = self.model.to_core("model")?;
         if let Some(u) = &self.uncertainty {
             check_model("uncertainty", u)?;
         }
         finite("gravity", &[self.gravity_m_s2])?;
-        let model = SensorModel {
-            bias: self.model.bias,
-            matrix: self.model.matrix,
-            second_order: self.model.second_order,
-        };
         let plan = self.plan.to_core()?;
         let calibration = Calibration {
             method,

@@ -10,6 +10,7 @@
 
 use crate::js_error;
 use crate::session::RawSession;
+use crate::session::set;
 use accelcal::Error;
 use accelcal::raw::reader::{ParsedRange, RangeParser, split_whole_lines};
 use js_sys::{Array, Float64Array, Object, Reflect, Uint8Array, Uint32Array};
@@ -103,12 +104,6 @@ impl RawSession {
         self.bytes += bytes;
         Ok(self.samples as f64)
     }
-}
-
-fn set(object: &Object, key: &str, value: JsValue) -> Result<(), JsError> {
-    Reflect::set(object, &JsValue::from_str(key), &value)
-        .map(|_| ())
-        .map_err(|_| js_error("cannot build a range"))
 }
 
 /// A count (line, column) as a number, or null.

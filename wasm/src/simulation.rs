@@ -3,7 +3,7 @@
 use crate::boundary::{ModelJs, PlanJs};
 use crate::{from_js, js_error};
 use accelcal::formats::truth_json::write_truth_json;
-use accelcal::simulate::plateaus::{table2_model, table3_model};
+use accelcal::simulate::plateaus::{paper_calibration, table2_model};
 use accelcal::simulate::{Simulation, SimulationConfig, csv};
 use accelcal::{Error, SensorModel};
 use serde::Deserialize;
@@ -39,18 +39,8 @@ enum ModelChoice {
 fn model_of(choice: Option<ModelChoice>) -> Result<SensorModel, Error> {
     match choice {
         None => Ok(table2_model()),
-        Some(ModelChoice::Named(name)) => match name.as_str() {
-            "table2" => Ok(table2_model()),
-            "table3" => Ok(table3_model()),
-            _ => Err(Error::invalid("model", format!("{name:?} is not table2 or table3"))),
-        },
-        Some(ModelChoice::Model(m)) => {
-            let all = m.bias.iter().chain(m.matrix.iter().flatten()).chain(m.second_order.iter().flatten());
-            if all.into_iter().any(|v| !v.is_finite()) {
-                return Err(Error::invalid("model", "every number must be finite"));
-            }
-            Ok(SensorModel { bias: m.bias, matrix: m.matrix, second_order: m.second_order })
-        }
+        Some(ModelChoice::Named(name)) => Ok(paper_calibration(&name)?.model),
+        Some(ModelChoice::Model(m)) => m.to_core("model"),
     }
 }
 
@@ -72,23 +62,21 @@ impl SimulationJs {
     ) -> Result<SimulationJs, JsError> {
         let options: SimulationOptionsJs = from_js("simulation options", options)?;
         let plan = options.plan.to_core().map_err(js_error)?;
-        let mut config =
-            SimulationConfig { model: model_of(options.model).map_err(js_error)?, ..Default::default() };
-        if let Some(seed) = options.seed {
-            if !(seed.is_finite() && seed >= 0.0 && seed.fract() == 0.0 && seed <= 9.0e15) {
+        let seed = match options.seed {
+            Some(seed) if !(seed.is_finite() && seed >= 0.0 && seed.fract() == 0.0 && seed <= 9.0e15) => {
                 return Err(js_error(Error::invalid("seed", "must be a whole number ≥ 0")));
             }
-            config.seed = seed as u64;
-        }
-        if let Some(rate) = options.rate_hz {
-            config.rate_hz = rate;
-        }
-        if let Some(hold) = options.hold_s {
-            config.hold_s = hold;
-        }
-        if let Some(noise) = options.noise_std {
-            config.noise_std = noise;
-        }
+            seed => seed.map(|s| s as u64),
+        };
+        let defaults = SimulationConfig::default();
+        let config = SimulationConfig {
+            model: model_of(options.model).map_err(js_error)?,
+            seed: seed.unwrap_or(defaults.seed),
+            rate_hz: options.rate_hz.unwrap_or(defaults.rate_hz),
+            hold_s: options.hold_s.unwrap_or(defaults.hold_s),
+            noise_std: options.noise_std.unwrap_or(defaults.noise_std),
+            ..defaults
+        };
         let time_column = config.time_column;
         let simulation = Simulation::new(&plan, &config).map_err(js_error)?;
         Ok(SimulationJs { simulation, header_done: false, time_column })

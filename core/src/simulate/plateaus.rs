@@ -126,6 +126,43 @@ pub fn noisy_plateaus_from_model(
     Ok(plateaus)
 }
 
+/// A calibration the paper published, by name: "table2" is the centrifuge result of Zhang et al.
+/// (2022), Table 2, on centrifuge12; "table3" their gravity-field calibration, Table 3, on the
+/// six-position plan at the same site (g = 9.797 m/s²). No fit stands behind them: no residuals,
+/// no uncertainty.
+pub fn paper_calibration(name: &str) -> Result<crate::solve::Calibration> {
+    use crate::solve::{Calibration, FitSummary, Method};
+    let (model, plan, method, source) = match name {
+        "table2" => {
+            (table2_model(), crate::plan::centrifuge12(), Method::Paper, "Zhang et al. 2022, Table 2")
+        }
+        "table3" => {
+            let mut plan = crate::plan::tumble6();
+            plan.rig.set_gravity_m_s2(9.797);
+            (table3_model(), plan, Method::Ferraris, "Zhang et al. 2022, Table 3 (gravity field)")
+        }
+        _ => {
+            return Err(crate::Error::invalid(
+                "model",
+                format!("no published calibration {name:?}; use table2 or table3"),
+            ));
+        }
+    };
+    let fit =
+        FitSummary { condition: crate::model::condition_number(&model.matrix), ..FitSummary::default() };
+    Ok(Calibration {
+        method,
+        fit,
+        model,
+        output_unit: "V".to_string(),
+        gravity_m_s2: plan.rig.gravity_m_s2(),
+        uncertainty: None,
+        plan,
+        source: source.to_string(),
+        warnings: Vec::new(),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
