@@ -161,6 +161,9 @@ def detect(data: Data, plan: Optional[PlanLike] = None, **keywords: Unpack[Readi
     """The plateaus of ``data`` for its plan: plan, plan_choice, plateaus, findings, report."""
 
 def plans() -> List[str]: ...
+def sniff(name: str, head: bytes, label: Optional[str] = None) -> Dict[str, Optional[str]]:
+    """What a file is (the CLI's decision): kind, description and label column."""
+
 def plan(name_or_toml: str, gravity: Optional[float] = None) -> Plan: ...
 def simulate(
     plan: str = "centrifuge12",

@@ -27,5 +27,6 @@ fn accelcal_module(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(plans::plans, module)?)?;
     module.add_function(wrap_pyfunction!(plans::plan, module)?)?;
     module.add_function(wrap_pyfunction!(plans::simulate, module)?)?;
+    module.add_function(wrap_pyfunction!(plans::sniff, module)?)?;
     Ok(())
 }

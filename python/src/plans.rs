@@ -89,7 +89,9 @@ pub fn plans() -> Vec<&'static str> {
 #[pyfunction]
 #[pyo3(signature = (name_or_toml, gravity=None))]
 pub fn plan(name_or_toml: &str, gravity: Option<f64>) -> PyResult<Plan> {
-    let looks_like_toml = name_or_toml.contains('\n') || name_or_toml.trim_start().starts_with('[');
+    // Plan text or a name/path, as the core's sniff tells plan TOML from anything else.
+    let looks_like_toml = accelcal::formats::sniff::sniff("", name_or_toml.as_bytes(), None)
+        .is_ok_and(|s| s.kind == accelcal::formats::sniff::InputKind::PlanToml);
     if preset(name_or_toml).is_some() || !looks_like_toml {
         return accelcal_cli::input::load_plan(name_or_toml, gravity)
             .map(|plan| Plan { plan })
@@ -102,6 +104,26 @@ pub fn plan(name_or_toml: &str, gravity: Option<f64>) -> PyResult<Plan> {
     }
     plan.validate().map_err(errors::core)?;
     Ok(Plan { plan })
+}
+
+/// What a file is, by the core's decision from its name and first bytes (the CLI's and the page's):
+/// `{"kind": "raw-log" | "labelled-log" | "imucal-session" | "plateau-table" | "calibration-json" |
+/// "imucal-json" | "plan-toml", "description": ..., "label": ...}`.
+#[pyfunction]
+#[pyo3(signature = (name, head, label=None))]
+pub fn sniff(
+    name: &str,
+    head: &[u8],
+    label: Option<&str>,
+) -> PyResult<std::collections::BTreeMap<&'static str, Option<String>>> {
+    let found = accelcal::formats::sniff::sniff(name, head, label).map_err(errors::core)?;
+    Ok([
+        ("kind", Some(found.kind.name().to_string())),
+        ("description", Some(found.kind.describe().to_string())),
+        ("label", found.label),
+    ]
+    .into_iter()
+    .collect())
 }
 
 /// Samples per block taken from the simulator.
