@@ -7,7 +7,7 @@ use accelcal::export::escape::escape;
 use accelcal::export::format::html;
 use accelcal::export::html_report::{Report, html_report};
 use accelcal::export::parameters::parameter_rows;
-use accelcal::export::svg::EnvelopeTrace;
+use accelcal::export::views::LogViews;
 use accelcal::formats::imucal_json::write_imucal_json;
 use accelcal::record::CalibrationRecord;
 use accelcal::session::Finding;
@@ -26,16 +26,14 @@ use std::path::PathBuf;
 #[pyclass(frozen, module = "accelcal")]
 pub struct Calibration {
     record: CalibrationRecord,
-    /// A raw log's channels with the plateaus marked, for the HTML report (as the CLI's).
-    envelope: Option<EnvelopeTrace>,
+    /// A log's views (its envelope with the plateaus marked, its preview), for the HTML report's
+    /// detection and raw-versus-compensated plots (as the CLI's).
+    views: Option<LogViews>,
 }
 
 impl Calibration {
-    pub fn new(record: CalibrationRecord, mut envelope: Option<EnvelopeTrace>) -> Calibration {
-        if let Some(trace) = &mut envelope {
-            trace.output_unit = record.calibration.output_unit.clone();
-        }
-        Calibration { record, envelope }
+    pub fn new(record: CalibrationRecord, views: Option<LogViews>) -> Calibration {
+        Calibration { record, views }
     }
 
     /// A member of the calibration JSON, as Python objects.
@@ -290,7 +288,10 @@ impl Calibration {
     #[pyo3(signature = (path=None))]
     fn report(&self, py: Python<'_>, path: Option<PathBuf>) -> PyResult<Option<Py<PyAny>>> {
         let mut report = Report::of_record(&self.record);
-        report.envelope = self.envelope.as_ref();
+        let (envelope, series) =
+            self.views.as_ref().map(|v| v.report_parts(&self.record.calibration)).unwrap_or_default();
+        report.envelope = envelope.as_ref();
+        report.time_series = series.as_ref();
         let text = py.detach(|| html_report(&report)).map_err(errors::core)?;
         written(py, text, path)
     }

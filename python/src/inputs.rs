@@ -6,7 +6,7 @@ use crate::errors::{self, Pending};
 use crate::options::Options;
 use crate::plans::Plan;
 use crate::samples::{Column, Samples};
-use accelcal::export::svg::EnvelopeTrace;
+use accelcal::export::views::LogViews;
 use accelcal::record::{CalibrationRecord, DataSet};
 use accelcal_cli::commands::calibrate::{self as cli, Args};
 use accelcal_cli::failure::{CliResult, Failure};
@@ -243,10 +243,10 @@ impl From<Failure> for Stop {
     }
 }
 
-/// What one data item gave: its data set and, for a raw log read from a file, its envelope.
+/// What one data item gave: its data set and, for a log read from a file, its views.
 struct Read {
     data: DataSet,
-    envelope: Option<EnvelopeTrace>,
+    views: Option<LogViews>,
     report: String,
 }
 
@@ -277,10 +277,7 @@ fn read_item(
     let read = match source {
         Prepared::Path(path) => {
             let found = cli::read_file(args, path, plan)?;
-            {
-                let envelope = found.views.as_ref().and_then(|v| v.trace("").ok());
-                Read { data: found.data, envelope, report: found.report }
-            }
+            Read { data: found.data, views: found.views, report: found.report }
         }
         Prepared::Samples(samples) => {
             // As for a file: a flag with no effect on this kind of data is an error naming it.
@@ -292,7 +289,7 @@ fn read_item(
             let data = samples.data_set(session, &mut tell)?;
             let report =
                 format!("{}: {} samples, {} plateaus\n", samples.name, samples.rows, data.plateaus.len());
-            Read { data, envelope: None, report }
+            Read { data, views: None, report }
         }
     };
     match read.data.refusal() {
@@ -509,8 +506,8 @@ pub fn calibrate<'py>(
         .iter()
         .map(|(source, plan)| (source.prepared(), plan.as_ref().map(|p| p.text.as_str())))
         .collect();
-    let (record, envelope) =
-        run(py, progress, |progress| -> Result<(CalibrationRecord, Option<EnvelopeTrace>), Stop> {
+    let (record, views) =
+        run(py, progress, |progress| -> Result<(CalibrationRecord, Option<LogViews>), Stop> {
             cli::check(&args)?;
             let mut read = Vec::with_capacity(prepared.len());
             for (source, plan) in &prepared {
@@ -518,15 +515,15 @@ pub fn calibrate<'py>(
             }
             let data: Vec<DataSet> = read.iter().map(|r| r.data.clone()).collect();
             let record = cli::record_of(&args, &data)?;
-            let envelope = match read.as_mut_slice() {
-                [one] => one.envelope.take(),
+            let views = match read.as_mut_slice() {
+                [one] => one.views.take(),
                 _ => None,
             };
-            Ok((record, envelope))
+            Ok((record, views))
         })?;
     drop(prepared);
     drop(plan);
-    Ok(Calibration::new(record, envelope))
+    Ok(Calibration::new(record, views))
 }
 
 /// Finds the plateaus of `data` (or averages a labelled session) for its plan, without fitting;

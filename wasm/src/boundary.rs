@@ -163,6 +163,9 @@ pub struct PlateauJs {
     pub span: Option<SpanJs>,
     /// The rig's measured mean rate (rad/s) over the plateau, when the log carried one.
     pub omega_rad_s: Option<f64>,
+    /// The variance of each channel's mean from batch means (correlated noise), when it was used.
+    #[serde(default)]
+    pub mean_variance: Option<Vec3>,
 }
 
 impl PlateauJs {
@@ -181,6 +184,7 @@ impl PlateauJs {
                 end_time_s: s.end_time_s,
             }),
             omega_rad_s: p.omega_rad_s,
+            mean_variance: p.mean_variance,
         }
     }
 
@@ -233,7 +237,11 @@ impl PlateauJs {
             mean: self.mean,
             std: self.std,
             count,
-            mean_variance: None,
+            mean_variance: match self.mean_variance {
+                Some(v) if v.iter().all(|x| x.is_finite() && *x >= 0.0) => Some(v),
+                Some(_) => return Err(Error::invalid(name, "a mean variance must be finite and ≥ 0")),
+                None => None,
+            },
             span,
             omega_rad_s: match self.omega_rad_s {
                 Some(omega) if omega.is_finite() && (0.0..=1e4).contains(&omega) => Some(omega),
@@ -559,6 +567,7 @@ mod tests {
             count: Some(1000.0),
             span: Some(SpanJs { start: 10.0, end: 20.0, start_time_s: None, end_time_s: None }),
             omega_rad_s: Some(34.3),
+            mean_variance: None,
         }
     }
 

@@ -51,6 +51,8 @@ export interface Plateau {
   span: SampleSpan | null;
   /** The rig's measured mean rate (rad/s) over the plateau, when the log carried one. */
   omegaRadS?: number | null;
+  /** Each channel's variance of the mean from batch means (correlated noise), when it was used. */
+  meanVariance?: Vec3 | null;
 }
 
 export interface Model { bias: Vec3; matrix: Mat3; secondOrder: Vec3 | null }

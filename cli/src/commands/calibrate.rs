@@ -243,10 +243,7 @@ pub fn run(args: &Args) -> CliResult {
         [(_, found)] => found.views.as_ref(),
         _ => None,
     };
-    let unit = &record.calibration.output_unit;
-    let envelope = views.and_then(|v| v.has_envelope().then(|| v.trace(unit).ok()).flatten());
-    let series =
-        views.filter(|v| !v.preview_x.is_empty()).and_then(|v| v.time_series(&record.calibration).ok());
+    let (envelope, series) = views.map(|v| v.report_parts(&record.calibration)).unwrap_or_default();
     report.envelope = envelope.as_ref();
     report.time_series = series.as_ref();
     let tail = match (&record.joint, data.as_slice()) {

@@ -44,6 +44,15 @@ impl LogViews {
         self.trace.is_some()
     }
 
+    /// What the HTML report of a calibration made from this log draws beyond the record: the envelope
+    /// in the calibration's unit (raw logs) and the preview compensated by it. The CLI and Python
+    /// take these for `Report::envelope` and `Report::time_series`.
+    pub fn report_parts(&self, calibration: &Calibration) -> (Option<EnvelopeTrace>, Option<TimeSeries>) {
+        let envelope = self.trace(&calibration.output_unit).ok();
+        let series = (!self.preview_x.is_empty()).then(|| self.time_series(calibration).ok()).flatten();
+        (envelope, series)
+    }
+
     /// The views as bytes, for the worker to hand to the page (little-endian; [`LogViews::unpack`]
     /// reads them back).
     pub fn pack(&self) -> Vec<u8> {

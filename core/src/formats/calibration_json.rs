@@ -318,6 +318,9 @@ pub struct PlateauDocument {
     pub std: Option<Vec3>,
     pub count: Option<u64>,
     pub omega_rad_s: Option<f64>,
+    /// Each channel's variance of the mean from batch means (correlated noise), when it was used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_variance: Option<Vec3>,
 }
 
 /// A calibration with what version 2 adds: its budget, the certificate's metadata, the plateaus it
@@ -474,6 +477,7 @@ impl CalibrationDocument {
                         std: p.std,
                         count: p.count,
                         omega_rad_s: p.omega_rad_s,
+                        mean_variance: p.mean_variance,
                     })
                     .collect(),
             );
@@ -504,7 +508,8 @@ impl CalibrationDocument {
                     Error::invalid(&name, format!("names position \"{}\" that the plan lacks", p.position))
                 })?;
             let finite = p.mean.iter().chain(p.std.iter().flatten()).chain(&[p.set_g]).all(|v| v.is_finite())
-                && p.omega_rad_s.is_none_or(|w| w.is_finite() && w >= 0.0);
+                && p.omega_rad_s.is_none_or(|w| w.is_finite() && w >= 0.0)
+                && p.mean_variance.is_none_or(|v| v.iter().all(|x| x.is_finite() && *x >= 0.0));
             if !finite || p.set_g < 0.0 || p.std.is_some_and(|s| s.iter().any(|v| *v < 0.0)) {
                 return Err(Error::invalid(name, "holds a value that is not finite or is out of range"));
             }
@@ -514,7 +519,7 @@ impl CalibrationDocument {
                 mean: p.mean,
                 std: p.std,
                 count: p.count,
-                mean_variance: None,
+                mean_variance: p.mean_variance,
                 span: None,
                 omega_rad_s: p.omega_rad_s,
             });
