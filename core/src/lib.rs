@@ -21,6 +21,7 @@ pub mod error;
 pub mod evaluate;
 pub mod export;
 pub mod formats;
+pub mod hash;
 pub mod history;
 pub mod limits;
 pub mod model;

@@ -14,7 +14,6 @@ pub mod pg;
 pub mod schema;
 pub mod sqlite;
 
-use sha2::{Digest, Sha256};
 use std::fmt;
 
 /// A failure of the store, with what was being done.
@@ -116,10 +115,8 @@ pub fn open(db: &str) -> Result<Box<dyn RecordStore>> {
     }
 }
 
-/// SHA-256 as lower-case hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
-}
+/// SHA-256 as lower-case hex (the core's, as the certificate names documents).
+pub use accelcal::hash::sha256_hex;
 
 /// A record whose document no longer hashes to its stored SHA-256.
 #[derive(Debug, Clone, PartialEq)]

@@ -15,42 +15,13 @@ use crate::formats::calibration_json::{CalibrationExtras, write_calibration_reco
 use crate::solve::Calibration;
 use crate::uncertainty::{Source, TYPE_A_ONLY, calibrated_range, parameter_vector};
 use crate::{AXIS_NAMES, Plan};
-use sha2::{Digest, Sha256};
 use std::fmt::Write;
 
 /// The metadata keys the certificate shows first, in this order; others follow.
 pub const META_KEYS: [&str; 9] =
     ["sensor", "serial", "customer", "operator", "date", "temperature_c", "rig", "traceability", "notes"];
 
-/// Lowercase hex SHA-256 of some bytes.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    hex(&Sha256::digest(bytes))
-}
-
-/// SHA-256 over bytes given in chunks (a source file read piece by piece).
-#[derive(Debug, Clone, Default)]
-pub struct Sha256Stream(Sha256);
-
-impl Sha256Stream {
-    pub fn new() -> Sha256Stream {
-        Sha256Stream(Sha256::new())
-    }
-
-    pub fn update(&mut self, bytes: &[u8]) {
-        self.0.update(bytes);
-    }
-
-    pub fn finish(self) -> String {
-        hex(&self.0.finalize())
-    }
-}
-
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().fold(String::with_capacity(64), |mut s, b| {
-        let _ = write!(s, "{b:02x}");
-        s
-    })
-}
+pub use crate::hash::{Sha256Stream, sha256_hex};
 
 /// A `key=value` argument of `--meta`, checked: the key is a lowercase identifier.
 pub fn parse_meta(text: &str) -> std::result::Result<(String, String), String> {

@@ -430,12 +430,6 @@ pub fn sensor_history(
     })
 }
 
-/// Lowercase hex SHA-256 of a document, as the record store keeps it.
-fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
-}
-
 /// Every sensor's history from calibration documents (JSON texts; the page's stored calibrations or
 /// an exported history), grouped by serial; documents without a serial and date, or not version 2, are
 /// counted as skipped. Records are numbered by their place in `documents`.
@@ -451,7 +445,7 @@ pub fn histories_of_documents(
             Ok((calibration, extras, serial, date)) => {
                 groups.entry(serial).or_default().push(HistoryRecord {
                     id: index as i64 + 1,
-                    sha256: sha256_hex(text.as_bytes()),
+                    sha256: crate::hash::sha256_hex(text.as_bytes()),
                     date,
                     calibration,
                     extras,
