@@ -431,7 +431,15 @@ fn mean_sensitivity(
     options: &SolveOptions,
     kind: ModelKind,
 ) -> Result<Vec<Vec<f64>>> {
-    let base = parameter_vector(&calibrate(plan, plateaus, options)?.calibration.model, kind);
+    // lsq's own fit, without its diagnostics: a moved mean fails the χ² test, and the search for a
+    // missing term it then starts is most of a calibration's cost. The closed forms are cheap.
+    let model_of = |plateaus: &[Plateau]| -> Result<SensorModel> {
+        match options.method {
+            crate::solve::Method::Lsq if !plan.is_free() => lsq::fitted_model(plan, plateaus, kind, options),
+            _ => Ok(calibrate(plan, plateaus, options)?.calibration.model),
+        }
+    };
+    let base = parameter_vector(&model_of(plateaus)?, kind);
     let mut work = plateaus.to_vec();
     let mut columns = Vec::with_capacity(3 * plateaus.len());
     for j in 0..plateaus.len() {
@@ -439,7 +447,7 @@ fn mean_sensitivity(
             let original = work[j].mean[c];
             let step = 1e-3 * (1.0 + original.abs());
             work[j].mean[c] = original + step;
-            let moved = parameter_vector(&calibrate(plan, &work, options)?.calibration.model, kind);
+            let moved = parameter_vector(&model_of(&work)?, kind);
             work[j].mean[c] = original;
             columns.push(moved.iter().zip(&base).map(|(a, b)| (a - b) / step).collect());
         }

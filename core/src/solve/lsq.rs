@@ -435,6 +435,18 @@ pub(crate) fn fit_chi2(
     Ok(fit(plan, plateaus, used, kind, options)?.chi2)
 }
 
+/// The fitted model of one fit with every plateau in `plateaus`, without screening, model choice or
+/// misfit handling: what the budget's sensitivity to each plateau mean needs, many times over.
+pub(crate) fn fitted_model(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    kind: ModelKind,
+    options: &SolveOptions,
+) -> Result<SensorModel> {
+    let used: Vec<usize> = (0..plateaus.len()).collect();
+    Ok(fit(plan, plateaus, &used, kind, options)?.solution.calibration.model)
+}
+
 /// One fit, before any misfit handling.
 struct Fit {
     solution: Solution,
