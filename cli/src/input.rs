@@ -258,7 +258,16 @@ fn with_chunks<T>(
     body: impl FnOnce(&mut Chunks<'_>) -> CliResult<T>,
 ) -> CliResult<T> {
     let file = File::open(path).map_err(|error| Failure::io(path, "open", error))?;
-    let total = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let metadata = file.metadata().ok();
+    let total = metadata.as_ref().map_or(0, |m| m.len());
+    // A small file gets buffers of its size, not of the chunk's: a batch of small logs would
+    // otherwise fault in and zero megabytes it never fills. A file that grows meanwhile reads on.
+    let chunk_bytes = match metadata {
+        Some(m) if m.is_file() => {
+            chunk_bytes.min(usize::try_from(total).unwrap_or(usize::MAX).max(1 << 16) + 1)
+        }
+        _ => chunk_bytes,
+    };
     let bar = bytes_bar(total, quiet, &file_name(path));
     let (full_sender, full) = std::sync::mpsc::sync_channel::<std::io::Result<Vec<u8>>>(1);
     let (empty, empty_receiver) = std::sync::mpsc::sync_channel::<Vec<u8>>(buffers);

@@ -8,6 +8,12 @@ use accelcal_cli::commands;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+// An allocator that keeps freed pages for reuse: with the system's, every large buffer of every file
+// went back to the kernel and was faulted in and zeroed again for the next (a batch of small logs
+// spent a third of its time there).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Debug, Parser)]
 #[command(
     name = "accelcal",
