@@ -13,6 +13,11 @@ mod samples;
 
 use pyo3::prelude::*;
 
+// The allocator the CLI uses, for the Rust side of this module: the same reading code then costs the
+// same here (Python's own objects keep Python's allocator).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Calibration of tri-axial accelerometers (centrifuge and gravity-field methods).
 #[pymodule(name = "accelcal")]
 fn accelcal_module(module: &Bound<'_, PyModule>) -> PyResult<()> {
