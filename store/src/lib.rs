@@ -69,20 +69,8 @@ impl NewRecord {
     }
 }
 
-/// A record as stored.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StoredRecord {
-    pub id: i64,
-    pub serial: String,
-    pub date: String,
-    pub document: String,
-    pub sha256: String,
-    pub source_sha256: Option<String>,
-    pub added_at: String,
-    pub added_by: String,
-    pub supersedes: Option<i64>,
-    pub reason: Option<String>,
-}
+/// A record as stored: the export's record document, field for field.
+pub use accelcal::formats::history_json::RecordDocument as StoredRecord;
 
 /// What an add did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -2,7 +2,7 @@
 //! the same document are settled by the unique hash (`ON CONFLICT DO NOTHING`), migrations by an
 //! advisory lock.
 
-use crate::schema::{CURRENT_VERSION, POSTGRES_MIGRATIONS, check_supersede, too_new};
+use crate::schema::{CURRENT_VERSION, Dialect, check_supersede, migrations, too_new};
 use crate::{Added, NewRecord, RecordStore, Result, StoreError, StoredRecord};
 use postgres::{Client, NoTls};
 
@@ -86,7 +86,7 @@ impl PgStore {
         if version == CURRENT_VERSION {
             return transaction.commit().map_err(fail);
         }
-        for migration in &POSTGRES_MIGRATIONS[version as usize..] {
+        for migration in &migrations(Dialect::Postgres)[version as usize..] {
             transaction.batch_execute(migration).map_err(fail)?;
         }
         transaction.execute("DELETE FROM schema_version", &[]).map_err(fail)?;

@@ -8,47 +8,56 @@
 /// The version this build writes.
 pub const CURRENT_VERSION: u32 = 2;
 
-pub const SQLITE_MIGRATIONS: [&str; CURRENT_VERSION as usize] = [
-    "CREATE TABLE records (
-        id INTEGER PRIMARY KEY,
-        serial TEXT NOT NULL,
-        date TEXT NOT NULL,
-        document TEXT NOT NULL,
-        sha256 TEXT NOT NULL UNIQUE,
-        source_sha256 TEXT,
-        added_at TEXT NOT NULL,
-        added_by TEXT NOT NULL
-    );",
-    "ALTER TABLE records ADD COLUMN supersedes INTEGER REFERENCES records(id);
-     ALTER TABLE records ADD COLUMN reason TEXT;
-     CREATE UNIQUE INDEX records_supersedes ON records(supersedes);
-     CREATE INDEX records_serial ON records(serial);
-     CREATE TRIGGER records_no_update BEFORE UPDATE ON records
-       BEGIN SELECT RAISE(ABORT, 'records are append-only: a correction is a new record'); END;
-     CREATE TRIGGER records_no_delete BEFORE DELETE ON records
-       BEGIN SELECT RAISE(ABORT, 'records are append-only: a correction is a new record'); END;",
-];
+/// What the two backends spell differently; the rest of the schema is written once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dialect {
+    Sqlite,
+    Postgres,
+}
 
-pub const POSTGRES_MIGRATIONS: [&str; CURRENT_VERSION as usize] = [
-    "CREATE TABLE records (
-        id BIGSERIAL PRIMARY KEY,
-        serial TEXT NOT NULL,
-        date TEXT NOT NULL,
-        document TEXT NOT NULL,
-        sha256 TEXT NOT NULL UNIQUE,
-        source_sha256 TEXT,
-        added_at TEXT NOT NULL,
-        added_by TEXT NOT NULL
-    );",
-    "ALTER TABLE records ADD COLUMN supersedes BIGINT REFERENCES records(id);
-     ALTER TABLE records ADD COLUMN reason TEXT;
-     CREATE UNIQUE INDEX records_supersedes ON records(supersedes);
-     CREATE INDEX records_serial ON records(serial);
-     CREATE FUNCTION records_append_only() RETURNS trigger LANGUAGE plpgsql AS $$
-       BEGIN RAISE EXCEPTION 'records are append-only: a correction is a new record'; END $$;
-     CREATE TRIGGER records_no_change BEFORE UPDATE OR DELETE ON records
-       FOR EACH ROW EXECUTE FUNCTION records_append_only();",
-];
+/// The migrations of `dialect`, the first at index 0.
+pub fn migrations(dialect: Dialect) -> [String; CURRENT_VERSION as usize] {
+    let (id, reference) = match dialect {
+        Dialect::Sqlite => ("INTEGER PRIMARY KEY", "INTEGER"),
+        Dialect::Postgres => ("BIGSERIAL PRIMARY KEY", "BIGINT"),
+    };
+    const REFUSAL: &str = "'records are append-only: a correction is a new record'";
+    let append_only = match dialect {
+        Dialect::Sqlite => format!(
+            "CREATE TRIGGER records_no_update BEFORE UPDATE ON records
+               BEGIN SELECT RAISE(ABORT, {REFUSAL}); END;
+             CREATE TRIGGER records_no_delete BEFORE DELETE ON records
+               BEGIN SELECT RAISE(ABORT, {REFUSAL}); END;"
+        ),
+        Dialect::Postgres => format!(
+            "CREATE FUNCTION records_append_only() RETURNS trigger LANGUAGE plpgsql AS $$
+               BEGIN RAISE EXCEPTION {REFUSAL}; END $$;
+             CREATE TRIGGER records_no_change BEFORE UPDATE OR DELETE ON records
+               FOR EACH ROW EXECUTE FUNCTION records_append_only();"
+        ),
+    };
+    [
+        format!(
+            "CREATE TABLE records (
+                id {id},
+                serial TEXT NOT NULL,
+                date TEXT NOT NULL,
+                document TEXT NOT NULL,
+                sha256 TEXT NOT NULL UNIQUE,
+                source_sha256 TEXT,
+                added_at TEXT NOT NULL,
+                added_by TEXT NOT NULL
+            );"
+        ),
+        format!(
+            "ALTER TABLE records ADD COLUMN supersedes {reference} REFERENCES records(id);
+             ALTER TABLE records ADD COLUMN reason TEXT;
+             CREATE UNIQUE INDEX records_supersedes ON records(supersedes);
+             CREATE INDEX records_serial ON records(serial);
+             {append_only}"
+        ),
+    ]
+}
 
 /// The refusal of a store newer than this build.
 pub fn too_new(where_: &str, version: u32) -> crate::StoreError {

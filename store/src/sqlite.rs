@@ -1,7 +1,7 @@
 //! The SQLite backend: one file, WAL journal (readers never block the writer), a busy timeout so that
 //! two processes adding at once both land, each add in an IMMEDIATE transaction.
 
-use crate::schema::{CURRENT_VERSION, SQLITE_MIGRATIONS, check_supersede, too_new};
+use crate::schema::{CURRENT_VERSION, Dialect, check_supersede, migrations, too_new};
 use crate::{Added, NewRecord, RecordStore, Result, StoreError, StoredRecord};
 use rusqlite::{Connection, OptionalExtension, TransactionBehavior, params};
 use std::path::{Path, PathBuf};
@@ -108,7 +108,7 @@ fn migrate(connection: &mut Connection, path: &Path) -> Result<()> {
             .execute_batch("CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT NULL);")
             .map_err(fail)?;
     }
-    for migration in &SQLITE_MIGRATIONS[version as usize..] {
+    for migration in &migrations(Dialect::Sqlite)[version as usize..] {
         transaction.execute_batch(migration).map_err(fail)?;
     }
     transaction.execute("DELETE FROM schema_version", []).map_err(fail)?;

@@ -6,7 +6,7 @@ use accelcal::plan::centrifuge12;
 use accelcal::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
 use accelcal::solve::{SolveOptions, calibrate};
 use accelcal_store::pg::PgStore;
-use accelcal_store::schema::{CURRENT_VERSION, POSTGRES_MIGRATIONS, SQLITE_MIGRATIONS};
+use accelcal_store::schema::{CURRENT_VERSION, Dialect, migrations};
 use accelcal_store::sqlite::SqliteStore;
 use accelcal_store::{Added, NewRecord, RecordStore, current, sha256_hex, verify};
 use std::path::PathBuf;
@@ -133,7 +133,7 @@ fn sqlite_migrates_from_every_earlier_version_and_refuses_a_newer_one() {
             let raw = rusqlite::Connection::open(&path).unwrap();
             if version > 0 {
                 raw.execute_batch("CREATE TABLE schema_version (version INTEGER NOT NULL);").unwrap();
-                for migration in &SQLITE_MIGRATIONS[..version as usize] {
+                for migration in &migrations(Dialect::Sqlite)[..version as usize] {
                     raw.execute_batch(migration).unwrap();
                 }
                 raw.execute("INSERT INTO schema_version VALUES (?1)", [version]).unwrap();
@@ -172,7 +172,7 @@ fn postgres_migrates_from_every_earlier_version_and_refuses_a_newer_one() {
         .unwrap();
         if version > 0 {
             raw.batch_execute("CREATE TABLE schema_version (version INTEGER NOT NULL);").unwrap();
-            for migration in &POSTGRES_MIGRATIONS[..version as usize] {
+            for migration in &migrations(Dialect::Postgres)[..version as usize] {
                 raw.batch_execute(migration).unwrap();
             }
             raw.execute("INSERT INTO schema_version VALUES ($1)", &[&(version as i32)]).unwrap();

@@ -6,7 +6,7 @@ use crate::input::read_text;
 use crate::output::{note, print, write_file};
 use accelcal::export::history_site::{index_page, record_page_names, sensor_page, sensor_page_name};
 use accelcal::formats::history_json::{
-    EXPORT_FORMAT, HistoryExportDocument, RecordDocument, SensorDocument, SensorSummaryDocument, to_json,
+    EXPORT_FORMAT, HistoryExportDocument, SensorDocument, SensorSummaryDocument, to_json,
 };
 use accelcal::history::{Date, HistoryRecord, SensorHistory, ToleranceSpec, read_record, sensor_history};
 use accelcal_store::{
@@ -37,6 +37,17 @@ impl StoreArgs {
     pub fn open(&self) -> CliResult<Box<dyn RecordStore>> {
         accelcal_store::open(&self.location()).map_err(|e| Failure::input(e.to_string()))
     }
+}
+
+/// What `list` and `show` take: the output form, the rules of status, the store.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ViewArgs {
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    status: StatusArgs,
+    #[command(flatten)]
+    store: StoreArgs,
 }
 
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -95,22 +106,14 @@ pub enum HistoryCommand {
     },
     /// Every sensor with its last calibration, status and next due date.
     List {
-        #[arg(long)]
-        json: bool,
         #[command(flatten)]
-        status: StatusArgs,
-        #[command(flatten)]
-        store: StoreArgs,
+        view: ViewArgs,
     },
     /// Every calibration of one sensor and each parameter's drift.
     Show {
         serial: String,
-        #[arg(long)]
-        json: bool,
         #[command(flatten)]
-        status: StatusArgs,
-        #[command(flatten)]
-        store: StoreArgs,
+        view: ViewArgs,
     },
     /// Re-hash every record and name any that changed (exit 1 then).
     Verify {
@@ -144,8 +147,8 @@ pub fn run(args: &Args) -> CliResult {
         HistoryCommand::Add { files, supersedes, reason, store, quiet } => {
             add(files, supersedes, reason, store, *quiet)
         }
-        HistoryCommand::List { json, status, store } => list(*json, status, store),
-        HistoryCommand::Show { serial, json, status, store } => show(serial, *json, status, store),
+        HistoryCommand::List { view } => list(view.json, &view.status, &view.store),
+        HistoryCommand::Show { serial, view } => show(serial, view.json, &view.status, &view.store),
         HistoryCommand::Verify { store } => verify(store),
         HistoryCommand::Export { file, status, store } => export(file, status, store),
         HistoryCommand::Site { dir, status, store, quiet } => site(dir, status, store, *quiet),
@@ -374,23 +377,7 @@ fn export(file: &Path, status: &StatusArgs, store: &StoreArgs) -> CliResult {
     let mut opened = store.open()?;
     let sensors =
         histories(opened.as_mut(), status, None)?.iter().map(SensorDocument::from_history).collect();
-    let records = opened
-        .records()
-        .map_err(|e| Failure::input(e.to_string()))?
-        .into_iter()
-        .map(|r| RecordDocument {
-            id: r.id,
-            serial: r.serial,
-            date: r.date,
-            sha256: r.sha256,
-            source_sha256: r.source_sha256,
-            added_at: r.added_at,
-            added_by: r.added_by,
-            supersedes: r.supersedes,
-            reason: r.reason,
-            document: r.document,
-        })
-        .collect();
+    let records = opened.records().map_err(|e| Failure::input(e.to_string()))?;
     let document = HistoryExportDocument {
         format: EXPORT_FORMAT.to_string(),
         version: 1,

@@ -14,8 +14,7 @@
 pub const FLICKER_COMPONENTS: usize = 16;
 
 use super::{
-    SimulationConfig, TrueSegment, Truth, check_model, check_noise, check_non_negative, check_rate,
-    fill_samples, new_block, phase_at,
+    SimulationConfig, TrueSegment, Truth, check_model, check_settings, fill_samples, new_block, phase_at,
 };
 use crate::plan::{Rig, element_radius};
 use crate::raw::SampleBlock;
@@ -151,7 +150,6 @@ impl Simulation {
     /// Builds the schedule of `plan` under `config`.
     pub fn new(plan: &Plan, config: &SimulationConfig) -> Result<Simulation> {
         plan.validate()?;
-        check_rate(config.rate_hz)?;
         let durations = [
             ("hold", config.hold_s),
             ("ramp", config.ramp_s),
@@ -160,8 +158,7 @@ impl Simulation {
             ("handling", config.handling_s),
             ("handling stop", config.handling_stop_s),
         ];
-        check_non_negative(&durations, "a duration ≥ 0 s")?;
-        check_noise(&config.noise_std)?;
+        check_settings(config.rate_hz, &durations, "a duration ≥ 0 s", &config.noise_std)?;
         let finite = |v: &Vec3| v.iter().all(|x| x.is_finite());
         if !(0.0..1.0).contains(&config.noise_low_pass) {
             return Err(Error::invalid(

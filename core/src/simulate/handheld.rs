@@ -8,10 +8,7 @@
 //! uniformly over the sphere. Samples are made on demand in sample order, so the output does not depend
 //! on how it is cut into blocks.
 
-use super::{
-    TrueSegment, Truth, check_model, check_noise, check_non_negative, check_rate, fill_samples, new_block,
-    phase_at,
-};
+use super::{TrueSegment, Truth, check_model, check_settings, fill_samples, new_block, phase_at};
 use crate::raw::SampleBlock;
 use crate::{Error, Result, SensorModel, Vec3};
 use rand::{RngExt, SeedableRng};
@@ -178,7 +175,6 @@ fn random_unit(rng: &mut Pcg64Mcg) -> Vec3 {
 
 impl Handheld {
     pub fn new(config: &HandheldConfig) -> Result<Handheld> {
-        check_rate(config.rate_hz)?;
         let parameters = [
             ("hold", config.hold_s),
             ("move", config.move_s),
@@ -188,8 +184,7 @@ impl Handheld {
             ("tremor acceleration", config.tremor_g),
             ("move acceleration", config.move_g),
         ];
-        check_non_negative(&parameters, "a finite number ≥ 0")?;
-        check_noise(&config.noise_std)?;
+        check_settings(config.rate_hz, &parameters, "a finite number ≥ 0", &config.noise_std)?;
         check_model(&config.model)?;
         if config.orientations == 0 {
             return Err(Error::invalid("orientations", "must be at least 1"));

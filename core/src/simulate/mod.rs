@@ -166,29 +166,24 @@ impl TrueSegment {
 }
 
 /// A simulated log's sample rate: positive and finite.
-pub(crate) fn check_rate(rate_hz: f64) -> crate::Result<()> {
-    if rate_hz.is_finite() && rate_hz > 0.0 {
-        Ok(())
-    } else {
-        Err(crate::Error::invalid("rate", format!("must be a positive number of Hz, got {rate_hz}")))
+/// A simulator's common settings: a positive rate, each named value finite and ≥ 0 (else an error
+/// naming it, saying it must be `what`), and white noise per channel finite and ≥ 0.
+pub(crate) fn check_settings(
+    rate_hz: f64,
+    values: &[(&str, f64)],
+    what: &str,
+    noise_std: &Vec3,
+) -> crate::Result<()> {
+    if !(rate_hz.is_finite() && rate_hz > 0.0) {
+        return Err(crate::Error::invalid("rate", format!("must be a positive number of Hz, got {rate_hz}")));
     }
-}
-
-/// Each named value finite and ≥ 0; else an error naming it, saying it must be `what`.
-pub(crate) fn check_non_negative(values: &[(&str, f64)], what: &str) -> crate::Result<()> {
-    match values.iter().find(|(_, value)| !(value.is_finite() && *value >= 0.0)) {
-        Some((name, value)) => Err(crate::Error::invalid(*name, format!("must be {what}, got {value}"))),
-        None => Ok(()),
+    if let Some((name, value)) = values.iter().find(|(_, value)| !(value.is_finite() && *value >= 0.0)) {
+        return Err(crate::Error::invalid(*name, format!("must be {what}, got {value}")));
     }
-}
-
-/// A simulated sensor's white noise per channel: finite and ≥ 0.
-pub(crate) fn check_noise(noise_std: &Vec3) -> crate::Result<()> {
-    if noise_std.iter().all(|s| s.is_finite() && *s >= 0.0) {
-        Ok(())
-    } else {
-        Err(crate::Error::invalid("noise", "must be finite and ≥ 0 per channel"))
+    if !noise_std.iter().all(|s| s.is_finite() && *s >= 0.0) {
+        return Err(crate::Error::invalid("noise", "must be finite and ≥ 0 per channel"));
     }
+    Ok(())
 }
 
 /// A simulated sensor's model: every parameter finite.

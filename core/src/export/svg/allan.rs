@@ -83,17 +83,12 @@ pub fn allan_svg(channels: &[&NamedNoise], title: &str, width: u32, height: u32)
         svg,
         "<rect x=\"{left}\" y=\"{top}\" width=\"{plot_w}\" height=\"{plot_h}\" fill=\"none\" stroke=\"#333\"/>"
     );
-    let _ = write!(
-        svg,
-        "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">τ (s)</text>",
-        left + plot_w / 2.0,
-        h - 6.0
-    );
-    let _ = write!(
-        svg,
-        "<text transform=\"translate(14 {:.1}) rotate(-90)\" text-anchor=\"middle\">Allan deviation ({})</text>",
-        top + plot_h / 2.0,
-        escape(unit)
+    super::axis_titles(
+        &mut svg,
+        [left, top, plot_w, plot_h],
+        h,
+        "τ (s)",
+        &format!("Allan deviation ({})", escape(unit)),
     );
     let tau_range = (10f64.powf(x_lo), 10f64.powf(x_hi));
     let curve = |f: &dyn Fn(f64) -> f64| -> String {

@@ -97,6 +97,22 @@ pub(crate) const LABEL_SIZE: f64 = 13.5 * 1.24;
 pub(crate) const TICK_SIZE: f64 = 12.0 * 1.24;
 
 pub(crate) type Area<'a> = DrawingArea<MeasuredSvg<'a>, Shift>;
+
+/// The titles of a hand-drawn plot's axes: `x` under the plot area, `y` turned along its left side.
+/// Both are written as given (escape user text first).
+pub(crate) fn axis_titles(svg: &mut String, area: [f64; 4], height: f64, x: &str, y: &str) {
+    use std::fmt::Write as _;
+    let [left, top, width, plot_height] = area;
+    let _ = write!(
+        svg,
+        "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{x}</text>\
+         <text transform=\"translate(14 {:.1}) rotate(-90)\" text-anchor=\"middle\">{y}</text>",
+        left + width / 2.0,
+        height - 6.0,
+        top + plot_height / 2.0
+    );
+}
+
 pub(crate) type DrawResult = std::result::Result<(), DrawingAreaErrorKind<std::io::Error>>;
 
 pub(crate) fn text(size: f64) -> TextStyle<'static> {

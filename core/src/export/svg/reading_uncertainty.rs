@@ -125,16 +125,12 @@ pub fn reading_uncertainty_svg(
             value
         );
     }
-    let _ = write!(
-        svg,
-        "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">input along the axis (g)</text>",
-        left + plot_w / 2.0,
-        h - 6.0
-    );
-    let _ = write!(
-        svg,
-        "<text transform=\"translate(14 {:.1}) rotate(-90)\" text-anchor=\"middle\">u ({unit})</text>",
-        top + plot_h / 2.0
+    super::axis_titles(
+        &mut svg,
+        [left, top, plot_w, plot_h],
+        h,
+        "input along the axis (g)",
+        &format!("u ({unit})"),
     );
     for (axis, curve) in curves.iter().enumerate() {
         let points: Vec<String> = curve.iter().map(|&(t, u)| format!("{:.1},{:.1}", x(t), y(u))).collect();
