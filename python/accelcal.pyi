@@ -122,6 +122,7 @@ class ReadingKeywords(TypedDict, total=False):
     rate: Optional[float]
     gravity: Optional[float]
     allow_partial: bool
+    white_noise_type_a: bool
     delimiter: Optional[str]
     rate_column: Optional[str]
     min_duration: Optional[float]

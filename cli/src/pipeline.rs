@@ -118,6 +118,7 @@ impl DetectArgs {
             max_error_g: self.max_error,
             max_tilt_deg: self.max_tilt,
             allow_partial: self.allow_partial,
+            white_noise_type_a: self.white_noise_type_a,
         }
     }
 }
@@ -241,12 +242,7 @@ fn run_session(
     let (header, source_sha256) = stream_reader(path, reader, quiet, read.hash_source, |block| {
         analysis.push_block(block).in_file(path)
     })?;
-    let mut result = analysis.finish(Some(header)).in_file(path)?;
-    if detect.white_noise_type_a {
-        for plateau in &mut result.plateaus {
-            plateau.mean_variance = None;
-        }
-    }
+    let result = analysis.finish(Some(header)).in_file(path)?;
     let kind = if result.assignment.is_some() { DataKind::Raw } else { DataKind::Labelled };
     let heading = format!("{}: {}\n", path.display(), kind.describe());
     let views = Some(LogViews::from_session(&result));

@@ -146,6 +146,9 @@ pub struct SessionOptions {
     pub assign: AssignOptions,
     /// Calibrate on the plateaus that are there when steps are missing, with a warning.
     pub allow_partial: bool,
+    /// Each plateau mean's type A as s/√n even where batch means show correlated noise (for
+    /// comparison: s/√n understates the uncertainty of a filtered logger's means).
+    pub white_noise_type_a: bool,
 }
 
 /// The detection and assignment settings a user can give (the CLI's flags, the page's detection
@@ -160,6 +163,8 @@ pub struct DetectionSettings {
     pub max_error_g: Option<f64>,
     pub max_tilt_deg: Option<f64>,
     pub allow_partial: bool,
+    /// See [`SessionOptions::white_noise_type_a`].
+    pub white_noise_type_a: bool,
 }
 
 impl DetectionSettings {
@@ -197,6 +202,7 @@ impl DetectionSettings {
             detect: self.detect_options(rate_hz),
             assign: self.assign_options(),
             allow_partial: self.allow_partial,
+            white_noise_type_a: self.white_noise_type_a,
             read,
         }
     }
@@ -218,6 +224,7 @@ pub struct Analysis {
     sink: Sink,
     assign: AssignOptions,
     allow_partial: bool,
+    white_noise_type_a: bool,
     samples: u64,
     rate: RateSums,
     preview: Preview,
@@ -296,6 +303,7 @@ impl Session {
                 sink,
                 assign: options.assign,
                 allow_partial: options.allow_partial,
+                white_noise_type_a: options.white_noise_type_a,
                 samples: 0,
                 rate: RateSums::default(),
                 preview: Preview::new(),
@@ -364,6 +372,19 @@ impl Analysis {
 
     /// Detection and assignment (or the label averages) and the checks; `header` is the reader's.
     pub fn finish(self, header: Option<ReaderHeader>) -> Result<SessionResult> {
+        let white_noise_type_a = self.white_noise_type_a;
+        let mut result = self.finish_sink(header)?;
+        if white_noise_type_a {
+            let mut set_aside = 0;
+            for plateau in &mut result.plateaus {
+                set_aside += usize::from(plateau.mean_variance.take().is_some());
+            }
+            result.white_noise_set_aside = Some(set_aside);
+        }
+        Ok(result)
+    }
+
+    fn finish_sink(self, header: Option<ReaderHeader>) -> Result<SessionResult> {
         let mut plan = self.plan;
         let mut plan_choice = None;
         match self.sink {
@@ -386,6 +407,7 @@ impl Analysis {
                     findings: Vec::new(),
                     plan_choice,
                     preview: self.preview,
+                    white_noise_set_aside: None,
                 })
             }
             Sink::Detect(detector) => {
@@ -427,6 +449,7 @@ impl Analysis {
                     findings,
                     plan_choice,
                     preview: self.preview,
+                    white_noise_set_aside: None,
                 })
             }
         }
@@ -452,6 +475,9 @@ pub struct SessionResult {
     pub findings: Vec<Finding>,
     /// The plan recognised and why, for a session made without one.
     pub plan_choice: Option<PlanChoice>,
+    /// With [`SessionOptions::white_noise_type_a`]: on how many plateaus batch means had found
+    /// correlated noise and were set aside for s/√n.
+    pub white_noise_set_aside: Option<usize>,
 }
 
 impl SessionResult {
@@ -515,11 +541,18 @@ impl SessionResult {
         }
         // Which estimator gave each plateau mean's type A (see `Plateau::mean_variance`).
         let batch = self.plateaus.iter().filter(|p| p.mean_variance.is_some()).count();
-        let type_a = format!(
-            "type A of the plateau means: batch means (correlated noise) on {batch} of {} plateaus, s/sqrt(n) on \
-             the rest\n",
-            self.plateaus.len()
-        );
+        let type_a = match self.white_noise_set_aside {
+            Some(set_aside) => format!(
+                "type A of the plateau means: s/sqrt(n) on all {} plateaus, as asked (white noise); batch means \
+                 had found correlated noise on {set_aside}\n",
+                self.plateaus.len()
+            ),
+            None => format!(
+                "type A of the plateau means: batch means (correlated noise) on {batch} of {} plateaus, s/sqrt(n) \
+                 on the rest\n",
+                self.plateaus.len()
+            ),
+        };
         if let Some(assignment) = &self.assignment {
             text.push_str(&assignment.report());
             text.push_str(&type_a);

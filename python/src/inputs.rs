@@ -328,12 +328,13 @@ fn items<'py>(
 }
 
 /// The keywords `detect` takes; `calibrate` takes them too, with [`SOLVING_KEYWORDS`].
-const READING_KEYWORDS: [&str; 15] = [
+const READING_KEYWORDS: [&str; 16] = [
     "columns",
     "label",
     "rate",
     "gravity",
     "allow_partial",
+    "white_noise_type_a",
     "delimiter",
     "rate_column",
     "min_duration",
@@ -404,6 +405,7 @@ fn keywords(
             "exclude" => options.exclude = texts()?,
             "allow_exact" => options.allow_exact = flag()?,
             "allow_partial" => options.allow_partial = flag()?,
+            "white_noise_type_a" => options.white_noise_type_a = flag()?,
             "rails" => {
                 options.rails =
                     Some(value.extract::<(f64, f64)>().map_err(|_| {

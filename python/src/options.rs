@@ -33,6 +33,7 @@ pub struct Options {
     pub outlier_threshold: Option<f64>,
     pub allow_exact: bool,
     pub allow_partial: bool,
+    pub white_noise_type_a: bool,
     pub delimiter: Option<String>,
     pub rate_column: Option<String>,
     pub min_duration: Option<f64>,
@@ -91,6 +92,9 @@ impl Options {
         }
         if self.allow_partial {
             line.push("--allow-partial".to_string());
+        }
+        if self.white_noise_type_a {
+            line.push("--white-noise-type-a".to_string());
         }
         // The calibration JSON is what Python returns: the source is hashed as for `--json`.
         if self.hash {

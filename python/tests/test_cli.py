@@ -70,3 +70,16 @@ def test_json_reads_back(logs):
     again = accelcal.Calibration.from_json(calibration.to_json())
     assert again.to_json() == calibration.to_json()
     assert (again.bias == calibration.bias).all() and (again.matrix == calibration.matrix).all()
+
+
+def test_white_noise_type_a_equals_cli_and_drops_batch_means(cli, tmp_path):
+    # A low-pass filtered logger: batch means find correlated noise, and the keyword sets them aside
+    # for s/sqrt(n) as the CLI's flag does.
+    path = tmp_path / "filtered.csv"
+    cli("simulate", "--plan", "tumble6", "--low-pass", "0.9", "-o", path, "-q")
+    honest = check_like_cli(cli, [path, "--plan", "tumble6"], data=path, plan="tumble6")
+    naive = check_like_cli(
+        cli, [path, "--plan", "tumble6", "--white-noise-type-a"], data=path, plan="tumble6", white_noise_type_a=True
+    )
+    assert '"mean_variance"' in honest
+    assert '"mean_variance"' not in naive

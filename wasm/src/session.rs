@@ -87,6 +87,9 @@ pub struct DetectOptionsJs {
     /// Calibrate on the plateaus found even when missing steps leave a parameter without redundancy.
     #[serde(default)]
     pub allow_partial: Option<bool>,
+    /// Each plateau mean's type A as s/√n even where batch means show correlated noise.
+    #[serde(default)]
+    pub white_noise_type_a: Option<bool>,
 }
 
 impl DetectOptionsJs {
@@ -100,6 +103,7 @@ impl DetectOptionsJs {
             max_error_g: self.max_error_g,
             max_tilt_deg: self.max_tilt_deg,
             allow_partial: self.allow_partial.unwrap_or(false),
+            white_noise_type_a: self.white_noise_type_a.unwrap_or(false),
         }
     }
 }

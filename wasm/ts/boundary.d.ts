@@ -160,6 +160,8 @@ export interface DetectOptions {
   maxTiltDeg?: number | null;
   /** Calibrate on what is there when missing steps leave a parameter without redundancy. */
   allowPartial?: boolean | null;
+  /** Each plateau mean's type A as s/√n even where batch means show correlated noise. */
+  whiteNoiseTypeA?: boolean | null;
 }
 
 /** Something the core's session found; severity "error" is a refusal. */
