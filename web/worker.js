@@ -256,7 +256,7 @@ async function parseRange(job) {
   const { head, tail, parsed, wholeBytes } = rangeWorker.takeRange();
   part.helperParse = now() - t;
   const transfer = [head.buffer, tail.buffer];
-  if (parsed) for (const key of ["time", "x", "y", "z", "omega", "labels"]) transfer.push(parsed[key].buffer);
+  if (parsed) for (const key of ["time", "x", "y", "z", "omega", "temperature", "labels"]) transfer.push(parsed[key].buffer);
   self.postMessage({ type: "range", index: job.index, head, tail, parsed, wholeBytes, profile: part }, transfer);
 }
 

@@ -12,8 +12,8 @@ use accelcal::formats::sniff::{InputKind, SNIFF_BYTES, sniff};
 use accelcal::plan::{PRESET_NAMES, preset};
 use accelcal::raw::SampleBlock;
 use accelcal::raw::reader::{
-    ColumnRef, Delimiter, ParsedRange, RateSource, RawReader, ReadOptions, ReaderHeader, TimeSource,
-    split_whole_lines,
+    ColumnRef, Delimiter, ParsedRange, RateSource, RawReader, ReadOptions, ReaderHeader, TemperatureSource,
+    TimeSource, split_whole_lines,
 };
 use accelcal::recognise::Candidates;
 use accelcal::solve::Calibration;
@@ -333,6 +333,10 @@ pub struct ReadArgs {
     /// so (rpm, speed_rpm...), else in rad/s. Default: a column named like rpm, omega or rate_rad_s.
     #[arg(long, value_name = "COL")]
     pub rate_column: Option<String>,
+    /// The sensor's temperature in °C, by header name or 1-based index. Default: a column named like
+    /// temperature_c, temperature, temp or temp_c.
+    #[arg(long, value_name = "COL")]
+    pub temperature_column: Option<String>,
     /// Not a flag: hash the log's bytes (SHA-256) as they are read, for the calibration's provenance.
     #[arg(skip)]
     pub hash_source: bool,
@@ -353,6 +357,9 @@ impl ReadArgs {
         }
         if self.rate_column.is_some() {
             flags.push("--rate-column");
+        }
+        if self.temperature_column.is_some() {
+            flags.push("--temperature-column");
         }
         flags
     }
@@ -387,6 +394,9 @@ impl ReadArgs {
         options.label = label.map(ColumnRef::parse);
         if let Some(column) = &self.rate_column {
             options.angular_rate = RateSource::Column(ColumnRef::parse(column));
+        }
+        if let Some(column) = &self.temperature_column {
+            options.temperature = TemperatureSource::Column(ColumnRef::parse(column));
         }
         Ok(options)
     }

@@ -17,6 +17,9 @@ pub const NOISE: (f64, f64) = (1e-150, 1e150);
 /// Multipliers of σ (band, mean test, noise ratio).
 pub const SIGMA_FACTOR: (f64, f64) = (1e-3, 1e6);
 
+/// Sensor temperatures (°C): from above absolute zero to well past any accelerometer's rating.
+pub const TEMPERATURE_C: (f64, f64) = (-273.15, 1000.0);
+
 /// `value` in `low < value ≤ high` (finite).
 pub fn check_above(parameter: &str, value: f64, (low, high): (f64, f64), unit: &str) -> Result<()> {
     if value.is_finite() && value > low && value <= high {
@@ -49,6 +52,11 @@ pub fn check_rate(parameter: &str, rate_hz: f64) -> Result<()> {
 /// A gravity within [`GRAVITY_M_S2`].
 pub fn check_gravity(parameter: &str, gravity_m_s2: f64) -> Result<()> {
     check_within(parameter, gravity_m_s2, GRAVITY_M_S2, "m/s²")
+}
+
+/// A temperature within [`TEMPERATURE_C`].
+pub fn check_temperature(parameter: &str, temperature_c: f64) -> Result<()> {
+    check_above(parameter, temperature_c, TEMPERATURE_C, "°C")
 }
 
 /// A number as written in messages: plain, or in scientific notation when very large or small (so

@@ -35,6 +35,8 @@ pub struct Plateau {
     /// The rig's measured mean angular rate (rad/s) over the plateau, when the log carried one. The
     /// inputs then follow from it, and the set point serves only to assign the plateau.
     pub omega_rad_s: Option<f64>,
+    /// The sensor's mean temperature (°C) over the plateau, when the data carried one.
+    pub temperature_c: Option<f64>,
 }
 
 impl Plateau {
@@ -48,6 +50,7 @@ impl Plateau {
             mean_variance: None,
             span: None,
             omega_rad_s: None,
+            temperature_c: None,
         }
     }
 

@@ -90,6 +90,18 @@ impl DataSet {
         }
     }
 
+    /// The data set with `temperature_c` on every plateau, when none of its plateaus carries one (a
+    /// file without a temperature column whose temperature the user states).
+    pub fn with_stated_temperature(&self, temperature_c: f64) -> DataSet {
+        let mut set = self.clone();
+        if set.plateaus.iter().all(|p| p.temperature_c.is_none()) {
+            for plateau in &mut set.plateaus {
+                plateau.temperature_c = Some(temperature_c);
+            }
+        }
+        set
+    }
+
     fn plan_choice_document(&self) -> Option<PlanChoiceDocument> {
         self.plan_choice
             .as_ref()
@@ -191,6 +203,14 @@ pub struct CalibrationRecord {
 /// session refused it, fits, makes the uncertainty budget from the plan's `[rig.uncertainty]`, and
 /// gathers warnings (the sessions' first), plateaus, provenance and meta.
 pub fn calibrate(data: &[DataSet], options: &RecordOptions) -> Result<CalibrationRecord> {
+    let stated;
+    let data = match stated_temperature(&options.meta)? {
+        Some(temperature) => {
+            stated = data.iter().map(|set| set.with_stated_temperature(temperature)).collect::<Vec<_>>();
+            &stated[..]
+        }
+        None => data,
+    };
     let [first, rest @ ..] = data else {
         return Err(Error::invalid("data", "a calibration needs at least one data set"));
     };
@@ -262,6 +282,18 @@ pub fn calibrate(data: &[DataSet], options: &RecordOptions) -> Result<Calibratio
         joint: joint_part,
         solution: Some(solution),
     })
+}
+
+/// The temperature stated in `meta` (`temperature_c`, °C), checked; `None` when not stated.
+pub fn stated_temperature(meta: &BTreeMap<String, String>) -> Result<Option<f64>> {
+    let Some(text) = meta.get("temperature_c") else {
+        return Ok(None);
+    };
+    let value: f64 = text.trim().parse().map_err(|_| {
+        Error::invalid("meta temperature_c", format!("expected a temperature in °C, found {text:?}"))
+    })?;
+    crate::limits::check_temperature("meta temperature_c", value)?;
+    Ok(Some(value))
 }
 
 /// The plateaus the JSON stores: every one given, but the saturated.
@@ -393,5 +425,28 @@ mod tests {
         let solve = SolveOptions { rails: Some([1.0, 0.0]), ..SolveOptions::default() };
         let error = calibrate(&[run(3)], &RecordOptions { solve, meta: BTreeMap::new() }).unwrap_err();
         assert!(error.to_string().starts_with("invalid rails"), "{error}");
+    }
+
+    /// `--meta temperature_c=` states the temperature of plateaus that carry none; it lands in the
+    /// JSON's plateaus and reads back; plateaus with their own temperature keep it; a bad value is an
+    /// error naming the member.
+    #[test]
+    fn a_stated_temperature_reaches_the_plateaus() {
+        let meta = |value: &str| BTreeMap::from([("temperature_c".to_string(), value.to_string())]);
+        let options = RecordOptions { meta: meta("-25.5"), ..RecordOptions::default() };
+        let record = calibrate(&[run(4)], &options).unwrap();
+        assert!(record.plateaus.iter().all(|p| p.temperature_c == Some(-25.5)));
+        let back = CalibrationRecord::from_json(&record.to_json()).unwrap();
+        assert!(back.extras.plateaus.iter().all(|p| p.temperature_c == Some(-25.5)));
+        let mut measured = run(4);
+        measured.plateaus[0].temperature_c = Some(30.0);
+        let record = calibrate(&[measured], &options).unwrap();
+        assert_eq!(record.plateaus[0].temperature_c, Some(30.0));
+        assert_eq!(record.plateaus[1].temperature_c, None);
+        for bad in ["warm", "-300", "NaN"] {
+            let options = RecordOptions { meta: meta(bad), ..RecordOptions::default() };
+            let error = calibrate(&[run(4)], &options).unwrap_err().to_string();
+            assert!(error.contains("meta temperature_c"), "{bad}: {error}");
+        }
     }
 }

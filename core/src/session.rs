@@ -220,14 +220,17 @@ pub struct Analysis {
     allow_partial: bool,
     samples: u64,
     rate: RateSums,
+    /// The sensor's temperature, summed in the same runs.
+    temperature: RateSums,
     preview: Preview,
 }
 
 /// Samples per run of [`RateSums`].
 const RATE_RUN: u64 = 64;
 
-/// Sums of the measured rate over fixed runs of [`RATE_RUN`] samples, aligned to the sample index
-/// (so chunking changes nothing), for each plateau's mean rate in bounded memory (8 bytes per run).
+/// Sums of the measured rate (or the temperature) over fixed runs of [`RATE_RUN`] samples, aligned to
+/// the sample index (so chunking changes nothing), for each plateau's mean in bounded memory (8 bytes
+/// per run).
 #[derive(Debug, Default)]
 struct RateSums {
     sums: Vec<f64>,
@@ -237,14 +240,14 @@ struct RateSums {
 }
 
 impl RateSums {
-    fn push(&mut self, block: &SampleBlock) {
-        if block.omega_rad_s.len() != block.len() {
+    /// Adds a block's `values` (one per sample, else nothing); `magnitude` sums their absolute values.
+    fn push(&mut self, block: &SampleBlock, values: &[f64], magnitude: bool) {
+        if values.len() != block.len() {
             return;
         }
         self.seen = true;
-        for (i, omega) in block.omega_rad_s.iter().enumerate() {
-            // The direction of turning does not matter: the inputs go with ω².
-            self.current += omega.abs();
+        for (i, value) in values.iter().enumerate() {
+            self.current += if magnitude { value.abs() } else { *value };
             if (block.first_sample + i as u64 + 1).is_multiple_of(RATE_RUN) {
                 self.sums.push(self.current);
                 self.current = 0.0;
@@ -298,6 +301,7 @@ impl Session {
                 allow_partial: options.allow_partial,
                 samples: 0,
                 rate: RateSums::default(),
+                temperature: RateSums::default(),
                 preview: Preview::new(),
             },
         })
@@ -349,7 +353,9 @@ impl Analysis {
             return Ok(());
         }
         self.samples += block.len() as u64;
-        self.rate.push(block);
+        // The direction of turning does not matter: the inputs go with ω².
+        self.rate.push(block, &block.omega_rad_s, true);
+        self.temperature.push(block, &block.temperature_c, false);
         self.preview.push(block);
         match &mut self.sink {
             Sink::Detect(detector) => detector.push(block),
@@ -402,6 +408,10 @@ impl Analysis {
                         plateau.omega_rad_s =
                             plateau.span.and_then(|span| self.rate.mean(span.start, span.end));
                     }
+                }
+                for plateau in &mut plateaus {
+                    plateau.temperature_c =
+                        plateau.span.and_then(|span| self.temperature.mean(span.start, span.end));
                 }
                 let mut findings = Vec::new();
                 for (index, rejected) in detection.rejected.iter().enumerate() {

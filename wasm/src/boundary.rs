@@ -166,6 +166,9 @@ pub struct PlateauJs {
     /// The variance of each channel's mean from batch means (correlated noise), when it was used.
     #[serde(default)]
     pub mean_variance: Option<Vec3>,
+    /// The sensor's mean temperature (°C) over the plateau, when the data carried one.
+    #[serde(default)]
+    pub temperature_c: Option<f64>,
 }
 
 impl PlateauJs {
@@ -185,6 +188,7 @@ impl PlateauJs {
             }),
             omega_rad_s: p.omega_rad_s,
             mean_variance: p.mean_variance,
+            temperature_c: p.temperature_c,
         }
     }
 
@@ -250,6 +254,13 @@ impl PlateauJs {
                         name,
                         format!("a rate of {omega} rad/s is outside 0 to 10000 rad/s"),
                     ));
+                }
+                None => None,
+            },
+            temperature_c: match self.temperature_c {
+                Some(t) => {
+                    accelcal::limits::check_temperature(&name, t)?;
+                    Some(t)
                 }
                 None => None,
             },
@@ -568,6 +579,7 @@ mod tests {
             span: Some(SpanJs { start: 10.0, end: 20.0, start_time_s: None, end_time_s: None }),
             omega_rad_s: Some(34.3),
             mean_variance: None,
+            temperature_c: None,
         }
     }
 

@@ -118,6 +118,7 @@ fn to_object(range: &ParsedRange) -> Result<JsValue, JsError> {
         set(&object, key, Float64Array::from(channel.as_slice()).into())?;
     }
     set(&object, "omega", Float64Array::from(range.omega_rad_s.as_slice()).into())?;
+    set(&object, "temperature", Float64Array::from(range.temperature_c.as_slice()).into())?;
     set(&object, "labels", Uint32Array::from(range.labels.as_slice()).into())?;
     let names = Array::new();
     for name in &range.label_names {
@@ -196,6 +197,7 @@ fn from_object(object: &JsValue) -> accelcal::Result<ParsedRange> {
         time_s: floats(object, "time")?,
         channels: [floats(object, "x")?, floats(object, "y")?, floats(object, "z")?],
         omega_rad_s: floats(object, "omega")?,
+        temperature_c: floats(object, "temperature")?,
         labels,
         label_names,
         lines: whole(&get(object, "lines")?, "lines")?,
@@ -207,6 +209,7 @@ fn from_object(object: &JsValue) -> accelcal::Result<ParsedRange> {
         || !(range.time_s.is_empty() || range.time_s.len() == len)
         || !(range.labels.is_empty() || range.labels.len() == len)
         || !(range.omega_rad_s.is_empty() || range.omega_rad_s.len() == len)
+        || !(range.temperature_c.is_empty() || range.temperature_c.len() == len)
     {
         return Err(Error::data("parsed range: its columns differ in length"));
     }

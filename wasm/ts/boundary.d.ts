@@ -53,6 +53,8 @@ export interface Plateau {
   omegaRadS?: number | null;
   /** Each channel's variance of the mean from batch means (correlated noise), when it was used. */
   meanVariance?: Vec3 | null;
+  /** The sensor's mean temperature over the plateau (°C), when the data carried one. */
+  temperatureC?: number | null;
 }
 
 export interface Model { bias: Vec3; matrix: Mat3; secondOrder: Vec3 | null }

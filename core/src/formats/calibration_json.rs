@@ -17,7 +17,7 @@
 //!   "expanded": { "bias": [3], "matrix": [[3], [3], [3]], "second_order": null },  // k·uncertainty
 //!   "meta": {"serial": "A123", "operator": "...", ...},  // identity and conditions (--meta)
 //!   "plateaus": [{"position": "1", "set_g": 10, "mean": [3], "std": [3], "count": 500,
-//!                 "omega_rad_s": null}, ...],            // the plateaus fitted
+//!                 "omega_rad_s": null, "temperature_c": 25.1}, ...],  // the plateaus fitted
 //!   "source_sha256": "…"               // SHA-256 of the source file, hex
 //! ```
 //!
@@ -321,6 +321,9 @@ pub struct PlateauDocument {
     /// Each channel's variance of the mean from batch means (correlated noise), when it was used.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mean_variance: Option<Vec3>,
+    /// The sensor's mean temperature over the plateau (°C), when the data carried one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_c: Option<f64>,
 }
 
 /// A calibration with what version 2 adds: its budget, the certificate's metadata, the plateaus it
@@ -478,6 +481,7 @@ impl CalibrationDocument {
                         count: p.count,
                         omega_rad_s: p.omega_rad_s,
                         mean_variance: p.mean_variance,
+                        temperature_c: p.temperature_c,
                     })
                     .collect(),
             );
@@ -509,7 +513,8 @@ impl CalibrationDocument {
                 })?;
             let finite = p.mean.iter().chain(p.std.iter().flatten()).chain(&[p.set_g]).all(|v| v.is_finite())
                 && p.omega_rad_s.is_none_or(|w| w.is_finite() && w >= 0.0)
-                && p.mean_variance.is_none_or(|v| v.iter().all(|x| x.is_finite() && *x >= 0.0));
+                && p.mean_variance.is_none_or(|v| v.iter().all(|x| x.is_finite() && *x >= 0.0))
+                && p.temperature_c.is_none_or(|t| crate::limits::check_temperature(&name, t).is_ok());
             if !finite || p.set_g < 0.0 || p.std.is_some_and(|s| s.iter().any(|v| *v < 0.0)) {
                 return Err(Error::invalid(name, "holds a value that is not finite or is out of range"));
             }
@@ -522,6 +527,7 @@ impl CalibrationDocument {
                 mean_variance: p.mean_variance,
                 span: None,
                 omega_rad_s: p.omega_rad_s,
+                temperature_c: p.temperature_c,
             });
         }
         if self.parameter_names.is_some() != self.covariance.is_some() {

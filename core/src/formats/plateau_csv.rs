@@ -6,6 +6,7 @@
 //! `rpm`: the inputs then follow from it ([`crate::Plan::plateau_inputs`]) and the set point only
 //! names the step. `vx,vy,vz` carry the variance of each mean when batch means gave it for
 //! correlated noise ([`Plateau::mean_variance`]); without them the variance is `s²/n`.
+//! `temperature_c` is the sensor's mean temperature over the plateau (°C).
 //! Columns may come in any order; optional cells may be empty. Blank lines and `#` comment lines
 //! are skipped. Numbers are written in Rust's shortest round-trip form, so writing and reading
 //! back gives the same values bit for bit.
@@ -16,7 +17,7 @@ use crate::{Error, Plan, Plateau, Result};
 use std::fmt::Write;
 
 const REQUIRED: [&str; 5] = ["position", "set_g", "ux", "uy", "uz"];
-const OPTIONAL: [&str; 9] = ["n", "sx", "sy", "sz", "omega_rad_s", "rpm", "vx", "vy", "vz"];
+const OPTIONAL: [&str; 10] = ["n", "sx", "sy", "sz", "omega_rad_s", "rpm", "vx", "vy", "vz", "temperature_c"];
 
 /// Column indexes (0-based) of each known name.
 #[derive(Debug, Default)]
@@ -28,11 +29,13 @@ struct Columns {
     rate: Option<(usize, f64)>,
     /// The variance of the mean per channel (batch means).
     mean_variance: Option<[usize; 3]>,
+    /// The mean temperature (°C).
+    temperature: Option<usize>,
     total: usize,
 }
 
 fn header_columns(parser: &LineParser, count: usize, line_no: u64) -> Result<Columns> {
-    let mut found: [Option<usize>; 14] = [None; 14];
+    let mut found: [Option<usize>; 15] = [None; 15];
     for index in 0..count {
         let name = String::from_utf8_lossy(parser.field(index)).to_ascii_lowercase();
         let Some(slot) = REQUIRED.iter().chain(OPTIONAL.iter()).position(|known| *known == name) else {
@@ -78,7 +81,7 @@ fn header_columns(parser: &LineParser, count: usize, line_no: u64) -> Result<Col
         (None, None, None) => None,
         _ => return Err(Error::parse(line_no, None, "give all of vx, vy, vz or none of them")),
     };
-    Ok(Columns { required, count: found[5], std, rate, mean_variance, total: count })
+    Ok(Columns { required, count: found[5], std, rate, mean_variance, temperature: found[14], total: count })
 }
 
 /// The delimiter of a table, from its header: a tab or a semicolon when it has one, else a comma.
@@ -246,7 +249,27 @@ pub fn read_plateau_csv(bytes: &[u8], plan: &Plan) -> Result<Vec<Plateau>> {
             }
             None => None,
         };
-        plateaus.push(Plateau { position, set_g, mean, std, count, mean_variance, span: None, omega_rad_s });
+        let temperature_c = match columns.temperature {
+            Some(index) if parser.field(index).is_empty() => None,
+            Some(index) => {
+                let temperature = number(index)?;
+                crate::limits::check_temperature("temperature_c", temperature)
+                    .map_err(|problem| Error::parse(line_no, column_no(index), problem.to_string()))?;
+                Some(temperature)
+            }
+            None => None,
+        };
+        plateaus.push(Plateau {
+            position,
+            set_g,
+            mean,
+            std,
+            count,
+            mean_variance,
+            span: None,
+            omega_rad_s,
+            temperature_c,
+        });
     }
     if columns.is_none() {
         return Err(Error::Format(format!(
@@ -266,6 +289,7 @@ pub fn write_plateau_csv(plan: &Plan, plateaus: &[Plateau]) -> String {
     let with_std = plateaus.iter().any(|p| p.std.is_some());
     let with_rate = plateaus.iter().any(|p| p.omega_rad_s.is_some());
     let with_variance = plateaus.iter().any(|p| p.mean_variance.is_some());
+    let with_temperature = plateaus.iter().any(|p| p.temperature_c.is_some());
     let mut text = String::from("position,set_g,ux,uy,uz");
     if with_count {
         text.push_str(",n");
@@ -278,6 +302,9 @@ pub fn write_plateau_csv(plan: &Plan, plateaus: &[Plateau]) -> String {
     }
     if with_variance {
         text.push_str(",vx,vy,vz");
+    }
+    if with_temperature {
+        text.push_str(",temperature_c");
     }
     text.push('\n');
     for plateau in plateaus {
@@ -313,6 +340,12 @@ pub fn write_plateau_csv(plan: &Plan, plateaus: &[Plateau]) -> String {
                     let _ = write!(text, ",{vx},{vy},{vz}");
                 }
                 None => text.push_str(",,,"),
+            }
+        }
+        if with_temperature {
+            text.push(',');
+            if let Some(temperature) = plateau.temperature_c {
+                let _ = write!(text, "{temperature}");
             }
         }
         text.push('\n');
@@ -401,6 +434,17 @@ mod tests {
         let back = read_plateau_csv(text.as_bytes(), &plan).unwrap();
         let bits = |p: &Plateau| p.mean_variance.map(|v| v.map(f64::to_bits));
         assert!(back.iter().zip(&plateaus).all(|(a, b)| bits(a) == bits(b)));
+        // So do the plateau temperatures, empty cells where a plateau has none.
+        plateaus[0].temperature_c = Some(-40.0 + 0.1);
+        plateaus[5].temperature_c = Some(85.25);
+        let text = write_plateau_csv(&plan, &plateaus);
+        assert!(text.starts_with("position,set_g,ux,uy,uz,n,sx,sy,sz,vx,vy,vz,temperature_c\n"));
+        let back = read_plateau_csv(text.as_bytes(), &plan).unwrap();
+        let bits = |p: &Plateau| p.temperature_c.map(f64::to_bits);
+        assert!(back.iter().zip(&plateaus).all(|(a, b)| bits(a) == bits(b)));
+        assert_eq!(back[1].temperature_c, None);
+        let cold = "position,set_g,ux,uy,uz,temperature_c\n1,0,1,2,3,-300\n";
+        check_error(cold, 2, Some(6), "temperature_c");
         let bad = "position,set_g,ux,uy,uz,vx,vy,vz\nx_p,0,1,2,3,1e-9,0,1e-9\n";
         assert!(
             read_plateau_csv(bad.as_bytes(), &plan).unwrap_err().to_string().contains("must be positive")

@@ -99,9 +99,19 @@ pub struct LabelStats {
     pub end_sample: u64,
     pub first_time_s: Option<f64>,
     pub last_time_s: Option<f64>,
+    /// Sum of the samples' temperatures (°C) and how many carried one.
+    pub temperature_sum: f64,
+    pub temperature_count: u64,
 }
 
 impl LabelStats {
+    /// The mean temperature (°C), when every sample carried one.
+    pub fn temperature_c(&self) -> Option<f64> {
+        let mean = self.temperature_sum / self.temperature_count as f64;
+        (self.temperature_count == self.stats.count && self.stats.count > 0 && mean.is_finite())
+            .then_some(mean)
+    }
+
     fn merge(&mut self, other: &LabelStats) {
         if self.stats.count == 0 {
             *self = *other;
@@ -119,6 +129,8 @@ impl LabelStats {
             self.last_time_s = other.last_time_s;
         }
         self.stats.merge(&other.stats);
+        self.temperature_sum += other.temperature_sum;
+        self.temperature_count += other.temperature_count;
     }
 
     /// The span, when the label's samples are one contiguous run.
@@ -166,6 +178,7 @@ impl LabelAverager {
             return Err(Error::invalid("block", "the three channels have different lengths"));
         }
         let has_time = block.time_s.len() == count;
+        let has_temperature = block.temperature_c.len() == count;
         for i in 0..count {
             let label = block.labels[i] as usize;
             if label >= self.labels.len() {
@@ -186,6 +199,10 @@ impl LabelAverager {
             }
             entry.end_sample = sample + 1;
             entry.last_time_s = time;
+            if has_temperature {
+                entry.temperature_sum += block.temperature_c[i];
+                entry.temperature_count += 1;
+            }
             let value = [block.channels[0][i], block.channels[1][i], block.channels[2][i]];
             entry.stats.push(value);
             self.batches[label].push(1, value);
@@ -258,6 +275,7 @@ impl LabelAverager {
                 },
                 span: stats.span(),
                 omega_rad_s: None,
+                temperature_c: stats.temperature_c(),
             });
         }
         if !missing.is_empty() {

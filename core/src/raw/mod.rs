@@ -27,6 +27,8 @@ pub struct SampleBlock {
     pub labels: Vec<u32>,
     /// The rig's measured angular rate (rad/s) of each sample; empty without a rate column.
     pub omega_rad_s: Vec<f64>,
+    /// The sensor's temperature (°C) of each sample; empty without a temperature column.
+    pub temperature_c: Vec<f64>,
 }
 
 impl SampleBlock {

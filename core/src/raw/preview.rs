@@ -116,6 +116,7 @@ mod tests {
                     channels: [values(1.0), values(2.0), values(3.0)],
                     labels: Vec::new(),
                     omega_rad_s: Vec::new(),
+                    temperature_c: vec![],
                 });
                 first += size as u64;
             }

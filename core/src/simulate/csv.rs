@@ -126,6 +126,7 @@ mod tests {
             channels: [vec![1.0, 2.0], vec![-1.5, 0.25], vec![3.0, 4.0]],
             labels: vec![],
             omega_rad_s: vec![],
+            temperature_c: vec![],
         };
         let mut out = Vec::new();
         write_block(&mut out, &block, true);

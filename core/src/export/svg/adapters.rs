@@ -265,6 +265,7 @@ mod tests {
             ],
             labels: Vec::new(),
             omega_rad_s: vec![],
+            temperature_c: vec![],
         };
         let series = TimeSeries::from_block(&block, &calibration).unwrap();
         assert_eq!(series.time, [5.0, 6.0, 7.0]);

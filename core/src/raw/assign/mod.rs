@@ -138,6 +138,7 @@ impl Assignment {
                         end_time_s: combined.end_time_s,
                     }),
                     omega_rad_s: None,
+                    temperature_c: None,
                 })
             })
             .collect()

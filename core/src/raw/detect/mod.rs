@@ -482,6 +482,7 @@ mod tests {
                 } else {
                     block.omega_rad_s[start..end].to_vec()
                 },
+                temperature_c: vec![],
             });
             start = end;
         }
@@ -538,6 +539,7 @@ mod tests {
             channels: [vec![1.0, f64::NAN], vec![1.0, 1.0], vec![1.0, 1.0]],
             labels: vec![],
             omega_rad_s: vec![],
+            temperature_c: vec![],
         };
         assert!(detector.push(&block).is_err());
         let ragged = SampleBlock { channels: [vec![1.0], vec![], vec![1.0]], ..Default::default() };
@@ -601,6 +603,7 @@ mod properties {
                     ],
                     labels: vec![],
                     omega_rad_s: vec![],
+                    temperature_c: vec![],
                 };
                 detector.push(&piece).unwrap();
                 start = end;

@@ -6,7 +6,7 @@
 //! columns hold the channels, the time and the label.
 
 use super::lines::{LineParser, Rows, is_blank_or_comment, parse_number};
-use super::{ColumnRef, Delimiter, RateSource, ReadOptions, ReaderHeader, TimeSource};
+use super::{ColumnRef, Delimiter, RateSource, ReadOptions, ReaderHeader, TemperatureSource, TimeSource};
 use crate::raw::reader::lines::Layout;
 use crate::{Error, Result};
 
@@ -275,6 +275,31 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
     };
     let named_rate = |c: usize| omega.is_some_and(|(column, _)| column == c);
 
+    // The sensor's temperature.
+    let rate_column = omega.map(|(column, _)| column);
+    let temperature = match &options.temperature {
+        TemperatureSource::None => None,
+        TemperatureSource::Column(reference) => {
+            let column = columns.resolve(reference, "temperature column")?;
+            if Some(column) == time_column || Some(column) == label || Some(column) == rate_column {
+                return Err(Error::invalid(
+                    "temperature column",
+                    "the temperature column is also the time, label or rate column",
+                ));
+            }
+            Some(column)
+        }
+        TemperatureSource::Auto if has_header => (0..field_count).find(|&column| {
+            is_temperature_name(&column_names[column])
+                && numeric[column]
+                && Some(column) != time_column
+                && Some(column) != label
+                && Some(column) != rate_column
+        }),
+        TemperatureSource::Auto => None,
+    };
+    let named_temperature = |c: usize| temperature == Some(c);
+
     // Channels.
     let (channels, channel_reason) = if !options.columns.is_empty() {
         if options.columns.len() != 3 {
@@ -297,7 +322,11 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
             None => {
                 let free: Vec<usize> = (0..field_count)
                     .filter(|&c| {
-                        Some(c) != time_column && Some(c) != label && !named_time(c) && !named_rate(c)
+                        Some(c) != time_column
+                            && Some(c) != label
+                            && !named_time(c)
+                            && !named_rate(c)
+                            && !named_temperature(c)
                     })
                     .collect();
                 let numeric_free: Vec<usize> = free.iter().copied().filter(|&c| numeric[c]).collect();
@@ -338,13 +367,27 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
     {
         return Err(Error::invalid("rate column", "the rate column is also a channel column"));
     }
+    if let Some(column) = temperature
+        && channels.contains(&column)
+    {
+        return Err(Error::invalid("temperature column", "the temperature column is also a channel column"));
+    }
 
     let (data_start, lines_before_data) = if has_header { (lines[0].end, lines[0].line_no) } else { (0, 0) };
     // Half the shortest sniffed data row: rows are rarely much shorter than the first ones.
     let min_line_bytes =
         lines[usize::from(has_header)..].iter().map(|l| l.text.len() + 1).min().unwrap_or(2) / 2;
-    let layout =
-        Layout { delimiter, decimal_comma, field_count, channels, time, label, omega, min_line_bytes };
+    let layout = Layout {
+        delimiter,
+        decimal_comma,
+        field_count,
+        channels,
+        time,
+        label,
+        omega,
+        temperature,
+        min_line_bytes,
+    };
     let header = ReaderHeader {
         delimiter,
         delimiter_detected,
@@ -360,6 +403,7 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
         label_column: label,
         labels: Vec::new(),
         rate_column: omega,
+        temperature_column: temperature,
     };
     // The sample lines must parse under the layout too: report the first problem now.
     let mut parser = LineParser::new(delimiter);
@@ -457,6 +501,21 @@ fn named_channels(names: &[String], has_header: bool) -> Option<([usize; 3], Str
         }
     }
     None
+}
+
+/// Whether `name` looks like a temperature column in °C: `temperature_c`, `temperature`, `temp`,
+/// `temp_c`, `temp_degc`, `sensor_temp`, `Temperature [°C]`... (not kelvin or fahrenheit).
+fn is_temperature_name(name: &str) -> bool {
+    let (base, unit) = normalized(name);
+    if unit.as_deref().is_some_and(|u| !matches!(u, "c" | "°c" | "degc" | "deg_c" | "celsius")) {
+        return false;
+    }
+    let stem = ["_degc", "_deg_c", "_celsius", "_c"]
+        .iter()
+        .find_map(|suffix| base.strip_suffix(suffix))
+        .unwrap_or(&base);
+    let stem = ["sensor_", "imu_", "chip_", "die_"].iter().find_map(|p| stem.strip_prefix(p)).unwrap_or(stem);
+    matches!(stem, "temperature" | "temp")
 }
 
 /// When `name` looks like a time column, the factor from its unit to seconds.

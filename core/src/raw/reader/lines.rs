@@ -22,6 +22,8 @@ pub(crate) struct Layout {
     pub label: Option<usize>,
     /// 0-based field index of the measured-rate column and its factor to rad/s.
     pub omega: Option<(usize, f64)>,
+    /// 0-based field index of the temperature column (°C).
+    pub temperature: Option<usize>,
     /// A lower estimate of the bytes in one data row, to size buffers (from the sniffed lines).
     pub min_line_bytes: usize,
 }
@@ -36,6 +38,8 @@ pub(crate) struct Rows {
     pub labels: Vec<u32>,
     /// Measured rate (rad/s) per row, when the layout has a rate column.
     pub omega: Vec<f64>,
+    /// Temperature (°C) per row, when the layout has a temperature column.
+    pub temperature: Vec<f64>,
 }
 
 impl Rows {
@@ -52,6 +56,7 @@ impl Rows {
         }
         self.labels.clear();
         self.omega.clear();
+        self.temperature.clear();
     }
 
     pub fn reserve(&mut self, additional: usize, time: bool, labels: bool) {
@@ -350,6 +355,9 @@ impl LineParser {
         if let Some((_, factor)) = layout.omega {
             rows.omega.push(row.values[4] * factor);
         }
+        if layout.temperature.is_some() {
+            rows.temperature.push(row.values[5]);
+        }
         rows.channels[0].push(row.values[0]);
         rows.channels[1].push(row.values[1]);
         rows.channels[2].push(row.values[2]);
@@ -421,6 +429,12 @@ impl LineParser {
                 Err(_) => return Err(self.first_number_error(&[column], decimal_comma, line_no)),
             }
         }
+        if let Some(column) = layout.temperature {
+            match self.value(column, decimal_comma) {
+                Ok(temperature) => rows.temperature.push(temperature),
+                Err(_) => return Err(self.first_number_error(&[column], decimal_comma, line_no)),
+            }
+        }
         rows.channels[0].push(x);
         rows.channels[1].push(y);
         rows.channels[2].push(z);
@@ -441,7 +455,8 @@ const POWERS_OF_TEN: [f64; 23] = [
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Role {
     Skip,
-    /// Parsed into `FastRow::values[slot]`: 0 to 2 the channels, 3 the time, 4 the measured rate.
+    /// Parsed into `FastRow::values[slot]`: 0 to 2 the channels, 3 the time, 4 the measured rate, 5
+    /// the temperature.
     Number(u8),
     Label,
 }
@@ -462,8 +477,8 @@ pub(crate) struct FastLayout {
 /// One line read by the fast path.
 #[derive(Debug)]
 pub(crate) struct FastRow {
-    /// Channels x, y, z, the time (unscaled) and the measured rate (unscaled).
-    pub values: [f64; 5],
+    /// Channels x, y, z, the time (unscaled), the measured rate (unscaled) and the temperature.
+    pub values: [f64; 6],
     /// Byte range of the label field in the region.
     pub label: (usize, usize),
     /// Where the next line starts.
@@ -503,6 +518,12 @@ impl FastLayout {
             }
             roles[column] = Role::Number(4);
         }
+        if let Some(column) = layout.temperature {
+            if roles.get(column)? != &Role::Skip {
+                return None;
+            }
+            roles[column] = Role::Number(5);
+        }
         let comma = (layout.decimal_comma && separator != b',').then_some(b',');
         Some(FastLayout { separator, comma, roles })
     }
@@ -515,7 +536,7 @@ impl FastLayout {
             Some(&b) if b == b'#' || b.is_ascii_whitespace() => return None,
             _ => {}
         }
-        let mut row = FastRow { values: [0.0; 5], label: (0, 0), next: 0 };
+        let mut row = FastRow { values: [0.0; 6], label: (0, 0), next: 0 };
         let mut at = start;
         let last = self.roles.len() - 1;
         for (index, &role) in self.roles.iter().enumerate() {
@@ -887,6 +908,8 @@ mod tests {
                 let label = (label && field_count > 4).then(|| order[4]);
                 // Sometimes a rate column where no label is.
                 let omega = (label.is_none() && field_count > 4 && seed % 2 == 0).then(|| (order[4], 0.5));
+                // Sometimes a temperature column in the sixth field.
+                let temperature = (field_count > 5 && seed % 5 == 1).then(|| order[5]);
                 let decimal_comma = delimiter != Delimiter::Comma && seed % 3 == 0;
                 let layout = Layout {
                     delimiter,
@@ -896,6 +919,7 @@ mod tests {
                     time,
                     label,
                     omega,
+                    temperature,
                     min_line_bytes: 4,
                 };
                 let line = proptest::collection::vec(field(), field_count - 1..field_count + 2).prop_map(

@@ -156,6 +156,19 @@ pub enum RateSource {
     None,
 }
 
+/// Where each sample's temperature comes from, if anywhere.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum TemperatureSource {
+    /// A column named like a temperature (`temperature_c`, `temperature`, `temp`, `temp_c`,
+    /// `Temperature [°C]`...), if any.
+    #[default]
+    Auto,
+    /// This column, in °C.
+    Column(ColumnRef),
+    /// No temperature.
+    None,
+}
+
 /// What to read; every `None` is sniffed from the first lines.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ReadOptions {
@@ -171,6 +184,8 @@ pub struct ReadOptions {
     pub label: Option<ColumnRef>,
     /// The centrifuge's measured angular rate per sample.
     pub angular_rate: RateSource,
+    /// The sensor's temperature per sample (°C).
+    pub temperature: TemperatureSource,
 }
 
 impl ReadOptions {
@@ -211,6 +226,8 @@ pub struct ReaderHeader {
     pub labels: Vec<String>,
     /// 0-based index of the measured-rate column and its factor to rad/s.
     pub rate_column: Option<(usize, f64)>,
+    /// 0-based index of the temperature column (°C).
+    pub temperature_column: Option<usize>,
 }
 
 impl ReaderHeader {
@@ -243,6 +260,10 @@ impl ReaderHeader {
             let name = self.column_names.get(column).map_or("", String::as_str);
             let unit = if factor == 1.0 { "rad/s" } else { "rpm" };
             text.push_str(&format!("measured rate: column {name}, in {unit}\n"));
+        }
+        if let Some(column) = self.temperature_column {
+            let name = self.column_names.get(column).map_or("", String::as_str);
+            text.push_str(&format!("temperature: column {name}, in °C\n"));
         }
         text
     }
@@ -500,6 +521,7 @@ impl RawReader {
             channels: rows.channels,
             labels: rows.labels,
             omega_rad_s: rows.omega,
+            temperature_c: rows.temperature,
         }
     }
 }
@@ -547,6 +569,7 @@ pub fn append_block(all: &mut SampleBlock, mut next: SampleBlock) {
     }
     all.labels.append(&mut next.labels);
     all.omega_rad_s.append(&mut next.omega_rad_s);
+    all.temperature_c.append(&mut next.temperature_c);
 }
 
 #[cfg(test)]

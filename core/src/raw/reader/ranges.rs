@@ -30,6 +30,8 @@ pub struct ParsedRange {
     pub channels: [Vec<f64>; 3],
     /// Measured rate (rad/s) per row, when the layout has a rate column.
     pub omega_rad_s: Vec<f64>,
+    /// Temperature (°C) per row, when the layout has a temperature column.
+    pub temperature_c: Vec<f64>,
     /// Indexes into `label_names`.
     pub labels: Vec<u32>,
     /// This range's labels in order of first appearance.
@@ -82,6 +84,7 @@ impl RangeParser {
             channels: std::mem::take(&mut out.channels),
             labels: std::mem::take(&mut out.labels),
             omega: std::mem::take(&mut out.omega_rad_s),
+            temperature: std::mem::take(&mut out.temperature_c),
         };
         rows.clear();
         let mut labels = LabelTable::default();
@@ -100,6 +103,7 @@ impl RangeParser {
             time_s: rows.time_s,
             channels: rows.channels,
             omega_rad_s: rows.omega,
+            temperature_c: rows.temperature,
             labels: rows.labels,
             label_names: labels.names,
             lines,
@@ -113,7 +117,7 @@ impl RangeParser {
         let layout = &self.layout;
         let optional = |value: Option<usize>| value.map_or("-".to_string(), |v| v.to_string());
         format!(
-            "{} {} {} {} {} {} {} {} {} {} {} {}",
+            "{} {} {} {} {} {} {} {} {} {} {} {} {}",
             layout.delimiter.name(),
             u8::from(layout.decimal_comma),
             layout.field_count,
@@ -126,6 +130,7 @@ impl RangeParser {
             layout.min_line_bytes,
             optional(layout.omega.map(|(column, _)| column)),
             layout.omega.map_or(0, |(_, factor)| factor.to_bits()),
+            optional(layout.temperature),
         )
     }
 
@@ -133,7 +138,8 @@ impl RangeParser {
     pub fn from_text(text: &str) -> Result<RangeParser> {
         let bad = || Error::invalid("range layout", format!("not a layout: {text:?}"));
         let words: Vec<&str> = text.split(' ').collect();
-        let [delimiter, comma, count, x, y, z, time, scale, label, min, rate, factor] = words.as_slice()
+        let [delimiter, comma, count, x, y, z, time, scale, label, min, rate, factor, temperature] =
+            words.as_slice()
         else {
             return Err(bad());
         };
@@ -146,12 +152,14 @@ impl RangeParser {
         let label = optional(label)?;
         let factor = f64::from_bits(factor.parse::<u64>().map_err(|_| bad())?);
         let omega = optional(rate)?.map(|column| (column, factor));
+        let temperature = optional(temperature)?;
         let in_range = |column: usize| column < field_count;
         if field_count > super::MAX_FIELDS
             || !channels.iter().all(|&c| in_range(c))
             || !time.is_none_or(|(c, s)| in_range(c) && s.is_finite())
             || !label.is_none_or(in_range)
             || !omega.is_none_or(|(c, f)| in_range(c) && f.is_finite())
+            || !temperature.is_none_or(in_range)
         {
             return Err(bad());
         }
@@ -163,6 +171,7 @@ impl RangeParser {
             time,
             label,
             omega,
+            temperature,
             min_line_bytes: number(min)?.max(1),
         };
         Ok(RangeParser { layout })
@@ -271,5 +280,6 @@ pub(crate) fn merge_range(
     }
     move_rows(&mut rows.labels, &mut range.labels);
     move_rows(&mut rows.omega, &mut range.omega_rad_s);
+    move_rows(&mut rows.temperature, &mut range.temperature_c);
     Ok(range.lines)
 }
