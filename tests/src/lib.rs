@@ -12,3 +12,4 @@ pub mod monte_carlo;
 pub mod oracle;
 pub mod paper;
 pub mod rig_sim;
+pub mod thermal_sim;

@@ -16,6 +16,7 @@ pub mod joint;
 pub mod lsq;
 pub mod paper;
 pub(crate) mod support;
+pub mod thermal;
 
 use crate::{Error, Plan, Plateau, Result, Vec3};
 

@@ -1,0 +1,519 @@
+//! The thermal model: each parameter group of the error model as a polynomial in `ΔT = T − T_ref`.
+//!
+//! Channel `i` reads `U_i = Σ_r Σ_{d ≤ D(group(r))} θ_{r,d} · ΔT^d · x_r`, with the regressors
+//! `x_r` of lsq (1, the element's input on each axis, and its own-axis input squared for the
+//! quadratic model). The groups are the bias (`U0`), the scale factors (`k_ii`), the
+//! cross-couplings (`k_ij`, `i ≠ j`) and the second-order terms (`K2`); each group has one degree
+//! `D` from 0 to 3 for all three channels. The model stays linear in its parameters, so the fit is
+//! weighted least squares over every plateau of every file at once, with the plateau variances as
+//! weights (GUM, JCGM 100, type A: the covariance `(AᵀWA)⁻¹`).
+//!
+//! The degrees are chosen from the data as the model order is (`solve::lsq`): starting from all
+//! zero, the group whose next degree lowers χ² the most significantly is raised, by the nested F
+//! test `F = (Δχ²/Δp) / (χ²/ν)` against `F(Δp, ν)` at 99.9 % when the plateaus carry variances,
+//! else by the lower BIC (`N·ln(RSS/N) + p·ln N` summed over the channels); it stops when no group
+//! passes. A degree needs one more distinct temperature than itself: data at one temperature gives
+//! degree 0 everywhere, said as a finding, and asking for a slope there is refused naming it.
+//!
+//! Outside the temperatures of the data a polynomial is not evidence: [`ThermalModel::range_c`]
+//! states them, and compensation counts the samples outside.
+
+use crate::calibration::ModelKind;
+use crate::model::SensorModel;
+use crate::solve::support::{birge_ratio, f_quantile_999};
+use crate::{Error, Plan, Plateau, Result, Vec3};
+use nalgebra::{DMatrix, DVector};
+
+/// The parameter groups whose temperature dependence is modelled, in this order everywhere.
+pub const GROUPS: [&str; 4] = ["bias", "scale factors", "cross-couplings", "second-order terms"];
+
+/// The highest degree of a group's polynomial.
+pub const MAX_DEGREE: usize = 3;
+
+/// Two temperatures closer than this (°C) count as one.
+const SAME_TEMPERATURE_C: f64 = 0.5;
+
+/// What the thermal fit takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThermalOptions {
+    /// `T_ref` (°C): the temperature the degree-0 coefficients hold at; 25 °C is the datasheet habit.
+    pub reference_c: f64,
+    /// Linear or quadratic error model.
+    pub model: ModelKind,
+    /// Each group's degree, when given; `None` chooses them from the data.
+    pub degrees: Option<[usize; 4]>,
+}
+
+impl Default for ThermalOptions {
+    fn default() -> ThermalOptions {
+        ThermalOptions { reference_c: 25.0, model: ModelKind::Linear, degrees: None }
+    }
+}
+
+/// One channel's fitted coefficients.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelThermal {
+    /// `(regressor, degree)` of each parameter: regressor 0 the bias, 1 to 3 the input axes, 4 the
+    /// own-axis square.
+    pub terms: Vec<(usize, usize)>,
+    pub values: Vec<f64>,
+    /// Covariance of `values` (k = 1), scaled by the Birge ratio when the channel misfits.
+    pub covariance: Vec<Vec<f64>>,
+    /// χ² (or the residual sum of squares without variances) and its degrees of freedom.
+    pub chi2: f64,
+    pub dof: usize,
+}
+
+/// The fitted thermal model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThermalModel {
+    pub reference_c: f64,
+    /// The lowest and highest plateau temperature (°C): where the polynomials are evidence.
+    pub range_c: (f64, f64),
+    /// The distinct temperatures of the data (°C), in order.
+    pub temperatures_c: Vec<f64>,
+    pub model: ModelKind,
+    /// Each group's degree, in [`GROUPS`] order.
+    pub degrees: [usize; 4],
+    pub channels: [ChannelThermal; 3],
+    /// Whether χ² came from plateau variances (else the residual scatter scaled the covariance).
+    pub weighted: bool,
+    /// Every channel passes its χ² test at 99.9 % (always true without variances: untestable).
+    pub adequate: bool,
+    /// How the degrees were chosen, one line per step, and what the data could not determine.
+    pub selection: Vec<String>,
+}
+
+/// The group of regressor `r` on channel `channel`.
+pub fn group_of(regressor: usize, channel: usize) -> usize {
+    match regressor {
+        0 => 0,
+        r if r == channel + 1 => 1,
+        4 => 3,
+        _ => 2,
+    }
+}
+
+impl ThermalModel {
+    /// The error model at `temperature_c` (°C): each coefficient's polynomial evaluated.
+    pub fn model_at(&self, temperature_c: f64) -> SensorModel {
+        self.model_with(temperature_c, |channel, k| self.channels[channel].values[k])
+    }
+
+    fn model_with(&self, temperature_c: f64, value: impl Fn(usize, usize) -> f64) -> SensorModel {
+        let dt = temperature_c - self.reference_c;
+        let mut model = SensorModel {
+            bias: [0.0; 3],
+            matrix: [[0.0; 3]; 3],
+            second_order: (self.model == ModelKind::Quadratic).then_some([0.0; 3]),
+        };
+        for (channel, fit) in self.channels.iter().enumerate() {
+            for (k, &(regressor, degree)) in fit.terms.iter().enumerate() {
+                let term = value(channel, k) * dt.powi(degree as i32);
+                match regressor {
+                    0 => model.bias[channel] += term,
+                    1..=3 => model.matrix[channel][regressor - 1] += term,
+                    _ => {
+                        if let Some(k2) = model.second_order.as_mut() {
+                            k2[channel] += term;
+                        }
+                    }
+                }
+            }
+        }
+        model
+    }
+
+    /// One coefficient's value and standard uncertainty: `group`'s `degree` on `channel` and input
+    /// `axis` (the scale factor and bias ignore `axis`); `None` when the model lacks it.
+    pub fn coefficient(&self, channel: usize, regressor: usize, degree: usize) -> Option<(f64, f64)> {
+        let fit = self.channels.get(channel)?;
+        let k = fit.terms.iter().position(|&t| t == (regressor, degree))?;
+        Some((fit.values[k], fit.covariance[k][k].max(0.0).sqrt()))
+    }
+
+    /// Whether `temperature_c` lies inside the calibrated range.
+    pub fn covers(&self, temperature_c: f64) -> bool {
+        temperature_c >= self.range_c.0 - SAME_TEMPERATURE_C
+            && temperature_c <= self.range_c.1 + SAME_TEMPERATURE_C
+    }
+
+    /// The input (g) that output `u` means at `temperature_c`.
+    pub fn compensate(&self, u: Vec3, temperature_c: f64) -> Result<Vec3> {
+        self.model_at(temperature_c).compensate(u)
+    }
+
+    /// The standard uncertainty (k = 1) of the compensated input from the coefficients' covariance:
+    /// `J·Σ·Jᵀ` per axis, `J` by central differences of the compensation in each coefficient.
+    pub fn reading_uncertainty(&self, u: Vec3, temperature_c: f64) -> Result<Vec3> {
+        let mut variance = [0.0; 3];
+        for (channel, fit) in self.channels.iter().enumerate() {
+            let n = fit.values.len();
+            let mut jacobian = vec![[0.0; 3]; n];
+            for (k, row) in jacobian.iter_mut().enumerate() {
+                let step = fit.covariance[k][k].max(0.0).sqrt().max(1e-12 * fit.values[k].abs()).max(1e-15);
+                let shifted = |sign: f64| {
+                    self.model_with(temperature_c, |c, j| {
+                        let v = self.channels[c].values[j];
+                        if c == channel && j == k { v + sign * step } else { v }
+                    })
+                    .compensate(u)
+                };
+                let (plus, minus) = (shifted(1.0)?, shifted(-1.0)?);
+                for axis in 0..3 {
+                    row[axis] = (plus[axis] - minus[axis]) / (2.0 * step);
+                }
+            }
+            for axis in 0..3 {
+                for p in 0..n {
+                    for q in 0..n {
+                        variance[axis] += jacobian[p][axis] * fit.covariance[p][q] * jacobian[q][axis];
+                    }
+                }
+            }
+        }
+        let u = variance.map(|v| v.max(0.0).sqrt());
+        if u.iter().all(|v| v.is_finite()) {
+            Ok(u)
+        } else {
+            Err(Error::data("the compensated reading's uncertainty is not finite"))
+        }
+    }
+}
+
+/// Fits the thermal model to `plateaus` under `plan` (for several files, the merged plan of
+/// [`crate::solve::joint::merge`]). Every plateau needs a temperature.
+pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Result<ThermalModel> {
+    crate::limits::check_temperature("reference temperature", options.reference_c)?;
+    if plateaus.is_empty() {
+        return Err(Error::data("the thermal fit needs plateaus"));
+    }
+    let mut temperatures = Vec::with_capacity(plateaus.len());
+    for (index, plateau) in plateaus.iter().enumerate() {
+        crate::solve::support::check_numbers(&format!("plateau {}", index + 1), plateau)?;
+        match plateau.temperature_c {
+            Some(t) if t.is_finite() => temperatures.push(t),
+            _ => {
+                return Err(Error::data(format!(
+                    "plateau {} ({}) has no temperature: read a temperature column (--temperature-column) or \
+                     state it with --meta temperature_c=",
+                    index + 1,
+                    crate::solve::support::describe(plan, index, plateau)
+                )));
+            }
+        }
+    }
+    let distinct = distinct_temperatures(&temperatures);
+    let most = distinct.len() - 1;
+    let usable = |p: &Plateau| {
+        p.variance_of_mean().filter(|v| v.iter().all(|x| x.is_normal() && x.recip().is_finite()))
+    };
+    let variances: Option<Vec<Vec3>> = plateaus.iter().map(usable).collect();
+    let inputs: Vec<[Vec3; 3]> = plateaus.iter().map(|p| plan.plateau_inputs(p)).collect();
+    let data = Data {
+        plateaus,
+        inputs: &inputs,
+        temperatures: &temperatures,
+        variances: variances.as_deref(),
+        options,
+    };
+    let mut selection = Vec::new();
+    let degrees = match options.degrees {
+        Some(degrees) => {
+            for (group, &degree) in degrees.iter().enumerate() {
+                if degree > MAX_DEGREE {
+                    return Err(Error::invalid(
+                        "thermal degree",
+                        format!("{degree} for the {}: at most {MAX_DEGREE}", GROUPS[group]),
+                    ));
+                }
+                if degree > most {
+                    return Err(Error::data(format!(
+                        "{} cannot determine a degree-{degree} polynomial of the {} in temperature: the data \
+                         holds {}; calibrate at {} or more temperatures",
+                        temperature_list(&distinct),
+                        GROUPS[group],
+                        if distinct.len() == 1 {
+                            "one temperature".to_string()
+                        } else {
+                            format!("{} temperatures", distinct.len())
+                        },
+                        degree + 1
+                    )));
+                }
+            }
+            selection.push(format!("degrees as given: {}", degree_list(&degrees, options.model)));
+            degrees
+        }
+        None => choose_degrees(&data, most, &mut selection)?,
+    };
+    if most == 0 {
+        selection.push(format!(
+            "one temperature ({}): no temperature dependence can be determined, every group is degree 0",
+            temperature_list(&distinct)
+        ));
+    }
+    let channels = fit_channels(&data, &degrees)?;
+    let weighted = variances.is_some();
+    let mut adequate = true;
+    let channels = channels.map(|mut channel| {
+        if weighted && let Some(ratio) = birge_ratio(channel.chi2, channel.dof) {
+            adequate = false;
+            for row in &mut channel.covariance {
+                for v in row.iter_mut() {
+                    *v *= ratio * ratio;
+                }
+            }
+        }
+        channel
+    });
+    if !adequate {
+        selection.push(
+            "the thermal model fails its χ² test at 99.9 %: uncertainties scaled by the Birge ratio"
+                .to_string(),
+        );
+    }
+    let low = temperatures.iter().copied().fold(f64::INFINITY, f64::min);
+    let high = temperatures.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    Ok(ThermalModel {
+        reference_c: options.reference_c,
+        range_c: (low, high),
+        temperatures_c: distinct,
+        model: options.model,
+        degrees,
+        channels,
+        weighted,
+        adequate,
+        selection,
+    })
+}
+
+struct Data<'a> {
+    plateaus: &'a [Plateau],
+    inputs: &'a [[Vec3; 3]],
+    temperatures: &'a [f64],
+    variances: Option<&'a [Vec3]>,
+    options: &'a ThermalOptions,
+}
+
+fn distinct_temperatures(temperatures: &[f64]) -> Vec<f64> {
+    let mut sorted = temperatures.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let mut distinct: Vec<f64> = Vec::new();
+    for t in sorted {
+        if distinct.last().is_none_or(|last| t - last > SAME_TEMPERATURE_C) {
+            distinct.push(t);
+        }
+    }
+    distinct
+}
+
+fn temperature_list(temperatures: &[f64]) -> String {
+    let shown: Vec<String> =
+        temperatures.iter().map(|t| format!("{} °C", crate::session::trimmed(*t, 2))).collect();
+    shown.join(", ")
+}
+
+fn degree_list(degrees: &[usize; 4], model: ModelKind) -> String {
+    let groups = if model == ModelKind::Quadratic { 4 } else { 3 };
+    let shown: Vec<String> = (0..groups).map(|g| format!("{} {}", GROUPS[g], degrees[g])).collect();
+    shown.join(", ")
+}
+
+/// Forward selection of the degrees (see the module documentation).
+fn choose_degrees(data: &Data<'_>, most: usize, selection: &mut Vec<String>) -> Result<[usize; 4]> {
+    let groups = if data.options.model == ModelKind::Quadratic { 4 } else { 3 };
+    let mut degrees = [0; 4];
+    let mut current = fit_channels(data, &degrees)?;
+    let observations = 3 * data.plateaus.len();
+    loop {
+        let mut best: Option<(f64, usize, [ChannelThermal; 3], String)> = None;
+        for group in 0..groups {
+            if degrees[group] >= most.min(MAX_DEGREE) {
+                continue;
+            }
+            let mut trial = degrees;
+            trial[group] += 1;
+            let Ok(candidate) = fit_channels(data, &trial) else { continue };
+            let (chi2_a, _) = totals(&current);
+            let (chi2_b, dof_b) = totals(&candidate);
+            let added = count(&candidate) - count(&current);
+            if dof_b == 0 || added == 0 {
+                continue;
+            }
+            let (score, said) = if data.variances.is_some() {
+                let f = ((chi2_a - chi2_b) / added as f64) / (chi2_b / dof_b as f64);
+                let critical = f_quantile_999(added, dof_b);
+                (
+                    f / critical,
+                    format!(
+                        "F = {} against {} at 99.9 %",
+                        crate::session::trimmed(f, 3),
+                        crate::session::trimmed(critical, 3)
+                    ),
+                )
+            } else {
+                let n = observations as f64;
+                let bic = |fit: &[ChannelThermal; 3]| {
+                    let (rss, _) = totals(fit);
+                    n * (rss / n).max(f64::MIN_POSITIVE).ln() + count(fit) as f64 * n.ln()
+                };
+                let (before, after) = (bic(&current), bic(&candidate));
+                // A score above 1 means the BIC fell.
+                (
+                    if after < before { 1.0 + (before - after) } else { 0.0 },
+                    format!(
+                        "BIC {} → {}",
+                        crate::session::trimmed(before, 2),
+                        crate::session::trimmed(after, 2)
+                    ),
+                )
+            };
+            if score > 1.0 && best.as_ref().is_none_or(|b| score > b.0) {
+                best = Some((score, group, candidate, said));
+            }
+        }
+        let Some((_, group, candidate, said)) = best else { break };
+        degrees[group] += 1;
+        selection.push(format!("{} raised to degree {}: {said}", GROUPS[group], degrees[group]));
+        current = candidate;
+    }
+    selection.push(format!("chosen: {}", degree_list(&degrees, data.options.model)));
+    Ok(degrees)
+}
+
+fn totals(fit: &[ChannelThermal; 3]) -> (f64, usize) {
+    (fit.iter().map(|c| c.chi2).sum(), fit.iter().map(|c| c.dof).sum())
+}
+
+fn count(fit: &[ChannelThermal; 3]) -> usize {
+    fit.iter().map(|c| c.values.len()).sum()
+}
+
+fn fit_channels(data: &Data<'_>, degrees: &[usize; 4]) -> Result<[ChannelThermal; 3]> {
+    let fits =
+        [fit_channel(data, degrees, 0)?, fit_channel(data, degrees, 1)?, fit_channel(data, degrees, 2)?];
+    Ok(fits)
+}
+
+/// One channel's weighted least squares by SVD of the column-scaled design.
+fn fit_channel(data: &Data<'_>, degrees: &[usize; 4], channel: usize) -> Result<ChannelThermal> {
+    let regressors = if data.options.model == ModelKind::Quadratic { 5 } else { 4 };
+    let terms: Vec<(usize, usize)> =
+        (0..regressors).flat_map(|r| (0..=degrees[group_of(r, channel)]).map(move |d| (r, d))).collect();
+    let rows = data.plateaus.len();
+    let width = terms.len();
+    if rows <= width {
+        return Err(Error::data(format!(
+            "the thermal model has {width} parameters per channel and only {rows} plateaus: no redundancy"
+        )));
+    }
+    let mut design = DMatrix::<f64>::zeros(rows, width);
+    let mut target = DVector::<f64>::zeros(rows);
+    for row in 0..rows {
+        let a = data.inputs[row][channel];
+        let dt = data.temperatures[row] - data.options.reference_c;
+        let weight = data.variances.map_or(1.0, |v| 1.0 / v[row][channel]);
+        let root = weight.sqrt();
+        for (column, &(regressor, degree)) in terms.iter().enumerate() {
+            let x = match regressor {
+                0 => 1.0,
+                1..=3 => a[regressor - 1],
+                _ => a[channel] * a[channel],
+            };
+            design[(row, column)] = root * x * dt.powi(degree as i32);
+        }
+        target[row] = root * data.plateaus[row].mean[channel];
+    }
+    let scales: Vec<f64> = (0..width).map(|c| design.column(c).norm()).collect();
+    if scales.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+        return Err(Error::data("a thermal term never varies in the data: its coefficient is undetermined"));
+    }
+    for (c, scale) in scales.iter().enumerate() {
+        design.column_mut(c).scale_mut(1.0 / scale);
+    }
+    let svd = design.clone().svd(true, true);
+    let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
+        return Err(Error::data("the thermal fit's decomposition failed"));
+    };
+    let largest = svd.singular_values.max();
+    if svd.singular_values.iter().any(|s| s.is_nan() || *s <= 1e-10 * largest) {
+        return Err(Error::data(
+            "the thermal model's terms cannot be told apart in this data (its design is rank deficient): \
+             more temperatures or orientations are needed",
+        ));
+    }
+    let projected = u.transpose() * &target;
+    let mut solution = DVector::<f64>::zeros(width);
+    for k in 0..width {
+        solution += v_t.row(k).transpose() * (projected[k] / svd.singular_values[k]);
+    }
+    let residual = &target - &design * &solution;
+    let chi2 = residual.norm_squared();
+    let dof = rows - width;
+    let mut covariance = vec![vec![0.0; width]; width];
+    let scatter = if data.variances.is_some() { 1.0 } else { chi2 / dof as f64 };
+    for p in 0..width {
+        for q in 0..width {
+            let mut sum = 0.0;
+            for k in 0..width {
+                sum += v_t[(k, p)] * v_t[(k, q)] / (svd.singular_values[k] * svd.singular_values[k]);
+            }
+            covariance[p][q] = sum * scatter / (scales[p] * scales[q]);
+        }
+    }
+    let values: Vec<f64> = (0..width).map(|k| solution[k] / scales[k]).collect();
+    if !values.iter().chain(covariance.iter().flatten()).all(|v| v.is_finite()) || !chi2.is_finite() {
+        return Err(Error::data("the thermal fit gave a value that is not finite"));
+    }
+    Ok(ChannelThermal { terms, values, covariance, chi2, dof })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::tumble6;
+
+    /// A linear sensor whose bias rises 1 mV/°C on every channel: at three temperatures the bias
+    /// comes out degree 1 with that slope, the rest degree 0; at one temperature a slope is refused.
+    #[test]
+    fn a_bias_slope_is_found_and_one_temperature_refuses_a_slope() {
+        let plan = tumble6();
+        let mut plateaus = Vec::new();
+        let mut state = 88_172_645_463_325_252u64;
+        for &t in &[-20.0, 25.0, 70.0] {
+            for (position, _) in plan.positions.iter().enumerate() {
+                let inputs = plan.plateau_inputs(&Plateau::new(position, 0.0, [0.0; 3]));
+                let model = SensorModel::linear(
+                    [2.5 + 1e-3 * (t - 25.0); 3],
+                    [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]],
+                );
+                let mut plateau = Plateau::new(position, 0.0, model.output_per_element(&inputs));
+                // Noise of a mean of 1000 samples of σ = 1 mV, from a fixed sequence.
+                for value in &mut plateau.mean {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    *value += 1e-3 / 1000f64.sqrt() * ((state % 2001) as f64 / 1000.0 - 1.0) * 3f64.sqrt();
+                }
+                plateau.std = Some([1e-3; 3]);
+                plateau.count = Some(1000);
+                plateau.temperature_c = Some(t);
+                plateaus.push(plateau);
+            }
+        }
+        let thermal = fit(&plan, &plateaus, &ThermalOptions::default()).unwrap();
+        assert_eq!(thermal.degrees, [1, 0, 0, 0], "{:?}", thermal.selection);
+        let (slope, _) = thermal.coefficient(0, 0, 1).unwrap();
+        assert!((slope - 1e-3).abs() < 1e-6, "{slope}");
+        let at_25: Vec<Plateau> =
+            plateaus.iter().filter(|p| p.temperature_c == Some(25.0)).cloned().collect();
+        let options = ThermalOptions { degrees: Some([1, 0, 0, 0]), ..ThermalOptions::default() };
+        let error = fit(&plan, &at_25, &options).unwrap_err().to_string();
+        assert!(error.contains("25 °C cannot determine a degree-1 polynomial of the bias"), "{error}");
+        let mut missing = plateaus.clone();
+        missing[2].temperature_c = None;
+        let error = fit(&plan, &missing, &ThermalOptions::default()).unwrap_err().to_string();
+        assert!(error.contains("plateau 3") && error.contains("no temperature"), "{error}");
+    }
+}

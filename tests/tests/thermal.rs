@@ -1,0 +1,124 @@
+//! The thermal model (`accelcal::solve::thermal`) on campaigns at several temperatures from the
+//! independent generator (`accelcal_tests::thermal_sim`: the oracle's rig, a sensor whose bias and
+//! scale factors are quadratic in temperature and whose cross-couplings are constant).
+//!
+//! Checks, after issue 19: the degree chosen per group is the true one; over seeds the ±2u intervals
+//! of the thermal coefficients cover the truth in 92–98.5 % of the estimates (GUM, JCGM 100 §6; a
+//! Monte Carlo check after JCGM 101); a static log at −25 °C compensated with the thermal model reads
+//! each orientation's ±1 g within the compensated reading's expanded uncertainty (k = 2), and the
+//! single-temperature calibration at 25 °C is at least ten times further off there.
+
+use accelcal::solve::joint::{self, Source};
+use accelcal::solve::thermal::{self, ThermalModel, ThermalOptions};
+use accelcal::solve::{ModelKind, SolveOptions};
+use accelcal_tests::rig_sim::PlateauNoise;
+use accelcal_tests::thermal_sim::{ThermalSensor, chamber_campaign, static_readings};
+
+fn thermal_fit(sources: &[Source]) -> ThermalModel {
+    let (plan, plateaus, _) = joint::merge(sources).unwrap();
+    thermal::fit(&plan, &plateaus, &ThermalOptions::default()).unwrap()
+}
+
+/// Each group's chosen degree is the sensor's, and the selection says why.
+#[test]
+fn the_chosen_degrees_are_the_true_ones() {
+    let sensor = ThermalSensor::quadratic();
+    let model = thermal_fit(&chamber_campaign(&sensor, 1));
+    assert_eq!(sensor.degrees(), [2, 2, 0, 0]);
+    assert_eq!(model.degrees, sensor.degrees(), "{:#?}", model.selection);
+    assert_eq!(model.range_c, (-40.0, 85.0));
+    assert!(model.adequate, "{:#?}", model.channels.iter().map(|c| (c.chi2, c.dof)).collect::<Vec<_>>());
+    assert!(
+        model.selection.iter().any(|s| s.starts_with("bias raised to degree 2: F = ")),
+        "{:?}",
+        model.selection
+    );
+}
+
+/// Over 200 seeds, the ±2u intervals of every coefficient of degree 1 and 2 cover the truth in
+/// 92–98.5 % of the estimates, and the chosen degrees are the true ones in nearly every run.
+#[test]
+fn the_coefficients_intervals_cover_the_truth() {
+    let sensor = ThermalSensor::quadratic();
+    let (mut covered, mut total, mut right_degrees) = (0usize, 0usize, 0usize);
+    let runs = 200;
+    for seed in 0..runs {
+        let model = thermal_fit(&chamber_campaign(&sensor, 100 + seed));
+        right_degrees += usize::from(model.degrees == sensor.degrees());
+        for channel in 0..3 {
+            for (regressor, degree) in model.channels[channel].terms.clone() {
+                if degree == 0 {
+                    continue;
+                }
+                let (value, u) = model.coefficient(channel, regressor, degree).unwrap();
+                let truth = sensor.coefficient(channel, regressor, degree);
+                covered += usize::from((value - truth).abs() <= 2.0 * u);
+                total += 1;
+            }
+        }
+    }
+    let coverage = covered as f64 / total as f64;
+    println!(
+        "coverage of ±2u: {:.2} % of {total} estimates; true degrees in {right_degrees} of {runs} runs",
+        100.0 * coverage
+    );
+    assert!((0.92..=0.985).contains(&coverage), "coverage {coverage} over {total}");
+    assert!(right_degrees as f64 >= 0.97 * runs as f64, "true degrees in {right_degrees} of {runs}");
+}
+
+/// At −25 °C (inside the range, between set temperatures) the thermal model reads ±1 g within its
+/// expanded uncertainty; the 25 °C calibration is at least ten times further off.
+#[test]
+fn compensation_at_minus_25_follows_the_temperature() {
+    let sensor = ThermalSensor::quadratic();
+    let sources = chamber_campaign(&sensor, 3);
+    let model = thermal_fit(&sources);
+    let at_25: Vec<Source> = sources
+        .iter()
+        .filter(|s| s.plateaus.iter().all(|p| p.temperature_c == Some(25.0)))
+        .cloned()
+        .collect();
+    assert_eq!(at_25.len(), 2);
+    let options = SolveOptions::default().with_model(ModelKind::Linear);
+    let single = joint::solve(&at_25, &options).unwrap().solution.calibration.model;
+    // A long static log: its means carry little noise of their own.
+    let noise = PlateauNoise { std: [2e-3; 3], count: 150_000, seed: 99 };
+    let (mut worst_thermal, mut worst_single, mut worst_ratio) = (0.0f64, 0.0f64, 0.0f64);
+    for (truth, output) in static_readings(&sensor, -25.0, &noise) {
+        let thermal = model.compensate(output, -25.0).unwrap();
+        let u = model.reading_uncertainty(output, -25.0).unwrap();
+        let plain = single.compensate(output).unwrap();
+        for axis in 0..3 {
+            // The reading's own noise: σ/√n of the mean through the scale factor.
+            let noise_g = 2e-3 / 150_000f64.sqrt() / model.model_at(-25.0).matrix[axis][axis];
+            let expanded = 2.0 * (u[axis] * u[axis] + noise_g * noise_g).sqrt();
+            let error = (thermal[axis] - truth[axis]).abs();
+            assert!(error <= expanded, "axis {axis}: error {error:e} g, U = {expanded:e} g");
+            worst_thermal = worst_thermal.max(error);
+            worst_single = worst_single.max((plain[axis] - truth[axis]).abs());
+            worst_ratio = worst_ratio.max(error / expanded);
+        }
+    }
+    println!(
+        "at −25 °C: thermal {worst_thermal:e} g (≤ {worst_ratio:.2} U), 25 °C calibration {worst_single:e} g"
+    );
+    assert!(worst_single >= 10.0 * worst_thermal, "{worst_single:e} vs {worst_thermal:e}");
+}
+
+/// Data at one temperature gives degree 0 with the finding said, and a slope asked of it is refused
+/// naming the temperature and the group.
+#[test]
+fn one_temperature_determines_no_slope() {
+    let sensor = ThermalSensor::quadratic();
+    let at_25: Vec<Source> = chamber_campaign(&sensor, 5)
+        .into_iter()
+        .filter(|s| s.plateaus.iter().all(|p| p.temperature_c == Some(25.0)))
+        .collect();
+    let model = thermal_fit(&at_25);
+    assert_eq!(model.degrees, [0; 4]);
+    assert!(model.selection.iter().any(|s| s.contains("one temperature (25 °C)")), "{:?}", model.selection);
+    let (plan, plateaus, _) = joint::merge(&at_25).unwrap();
+    let options = ThermalOptions { degrees: Some([0, 1, 0, 0]), ..ThermalOptions::default() };
+    let error = thermal::fit(&plan, &plateaus, &options).unwrap_err().to_string();
+    assert!(error.contains("cannot determine a degree-1 polynomial of the scale factors"), "{error}");
+}
