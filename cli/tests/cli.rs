@@ -878,3 +878,73 @@ fn logs_under_a_plan_they_do_not_fit_are_refused() {
     // The hand-held session under its own plan calibrates.
     check(&dir, &["calibrate", "hand.csv", "--plan", "free", "-o", "d.json", "-q"], 0, &[], &[]);
 }
+
+/// A thermal calibration from tumble tables at −40, 25 and 85 °C (a bias rising 1 mV/°C): the JSON
+/// is version 3 with the thermal model; compensating a log that reaches 110 °C warns with the count
+/// of samples outside −40…85 °C; a log without temperatures is refused naming --temperature, which
+/// then gives one.
+#[test]
+fn thermal_calibration_and_compensation() {
+    let dir = scratch("thermal");
+    let plan = accelcal::plan::tumble6();
+    let mut files = Vec::new();
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    for t in [-40.0, 25.0, 85.0] {
+        let model = accelcal::SensorModel::linear(
+            [2.5 + 1e-3 * (t - 25.0); 3],
+            [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]],
+        );
+        let mut plateaus = Vec::new();
+        for position in 0..plan.positions.len() {
+            let mut plateau = accelcal::Plateau::new(position, 0.0, [0.0; 3]);
+            plateau.mean = model.output_per_element(&plan.plateau_inputs(&plateau));
+            // A mean of 1000 samples of σ = 1 mV: noise from a fixed sequence.
+            for value in &mut plateau.mean {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                *value += 1e-3 / 1000f64.sqrt() * ((state % 2001) as f64 / 1000.0 - 1.0) * 3f64.sqrt();
+            }
+            plateau.std = Some([1e-3; 3]);
+            plateau.count = Some(1000);
+            plateau.temperature_c = Some(t);
+            plateaus.push(plateau);
+        }
+        let name = format!("tumble_{t}.csv");
+        write(&dir, &name, &accelcal::formats::plateau_csv::write_plateau_csv(&plan, &plateaus));
+        files.push(format!("{name}@tumble6"));
+    }
+    let mut args = vec!["calibrate"];
+    args.extend(files.iter().map(String::as_str));
+    args.extend(["--thermal", "--model", "linear", "-o", "cal.json", "-q"]);
+    check(&dir, &args, 0, &[], &[]);
+    let json = read(&dir, "cal.json");
+    assert!(json.contains("\"version\": 3") && json.contains("\"thermal\""), "{json}");
+    assert!(json.contains("\"bias\": 1"), "the bias is degree 1: {json}");
+    let mut log = String::from("t,ux,uy,uz,temp\n");
+    for i in 0..100 {
+        let t = if i < 30 { 110.0 } else { 25.0 };
+        log.push_str(&format!("{},{},2.5,2.5,{t}\n", i as f64 / 100.0, 3.0 + 1e-3 * (t - 25.0)));
+    }
+    write(&dir, "hot.csv", &log);
+    check(
+        &dir,
+        &["compensate", "cal.json", "hot.csv", "-o", "out.csv"],
+        0,
+        &[],
+        &["30 of 100 samples lie outside"],
+    );
+    let compensated = read(&dir, "out.csv");
+    let first = compensated.lines().nth(1).unwrap();
+    let ax: f64 = first.split(',').nth(1).unwrap().parse().unwrap();
+    assert!((ax - 1.0).abs() < 1e-3, "{first}");
+    write(&dir, "plain.csv", "t,ux,uy,uz\n0,3,2.5,2.5\n0.01,3,2.5,2.5\n");
+    check(&dir, &["compensate", "cal.json", "plain.csv", "-o", "out.csv"], 1, &[], &["--temperature"]);
+    check(
+        &dir,
+        &["compensate", "cal.json", "plain.csv", "-o", "out.csv", "--temperature", "25"],
+        0,
+        &[],
+        &[],
+    );
+}

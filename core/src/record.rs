@@ -116,6 +116,9 @@ pub struct RecordOptions {
     /// Identity and conditions (sensor, serial, operator, date, temperature_c...), in the JSON's
     /// `meta` and on the certificate.
     pub meta: BTreeMap<String, String>,
+    /// Fit the thermal model ([`crate::solve::thermal`]) too, with these options; every plateau then
+    /// needs a temperature.
+    pub thermal: Option<crate::solve::thermal::ThermalOptions>,
 }
 
 /// One file's part in a joint fit.
@@ -271,6 +274,31 @@ pub fn calibrate(data: &[DataSet], options: &RecordOptions) -> Result<Calibratio
     calibration.warnings = warnings;
     extras.plateaus = stored_plateaus(&plateaus, &solution.saturated);
     extras.source_sha256 = if rest.is_empty() { first.source_sha256.clone() } else { None };
+    if let Some(thermal) = &options.thermal {
+        // The thermal fit takes the plateaus the solver used: not the saturated, not those left out.
+        let used: Vec<Plateau> = plateaus
+            .iter()
+            .enumerate()
+            .filter(|(i, p)| {
+                !solution.saturated.contains(i)
+                    && !calibration
+                        .fit
+                        .excluded
+                        .iter()
+                        .any(|e| e.position == p.position && e.set_g == p.set_g)
+            })
+            .map(|(_, p)| p.clone())
+            .collect();
+        let thermal = crate::solve::thermal::fit(&plan, &used, thermal)?;
+        calibration.warnings.push(format!(
+            "thermal model over {} to {} °C (T_ref {} °C): the bias, matrix and uncertainties above are one \
+             model over all temperatures; compensation follows each sample's temperature through the thermal model",
+            crate::session::trimmed(thermal.range_c.0, 2),
+            crate::session::trimmed(thermal.range_c.1, 2),
+            crate::session::trimmed(thermal.reference_c, 2)
+        ));
+        extras.thermal = Some(thermal);
+    }
     Ok(CalibrationRecord {
         calibration,
         extras,
@@ -399,7 +427,7 @@ mod tests {
         let data = [run(1)];
         let exclude = (data[0].plateaus[5].position, data[0].plateaus[5].set_g);
         let solve = SolveOptions { exclude: vec![exclude], ..SolveOptions::default() };
-        let record = calibrate(&data, &RecordOptions { solve, meta: BTreeMap::new() }).unwrap();
+        let record = calibrate(&data, &RecordOptions { solve, ..RecordOptions::default() }).unwrap();
         assert_eq!(record.extras.plateaus.len(), data[0].plateaus.len());
         assert_eq!(record.calibration.fit.excluded.len(), 1);
         assert_eq!(record.used().len(), data[0].plateaus.len() - 1);
@@ -423,7 +451,7 @@ mod tests {
         assert_eq!(error.to_string(), "no plateau matches a step");
         assert!(calibrate(&[], &RecordOptions::default()).unwrap_err().to_string().contains("data"));
         let solve = SolveOptions { rails: Some([1.0, 0.0]), ..SolveOptions::default() };
-        let error = calibrate(&[run(3)], &RecordOptions { solve, meta: BTreeMap::new() }).unwrap_err();
+        let error = calibrate(&[run(3)], &RecordOptions { solve, ..RecordOptions::default() }).unwrap_err();
         assert!(error.to_string().starts_with("invalid rails"), "{error}");
     }
 

@@ -205,7 +205,7 @@ pub fn read_options(a: u8, b: u8) -> ReadOptions {
         1 => RateSource::Column(ColumnRef::Index(5)),
         _ => RateSource::Auto,
     };
-    ReadOptions { delimiter, header, decimal_comma, columns, time, label, angular_rate }
+    ReadOptions { delimiter, header, decimal_comma, columns, time, label, angular_rate, ..ReadOptions::default() }
 }
 
 /// Solver options (method and model, auto included) picked by one byte.

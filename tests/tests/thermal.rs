@@ -122,3 +122,34 @@ fn one_temperature_determines_no_slope() {
     let error = thermal::fit(&plan, &plateaus, &options).unwrap_err().to_string();
     assert!(error.contains("cannot determine a degree-1 polynomial of the scale factors"), "{error}");
 }
+
+/// The record carries the thermal model: its JSON is version 3 and reads back to the same model and
+/// the same text; a record asked for a thermal model of plateaus without temperatures is refused.
+#[test]
+fn the_record_keeps_the_thermal_model() {
+    use accelcal::record::{CalibrationRecord, DataSet, RecordOptions, calibrate};
+    let sensor = ThermalSensor::quadratic();
+    let data: Vec<DataSet> = chamber_campaign(&sensor, 8)
+        .into_iter()
+        .map(|s| DataSet::table(s.name, s.plan, s.plateaus))
+        .collect();
+    let options = RecordOptions { thermal: Some(ThermalOptions::default()), ..RecordOptions::default() };
+    let record = calibrate(&data, &options).unwrap();
+    let thermal = record.extras.thermal.as_ref().unwrap();
+    assert_eq!(thermal.degrees, sensor.degrees());
+    let json = record.to_json();
+    assert!(json.contains("\"version\": 3"));
+    let back = CalibrationRecord::from_json(&json).unwrap();
+    assert_eq!(back.extras.thermal.as_ref(), Some(thermal));
+    assert_eq!(back.to_json(), json);
+    let bare: Vec<DataSet> = data
+        .iter()
+        .map(|set| {
+            let mut set = set.clone();
+            set.plateaus.iter_mut().for_each(|p| p.temperature_c = None);
+            set
+        })
+        .collect();
+    let error = calibrate(&bare, &options).unwrap_err().to_string();
+    assert!(error.contains("has no temperature"), "{error}");
+}

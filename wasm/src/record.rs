@@ -191,7 +191,8 @@ pub fn record_of(
 ) -> Result<RecordJs, String> {
     let data = given.iter().map(DataSetJs::to_core).collect::<Result<Vec<_>, _>>()?;
     let solve = options.to_core().map_err(|e| e.to_string())?;
-    let record = calibrate(&data, &RecordOptions { solve, meta }).map_err(|e| e.to_string())?;
+    let record =
+        calibrate(&data, &RecordOptions { solve, meta, thermal: None }).map_err(|e| e.to_string())?;
     Ok(RecordJs::from(&record))
 }
 
@@ -201,7 +202,8 @@ pub(crate) fn solution_of(data: DataSet, options: JsValue) -> Result<JsValue, Js
     let options: SolveOptionsJs = from_js("solve options", options)?;
     let solve = options.to_core().map_err(js_error)?;
     let data = [DataSet { name: solve.source.clone(), ..data }];
-    let record = calibrate(&data, &RecordOptions { solve, meta: BTreeMap::new() }).map_err(js_error)?;
+    let record =
+        calibrate(&data, &RecordOptions { solve, meta: BTreeMap::new(), thermal: None }).map_err(js_error)?;
     to_js(&RecordJs::from(&record).solution)
 }
 
@@ -302,7 +304,7 @@ mod tests {
         let record = record_of(&given, &SolveOptionsJs::default(), BTreeMap::new()).unwrap();
         let data = [given[0].to_core().unwrap()];
         let solve = SolveOptionsJs::default().to_core().unwrap();
-        let core = calibrate(&data, &RecordOptions { solve, meta: BTreeMap::new() }).unwrap();
+        let core = calibrate(&data, &RecordOptions { solve, meta: BTreeMap::new(), thermal: None }).unwrap();
         assert_eq!(record.calibration_json, core.to_json());
         assert!(record.calibration_json.contains("\"plan_choice\""));
     }

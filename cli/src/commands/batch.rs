@@ -280,6 +280,8 @@ fn clone_args(args: &calibrate::Args) -> calibrate::Args {
         log: args.log.clone(),
         exports: args.exports.clone(),
         record: args.record,
+        thermal: args.thermal,
+        reference_temperature: args.reference_temperature,
         store: args.store.clone(),
     }
 }

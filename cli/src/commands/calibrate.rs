@@ -78,6 +78,15 @@ pub struct Args {
     /// Add the calibration to the record store (needs --meta serial=… --meta date=…).
     #[arg(long)]
     pub record: bool,
+    /// Also fit the thermal model: each parameter group (bias, scale factors, cross-couplings,
+    /// second-order terms) as a polynomial in T − T_ref up to degree 3, each degree chosen from the
+    /// data; every plateau needs a temperature (a temperature column, a plateau table's temperature_c,
+    /// or --meta temperature_c=).
+    #[arg(long)]
+    pub thermal: bool,
+    /// T_ref of the thermal model (°C).
+    #[arg(long, value_name = "C", default_value_t = 25.0, allow_negative_numbers = true)]
+    pub reference_temperature: f64,
     #[command(flatten)]
     pub store: crate::commands::history::StoreArgs,
     #[command(flatten)]
@@ -224,7 +233,15 @@ pub fn record_of(args: &Args, data: &[DataSet]) -> CliResult<CalibrationRecord> 
     solve.exclude =
         args.exclude.iter().map(|text| parse_exclude(&fitted_plan, text)).collect::<CliResult<_>>()?;
     let meta = args.exports.meta();
-    record::calibrate(data, &RecordOptions { solve, meta }).map_err(|error| match data {
+    let thermal = args.thermal.then_some(accelcal::solve::thermal::ThermalOptions {
+        reference_c: args.reference_temperature,
+        model: match args.model {
+            ModelArg::Quadratic => ModelKind::Quadratic,
+            _ => ModelKind::Linear,
+        },
+        degrees: None,
+    });
+    record::calibrate(data, &RecordOptions { solve, meta, thermal }).map_err(|error| match data {
         [one] => Failure::input(format!("{}: {error}", one.name)),
         _ => Failure::input(error.to_string()),
     })

@@ -1,7 +1,8 @@
 //! `accelcal compensate`: a raw log of any size through a calibration into inputs in g, streamed.
 
-use crate::failure::{CliResult, Failure};
-use crate::input::{ReadArgs, check_gravity, load_calibration, stream_raw};
+use crate::checks::with_flags;
+use crate::failure::{CliResult, Failure, InFile};
+use crate::input::{ReadArgs, check_gravity, load_calibration, read_text, stream_raw};
 use crate::output::note;
 use accelcal::export::compensated_csv::CompensatedCsvWriter;
 use accelcal::raw::reader::{RawReader, ReadOptions};
@@ -28,6 +29,10 @@ pub struct Args {
     /// Gravity (m/s²) for an imucal calibration, which does not record it (default 9.81).
     #[arg(long, value_name = "M_S2", allow_negative_numbers = true)]
     pub gravity: Option<f64>,
+    /// The log's temperature (°C) for a calibration with a thermal model, when the log has no
+    /// temperature column.
+    #[arg(long, value_name = "C", allow_negative_numbers = true)]
+    pub temperature: Option<f64>,
     /// No notes or progress on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
@@ -41,8 +46,19 @@ pub fn run(args: &Args) -> CliResult {
     }
     args.read.validate()?;
     let calibration = load_calibration(&args.calibration, args.gravity)?;
-    let mut writer = CompensatedCsvWriter::new(&calibration)
-        .map_err(|error| Failure::input(format!("{}: {error}", args.calibration.display())))?;
+    let thermal = thermal_model(&args.calibration)?;
+    let mut writer = match &thermal {
+        Some(thermal) => CompensatedCsvWriter::thermal(&calibration, thermal, args.temperature)
+            .map_err(|error| with_flags(error, &[("temperature", "--temperature")], ""))?,
+        None if args.temperature.is_some() => {
+            return Err(Failure::input(format!(
+                "--temperature has no effect: {} has no thermal model",
+                args.calibration.display()
+            )));
+        }
+        None => CompensatedCsvWriter::new(&calibration)
+            .map_err(|error| Failure::input(format!("{}: {error}", args.calibration.display())))?,
+    };
     let options = args.read.options(None)?;
     let reading = options.clone();
     // The first sample that cannot be compensated (0-based) and why.
@@ -78,6 +94,9 @@ pub fn run(args: &Args) -> CliResult {
     file.write_all(&out)
         .and_then(|()| file.flush())
         .map_err(|error| Failure::io(&args.output, "write", error))?;
+    if let Some(warning) = writer.warning() {
+        eprintln!("warning: {}: {warning}", args.input.display());
+    }
     let names = header.channel_names();
     note(
         args.quiet,
@@ -92,6 +111,16 @@ pub fn run(args: &Args) -> CliResult {
         ),
     );
     Ok(())
+}
+
+/// The thermal model of an accelcal calibration JSON, if it has one (an imucal file has none).
+fn thermal_model(path: &Path) -> CliResult<Option<accelcal::solve::thermal::ThermalModel>> {
+    let text = read_text(path)?;
+    if !text.contains("\"thermal\"") {
+        return Ok(None);
+    }
+    let (_, extras) = accelcal::formats::calibration_json::read_calibration_record(&text).in_file(path)?;
+    Ok(extras.thermal)
 }
 
 /// The core's `sample N (counted from 0): reason` as `(N, reason)`.

@@ -4,10 +4,17 @@
 //! has second-order terms). The first line is `t,ax,ay,az` when the log has times, else
 //! `sample,ax,ay,az` with the 0-based sample number. Numbers are written in the shortest form that
 //! reads back to the same `f64`.
+//!
+//! With a thermal model ([`CompensatedCsvWriter::thermal`]) each sample is compensated with the model
+//! at its own temperature (the log's temperature column, else one temperature given for the whole
+//! log; neither is an error naming `--temperature`). Samples outside the calibrated temperature
+//! range are counted ([`CompensatedCsvWriter::outside`]) and said ([`CompensatedCsvWriter::warning`]):
+//! there the polynomials are extrapolated, not evidence.
 
 use crate::error::{Error, Result};
 use crate::raw::SampleBlock;
 use crate::solve::Calibration;
+use crate::solve::thermal::ThermalModel;
 use crate::{Mat3, SensorModel};
 use std::io::Write;
 
@@ -19,6 +26,19 @@ pub struct CompensatedCsvWriter {
     header_written: bool,
     rows: u64,
     number: NumberBuffer,
+    thermal: Option<Thermal>,
+}
+
+/// What compensation at each sample's temperature needs.
+#[derive(Debug, Clone)]
+struct Thermal {
+    model: ThermalModel,
+    /// The temperature of every sample when the log carries none.
+    fixed_c: Option<f64>,
+    /// Samples outside the calibrated range so far.
+    outside: u64,
+    /// The model and its inverse at the last temperature seen.
+    last: Option<(f64, SensorModel, Mat3)>,
 }
 
 /// Scratch space for formatting one number.
@@ -57,6 +77,43 @@ impl CompensatedCsvWriter {
             header_written: false,
             rows: 0,
             number: NumberBuffer::default(),
+            thermal: None,
+        })
+    }
+
+    /// A writer that compensates each sample at its temperature through `thermal`: the log's
+    /// temperature column, else `temperature_c` for every sample.
+    pub fn thermal(
+        calibration: &Calibration,
+        thermal: &ThermalModel,
+        temperature_c: Option<f64>,
+    ) -> Result<CompensatedCsvWriter> {
+        if let Some(t) = temperature_c {
+            crate::limits::check_temperature("temperature", t)?;
+        }
+        let mut writer = CompensatedCsvWriter::new(calibration)?;
+        writer.thermal =
+            Some(Thermal { model: thermal.clone(), fixed_c: temperature_c, outside: 0, last: None });
+        Ok(writer)
+    }
+
+    /// Samples compensated outside the thermal model's calibrated range so far.
+    pub fn outside(&self) -> u64 {
+        self.thermal.as_ref().map_or(0, |t| t.outside)
+    }
+
+    /// The warning about samples outside the calibrated temperature range, when there were any.
+    pub fn warning(&self) -> Option<String> {
+        let thermal = self.thermal.as_ref()?;
+        (thermal.outside > 0).then(|| {
+            format!(
+                "{} of {} samples lie outside the calibrated temperature range {} to {} °C: their \
+                 compensation extrapolates the thermal polynomials and is not covered by the calibration",
+                thermal.outside,
+                self.rows,
+                crate::session::trimmed(thermal.model.range_c.0, 2),
+                crate::session::trimmed(thermal.model.range_c.1, 2)
+            )
         })
     }
 
@@ -95,10 +152,60 @@ impl CompensatedCsvWriter {
             self.header_written = true;
         }
         let rollback = out.len();
+        let has_temperature = block.temperature_c.len() == length;
+        if let Some(thermal) = &self.thermal
+            && !has_temperature
+            && thermal.fixed_c.is_none()
+        {
+            return Err(Error::invalid(
+                "temperature",
+                "the calibration has a thermal model and the log has no temperature column: give the \
+                 log's temperature with --temperature C, or name its column with --temperature-column",
+            ));
+        }
+        let outside_before = self.outside();
         for i in start..end {
             let u = [block.channels[0][i], block.channels[1][i], block.channels[2][i]];
             let sample = block.first_sample + i as u64;
-            let a = match self.model.compensate_with_inverse(&self.inverse, u) {
+            let compensated = match self.thermal.as_mut() {
+                None => self.model.compensate_with_inverse(&self.inverse, u),
+                Some(thermal) => {
+                    let t = if has_temperature {
+                        block.temperature_c[i]
+                    } else {
+                        thermal.fixed_c.unwrap_or(f64::NAN)
+                    };
+                    if !t.is_finite() {
+                        out.truncate(rollback);
+                        return Err(Error::data(format!(
+                            "sample {sample} (counted from 0): the temperature is not finite"
+                        )));
+                    }
+                    if !thermal.model.covers(t) {
+                        thermal.outside += 1;
+                    }
+                    if thermal.last.as_ref().is_none_or(|(last, _, _)| *last != t) {
+                        let model = thermal.model.model_at(t);
+                        match model.inverse_matrix() {
+                            Ok(inverse) => thermal.last = Some((t, model, inverse)),
+                            Err(error) => {
+                                out.truncate(rollback);
+                                if let Some(thermal) = self.thermal.as_mut() {
+                                    thermal.outside = outside_before;
+                                }
+                                return Err(Error::data(format!(
+                                    "sample {sample} (counted from 0): at {t} °C: {error}"
+                                )));
+                            }
+                        }
+                    }
+                    match &thermal.last {
+                        Some((_, model, inverse)) => model.compensate_with_inverse(inverse, u),
+                        None => Err(Error::data("no thermal model")),
+                    }
+                }
+            };
+            let a = match compensated {
                 Ok(a) if a.iter().all(|v| v.is_finite()) => a,
                 Ok(_) => {
                     out.truncate(rollback);

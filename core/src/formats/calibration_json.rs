@@ -1,5 +1,24 @@
 //! The calibration JSON: a documented, stable schema that reads back bit for bit.
 //!
+//! # Schema, version 3
+//!
+//! Version 3 adds the thermal model (issue 19); a calibration without one is still written as
+//! version 2, and versions 1 and 2 still read:
+//!
+//! ```json
+//!   "thermal": {
+//!     "reference_c": 25,               // T_ref: every polynomial is in T − T_ref (°C)
+//!     "range_c": [-40, 85],            // the plateaus' temperatures: where the polynomials are evidence
+//!     "temperatures_c": [-40, -10, 25, 55, 85],
+//!     "model": "linear",
+//!     "degrees": {"bias": 2, "scale factors": 2, "cross-couplings": 0, "second-order terms": 0},
+//!     "channels": [{"terms": [{"parameter": "U0x", "degree": 0, "value": 2.44, "u": 1e-5}, ...],
+//!                   "covariance": [[...], ...], "chi2": 40.1, "dof": 66}, ...],  // x, y, z
+//!     "weighted": true, "adequate": true,
+//!     "selection": ["bias raised to degree 1: F = ... against ... at 99.9 %", ...]
+//!   }
+//! ```
+//!
 //! # Schema, version 2
 //!
 //! Version 2 adds the uncertainty budget (issue 9; GUM, JCGM 100) and the certificate's data; every
@@ -77,6 +96,7 @@
 use crate::error::{Error, Result};
 use crate::formats::plan_toml::PlanDocument;
 use crate::model::SensorModel;
+use crate::solve::thermal::{ChannelThermal, GROUPS, MAX_DEGREE, ThermalModel, group_of};
 use crate::solve::{
     Calibration, Exclusion, ExclusionReason, FitSummary, Method, ModelKind, ModelSelection,
     SelectionCriterion, Uncertainty, UncertaintyBasis,
@@ -88,8 +108,10 @@ use std::collections::BTreeMap;
 
 /// Value of the `"format"` member.
 pub const FORMAT_NAME: &str = "accelcal-calibration";
-/// The schema version this module writes.
+/// The schema version this module writes for a calibration without a thermal model.
 pub const FORMAT_VERSION: u64 = 2;
+/// The version written when the calibration carries a thermal model, the newest read.
+pub const THERMAL_VERSION: u64 = 3;
 /// The oldest version it reads.
 pub const OLDEST_VERSION: u64 = 1;
 
@@ -250,6 +272,165 @@ pub struct CalibrationDocument {
     pub plateaus: Option<Vec<PlateauDocument>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub source_sha256: Option<String>,
+    /// The thermal model (version 3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thermal: Option<ThermalDocument>,
+}
+
+/// `"thermal"`: each parameter group as a polynomial in `T − T_ref` ([`crate::solve::thermal`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThermalDocument {
+    pub reference_c: f64,
+    pub range_c: [f64; 2],
+    pub temperatures_c: Vec<f64>,
+    pub model: String,
+    /// Each group's degree, by the group's name.
+    pub degrees: BTreeMap<String, usize>,
+    /// Channels x, y, z.
+    pub channels: Vec<ThermalChannelDocument>,
+    pub weighted: bool,
+    pub adequate: bool,
+    pub selection: Vec<String>,
+}
+
+/// One channel of `"thermal"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThermalChannelDocument {
+    pub terms: Vec<ThermalTermDocument>,
+    /// Covariance of the terms' values (k = 1), in the terms' order.
+    pub covariance: Vec<Vec<f64>>,
+    pub chi2: f64,
+    pub dof: usize,
+}
+
+/// One coefficient: of parameter `parameter` (lsq's names), the coefficient of `(T − T_ref)^degree`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThermalTermDocument {
+    pub parameter: String,
+    pub degree: usize,
+    pub value: f64,
+    /// Standard uncertainty (k = 1).
+    pub u: f64,
+}
+
+impl ThermalDocument {
+    pub fn from_model(thermal: &ThermalModel) -> ThermalDocument {
+        let channels = thermal
+            .channels
+            .iter()
+            .enumerate()
+            .map(|(channel, fit)| {
+                let names = crate::solve::lsq::channel_parameter_names(channel, thermal.model);
+                ThermalChannelDocument {
+                    terms: fit
+                        .terms
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &(regressor, degree))| ThermalTermDocument {
+                            parameter: names.get(regressor).cloned().unwrap_or_default(),
+                            degree,
+                            value: fit.values[k],
+                            u: fit.covariance[k][k].max(0.0).sqrt(),
+                        })
+                        .collect(),
+                    covariance: fit.covariance.clone(),
+                    chi2: fit.chi2,
+                    dof: fit.dof,
+                }
+            })
+            .collect();
+        ThermalDocument {
+            reference_c: thermal.reference_c,
+            range_c: [thermal.range_c.0, thermal.range_c.1],
+            temperatures_c: thermal.temperatures_c.clone(),
+            model: thermal.model.name().to_string(),
+            degrees: GROUPS.iter().zip(thermal.degrees).map(|(g, d)| (g.to_string(), d)).collect(),
+            channels,
+            weighted: thermal.weighted,
+            adequate: thermal.adequate,
+            selection: thermal.selection.clone(),
+        }
+    }
+
+    /// The thermal model, checked: finite numbers, degrees within 0..3, each channel's terms those
+    /// its degrees give, in order, and a square covariance.
+    pub fn to_model(&self) -> Result<ThermalModel> {
+        let bad = |what: &str| Error::invalid("thermal", what.to_string());
+        let model = match self.model.as_str() {
+            "linear" => ModelKind::Linear,
+            "quadratic" => ModelKind::Quadratic,
+            other => return Err(bad(&format!("model \"{other}\" is not linear or quadratic"))),
+        };
+        let mut degrees = [0; 4];
+        for (slot, group) in degrees.iter_mut().zip(GROUPS) {
+            *slot = *self.degrees.get(group).ok_or_else(|| bad(&format!("degrees lacks \"{group}\"")))?;
+            if *slot > MAX_DEGREE {
+                return Err(bad(&format!("the degree of the {group} is above {MAX_DEGREE}")));
+            }
+        }
+        if self.degrees.len() != GROUPS.len() {
+            return Err(bad(
+                "degrees names a group that is not bias, scale factors, cross-couplings or second-order terms",
+            ));
+        }
+        let numbers = [self.reference_c, self.range_c[0], self.range_c[1]];
+        if !numbers.iter().chain(&self.temperatures_c).all(|v| v.is_finite())
+            || self.range_c[0] > self.range_c[1]
+        {
+            return Err(bad("a temperature is not finite, or the range is reversed"));
+        }
+        if self.channels.len() != 3 {
+            return Err(bad("needs three channels"));
+        }
+        let mut channels = Vec::with_capacity(3);
+        for (channel, document) in self.channels.iter().enumerate() {
+            let names = crate::solve::lsq::channel_parameter_names(channel, model);
+            let expected: Vec<(usize, usize)> = (0..names.len())
+                .flat_map(|r| (0..=degrees[group_of(r, channel)]).map(move |d| (r, d)))
+                .collect();
+            let terms: Vec<(usize, usize)> = document
+                .terms
+                .iter()
+                .map(|t| (names.iter().position(|n| *n == t.parameter).unwrap_or(usize::MAX), t.degree))
+                .collect();
+            let n = expected.len();
+            let finite = document.terms.iter().all(|t| t.value.is_finite() && t.u.is_finite())
+                && document.covariance.iter().flatten().all(|v| v.is_finite())
+                && document.chi2.is_finite();
+            if terms != expected
+                || document.covariance.len() != n
+                || document.covariance.iter().any(|r| r.len() != n)
+                || !finite
+            {
+                return Err(bad(&format!(
+                    "channel {} does not hold the terms its degrees give, with finite values and a {n}×{n} covariance",
+                    ["x", "y", "z"][channel]
+                )));
+            }
+            channels.push(ChannelThermal {
+                terms,
+                values: document.terms.iter().map(|t| t.value).collect(),
+                covariance: document.covariance.clone(),
+                chi2: document.chi2,
+                dof: document.dof,
+            });
+        }
+        let [x, y, z]: [ChannelThermal; 3] = channels.try_into().map_err(|_| bad("needs three channels"))?;
+        Ok(ThermalModel {
+            reference_c: self.reference_c,
+            range_c: (self.range_c[0], self.range_c[1]),
+            temperatures_c: self.temperatures_c.clone(),
+            model,
+            degrees,
+            channels: [x, y, z],
+            weighted: self.weighted,
+            adequate: self.adequate,
+            selection: self.selection.clone(),
+        })
+    }
 }
 
 /// `"plan_choice"`: a recognised plan's name and the reason.
@@ -338,6 +519,8 @@ pub struct CalibrationExtras {
     pub source_sha256: Option<String>,
     /// The plan choice and the sources of a joint fit.
     pub provenance: Provenance,
+    /// The thermal model, when the calibration has one (version 3).
+    pub thermal: Option<ThermalModel>,
 }
 
 /// Only the members that say what the file is, read before anything else.
@@ -413,6 +596,7 @@ impl CalibrationDocument {
             meta: None,
             plateaus: None,
             source_sha256: None,
+            thermal: None,
         }
     }
 
@@ -487,6 +671,10 @@ impl CalibrationDocument {
             );
         }
         document.source_sha256 = extras.source_sha256.clone();
+        if let Some(thermal) = &extras.thermal {
+            document.version = THERMAL_VERSION;
+            document.thermal = Some(ThermalDocument::from_model(thermal));
+        }
         document
     }
 
@@ -496,6 +684,7 @@ impl CalibrationDocument {
             meta: self.meta.clone().unwrap_or_default(),
             source_sha256: self.source_sha256.clone(),
             provenance: Provenance { plan_choice: self.plan_choice.clone(), sources: self.sources.clone() },
+            thermal: self.thermal.as_ref().map(ThermalDocument::to_model).transpose()?,
             ..CalibrationExtras::default()
         };
         if let Some(hash) = &extras.source_sha256
@@ -786,10 +975,10 @@ fn check_header(format: Option<&serde_json::Value>, version: Option<&serde_json:
         }
     }
     match version.and_then(|v| v.as_u64()) {
-        Some(v) if (OLDEST_VERSION..=FORMAT_VERSION).contains(&v) => Ok(()),
+        Some(v) if (OLDEST_VERSION..=THERMAL_VERSION).contains(&v) => Ok(()),
         Some(other) => Err(Error::Format(format!(
             "unsupported calibration version {other}; this build reads versions {OLDEST_VERSION} to \
-             {FORMAT_VERSION}"
+             {THERMAL_VERSION}"
         ))),
         None => Err(Error::Format(format!(
             "the calibration has no integer \"version\" (expected {FORMAT_VERSION})"
@@ -978,7 +1167,7 @@ mod tests {
         use serde_json::json;
         check(|v| v["format"] = json!("imucal"), "\"format\" is \"imucal\"");
         check(|v| v.as_object_mut().unwrap().clear(), "no \"format\"");
-        check(|v| v["version"] = json!(3), "unsupported calibration version 3");
+        check(|v| v["version"] = json!(4), "unsupported calibration version 4");
         check(|v| v["covariance"] = json!([[1.0]]), "invalid covariance");
         check(|v| v["source_sha256"] = json!("abc"), "64 hexadecimal");
         check(|v| v["method"] = json!("magic"), "invalid method");
