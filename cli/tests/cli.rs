@@ -947,4 +947,39 @@ fn thermal_calibration_and_compensation() {
         &[],
         &[],
     );
+    // The calibration's thermal model as a simulated sensor, one temperature per position: the
+    // log's temperature_c column is averaged per detected plateau.
+    let steps = [15.0, 20.0, 25.0, 30.0, 35.0, 40.0];
+    let simulate = [
+        "simulate",
+        "--plan",
+        "tumble6",
+        "--thermal-sensor",
+        "cal.json",
+        "--temperature-steps",
+        "15,20,25,30,35,40",
+        "--rate",
+        "200",
+        "-o",
+        "sim.csv",
+        "-q",
+    ];
+    check(&dir, &simulate, 0, &[], &[]);
+    assert!(read(&dir, "sim.csv").starts_with("t,ux,uy,uz,temperature_c\n"));
+    check(&dir, &["detect", "sim.csv", "--plan", "tumble6", "-o", "plateaus.csv", "-q"], 0, &[], &[]);
+    let table =
+        accelcal::formats::plateau_csv::read_plateau_csv(read(&dir, "plateaus.csv").as_bytes(), &plan)
+            .unwrap();
+    assert_eq!(table.len(), 6);
+    for plateau in &table {
+        let t = plateau.temperature_c.unwrap();
+        assert!((t - steps[plateau.position]).abs() < 1e-9, "position {}: {t} °C", plateau.position);
+    }
+    check(
+        &dir,
+        &["simulate", "--plan", "tumble6", "--thermal-sensor", "cal.json", "-o", "x.csv"],
+        1,
+        &[],
+        &["--temperature-steps"],
+    );
 }

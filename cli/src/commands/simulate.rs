@@ -1,14 +1,15 @@
 //! `accelcal simulate`: a seeded virtual sensor run through a plan into a raw log, streamed to a file.
 
 use crate::checks::{each_given, non_negative, number, positive, with_flags};
-use crate::failure::{CliResult, Failure};
-use crate::input::{PlanArgs, load_calibration};
+use crate::failure::{CliResult, Failure, InFile};
+use crate::input::{PlanArgs, load_calibration, read_text};
 use crate::output::{note, write_file};
 use crate::progress::count_bar;
+use accelcal::formats::calibration_json::read_calibration_record;
 use accelcal::formats::truth_json::write_truth_json;
 use accelcal::raw::SampleBlock;
 use accelcal::simulate::handheld::{Handheld, HandheldConfig};
-use accelcal::simulate::{Simulation, SimulationConfig, Truth, csv};
+use accelcal::simulate::{Simulation, SimulationConfig, TemperatureProfile, ThermalSimulation, Truth, csv};
 use std::fs::File;
 use std::io::Write;
 use std::path::PathBuf;
@@ -58,15 +59,69 @@ pub struct Args {
     /// Write no time column.
     #[arg(long)]
     pub no_time: bool,
+    /// Simulate the thermal model of this calibration (made with `calibrate --thermal`): every
+    /// parameter follows its polynomial in temperature, and a temperature_c column is written. Needs
+    /// --temperature-steps or --temperature-ramp.
+    #[arg(long, value_name = "CAL.json")]
+    pub thermal_sensor: Option<PathBuf>,
+    /// One temperature (°C) per position of the plan, comma separated (the last holds for the rest).
+    #[arg(long, value_name = "T1,T2,...", allow_hyphen_values = true)]
+    pub temperature_steps: Option<String>,
+    /// A linear temperature ramp over the whole log (°C).
+    #[arg(long, value_name = "FROM,TO", allow_hyphen_values = true)]
+    pub temperature_ramp: Option<String>,
     /// No notes or progress on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
 }
 
+/// The thermal sensor and temperature profile of `--thermal-sensor` and `--temperature-steps` or
+/// `--temperature-ramp`.
+fn thermal_simulation(args: &Args) -> CliResult<Option<ThermalSimulation>> {
+    let numbers = |flag: &str, text: &str| -> CliResult<Vec<f64>> {
+        text.split(',')
+            .map(|part| {
+                part.trim().parse::<f64>().ok().filter(|t| t.is_finite()).ok_or_else(|| {
+                    Failure::input(format!("invalid {flag}: {part:?} is not a temperature in °C"))
+                })
+            })
+            .collect()
+    };
+    let profile = match (&args.temperature_steps, &args.temperature_ramp) {
+        (Some(_), Some(_)) => {
+            return Err(Failure::input("give --temperature-steps or --temperature-ramp, not both"));
+        }
+        (Some(text), None) => Some(TemperatureProfile::Steps(numbers("--temperature-steps", text)?)),
+        (None, Some(text)) => match numbers("--temperature-ramp", text)?.as_slice() {
+            &[from_c, to_c] => Some(TemperatureProfile::Ramp { from_c, to_c }),
+            _ => return Err(Failure::input("invalid --temperature-ramp: give FROM,TO in °C")),
+        },
+        (None, None) => None,
+    };
+    let Some(path) = &args.thermal_sensor else {
+        if profile.is_some() {
+            return Err(Failure::input("--temperature-steps and --temperature-ramp need --thermal-sensor"));
+        }
+        return Ok(None);
+    };
+    let Some(profile) = profile else {
+        return Err(Failure::input("--thermal-sensor needs --temperature-steps or --temperature-ramp"));
+    };
+    let text = read_text(path)?;
+    let (_, extras) = read_calibration_record(&text).in_file(path)?;
+    let sensor = extras.thermal.ok_or_else(|| {
+        Failure::input(format!(
+            "{}: has no thermal model (make one with calibrate --thermal)",
+            path.display()
+        ))
+    })?;
+    Ok(Some(ThermalSimulation { sensor, profile }))
+}
+
 /// A centrifuge or tumble campaign, or a hand-held session for a free plan.
 enum Source {
-    Campaign(Simulation),
-    Handheld(Handheld),
+    Campaign(Box<Simulation>),
+    Handheld(Box<Handheld>),
 }
 
 impl Source {
@@ -135,6 +190,12 @@ pub fn run(args: &Args) -> CliResult {
     if args.linear {
         config.model.second_order = None;
     }
+    config.thermal = thermal_simulation(args)?;
+    if config.thermal.is_some() && plan.is_free() {
+        return Err(Failure::input(
+            "--thermal-sensor applies to centrifuge and tumble campaigns, not to a free plan",
+        ));
+    }
     if let Some(rate) = args.rate {
         config.rate_hz = rate;
     }
@@ -171,21 +232,23 @@ pub fn run(args: &Args) -> CliResult {
             time_column: config.time_column,
             ..HandheldConfig::default()
         };
-        Source::Handheld(
+        Source::Handheld(Box::new(
             Handheld::new(&handheld).map_err(|error| with_flags(error, &SIMULATE_FLAGS, "simulate: "))?,
-        )
+        ))
     } else {
-        Source::Campaign(
+        Source::Campaign(Box::new(
             Simulation::new(&plan, &config)
                 .map_err(|error| with_flags(error, &SIMULATE_FLAGS, "simulate: "))?,
-        )
+        ))
     };
     let config = SimulationConfig { rate_hz: simulation.rate_hz(), ..config };
     let total = simulation.total_samples();
     let mut file = File::create(&args.output).map_err(|error| Failure::io(&args.output, "create", error))?;
     let bar = count_bar(total, args.quiet, "simulating");
     let mut out = Vec::with_capacity(BLOCK_SAMPLES * 48);
-    out.extend_from_slice(csv::header(config.time_column).as_bytes());
+    out.extend_from_slice(
+        csv::header_with_temperature(config.time_column, config.thermal.is_some()).as_bytes(),
+    );
     let mut block = SampleBlock::default();
     while simulation.fill_block(&mut block, BLOCK_SAMPLES) {
         csv::write_block(&mut out, &block, config.time_column);

@@ -14,12 +14,12 @@
 pub const FLICKER_COMPONENTS: usize = 16;
 
 use super::{
-    SimulationConfig, TrueSegment, Truth, check_model, check_noise, check_non_negative, check_rate,
-    fill_samples, new_block, phase_at,
+    SimulationConfig, TemperatureProfile, TrueSegment, Truth, check_model, check_noise, check_non_negative,
+    check_rate, fill_samples, new_block, phase_at,
 };
 use crate::plan::{Rig, element_radius};
 use crate::raw::SampleBlock;
-use crate::{Error, Plan, Result, Vec3};
+use crate::{Error, Plan, Result, SensorModel, Vec3};
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
@@ -82,6 +82,13 @@ pub struct Simulation {
     flicker: Vec<[f64; FLICKER_COMPONENTS]>,
     /// Noiseless output of the current hold, computed once per phase.
     hold_output: Option<(usize, Vec3)>,
+    /// The sensor at the current sample's temperature, and that temperature.
+    current_model: SensorModel,
+    current_temperature_c: Option<f64>,
+    /// The plan position each phase belongs to (a handling to the position it leads to).
+    phase_positions: Vec<usize>,
+    /// The temperatures of the samples made for the current block.
+    temperatures: Vec<f64>,
 }
 
 fn samples_for(seconds: f64, rate_hz: f64) -> u64 {
@@ -188,7 +195,28 @@ impl Simulation {
         if config.hold_s * config.rate_hz < 1.0 {
             return Err(Error::invalid("hold", "is shorter than one sample"));
         }
+        if let Some(thermal) = &config.thermal {
+            let temperatures: Vec<f64> = match &thermal.profile {
+                TemperatureProfile::Steps(steps) if steps.is_empty() => {
+                    return Err(Error::invalid("temperature steps", "give at least one temperature"));
+                }
+                TemperatureProfile::Steps(steps) => steps.clone(),
+                TemperatureProfile::Ramp { from_c, to_c } => vec![*from_c, *to_c],
+            };
+            for t in temperatures {
+                crate::limits::check_temperature("temperature", t)?;
+                check_model(&thermal.sensor.model_at(t))?;
+            }
+        }
         let phases = build_schedule(plan, config);
+        let mut phase_positions = vec![0; phases.len()];
+        let mut next = plan.positions.len().saturating_sub(1);
+        for (index, phase) in phases.iter().enumerate().rev() {
+            if let PhaseKind::Hold { position, .. } | PhaseKind::Ramp { position, .. } = phase.kind {
+                next = position;
+            }
+            phase_positions[index] = next;
+        }
         let total = phases.last().map_or(0, |p| p.start + p.len);
         let dt = 1.0 / config.rate_hz;
         let walk_scale = (dt / 3600.0).sqrt();
@@ -206,6 +234,26 @@ impl Simulation {
             filtered: [0.0; 3],
             flicker: vec![[0.0; FLICKER_COMPONENTS]; 3],
             hold_output: None,
+            current_model: config.model.clone(),
+            current_temperature_c: None,
+            phase_positions,
+            temperatures: Vec::new(),
+        })
+    }
+
+    /// The temperature (°C) at `sample` (in the current phase), when the simulation has a thermal
+    /// sensor.
+    fn temperature_at(&self, sample: u64) -> Option<f64> {
+        let thermal = self.config.thermal.as_ref()?;
+        Some(match &thermal.profile {
+            TemperatureProfile::Steps(steps) => {
+                let position = self.phase_positions.get(self.phase).copied().unwrap_or(0);
+                steps.get(position).or(steps.last()).copied().unwrap_or(f64::NAN)
+            }
+            TemperatureProfile::Ramp { from_c, to_c } => {
+                let s = sample as f64 / self.total.saturating_sub(1).max(1) as f64;
+                from_c + (to_c - from_c) * s
+            }
         })
     }
 
@@ -264,6 +312,8 @@ impl Simulation {
         let (first, count) = (self.cursor, (max_samples.max(1) as u64).min(self.remaining()) as usize);
         let time_rate = self.config.time_column.then_some(self.config.rate_hz);
         let filled = fill_samples(block, first, count, time_rate, |sample| self.next_sample(sample));
+        block.temperature_c.clear();
+        std::mem::swap(&mut block.temperature_c, &mut self.temperatures);
         self.cursor += count as u64;
         filled
     }
@@ -271,6 +321,15 @@ impl Simulation {
     /// The output at `sample`, the next one, with its noise and bias walk.
     fn next_sample(&mut self, sample: u64) -> Vec3 {
         self.phase = phase_at(self.phase, sample, |i| self.phases.get(i).map(|p| p.start + p.len));
+        if let Some(thermal) = &self.config.thermal {
+            let t = self.temperature_at(sample);
+            if t != self.current_temperature_c {
+                self.current_model = thermal.sensor.model_at(t.unwrap_or(thermal.sensor.reference_c));
+                self.current_temperature_c = t;
+                self.hold_output = None;
+            }
+            self.temperatures.push(t.unwrap_or(f64::NAN));
+        }
         let clean = self.clean_output(sample);
         [0, 1, 2].map(|channel| {
             self.bias_offset[channel] +=
@@ -299,9 +358,9 @@ impl Simulation {
     fn clean_output(&mut self, sample: u64) -> Vec3 {
         let phase_index = self.phase;
         let Some(phase) = self.phases.get(phase_index) else {
-            return self.config.model.bias;
+            return self.current_model.bias;
         };
-        let model = &self.config.model;
+        let model = &self.current_model;
         match &phase.kind {
             PhaseKind::Hold { position, set_g, .. } => {
                 if let Some((cached, value)) = self.hold_output

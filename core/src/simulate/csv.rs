@@ -16,6 +16,16 @@ pub fn header(time_column: bool) -> &'static str {
     if time_column { "t,ux,uy,uz\n" } else { "ux,uy,uz\n" }
 }
 
+/// The header line, with a `temperature_c` column last when the log carries temperatures.
+pub fn header_with_temperature(time_column: bool, temperature: bool) -> String {
+    let mut text = header(time_column).trim_end().to_string();
+    if temperature {
+        text.push_str(",temperature_c");
+    }
+    text.push('\n');
+    text
+}
+
 /// Appends `value` with six decimals. Non-finite values are written as `nan`, `inf` or `-inf`.
 pub fn push_fixed(out: &mut Vec<u8>, value: f64) {
     if !value.is_finite() || value.abs() >= FIXED_LIMIT {
@@ -71,6 +81,10 @@ pub fn write_block(out: &mut Vec<u8>, block: &SampleBlock, time_column: bool) {
         push_fixed(out, block.channels[1][i]);
         out.push(b',');
         push_fixed(out, block.channels[2][i]);
+        if block.temperature_c.len() == block.len() {
+            out.push(b',');
+            push_fixed(out, block.temperature_c[i]);
+        }
         out.push(b'\n');
     }
 }

@@ -64,6 +64,27 @@ pub struct SimulationConfig {
     pub seed: u64,
     /// Write a time column.
     pub time_column: bool,
+    /// A sensor that follows temperature, and the temperature the log runs through; it replaces
+    /// `model` and writes a temperature column.
+    pub thermal: Option<ThermalSimulation>,
+}
+
+/// The temperature of a simulated log.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TemperatureProfile {
+    /// One temperature (°C) per position of the plan, in its order (the last one holds for any
+    /// further positions); the handling before a position is at its temperature.
+    Steps(Vec<f64>),
+    /// From `from_c` at the first sample to `to_c` at the last, linearly.
+    Ramp { from_c: f64, to_c: f64 },
+}
+
+/// A thermal sensor (each parameter group a polynomial in `T − T_ref`, as a calibration's thermal
+/// model states it) and the temperature profile it runs through.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThermalSimulation {
+    pub sensor: crate::solve::thermal::ThermalModel,
+    pub profile: TemperatureProfile,
 }
 
 /// The default simulated sensor: Zhang et al. (2022), Table 2, with the paper's second-order
@@ -92,6 +113,7 @@ impl Default for SimulationConfig {
             tangential: true,
             seed: 1,
             time_column: true,
+            thermal: None,
         }
     }
 }
