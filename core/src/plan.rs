@@ -127,6 +127,9 @@ pub struct RigUncertainty {
     pub alignment_deg: Option<f64>,
     /// Local gravity, relative.
     pub gravity_rel: Option<f64>,
+    /// The temperature sensor's standard uncertainty (K), each plateau's reading on its own: the
+    /// thermal model ([`crate::solve::thermal`]) adds `(∂U/∂T·u)²` to each plateau's variance.
+    pub temperature_k: Option<f64>,
 }
 
 impl RigUncertainty {
@@ -167,6 +170,14 @@ impl RigUncertainty {
                     ));
                 }
             }
+        }
+        if let Some(u) = self.temperature_k
+            && !(u.is_finite() && (0.0..=10.0).contains(&u))
+        {
+            return Err(Error::invalid(
+                "rig.uncertainty.temperature_k",
+                format!("must be a finite standard uncertainty from 0 to 10 K, got {u}"),
+            ));
         }
         if self.alignment_deg.is_some_and(|a| a > 10.0) {
             return Err(Error::invalid(

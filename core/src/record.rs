@@ -289,7 +289,13 @@ pub fn calibrate(data: &[DataSet], options: &RecordOptions) -> Result<Calibratio
             })
             .map(|(_, p)| p.clone())
             .collect();
-        let thermal = crate::solve::thermal::fit(&plan, &used, thermal)?;
+        // The temperature sensor's uncertainty from the plan when the options do not state one.
+        let stated = plan.rig_uncertainty.as_ref().and_then(|u| u.temperature_k);
+        let thermal = crate::solve::thermal::ThermalOptions {
+            temperature_k: thermal.temperature_k.or(stated),
+            ..thermal.clone()
+        };
+        let thermal = crate::solve::thermal::fit(&plan, &used, &thermal)?;
         calibration.warnings.push(format!(
             "thermal model over {} to {} °C (T_ref {} °C): the bias, matrix and uncertainties above are one \
              model over all temperatures; compensation follows each sample's temperature through the thermal model",

@@ -22,6 +22,7 @@ pub fn issue_tolerances() -> RigUncertainty {
         rate_rel: Some(5e-5),
         alignment_deg: Some(0.05),
         gravity_rel: Some(1e-5),
+        temperature_k: None,
     }
 }
 

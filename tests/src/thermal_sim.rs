@@ -10,6 +10,9 @@ use crate::rig_sim::{PlateauNoise, noisy_plateau_table, table2_sensor};
 use accelcal::plan::{Plan, centrifuge12, tumble6};
 use accelcal::solve::joint::Source;
 use accelcal::{Plateau, Vec3};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64;
 
 /// A sensor whose every parameter is `p(T) = p₀ + Σ_d p_d·(T − T_ref)^d`.
 #[derive(Debug, Clone, PartialEq)]
@@ -93,6 +96,25 @@ impl ThermalSensor {
     }
 }
 
+/// As [`plateaus_at`], each plateau's recorded temperature off the true one by a normal error of
+/// `u_k` (a temperature sensor's standard uncertainty), drawn per plateau from `seed`.
+pub fn plateaus_read_at(
+    plan: &Plan,
+    sensor: &ThermalSensor,
+    temperature_c: f64,
+    noise: &PlateauNoise,
+    u_k: f64,
+    seed: u64,
+) -> Vec<Plateau> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut plateaus = plateaus_at(plan, sensor, temperature_c, noise);
+    for plateau in &mut plateaus {
+        let z: f64 = StandardNormal.sample(&mut rng);
+        plateau.temperature_c = Some(temperature_c + u_k * z);
+    }
+    plateaus
+}
+
 /// One file of a campaign: its plan and its noisy plateaus at `temperature_c`, each carrying it.
 pub fn plateaus_at(
     plan: &Plan,
@@ -111,16 +133,21 @@ pub fn plateaus_at(
 /// The campaign: tumble6 in a chamber at −40, −10, 25, 55 and 85 °C and a centrifuge12 run
 /// at 25 °C, as six files; 2 mV of noise, 1500 samples a plateau.
 pub fn chamber_campaign(sensor: &ThermalSensor, seed: u64) -> Vec<Source> {
+    chamber_campaign_read(sensor, seed, 0.0)
+}
+
+/// [`chamber_campaign`] with each plateau's temperature read with a standard uncertainty of `u_k`.
+pub fn chamber_campaign_read(sensor: &ThermalSensor, seed: u64, u_k: f64) -> Vec<Source> {
     let mut sources = Vec::new();
     for (k, &t) in [-40.0, -10.0, 25.0, 55.0, 85.0].iter().enumerate() {
         let noise = PlateauNoise { std: [2e-3; 3], count: 1500, seed: seed * 16 + k as u64 };
         let plan = tumble6();
-        let plateaus = plateaus_at(&plan, sensor, t, &noise);
+        let plateaus = plateaus_read_at(&plan, sensor, t, &noise, u_k, seed * 16 + 8 + k as u64);
         sources.push(Source { name: format!("tumble_{t}C.csv"), plan, plateaus });
     }
     let noise = PlateauNoise { std: [2e-3; 3], count: 1500, seed: seed * 16 + 7 };
     let plan = centrifuge12();
-    let plateaus = plateaus_at(&plan, sensor, 25.0, &noise);
+    let plateaus = plateaus_read_at(&plan, sensor, 25.0, &noise, u_k, seed * 16 + 15);
     sources.push(Source { name: "centrifuge_25C.csv".into(), plan, plateaus });
     sources
 }

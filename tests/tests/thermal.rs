@@ -153,3 +153,51 @@ fn the_record_keeps_the_thermal_model() {
     let error = calibrate(&bare, &options).unwrap_err().to_string();
     assert!(error.contains("has no temperature"), "{error}");
 }
+
+/// A temperature sensor read with 0.5 K of standard uncertainty per plateau: stated as
+/// `temperature_k`, its effect joins each plateau's variance, the model passes its χ² test and the
+/// ±2u intervals cover the truth in 92–98.5 %; left out, the χ² test fails (the misfit is then only
+/// absorbed by the Birge ratio). A first-order (effective variance) treatment: at several kelvin the
+/// errors in the regressors bias the slopes (errors-in-variables attenuation), which it does not
+/// correct.
+#[test]
+fn the_temperature_sensors_uncertainty_is_counted() {
+    use accelcal_tests::thermal_sim::chamber_campaign_read;
+    let sensor = ThermalSensor::quadratic();
+    let runs = 100;
+    let study = |temperature_k: Option<f64>| {
+        let (mut covered, mut total, mut adequate) = (0usize, 0usize, 0usize);
+        for seed in 0..runs {
+            let (plan, plateaus, _) = joint::merge(&chamber_campaign_read(&sensor, 500 + seed, 0.5)).unwrap();
+            let options = ThermalOptions {
+                temperature_k,
+                degrees: Some(sensor.degrees()),
+                ..ThermalOptions::default()
+            };
+            let model = thermal::fit(&plan, &plateaus, &options).unwrap();
+            adequate += usize::from(model.adequate);
+            for channel in 0..3 {
+                for (regressor, degree) in model.channels[channel].terms.clone() {
+                    if degree > 0 {
+                        let (value, u) = model.coefficient(channel, regressor, degree).unwrap();
+                        covered += usize::from(
+                            (value - sensor.coefficient(channel, regressor, degree)).abs() <= 2.0 * u,
+                        );
+                        total += 1;
+                    }
+                }
+            }
+        }
+        (covered as f64 / total as f64, adequate)
+    };
+    let ((stated, stated_adequate), (unstated, unstated_adequate)) = (study(Some(0.5)), study(None));
+    println!(
+        "0.5 K temperature sensor: stated: coverage {:.1} %, χ² passes in {stated_adequate} of {runs}; \
+         not stated: coverage {:.1} %, χ² passes in {unstated_adequate} of {runs}",
+        100.0 * stated,
+        100.0 * unstated
+    );
+    assert!((0.92..=0.985).contains(&stated), "{stated}");
+    assert!(stated_adequate >= 90, "{stated_adequate} of {runs}");
+    assert!(unstated_adequate <= 10, "{unstated_adequate} of {runs}");
+}

@@ -132,6 +132,7 @@ impl PlanJs {
                 rate_rel: u.rate_rel,
                 alignment_deg: u.alignment_deg,
                 gravity_rel: u.gravity_rel,
+                temperature_k: None,
             }),
         };
         plan.validate()?;
@@ -606,6 +607,7 @@ mod tests {
             rate_rel: Some(5e-5),
             alignment_deg: Some(0.05),
             gravity_rel: Some(1e-5),
+            temperature_k: None,
         });
         assert_eq!(PlanJs::from(&plan).to_core().unwrap(), plan);
         let mut js = PlanJs::from(&plan);

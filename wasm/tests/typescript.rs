@@ -272,6 +272,7 @@ fn solution() -> (accelcal::Plan, Vec<accelcal::Plateau>, accelcal::solve::Solut
         rate_rel: Some(stated),
         alignment_deg: Some(stated),
         gravity_rel: Some(stated),
+        temperature_k: None,
     });
     let noise = PlateauNoise { std: [1e-3; 3], count: 200, seed: 3 };
     let mut plateaus =

@@ -240,6 +240,7 @@ pub fn record_of(args: &Args, data: &[DataSet]) -> CliResult<CalibrationRecord> 
             _ => ModelKind::Linear,
         },
         degrees: None,
+        temperature_k: None,
     });
     record::calibrate(data, &RecordOptions { solve, meta, thermal }).map_err(|error| match data {
         [one] => Failure::input(format!("{}: {error}", one.name)),

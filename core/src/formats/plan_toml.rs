@@ -30,6 +30,7 @@
 //! rate_rel = 5e-5              # angular rate, relative, one systematic value for the campaign
 //! alignment_deg = 0.05         # mounting, each position on its own, about each of the three axes
 //! gravity_rel = 1e-5           # local g, relative
+//! temperature_k = 0.5          # the temperature sensor (K), for the thermal model
 //! ```
 //!
 //! A gravity-field rig takes only `alignment_deg` and `gravity_rel`.
@@ -116,6 +117,8 @@ pub struct RigUncertaintyDocument {
     pub alignment_deg: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity_rel: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_k: Option<f64>,
 }
 
 impl RigUncertaintyDocument {
@@ -126,6 +129,7 @@ impl RigUncertaintyDocument {
             rate_rel: u.rate_rel,
             alignment_deg: u.alignment_deg,
             gravity_rel: u.gravity_rel,
+            temperature_k: u.temperature_k,
         }
     }
 
@@ -136,6 +140,7 @@ impl RigUncertaintyDocument {
             rate_rel: self.rate_rel,
             alignment_deg: self.alignment_deg,
             gravity_rel: self.gravity_rel,
+            temperature_k: self.temperature_k,
         }
     }
 }
@@ -330,6 +335,7 @@ const PLAN_FILE_HELP: &str = "\
 #   rate_rel = 5e-5              # angular rate, relative, one systematic value for the campaign
 #   alignment_deg = 0.05         # mounting, each position on its own, about each of the three axes
 #   gravity_rel = 1e-5           # local g, relative
+#   temperature_k = 0.5          # the temperature sensor (K), per plateau: the thermal model (--thermal)
 # A gravity_field rig takes only alignment_deg and gravity_rel. Without the table the uncertainties are
 # type A only: the rig's uncertainties are not stated.
 
@@ -486,13 +492,16 @@ mod tests {
             rate_rel: Some(5e-5),
             alignment_deg: Some(0.05),
             gravity_rel: None,
+            temperature_k: None,
         });
         let text = write_plan_toml(&plan);
         assert!(text.contains("[rig.uncertainty]"), "{text}");
         assert!(!text.lines().any(|l| l.starts_with("gravity_rel")), "{text}");
         assert_eq!(read_plan_toml(&text).unwrap(), plan);
         // The help documents every key.
-        for key in ["radius_m", "element_positions_m", "rate_rel", "alignment_deg", "gravity_rel"] {
+        for key in
+            ["radius_m", "element_positions_m", "rate_rel", "alignment_deg", "gravity_rel", "temperature_k"]
+        {
             assert!(PLAN_FILE_HELP.contains(&format!("#   {key} = ")), "{key}");
         }
         let base = write_plan_toml(&preset("centrifuge12").unwrap());
@@ -503,6 +512,9 @@ mod tests {
         check(&with("radius_m = -0.001"), Err("rig.uncertainty.radius_m"));
         check(&with("alignment_deg = 20.0"), Err("linearisation"));
         assert!(read_plan_toml(&with("gravity_rel = 1e-5")).unwrap().rig_uncertainty.is_some());
+        let stated = read_plan_toml(&with("temperature_k = 0.5")).unwrap().rig_uncertainty.unwrap();
+        assert_eq!(stated.temperature_k, Some(0.5));
+        check(&with("temperature_k = -1.0"), Err("rig.uncertainty.temperature_k"));
         let tumble = write_plan_toml(&preset("tumble6").unwrap());
         let tumble_with = |table: &str| {
             tumble.replacen("\n[[positions]]", &format!("\n[rig.uncertainty]\n{table}\n[[positions]]"), 1)

@@ -42,11 +42,17 @@ pub struct ThermalOptions {
     pub model: ModelKind,
     /// Each group's degree, when given; `None` chooses them from the data.
     pub degrees: Option<[usize; 4]>,
+    /// The temperature sensor's standard uncertainty (K), each plateau's reading on its own (the
+    /// plan's `[rig.uncertainty] temperature_k`): a first fit gives `∂U/∂T` at every plateau, and
+    /// `(∂U/∂T·u)²` joins each plateau's variance before the degrees are chosen again and the model
+    /// refitted, so that the χ² test and the covariance count it once (as a per-position
+    /// misalignment is counted).
+    pub temperature_k: Option<f64>,
 }
 
 impl Default for ThermalOptions {
     fn default() -> ThermalOptions {
-        ThermalOptions { reference_c: 25.0, model: ModelKind::Linear, degrees: None }
+        ThermalOptions { reference_c: 25.0, model: ModelKind::Linear, degrees: None, temperature_k: None }
     }
 }
 
@@ -210,6 +216,11 @@ pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Resul
     };
     let variances: Option<Vec<Vec3>> = plateaus.iter().map(usable).collect();
     let inputs: Vec<[Vec3; 3]> = plateaus.iter().map(|p| plan.plateau_inputs(p)).collect();
+    if let Some(u) = options.temperature_k
+        && !(u.is_finite() && (0.0..=10.0).contains(&u))
+    {
+        return Err(Error::invalid("temperature_k", format!("must be from 0 to 10 K, got {u}")));
+    }
     let data = Data {
         plateaus,
         inputs: &inputs,
@@ -218,6 +229,53 @@ pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Resul
         options,
     };
     let mut selection = Vec::new();
+    let degrees = select(&data, &distinct, most, &mut selection)?;
+    let Some(u) = options.temperature_k.filter(|u| *u > 0.0) else {
+        return finish(&data, degrees, &temperatures, distinct, selection);
+    };
+    let Some(variances) = &variances else {
+        return finish(&data, degrees, &temperatures, distinct, selection);
+    };
+    // The temperature sensor's uncertainty through the first fit's slope at each plateau.
+    let first = fit_channels(&data, &degrees)?;
+    let inflated: Vec<Vec3> = variances
+        .iter()
+        .enumerate()
+        .map(|(row, v)| {
+            let dt = temperatures[row] - options.reference_c;
+            [0, 1, 2].map(|c| {
+                let a = inputs[row][c];
+                let slope: f64 = first[c]
+                    .terms
+                    .iter()
+                    .zip(&first[c].values)
+                    .filter(|((_, d), _)| *d > 0)
+                    .map(|(&(r, d), value)| {
+                        let x = match r {
+                            0 => 1.0,
+                            1..=3 => a[r - 1],
+                            _ => a[c] * a[c],
+                        };
+                        value * x * d as f64 * dt.powi(d as i32 - 1)
+                    })
+                    .sum();
+                v[c] + (slope * u).powi(2)
+            })
+        })
+        .collect();
+    let data = Data { variances: Some(&inflated), ..data };
+    selection.clear();
+    let degrees = select(&data, &distinct, most, &mut selection)?;
+    selection.push(format!(
+        "each plateau's variance includes its slope in temperature times the temperature sensor's {} K",
+        crate::session::trimmed(u, 3)
+    ));
+    finish(&data, degrees, &temperatures, distinct, selection)
+}
+
+/// The degrees as given (checked against the data's temperatures) or chosen.
+fn select(data: &Data<'_>, distinct: &[f64], most: usize, selection: &mut Vec<String>) -> Result<[usize; 4]> {
+    let options = data.options;
     let degrees = match options.degrees {
         Some(degrees) => {
             for (group, &degree) in degrees.iter().enumerate() {
@@ -231,7 +289,7 @@ pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Resul
                     return Err(Error::data(format!(
                         "{} cannot determine a degree-{degree} polynomial of the {} in temperature: the data \
                          holds {}; calibrate at {} or more temperatures",
-                        temperature_list(&distinct),
+                        temperature_list(distinct),
                         GROUPS[group],
                         if distinct.len() == 1 {
                             "one temperature".to_string()
@@ -245,16 +303,28 @@ pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Resul
             selection.push(format!("degrees as given: {}", degree_list(&degrees, options.model)));
             degrees
         }
-        None => choose_degrees(&data, most, &mut selection)?,
+        None => choose_degrees(data, most, selection)?,
     };
     if most == 0 {
         selection.push(format!(
             "one temperature ({}): no temperature dependence can be determined, every group is degree 0",
-            temperature_list(&distinct)
+            temperature_list(distinct)
         ));
     }
-    let channels = fit_channels(&data, &degrees)?;
-    let weighted = variances.is_some();
+    Ok(degrees)
+}
+
+/// The final fit at `degrees`, with the χ² test.
+fn finish(
+    data: &Data<'_>,
+    degrees: [usize; 4],
+    temperatures: &[f64],
+    distinct: Vec<f64>,
+    mut selection: Vec<String>,
+) -> Result<ThermalModel> {
+    let options = data.options;
+    let channels = fit_channels(data, &degrees)?;
+    let weighted = data.variances.is_some();
     let mut adequate = true;
     let channels = channels.map(|mut channel| {
         if weighted && let Some(ratio) = birge_ratio(channel.chi2, channel.dof) {
