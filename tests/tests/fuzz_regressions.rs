@@ -139,3 +139,26 @@ fn a_sample_rate_of_the_smallest_normal_float_is_refused() {
     assert!(block.time_s.iter().all(|t| t.is_finite()));
     assert_eq!(block.time_s[49], 49_000.0);
 }
+
+#[test]
+fn plateau_means_near_the_top_of_the_float_range_give_a_finite_fit_or_a_refusal() {
+    // Found by the `plateau_csv` target: means of 1e300 beside means of about 1 made the residual RMS
+    // overflow (the squares of the residuals), under every method.
+    use accelcal::formats::plateau_csv::read_plateau_csv;
+    use accelcal::solve::{Method, ModelChoice, ModelKind, SolveOptions, calibrate};
+    let table = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/data/fuzz/plateau-means-near-1e300.csv"))
+        .unwrap();
+    let plan = accelcal::plan::centrifuge12();
+    let plateaus = read_plateau_csv(&table, &plan).unwrap();
+    let models =
+        [ModelChoice::Fixed(ModelKind::Linear), ModelChoice::Fixed(ModelKind::Quadratic), ModelChoice::Auto];
+    for method in Method::ALL {
+        for model in models {
+            let options = SolveOptions { method, model, ..SolveOptions::default() };
+            if let Ok(solution) = calibrate(&plan, &plateaus, &options) {
+                let rms = solution.calibration.fit.residual_rms;
+                assert!(rms.is_finite(), "{method} {model:?}: residual RMS {rms}");
+            }
+        }
+    }
+}

@@ -41,7 +41,7 @@ pub(crate) fn closed_form_solution(parts: ClosedForm<'_>, options: &SolveOptions
         .map(|e| e.plateau)
         .collect();
     let mut fit = FitSummary {
-        residual_rms: residual_rms(&residuals),
+        residual_rms: residual_rms(&residuals)?,
         chi2_dof: None,
         condition: if condition.is_finite() { condition } else { f64::MAX },
         plateaus: parts.used.len(),

@@ -829,7 +829,7 @@ fn fit(plan: &Plan, plateaus: &[Plateau], used: &[usize], options: &SolveOptions
     }
     let condition = sigma_max / sigma.min();
     let fit = FitSummary {
-        residual_rms: support::residual_rms(&residuals),
+        residual_rms: support::residual_rms(&residuals)?,
         chi2_dof: weighted.then(|| chi2 / dof as f64),
         condition: if condition.is_finite() { condition } else { f64::MAX },
         plateaus: intervals.len(),

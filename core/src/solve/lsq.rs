@@ -649,7 +649,7 @@ fn fit(
         }
     }
     let fit = FitSummary {
-        residual_rms: support::residual_rms(&residuals),
+        residual_rms: support::residual_rms(&residuals)?,
         chi2_dof: (weighted && dof > 0).then(|| chi2 / dof as f64),
         condition,
         plateaus: used.len(),

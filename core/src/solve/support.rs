@@ -262,13 +262,19 @@ pub(crate) fn residuals(
     out
 }
 
-/// RMS over all channels of the residuals.
-pub(crate) fn residual_rms(residuals: &[PlateauResidual]) -> f64 {
-    if residuals.is_empty() {
-        return 0.0;
+/// RMS over all channels of the residuals, scaled by the largest so that residuals near the top of
+/// the float range do not overflow their squares. An error when a residual itself overflowed.
+pub(crate) fn residual_rms(residuals: &[PlateauResidual]) -> Result<f64> {
+    let values = || residuals.iter().flat_map(|r| r.residual.iter().copied());
+    let largest = values().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if !largest.is_finite() {
+        return Err(Error::data("the residuals of the fit overflow (values too large for the model)"));
     }
-    let sum: f64 = residuals.iter().flat_map(|r| r.residual.iter()).map(|v| v * v).sum();
-    (sum / (3 * residuals.len()) as f64).sqrt()
+    if largest == 0.0 {
+        return Ok(0.0);
+    }
+    let sum: f64 = values().map(|v| (v / largest) * (v / largest)).sum();
+    Ok(largest * (sum / (3 * residuals.len()) as f64).sqrt())
 }
 
 /// `J·diag(var)·Jᵀ` for parameters linear in the plateau means; `jacobian[p][3·plateau + channel]`
