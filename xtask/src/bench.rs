@@ -1,51 +1,65 @@
-//! `cargo xtask bench [--size MB]`: throughput and peak memory on a large simulated campaign log.
+//! `cargo xtask bench [--size MB] [--pairs N]`: the whole pipeline against polars, in alternating pairs.
 //!
 //! 1. Simulates a centrifuge12 campaign once into `target/bench/campaign-<MB>mb.csv` (seeded, so the
-//!    file is the same every time; it is reused when present).
-//! 2. Parses it, and parses and detects plateaus, on one thread and on the rayon pool (the `campaign`
-//!    bench of the core crate, built with the bench profile), each run in its own process.
-//! 3. Runs `target/release/accelcal detect` and `calibrate` on it (the whole pipeline: read, detect,
-//!    assign, fit), on one thread (`RAYON_NUM_THREADS=1`) and on all.
-//! 4. Times `polars.read_csv` on the same file, on one thread (`POLARS_MAX_THREADS=1`) and on all, when
-//!    `python3` can import polars (it says so when it cannot), and prints the pipeline/polars ratios
-//!    next to the targets of issue 12.
-//! 5. Installs the Python package (`pip install ./python` into the venv of `cargo xtask test --only
-//!    python`) and times `accelcal.calibrate(path, plan="centrifuge12")` against `accelcal calibrate
-//!    --json` on the same file, run by run in turn (issue 17: at most 1.15×), and accelcal's ferraris
-//!    fit of imucal's labelled session as a DataFrame against imucal's own `FerrarisCalibration`.
+//!    file is the same every time; reused when present; 320 gives 338 MB).
+//! 2. The core's reader in process on one thread (the `campaign` bench of the core crate): parse, and
+//!    parse with detection, each in its own process; MB per CPU second is the native reader's figure.
+//! 3. Pairs, at least five (`--pairs`): `target/release/accelcal calibrate LOG --plan centrifuge12`
+//!    as a whole process, `polars.read_csv(LOG)` timed inside Python (after the import and a warm-up
+//!    read of a tiny CSV), and the Python package's `accelcal.calibrate(LOG, plan="centrifuge12")`
+//!    timed the same way, all on every core. The order turns round every pair, so that a machine
+//!    whose load changes treats each side alike. Each pair's ratio is polars' time over the CLI's;
+//!    the median and the range over the pairs are the figures to quote, never one run.
+//!    `--no-python-api` leaves the Python package out (no wheel built), for quick A/B runs.
+//! 4. The CLI's peak resident set on 2, 8 and 32 threads (it must stay at most 64 MiB).
+//!
+//! CPU time and peak RSS of a child process come from the kernel's accounting when it is reaped
+//! (`getrusage(RUSAGE_CHILDREN)` in a small `xtask rusage` process that runs only that child), so
+//! they count every thread and nothing is missed between polls. Inside Python, `time.process_time`
+//! and `ru_maxrss` give the same for the timed call and the process.
+//!
+//! The page's wasm reader is not measured here: no Node runner for it exists yet.
 //!
 //! `cargo xtask bench --batch` instead measures `accelcal batch` (issue 18): eight centrifuge12 logs of
 //! about 7 MB each against one `calibrate` of a single log of their total size (the same campaign at
 //! eight times the sample rate), best of three runs each, and prints the ratio of their MB/s (target
 //! ≥ 0.8: many small files cost no more per byte than one big one).
-//!
-//! Prints MB/s (10⁶ bytes per second of wall time) and the peak resident set of each step; for the
-//! in-process steps also MB per CPU second, which a busy machine disturbs less than wall time. Every
-//! figure is the best of a few runs, because the machine may be shared.
 
 use crate::Outcome;
 use crate::tools::{cargo, repo_root};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 const DEFAULT_MB: u64 = 320;
-/// Runs of each in-process measurement; the fastest is reported (the machine may be shared).
+const DEFAULT_PAIRS: usize = 5;
+/// Runs of each measurement of the batch bench; the fastest is reported.
 const RUNS: usize = 3;
+/// The bound on the CLI's peak resident set, whatever the thread count (issue 21).
+const RSS_LIMIT_MIB: f64 = 64.0;
+/// The median ratio issue 21 asks for: the whole `calibrate` against `polars.read_csv` alone.
+const RATIO_TARGET: f64 = 1.6;
 
 pub fn run(args: &[String]) -> Outcome {
     let mut size_mb = DEFAULT_MB;
+    let mut pairs = DEFAULT_PAIRS;
+    let mut with_python = true;
     let mut rest = args.iter();
     while let Some(arg) = rest.next() {
         match arg.as_str() {
             "--batch" => return batch_bench(&repo_root()),
+            "--no-python-api" => with_python = false,
             "--size" => {
                 let value = rest.next().ok_or("--size needs a value in MB")?;
                 size_mb = value.parse().map_err(|_| format!("bad --size {value:?}"))?;
             }
+            "--pairs" => {
+                let value = rest.next().ok_or("--pairs needs a count")?;
+                pairs = value.parse().ok().filter(|&n| n >= 1).ok_or(format!("bad --pairs {value:?}"))?;
+            }
             other => {
                 return Err(format!(
-                    "unknown argument {other:?}; usage: cargo xtask bench [--size MB | --batch]"
+                    "unknown argument {other:?}; usage: cargo xtask bench [--size MB] [--pairs N] [--no-python-api] | --batch"
                 ));
             }
         }
@@ -65,38 +79,21 @@ pub fn run(args: &[String]) -> Outcome {
         println!("reusing {log_text} ({size} bytes)");
     }
     let size = std::fs::metadata(&log).map(|m| m.len()).map_err(|e| format!("{log_text}: {e}"))?;
+    let megabytes = size as f64 / 1e6;
 
-    println!("\nin process (core crate, 16 MiB chunks; best of {RUNS} runs):");
-    let mut parse_one_thread = 0.0;
-    let mut worst_rss_mib: f64 = 0.0;
+    println!("\nthe core's reader in process (one thread, 16 MiB reads pushed in 4 MiB pieces):");
     for phase in ["parse", "detect"] {
-        for threads in ["1", "2"] {
-            let mut best: Option<(f64, String)> = None;
-            for _ in 0..RUNS {
-                let output = campaign_bench(&root, &[phase, &log_text, threads])?;
-                let line = output.lines().find(|l| l.starts_with("phase=")).unwrap_or("").to_string();
-                let rate: f64 = field(&line, "mb_per_s").parse().unwrap_or(0.0);
-                if best.as_ref().is_none_or(|(b, _)| rate > *b) {
-                    best = Some((rate, line));
-                }
-            }
-            let line = best.map(|(_, line)| line).unwrap_or_default();
-            if phase == "parse" && threads == "1" {
-                parse_one_thread = field(&line, "mb_per_s").parse().unwrap_or(0.0);
-            }
-            worst_rss_mib = worst_rss_mib.max(field(&line, "peak_rss_mib").parse().unwrap_or(0.0));
-            let what = if phase == "parse" { "parse" } else { "parse + detect" };
-            println!(
-                "  {what:<14} {threads} thread{}: {:>6} MB/s   peak RSS {:>6} MiB   ({} MB per CPU second)",
-                if threads == "1" { " " } else { "s" },
-                field(&line, "mb_per_s"),
-                field(&line, "peak_rss_mib"),
-                field(&line, "mb_per_cpu_s")
-            );
-        }
+        let output = campaign_bench(&root, &[phase, &log_text, "1"])?;
+        let line = output.lines().find(|l| l.starts_with("phase=")).unwrap_or("");
+        println!(
+            "  {:<14}: {:>5} MB/s   {:>5} MB per CPU second   peak RSS {:>5} MiB",
+            if phase == "parse" { "parse" } else { "parse + detect" },
+            field(line, "mb_per_s"),
+            field(line, "mb_per_cpu_s"),
+            field(line, "peak_rss_mib")
+        );
     }
 
-    println!("\nCLI (target/release/accelcal):");
     let build = Command::new(cargo())
         .current_dir(&root)
         .args(["build", "--release", "--quiet", "-p", "accelcal-cli"])
@@ -104,150 +101,184 @@ pub fn run(args: &[String]) -> Outcome {
         .map_err(|e| format!("cargo build: {e}"))?;
     let cli = root.join("target").join("release").join("accelcal");
     if !build.success() || !cli.exists() {
-        println!("  the CLI does not build yet: detect and calibrate not measured");
-        return Ok(());
+        return Err("the CLI does not build (cargo build --release -p accelcal-cli)".into());
     }
-    // The CLI and polars take turns run by run, so that the load of a shared machine falls on both alike.
-    let detect_args = ["detect", log_text.as_str(), "--plan", "centrifuge12", "--quiet"];
+    let python = python_with_polars(&root, with_python)?;
     let calibrate_args = ["calibrate", log_text.as_str(), "--plan", "centrifuge12", "--quiet"];
-    let mut best_cli: [[Option<Measured>; 2]; 2] = Default::default();
-    let mut best_polars: [Option<Result<PolarsTiming, String>>; 2] = [None, None];
-    for _ in 0..RUNS {
-        for (slot, threads) in [(0, Some("1")), (1, None)] {
-            for (command, args) in [&detect_args, &calibrate_args].into_iter().enumerate() {
-                let run = measure(&cli, args, threads.map(|t| ("RAYON_NUM_THREADS", t)))?;
-                let best = &mut best_cli[command][slot];
-                if best.as_ref().is_none_or(|b| run.success && (!b.success || run.seconds < b.seconds)) {
-                    *best = Some(run);
-                }
-            }
-            if !matches!(best_polars[slot], Some(Err(_))) {
-                let run = polars_read_csv(&log_text, threads.map(|_| 1));
-                let keep = match (&best_polars[slot], &run) {
-                    (Some(Ok(best)), Ok(run)) => run.seconds < best.seconds,
-                    _ => true,
-                };
-                if keep {
-                    best_polars[slot] = Some(run);
-                }
-            }
-        }
-    }
-    let mut pipeline = [0.0f64; 2];
-    for (command, name) in ["detect", "calibrate"].into_iter().enumerate() {
-        for (slot, label) in ["1 thread", "all threads"].into_iter().enumerate() {
-            match &best_cli[command][slot] {
-                Some(Measured { success: true, seconds, cpu_seconds, peak_rss_kib, .. }) => {
-                    let rate = size as f64 / 1e6 / seconds;
-                    if name == "calibrate" {
-                        pipeline[slot] = rate;
-                    }
-                    worst_rss_mib = worst_rss_mib.max(*peak_rss_kib as f64 / 1024.0);
-                    println!(
-                        "  {name:<9} {label:<11}: {rate:>6.0} MB/s   peak RSS {:>6.1} MiB   ({seconds:.2} s, {:.0} MB per CPU second)",
-                        *peak_rss_kib as f64 / 1024.0,
-                        size as f64 / 1e6 / cpu_seconds.max(1e-3)
-                    )
-                }
-                Some(Measured { stderr, .. }) => {
-                    let reason = stderr.lines().next().unwrap_or("no message").to_string();
-                    println!("  {name:<9}: not available yet in the CLI ({reason})");
-                }
-                None => {}
-            }
-        }
-    }
-
-    // Memory must not grow with the machine: the parallel read's buffers are sized by its thread count.
-    for threads in ["8", "32"] {
-        let run = measure(&cli, &calibrate_args, Some(("RAYON_NUM_THREADS", threads)))?;
-        if run.success {
-            worst_rss_mib = worst_rss_mib.max(run.peak_rss_kib as f64 / 1024.0);
-            println!(
-                "  calibrate {threads:>2} threads (more than this machine's cores): peak RSS {:>6.1} MiB",
-                run.peak_rss_kib as f64 / 1024.0
-            );
-        }
-    }
+    // Not timed: brings the file into the page cache for every side alike.
+    measure(&cli, &calibrate_args, None)?;
 
     println!(
-        "\npolars.read_csv on the same file (best of {RUNS} runs, each timed inside Python, between the CLI's):"
+        "\n{pairs} pairs, all cores, order turned round each pair; ratio = polars' time / the CLI's time:"
     );
-    match &best_polars {
-        [Some(Ok(one)), Some(Ok(all))] => {
-            let polars_one = size as f64 / 1e6 / one.seconds;
-            let polars_all = size as f64 / 1e6 / all.seconds;
-            for (label, run, rate) in [("1 thread   ", one, polars_one), ("all threads", all, polars_all)] {
-                println!(
-                    "  polars {} {label}: {rate:>6.0} MB/s   ({:.2} s, {:.0} MB per CPU second)",
-                    run.version,
-                    run.seconds,
-                    size as f64 / 1e6 / run.cpu_seconds
-                );
+    let mut records: Vec<(Measured, Measured, Option<Measured>)> = Vec::new();
+    let mut polars_version = String::new();
+    for pair in 0..pairs {
+        let mut cli_run = None;
+        let mut polars_run = None;
+        let mut python_run = None;
+        let order = if pair % 2 == 0 { [0, 1, 2] } else { [2, 1, 0] };
+        for side in order {
+            match side {
+                0 => cli_run = Some(succeeded(measure(&cli, &calibrate_args, None)?, "accelcal calibrate")?),
+                1 => {
+                    let (run, version) = in_python(&python, "polars", &log_text)?;
+                    polars_version = version;
+                    polars_run = Some(run);
+                }
+                _ if with_python => python_run = Some(in_python(&python, "accelcal", &log_text)?.0),
+                _ => {}
             }
-            println!("\nratios, whole `accelcal calibrate` over polars.read_csv alone:");
-            println!("  1 thread    : {:.2}x", pipeline[0] / polars_one);
-            println!("  all threads : {:.2}x   (target 2x, must show 1.25x)", pipeline[1] / polars_all);
         }
-        [Some(Err(reason)), _] | [_, Some(Err(reason))] => println!("  polars not measured: {reason}"),
-        _ => println!("  polars not measured"),
+        let (Some(cli_run), Some(polars_run)) = (cli_run, polars_run) else {
+            return Err("a side of the pair did not run".into());
+        };
+        let python_text = python_run.as_ref().map_or(String::new(), |run| {
+            format!("; accelcal.calibrate {:.3} s, {:.2}x", run.seconds, polars_run.seconds / run.seconds)
+        });
+        println!(
+            "  pair {}: calibrate {:.3} s, polars {:.3} s: ratio {:.2}x{python_text}",
+            pair + 1,
+            cli_run.seconds,
+            polars_run.seconds,
+            polars_run.seconds / cli_run.seconds,
+        );
+        records.push((cli_run, polars_run, python_run));
     }
-    python_against_cli(&root, &cli, &log_text)?;
-    println!("\ntargets of issue 12:");
+    let ratio_summary = |ratios: &[f64]| {
+        let (low, high) = range(ratios);
+        format!("median {:.2}x (range {low:.2}x to {high:.2}x)", median(ratios))
+    };
+    let ratios: Vec<f64> = records.iter().map(|(cli, polars, _)| polars.seconds / cli.seconds).collect();
+    let median_ratio = median(&ratios);
+    println!("  accelcal calibrate: {}", ratio_summary(&ratios));
+    let python_ratios: Vec<f64> = records
+        .iter()
+        .filter_map(|(_, polars, python)| Some(polars.seconds / python.as_ref()?.seconds))
+        .collect();
+    if !python_ratios.is_empty() {
+        println!("  accelcal.calibrate (Python API): {}", ratio_summary(&python_ratios));
+    }
+    println!("\nper side, medians over the pairs ({megabytes:.0} MB; CPU = user + system of every thread):");
+    let polars_name = format!("polars {polars_version} read_csv");
+    let sides: [(&str, Vec<&Measured>); 3] = [
+        ("accelcal calibrate (CLI)", records.iter().map(|r| &r.0).collect()),
+        (&polars_name, records.iter().map(|r| &r.1).collect()),
+        ("accelcal.calibrate (Python)", records.iter().filter_map(|r| r.2.as_ref()).collect()),
+    ];
+    for (name, runs) in sides.iter().filter(|(_, runs)| !runs.is_empty()) {
+        let seconds: Vec<f64> = runs.iter().map(|r| r.seconds).collect();
+        let per_cpu: Vec<f64> = runs.iter().map(|r| megabytes / r.cpu_seconds.max(1e-6)).collect();
+        let peak = runs.iter().map(|r| r.peak_rss_kib).max().unwrap_or(0) as f64 / 1024.0;
+        println!(
+            "  {name:<30} {:>6.0} MB/s   {:>6.0} MB per CPU second   peak RSS {peak:>7.1} MiB",
+            megabytes / median(&seconds),
+            median(&per_cpu)
+        );
+    }
+
+    println!("\nthe CLI's peak RSS by thread count (RAYON_NUM_THREADS):");
+    let mut worst_rss_mib: f64 = records.iter().map(|r| r.0.peak_rss_kib).max().unwrap_or(0) as f64 / 1024.0;
+    for threads in ["2", "8", "32"] {
+        let run =
+            succeeded(measure(&cli, &calibrate_args, Some(("RAYON_NUM_THREADS", threads)))?, "calibrate")?;
+        let mib = run.peak_rss_kib as f64 / 1024.0;
+        worst_rss_mib = worst_rss_mib.max(mib);
+        println!(
+            "  {threads:>2} threads: peak RSS {mib:>5.1} MiB   ({:.3} s, {:.0} MB per CPU second)",
+            run.seconds,
+            megabytes / run.cpu_seconds.max(1e-6)
+        );
+    }
+    println!("\nthe wasm reader in Node: not measured (no Node runner for the wasm reader exists yet)");
+
+    println!("\ntargets of issue 21:");
     println!(
-        "  parse on one thread {parse_one_thread:.0} MB/s (target 1000): {}",
-        if parse_one_thread >= 1000.0 { "met" } else { "not met" }
+        "  median of {pairs} pairs {median_ratio:.2}x polars (must show {RATIO_TARGET}x): {}",
+        if median_ratio >= RATIO_TARGET && pairs >= 5 { "met" } else { "not met" }
     );
     println!(
-        "  peak RSS at most {worst_rss_mib:.1} MiB (target 64): {}",
-        if worst_rss_mib <= 64.0 { "met" } else { "not met" }
+        "  peak RSS at most {worst_rss_mib:.1} MiB on 2, 8, 32 threads and all cores (must stay {RSS_LIMIT_MIB} MiB): {}",
+        if worst_rss_mib <= RSS_LIMIT_MIB { "met" } else { "not met" }
     );
     Ok(())
 }
 
-#[derive(Debug)]
-struct PolarsTiming {
-    version: String,
-    seconds: f64,
-    cpu_seconds: f64,
+/// The median of `values` (the mean of the middle two for an even count); 0 for none.
+fn median(values: &[f64]) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    match sorted.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => sorted[n / 2],
+        n => (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0,
+    }
 }
 
-/// Times `polars.read_csv(path)` in `python3`: the faster of two reads in one process (timed inside
-/// Python, so the interpreter's start and the import are not counted); `threads` sets `POLARS_MAX_THREADS`.
-fn polars_read_csv(path: &str, threads: Option<usize>) -> Result<PolarsTiming, String> {
-    const SCRIPT: &str = "import sys, time\n\
-        import polars\n\
-        best = None\n\
-        for _ in range(int(sys.argv[2])):\n    \
-            start, cpu = time.perf_counter(), time.process_time()\n    \
-            frame = polars.read_csv(sys.argv[1])\n    \
-            seconds, cpu = time.perf_counter() - start, time.process_time() - cpu\n    \
-            best = (seconds, cpu) if best is None or seconds < best[0] else best\n    \
-            del frame\n\
-        print(polars.__version__, best[0], polars.thread_pool_size(), best[1])\n";
-    let mut command = Command::new("python3");
-    command.args(["-c", SCRIPT, path, "2"]);
-    if let Some(threads) = threads {
-        command.env("POLARS_MAX_THREADS", threads.to_string());
-    }
-    let output = command.output().map_err(|e| format!("python3 not found ({e})"))?;
+/// The smallest and the largest of `values`.
+fn range(values: &[f64]) -> (f64, f64) {
+    values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), &v| (low.min(v), high.max(v)))
+}
+
+/// Times one call inside Python after the import: `polars.read_csv(path)` (after a warm-up read of a
+/// tiny CSV) or `accelcal.calibrate(path, plan="centrifuge12")`. Prints seconds, CPU seconds of the
+/// call, the process's peak RSS (KiB) and polars' version.
+const PYTHON_TIMING: &str = "import io, resource, sys, time\n\
+what, path = sys.argv[1], sys.argv[2]\n\
+version = '-'\n\
+if what == 'polars':\n    \
+    import polars\n    \
+    polars.read_csv(io.StringIO('a,b\\n1,2\\n'))\n    \
+    version = polars.__version__\n    \
+    call = lambda: polars.read_csv(path)\n\
+else:\n    \
+    import accelcal\n    \
+    call = lambda: accelcal.calibrate(path, plan='centrifuge12')\n\
+start, cpu = time.perf_counter(), time.process_time()\n\
+result = call()\n\
+seconds, cpu = time.perf_counter() - start, time.process_time() - cpu\n\
+print(seconds, cpu, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, version)\n";
+
+/// One timed call in a fresh Python process (see [`PYTHON_TIMING`]) and polars' version.
+fn in_python(python: &Path, what: &str, path: &str) -> Result<(Measured, String), String> {
+    let output = Command::new(python)
+        .args(["-c", PYTHON_TIMING, what, path])
+        .output()
+        .map_err(|e| format!("{}: {e}", python.display()))?;
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
     if !output.status.success() {
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        let last = stderr.lines().last().unwrap_or("no message");
-        return Err(format!("python3 could not run polars ({last}); `pip install polars` to compare"));
+        return Err(format!("python ({what}) failed: {}", stderr.lines().last().unwrap_or("no message")));
     }
     let stdout = String::from_utf8_lossy(&output.stdout);
-    let mut words = stdout.split_whitespace();
-    let version = words.next().unwrap_or("?").to_string();
-    let seconds: f64 = words.next().and_then(|w| w.parse().ok()).ok_or("polars printed no time")?;
-    let pool: usize = words.next().and_then(|w| w.parse().ok()).unwrap_or(0);
-    let cpu_seconds: f64 = words.next().and_then(|w| w.parse().ok()).unwrap_or(f64::NAN);
-    if let Some(threads) = threads
-        && pool != threads
-    {
-        return Err(format!("polars ran on {pool} threads, not {threads}"));
+    let words: Vec<&str> = stdout.split_whitespace().collect();
+    let number = |i: usize| words.get(i).and_then(|w| w.parse::<f64>().ok());
+    let (Some(seconds), Some(cpu_seconds), Some(rss)) = (number(0), number(1), number(2)) else {
+        return Err(format!("python ({what}) printed no timing: {stdout:?}"));
+    };
+    let version = words.get(3).unwrap_or(&"?").to_string();
+    Ok((Measured { success: true, seconds, cpu_seconds, peak_rss_kib: rss as u64, stderr }, version))
+}
+
+/// The venv of the Python tests with polars installed, and the package built from `python/` into it
+/// unless `with_package` is false (`--no-python-api`, for quick A/B runs of the CLI against polars).
+fn python_with_polars(root: &Path, with_package: bool) -> Result<PathBuf, String> {
+    let python = if with_package {
+        crate::test::python_with_package(root)?
+    } else {
+        crate::tools::target_dir(root).join("python-venv").join("bin").join("python")
+    };
+    let has_polars = Command::new(&python)
+        .args(["-c", "import polars"])
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !has_polars {
+        crate::tools::step(
+            "pip install polars (the bench's peer)",
+            Command::new(&python).args(["-m", "pip", "install", "--quiet", "polars"]),
+        )?;
     }
-    Ok(PolarsTiming { version, seconds, cpu_seconds })
+    Ok(python)
 }
 
 /// Runs the core crate's `campaign` bench binary with `args`; returns its standard output.
@@ -273,135 +304,76 @@ fn field<'a>(line: &'a str, key: &str) -> &'a str {
 #[derive(Debug)]
 struct Measured {
     success: bool,
+    /// Wall time (s).
     seconds: f64,
-    /// User and system time (s), read from /proc while the program ran.
+    /// User and system time of every thread (s).
     cpu_seconds: f64,
     peak_rss_kib: u64,
     stderr: String,
 }
 
-/// Runs a program, polling its peak resident set (`VmHWM` in /proc) until it exits.
+/// `run` when it succeeded, else an error with the first line it wrote to standard error.
+fn succeeded(run: Measured, what: &str) -> Result<Measured, String> {
+    if run.success {
+        Ok(run)
+    } else {
+        Err(format!("{what} failed: {}", run.stderr.lines().next().unwrap_or("no message")))
+    }
+}
+
+/// Runs `program` under `xtask rusage` (this executable), which reports the kernel's accounting of it.
 fn measure(program: &Path, args: &[&str], env: Option<(&str, &str)>) -> Result<Measured, String> {
-    let start = Instant::now();
-    let mut command = Command::new(program);
+    let this = std::env::current_exe().map_err(|e| format!("the xtask executable: {e}"))?;
+    let mut command = Command::new(this);
     if let Some((key, value)) = env {
         command.env(key, value);
     }
-    let mut child = command
+    let output = command
+        .arg("rusage")
+        .arg(program)
         .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .map_err(|e| format!("{}: {e}", program.display()))?;
-    // Drained on a thread so that a chatty child never blocks on a full pipe.
-    let stderr_reader = child.stderr.take().map(|mut pipe| {
-        std::thread::spawn(move || {
-            use std::io::Read;
-            let mut text = String::new();
-            let _ = pipe.read_to_string(&mut text);
-            text
-        })
-    });
-    let status_path = format!("/proc/{}/status", child.id());
-    let stat_path = format!("/proc/{}/stat", child.id());
-    let mut peak_rss_kib = 0;
-    let mut cpu_seconds = 0.0f64;
-    let status = loop {
-        // User and system time so far; the last reading before the exit misses at most one poll.
-        if let Ok(text) = std::fs::read_to_string(&stat_path) {
-            let after = text.rsplit_once(')').map_or("", |(_, rest)| rest);
-            let fields: Vec<&str> = after.split_whitespace().collect();
-            let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(0.0);
-            cpu_seconds = cpu_seconds.max((ticks(11) + ticks(12)) / 100.0);
-        }
-        if let Ok(text) = std::fs::read_to_string(&status_path)
-            && let Some(kib) = text
-                .lines()
-                .find_map(|l| l.strip_prefix("VmHWM:"))
-                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
-        {
-            peak_rss_kib = peak_rss_kib.max(kib);
-        }
-        match child.try_wait().map_err(|e| e.to_string())? {
-            Some(status) => break status,
-            None => std::thread::sleep(Duration::from_millis(5)),
-        }
+        .stdin(Stdio::null())
+        .output()
+        .map_err(|e| format!("xtask rusage {}: {e}", program.display()))?;
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let line = stdout.lines().find(|l| l.starts_with("exit=")).unwrap_or("");
+    let number = |key: &str| field(line, key).parse::<f64>().ok();
+    let (Some(exit), Some(seconds), Some(cpu_seconds), Some(rss)) =
+        (number("exit"), number("seconds"), number("cpu_seconds"), number("peak_rss_kib"))
+    else {
+        return Err(format!("xtask rusage {} printed no figures", program.display()));
     };
-    let seconds = start.elapsed().as_secs_f64();
-    let stderr = stderr_reader.and_then(|thread| thread.join().ok()).unwrap_or_default();
-    Ok(Measured { success: status.success(), seconds, cpu_seconds, peak_rss_kib, stderr })
+    Ok(Measured {
+        success: exit == 0.0,
+        seconds,
+        cpu_seconds,
+        peak_rss_kib: rss as u64,
+        stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+    })
 }
 
-/// Times one `accelcal.calibrate` of `path` inside Python (after the import), the best of the runs
-/// asked; with `imucal`, instead times accelcal's ferraris fit of imucal's session as a DataFrame and
-/// imucal's `FerrarisCalibration` on the same frame (best of 20 each).
-const PYTHON_SCRIPT: &str = "import sys, time\n\
-import accelcal\n\
-if sys.argv[1] == 'imucal':\n    \
-    import pandas\n    \
-    from imucal import FerrarisCalibration, ferraris_regions_from_df\n    \
-    frame = pandas.read_csv(sys.argv[2])\n    \
-    def ours():\n        \
-        accelcal.calibrate(frame, label='part', method='ferraris', gravity=9.81, unit='a.u.')\n    \
-    def theirs():\n        \
-        regions = ferraris_regions_from_df(frame.set_index('part'))\n        \
-        FerrarisCalibration(grav=9.81).compute(regions, sampling_rate_hz=204.8, from_acc_unit='a.u.', from_gyr_unit='a.u.')\n    \
-    for f in (ours, theirs):\n        \
-        best = None\n        \
-        for _ in range(20):\n            \
-            start = time.perf_counter(); f(); seconds = time.perf_counter() - start\n            \
-            best = seconds if best is None or seconds < best else best\n        \
-        print(best)\n\
-else:\n    \
-    start = time.perf_counter()\n    \
-    accelcal.calibrate(sys.argv[2], plan='centrifuge12')\n    \
-    print(time.perf_counter() - start)\n";
-
-/// The Python package against the CLI on the same log, in turns, and against imucal on its session.
-fn python_against_cli(root: &Path, cli: &Path, log: &str) -> Outcome {
-    println!("\nPython package (accelcal.calibrate, timed inside Python after the import):");
-    let python = crate::test::python_with_package(root)?;
-    let run_python = |args: &[&str]| -> Result<Vec<f64>, String> {
-        let output = Command::new(&python)
-            .args(["-c", PYTHON_SCRIPT])
-            .args(args)
-            .output()
-            .map_err(|e| format!("{}: {e}", python.display()))?;
-        if !output.status.success() {
-            let stderr = String::from_utf8_lossy(&output.stderr);
-            return Err(format!("python {args:?} failed: {}", stderr.lines().last().unwrap_or("")));
-        }
-        Ok(String::from_utf8_lossy(&output.stdout).lines().filter_map(|l| l.trim().parse().ok()).collect())
-    };
-    // The CLI with --json hashes the source as the package does; both write nothing to disk.
-    let cli_args = ["calibrate", log, "--plan", "centrifuge12", "--json", "--quiet"];
-    let (mut best_cli, mut best_python) = (f64::INFINITY, f64::INFINITY);
-    for _ in 0..RUNS {
-        let run = measure(cli, &cli_args, None)?;
-        if !run.success {
-            return Err(format!("accelcal calibrate failed: {}", run.stderr));
-        }
-        best_cli = best_cli.min(run.seconds);
-        let seconds = run_python(&["log", log])?.first().copied().ok_or("python printed no time")?;
-        best_python = best_python.min(seconds);
-    }
-    let ratio = best_python / best_cli;
-    println!("  accelcal calibrate --json (CLI process) : {best_cli:.2} s");
-    println!("  accelcal.calibrate(path) (Python)       : {best_python:.2} s");
+/// `xtask rusage PROGRAM ARGS...`: runs the program (standard output discarded, standard error
+/// passed on) and prints `exit= seconds= cpu_seconds= peak_rss_kib=` from `getrusage(RUSAGE_CHILDREN)`,
+/// whose only child it was.
+pub fn rusage(args: &[String]) -> Outcome {
+    use nix::sys::resource::{UsageWho, getrusage};
+    let (program, rest) = args.split_first().ok_or("usage: xtask rusage PROGRAM [ARGS...]")?;
+    let start = Instant::now();
+    let status = Command::new(program)
+        .args(rest)
+        .stdout(Stdio::null())
+        .status()
+        .map_err(|e| format!("{program}: {e}"))?;
+    let seconds = start.elapsed().as_secs_f64();
+    let usage = getrusage(UsageWho::RUSAGE_CHILDREN).map_err(|e| format!("getrusage: {e}"))?;
+    let time = |t: nix::sys::time::TimeVal| t.tv_sec() as f64 + t.tv_usec() as f64 * 1e-6;
     println!(
-        "  ratio Python / CLI: {ratio:.3}x (must show at most 1.15x): {}",
-        if ratio <= 1.15 { "met" } else { "not met" }
+        "exit={} seconds={seconds:.4} cpu_seconds={:.4} peak_rss_kib={}",
+        status.code().unwrap_or(-1),
+        time(usage.user_time()) + time(usage.system_time()),
+        // Kilobytes on Linux.
+        usage.max_rss()
     );
-    let session = root.join("tests").join("data").join("imucal").join("annotated_session.csv");
-    match run_python(&["imucal", &session.to_string_lossy()])?.as_slice() {
-        [ours, theirs] => println!(
-            "  imucal's session as a DataFrame, ferraris: accelcal {:.2} ms, imucal FerrarisCalibration {:.2} ms ({:.1}x)",
-            ours * 1e3,
-            theirs * 1e3,
-            theirs / ours
-        ),
-        _ => println!("  imucal not measured: the script printed no times"),
-    }
     Ok(())
 }
 

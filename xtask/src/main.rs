@@ -28,6 +28,8 @@ fn main() -> ExitCode {
         "serve" => serve::run(rest),
         "dist" => dist::run(rest),
         "bench" => bench::run(rest),
+        // The bench's helper: runs one program and prints the kernel's accounting of it.
+        "rusage" => bench::rusage(rest),
         "fuzz" => fuzz::run(rest),
         "--help" | "-h" | "help" => {
             println!("{USAGE}");
@@ -51,5 +53,5 @@ const USAGE: &str = "usage: cargo xtask <command>
   test        run every check: fmt, clippy, unit and end-to-end tests, wasm tests in Chromium, the browser E2E
   serve       build the web app and serve it on http://127.0.0.1:8080
   dist        write the deployable static site to dist/
-  bench       simulate a large campaign log and print throughput and peak memory
+  bench       the whole CLI against polars.read_csv in alternating pairs on a large simulated log
   fuzz [S]    run every fuzz target for S seconds (nightly)";
