@@ -113,7 +113,10 @@ fn plans() {
     check(&dir, &["plan", "show", "tumble6", "--gravity", "9.81"], 0, &["gravity_m_s2 = 9.81\n"], &[]);
     // Errors name the file and the line and column, or the parameter.
     write(&dir, "typo.toml", &shown.stdout.replacen("\nup = \"-Y\"", "\nup = \"-Q\"", 1));
-    check(&dir, &["plan", "show", "typo.toml"], 1, &[], &["typo.toml: line 26, column 6", "\"-Q\""]);
+    // The line of the typo, counted in the text written (column 6 is the value's opening quote).
+    let typo_line = shown.stdout.lines().position(|l| l == "up = \"-Y\"").unwrap() + 1;
+    let at = format!("typo.toml: line {typo_line}, column 6");
+    check(&dir, &["plan", "show", "typo.toml"], 1, &[], &[at.as_str(), "\"-Q\""]);
     write(&dir, "skew.toml", &shown.stdout.replacen("\nup = \"-Y\"", "\nup = \"-X\"", 1));
     check(&dir, &["plan", "show", "skew.toml"], 1, &[], &["skew.toml", "position 1 (1)", "not orthogonal"]);
     write(&dir, "broken.toml", "name = \"b\"\n[rig\n");

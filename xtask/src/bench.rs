@@ -33,8 +33,8 @@ use std::time::Instant;
 
 const DEFAULT_MB: u64 = 320;
 const DEFAULT_PAIRS: usize = 5;
-/// Runs of each measurement of the batch bench; the fastest is reported.
-const RUNS: usize = 3;
+/// Alternating pairs of the batch bench.
+const BATCH_PAIRS: usize = 7;
 /// The bound on the CLI's peak resident set, whatever the thread count (issue 21).
 const RSS_LIMIT_MIB: f64 = 64.0;
 /// The median ratio issue 21 asks for: the whole `calibrate` against `polars.read_csv` alone.
@@ -412,29 +412,48 @@ fn batch_bench(root: &Path) -> Outcome {
     }
     let big_bytes = simulate("big.csv", "2000", "1")?;
     let big = dir.join("big.csv").to_string_lossy().into_owned();
-    let best = |args: &[&str]| -> Result<f64, String> {
-        let mut best = f64::INFINITY;
-        for _ in 0..RUNS {
-            let measured = measure(&cli, args, None)?;
-            if !measured.success {
-                return Err(format!("accelcal {}: {}", args.join(" "), measured.stderr));
-            }
-            best = best.min(measured.seconds);
-        }
-        Ok(best)
-    };
     let mut batch_args = vec!["batch", "--plan", "centrifuge12", "-q"];
     batch_args.extend(small.iter().map(String::as_str));
-    let batch_s = best(&batch_args)?;
-    let single_s = best(&["calibrate", &big, "--plan", "centrifuge12", "-q"])?;
-    let batch_rate = small_bytes as f64 / 1e6 / batch_s;
-    let single_rate = big_bytes as f64 / 1e6 / single_s;
+    let single_args = ["calibrate", big.as_str(), "--plan", "centrifuge12", "-q"];
+    let run = |args: &[&str]| -> Result<Measured, String> {
+        succeeded(measure(&cli, args, None)?, &format!("accelcal {}", args[0]))
+    };
+    // Alternating pairs, the order turned round each pair, as for the pipeline against polars: the
+    // ratio of one pair is taken while the machine's load is the same for both.
+    let mut ratios = Vec::new();
+    let mut cpu_ratios = Vec::new();
+    println!("{BATCH_PAIRS} pairs; ratio = the batch's MB/s / one calibrate's MB/s (same bytes per side)");
+    for pair in 0..BATCH_PAIRS {
+        let (batch, single) = if pair % 2 == 0 {
+            let batch = run(&batch_args)?;
+            (batch, run(&single_args)?)
+        } else {
+            let single = run(&single_args)?;
+            (run(&batch_args)?, single)
+        };
+        let ratio = (small_bytes as f64 / batch.seconds) / (big_bytes as f64 / single.seconds);
+        let cpu_ratio = (small_bytes as f64 / batch.cpu_seconds) / (big_bytes as f64 / single.cpu_seconds);
+        println!(
+            "  pair {}: batch {:.3} s ({:.3} CPU s), calibrate {:.3} s ({:.3} CPU s): ratio {ratio:.2}, per CPU \
+             second {cpu_ratio:.2}",
+            pair + 1,
+            batch.seconds,
+            batch.cpu_seconds,
+            single.seconds,
+            single.cpu_seconds
+        );
+        ratios.push(ratio);
+        cpu_ratios.push(cpu_ratio);
+    }
+    let (low, high) = range(&ratios);
+    let median_ratio = median(&ratios);
     println!(
-        "batch of 8 logs ({:.1} MB in all): {batch_s:.2} s, {batch_rate:.1} MB/s; one calibrate of {:.1} MB: \
-         {single_s:.2} s, {single_rate:.1} MB/s; ratio {:.2} (target ≥ 0.8; best of {RUNS} runs each)",
+        "batch of 8 logs ({:.1} MB in all) against one calibrate of {:.1} MB: median ratio {median_ratio:.2} \
+         (range {low:.2} to {high:.2}); per CPU second {:.2} (target ≥ 0.8: {})",
         small_bytes as f64 / 1e6,
         big_bytes as f64 / 1e6,
-        batch_rate / single_rate
+        median(&cpu_ratios),
+        if median_ratio >= 0.8 { "met" } else { "not met" }
     );
     Ok(())
 }

@@ -256,9 +256,10 @@ pub fn run(args: &Args) -> CliResult {
         write_file(path, plateau_table_text(&record.calibration.plan, &record.plateaus)?.as_bytes())?;
     }
     let mut report = Report::of_record(&record);
-    // One log's views: its detection envelope, and its preview compensated by the calibration.
+    // One log's views: its detection envelope, and its preview compensated by the calibration; made
+    // only for the HTML report that shows them.
     let views = match read.as_slice() {
-        [(_, found)] => found.views.as_ref(),
+        [(_, found)] if args.exports.report.is_some() => found.views.as_ref(),
         _ => None,
     };
     let (envelope, series) = views.map(|v| v.report_parts(&record.calibration)).unwrap_or_default();
