@@ -529,8 +529,8 @@ fn raw_logs_detect_assign_and_calibrate() {
         "report lacks plots"
     );
     // A raw log's report has its detection and its raw-versus-compensated plot (the core's views).
-    for caption in ["Detected plateaus", "Before and after compensation"] {
-        assert!(html.contains(caption), "the report lacks {caption}");
+    for id in ["detection", "time-series"] {
+        assert!(html.contains(&format!("<figure data-figure=\"{id}\"")), "the report lacks {id}");
     }
     assert!(read(&dir, "cal.h").contains("accelcal_compensate"));
     assert!(read(&dir, "im.json").contains("\"K_a\""));

@@ -1,12 +1,9 @@
-//! The certificate and the compensated-reading plot for the page, from version 2 calibration JSON text
-//! (the record [`crate::record::calibrate_record`] made).
+//! The certificate for the page, from version 2 calibration JSON text (the record
+//! [`crate::record::calibrate_record`] made); its figures come from the core's figure list.
 
 use crate::{from_js, js_error};
 use accelcal::export::certificate::{Sha256Stream, certificate, sha256_hex};
-use accelcal::export::svg::reading_uncertainty::reading_uncertainty_svg;
-use accelcal::formats::calibration_json::read_calibration_record;
 use accelcal::record::CalibrationRecord;
-use accelcal::uncertainty::calibrated_range;
 use std::collections::BTreeMap;
 use wasm_bindgen::prelude::*;
 
@@ -25,22 +22,6 @@ pub fn certificate_html(
         record.extras.source_sha256 = source_sha256;
     }
     certificate(&record.calibration, &record.extras).map_err(js_error)
-}
-
-/// The compensated-reading uncertainty plot (SVG) of a version 2 calibration JSON with a budget.
-#[wasm_bindgen(js_name = readingUncertaintySvg)]
-pub fn reading_uncertainty_plot(calibration_json: &str, width: u32, height: u32) -> Result<String, JsError> {
-    let (calibration, extras) = read_calibration_record(calibration_json).map_err(js_error)?;
-    let budget = extras.budget.ok_or_else(|| js_error("the calibration carries no uncertainty budget"))?;
-    reading_uncertainty_svg(
-        &calibration.model,
-        &budget.covariance,
-        calibrated_range(&calibration.plan),
-        &budget.scope.statement(),
-        width,
-        height,
-    )
-    .map_err(js_error)
 }
 
 /// SHA-256 (hex) of some bytes.

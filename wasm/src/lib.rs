@@ -16,6 +16,7 @@ pub mod compensate;
 pub mod exports;
 pub mod formats;
 pub mod history;
+pub mod noise;
 pub mod plots;
 pub mod ranges;
 pub mod record;

@@ -1,11 +1,11 @@
-//! Plots as SVG text, drawn by the core (plotters with an embedded font), the HTML report, and the
-//! parameter rows the page's tables show.
+//! The figures as SVG text, drawn by the core from its one figure list
+//! ([`accelcal::export::figures`]), the HTML report, and the parameter rows the page's tables show.
 //!
-//! Every plot input is made by the core's adapters (`accelcal::export::svg`); this module only reads
-//! the arguments. A raw log's plot inputs (the envelope with its plateaus marked, the preview samples)
-//! are kept in a [`LogViews`] handle: the worker's session packs them once ([`LogViews::pack`], a
-//! `Uint8Array` in the `RawResult`), the page opens them once into the handle, and `plotDetection`,
-//! `plotTimeSeries` and `htmlReport` take the handle.
+//! `figures` gives the page the list (id, caption, SVG) that the CLI's report and the certificate
+//! take, so the page shows what they show. A raw log's plot inputs (the envelope with its plateaus
+//! marked, the preview samples) are kept in a [`LogViews`] handle: the worker's session packs them
+//! once ([`LogViews::pack`], a `Uint8Array` in the `RawResult`), the page opens them once into the
+//! handle, and `figures`, `plotDetection` and `htmlReport` take the handle.
 //!
 //! The page shows the SVG through `<img>` from a `blob:` URL, so nothing inside it can run; the core
 //! escapes every text it writes into the SVG in any case.
@@ -14,20 +14,18 @@ use crate::api::{read_calibration, read_plan, read_plateaus};
 use crate::boundary::{CalibrationJs, PlateauJs};
 use crate::{from_js, js_error, to_js};
 use accelcal::evaluate::evaluate;
+use accelcal::export::figures::{FigureKind, FigureSources, figures as figures_of};
 use accelcal::export::html_report::{Report, html_report};
 use accelcal::export::parameters::parameter_rows;
-use accelcal::export::svg::{self, ErrorComparison, PlotSize};
-use accelcal::solve::{Calibration, PlateauResidual, model_residuals};
+use accelcal::export::svg::{self, ErrorComparison};
+use accelcal::formats::calibration_json::read_calibration_record;
+use accelcal::solve::{Calibration, PlateauResidual};
 use accelcal::{Plan, Plateau, Vec3};
 use serde::{Deserialize, Serialize};
 use wasm_bindgen::prelude::*;
 
 #[wasm_bindgen(typescript_custom_section)]
 pub const PLOTS_TYPESCRIPT: &'static str = include_str!("../ts/plots.d.ts");
-
-fn size() -> PlotSize {
-    PlotSize { width: 960, height: 600 }
-}
 
 /// The core's views of one log ([`accelcal::export::views::LogViews`]), opened once by the page.
 #[wasm_bindgen]
@@ -43,6 +41,17 @@ impl LogViews {
     #[wasm_bindgen(constructor)]
     pub fn new(bytes: &[u8]) -> Result<LogViews, JsError> {
         Ok(LogViews { inner: accelcal::export::views::LogViews::unpack(bytes).map_err(js_error)? })
+    }
+
+    /// The views of no log, for the figures of a calibration alone.
+    pub fn empty() -> LogViews {
+        let inner = accelcal::export::views::LogViews {
+            trace: None,
+            preview_x: Vec::new(),
+            preview: Default::default(),
+            timed: false,
+        };
+        LogViews { inner }
     }
 
     /// True when the log was scanned for plateaus (a raw log), so there is a detection plot.
@@ -81,79 +90,11 @@ fn residuals_from(value: JsValue, plateaus: usize) -> Result<Option<Vec<PlateauR
     Ok(Some(out))
 }
 
-/// What the fit plots read: the plan, its plateau table, the calibration and the solver's residuals
-/// (none when not given).
-type FitInputs = (Plan, Vec<Plateau>, Calibration, Option<Vec<PlateauResidual>>);
-
-fn fit_inputs(
-    plan: JsValue,
-    plateaus: JsValue,
-    calibration: JsValue,
-    residuals: JsValue,
-) -> Result<FitInputs, JsError> {
-    let plan = read_plan(plan)?;
-    let plateaus = read_plateaus(&plan, plateaus)?;
-    let calibration = read_calibration(calibration)?;
-    let residuals = residuals_from(residuals, plateaus.len())?;
-    Ok((plan, plateaus, calibration, residuals))
-}
-
-/// Output against input per axis with the fit and its residuals.
-#[wasm_bindgen(js_name = plotFit)]
-pub fn plot_fit(
-    #[wasm_bindgen(unchecked_param_type = "Plan")] plan: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "Plateau[]")] plateaus: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "PlateauResidual[] | null")] residuals: JsValue,
-) -> Result<String, JsError> {
-    let (plan, plateaus, calibration, residuals) = fit_inputs(plan, plateaus, calibration, residuals)?;
-    svg::output_vs_input(&plan, &plateaus, &calibration, residuals.as_deref(), size()).map_err(js_error)
-}
-
-/// Residual per plateau, grouped by position.
-#[wasm_bindgen(js_name = plotResiduals)]
-pub fn plot_residuals(
-    #[wasm_bindgen(unchecked_param_type = "Plan")] plan: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "Plateau[]")] plateaus: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "PlateauResidual[] | null")] residuals: JsValue,
-) -> Result<String, JsError> {
-    let (plan, plateaus, calibration, residuals) = fit_inputs(plan, plateaus, calibration, residuals)?;
-    let residuals = residuals.unwrap_or_else(|| model_residuals(&plan, &calibration.model, &plateaus));
-    svg::residual_per_plateau(&plan, &plateaus, &residuals, &calibration.output_unit, size())
-        .map_err(js_error)
-}
-
-/// The channels' envelope with the detected plateaus shaded and labelled.
+/// The channels' envelope with the detected plateaus shaded and labelled (the Detection view, before
+/// any calibration): the list's detection figure.
 #[wasm_bindgen(js_name = plotDetection)]
 pub fn plot_detection(views: &LogViews, unit: &str) -> Result<String, JsError> {
-    svg::envelope(&views.inner.trace(unit).map_err(js_error)?, size()).map_err(js_error)
-}
-
-/// Raw output and compensated acceleration over time (after the paper's Fig. 4).
-#[wasm_bindgen(js_name = plotTimeSeries)]
-pub fn plot_time_series(
-    views: &LogViews,
-    #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
-) -> Result<String, JsError> {
-    let calibration = read_calibration(calibration)?;
-    svg::raw_vs_compensated(&views.inner.time_series(&calibration).map_err(js_error)?, size())
-        .map_err(js_error)
-}
-
-/// The gravity directions of the plateaus on equal-area discs, for a gravity-field plan (tumble6,
-/// free); `undefined` for a centrifuge plan. The same plot as the CLI's report.
-#[wasm_bindgen(js_name = plotOrientation)]
-pub fn plot_orientation(
-    #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "Plateau[]")] plateaus: JsValue,
-) -> Result<Option<String>, JsError> {
-    let calibration = read_calibration(calibration)?;
-    let plateaus = read_plateaus(&calibration.plan, plateaus)?;
-    match svg::gravity_directions(&calibration, &plateaus) {
-        Some(directions) => svg::orientation_plot(&directions, size()).map(Some).map_err(js_error),
-        None => Ok(None),
-    }
+    svg::envelope(&views.inner.trace(unit).map_err(js_error)?, FigureKind::Detection.size()).map_err(js_error)
 }
 
 #[derive(Debug, Serialize)]
@@ -219,9 +160,8 @@ pub fn plot_comparison(
     let plan = read_plan(plan)?;
     let plateaus = read_plateaus(&plan, plateaus)?;
     let calibrations = read_calibrations(calibrations)?;
-    // Wide: three panels of up to sixteen labelled groups each.
-    let wide = PlotSize { width: 1400, height: 640 };
-    svg::error_comparison(&comparison(&plan, &plateaus, &calibrations, &names)?, wide).map_err(js_error)
+    let comparison = comparison(&plan, &plateaus, &calibrations, &names)?;
+    svg::error_comparison(&comparison, FigureKind::Errors.size()).map_err(js_error)
 }
 
 #[derive(Debug, Deserialize)]
@@ -238,6 +178,9 @@ struct ReportIn {
     files: Vec<String>,
     #[serde(default)]
     compare: Option<CompareIn>,
+    /// The record's version 2 calibration JSON: its budget gives the reading-uncertainty figure.
+    #[serde(default)]
+    record: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -249,27 +192,69 @@ struct CompareIn {
     names: Vec<String>,
 }
 
-/// A self-contained HTML report (parameters, tables, plots, the calibration JSON embedded).
+/// A self-contained HTML report (parameters, tables, figures, the calibration JSON embedded), with
+/// the log's detection and raw-versus-compensated figures when `views` are a log's (not
+/// `LogViews.empty()`).
 #[wasm_bindgen(js_name = htmlReport)]
 pub fn html_report_js(
-    #[wasm_bindgen(unchecked_param_type = "ReportOptions")] options: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "PlateauResidual[] | null")] residuals: JsValue,
-) -> Result<String, JsError> {
-    report_with(options, None, residuals)
-}
-
-/// The HTML report of a calibration made from a log, with the log's detection plot and its
-/// raw-versus-compensated plot.
-#[wasm_bindgen(js_name = htmlReportOfLog)]
-pub fn html_report_of_log(
     #[wasm_bindgen(unchecked_param_type = "ReportOptions")] options: JsValue,
     views: &LogViews,
     #[wasm_bindgen(unchecked_param_type = "PlateauResidual[] | null")] residuals: JsValue,
 ) -> Result<String, JsError> {
-    report_with(options, Some(views), residuals)
+    with_report(options, views, residuals, |report| html_report(report).map_err(js_error))
 }
 
-fn report_with(options: JsValue, views: Option<&LogViews>, residuals: JsValue) -> Result<String, JsError> {
+#[derive(Debug, Serialize)]
+pub(crate) struct FigureJs {
+    id: String,
+    caption: String,
+    svg: Option<String>,
+    error: Option<String>,
+}
+
+/// The figures the HTML report shows for the same options, in its order: `[{id, caption, svg,
+/// error}]`, the SVG or why it could not be drawn. `only` keeps the figures of those ids.
+#[wasm_bindgen(unchecked_return_type = "Figure[]")]
+pub fn figures(
+    #[wasm_bindgen(unchecked_param_type = "ReportOptions")] options: JsValue,
+    views: &LogViews,
+    #[wasm_bindgen(unchecked_param_type = "PlateauResidual[] | null")] residuals: JsValue,
+    only: Option<Vec<String>>,
+) -> Result<JsValue, JsError> {
+    let kinds = only
+        .map(|ids| {
+            ids.iter()
+                .map(|id| {
+                    FigureKind::parse(id).ok_or_else(|| js_error(format!("no figure has the id {id:?}")))
+                })
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .transpose()?;
+    let sources = |report: &Report<'_>| {
+        figures_of(&FigureSources { report: Some(report), noise: None }, kinds.as_deref())
+    };
+    to_js(&with_report(options, views, residuals, |report| Ok(figures_js(sources(report))))?)
+}
+
+/// The core's figures for the page.
+pub(crate) fn figures_js(list: Vec<accelcal::export::figures::Figure>) -> Vec<FigureJs> {
+    list.into_iter()
+        .map(|f| {
+            let (svg, error) = match f.svg {
+                Ok(svg) => (Some(svg), None),
+                Err(e) => (None, Some(e.to_string())),
+            };
+            FigureJs { id: f.id, caption: f.caption, svg, error }
+        })
+        .collect()
+}
+
+fn with_report<T>(
+    options: JsValue,
+    views: &LogViews,
+    residuals: JsValue,
+    then: impl FnOnce(&Report<'_>) -> Result<T, JsError>,
+) -> Result<T, JsError> {
     let options: ReportIn = from_js("report options", options)?;
     let calibration = options.calibration.to_core().map_err(js_error)?;
     let plateaus =
@@ -288,26 +273,22 @@ fn report_with(options: JsValue, views: Option<&LogViews>, residuals: JsValue) -
         }
         None => None,
     };
-    let envelope = match &views {
-        Some(views) if views.has_envelope() => {
-            Some(views.inner.trace(&calibration.output_unit).map_err(js_error)?)
-        }
-        _ => None,
+    let budget = match &options.record {
+        Some(json) => read_calibration_record(json).map_err(js_error)?.1.budget,
+        None => None,
     };
-    let series = match &views {
-        Some(views) if views.preview_length() > 0 => {
-            Some(views.inner.time_series(&calibration).map_err(js_error)?)
-        }
-        _ => None,
+    let (envelope, series) = views.inner.report_parts(&calibration);
+    let report = Report {
+        title: &options.title,
+        plateaus: &plateaus,
+        residuals: residuals.as_deref(),
+        warnings: &options.warnings,
+        files: &options.files,
+        comparison: comparison.as_ref(),
+        envelope: envelope.as_ref(),
+        time_series: series.as_ref(),
+        budget: budget.as_ref(),
+        ..Report::new(&calibration)
     };
-    let mut report = Report::new(&calibration);
-    report.title = &options.title;
-    report.plateaus = &plateaus;
-    report.residuals = residuals.as_deref();
-    report.warnings = &options.warnings;
-    report.files = &options.files;
-    report.comparison = comparison.as_ref();
-    report.envelope = envelope.as_ref();
-    report.time_series = series.as_ref();
-    html_report(&report).map_err(js_error)
+    then(&report)
 }

@@ -187,18 +187,33 @@ fn log_plots_take_the_views_handle() {
     assert!(detection.contains("·30") || detection.contains("·10"), "no mark labelled with a step");
     let solution = session.calibrate(object("{}")).expect("calibrate");
     let calibration = get(&solution, "calibration");
-    let series = plots::plot_time_series(&views, calibration.clone()).expect("time series");
-    assert!(series.contains("<svg") && !series.contains("NaN"));
     let options = js_sys::Object::new();
     Reflect::set(&options, &"calibration".into(), &calibration).unwrap();
     Reflect::set(&options, &"plateaus".into(), &get(&result, "plateaus")).unwrap();
-    let report = plots::html_report_of_log(options.clone().into(), &views, get(&solution, "residuals"))
-        .expect("report of the log");
-    for caption in ["Detected plateaus", "Before and after compensation", "Residual per plateau"] {
-        assert!(report.contains(&format!("aria-label=\"{caption}\"")), "the report lacks {caption}");
+    let residuals = get(&solution, "residuals");
+    let list: js_sys::Array = plots::figures(options.clone().into(), &views, residuals.clone(), None)
+        .expect("figures")
+        .dyn_into()
+        .unwrap();
+    let ids: Vec<String> = list.iter().filter_map(|f| get(&f, "id").as_string()).collect();
+    assert_eq!(ids, ["fit", "residuals", "detection", "time-series"]);
+    for figure in list.iter() {
+        let svg = get(&figure, "svg").as_string().expect("drawn");
+        assert!(svg.contains("<svg") && !svg.contains("NaN"));
     }
-    let plain = plots::html_report_js(options.into(), JsValue::NULL).expect("report");
-    assert!(!plain.contains("aria-label=\"Detected plateaus\"") && plain.contains("Residual per plateau"));
+    let report = plots::html_report_js(options.clone().into(), &views, residuals).expect("report of the log");
+    for figure in list.iter() {
+        let (id, caption) =
+            (get(&figure, "id").as_string().unwrap(), get(&figure, "caption").as_string().unwrap());
+        assert!(report.contains(&format!("data-figure=\"{id}\"")), "the report lacks {id}");
+        assert!(
+            report.contains(&format!("<figcaption>{caption}</figcaption>")),
+            "the report lacks {caption}"
+        );
+    }
+    let none = plots::LogViews::empty();
+    let plain = plots::html_report_js(options.into(), &none, JsValue::NULL).expect("report");
+    assert!(!plain.contains("data-figure=\"detection\"") && plain.contains("data-figure=\"residuals\""));
     // The handle is the same after each call (taken by reference).
     assert!(views.has_envelope());
     check_error(plots::LogViews::new(b"not views"), "not the views of a log");
@@ -230,7 +245,19 @@ fn parameter_rows_and_the_orientation_plot() {
     let plan = accelcal::plan::tumble6();
     let plateaus = plateaus_from_model(&plan, &table3_model(), Physics::PerElement);
     let plateaus = api::plateaus_to_js(&plan, &plateaus).expect("plateaus");
-    let svg = plots::plot_orientation(table3, plateaus.clone()).expect("plot").expect("a gravity-field plan");
+    let orientation = |calibration: JsValue, plateaus: JsValue| -> Option<String> {
+        let options = js_sys::Object::new();
+        Reflect::set(&options, &"calibration".into(), &calibration).unwrap();
+        Reflect::set(&options, &"plateaus".into(), &plateaus).unwrap();
+        let only = Some(vec!["orientation".to_string()]);
+        let list: js_sys::Array =
+            plots::figures(options.into(), &plots::LogViews::empty(), JsValue::NULL, only)
+                .expect("figures")
+                .dyn_into()
+                .unwrap();
+        list.iter().next().map(|f| get(&f, "svg").as_string().expect("drawn"))
+    };
+    let svg = orientation(table3, plateaus.clone()).expect("a gravity-field plan");
     // One direction per position, split between the discs (the horizontal axes lie near the rim).
     assert!(svg.contains("Gravity directions of 6 intervals"), "{svg}");
     let count = |disc: &str| -> usize {
@@ -242,7 +269,7 @@ fn parameter_rows_and_the_orientation_plot() {
     let centrifuge =
         plateaus_from_model(&accelcal::plan::centrifuge12(), &table3_model(), Physics::PerElement);
     let centrifuge = api::plateaus_to_js(&accelcal::plan::centrifuge12(), &centrifuge).expect("plateaus");
-    assert_eq!(plots::plot_orientation(table2, centrifuge).expect("no error"), None);
+    assert_eq!(orientation(table2, centrifuge), None);
 }
 
 /// A log under a plan it does not fit: the core session refuses it, with the message the CLI
@@ -406,16 +433,17 @@ fn plots_reports_and_permalinks() {
     let plan = plan("centrifuge12");
     let table = NATIVE.split("\n=====\n").nth(2).expect("a plateau table");
     let plateaus = exports::read_plateau_table(table.as_bytes(), plan.clone()).expect("plateaus");
-    for svg in [
-        accelcal_wasm::plots::plot_fit(plan.clone(), plateaus.clone(), calibration.clone(), JsValue::NULL),
-        accelcal_wasm::plots::plot_residuals(
-            plan.clone(),
-            plateaus.clone(),
-            calibration.clone(),
-            JsValue::NULL,
-        ),
-    ] {
-        let svg = svg.expect("plot");
+    let options = js_sys::Object::new();
+    Reflect::set(&options, &"calibration".into(), &calibration).unwrap();
+    Reflect::set(&options, &"plateaus".into(), &plateaus).unwrap();
+    let only = Some(vec!["fit".to_string(), "residuals".to_string()]);
+    let list: js_sys::Array = plots::figures(options.into(), &plots::LogViews::empty(), JsValue::NULL, only)
+        .expect("figures")
+        .dyn_into()
+        .unwrap();
+    assert_eq!(list.length(), 2);
+    for figure in list.iter() {
+        let svg = get(&figure, "svg").as_string().expect("plot");
         assert!(svg.starts_with("<svg") || svg.contains("<svg"), "{}", &svg[..60.min(svg.len())]);
     }
     let fragment = exports::permalink_encode(calibration.clone()).expect("encode");

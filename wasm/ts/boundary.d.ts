@@ -262,6 +262,8 @@ export interface ReportOptions {
   files?: string[];
   /** Calibrations compared on one plateau table (the paper's Table 4). */
   compare?: { plan: Plan; plateaus: Plateau[]; calibrations: Calibration[]; names: string[] } | null;
+  /** The record's version 2 calibration JSON: its budget gives the reading-uncertainty figure. */
+  record?: string | null;
 }
 
 export interface Solution {

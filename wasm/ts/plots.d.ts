@@ -13,3 +13,14 @@ export interface ParameterRow {
   /** Its standard uncertainty as they print it, or "—". */
   sigmaText: string;
 }
+
+/** One figure of the core's figure list (`accelcal::export::figures`): the same id and caption as in
+ * the CLI's HTML report and the certificate. */
+export interface Figure {
+  /** fit, residuals, detection, time-series, errors, reading-uncertainty, orientation, allan... */
+  id: string;
+  caption: string;
+  /** The SVG, or null when it could not be drawn (then `error` says why). */
+  svg: string | null;
+  error: string | null;
+}

@@ -248,9 +248,10 @@ async function checkViews() {
     const figure = await page.$eval("#orientation-figure", (n) => ({ hidden: n.hidden || n.closest("[hidden]") !== null,
       image: Boolean(n.querySelector("img")), caption: n.textContent }));
     const cliHtml = readFileSync(report, "utf8");
-    check(`a ${plan} session shows the core's orientation plot in Results, as the CLI's report does`,
-      !figure.hidden && figure.image && /equal-area/.test(figure.caption)
-        && cliHtml.includes('aria-label="Orientations of the static intervals"'), JSON.stringify(figure));
+    const cliCaption = (cliHtml.match(/<figure data-figure="orientation"[\s\S]*?<figcaption>([^<]*)<\/figcaption>/) || [])[1];
+    check(`a ${plan} session shows the core's orientation plot in Results with the caption of the CLI's report`,
+      !figure.hidden && figure.image && /equal-area/.test(figure.caption) && Boolean(cliCaption)
+        && figure.caption === cliCaption, `${JSON.stringify(figure)} vs ${cliCaption}`);
     const shown = await page.$$eval("#results [data-param]", (cells) => cells.map((c) => {
       const [value, sigma] = c.textContent.split(" ± ");
       return { name: c.dataset.param, value, sigma: sigma || "—" };
@@ -394,6 +395,54 @@ check("no plot failed", (await page.$$("#plots .error")).length === 0,
 await shot(page, "04-plots");
 await axeCheck(page, "plots");
 
+// 3b. Issue 20: the Noise view of the dropped log: the Allan-deviation figure of the core's figure list, the
+// noise terms, and deviations equal to the CLI's `accelcal noise --json` on the same file (the same interval).
+{
+  const CLI = env("E2E_CLI");
+  await tab(page, "noise");
+  await page.waitForSelector("#noise-result:not([hidden]), #noise-empty.error", { timeout: 120000 });
+  const noiseError = await page.$eval("#noise-empty", (n) => (n.hidden ? "" : n.textContent));
+  check("the Noise view analyses the dropped log", noiseError === "", noiseError);
+  await page.waitForFunction(() => [...document.querySelectorAll("#noise-figures img")].every((i) => i.complete));
+  const allanWidths = await page.$$eval("#noise-figures [data-plot=allan] img", (images) => images.map((i) => i.naturalWidth));
+  check("the Noise view shows the Allan-deviation figure", allanWidths.length === 1 && allanWidths[0] > 0, String(allanWidths));
+  const caption = await page.$eval("#noise-figures [data-plot=allan] figcaption", (n) => n.textContent);
+  check("… with the figure list's caption", caption.startsWith("Overlapping Allan deviation"), caption);
+  const terms = await page.$$eval("#noise-terms [data-term]", (cells) => cells.map((c) => c.textContent));
+  check("… and the noise terms of the three channels (N and K with ±)", terms.length === 9
+    && terms.filter((t) => t.includes("±")).length >= 3, terms.join(" | "));
+  const scope = await page.$eval("#noise-scope", (n) => n.textContent);
+  check("… and says what the ± covers", /standard uncertainty \(k = 1\)/.test(scope) && scope.includes("95 %"), scope);
+  const run = spawnSync(CLI, ["noise", LOG, "--json", "-q"], { encoding: "utf8" });
+  check("the CLI analyses the same log (accelcal noise --json)", run.status === 0, run.stderr);
+  const cliNoise = run.status === 0 ? JSON.parse(run.stdout) : { channels: [] };
+  const shownAdev = await page.$$eval("#noise-points [data-adev]", (cells) => cells.map((c) => ({
+    channel: c.dataset.adev, value: Number(c.dataset.full) })));
+  let noiseWorst = 0;
+  let noiseCompared = 0;
+  for (const channel of cliNoise.channels) {
+    const mine = shownAdev.filter((c) => c.channel === channel.name).map((c) => c.value);
+    if (mine.length !== channel.adev.length) noiseWorst = Infinity;
+    for (const [k, value] of channel.adev.entries()) {
+      noiseCompared++;
+      noiseWorst = Math.max(noiseWorst, relativeDifference(mine[k], value));
+    }
+  }
+  const meta = await page.$eval("#noise-meta", (n) => n.textContent);
+  console.log(`page vs CLI Allan deviation: ${noiseCompared} values, largest relative difference ${noiseWorst.toExponential(2)}`);
+  check("the page's Allan deviation equals `accelcal noise --json` to 1e-9 relative at every τ of every channel",
+    noiseCompared >= 3 * 4 && noiseWorst <= 1e-9, `${noiseCompared} compared, worst ${noiseWorst}`);
+  check("… on the same interval (the longest static one)", meta.includes(cliNoise.interval ? cliNoise.interval.basis : "?")
+    && meta.includes(`${cliNoise.interval ? cliNoise.interval.samples : "?"} samples`), meta);
+  await shot(page, "04b-noise");
+  await axeCheck(page, "noise");
+  await page.setViewportSize({ width: 390, height: 844 });
+  await shot(page, "04c-phone-noise");
+  check("phone (390 px): the noise view fits the width", await fitsWidth(page),
+    String(await page.evaluate(() => document.documentElement.scrollWidth)));
+  await page.setViewportSize({ width: 1280, height: 900 });
+}
+
 // 4. Export. Every file is read back and its numbers compared with what the page shows and with the CLI.
 await tab(page, "export");
 await shot(page, "05-export");
@@ -514,7 +563,7 @@ if (tarPath) {
   const plotCount = await page.$$eval("#plots img", (images) => images.length);
   const allSvg = members.every((m) => /^\s*(<\?xml[^>]*>\s*)?<svg[\s>]/.test(m.text) && m.text.trimEnd().endsWith("</svg>"));
   check("'Each plot as SVG' is one tar with every plot and the detection plot as whole SVG files",
-    members.length === plotCount + 1 && names.some((n) => n.endsWith(".detection.svg")) && allSvg
+    members.length === plotCount && names.some((n) => n.endsWith(".detection.svg")) && allSvg
       && members.every((m) => m.checksumOk && m.magic === "ustar"), `${names.join(", ")}; ${plotCount} plots shown`);
 }
 
@@ -850,9 +899,14 @@ await axeCheck(example, "compare with an error column");
 // Phone width: files, then the views, then the plan editor; nothing wider than the screen.
 await example.setViewportSize({ width: 390, height: 844 });
 for (const [name, file] of [["results", "14-phone-results"], ["detection", "15-phone-detection"],
-  ["compare", "16-phone-compare"], ["plots", "17-phone-plots"], ["export", "18-phone-export"]]) {
+  ["compare", "16-phone-compare"], ["plots", "17-phone-plots"], ["noise", "17b-phone-noise"], ["export", "18-phone-export"]]) {
   await tab(example, name);
   if (name === "plots") await example.waitForFunction(() => [...document.querySelectorAll("#plots img")].every((i) => i.complete));
+  if (name === "noise") {
+    await example.waitForSelector("#noise-result:not([hidden]), #noise-empty.error", { timeout: 120000 });
+    check("the example's Noise view shows the Allan-deviation figure",
+      (await example.$$("#noise-figures [data-plot=allan] img")).length === 1);
+  }
   await shot(example, file);
   check(`phone (390 px): the ${name} view fits the width`, await fitsWidth(example),
     String(await example.evaluate(() => document.documentElement.scrollWidth)));

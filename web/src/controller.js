@@ -22,6 +22,7 @@ import { isShown, showTab } from "./tabs.js";
 import { renderCompare } from "./views/compare.js";
 import { renderDetection, rereadNote } from "./views/detection.js";
 import { renderJointControl, renderJointResults } from "./views/joint.js";
+import { ensureNoise } from "./views/noise.js";
 import { ensurePlots } from "./views/plots.js";
 import { renderResults } from "./views/results.js";
 
@@ -40,6 +41,7 @@ export function refresh() {
   renderExport();
   state.plotsStale = true;
   if (isShown("plots")) ensurePlots();
+  if (isShown("noise")) ensureNoise();
 }
 
 /** Computed calibrations are tied to their data set; others (loaded, stored, shared) stand alone. */

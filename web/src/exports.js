@@ -9,12 +9,8 @@ import { formatBytes, safeFileStem } from "./format.js";
 import { runJob } from "./jobs.js";
 import { readOptions } from "./options.js";
 import { activeItem, plateausFor, state } from "./state.js";
-import { comparable } from "./comparison.js";
-import { figures } from "./figures.js";
-import { logViews } from "./log-views.js";
+import { figureInputs, figures } from "./figures.js";
 import { tar } from "./tar.js";
-
-/** @typedef {import("./types.js").ReportOptions} ReportOptions */
 
 /** @param {string} kind */
 function exportButton(kind) {
@@ -56,28 +52,13 @@ export function renderExport() {
 }
 
 /**
- * The HTML report of the shown calibration, with the detection and time-series plots when it was
- * computed from the current log, and the comparison of the calibrations that evaluate on the data.
+ * The HTML report of the shown calibration: the core's report with the figures of the Plots view.
  * @returns {string}
  */
 function htmlReport() {
-  const item = activeItem();
-  if (!item) throw new Error("no calibration");
-  const set = comparable();
-  /** @type {ReportOptions} */
-  const options = {
-    calibration: item.calibration,
-    title: `Calibration: ${item.name}`,
-    plateaus: item.plateaus || [],
-    warnings: (item.solution && item.solution.warnings) || [],
-    files: state.dataset ? [state.dataset.name] : [],
-    compare: set ? { plan: set.plan, plateaus: set.plateaus, calibrations: set.items.map((c) => c.calibration),
-      names: set.items.map((c) => c.name) } : null,
-  };
-  const dataset = state.dataset;
-  const views = logViews(dataset && item.entryId === dataset.entryId ? dataset.raw : null);
-  const residuals = item.solution && item.plateaus ? item.solution.residuals : null;
-  return views ? wasm.htmlReportOfLog(options, views, residuals) : wasm.htmlReport(options, residuals);
+  const inputs = figureInputs();
+  if (!inputs) throw new Error("no calibration");
+  return wasm.htmlReport(inputs.options, inputs.views, inputs.residuals);
 }
 
 /** Bytes per slice when hashing the source file. */
@@ -201,10 +182,12 @@ async function exportAction(kind) {
     } else if (kind === "svg") {
       // The figures as the Plots view shows them (drawn now when it has not drawn them yet).
       const drawn = state.plotsStale
-        ? figures().flatMap((f) => (f.svg === null ? [] : [{ name: f.name, svg: f.svg }]))
+        ? figures().flatMap((f) => (f.svg === null ? [] : [{ name: f.id, svg: f.svg }]))
         : state.plots;
       const files = drawn.map((p) => ({ name: `${stem}.${p.name}.svg`, text: p.svg }));
-      if (state.detectionSvg) files.push({ name: `${stem}.detection.svg`, text: state.detectionSvg });
+      if (state.detectionSvg && !drawn.some((p) => p.name === "detection")) {
+        files.push({ name: `${stem}.detection.svg`, text: state.detectionSvg });
+      }
       if (files.length === 0) throw new Error("no plots to save");
       download(`${stem}.plots.tar`, tar(files), "application/x-tar");
       status.textContent += ` ${files.length} SVG files in one tar archive: ${files.map((f) => f.name).join(", ")}.`;

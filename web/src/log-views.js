@@ -1,7 +1,7 @@
 // @ts-check
 // The core's plot inputs of the shown log (its envelope with the plateaus marked, its preview samples):
 // the worker's session packs them into the RawResult's `views` bytes; here they are opened once into the
-// wasm handle that plotDetection, plotTimeSeries and the HTML report take.
+// wasm handle that plotDetection, the figures and the HTML report take.
 
 import * as wasm from "../pkg/accelcal_wasm.js";
 
@@ -28,4 +28,19 @@ export function logViews(raw) {
     return null;
   }
   return opened.views;
+}
+
+/** @type {wasm.LogViews | null} */
+let none = null;
+
+/**
+ * The handle of a log's views, or the views of no log (the figures of a calibration alone).
+ * @param {RawResult | null | undefined} raw
+ * @returns {wasm.LogViews}
+ */
+export function logViewsOrNone(raw) {
+  const views = logViews(raw);
+  if (views) return views;
+  if (!none) none = wasm.LogViews.empty();
+  return none;
 }

@@ -23,6 +23,7 @@ import { setupTabs, whenShown } from "./tabs.js";
 import { renderCompareBars } from "./views/compare.js";
 import { setupJoint } from "./views/joint.js";
 import { setupHistory } from "./views/history.js";
+import { ensureNoise } from "./views/noise.js";
 import { ensurePlots } from "./views/plots.js";
 
 /** Max error and max tilt are offered; an engine that does not take them yet says so. */
@@ -43,6 +44,7 @@ export async function main() {
   startController();
   setupTabs();
   whenShown("plots", ensurePlots);
+  whenShown("noise", ensureNoise);
   whenShown("compare", renderCompareBars);
   setupPlanPanel(resolveDataset);
   setupAssignFields();

@@ -37,7 +37,7 @@ impl Layer {
 }
 
 /// Each module of `web/src` by its path there. A new module must be placed here.
-pub const LAYERS: [(&str, Layer); 29] = [
+pub const LAYERS: [(&str, Layer); 30] = [
     ("dom.js", Layer::Leaf),
     ("format.js", Layer::Leaf),
     ("download.js", Layer::Leaf),
@@ -61,6 +61,7 @@ pub const LAYERS: [(&str, Layer); 29] = [
     ("views/detection.js", Layer::Panel),
     ("views/history.js", Layer::Panel),
     ("views/joint.js", Layer::Panel),
+    ("views/noise.js", Layer::Panel),
     ("views/plots.js", Layer::Panel),
     ("views/results.js", Layer::Panel),
     ("controller.js", Layer::Controller),

@@ -9,11 +9,12 @@ use super::parameters::paper_order;
 use crate::error::Result;
 use crate::evaluate::evaluate;
 use crate::export::escape::escape;
+use crate::export::figures::{FigureKind, FigureSources, figure_html, figures};
 use crate::export::format::{self, html};
-use crate::export::svg::reading_uncertainty::reading_uncertainty_svg;
+use crate::export::html_report::Report;
 use crate::formats::calibration_json::{CalibrationExtras, write_calibration_record};
 use crate::solve::Calibration;
-use crate::uncertainty::{Source, TYPE_A_ONLY, calibrated_range, parameter_vector};
+use crate::uncertainty::{Source, TYPE_A_ONLY, parameter_vector};
 use crate::{AXIS_NAMES, Plan};
 use std::fmt::Write;
 
@@ -45,7 +46,7 @@ th, td { border: 1px solid #bbb; padding: 0.6mm 1.4mm; text-align: right; font-v
 th { background: #f0f0f0; } td.l, th.l { text-align: left; }
 .scope { font-weight: bold; color: #8a3b00; } .small { font-size: 8pt; color: #444; }
 .hash { font-family: 'DejaVu Sans Mono', monospace; font-size: 7.5pt; word-break: break-all; }
-svg { max-width: 100%; height: auto; }
+svg { max-width: 100%; height: auto; } figure { margin: 0; } figcaption { font-size: 8pt; color: #444; }
 .keep { page-break-inside: avoid; }
 ";
 
@@ -223,20 +224,14 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
         for note in &b.notes {
             let _ = write!(out, "<p class=\"small\">{}</p>", escape(note));
         }
-        // The compensated-reading plot.
-        if let Ok(svg) = reading_uncertainty_svg(
-            &calibration.model,
-            &b.covariance,
-            calibrated_range(plan),
-            &b.scope.statement(),
-            680,
-            270,
-        ) {
+        // The compensated-reading plot, from the one figure list.
+        let report = Report { plateaus: &extras.plateaus, budget: Some(b), ..Report::new(calibration) };
+        let sources = FigureSources { report: Some(&report), noise: None };
+        for figure in figures(&sources, Some(&[FigureKind::ReadingUncertainty])) {
             let _ = write!(
                 out,
-                "<div class=\"keep\"><h2>Uncertainty of a compensated reading</h2>{svg}<p class=\"small\">From the \
-                 calibration's covariance alone (the reading's own noise adds to it); shaded: beyond the highest \
-                 calibrated input.</p></div>"
+                "<div class=\"keep\"><h2>Uncertainty of a compensated reading</h2>{}</div>",
+                figure_html(&figure)
             );
         }
     }

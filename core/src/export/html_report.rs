@@ -12,9 +12,10 @@
 //! as the same character and which cannot end the block (`</script>`) or open a comment (`<!--`).
 
 pub use crate::export::escape::{escape, json_for_script};
+use crate::export::figures::{Figure, FigureSources, figure_html, figures};
 use crate::export::format::{self, html};
 use crate::export::parameters::parameter_rows;
-use crate::export::svg::{self, EnvelopeTrace, ErrorComparison, PlotSize, TimeSeries, backend::FONT_BYTES};
+use crate::export::svg::{EnvelopeTrace, ErrorComparison, TimeSeries, backend::FONT_BYTES};
 use crate::formats::calibration_json::write_calibration_json;
 use crate::plan::Rig;
 use crate::solve::{Calibration, PlateauResidual};
@@ -83,59 +84,7 @@ pub const CALIBRATION_JSON_ID: &str = "accelcal-calibration";
 /// by a note saying why, so the report itself is always made; the `Result` is kept for the inputs a
 /// later version may refuse.
 pub fn html_report(report: &Report<'_>) -> Result<String> {
-    let calibration = report.calibration;
-    let mut plots: Vec<(&str, Result<String>)> = Vec::new();
-    let size = PlotSize::default();
-    if !report.plateaus.is_empty() {
-        plots.push((
-            "Output vs input",
-            svg::output_vs_input(&calibration.plan, report.plateaus, calibration, report.residuals, size),
-        ));
-        let computed;
-        let residuals = match report.residuals {
-            Some(residuals) => residuals,
-            None => {
-                computed =
-                    crate::solve::model_residuals(&calibration.plan, &calibration.model, report.plateaus);
-                &computed
-            }
-        };
-        plots.push((
-            "Residual per plateau",
-            svg::residual_per_plateau(
-                &calibration.plan,
-                report.plateaus,
-                residuals,
-                &calibration.output_unit,
-                size,
-            ),
-        ));
-    }
-    if let Some(trace) = report.envelope {
-        plots.push(("Detected plateaus", svg::envelope(trace, size)));
-    }
-    if let Some(series) = report.time_series {
-        plots.push(("Before and after compensation", svg::raw_vs_compensated(series, size)));
-    }
-    if let Some(comparison) = report.comparison {
-        plots.push(("Absolute error after compensation", svg::error_comparison(comparison, size)));
-    }
-    if let Some(budget) = report.budget {
-        plots.push((
-            "Uncertainty of a compensated reading",
-            svg::reading_uncertainty::reading_uncertainty_svg(
-                &calibration.model,
-                &budget.covariance,
-                crate::uncertainty::calibrated_range(&calibration.plan),
-                &budget.scope.statement(),
-                size.width,
-                size.height,
-            ),
-        ));
-    }
-    if let Some(directions) = svg::gravity_directions(calibration, report.plateaus) {
-        plots.push(("Orientations of the static intervals", svg::orientation_plot(&directions, size)));
-    }
+    let plots = figures(&FigureSources { report: Some(report), noise: None }, None);
     let mut out = String::with_capacity(256 * 1024);
     // Writing to a String cannot fail.
     let _ = write_document(&mut out, report, &plots);
@@ -160,11 +109,7 @@ table.paper td{padding:4px 12px;vertical-align:top}.sigma{color:#666;font-size:.
 .warn{background:#fff6e0;border-left:4px solid #e69f00;padding:6px 10px;margin:6px 0}\
 footer{margin-top:40px;color:#777;font-size:.85em}";
 
-fn write_document(
-    out: &mut String,
-    report: &Report<'_>,
-    plots: &[(&str, Result<String>)],
-) -> std::fmt::Result {
+fn write_document(out: &mut String, report: &Report<'_>, plots: &[Figure]) -> std::fmt::Result {
     let c = report.calibration;
     let unit = escape(&c.output_unit);
     let title = if report.title.trim().is_empty() {
@@ -258,21 +203,8 @@ fn write_document(
     }
     if !plots.is_empty() {
         writeln!(out, "<h2>Plots</h2>")?;
-        for (caption, svg) in plots {
-            match svg {
-                // The SVG comes from this crate's plot functions, which escape their text; the plot
-                // carries its own title, so the caption only labels the figure for assistive technology.
-                Ok(svg) => {
-                    writeln!(out, "<figure aria-label=\"{caption}\">")?;
-                    writeln!(out, "{}", svg.trim())?;
-                    writeln!(out, "</figure>")?;
-                }
-                Err(error) => writeln!(
-                    out,
-                    "<p class=\"warn\">The plot “{caption}” could not be drawn: {}</p>",
-                    escape(&error.to_string())
-                )?,
-            }
+        for figure in plots {
+            out.push_str(&figure_html(figure));
         }
     }
     writeln!(out, "<h2>Calibration JSON</h2>")?;
@@ -629,8 +561,10 @@ mod tests {
         trace.max[0].clear();
         let report = Report { plateaus: &stray, envelope: Some(&trace), ..Report::new(&calibration) };
         let html = html_report(&report).unwrap();
-        assert!(html.contains("The plot “Output vs input” could not be drawn: invalid plateau 1"), "{html}");
-        assert!(html.contains("The plot “Detected plateaus” could not be drawn: invalid envelope channel x"));
+        let fit = &html[html.find("data-figure=\"fit\"").unwrap()..];
+        assert!(fit.contains("could not be drawn: invalid plateau 1"), "{html}");
+        let detection = &html[html.find("data-figure=\"detection\"").unwrap()..];
+        assert!(detection.contains("could not be drawn: invalid envelope channel x"));
         assert!(read_calibration_json(extract_calibration_json(&html).unwrap()).is_ok());
     }
 

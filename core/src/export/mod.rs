@@ -6,6 +6,8 @@ pub mod c_header;
 pub mod certificate;
 pub mod compensated_csv;
 pub mod escape;
+#[cfg(feature = "plots")]
+pub mod figures;
 pub mod format;
 #[cfg(feature = "plots")]
 pub mod history_site;

@@ -3,8 +3,8 @@
 //! string from the user is escaped.
 
 use crate::export::escape::escape;
+use crate::export::figures::{FigureSources, figure_html, figures};
 use crate::export::format::{html, significant};
-use crate::export::svg::allan::allan_svg;
 use crate::formats::noise_json::term_units;
 use crate::noise::{NamedNoise, NoiseReport, NoiseTerm};
 use std::fmt::Write;
@@ -13,7 +13,7 @@ const STYLE: &str = "body{font-family:'DejaVu Sans',Verdana,Arial,sans-serif;col
 max-width:1000px;padding:24px 20px 60px;line-height:1.45}h1{font-size:1.5em}h2{font-size:1.2em;\
 border-bottom:1px solid #ddd}table{border-collapse:collapse;margin:8px 0}td,th{padding:2px 8px;\
 text-align:right;border-bottom:1px solid #eee}th{background:#f4f4f4}.meta{color:#555}svg{max-width:100%;\
-height:auto}.scroll{overflow-x:auto}";
+height:auto}figcaption{color:#555;font-size:.9em}.scroll{overflow-x:auto}";
 
 fn number(value: f64) -> String {
     html(&significant(value, 4))
@@ -65,17 +65,13 @@ pub fn noise_report_html(report: &NoiseReport) -> String {
             units.push(&channel.unit);
         }
     }
-    for unit in units {
+    let _ = writeln!(out, "<p class=\"meta\">{}.</p>", escape(crate::noise::TERMS_UNCERTAINTY));
+    // One figure per unit, in the order of the units.
+    let plots = figures(&FigureSources { report: None, noise: Some(report) }, None);
+    for (unit, figure) in units.into_iter().zip(&plots) {
         let channels: Vec<&NamedNoise> = report.channels.iter().filter(|c| c.unit == unit).collect();
         let _ = writeln!(out, "<h2>Allan deviation in {}</h2>", escape(unit));
-        match allan_svg(&channels, &format!("Allan deviation ({unit})"), 900, 480) {
-            Ok(svg) => {
-                let _ = writeln!(out, "<div class=\"scroll\">{svg}</div>");
-            }
-            Err(error) => {
-                let _ = writeln!(out, "<p>No plot: {}</p>", escape(&error.to_string()));
-            }
-        }
+        let _ = writeln!(out, "<div class=\"scroll\">{}</div>", figure_html(figure));
         let units = term_units(unit);
         let _ = writeln!(
             out,

@@ -2,7 +2,7 @@
 //! deviation and its 95 % interval, and the fitted noise terms with their units.
 //!
 //! Shape: `{"source", "interval": {"basis", "first_sample", "samples", "start_s", "end_s"}, "rate_hz",
-//! "confidence", "channels": [{"name", "unit", "tau_s": [...], "adev": [...], "adev_low": [...],
+//! "confidence", "uncertainty_scope", "channels": [{"name", "unit", "tau_s": [...], "adev": [...], "adev_low": [...],
 //! "adev_high": [...], "edf": [...], "terms": {...}}]}`. A term the data does not resolve is null.
 
 use crate::noise::{NoiseReport, NoiseTerm, allan::CONFIDENCE};
@@ -14,6 +14,8 @@ struct NoiseJson<'a> {
     interval: IntervalJson,
     rate_hz: f64,
     confidence: f64,
+    /// What the terms' ± and intervals cover.
+    uncertainty_scope: &'static str,
     channels: Vec<ChannelJson<'a>>,
 }
 
@@ -94,6 +96,7 @@ pub fn write_noise_json(report: &NoiseReport) -> String {
         },
         rate_hz: report.rate_hz,
         confidence: CONFIDENCE,
+        uncertainty_scope: crate::noise::TERMS_UNCERTAINTY,
         channels: report
             .channels
             .iter()

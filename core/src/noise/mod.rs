@@ -4,10 +4,12 @@
 
 pub mod allan;
 mod edf;
+mod log;
 pub mod terms;
 
 pub use allan::{AllanDeviation, AllanPoint, allan_deviation, allan_deviation_at, octave_factors};
-pub use terms::{BiasInstability, NoiseTerm, NoiseTerms, noise_terms};
+pub use log::{NoiseInterval, NoiseLog, channel_names};
+pub use terms::{BiasInstability, NoiseTerm, NoiseTerms, TERMS_UNCERTAINTY, noise_terms};
 
 use crate::Result;
 

@@ -13,6 +13,12 @@
 
 use super::allan::AllanDeviation;
 
+/// What the ± and the intervals of the terms cover, as the JSON, the reports and the page state it.
+pub const TERMS_UNCERTAINTY: &str = "± is the standard uncertainty (k = 1) of N and K from the weighted fit of \
+the Allan variance (the correlation between τ counted, scaled by the Birge ratio when χ² exceeds its degrees of \
+freedom); the 95 % intervals of N and K are N² ± 1.96·u(N²) square-rooted, B's the χ² interval of the lowest \
+point; type A only: the record's own scatter";
+
 /// `σ_min / B` for bias instability (flicker) noise: √(2·ln 2/π) (IEEE Std 952, Annex C).
 pub const BIAS_INSTABILITY_FACTOR: f64 = 0.664_282_963_862_682_8;
 /// Two-sided 95 % normal quantile.

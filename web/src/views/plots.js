@@ -1,5 +1,6 @@
 // @ts-check
-// The Plots view: the shown calibration's figures (figures.js). Drawn when first needed (the Plots tab,
+// The Plots view: the shown calibration's figures (figures.js, the core's figure list), each with its
+// caption. Drawn when first needed (the Plots tab,
 // an export), not with every result.
 
 import { $, clear, el, svgImage } from "../dom.js";
@@ -26,9 +27,9 @@ function renderPlots() {
   empty.textContent = why ? `No plots: ${why}` : "Plots appear with a calibration.";
   empty.className = why ? "error" : "hint";
   for (const figure of figures()) {
-    const node = el("figure", { "data-plot": figure.name });
+    const node = el("figure", { "data-plot": figure.id });
     if (figure.svg !== null) {
-      state.plots.push({ name: figure.name, svg: figure.svg });
+      state.plots.push({ name: figure.id, svg: figure.svg });
       node.append(svgImage(figure.svg, figure.caption));
     } else {
       node.append(el("p", { class: "error", text: `${figure.caption}: ${figure.error || ""}` }));

@@ -4,7 +4,8 @@
 import * as wasm from "../../pkg/accelcal_wasm.js";
 import { $, clear, el, messageOf, svgImage, tableEl } from "../dom.js";
 import { AXES, num } from "../format.js";
-import { activeItem, plateausFor, state } from "../state.js";
+import { figures } from "../figures.js";
+import { activeItem, state } from "../state.js";
 
 /** @typedef {import("../types.js").Calibration} Calibration */
 /** @typedef {import("../../pkg/accelcal_wasm.js").FitSummary} FitSummary */
@@ -175,18 +176,16 @@ function renderOrientation(item) {
     $("warnings").before(host);
   }
   clear(host);
-  const plateaus = plateausFor(item);
-  /** @type {string | undefined} */
-  let svg;
-  try {
-    svg = plateaus && plateaus.length > 0 ? wasm.plotOrientation(item.calibration, plateaus) : undefined;
-  } catch (error) {
-    host.append(el("p", { class: "error", text: `Orientation plot: ${messageOf(error)}` }));
+  // The list's orientation figure of the shown calibration (the CLI's report has the same).
+  for (const figure of item === activeItem() ? figures(["orientation"]) : []) {
+    if (figure.svg === null) {
+      host.append(el("p", { class: "error", text: `${figure.caption}: ${figure.error || ""}` }));
+    } else {
+      host.append(el("figure", { "data-plot": figure.id }, svgImage(figure.svg, figure.caption),
+        el("figcaption", { text: figure.caption })));
+    }
   }
-  host.hidden = !svg && host.childElementCount === 0;
-  if (!svg) return;
-  const caption = "Gravity directions of the static plateaus on equal-area discs (upper and lower hemisphere)";
-  host.append(el("figure", { "data-plot": "orientation" }, svgImage(svg, caption), el("figcaption", { text: caption })));
+  host.hidden = host.childElementCount === 0;
 }
 
 export function renderResults() {

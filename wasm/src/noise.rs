@@ -1,0 +1,63 @@
+//! The noise analysis of a log for the page's Noise view: the core's [`NoiseLog`] over the log's
+//! bytes, the interval chosen as `accelcal noise` chooses it, its JSON (the CLI's `--json`, byte for
+//! byte) and the Allan-deviation figures of the core's figure list.
+
+use crate::plots::figures_js;
+use crate::session::{ReadOptionsJs, read_options};
+use crate::{from_js, js_error, to_js};
+use accelcal::export::figures::{FigureSources, figures};
+use accelcal::formats::noise_json::write_noise_json;
+use accelcal::noise::{NoiseInterval, NoiseLog, channel_names};
+use accelcal::raw::reader::read_all;
+use serde::Deserialize;
+use wasm_bindgen::prelude::*;
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+struct NoiseOptionsJs {
+    /// The file name the JSON's `source` gives.
+    #[serde(default)]
+    source: String,
+    #[serde(default)]
+    read: ReadOptionsJs,
+    /// Every sample (a static log); else the times given, else the longest static interval.
+    #[serde(default)]
+    whole: bool,
+    #[serde(default)]
+    from_s: Option<f64>,
+    #[serde(default)]
+    to_s: Option<f64>,
+}
+
+/// The unit written for the log's own channels, which the log does not name (as the CLI writes it).
+const LOG_UNIT: &str = "output";
+
+/// The noise analysis of a log's bytes: `{json, figures}`, the JSON as `accelcal noise --json`
+/// writes it for the same file and options, and the Allan-deviation figures.
+#[wasm_bindgen(js_name = noiseOfLog, unchecked_return_type = "NoiseResult")]
+pub fn noise_of_log(
+    bytes: &[u8],
+    #[wasm_bindgen(unchecked_param_type = "NoiseOptions")] options: JsValue,
+) -> Result<JsValue, JsError> {
+    let options: NoiseOptionsJs = from_js("noise options", options)?;
+    let read = read_options(&options.read).map_err(js_error)?;
+    let interval = match (options.whole, options.from_s.or(options.to_s)) {
+        (true, _) => NoiseInterval::Whole,
+        (false, Some(_)) => NoiseInterval::Given { from_s: options.from_s, to_s: options.to_s },
+        (false, None) => NoiseInterval::LongestStatic,
+    };
+    let mut log = NoiseLog::new(interval, options.read.rate_hz).map_err(js_error)?;
+    let (header, block) = read_all(read, bytes).map_err(js_error)?;
+    log.push(&block).map_err(js_error)?;
+    let report = log.finish(&options.source, &channel_names(&header), LOG_UNIT, None).map_err(js_error)?;
+    let list = figures(&FigureSources { report: None, noise: Some(&report) }, None);
+    #[derive(serde::Serialize)]
+    struct NoiseResultJs {
+        json: String,
+        figures: Vec<crate::plots::FigureJs>,
+    }
+    to_js(&NoiseResultJs { json: write_noise_json(&report), figures: figures_js(list) })
+}
+
+#[wasm_bindgen(typescript_custom_section)]
+const NOISE_TYPESCRIPT: &'static str = include_str!("../ts/noise.d.ts");
