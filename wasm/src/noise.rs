@@ -13,19 +13,14 @@ use serde::Deserialize;
 use wasm_bindgen::prelude::*;
 
 #[derive(Debug, Default, Deserialize)]
-#[serde(rename_all = "camelCase", deny_unknown_fields)]
+#[serde(rename_all = "camelCase", default, deny_unknown_fields)]
 struct NoiseOptionsJs {
     /// The file name the JSON's `source` gives.
-    #[serde(default)]
     source: String,
-    #[serde(default)]
     read: ReadOptionsJs,
     /// Every sample (a static log); else the times given, else the longest static interval.
-    #[serde(default)]
     whole: bool,
-    #[serde(default)]
     from_s: Option<f64>,
-    #[serde(default)]
     to_s: Option<f64>,
 }
 
@@ -51,12 +46,10 @@ pub fn noise_of_log(
     log.push(&block).map_err(js_error)?;
     let report = log.finish(&options.source, &channel_names(&header), LOG_UNIT, None).map_err(js_error)?;
     let list = figures(&FigureSources { report: None, noise: Some(&report) }, None);
-    #[derive(serde::Serialize)]
-    struct NoiseResultJs {
-        json: String,
-        figures: Vec<crate::plots::FigureJs>,
-    }
-    to_js(&NoiseResultJs { json: write_noise_json(&report), figures: figures_js(list) })
+    let result = js_sys::Object::new();
+    crate::session::set(&result, "json", write_noise_json(&report).into())?;
+    crate::session::set(&result, "figures", to_js(&figures_js(list))?)?;
+    Ok(result.into())
 }
 
 #[wasm_bindgen(typescript_custom_section)]

@@ -10,9 +10,10 @@
 //! The page shows the SVG through `<img>` from a `blob:` URL, so nothing inside it can run; the core
 //! escapes every text it writes into the SVG in any case.
 
-use crate::api::{read_calibration, read_plan, read_plateaus};
+use crate::api::read_calibration;
 use crate::boundary::{CalibrationJs, PlateauJs};
 use crate::{from_js, js_error, to_js};
+use accelcal::Vec3;
 use accelcal::evaluate::evaluate;
 use accelcal::export::figures::{FigureKind, FigureSources, figures as figures_of};
 use accelcal::export::html_report::{Report, html_report};
@@ -20,7 +21,6 @@ use accelcal::export::parameters::parameter_rows;
 use accelcal::export::svg::{self, ErrorComparison};
 use accelcal::formats::calibration_json::read_calibration_record;
 use accelcal::solve::{Calibration, PlateauResidual};
-use accelcal::{Plan, Plateau, Vec3};
 use serde::{Deserialize, Serialize};
 use wasm_bindgen::prelude::*;
 
@@ -132,38 +132,6 @@ pub fn parameter_rows_js(
     to_js(&rows)
 }
 
-/// The core's Table 4 rows of several calibrations on one plateau table.
-fn comparison(
-    plan: &Plan,
-    plateaus: &[Plateau],
-    calibrations: &[Calibration],
-    names: &[String],
-) -> Result<ErrorComparison, JsError> {
-    let references: Vec<&Calibration> = calibrations.iter().collect();
-    let evaluation = evaluate(plan, plateaus, &references).map_err(js_error)?;
-    ErrorComparison::from_evaluation(&evaluation, names).map_err(js_error)
-}
-
-fn read_calibrations(value: JsValue) -> Result<Vec<Calibration>, JsError> {
-    let list: Vec<CalibrationJs> = from_js("calibrations", value)?;
-    list.iter().map(|c| c.to_core().map_err(js_error)).collect()
-}
-
-/// Absolute error per input for several calibrations, grouped bars (the paper's Table 4).
-#[wasm_bindgen(js_name = plotComparison)]
-pub fn plot_comparison(
-    #[wasm_bindgen(unchecked_param_type = "Plan")] plan: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "Plateau[]")] plateaus: JsValue,
-    #[wasm_bindgen(unchecked_param_type = "Calibration[]")] calibrations: JsValue,
-    names: Vec<String>,
-) -> Result<String, JsError> {
-    let plan = read_plan(plan)?;
-    let plateaus = read_plateaus(&plan, plateaus)?;
-    let calibrations = read_calibrations(calibrations)?;
-    let comparison = comparison(&plan, &plateaus, &calibrations, &names)?;
-    svg::error_comparison(&comparison, FigureKind::Errors.size()).map_err(js_error)
-}
-
 #[derive(Debug, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 struct ReportIn {
@@ -260,16 +228,18 @@ fn with_report<T>(
     let plateaus =
         crate::boundary::plateaus_to_core(&calibration.plan, &options.plateaus).map_err(js_error)?;
     let residuals = residuals_from(residuals, plateaus.len())?;
+    // The core's Table 4 rows of the compared calibrations on one plateau table.
     let comparison = match options.compare {
         Some(c) => {
             let plan = c.plan.to_core().map_err(js_error)?;
             let plateaus = crate::boundary::plateaus_to_core(&plan, &c.plateaus).map_err(js_error)?;
-            let calibrations = c
-                .calibrations
-                .iter()
-                .map(|x| x.to_core().map_err(js_error))
-                .collect::<Result<Vec<_>, _>>()?;
-            Some(comparison(&plan, &plateaus, &calibrations, &c.names)?)
+            let calibrations: Vec<Calibration> =
+                c.calibrations.iter().map(|x| x.to_core().map_err(js_error)).collect::<Result<_, _>>()?;
+            let evaluation = evaluate(&plan, &plateaus, &calibrations.iter().collect::<Vec<_>>());
+            Some(
+                ErrorComparison::from_evaluation(&evaluation.map_err(js_error)?, &c.names)
+                    .map_err(js_error)?,
+            )
         }
         None => None,
     };

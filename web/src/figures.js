@@ -52,3 +52,22 @@ export function figures(only) {
     return [{ id: "figures", caption: "Figures", svg: null, error: messageOf(error) }];
   }
 }
+
+/**
+ * The list's comparison figure (the paper's Table 4 as bars) of calibrations on one plateau table.
+ * @param {{ plan: import("./types.js").Plan, plateaus: import("./types.js").Plateau[],
+ *   items: import("./types.js").CalibrationItem[] }} set
+ * @returns {Figure}
+ */
+export function comparisonFigure(set) {
+  const compare = { plan: set.plan, plateaus: set.plateaus, calibrations: set.items.map((c) => c.calibration),
+    names: set.items.map((c) => c.name) };
+  try {
+    const [figure] = wasm.figures({ calibration: set.items[0].calibration, compare }, logViewsOrNone(null), null,
+      ["errors"]);
+    if (figure) return figure;
+    throw new Error("no comparison figure");
+  } catch (error) {
+    return { id: "errors", caption: "Comparison", svg: null, error: messageOf(error) };
+  }
+}

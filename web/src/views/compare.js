@@ -2,10 +2,10 @@
 // The Compare view: every chosen calibration evaluated on one plateau table (the paper's Table 4, from
 // comparison.js); one that cannot be evaluated on this data shows its error in its own column.
 
-import * as wasm from "../../pkg/accelcal_wasm.js";
-import { $, clear, el, messageOf, svgImage, tableEl } from "../dom.js";
+import { $, clear, el, svgImage, tableEl } from "../dom.js";
 import { AXES, num, short } from "../format.js";
 import { comparable, evaluateEach } from "../comparison.js";
+import { comparisonFigure } from "../figures.js";
 import { actions, compareItems, comparisonBasis, state } from "../state.js";
 import { isShown } from "../tabs.js";
 
@@ -97,11 +97,7 @@ export function renderCompareBars() {
   clear(host);
   const set = comparable();
   if (!set) return;
-  try {
-    const svg = wasm.plotComparison(set.plan, set.plateaus, set.items.map((c) => c.calibration),
-      set.items.map((c) => c.name));
-    host.append(svgImage(svg, "Absolute error per input, grouped by calibration"));
-  } catch (error) {
-    host.append(el("p", { class: "error", text: messageOf(error) }));
-  }
+  const figure = comparisonFigure(set);
+  if (figure.svg !== null) host.append(svgImage(figure.svg, figure.caption));
+  else host.append(el("p", { class: "error", text: figure.error || "" }));
 }
