@@ -54,3 +54,58 @@ pub fn noise_of_log(
 
 #[wasm_bindgen(typescript_custom_section)]
 const NOISE_TYPESCRIPT: &'static str = include_str!("../ts/noise.d.ts");
+
+#[cfg(all(test, not(target_arch = "wasm32")))]
+mod tests {
+    use accelcal::noise::{IntervalBasis, NamedNoise, NoiseReport, analyse};
+    use std::collections::BTreeSet;
+
+    const TYPESCRIPT: &str = include_str!("../ts/noise.d.ts");
+
+    /// The member names of `interface` in the noise TypeScript (nested object types excluded).
+    fn members(interface: &str) -> BTreeSet<String> {
+        let start = TYPESCRIPT.find(&format!("export interface {interface} {{")).unwrap();
+        let body = &TYPESCRIPT[start..];
+        let body = &body[body.find('{').unwrap() + 1..body.find("\n}").unwrap()];
+        body.lines()
+            .filter(|l| l.starts_with("  ") && !l.starts_with("   "))
+            .map(str::trim)
+            .filter(|l| !l.starts_with("/**") && !l.starts_with('*') && !l.starts_with('}'))
+            .map(|l| l.split([':', '?']).next().unwrap().trim().to_string())
+            .collect()
+    }
+
+    fn keys(value: &serde_json::Value) -> BTreeSet<String> {
+        value.as_object().unwrap().keys().cloned().collect()
+    }
+
+    /// The page's `NoiseDocument` names every member of the core's noise JSON, and no other.
+    #[test]
+    fn the_typescript_names_every_member_of_the_noise_json() {
+        let samples: Vec<f64> = (0..4000).map(|i| ((i * 7919) % 1000) as f64 * 1e-3).collect();
+        let noise = analyse(&samples, 100.0).unwrap();
+        assert!(noise.terms.velocity_random_walk.is_some() && noise.terms.bias_instability.is_some());
+        let report = NoiseReport {
+            source: "a.csv".into(),
+            basis: IntervalBasis::WholeLog,
+            first_sample: 0,
+            samples: 4000,
+            start_s: 0.0,
+            end_s: 39.99,
+            rate_hz: 100.0,
+            channels: vec![NamedNoise { name: "ux".into(), unit: "V".into(), noise }],
+        };
+        let json: serde_json::Value =
+            serde_json::from_str(&accelcal::formats::noise_json::write_noise_json(&report)).unwrap();
+        assert_eq!(keys(&json), members("NoiseDocument"));
+        let channel = &json["channels"][0];
+        assert_eq!(keys(channel), members("NoiseChannelDocument"));
+        assert_eq!(keys(&channel["terms"]["velocity_random_walk"]), members("NoiseTermDocument"));
+        assert_eq!(keys(&channel["terms"]["bias_instability"]), members("BiasInstabilityDocument"));
+        let terms: BTreeSet<String> =
+            ["velocity_random_walk", "bias_instability", "rate_random_walk", "fit_chi2", "fit_dof"]
+                .map(String::from)
+                .into();
+        assert_eq!(keys(&channel["terms"]), terms);
+    }
+}
