@@ -1,0 +1,111 @@
+//! The noise analysis of a log for the page's Noise view: the core's [`NoiseLog`] over the log's
+//! bytes, the interval chosen as `accelcal noise` chooses it, its JSON (the CLI's `--json`, byte for
+//! byte) and the Allan-deviation figures of the core's figure list.
+
+use crate::plots::figures_js;
+use crate::session::{ReadOptionsJs, read_options};
+use crate::{from_js, js_error, to_js};
+use accelcal::export::figures::{FigureSources, figures};
+use accelcal::formats::noise_json::write_noise_json;
+use accelcal::noise::{NoiseInterval, NoiseLog, channel_names};
+use accelcal::raw::reader::read_all;
+use serde::Deserialize;
+use wasm_bindgen::prelude::*;
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(rename_all = "camelCase", default, deny_unknown_fields)]
+struct NoiseOptionsJs {
+    /// The file name the JSON's `source` gives.
+    source: String,
+    read: ReadOptionsJs,
+    /// Every sample (a static log); else the times given, else the longest static interval.
+    whole: bool,
+    from_s: Option<f64>,
+    to_s: Option<f64>,
+}
+
+/// The unit written for the log's own channels, which the log does not name (as the CLI writes it).
+const LOG_UNIT: &str = "output";
+
+/// The noise analysis of a log's bytes: `{json, figures}`, the JSON as `accelcal noise --json`
+/// writes it for the same file and options, and the Allan-deviation figures.
+#[wasm_bindgen(js_name = noiseOfLog, unchecked_return_type = "NoiseResult")]
+pub fn noise_of_log(
+    bytes: &[u8],
+    #[wasm_bindgen(unchecked_param_type = "NoiseOptions")] options: JsValue,
+) -> Result<JsValue, JsError> {
+    let options: NoiseOptionsJs = from_js("noise options", options)?;
+    let read = read_options(&options.read).map_err(js_error)?;
+    let interval = match (options.whole, options.from_s.or(options.to_s)) {
+        (true, _) => NoiseInterval::Whole,
+        (false, Some(_)) => NoiseInterval::Given { from_s: options.from_s, to_s: options.to_s },
+        (false, None) => NoiseInterval::LongestStatic,
+    };
+    let mut log = NoiseLog::new(interval, options.read.rate_hz).map_err(js_error)?;
+    let (header, block) = read_all(read, bytes).map_err(js_error)?;
+    log.push(&block).map_err(js_error)?;
+    let report = log.finish(&options.source, &channel_names(&header), LOG_UNIT, None).map_err(js_error)?;
+    let list = figures(&FigureSources { report: None, noise: Some(&report) }, None);
+    let result = js_sys::Object::new();
+    crate::session::set(&result, "json", write_noise_json(&report).into())?;
+    crate::session::set(&result, "figures", to_js(&figures_js(list))?)?;
+    Ok(result.into())
+}
+
+#[wasm_bindgen(typescript_custom_section)]
+const NOISE_TYPESCRIPT: &'static str = include_str!("../ts/noise.d.ts");
+
+#[cfg(all(test, not(target_arch = "wasm32")))]
+mod tests {
+    use accelcal::noise::{IntervalBasis, NamedNoise, NoiseReport, analyse};
+    use std::collections::BTreeSet;
+
+    const TYPESCRIPT: &str = include_str!("../ts/noise.d.ts");
+
+    /// The member names of `interface` in the noise TypeScript (nested object types excluded).
+    fn members(interface: &str) -> BTreeSet<String> {
+        let start = TYPESCRIPT.find(&format!("export interface {interface} {{")).unwrap();
+        let body = &TYPESCRIPT[start..];
+        let body = &body[body.find('{').unwrap() + 1..body.find("\n}").unwrap()];
+        body.lines()
+            .filter(|l| l.starts_with("  ") && !l.starts_with("   "))
+            .map(str::trim)
+            .filter(|l| !l.starts_with("/**") && !l.starts_with('*') && !l.starts_with('}'))
+            .map(|l| l.split([':', '?']).next().unwrap().trim().to_string())
+            .collect()
+    }
+
+    fn keys(value: &serde_json::Value) -> BTreeSet<String> {
+        value.as_object().unwrap().keys().cloned().collect()
+    }
+
+    /// The page's `NoiseDocument` names every member of the core's noise JSON, and no other.
+    #[test]
+    fn the_typescript_names_every_member_of_the_noise_json() {
+        let samples: Vec<f64> = (0..4000).map(|i| ((i * 7919) % 1000) as f64 * 1e-3).collect();
+        let noise = analyse(&samples, 100.0).unwrap();
+        assert!(noise.terms.velocity_random_walk.is_some() && noise.terms.bias_instability.is_some());
+        let report = NoiseReport {
+            source: "a.csv".into(),
+            basis: IntervalBasis::WholeLog,
+            first_sample: 0,
+            samples: 4000,
+            start_s: 0.0,
+            end_s: 39.99,
+            rate_hz: 100.0,
+            channels: vec![NamedNoise { name: "ux".into(), unit: "V".into(), noise }],
+        };
+        let json: serde_json::Value =
+            serde_json::from_str(&accelcal::formats::noise_json::write_noise_json(&report)).unwrap();
+        assert_eq!(keys(&json), members("NoiseDocument"));
+        let channel = &json["channels"][0];
+        assert_eq!(keys(channel), members("NoiseChannelDocument"));
+        assert_eq!(keys(&channel["terms"]["velocity_random_walk"]), members("NoiseTermDocument"));
+        assert_eq!(keys(&channel["terms"]["bias_instability"]), members("BiasInstabilityDocument"));
+        let terms: BTreeSet<String> =
+            ["velocity_random_walk", "bias_instability", "rate_random_walk", "fit_chi2", "fit_dof"]
+                .map(String::from)
+                .into();
+        assert_eq!(keys(&channel["terms"]), terms);
+    }
+}
