@@ -219,6 +219,7 @@ mod tests {
             channels: [values.to_vec(), values.iter().map(|v| 2.0 * v).collect(), values.to_vec()],
             labels: Vec::new(),
             omega_rad_s: Vec::new(),
+            temperature_c: Vec::new(),
         }
     }
 
