@@ -5,21 +5,23 @@
 //!
 //! - `generate PATH MB`: simulates a centrifuge12 campaign (the paper's sensor, default timing) at a rate
 //!   high enough for a log of at least MB megabytes, and writes it as CSV.
-//! - `parse PATH THREADS`: reads the file in 16 MiB chunks and pushes them to the reader in 4 MiB
-//!   pieces, on one thread (`RawReader::push`) or on the rayon pool (`RawReader::push_parallel`,
-//!   THREADS > 1).
+//! - `parse PATH THREADS`: reads the file in 16 MiB chunks and hands them on in 4 MiB pieces, pushed
+//!   to the reader on one thread, or with THREADS > 1 parsed as ranges on THREADS worker threads
+//!   and merged in order (`OrderedRanges`, as the CLI does).
 //! - `detect PATH THREADS`: the same, with every block also pushed through the plateau detector; with
-//!   THREADS > 1 the detector works on one piece's block while the next piece is parsed
-//!   (`RawReader::push_parallel_alongside`).
+//!   THREADS > 1 the detector works on one block while the workers parse the ranges after it.
 //!
 //! Output lines look like `phase=parse threads=2 bytes=... seconds=... mb_per_s=... peak_rss_mib=...`.
 
 use accelcal::plan::centrifuge12;
 use accelcal::raw::detect::{DetectOptions, Detector};
-use accelcal::raw::reader::{RawReader, ReadOptions};
+use accelcal::raw::reader::{OrderedRanges, RawReader, ReadOptions};
 use accelcal::simulate::{Simulation, SimulationConfig};
 use std::io::{Read, Write};
 use std::time::Instant;
+
+#[path = "support/threaded.rs"]
+mod threaded;
 
 /// Bytes read from the file at a time, and pushed to the reader at a time (as the CLI does).
 const CHUNK: usize = 16 << 20;
@@ -100,56 +102,43 @@ fn generate(path: &str, megabytes: &str) -> Result<(), String> {
 fn parse(path: &str, threads: &str, detect: bool) -> Result<(), String> {
     let threads: usize = threads.parse().map_err(|_| format!("bad thread count {threads:?}"))?;
     let mut file = std::fs::File::open(path).map_err(|e| format!("{path}: {e}"))?;
-    let mut buffer = vec![0u8; CHUNK];
-    let mut reader = RawReader::new(ReadOptions::default());
+    let mut merge = OrderedRanges::new(RawReader::new(ReadOptions::default()), 2 * threads);
     let mut detector = Detector::new(DetectOptions::default()).map_err(|e| e.to_string())?;
     let start = Instant::now();
     let cpu_start = cpu_seconds();
     let (mut bytes, mut rows, mut checksum) = (0u64, 0u64, 0.0f64);
-    // With threads > 1 and detection, the block of one piece is detected while the next is parsed.
-    let mut previous: Option<accelcal::raw::SampleBlock> = None;
-    loop {
-        let count = file.read(&mut buffer).map_err(|e| e.to_string())?;
-        bytes += count as u64;
-        // Each read is pushed in pieces, as the CLI does, so blocks stay a few megabytes.
-        for piece in buffer[..count].chunks(PUSH) {
-            let block = if threads > 1 && detect {
-                let pending = previous.take();
-                let detector = &mut detector;
-                let (block, detected) = push_parallel_alongside(&mut reader, piece, move || match pending {
-                    Some(block) => detector.push(&block),
-                    None => Ok(()),
-                });
-                detected.map_err(|e| e.to_string())?;
-                block
-            } else if threads > 1 {
-                push_parallel(&mut reader, piece)
-            } else {
-                reader.push(piece)
-            }
-            .map_err(|e| format!("{path}: {e}"))?;
-            rows += block.len() as u64;
-            checksum += block.channels[0].last().copied().unwrap_or(0.0);
-            if detect {
-                if threads > 1 {
-                    previous = Some(block);
-                } else {
-                    detector.push(&block).map_err(|e| e.to_string())?;
-                }
+    // Each read is handed on in pieces, as the CLI does, so blocks stay a few megabytes.
+    let mut buffer = vec![0u8; CHUNK];
+    let (mut filled, mut taken, mut failure) = (0, 0, None);
+    let mut next_piece = || {
+        if taken == filled {
+            match file.read(&mut buffer) {
+                Ok(count) => (filled, taken) = (count, 0),
+                Err(error) => failure = Some(error.to_string()),
             }
         }
-        if count == 0 {
-            let block = reader.finish().map_err(|e| format!("{path}: {e}"))?;
-            rows += block.len() as u64;
-            checksum += block.channels[0].last().copied().unwrap_or(0.0);
-            if detect {
-                if let Some(earlier) = previous.take() {
-                    detector.push(&earlier).map_err(|e| e.to_string())?;
-                }
-                detector.push(&block).map_err(|e| e.to_string())?;
-            }
-            break;
-        }
+        let end = (taken + PUSH).min(filled);
+        let piece = buffer[taken..end].to_vec();
+        taken = end;
+        bytes += piece.len() as u64;
+        (!piece.is_empty()).then_some(piece)
+    };
+    // On the threads, detection of one block overlaps the parsing of the ranges after it.
+    let mut each = |block: accelcal::raw::SampleBlock| {
+        rows += block.len() as u64;
+        checksum += block.channels[0].last().copied().unwrap_or(0.0);
+        if detect { detector.push(&block).map_err(|e| e.to_string()) } else { Ok(()) }
+    };
+    if threads > 1 {
+        threaded::read_threaded(&mut merge, threads, &mut next_piece, &mut each)
+    } else {
+        std::iter::from_fn(&mut next_piece)
+            .try_for_each(|piece| merge.push(&piece).map_err(|e| e.to_string()).and_then(&mut each))
+    }
+    .map_err(|e| format!("{path}: {e}"))?;
+    each(merge.finish().map_err(|e| format!("{path}: {e}"))?)?;
+    if let Some(error) = failure {
+        return Err(format!("{path}: {error}"));
     }
     let plateaus = if detect { detector.finish().map_err(|e| e.to_string())?.plateaus.len() } else { 0 };
     let seconds = start.elapsed().as_secs_f64();
@@ -163,33 +152,4 @@ fn parse(path: &str, threads: &str, detect: bool) -> Result<(), String> {
         peak_rss_mib()
     );
     Ok(())
-}
-
-#[cfg(feature = "parallel")]
-fn push_parallel(reader: &mut RawReader, chunk: &[u8]) -> accelcal::Result<accelcal::raw::SampleBlock> {
-    reader.push_parallel(chunk)
-}
-
-#[cfg(feature = "parallel")]
-fn push_parallel_alongside<R: Send>(
-    reader: &mut RawReader,
-    chunk: &[u8],
-    work: impl FnOnce() -> R + Send,
-) -> (accelcal::Result<accelcal::raw::SampleBlock>, R) {
-    reader.push_parallel_alongside(chunk, work)
-}
-
-#[cfg(not(feature = "parallel"))]
-fn push_parallel_alongside<R: Send>(
-    reader: &mut RawReader,
-    chunk: &[u8],
-    work: impl FnOnce() -> R + Send,
-) -> (accelcal::Result<accelcal::raw::SampleBlock>, R) {
-    let result = work();
-    (reader.push(chunk), result)
-}
-
-#[cfg(not(feature = "parallel"))]
-fn push_parallel(reader: &mut RawReader, chunk: &[u8]) -> accelcal::Result<accelcal::raw::SampleBlock> {
-    reader.push(chunk)
 }

@@ -1,15 +1,20 @@
-//! Parse throughput of the raw-log reader, single thread and (with `parallel`) on all rayon threads.
+//! Parse throughput of the raw-log reader, on one thread and in ranges on all cores (merged in order).
 //!
 //! The input is a deterministic CSV like a logger's: a time column and three channels with six
 //! decimals, about 40 bytes a line. Run with `cargo bench -p accelcal --bench parse`.
 
 use accelcal::raw::SampleBlock;
-use accelcal::raw::reader::{RawReader, ReadOptions};
+use accelcal::raw::reader::{OrderedRanges, RawReader, ReadOptions};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 
+#[path = "support/threaded.rs"]
+mod threaded;
+
 /// Bytes fed per push, as the CLI does.
 const CHUNK: usize = 16 << 20;
+/// Bytes per range on the threads, as the CLI's.
+const RANGE: usize = 4 << 20;
 
 fn log_text(lines: usize) -> Vec<u8> {
     use std::fmt::Write;
@@ -54,15 +59,23 @@ fn parse(c: &mut Criterion) {
             rows + consume(reader.finish().unwrap())
         })
     });
-    #[cfg(feature = "parallel")]
-    group.bench_function("parallel", |b| {
+    let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    group.bench_function("ranges", |b| {
         b.iter(|| {
-            let mut reader = RawReader::new(ReadOptions::default());
+            let mut merge = OrderedRanges::new(RawReader::new(ReadOptions::default()), 2 * threads);
             let mut rows = 0;
-            for chunk in text.chunks(CHUNK) {
-                rows += consume(reader.push_parallel(chunk).unwrap());
-            }
-            rows + consume(reader.finish().unwrap())
+            let mut ranges = text.chunks(RANGE);
+            threaded::read_threaded(
+                &mut merge,
+                threads,
+                || ranges.next().map(<[u8]>::to_vec),
+                |block| {
+                    rows += consume(block);
+                    Ok(())
+                },
+            )
+            .unwrap();
+            rows + consume(merge.finish().unwrap())
         })
     });
     group.finish();

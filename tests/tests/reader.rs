@@ -2,8 +2,8 @@
 //!
 //! Each case renders the reader's result (or its error) as text and compares it with the expected
 //! text. Every case is also read with the input split at every byte position, and byte by byte: the
-//! rendering must not change. Larger files are read in random chunk sizes and through the parallel
-//! path, which must give the same blocks as one whole read.
+//! rendering must not change. Larger files are read in random chunk sizes and in ranges that arrive
+//! out of order and are merged in order (`OrderedRanges`): the same blocks as one whole read.
 
 use accelcal::raw::SampleBlock;
 use accelcal::raw::reader::{
@@ -433,7 +433,7 @@ fn read_random_chunks(
 }
 
 #[test]
-fn imucal_session_in_random_chunks_and_in_parallel() {
+fn imucal_session_in_random_chunks_and_in_ranges() {
     let bytes = std::fs::read(IMUCAL_SESSION).unwrap();
     let options = ReadOptions { label: Some(ColumnRef::Name("part".into())), ..options() };
     let (header, whole) = read_all(options.clone(), &bytes).unwrap();
@@ -445,11 +445,8 @@ fn imucal_session_in_random_chunks_and_in_parallel() {
         let (_, chunked) = read_random_chunks(&options, &bytes, seed, max);
         assert_eq!(chunked, whole, "seed {seed}");
     }
-    let mut reader = RawReader::new(options);
-    let mut parallel = reader.push_parallel(&bytes).unwrap();
-    append_block(&mut parallel, reader.finish().unwrap());
-    assert_eq!(parallel, whole);
-    assert_eq!(reader.header().unwrap(), &header);
+    let ranged = read_in_ranges(&options, &bytes, 20_000, 100_000).unwrap();
+    assert_eq!(ranged, (header, whole));
 }
 
 /// A simulated campaign log of a few megabytes (the paper's sensor, noise, ramps, handling), made once.
@@ -470,52 +467,30 @@ fn campaign_log() -> Vec<u8> {
 }
 
 #[test]
-fn parallel_path_equals_single_path() {
+fn random_chunks_equal_one_read() {
     let bytes = campaign_log();
     assert!(bytes.len() > 4 << 20, "the log should be large enough to be split: {} bytes", bytes.len());
     let (header, whole) = read_all(ReadOptions::default(), &bytes).unwrap();
     assert_eq!(header.channel_names(), ["ux", "uy", "uz"]);
     assert_eq!(whole.time_s.len(), whole.len());
-    for chunk in [1 << 20, 3 << 20, 16 << 20] {
-        let mut reader = RawReader::new(ReadOptions::default());
-        let mut all = SampleBlock::default();
-        for piece in bytes.chunks(chunk) {
-            append_block(&mut all, reader.push_parallel(piece).unwrap());
-        }
-        append_block(&mut all, reader.finish().unwrap());
-        assert_eq!(all, whole, "chunks of {chunk} bytes");
-    }
     let (_, chunked) = read_random_chunks(&ReadOptions::default(), &bytes, 9, 1 << 18);
     assert_eq!(chunked, whole);
-
-    // An error deep in the file names the same line on both paths.
-    let mut broken = bytes.clone();
-    let line_start = broken.len() * 3 / 4;
-    let at = line_start + broken[line_start..].iter().position(|&b| b == b'\n').unwrap() + 1;
-    let bad_line = broken[..at].iter().filter(|&&b| b == b'\n').count() as u64 + 1;
-    broken.splice(at..at, b"0.5,1.0,2.0,x\n".iter().copied());
-    let single = read_all(ReadOptions::default(), &broken).unwrap_err();
-    let mut reader = RawReader::new(ReadOptions::default());
-    let parallel = reader.push_parallel(&broken).unwrap_err();
-    assert_eq!(parallel, single);
-    assert_eq!(single, accelcal::Error::parse(bad_line, Some(4), "expected a number, found \"x\""));
 }
 
 #[test]
 fn chunking_does_not_change_detected_plateaus() {
     use accelcal::raw::detect::{DetectOptions, Detector};
     let bytes = campaign_log();
-    let detect = |pieces: &[&[u8]], parallel: bool| {
+    let detect = |pieces: &[&[u8]]| {
         let mut reader = RawReader::new(ReadOptions::default());
         let mut detector = Detector::new(DetectOptions::default()).unwrap();
         for piece in pieces {
-            let block = if parallel { reader.push_parallel(piece) } else { reader.push(piece) };
-            detector.push(&block.unwrap()).unwrap();
+            detector.push(&reader.push(piece).unwrap()).unwrap();
         }
         detector.push(&reader.finish().unwrap()).unwrap();
         detector.finish().unwrap()
     };
-    let whole = detect(&[&bytes], false);
+    let whole = detect(&[&bytes]);
     assert!(whole.plateaus.len() >= 48, "at least the 48 steps: {}", whole.plateaus.len());
     let mut state = 77u64;
     let mut pieces = Vec::new();
@@ -528,54 +503,61 @@ fn chunking_does_not_change_detected_plateaus() {
         pieces.push(piece);
         rest = tail;
     }
-    assert_eq!(detect(&pieces, false), whole, "random chunks");
-    let big: Vec<&[u8]> = bytes.chunks(1 << 20).collect();
-    assert_eq!(detect(&big, true), whole, "parallel path in 1 MiB chunks");
-
-    // Detection of one chunk's block overlapped with parsing the next.
-    let mut reader = RawReader::new(ReadOptions::default());
+    assert_eq!(detect(&pieces), whole, "random chunks");
+    let (_, blocks) = ranged_blocks(&ReadOptions::default(), &bytes, 1 << 20, 1 << 20).unwrap();
+    assert!(blocks.len() > 4, "{} blocks", blocks.len());
     let mut detector = Detector::new(DetectOptions::default()).unwrap();
-    let mut previous: Option<SampleBlock> = None;
-    for piece in &big {
-        let pending = previous.take();
-        let detector = &mut detector;
-        let (block, detected) = reader.push_parallel_alongside(piece, move || match pending {
-            Some(block) => detector.push(&block),
-            None => Ok(()),
-        });
-        detected.unwrap();
-        previous = Some(block.unwrap());
+    for block in &blocks {
+        detector.push(block).unwrap();
     }
-    detector.push(&previous.unwrap()).unwrap();
-    detector.push(&reader.finish().unwrap()).unwrap();
-    assert_eq!(detector.finish().unwrap(), whole, "parsing alongside detection");
+    assert_eq!(detector.finish().unwrap(), whole, "blocks of ranges merged in order");
 }
 
-/// Reads `bytes` as the page's workers do: the first `first` bytes pushed, then ranges of `range`
-/// bytes, each cut at its first and last line end, its whole lines parsed by a `RangeParser` (as a
-/// helper worker would) and merged with `push_parsed`, its head and tail pushed.
+/// Reads `bytes` as the CLI's threads and the page's workers do, through the core's
+/// `OrderedRanges`: the first `first` bytes pushed, then ranges of `range` bytes, each cut at its
+/// first and last line end and its whole lines parsed by a `RangeParser` (as a helper would, with
+/// the layout as text), accepted newest first (each waits for those before it), merged in order.
+fn ranged_blocks(
+    options: &ReadOptions,
+    bytes: &[u8],
+    first: usize,
+    range: usize,
+) -> accelcal::Result<(ReaderHeader, Vec<SampleBlock>)> {
+    use accelcal::raw::reader::{OrderedRanges, RangeParser};
+    let mut merge = OrderedRanges::new(RawReader::new(options.clone()), 4);
+    let first = first.min(bytes.len());
+    let mut blocks = vec![merge.push(&bytes[..first])?];
+    let parser = RangeParser::from_text(&merge.range_parser().expect("layout known").to_text())?;
+    let mut ranges = bytes[first..].chunks(range.max(1)).peekable();
+    let mut pending = Vec::new();
+    loop {
+        while let Some(block) = merge.next_block() {
+            blocks.push(block?);
+        }
+        while ranges.peek().is_some() && merge.room() {
+            let index = merge.hand_out().expect("room");
+            pending.push((index, parser.parse_parts(ranges.next().expect("peeked"))));
+        }
+        let Some((index, parts)) = pending.pop() else { break };
+        merge.accept(index, parts)?;
+    }
+    blocks.push(merge.finish()?);
+    let header = merge.header().cloned().ok_or_else(|| accelcal::Error::data("no header"))?;
+    Ok((header, blocks))
+}
+
+/// [`ranged_blocks`] joined.
 fn read_in_ranges(
     options: &ReadOptions,
     bytes: &[u8],
     first: usize,
     range: usize,
 ) -> accelcal::Result<(ReaderHeader, SampleBlock)> {
-    use accelcal::raw::reader::{RangeParser, split_whole_lines};
-    let mut reader = RawReader::new(options.clone());
-    let first = first.min(bytes.len());
-    let mut all = reader.push(&bytes[..first])?;
-    // The helpers get the layout as text, as they would across workers.
-    let parser = RangeParser::from_text(&reader.range_parser().expect("layout known").to_text())?;
-    for part in bytes[first..].chunks(range.max(1)) {
-        let (head, whole) = split_whole_lines(part);
-        append_block(&mut all, reader.push(&part[..head])?);
-        if whole > head {
-            append_block(&mut all, reader.push_parsed(&mut parser.parse(&part[head..whole]))?);
-        }
-        append_block(&mut all, reader.push(&part[whole..])?);
+    let (header, blocks) = ranged_blocks(options, bytes, first, range)?;
+    let mut all = SampleBlock::default();
+    for block in blocks {
+        append_block(&mut all, block);
     }
-    append_block(&mut all, reader.finish()?);
-    let header = reader.header().cloned().ok_or_else(|| accelcal::Error::data("no header"))?;
     Ok((header, all))
 }
 

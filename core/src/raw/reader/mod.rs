@@ -19,10 +19,9 @@
 //! [`SNIFF_BYTES`] of sniffed lines; the sniffer decides only from whole lines within those bytes, so
 //! its decision does not depend on where the chunks were cut.
 //!
-//! With the `parallel` feature, [`RawReader::push_parallel`] splits a large chunk at line boundaries
-//! over the rayon thread pool; its blocks are identical to those of [`RawReader::push`]. Elsewhere
-//! (web workers), a [`RangeParser`] parses ranges of whole lines and [`RawReader::push_parsed`]
-//! merges them in order, with the same result.
+//! Ranges of a log can be parsed elsewhere (other threads, web workers) by a [`RangeParser`], in any
+//! order; [`OrderedRanges`] merges them into the reader in file order, with the same blocks, line
+//! numbers and errors as [`RawReader::push`].
 //!
 //! Quote-free lines of plain decimals take a fast path (fields found by byte search, numbers read
 //! as exact fixed-point values); it gives the general path's values bit for bit and leaves every
@@ -30,12 +29,12 @@
 
 mod layout;
 pub(crate) mod lines;
-#[cfg(feature = "parallel")]
-mod parallel;
+mod ordered;
 mod ranges;
 
 pub(crate) use self::layout::check_encoding;
 use self::lines::{LabelTable, Layout, LineParser, Rows};
+pub use self::ordered::{OrderedRanges, RangeParts};
 pub use self::ranges::{ParsedRange, RangeParser, split_whole_lines};
 use crate::raw::SampleBlock;
 use crate::{Error, Result};
@@ -267,9 +266,6 @@ pub struct RawReader {
     /// How far the sniff buffer was scanned for line ends, and the content lines found in it.
     sniff_scanned: usize,
     sniff_content: usize,
-    /// The parallel path's per-part rows, kept between pushes for their capacity.
-    #[cfg(feature = "parallel")]
-    parallel_scratch: Vec<ParsedRange>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -299,8 +295,6 @@ impl RawReader {
             state: State::Reading,
             sniff_scanned: 0,
             sniff_content: 0,
-            #[cfg(feature = "parallel")]
-            parallel_scratch: Vec::new(),
         }
     }
 
@@ -316,7 +310,7 @@ impl RawReader {
 
     /// Feeds the next chunk; returns the rows it completed (possibly none).
     pub fn push(&mut self, chunk: &[u8]) -> Result<SampleBlock> {
-        self.guarded(|reader| reader.push_inner(chunk, false))
+        self.guarded(|reader| reader.push_inner(chunk))
     }
 
     /// Ends the input; returns the rows of the last, unterminated line if any.
@@ -344,7 +338,7 @@ impl RawReader {
         outcome
     }
 
-    fn push_inner(&mut self, chunk: &[u8], parallel: bool) -> Result<SampleBlock> {
+    fn push_inner(&mut self, chunk: &[u8]) -> Result<SampleBlock> {
         let mut rows = Rows::default();
         if self.layout.is_none() {
             self.pending.extend_from_slice(chunk);
@@ -355,7 +349,7 @@ impl RawReader {
             // Parse the complete lines of the sniffed buffer.
             let buffer = std::mem::take(&mut self.pending);
             let end = memchr::memrchr(b'\n', &buffer).map_or(0, |i| i + 1);
-            self.parse_complete(&buffer[..end], &mut rows, parallel)?;
+            self.parse_complete(&buffer[..end], &mut rows)?;
             self.pending = buffer[end..].to_vec();
             self.check_pending()?;
             return Ok(self.block(rows));
@@ -371,7 +365,7 @@ impl RawReader {
                 Some(at) => {
                     let mut line = std::mem::take(&mut self.pending);
                     line.extend_from_slice(&chunk[..=at]);
-                    self.parse_complete(&line, &mut rows, false)?;
+                    self.parse_complete(&line, &mut rows)?;
                     line.clear();
                     self.pending = line;
                     rest = &chunk[at + 1..];
@@ -379,7 +373,7 @@ impl RawReader {
             }
         }
         let end = memchr::memrchr(b'\n', rest).map_or(0, |i| i + 1);
-        self.parse_complete(&rest[..end], &mut rows, parallel)?;
+        self.parse_complete(&rest[..end], &mut rows)?;
         self.pending.extend_from_slice(&rest[end..]);
         self.check_pending()?;
         Ok(self.block(rows))
@@ -391,7 +385,7 @@ impl RawReader {
             self.sniff(true)?;
         }
         let tail = std::mem::take(&mut self.pending);
-        self.parse_complete(&tail, &mut rows, false)?;
+        self.parse_complete(&tail, &mut rows)?;
         let block = self.block(rows);
         if self.samples_done == 0 {
             let detail =
@@ -446,34 +440,13 @@ impl RawReader {
     }
 
     /// Parses whole lines (the last may lack its `\n` only at the end of input).
-    fn parse_complete(&mut self, region: &[u8], rows: &mut Rows, parallel: bool) -> Result<()> {
+    fn parse_complete(&mut self, region: &[u8], rows: &mut Rows) -> Result<()> {
         if region.is_empty() {
             return Ok(());
         }
         let Some(layout) = self.layout.as_ref() else {
             return Err(Error::data("the reader has no layout yet"));
         };
-        #[cfg(feature = "parallel")]
-        if parallel {
-            let previous_time = self.parser.as_ref().and_then(|p| p.last_time());
-            let lines = parallel::parse_region(
-                layout,
-                region,
-                self.lines_done + 1,
-                rows,
-                &mut self.labels,
-                previous_time,
-                &mut self.parallel_scratch,
-            )?;
-            self.lines_done += lines;
-            if let Some(&time) = rows.time_s.last() {
-                self.parser
-                    .get_or_insert_with(|| LineParser::new(layout.delimiter))
-                    .set_last_time(Some(time));
-            }
-            return Ok(());
-        }
-        let _ = parallel;
         let parser = self.parser.get_or_insert_with(|| LineParser::new(layout.delimiter));
         let lines = parser.parse_region(layout, region, self.lines_done + 1, rows, &mut self.labels)?;
         self.lines_done += lines;
@@ -501,28 +474,6 @@ impl RawReader {
             labels: rows.labels,
             omega_rad_s: rows.omega,
         }
-    }
-}
-
-#[cfg(feature = "parallel")]
-impl RawReader {
-    /// Like [`RawReader::push`], parsing the chunk's lines on all rayon threads.
-    ///
-    /// Meant for large chunks (megabytes); the blocks equal those of `push` for any input.
-    pub fn push_parallel(&mut self, chunk: &[u8]) -> Result<SampleBlock> {
-        self.guarded(|reader| reader.push_inner(chunk, true))
-    }
-
-    /// [`RawReader::push_parallel`] while `work` runs on the same thread pool.
-    ///
-    /// Lets a caller overlap the next stage with parsing: push chunk `k + 1` while `work` handles the
-    /// block of chunk `k` (plateau detection, say), so that no core waits for the other.
-    pub fn push_parallel_alongside<R: Send>(
-        &mut self,
-        chunk: &[u8],
-        work: impl FnOnce() -> R + Send,
-    ) -> (Result<SampleBlock>, R) {
-        rayon::join(|| self.push_parallel(chunk), work)
     }
 }
 

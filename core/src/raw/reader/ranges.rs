@@ -1,4 +1,4 @@
-//! Ranges of a log parsed elsewhere (another thread, another web worker) and merged in order.
+//! Ranges of a log parsed elsewhere (another thread, another web worker).
 //!
 //! A [`RangeParser`] carries the layout that a [`RawReader`] sniffed; it turns a range of whole
 //! lines into a [`ParsedRange`] without knowing what came before: its lines are numbered from 1, its
@@ -7,10 +7,10 @@
 //! checks the time across the cut, and numbers the samples. The blocks are those that
 //! [`RawReader::push`] gives on the same bytes, and an error is the one it would report first.
 //!
-//! The cut rule is the native parallel path's: a range holds whole lines, each ending in `\n`. A
-//! caller with arbitrary byte ranges pushes the bytes up to a range's first line end with
-//! [`RawReader::push`] (they finish the line left over from the range before), hands the whole lines
-//! after it to a `RangeParser`, and pushes the unfinished rest; [`split_whole_lines`] finds the cuts.
+//! A range holds whole lines, each ending in `\n`. A range of arbitrary bytes is cut by
+//! [`split_whole_lines`] into the bytes up to its first line end (they finish the line left over
+//! from the range before), the whole lines after it, and the unfinished rest;
+//! [`super::OrderedRanges`] puts the three back in file order.
 
 use super::lines::{LabelTable, Layout, LineParser, Rows, time_goes_back};
 use super::{Delimiter, MAX_LABELS, RawReader};
@@ -179,7 +179,7 @@ impl RawReader {
     ///
     /// The range must follow the bytes pushed so far directly, and those must end at a line end.
     /// Its rows move into the block; the range is left empty, to be parsed into again.
-    pub fn push_parsed(&mut self, range: &mut ParsedRange) -> Result<SampleBlock> {
+    pub(crate) fn push_parsed(&mut self, range: &mut ParsedRange) -> Result<SampleBlock> {
         self.guarded(|reader| {
             if !reader.pending.is_empty() || reader.layout.is_none() {
                 return Err(Error::data("a parsed range must follow a line end, after the layout is known"));
@@ -221,7 +221,7 @@ fn move_rows<T>(mine: &mut Vec<T>, theirs: &mut Vec<T>) {
 /// Appends `range` to `rows`: labels renumbered into `labels`, the time checked across the cut,
 /// line numbers shifted. `first_line` is the line number of the region the ranges come from, and
 /// `lines_before` the lines of the ranges already merged from it. Returns the range's lines.
-pub(crate) fn merge_range(
+fn merge_range(
     rows: &mut Rows,
     labels: &mut LabelTable,
     range: &mut ParsedRange,
@@ -260,8 +260,7 @@ pub(crate) fn merge_range(
             other => other,
         });
     }
-    // Into rows with room (the parallel path's, reserved for all parts) the elements move and the
-    // range keeps its capacity for the next part; into empty rows (a block) the vectors move.
+    // Into empty rows (a block) the vectors move; into rows with room the elements do.
     if rows.first_time_line.is_none() {
         rows.first_time_line = range.first_time_line.map(|line| line + shift);
     }
