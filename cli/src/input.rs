@@ -12,8 +12,8 @@ use accelcal::formats::sniff::{InputKind, SNIFF_BYTES, sniff};
 use accelcal::plan::{PRESET_NAMES, preset};
 use accelcal::raw::SampleBlock;
 use accelcal::raw::reader::{
-    ColumnRef, Delimiter, ParsedRange, RateSource, RawReader, ReadOptions, ReaderHeader, TimeSource,
-    split_whole_lines,
+    ColumnRef, Delimiter, OrderedRanges, ParsedRange, RangeParts, RateSource, RawReader, ReadOptions,
+    ReaderHeader, TimeSource,
 };
 use accelcal::recognise::Candidates;
 use accelcal::solve::Calibration;
@@ -441,7 +441,7 @@ pub fn stream_reader(
 /// calibration costs no second read of the file.
 fn produce_blocks(
     path: &Path,
-    mut reader: RawReader,
+    reader: RawReader,
     quiet: bool,
     hash: bool,
     sender: &std::sync::mpsc::SyncSender<SampleBlock>,
@@ -459,10 +459,11 @@ fn produce_blocks(
     };
     // Past a few threads the merge and detection, in order on one thread each, are what limit.
     let workers = rayon::current_num_threads().min(MAX_PARSING_THREADS);
+    let mut merge = OrderedRanges::new(reader, RANGES_IN_FLIGHT + workers - 1);
     let read = if workers > 1 {
         let range_bytes = (TEXT_IN_FLIGHT_BYTES / (RANGES_IN_FLIGHT + workers)).clamp(1 << 20, 4 << 20);
         with_chunks(path, quiet, RANGES_IN_FLIGHT + workers, range_bytes, |chunks| {
-            parse_in_ranges(chunks, &mut reader, workers, hasher.as_mut(), &mut deliver)
+            parse_in_ranges(chunks, &mut merge, workers, hasher.as_mut(), &mut deliver)
         })
     } else {
         for_each_chunk(path, quiet, |chunk| {
@@ -470,17 +471,17 @@ fn produce_blocks(
                 hasher.update(chunk);
             }
             for piece in chunk.chunks(PUSH_BYTES) {
-                deliver(reader.push(piece))?;
+                deliver(merge.push(piece))?;
             }
             Ok(())
         })
     };
-    let finished = read.and_then(|()| deliver(reader.finish()));
+    let finished = read.and_then(|()| deliver(merge.finish()));
     if consumer_gone {
         return Err(Failure::input(String::new()));
     }
     finished?;
-    let Some(header) = reader.header().cloned() else {
+    let Some(header) = merge.header().cloned() else {
         return Err(Failure::input(format!("{}: no samples found", path.display())));
     };
     Ok((header, hasher.map(Sha256Stream::finish)))
@@ -497,65 +498,55 @@ const MAX_PARSING_THREADS: usize = 8;
 /// Ranges read ahead of the parsing threads (besides one per thread).
 const RANGES_IN_FLIGHT: usize = 2;
 
-/// One range of the parallel path: a chunk, where its whole lines are, and their rows once parsed.
-struct RangeJob {
-    index: usize,
-    buffer: Vec<u8>,
-    /// The chunk's bytes up to its first line end finish the line before; those from `whole.1` on
-    /// start the next. The lines between are parsed on a worker.
-    whole: (usize, usize),
-    range: ParsedRange,
-}
-
 /// The parallel path: chunk after chunk is parsed on `workers` threads, whichever is free, and the
-/// parsed ranges are merged in file order as the page's worker merges its helpers' ranges
-/// ([`RawReader::push_parsed`] between the heads and tails that [`RawReader::push`] takes). No
-/// thread waits for the others at every chunk, so reading, parsing, merging and detection overlap;
-/// the blocks, line numbers and errors are those of a sequential read.
+/// core's [`OrderedRanges`] merges the parsed ranges in file order, as it does for the page's
+/// workers. No thread waits for the others at every chunk, so reading, parsing, merging and
+/// detection overlap; the blocks, line numbers and errors are those of a sequential read.
 fn parse_in_ranges(
     chunks: &mut Chunks<'_>,
-    reader: &mut RawReader,
+    merge: &mut OrderedRanges,
     workers: usize,
     mut hasher: Option<&mut Sha256Stream>,
     deliver: &mut impl FnMut(accelcal::Result<SampleBlock>) -> CliResult,
 ) -> CliResult {
-    // Sequentially until the start of the file has given the layout.
+    let mut next_chunk = |chunks: &mut Chunks<'_>| -> CliResult<Option<Vec<u8>>> {
+        let buffer = chunks.next()?;
+        if let (Some(hasher), Some(buffer)) = (hasher.as_mut(), &buffer) {
+            hasher.update(buffer);
+        }
+        Ok(buffer)
+    };
+    // In order until the start of the file has given the layout.
     let parser = loop {
-        if let Some(parser) = reader.range_parser() {
+        if let Some(parser) = merge.range_parser() {
             break parser;
         }
-        let Some(buffer) = chunks.next()? else {
+        let Some(buffer) = next_chunk(chunks)? else {
             return Ok(());
         };
-        if let Some(hasher) = hasher.as_mut() {
-            hasher.update(&buffer);
-        }
-        deliver(reader.push(&buffer))?;
+        deliver(merge.push(&buffer))?;
         chunks.recycle(buffer);
     };
-    let (job_sender, jobs) = std::sync::mpsc::channel::<RangeJob>();
+    let stopped = || Failure::input("the parsing threads stopped".to_string());
+    let (job_sender, jobs) = std::sync::mpsc::channel::<(u64, Vec<u8>)>();
     let jobs = std::sync::Mutex::new(jobs);
-    let (done_sender, done) = std::sync::mpsc::channel::<RangeJob>();
+    let (done_sender, done) = std::sync::mpsc::channel::<(u64, Vec<u8>, RangeParts)>();
     std::thread::scope(|scope| {
         for _ in 0..workers {
             let (jobs, done_sender, parser) = (&jobs, done_sender.clone(), &parser);
             scope.spawn(move || {
-                loop {
-                    let next = jobs.lock().map_err(|_| ()).and_then(|jobs| jobs.recv().map_err(|_| ()));
-                    let Ok(mut job) = next else { return };
-                    let text = &job.buffer[job.whole.0..job.whole.1];
+                while let Some((index, buffer)) = jobs.lock().ok().and_then(|jobs| jobs.recv().ok()) {
                     // A panic must not leave the merge waiting for this range for ever: it comes
                     // back as the range's error.
-                    let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                        parser.parse_into(text, &mut job.range);
-                    }));
-                    if parsed.is_err() {
-                        job.range = ParsedRange {
-                            error: Some(accelcal::Error::data("internal error while parsing")),
-                            ..ParsedRange::default()
-                        };
-                    }
-                    if done_sender.send(job).is_err() {
+                    let parts =
+                        std::panic::catch_unwind(|| parser.parse_parts(&buffer)).unwrap_or_else(|_| {
+                            let error = Some(accelcal::Error::data("internal error while parsing"));
+                            RangeParts {
+                                parsed: Some(ParsedRange { error, ..ParsedRange::default() }),
+                                ..RangeParts::default()
+                            }
+                        });
+                    if done_sender.send((index, buffer, parts)).is_err() {
                         return;
                     }
                 }
@@ -564,47 +555,25 @@ fn parse_in_ranges(
         drop(done_sender);
         // Dropping the job sender (at any return) ends the workers.
         let job_sender = job_sender;
-        let in_flight = RANGES_IN_FLIGHT + workers - 1;
-        let mut parsed = std::collections::BTreeMap::new();
-        let (mut handed_out, mut merged, mut end_of_file) = (0, 0, false);
+        let mut end_of_file = false;
         loop {
-            while let Some(mut job) = parsed.remove(&merged) {
-                let RangeJob { ref buffer, whole: (head, tail), .. } = job;
-                deliver(reader.push(&buffer[..head]))?;
-                if tail > head {
-                    deliver(reader.push_parsed(&mut job.range))?;
-                }
-                deliver(reader.push(&buffer[tail..]))?;
-                chunks.recycle(job.buffer);
-                merged += 1;
+            while let Some(block) = merge.next_block() {
+                deliver(block)?;
             }
-            if !end_of_file && handed_out - merged < in_flight {
-                match chunks.next()? {
+            if !end_of_file && merge.room() {
+                match next_chunk(chunks)? {
                     None => end_of_file = true,
                     Some(buffer) => {
-                        if let Some(hasher) = hasher.as_mut() {
-                            hasher.update(&buffer);
-                        }
-                        let whole = split_whole_lines(&buffer);
-                        // A new range each time: a merged one gave its vectors to its block.
-                        let range = ParsedRange::default();
-                        let job = RangeJob { index: handed_out, buffer, whole, range };
-                        if job_sender.send(job).is_err() {
-                            return Err(Failure::input("the parsing threads stopped".to_string()));
-                        }
-                        handed_out += 1;
+                        let index = merge.hand_out().ok_or_else(stopped)?;
+                        job_sender.send((index, buffer)).map_err(|_| stopped())?;
                     }
                 }
-                continue;
-            }
-            if handed_out == merged {
+            } else if merge.outstanding() == 0 {
                 return Ok(());
-            }
-            match done.recv() {
-                Ok(job) => {
-                    parsed.insert(job.index, job);
-                }
-                Err(_) => return Err(Failure::input("the parsing threads stopped".to_string())),
+            } else {
+                let (index, buffer, parts) = done.recv().map_err(|_| stopped())?;
+                chunks.recycle(buffer);
+                merge.accept(index, parts).map_err(|_| stopped())?;
             }
         }
     })
