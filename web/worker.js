@@ -4,9 +4,9 @@
 //
 // A large log is parsed in parallel: once the start of the file has given the layout, helper workers
 // (this same script, one per core) each read their own File.slice, cut it at its first and last line end
-// and parse the whole lines between (RangeWorker). This worker takes the ranges in file order: the head of
-// a range finishes the line left from the range before, the parsed lines are merged (pushParsed), the tail
-// waits for the next range. Detection runs here on the merged blocks, in order, so the result is that of a
+// and parse the whole lines between (RangeWorker). This worker only moves messages: the session (the core's
+// OrderedRanges) says which range a free helper reads next and merges the parts, whatever order they come
+// in, in file order. Detection runs here on the merged blocks, in order, so the result is that of a
 // sequential read. No SharedArrayBuffer: typed arrays are transferred.
 
 import init, { RawSession, RangeWorker, Simulation, CompensatedCsvWriter } from "./pkg/accelcal_wasm.js";
@@ -152,75 +152,57 @@ async function parseFile(job, session, file, helpers) {
   }
 }
 
-/// Parses `file` from `from` on with the helper workers; merges their ranges into `session` in order.
+/// Parses `file` from `from` on with the helper workers. The session plans the ranges, says which one
+/// a free helper reads next, and merges the parts it is given, in any order, in file order; this
+/// function only moves the messages.
 async function parseInRanges(id, session, file, from, layout, helpers) {
   const total = file.size;
-  const count = helpers.length;
-  const ranges = [];
-  for (let start = from; start < total; start += RANGE_BYTES) ranges.push([start, Math.min(start + RANGE_BYTES, total)]);
-  const done = new Map();
-  let next = 0; // next range to hand out
-  let merged = 0; // next range to merge
+  session.planRanges(from, total, RANGE_BYTES, RANGES_PER_HELPER * helpers.length);
   let failure = null;
   let wake = null;
   const signal = () => { if (wake) { const w = wake; wake = null; w(); } };
-  const handOut = (helper) => {
-    if (next >= ranges.length || next >= merged + RANGES_PER_HELPER * count) {
-      helper.busy = false;
-      return;
-    }
-    const index = next++;
-    helper.busy = true;
-    const [start, end] = ranges[index];
-    helper.worker.postMessage({ type: "range", index, start, end });
-  };
-  {
+  const handOut = () => {
     for (const helper of helpers) {
-      helper.worker.onmessage = (event) => {
-        const message = event.data;
-        if (message.type === "error") {
-          failure = failure || new Error(message.message);
-        } else {
-          done.set(message.index, message);
-          handOut(helper);
-        }
-        signal();
-      };
-      helper.worker.onerror = (event) => {
-        failure = failure || new Error(event.message || "a parsing helper failed");
-        signal();
-      };
+      if (helper.busy) continue;
+      const range = session.nextRange();
+      if (range === undefined) return;
+      helper.busy = true;
+      helper.worker.postMessage({ type: "range", index: range.index, start: range.start, end: range.end });
     }
-    // The file and the layout go to each helper once: cloning a File for every range costs the
-    // coordinator milliseconds each time.
-    for (const helper of helpers) helper.worker.postMessage({ type: "file", file, layout });
-    for (const helper of helpers) handOut(helper);
-    while (merged < ranges.length) {
-      if (failure) throw failure;
-      const part = done.get(merged);
-      if (part === undefined) {
+  };
+  for (const helper of helpers) {
+    helper.worker.onmessage = (event) => {
+      const message = event.data;
+      helper.busy = false;
+      try {
+        if (message.type === "error") throw new Error(message.message);
+        for (const [key, value] of Object.entries(message.profile)) profile[key] = (profile[key] || 0) + value;
         const t = now();
-        await new Promise((resolve) => { wake = resolve; });
-        add("wait", t);
-        continue;
+        session.acceptRange(message.index, message.parts);
+        add("merge", t);
+        progress(id, session.bytesMerged(), total, "reading");
+        handOut();
+      } catch (error) {
+        failure = failure || error;
       }
-      done.delete(merged);
-      for (const [key, value] of Object.entries(part.profile)) profile[key] = (profile[key] || 0) + value;
-      let t = now();
-      if (part.head.length > 0) session.push(part.head);
-      add("push", t);
-      t = now();
-      if (part.parsed) session.pushParsed(part.parsed, part.wholeBytes);
-      add("pushParsed", t);
-      t = now();
-      if (part.tail.length > 0) session.push(part.tail);
-      add("push", t);
-      merged += 1;
-      progress(id, ranges[merged - 1][1], total, "reading");
-      // Room for more ranges now that one is merged.
-      for (const helper of helpers) if (!helper.busy) handOut(helper);
-    }
+      signal();
+    };
+    helper.worker.onerror = (event) => {
+      failure = failure || new Error(event.message || "a parsing helper failed");
+      signal();
+    };
   }
+  // The file and the layout go to each helper once: cloning a File for every range costs the
+  // coordinator milliseconds each time.
+  for (const helper of helpers) helper.worker.postMessage({ type: "file", file, layout });
+  handOut();
+  while (!session.rangesDone()) {
+    if (failure) throw failure;
+    const t = now();
+    await new Promise((resolve) => { wake = resolve; });
+    add("wait", t);
+  }
+  if (failure) throw failure;
 }
 
 let rangeWorker = null;
@@ -253,11 +235,11 @@ async function parseRange(job) {
   t = now();
   // The head finishes the line before; the tail is the start of the next range's first line. The last
   // range's unterminated final line is parsed by the coordinator too, through its tail, as push would.
-  const { head, tail, parsed, wholeBytes } = rangeWorker.takeRange();
+  const parts = rangeWorker.takeRange();
   part.helperParse = now() - t;
-  const transfer = [head.buffer, tail.buffer];
-  if (parsed) for (const key of ["time", "x", "y", "z", "omega", "labels"]) transfer.push(parsed[key].buffer);
-  self.postMessage({ type: "range", index: job.index, head, tail, parsed, wholeBytes, profile: part }, transfer);
+  const transfer = [parts.head.buffer, parts.tail.buffer];
+  if (parts.parsed) for (const key of ["time", "x", "y", "z", "omega", "labels"]) transfer.push(parts.parsed[key].buffer);
+  self.postMessage({ type: "range", index: job.index, parts, profile: part }, transfer);
 }
 
 async function example(job) {

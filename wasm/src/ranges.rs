@@ -1,18 +1,20 @@
 //! The page's parallel parse: byte ranges of one file parsed by several workers, merged in order.
 //!
 //! The coordinating worker pushes the start of the file through its [`RawSession`] until the layout
-//! is known, then hands [`RawSession::range_layout`] to helper workers. Each helper streams its own
-//! `File.slice` into a [`RangeWorker`], which cuts it at its first and last line end and parses the
-//! whole lines between ([`RangeWorker::take_range`]). The coordinator takes the ranges in file order: it pushes a range's head (which
-//! finishes the line left from the range before), merges the parsed lines with
-//! [`RawSession::push_parsed`], and pushes the tail. That is the native parallel path's rule (parts
-//! end at a line end) and gives the blocks, labels, line numbers and errors of a sequential read.
+//! is known, then hands [`RawSession::range_layout`] to helper workers and plans the rest of the file
+//! as ranges ([`RawSession::plan_ranges`]). It asks [`RawSession::next_range`] which range a free
+//! helper reads next; each helper streams its own `File.slice` into a [`RangeWorker`], which cuts it
+//! at its first and last line end and parses the whole lines between ([`RangeWorker::take_range`]).
+//! The parts come back in any order to [`RawSession::accept_range`]: the core's
+//! [`accelcal::raw::reader::OrderedRanges`] merges them in file order (the CLI's threads use the
+//! same type), so the blocks, labels, line numbers and errors are those of a sequential read. The
+//! page's JavaScript only moves bytes and messages.
 
 use crate::js_error;
 use crate::session::RawSession;
 use crate::session::set;
 use accelcal::Error;
-use accelcal::raw::reader::{ParsedRange, RangeParser, split_whole_lines};
+use accelcal::raw::reader::{ParsedRange, RangeParser, RangeParts, split_whole_lines};
 use js_sys::{Array, Float64Array, Object, Reflect, Uint8Array, Uint32Array};
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
@@ -74,6 +76,21 @@ impl RangeWorker {
     }
 }
 
+/// The rest of a file cut into ranges for helper workers.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RangePlan {
+    from: f64,
+    total: f64,
+    range_bytes: f64,
+}
+
+impl RangePlan {
+    /// Where range `index` starts in the file.
+    fn start(&self, index: u64) -> f64 {
+        self.from + index as f64 * self.range_bytes
+    }
+}
+
 #[wasm_bindgen]
 impl RawSession {
     /// The layout for [`RangeWorker`]s, once the start of the file has been pushed; `undefined` before.
@@ -82,28 +99,95 @@ impl RawSession {
         self.reader.range_parser().map(|parser| parser.to_text())
     }
 
-    /// Merges a range a [`RangeWorker`] parsed (`bytes` long in the file); returns the samples so far.
-    ///
-    /// The bytes pushed before must end at a line end.
-    #[wasm_bindgen(js_name = pushParsed)]
-    pub fn push_parsed(
+    /// Cuts the rest of the file, bytes `from..total` (what was pushed ends at `from`), into ranges
+    /// of `range_bytes`, at most `in_flight` handed out and not yet merged.
+    #[wasm_bindgen(js_name = planRanges)]
+    pub fn plan_ranges(
         &mut self,
-        #[wasm_bindgen(unchecked_param_type = "ParsedRange")] range: JsValue,
-        bytes: f64,
+        from: f64,
+        total: f64,
+        range_bytes: f64,
+        in_flight: u32,
+    ) -> Result<(), JsError> {
+        let whole = |v: f64| v.is_finite() && v >= 0.0 && v.fract() == 0.0;
+        if !(whole(from) && whole(total) && whole(range_bytes) && range_bytes >= 1.0 && from <= total) {
+            return Err(js_error(format!("planRanges: bad byte counts {from}, {total}, {range_bytes}")));
+        }
+        self.reader.set_window(in_flight as usize);
+        self.ranges = Some(RangePlan { from, total, range_bytes });
+        Ok(())
+    }
+
+    /// The next range for a helper, `{ index, start, end }` (bytes of the file), or `undefined` while
+    /// none may be handed out (the window is full, a range had an error, or none is left).
+    #[wasm_bindgen(js_name = nextRange, unchecked_return_type = "RangeJob | undefined")]
+    pub fn next_range(&mut self) -> Result<JsValue, JsError> {
+        let Some(plan) = self.ranges else { return Ok(JsValue::UNDEFINED) };
+        if self.failed || plan.start(self.reader.handed_out()) >= plan.total {
+            return Ok(JsValue::UNDEFINED);
+        }
+        let Some(index) = self.reader.hand_out() else { return Ok(JsValue::UNDEFINED) };
+        let job = Object::new();
+        set(&job, "index", JsValue::from_f64(index as f64))?;
+        set(&job, "start", JsValue::from_f64(plan.start(index)))?;
+        set(&job, "end", JsValue::from_f64(plan.start(index + 1).min(plan.total)))?;
+        Ok(job.into())
+    }
+
+    /// Takes the parts a [`RangeWorker`] made of range `index`, in any order, and feeds the ranges
+    /// that are now complete in file order to the analysis; returns the samples so far.
+    #[wasm_bindgen(js_name = acceptRange)]
+    pub fn accept_range(
+        &mut self,
+        index: f64,
+        #[wasm_bindgen(unchecked_param_type = "RangeParts")] parts: JsValue,
     ) -> Result<f64, JsError> {
         if self.failed {
             return Err(js_error("the session already failed or finished; start a new one"));
         }
-        let taken = from_object(&range)
-            .and_then(|mut range| self.reader.push_parsed(&mut range))
-            .and_then(|block| self.take(block));
-        if let Err(error) = taken {
+        let accepted = parts_from_object(&parts)
+            .and_then(|parts| self.reader.accept(whole(&JsValue::from_f64(index), "index")?, parts));
+        let merged = accepted.and_then(|()| {
+            while let Some(block) = self.reader.next_block() {
+                self.take(block?)?;
+            }
+            Ok(())
+        });
+        if let Err(error) = merged {
             self.failed = true;
             return Err(js_error(error));
         }
-        self.bytes += bytes;
         Ok(self.samples as f64)
     }
+
+    /// Whether every planned range has been merged.
+    #[wasm_bindgen(js_name = rangesDone)]
+    pub fn ranges_done(&self) -> bool {
+        self.ranges.is_none_or(|plan| {
+            self.reader.outstanding() == 0 && plan.start(self.reader.handed_out()) >= plan.total
+        })
+    }
+
+    /// Bytes of the file merged so far (pushed, and the ranges merged), for the progress.
+    #[wasm_bindgen(js_name = bytesMerged)]
+    pub fn bytes_merged(&self) -> f64 {
+        self.reader.bytes_merged() as f64
+    }
+}
+
+/// A range's parts as a [`RangeWorker`] posted them.
+fn parts_from_object(object: &JsValue) -> accelcal::Result<RangeParts> {
+    let bytes = |key: &str| {
+        get(object, key)?
+            .dyn_into::<Uint8Array>()
+            .map(|array| array.to_vec())
+            .map_err(|_| Error::data(format!("range parts: {key} is not a Uint8Array")))
+    };
+    let (head, tail) = (bytes("head")?, bytes("tail")?);
+    let parsed = get(object, "parsed")?;
+    let parsed = if parsed.is_null() || parsed.is_undefined() { None } else { Some(from_object(&parsed)?) };
+    let whole_bytes = whole(&get(object, "wholeBytes")?, "wholeBytes")?;
+    Ok(RangeParts { bytes: head.len() as u64 + whole_bytes + tail.len() as u64, head, parsed, tail })
 }
 
 /// A count (line, column) as a number, or null.

@@ -10,7 +10,7 @@ use crate::boundary::{PlateauJs, plateaus_from_core};
 use crate::record::FindingJs;
 use crate::{from_js, js_error};
 use accelcal::raw::SampleBlock;
-use accelcal::raw::reader::{ColumnRef, RawReader, ReadOptions, ReaderHeader, TimeSource};
+use accelcal::raw::reader::{ColumnRef, OrderedRanges, ReadOptions, ReaderHeader, TimeSource};
 use accelcal::recognise::Candidates;
 use accelcal::session::{Analysis, DetectionSettings, Session, SessionResult};
 use accelcal::{Error, Plan, Result, Vec3};
@@ -151,14 +151,16 @@ impl HeaderJs {
 #[derive(Debug)]
 pub struct RawSession {
     plan: Plan,
-    pub(crate) reader: RawReader,
+    /// The reader, fed in order ([`RawSession::push`]) or by ranges parsed in helper workers.
+    pub(crate) reader: OrderedRanges,
     /// The core's analysis until the log ends.
     analysis: Option<Analysis>,
     /// The core's result once the log has ended.
     result: Option<SessionResult>,
     pub(crate) samples: u64,
-    pub(crate) bytes: f64,
     pub(crate) failed: bool,
+    /// The rest of the file as ranges for helper workers (`crate::ranges`), once planned.
+    pub(crate) ranges: Option<crate::ranges::RangePlan>,
 }
 
 #[derive(Debug, Serialize)]
@@ -223,12 +225,12 @@ impl RawSession {
         let (reader, analysis) = session.map_err(js_error)?.into_parts();
         Ok(RawSession {
             plan,
-            reader,
+            reader: OrderedRanges::new(reader, 1),
             analysis: Some(analysis),
             result: None,
             samples: 0,
-            bytes: 0.0,
             failed: false,
+            ranges: None,
         })
     }
 
@@ -243,7 +245,6 @@ impl RawSession {
             self.failed = true;
             return Err(js_error(error));
         }
-        self.bytes += chunk.len() as f64;
         Ok(self.samples as f64)
     }
 
@@ -261,7 +262,7 @@ impl RawSession {
         let result = analysis.finish(header).map_err(js_error)?;
         // A recognised plan replaces the candidate the session started with.
         self.plan = result.plan.clone();
-        let summary = summary_js(&self.plan, &result, self.samples, self.bytes);
+        let summary = summary_js(&self.plan, &result, self.samples, self.reader.bytes_merged() as f64);
         let views = accelcal::export::views::LogViews::from_session(&result).pack();
         self.result = Some(result);
         let object: Object = crate::to_js(&summary)?.unchecked_into();

@@ -461,8 +461,10 @@ fn labelled_logs_are_averaged_per_label() {
 }
 
 /// Pushes `log` through a session the way the page's worker does with helper workers: sequentially
-/// until the layout is known, then in `range`-byte ranges that a `RangeWorker` is handed in
-/// `piece`-byte stream chunks, merged in order. Returns the result, or the first error's message.
+/// until the layout is known, then in `range`-byte ranges planned by the session, each handed to a
+/// `RangeWorker` in `piece`-byte stream chunks; up to three are parsed and given back newest first,
+/// so each waits in the session for the ranges before it. Returns the result, or the first error's
+/// message.
 fn ranged_read(log: &[u8], range: usize, piece: usize) -> Result<JsValue, String> {
     let message = |error: JsError| {
         let error: JsErrorObject = JsValue::from(error).dyn_into().expect("a JS Error object");
@@ -479,21 +481,22 @@ fn ranged_read(log: &[u8], range: usize, piece: usize) -> Result<JsValue, String
     }
     let layout = session.range_layout().expect("the layout is known after the first lines");
     let mut worker = accelcal_wasm::ranges::RangeWorker::new(&layout).expect("range worker");
-    while offset < log.len() {
-        let end = (offset + range).min(log.len());
-        for chunk in log[offset..end].chunks(piece) {
-            worker.append(&js_sys::Uint8Array::from(chunk));
+    session.plan_ranges(offset as f64, log.len() as f64, range as f64, 3).map_err(message)?;
+    let mut parsed = Vec::new();
+    while !session.ranges_done() {
+        loop {
+            let job = session.next_range().map_err(message)?;
+            if job.is_undefined() {
+                break;
+            }
+            let at = |key: &str| get(&job, key).as_f64().unwrap() as usize;
+            for chunk in log[at("start")..at("end")].chunks(piece) {
+                worker.append(&js_sys::Uint8Array::from(chunk));
+            }
+            parsed.push((at("index"), worker.take_range().expect("take range")));
         }
-        let parts = worker.take_range().expect("take range");
-        let bytes = |key: &str| get(&parts, key).dyn_into::<js_sys::Uint8Array>().expect(key).to_vec();
-        let (head, tail) = (bytes("head"), bytes("tail"));
-        session.push(&head).map_err(message)?;
-        let parsed = get(&parts, "parsed");
-        if !parsed.is_null() {
-            session.push_parsed(parsed, get(&parts, "wholeBytes").as_f64().unwrap()).map_err(message)?;
-        }
-        session.push(&tail).map_err(message)?;
-        offset = end;
+        let (index, parts) = parsed.pop().expect("a range handed out");
+        session.accept_range(index as f64, parts).map_err(message)?;
     }
     session.finish().map_err(message)
 }

@@ -22,3 +22,10 @@ export interface RangeParts {
   parsed: ParsedRange | null;
   wholeBytes: number;
 }
+
+/** A range for a helper worker (RawSession.nextRange): its number and bytes start..end of the file. */
+export interface RangeJob {
+  index: number;
+  start: number;
+  end: number;
+}
