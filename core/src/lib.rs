@@ -8,10 +8,10 @@
 //! # Architecture Invariant
 //!
 //! The core does no IO, reads no clock and owns no global random state. Everything comes in as values
-//! (bytes, numbers, plans) and leaves as values. It compiles for `wasm32-unknown-unknown` unchanged;
-//! the only native-only part is the optional `parallel` feature. No function panics on any input: bad
-//! data gives an [`Error`] that names the line and column, or the parameter the data cannot determine.
-//! No NaN or infinity reaches an output value.
+//! (bytes, numbers, plans) and leaves as values. It compiles for `wasm32-unknown-unknown` unchanged
+//! and starts no thread (front ends parse ranges on theirs, merged by `raw::reader::OrderedRanges`).
+//! No function panics on any input: bad data gives an [`Error`] that names the line and column, or
+//! the parameter the data cannot determine. No NaN or infinity reaches an output value.
 //!
 //! Matrices are row-major, `[[f64; 3]; 3]`, with row = output axis and column = input axis.
 #![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used, clippy::panic))]

@@ -2,8 +2,8 @@
 //!
 //! The core's runner (`tests/tests/bad_inputs.rs`) uses it as `accelcal_tests::corpus`; the CLI's
 //! (`cli/tests/bad_inputs.rs`) and the browser's (`wasm/tests/bad_inputs.rs`) include this file with
-//! `#[path]`, since they cannot depend on this crate (the browser build must not turn on the core's
-//! `parallel` feature). So it uses only std and serde_json.
+//! `#[path]`, since they cannot depend on this crate (the browser build must not take its native
+//! dependencies). So it uses only std and serde_json.
 
 use serde_json::Value;
 

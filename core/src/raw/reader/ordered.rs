@@ -137,6 +137,11 @@ impl OrderedRanges {
         Some(index)
     }
 
+    /// Ranges handed out so far; the next one handed out has this number.
+    pub fn handed_out(&self) -> u64 {
+        self.handed_out
+    }
+
     /// Ranges handed out and not yet merged.
     pub fn outstanding(&self) -> u64 {
         self.handed_out - self.merged
