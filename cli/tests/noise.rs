@@ -121,7 +121,12 @@ fn simulated_low_pass_logger() {
         "{stdout}"
     );
     let (stdout, _) = check(&dir, &["detect", "tumble.csv", "--plan", "tumble6", "--white-noise-type-a"], 0);
-    assert!(stdout.contains("batch means (correlated noise) on 0 of 6"), "{stdout}");
+    assert!(
+        stdout.contains(
+            "s/sqrt(n) on all 6 plateaus, as asked (white noise); batch means had found correlated noise on 6"
+        ),
+        "{stdout}"
+    );
     check(&dir, &["calibrate", "tumble.csv", "--plan", "tumble6", "-o", "cal.json", "-q"], 0);
     let (_, stderr) = check(&dir, &["simulate", "--plan", "tumble6", "--low-pass", "1", "-o", "x.csv"], 1);
     assert!(stderr.contains("--low-pass"), "{stderr}");
