@@ -272,7 +272,7 @@ fn with_chunks<T>(
     let (full_sender, full) = std::sync::mpsc::sync_channel::<std::io::Result<Vec<u8>>>(1);
     let (empty, empty_receiver) = std::sync::mpsc::sync_channel::<Vec<u8>>(buffers);
     for _ in 0..buffers {
-        let _ = empty.send(vec![0u8; chunk_bytes]);
+        let _ = empty.send(Vec::with_capacity(chunk_bytes));
     }
     let outcome = std::thread::scope(|scope| {
         scope.spawn(move || fill_buffers(file, chunk_bytes, empty_receiver, full_sender));
@@ -294,21 +294,14 @@ fn fill_buffers(
     full: std::sync::mpsc::SyncSender<std::io::Result<Vec<u8>>>,
 ) {
     for mut buffer in empty {
-        buffer.resize(chunk_bytes, 0);
-        let mut filled = 0;
-        while filled < buffer.len() {
-            match file.read(&mut buffer[filled..]) {
-                Ok(0) => break,
-                Ok(n) => filled += n,
-                Err(error) if error.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(error) => {
-                    let _ = full.send(Err(error));
-                    return;
-                }
-            }
+        buffer.clear();
+        buffer.reserve_exact(chunk_bytes);
+        // `read_to_end` fills the spare capacity without zeroing it first, as `resize` would.
+        if let Err(error) = (&mut file).take(chunk_bytes as u64).read_to_end(&mut buffer) {
+            let _ = full.send(Err(error));
+            return;
         }
-        buffer.truncate(filled);
-        let last = filled < chunk_bytes;
+        let last = buffer.len() < chunk_bytes;
         if full.send(Ok(buffer)).is_err() || last {
             return;
         }

@@ -361,32 +361,43 @@ impl RawReader {
 
     fn push_inner(&mut self, chunk: &[u8]) -> Result<SampleBlock> {
         let mut rows = Rows::default();
+        self.push_into(chunk, &mut rows)?;
+        Ok(self.block(rows))
+    }
+
+    /// Parses the whole lines of `chunk` (after what is pending) into `rows`.
+    fn push_into(&mut self, chunk: &[u8], rows: &mut Rows) -> Result<()> {
         if self.layout.is_none() {
+            // Only what the sniffer may look at is copied; once the layout is known, the rest of a
+            // large first chunk is parsed where it lies (the rows are the same for any chunking).
+            if self.pending.is_empty() && chunk.len() > SNIFF_BYTES {
+                let (head, tail) = chunk.split_at(SNIFF_BYTES);
+                self.push_into(head, rows)?;
+                return self.push_into(tail, rows);
+            }
             self.pending.extend_from_slice(chunk);
             if !self.ready_to_sniff() {
-                return Ok(self.block(Rows::default()));
+                return Ok(());
             }
             self.sniff(false)?;
             // Parse the complete lines of the sniffed buffer.
             let buffer = std::mem::take(&mut self.pending);
             let end = memchr::memrchr(b'\n', &buffer).map_or(0, |i| i + 1);
-            self.parse_complete(&buffer[..end], &mut rows)?;
+            self.parse_complete(&buffer[..end], rows)?;
             self.pending = buffer[end..].to_vec();
-            self.check_pending()?;
-            return Ok(self.block(rows));
+            return self.check_pending();
         }
         let mut rest = chunk;
         if !self.pending.is_empty() {
             match memchr::memchr(b'\n', chunk) {
                 None => {
                     self.pending.extend_from_slice(chunk);
-                    self.check_pending()?;
-                    return Ok(self.block(Rows::default()));
+                    return self.check_pending();
                 }
                 Some(at) => {
                     let mut line = std::mem::take(&mut self.pending);
                     line.extend_from_slice(&chunk[..=at]);
-                    self.parse_complete(&line, &mut rows)?;
+                    self.parse_complete(&line, rows)?;
                     line.clear();
                     self.pending = line;
                     rest = &chunk[at + 1..];
@@ -394,10 +405,9 @@ impl RawReader {
             }
         }
         let end = memchr::memrchr(b'\n', rest).map_or(0, |i| i + 1);
-        self.parse_complete(&rest[..end], &mut rows)?;
+        self.parse_complete(&rest[..end], rows)?;
         self.pending.extend_from_slice(&rest[end..]);
-        self.check_pending()?;
-        Ok(self.block(rows))
+        self.check_pending()
     }
 
     fn finish_inner(&mut self) -> Result<SampleBlock> {
