@@ -147,7 +147,9 @@ fn report_and_plots_are_written_and_read_back() {
     let dir = output_dir("export");
     let size = PlotSize::default();
     let plan = &calibration.plan;
-    let fit = svg::output_vs_input(plan, &plateaus, &calibration, None, size).unwrap();
+    // Drawn at the size the figure list gives the report's fit figure.
+    let fit_size = accelcal::export::figures::FigureKind::Fit.size();
+    let fit = svg::output_vs_input(plan, &plateaus, &calibration, None, fit_size).unwrap();
     std::fs::write(dir.join("output_vs_input.svg"), &fit).unwrap();
     // Zhang et al. (2022), Table 4, the x rows.
     let comparison = ErrorComparison {
