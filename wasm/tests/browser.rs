@@ -206,8 +206,10 @@ fn log_plots_take_the_views_handle() {
         let (id, caption) =
             (get(&figure, "id").as_string().unwrap(), get(&figure, "caption").as_string().unwrap());
         assert!(report.contains(&format!("data-figure=\"{id}\"")), "the report lacks {id}");
+        // The report writes the caption as HTML text.
+        let written = accelcal::export::escape::escape(&caption);
         assert!(
-            report.contains(&format!("<figcaption>{caption}</figcaption>")),
+            report.contains(&format!("<figcaption>{written}</figcaption>")),
             "the report lacks {caption}"
         );
     }
