@@ -6,11 +6,11 @@
 use crate::failure::{CliResult, Failure, InFile, Plain};
 use crate::input::{check_gravity, display, for_each_chunk, load_calibration, read_text};
 use crate::output::{note, write_file};
-use accelcal::export::c_header::write_c_header_with_budget;
+use accelcal::export::c_header::write_c_header_of;
 use accelcal::export::certificate::{Sha256Stream, certificate, parse_meta};
 use accelcal::export::html_report::{Report, html_report};
 use accelcal::formats::calibration_json::CalibrationExtras;
-use accelcal::formats::imucal_json::write_imucal_json;
+use accelcal::formats::imucal_json::{thermal_refusal, write_imucal_json_of};
 use accelcal::record::CalibrationRecord;
 use accelcal::uncertainty::TYPE_A_ONLY;
 use std::path::{Path, PathBuf};
@@ -23,10 +23,12 @@ fn meta_argument(text: &str) -> Result<(String, String), String> {
 #[derive(Debug, Clone, Default, clap::Args)]
 #[command(next_help_heading = "Exports")]
 pub struct ExportArgs {
-    /// Write imucal's calibration JSON (K_a, R_a, b_a) to this file.
+    /// Write imucal's calibration JSON (K_a, R_a, b_a) to this file; refused for a thermal
+    /// calibration (imucal's format has no temperature terms).
     #[arg(long, value_name = "FILE")]
     pub imucal: Option<PathBuf>,
-    /// Write a C header with the compensation constants (K⁻¹, U0, K2) to this file.
+    /// Write a C header with the compensation constants (K⁻¹, U0, K2) to this file; for a thermal
+    /// calibration, the polynomials in temperature and `accelcal_compensate_at(u, temperature_c, a)`.
     #[arg(long, value_name = "FILE")]
     pub c_header: Option<PathBuf>,
     /// Write a self-contained HTML report (parameters, fit, plots, the calibration JSON) to this file.
@@ -58,8 +60,12 @@ impl ExportArgs {
     /// the record (the log's envelope).
     pub fn write_with(&self, record: &CalibrationRecord, report: &Report<'_>, quiet: bool) -> CliResult {
         let calibration = &record.calibration;
+        // Refused before any file is written: imucal's format has no temperature terms.
+        if let (Some(_), Some(thermal)) = (&self.imucal, &record.extras.thermal) {
+            return Err(Failure::input(format!("--imucal: {}", thermal_refusal(thermal))));
+        }
         if let Some(path) = &self.imucal {
-            let text = write_imucal_json(calibration).plain()?;
+            let text = write_imucal_json_of(calibration, &record.extras).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (imucal calibration JSON)", path.display()));
         }
@@ -75,7 +81,7 @@ impl ExportArgs {
             note(quiet, &format!("wrote {} (orientation plot)", path.display()));
         }
         if let Some(path) = &self.c_header {
-            let text = write_c_header_with_budget(calibration, record.extras.budget.as_ref()).plain()?;
+            let text = write_c_header_of(calibration, &record.extras).plain()?;
             write_file(path, text.as_bytes())?;
             note(quiet, &format!("wrote {} (C header)", path.display()));
         }

@@ -48,6 +48,9 @@ th { background: #f0f0f0; } td.l, th.l { text-align: left; }
 .hash { font-family: 'DejaVu Sans Mono', monospace; font-size: 7.5pt; word-break: break-all; }
 svg { max-width: 100%; height: auto; } figure { margin: 0; } figcaption { font-size: 8pt; color: #444; }
 .keep { page-break-inside: avoid; }
+.warn { background: #fff6e0; border-left: 3px solid #e69f00; padding: 1mm 2mm; }
+ul.selection { font-size: 8pt; color: #444; margin: 1mm 0; }
+section.thermal h3 { font-size: 10pt; margin: 3mm 0 1mm; }
 ";
 
 /// An uncertainty or an error: three significant digits ([`format::significant`], in HTML).
@@ -175,8 +178,15 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
         out,
         "<h2>Results</h2><p class=\"scope\">{}</p><p>Expanded uncertainties U = k·u with coverage factor <b>k = {k}</b> \
          (about 95% for a normal distribution). k_ij is the effect of input axis i on output axis j.</p>\
-         <table><tr><th class=\"l\">parameter</th><th>value</th><th>unit</th><th>u (k = 1)</th><th>U (k = {k})</th></tr>",
-        escape(&scope)
+         {}<table><tr><th class=\"l\">parameter</th><th>value</th><th>unit</th><th>u (k = 1)</th><th>U (k = {k})</th></tr>",
+        escape(&scope),
+        if extras.thermal.is_some() {
+            "<p><b>This calibration has a thermal model.</b> The table below is one model over all temperatures; \
+             the parameters as functions of temperature, with their own uncertainties, are in the section \
+             “Temperature: the thermal model”.</p>"
+        } else {
+            ""
+        }
     );
     // Rows in the paper's order (the vectors are in the solver's).
     for p in paper_order(&names) {
@@ -236,6 +246,18 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
         }
     }
 
+    // The thermal model: its own section; the main table above stays the single model.
+    if let Some(thermal) = &extras.thermal {
+        let report = Report { thermal: Some(thermal), ..Report::new(calibration) };
+        let sources = FigureSources { report: Some(&report), noise: None };
+        let drawn = figures(&sources, Some(&[FigureKind::Thermal]));
+        out.push_str(&crate::export::thermal_section::thermal_section(
+            thermal,
+            &calibration.output_unit,
+            drawn.first(),
+        ));
+    }
+
     // Table 4 style check.
     if !extras.plateaus.is_empty() {
         match evaluate(plan, &extras.plateaus, &[calibration]) {
@@ -279,10 +301,15 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
     // Hashes.
     let _ = write!(
         out,
-        "<h2>What this certifies</h2><table><tr><th class=\"l\">calibration JSON (version 2), SHA-256</th><td class=\"l hash\">{json_hash}</td></tr>\
+        "<h2>What this certifies</h2><table><tr><th class=\"l\">calibration JSON (version {}), SHA-256</th><td class=\"l hash\">{json_hash}</td></tr>\
          <tr><th class=\"l\">source {}, SHA-256</th><td class=\"l hash\">{}</td></tr></table>\
          <p class=\"small\">The calibration JSON is embedded below; hash it (sha256sum) after saving it byte for byte.</p>\
          <script type=\"application/json\" id=\"calibration\">{}</script>\n</body></html>\n",
+        if extras.thermal.is_some() {
+            crate::formats::calibration_json::THERMAL_VERSION
+        } else {
+            crate::formats::calibration_json::FORMAT_VERSION
+        },
         escape(&calibration.source),
         extras.source_sha256.as_deref().unwrap_or("not recorded"),
         crate::export::escape::json_for_script(&json)

@@ -6,7 +6,7 @@
 //! # Invariant
 //!
 //! A figure is listed when its inputs are there (a fit figure needs plateaus, the reading
-//! uncertainty a budget, the Allan deviation a noise analysis); one that cannot be drawn from
+//! uncertainty a budget, the thermal figure a thermal model, the Allan deviation a noise analysis); one that cannot be drawn from
 //! them is still listed, with the reason in place of its SVG, so no front end drops a figure quietly.
 
 use crate::export::html_report::Report;
@@ -24,11 +24,12 @@ pub enum FigureKind {
     Errors,
     ReadingUncertainty,
     Orientation,
+    Thermal,
     Allan,
 }
 
 impl FigureKind {
-    pub const ALL: [FigureKind; 8] = [
+    pub const ALL: [FigureKind; 9] = [
         FigureKind::Fit,
         FigureKind::Residuals,
         FigureKind::Detection,
@@ -36,6 +37,7 @@ impl FigureKind {
         FigureKind::Errors,
         FigureKind::ReadingUncertainty,
         FigureKind::Orientation,
+        FigureKind::Thermal,
         FigureKind::Allan,
     ];
 
@@ -48,6 +50,7 @@ impl FigureKind {
             FigureKind::TimeSeries => "time-series",
             FigureKind::Errors => "errors",
             FigureKind::ReadingUncertainty => "reading-uncertainty",
+            FigureKind::Thermal => "thermal",
             FigureKind::Orientation => "orientation",
             FigureKind::Allan => "allan",
         }
@@ -68,6 +71,11 @@ impl FigureKind {
                  calibration's covariance alone (the reading's own noise adds to it); shaded: beyond the \
                  highest calibrated input"
             }
+            FigureKind::Thermal => {
+                "Each parameter group of the thermal model against temperature over the calibrated range, \
+                 per output axis, with its ±2u band from the thermal fit's covariance (type A); dots: the \
+                 data's temperatures, dashed: T_ref"
+            }
             FigureKind::Orientation => {
                 "Gravity directions of the static plateaus on equal-area discs (upper and lower hemisphere)"
             }
@@ -86,6 +94,8 @@ impl FigureKind {
             // Short, so that the certificate prints on few pages.
             FigureKind::ReadingUncertainty => PlotSize { width: 800, height: 340 },
             FigureKind::Allan => PlotSize { width: 900, height: 480 },
+            // Two rows of panels (bias, scale factors); a row more for each further group drawn.
+            FigureKind::Thermal => PlotSize { width: 960, height: svg::thermal::thermal_height(2) },
             _ => PlotSize { width: 960, height: 600 },
         }
     }
@@ -166,6 +176,9 @@ fn draw(kind: FigureKind, report: &Report<'_>) -> Option<Result<String>> {
                 size.height,
             )
         }),
+        FigureKind::Thermal => {
+            report.thermal.map(|thermal| svg::thermal::thermal_plot(thermal, &calibration.output_unit, size))
+        }
         FigureKind::Orientation => svg::gravity_directions(calibration, report.plateaus)
             .map(|directions| svg::orientation_plot(&directions, size)),
         FigureKind::Allan => None,

@@ -44,6 +44,8 @@ pub struct Report<'a> {
     /// The uncertainty budget, when one was made: its scope is stated next to the numbers and its
     /// covariance gives the compensated-reading plot.
     pub budget: Option<&'a crate::uncertainty::UncertaintyBudget>,
+    /// The thermal model, when the calibration has one: its section and the `thermal` figure.
+    pub thermal: Option<&'a crate::solve::thermal::ThermalModel>,
 }
 
 impl<'a> Report<'a> {
@@ -59,6 +61,7 @@ impl<'a> Report<'a> {
             envelope: None,
             time_series: None,
             budget: None,
+            thermal: None,
         }
     }
 
@@ -70,6 +73,7 @@ impl<'a> Report<'a> {
             warnings: record.warnings(),
             files: &record.files,
             budget: record.extras.budget.as_ref(),
+            thermal: record.extras.thermal.as_ref(),
             ..Report::new(&record.calibration)
         }
     }
@@ -201,11 +205,21 @@ fn write_document(out: &mut String, report: &Report<'_>, plots: &[Figure]) -> st
     if let Some(comparison) = report.comparison {
         write_comparison_table(out, comparison)?;
     }
+    // The thermal figure goes in its section, after the plots (the list's order).
+    let (thermal_figures, plots): (Vec<&Figure>, Vec<&Figure>) =
+        plots.iter().partition(|f| f.kind == crate::export::figures::FigureKind::Thermal);
     if !plots.is_empty() {
         writeln!(out, "<h2>Plots</h2>")?;
         for figure in plots {
             out.push_str(&figure_html(figure));
         }
+    }
+    if let Some(thermal) = report.thermal {
+        out.push_str(&crate::export::thermal_section::thermal_section(
+            thermal,
+            &c.output_unit,
+            thermal_figures.first().copied(),
+        ));
     }
     writeln!(out, "<h2>Calibration JSON</h2>")?;
     writeln!(

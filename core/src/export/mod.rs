@@ -19,6 +19,8 @@ pub mod parameters;
 #[cfg(feature = "plots")]
 pub mod svg;
 #[cfg(feature = "plots")]
+pub mod thermal_section;
+#[cfg(feature = "plots")]
 pub mod views;
 
 /// Values the exporters' tests share: the paper's plan and Table 2 parameters.

@@ -88,7 +88,33 @@ fn acc_unit_in_m_s2(unit: &str, gravity_m_s2: f64) -> Option<f64> {
     }
 }
 
+/// The calibration of a record (its extras) in imucal's format: refused for a calibration with a
+/// thermal model, which imucal's format cannot carry (it has no temperature terms, so the file would
+/// apply one model at every temperature); otherwise [`write_imucal_json`]. Front ends holding a
+/// record call this one.
+pub fn write_imucal_json_of(
+    calibration: &Calibration,
+    extras: &crate::formats::calibration_json::CalibrationExtras,
+) -> Result<String> {
+    if let Some(thermal) = &extras.thermal {
+        return Err(thermal_refusal(thermal));
+    }
+    write_imucal_json(calibration)
+}
+
+/// Why a thermal calibration is not written as imucal JSON, and what to do instead.
+pub fn thermal_refusal(thermal: &crate::solve::thermal::ThermalModel) -> Error {
+    let t = |v: f64| crate::session::trimmed(v, 2);
+    Error::data(format!(
+        "cannot write imucal's calibration JSON: this calibration has a thermal model (T_ref {} °C, calibrated from {} to {} °C) and imucal's              calibration JSON has no temperature terms: it would apply one model at every temperature.              Use accelcal's calibration JSON or the C header, which carry the thermal model, or calibrate              without --thermal to export to imucal",
+        t(thermal.reference_c),
+        t(thermal.range_c.0),
+        t(thermal.range_c.1)
+    ))
+}
+
 /// The calibration in imucal's format. Fails for a quadratic model, or when a row of `K` is zero.
+/// It sees no thermal model: a front end holding a record calls [`write_imucal_json_of`].
 pub fn write_imucal_json(calibration: &Calibration) -> Result<String> {
     if calibration.model.second_order.is_some() {
         return Err(Error::invalid(

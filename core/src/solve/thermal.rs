@@ -30,8 +30,14 @@ pub const GROUPS: [&str; 4] = ["bias", "scale factors", "cross-couplings", "seco
 /// The highest degree of a group's polynomial.
 pub const MAX_DEGREE: usize = 3;
 
-/// Two temperatures closer than this (°C) count as one.
-const SAME_TEMPERATURE_C: f64 = 0.5;
+/// Two temperatures closer than this (°C) count as one; also the margin [`ThermalModel::covers`]
+/// allows beyond the calibrated range.
+pub const SAME_TEMPERATURE_C: f64 = 0.5;
+
+/// How the selection states that each plateau's variance includes the temperature sensor's
+/// uncertainty (`temperature_k`); [`ThermalModel::uncertainty_statement`] looks for it.
+const TEMPERATURE_SENSOR_LINE: &str =
+    "each plateau's variance includes its slope in temperature times the temperature sensor's";
 
 /// What the thermal fit takes.
 #[derive(Debug, Clone, PartialEq)]
@@ -136,6 +142,72 @@ impl ThermalModel {
         let fit = self.channels.get(channel)?;
         let k = fit.terms.iter().position(|&t| t == (regressor, degree))?;
         Some((fit.values[k], fit.covariance[k][k].max(0.0).sqrt()))
+    }
+
+    /// The coefficients of `(T − T_ref)^d`, `d` = 0 to [`MAX_DEGREE`], of regressor `regressor` (0 the
+    /// bias, 1 to 3 the input axes, 4 the own-axis square) on `channel`; zero above the group's degree.
+    pub fn polynomial(&self, channel: usize, regressor: usize) -> [f64; MAX_DEGREE + 1] {
+        let mut out = [0.0; MAX_DEGREE + 1];
+        if let Some(fit) = self.channels.get(channel) {
+            for (k, &(r, d)) in fit.terms.iter().enumerate() {
+                if r == regressor && d <= MAX_DEGREE {
+                    out[d] = fit.values[k];
+                }
+            }
+        }
+        out
+    }
+
+    /// One parameter at `temperature_c`: regressor `regressor` of `channel` (see
+    /// [`ThermalModel::polynomial`]) with its standard uncertainty from the channel's covariance,
+    /// `√(gᵀΣg)` with `g` the powers of `T − T_ref` of its terms; `None` when the model lacks it.
+    pub fn parameter_at(&self, channel: usize, regressor: usize, temperature_c: f64) -> Option<(f64, f64)> {
+        let fit = self.channels.get(channel)?;
+        let dt = temperature_c - self.reference_c;
+        let terms: Vec<(usize, f64)> = fit
+            .terms
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| t.0 == regressor)
+            .map(|(k, t)| (k, dt.powi(t.1 as i32)))
+            .collect();
+        if terms.is_empty() {
+            return None;
+        }
+        let value = terms.iter().map(|&(k, g)| fit.values[k] * g).sum();
+        let mut variance = 0.0;
+        for &(p, gp) in &terms {
+            for &(q, gq) in &terms {
+                variance += gp * fit.covariance[p][q] * gq;
+            }
+        }
+        Some((value, variance.max(0.0).sqrt()))
+    }
+
+    /// The temperature sensor's standard uncertainty (K) the fit counted, when it counted one.
+    pub fn temperature_sensor_k(&self) -> Option<&str> {
+        self.selection
+            .iter()
+            .find_map(|line| line.strip_prefix(TEMPERATURE_SENSOR_LINE))
+            .and_then(|rest| rest.trim().strip_suffix(" K"))
+    }
+
+    /// What the thermal coefficients' uncertainties (and the compensated reading's from them) include.
+    pub fn uncertainty_statement(&self) -> String {
+        let mut text = if self.weighted {
+            "type A only, from the thermal fit's covariance (the plateaus' noise)".to_string()
+        } else {
+            "type A only, from the thermal fit's residual scatter (the plateaus carry no variances)"
+                .to_string()
+        };
+        if let Some(k) = self.temperature_sensor_k() {
+            text.push_str(&format!(", with the temperature sensor's {k} K to first order"));
+        }
+        if !self.adequate {
+            text.push_str(", scaled by the Birge ratio (the thermal model fails its χ² test)");
+        }
+        text.push_str("; the rig's type B budget of the single-temperature model is not included");
+        text
     }
 
     /// Whether `temperature_c` lies inside the calibrated range.
@@ -266,10 +338,7 @@ pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Resul
     let data = Data { variances: Some(&inflated), ..data };
     selection.clear();
     let degrees = select(&data, &distinct, most, &mut selection)?;
-    selection.push(format!(
-        "each plateau's variance includes its slope in temperature times the temperature sensor's {} K",
-        crate::session::trimmed(u, 3)
-    ));
+    selection.push(format!("{TEMPERATURE_SENSOR_LINE} {} K", crate::session::trimmed(u, 3)));
     finish(&data, degrees, &temperatures, distinct, selection)
 }
 

@@ -13,6 +13,7 @@
 //! - [`error_comparison`]: absolute error per input for several calibrations as grouped bars (the
 //!   paper's Table 4), on a logarithmic axis when the errors span more than two decades.
 //! - [`orientation_plot`]: the gravity directions of a free session on two equal-area discs.
+//! - [`thermal::thermal_plot`]: a thermal model's parameters against temperature with their ±2u bands.
 //!
 //! The inputs are small structs of plain arrays; [`EnvelopeTrace::from_detection`],
 //! [`ErrorComparison::from_evaluation`] and [`TimeSeries::from_block`] make them from the core's
@@ -29,6 +30,7 @@ mod envelope;
 mod fit;
 mod orientation;
 pub mod reading_uncertainty;
+pub mod thermal;
 mod time_series;
 
 pub use adapters::gravity_directions;
