@@ -924,6 +924,28 @@ fn thermal_calibration_and_compensation() {
     let json = read(&dir, "cal.json");
     assert!(json.contains("\"version\": 3") && json.contains("\"thermal\""), "{json}");
     assert!(json.contains("\"bias\": 1"), "the bias is degree 1: {json}");
+    // imucal's format has no temperature terms: refused, before any file is written, on both commands.
+    let refusal =
+        ["--imucal: cannot write imucal's calibration JSON", "no temperature terms", "without --thermal"];
+    let mut imucal = args.clone();
+    imucal.extend(["--imucal", "imu.json"]);
+    check(&dir, &imucal, 1, &[], &refusal);
+    check(&dir, &["export", "cal.json", "--imucal", "imu.json", "--c-header", "x.h"], 1, &[], &refusal);
+    assert!(!dir.join("imu.json").exists() && !dir.join("x.h").exists());
+    // The C header carries the polynomials; the report and the certificate the thermal section.
+    let exports =
+        ["export", "cal.json", "--c-header", "cal.h", "--report", "r.html", "--certificate", "c.html", "-q"];
+    check(&dir, &exports, 0, &[], &[]);
+    let header = read(&dir, "cal.h");
+    assert!(
+        header.contains("accelcal_compensate_at(") && !header.contains("accelcal_compensate("),
+        "{header}"
+    );
+    assert!(header.contains("Calibrated range: -40 to 85 degC"), "{header}");
+    for page in ["r.html", "c.html"] {
+        let html = read(&dir, page);
+        assert!(html.contains("id=\"thermal-model\"") && html.contains("data-figure=\"thermal\""), "{page}");
+    }
     let mut log = String::from("t,ux,uy,uz,temp\n");
     for i in 0..100 {
         let t = if i < 30 { 110.0 } else { 25.0 };

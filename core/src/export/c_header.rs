@@ -261,9 +261,9 @@ fn write_thermal_header(
     writeln!(out)?;
     writeln!(
         out,
-        "/* Compensates one sample at temperature_c (degC): output u ({unit}) to specific force a (g).
-          * Returns {upper}_TEMPERATURE_INSIDE, _BELOW or _ABOVE (a extrapolated, not covered by the
-          * calibration), or {upper}_COMPENSATION_FAILED (a set to zero). */"
+        "/* Compensates one sample at temperature_c (degC): output u ({unit}) to specific force a (g).\n \
+         * Returns {upper}_TEMPERATURE_INSIDE, _BELOW or _ABOVE (a extrapolated, not covered by the\n \
+         * calibration), or {upper}_COMPENSATION_FAILED (a set to zero). */"
     )?;
     writeln!(
         out,

@@ -106,7 +106,10 @@ pub fn write_imucal_json_of(
 pub fn thermal_refusal(thermal: &crate::solve::thermal::ThermalModel) -> Error {
     let t = |v: f64| crate::session::trimmed(v, 2);
     Error::data(format!(
-        "cannot write imucal's calibration JSON: this calibration has a thermal model (T_ref {} °C, calibrated from {} to {} °C) and imucal's              calibration JSON has no temperature terms: it would apply one model at every temperature.              Use accelcal's calibration JSON or the C header, which carry the thermal model, or calibrate              without --thermal to export to imucal",
+        "cannot write imucal's calibration JSON: this calibration has a thermal model (T_ref {} °C, calibrated from {} to {} °C) and imucal's \
+             calibration JSON has no temperature terms: it would apply one model at every temperature. \
+             Use accelcal's calibration JSON or the C header, which carry the thermal model, or calibrate \
+             without --thermal to export to imucal",
         t(thermal.reference_c),
         t(thermal.range_c.0),
         t(thermal.range_c.1)
