@@ -250,7 +250,7 @@ fn the_report_the_certificate_and_imucal() {
         assert!((value - truth).abs() <= 3.0 * u, "{value} vs {truth} ± {u}");
         let shown = accelcal::export::format::value_and_sigma(value, Some(u));
         let row = format!(
-            "<td class=\"l\">U0x</td><td class=\"l\">bias</td><td>1</td><td>{}</td><td>{}</td>",
+            "<td class=\"l\">U0x</td><td>1</td><td>{}</td><td>{}</td><td class=\"l\">V&lt;script&gt;/°C</td>",
             accelcal::export::format::html(&shown.0),
             accelcal::export::format::html(&shown.1)
         );

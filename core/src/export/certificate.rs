@@ -50,7 +50,8 @@ svg { max-width: 100%; height: auto; } figure { margin: 0; } figcaption { font-s
 .keep { page-break-inside: avoid; }
 .warn { background: #fff6e0; border-left: 3px solid #e69f00; padding: 1mm 2mm; }
 ul.selection { font-size: 8pt; color: #444; margin: 1mm 0; }
-section.thermal h3 { font-size: 10pt; margin: 3mm 0 1mm; }
+section.thermal h3 { font-size: 10pt; margin: 3mm 0 1mm; } section.thermal figure { page-break-inside: avoid; }
+.scroll { overflow-x: auto; }
 ";
 
 /// An uncertainty or an error: three significant digits ([`format::significant`], in HTML).

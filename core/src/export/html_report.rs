@@ -111,6 +111,7 @@ svg{max-width:100%;height:auto}\
 details{margin:6px 0 12px}summary{cursor:pointer;color:#444}\
 table.paper td{padding:4px 12px;vertical-align:top}.sigma{color:#666;font-size:.92em}\
 .warn{background:#fff6e0;border-left:4px solid #e69f00;padding:6px 10px;margin:6px 0}\
+table.facts td{white-space:normal}ul.selection{font-size:.92em;color:#444}\
 footer{margin-top:40px;color:#777;font-size:.85em}";
 
 fn write_document(out: &mut String, report: &Report<'_>, plots: &[Figure]) -> std::fmt::Result {

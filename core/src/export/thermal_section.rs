@@ -72,7 +72,7 @@ fn write_section(
     )?;
     let temperatures: Vec<String> = thermal.temperatures_c.iter().map(|t| temperature(*t)).collect();
     let groups = if quadratic { 4 } else { 3 };
-    writeln!(out, "<div class=\"scroll\"><table class=\"num\"><tbody>")?;
+    writeln!(out, "<div class=\"scroll\"><table class=\"num facts\"><tbody>")?;
     let mut rows = vec![
         ("T_ref".to_string(), format!("{} °C", temperature(thermal.reference_c))),
         ("Calibrated range".to_string(), format!("{} to {} °C", temperature(low), temperature(high))),
@@ -109,7 +109,7 @@ fn write_section(
     writeln!(
         out,
         "<div class=\"scroll\"><table class=\"num\"><thead><tr><th class=\"l\">Channel</th><th>{}</th>\
-         <th>Degrees of freedom</th><th>{}</th></tr></thead><tbody>",
+         <th>dof</th><th>{}</th></tr></thead><tbody>",
         if thermal.weighted { "χ²" } else { "Residual sum of squares" },
         if thermal.weighted { "χ²/dof" } else { "per dof" }
     )?;
@@ -136,30 +136,36 @@ fn write_section(
     )?;
     writeln!(
         out,
-        "<div class=\"scroll\"><table class=\"num\"><thead><tr><th class=\"l\">Parameter</th><th class=\"l\">Group</th>\
+        "<div class=\"scroll\"><table class=\"num\"><thead><tr><th class=\"l\">Parameter</th>\
          <th>d</th><th>c_d</th><th>u (k = 1)</th><th class=\"l\">Unit</th></tr></thead><tbody>"
     )?;
+    // The paper's order: the biases, the scale factors, the cross-couplings, the second-order terms.
+    let mut terms: Vec<(usize, usize, usize, usize)> = Vec::new();
     for (c, channel) in thermal.channels.iter().enumerate() {
-        let names = crate::solve::lsq::channel_parameter_names(c, thermal.model);
-        for (k, &(regressor, degree)) in channel.terms.iter().enumerate() {
-            let sigma = channel.covariance[k][k].max(0.0).sqrt();
-            let (value, sigma_text) = format::value_and_sigma(channel.values[k], Some(sigma));
-            let per_g = match regressor {
-                0 => 0,
-                1..=3 => 1,
-                _ => 2,
-            };
-            writeln!(
-                out,
-                "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{degree}</td><td>{}</td><td>{}</td>\
-                 <td class=\"l\">{}</td></tr>",
-                escape(names.get(regressor).map_or("?", String::as_str)),
-                GROUPS[group_of(regressor, c)],
-                html(&value),
-                html(&sigma_text),
-                coefficient_unit(&unit, per_g, degree)
-            )?;
+        for (k, &(regressor, _)) in channel.terms.iter().enumerate() {
+            terms.push((group_of(regressor, c), c, k, regressor));
         }
+    }
+    terms.sort_by_key(|&(group, c, k, regressor)| (group, c, regressor, k));
+    for (_, c, k, regressor) in terms {
+        let channel = &thermal.channels[c];
+        let degree = channel.terms[k].1;
+        let names = crate::solve::lsq::channel_parameter_names(c, thermal.model);
+        let sigma = channel.covariance[k][k].max(0.0).sqrt();
+        let (value, sigma_text) = format::value_and_sigma(channel.values[k], Some(sigma));
+        let per_g = match regressor {
+            0 => 0,
+            1..=3 => 1,
+            _ => 2,
+        };
+        writeln!(
+            out,
+            "<tr><td class=\"l\">{}</td><td>{degree}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            escape(names.get(regressor).map_or("?", String::as_str)),
+            html(&value),
+            html(&sigma_text),
+            coefficient_unit(&unit, per_g, degree)
+        )?;
     }
     writeln!(out, "</tbody></table></div>")?;
 

@@ -131,9 +131,9 @@ fn panel(
             .unwrap_or((-1.0, 1.0));
     let raw = padded(raw, 0.08);
     // A unit prefix for small values (V → mV); a parameter near a large constant keeps its unit.
-    let (factor, unit) = scaled_unit(raw.0.abs().max(raw.1.abs()), &row.unit);
+    let (factor, unit) = prefixed(raw.0.abs().max(raw.1.abs()), &row.unit);
     let y_range = (raw.0 * factor, raw.1 * factor);
-    let (x_axis, x_step) = axis(x_range, 6);
+    let (x_axis, x_step) = axis(x_range, 8);
     let (y_axis, y_step) = axis(y_range, 5);
     let names: Vec<&str> = curves.iter().map(|c| c.name.as_str()).collect();
     let caption = format!("{} (degree {}): {}", row.group, row.degree, names.join(", "));
@@ -174,4 +174,19 @@ fn panel(
         chart.draw_series(marks.map(|p| Circle::new(p, 3, PALETTE[6].filled())))?;
     }
     Ok(())
+}
+
+/// [`scaled_unit`] of a unit such as `V/g`: the prefix on its numerator (`mV/g`) when that takes one.
+fn prefixed(max_abs: f64, unit: &str) -> (f64, String) {
+    match unit.split_once('/') {
+        Some((numerator, rest)) => {
+            let (factor, scaled) = scaled_unit(max_abs, numerator);
+            if scaled.starts_with('×') {
+                scaled_unit(max_abs, unit)
+            } else {
+                (factor, format!("{scaled}/{rest}"))
+            }
+        }
+        None => scaled_unit(max_abs, unit),
+    }
 }
