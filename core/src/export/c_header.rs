@@ -619,6 +619,35 @@ mod tests {
         assert_eq!(write_c_header(&calibration).unwrap(), header, "not deterministic");
     }
 
+    /// The thermal header holds the model's polynomials bit for bit, T_ref and the range, and no
+    /// fixed-temperature compensation; a thermal model that is not finite is refused.
+    #[test]
+    fn the_thermal_header_holds_the_polynomials() {
+        let calibration = test_support::calibration();
+        let thermal = crate::solve::thermal::example_model();
+        let header = write_thermal_c_header(&calibration, &thermal, "imu").unwrap();
+        let bias: Vec<f64> = (0..3).flat_map(|c| thermal.polynomial(c, 0)).collect();
+        check("imu_thermal_bias", &header, &bias);
+        let thermal_ref = &thermal;
+        let matrix: Vec<f64> =
+            (0..3).flat_map(|c| (1..4).flat_map(move |r| thermal_ref.polynomial(c, r))).collect();
+        check("imu_thermal_matrix", &header, &matrix);
+        check("imu_thermal_reference_c", &header, &[25.0]);
+        check("imu_thermal_range_c", &header, &[-20.0, 70.0]);
+        assert!(header.contains("static inline int imu_compensate_at("));
+        assert!(!header.contains("imu_compensate(") && !header.contains("second_order"));
+        assert!(header.contains("#define IMU_TEMPERATURE_ABOVE 2"));
+        assert!(header.contains(" *   70 degC (highest): x "), "{header}");
+        let extras = CalibrationExtras { thermal: Some(thermal.clone()), ..CalibrationExtras::default() };
+        assert!(write_c_header_of(&calibration, &extras).unwrap().contains("accelcal_compensate_at("));
+        let plain = write_c_header_of(&calibration, &CalibrationExtras::default()).unwrap();
+        assert!(plain.contains("accelcal_compensate(") && !plain.contains("compensate_at"));
+        let mut broken = thermal;
+        broken.channels[1].values[1] = f64::INFINITY;
+        let error = write_thermal_c_header(&calibration, &broken, "imu").unwrap_err().to_string();
+        assert!(error.contains("thermal model"), "{error}");
+    }
+
     #[test]
     fn linear_model_has_no_second_order_array() {
         let mut calibration = test_support::calibration();

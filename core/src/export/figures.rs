@@ -307,6 +307,30 @@ mod tests {
         assert_eq!(FigureKind::parse("nothing"), None);
     }
 
+    /// A report with a thermal model lists the `thermal` figure, drawn, after the others; the HTML
+    /// report shows it inside its thermal section, and the certificate too.
+    #[test]
+    fn the_thermal_figure_comes_with_a_thermal_model() {
+        let calibration = test_support::calibration();
+        let thermal = crate::solve::thermal::example_model();
+        let report = Report { thermal: Some(&thermal), ..Report::new(&calibration) };
+        let list = figures(&FigureSources { report: Some(&report), noise: None }, None);
+        assert_eq!(list.iter().map(|f| f.id.as_str()).collect::<Vec<_>>(), ["thermal"]);
+        let svg = list[0].svg.as_ref().unwrap();
+        assert!(svg.contains("<svg") && svg.contains("U0x") && svg.contains("k_zz"), "{svg}");
+        assert!(!svg.contains("NaN"));
+        let html = html_report(&report).unwrap();
+        let section = &html[html.find("<section class=\"thermal\">").unwrap()..];
+        assert_eq!(listed(section), ids_and_captions(&list));
+        let extras = crate::formats::calibration_json::CalibrationExtras {
+            thermal: Some(thermal.clone()),
+            ..Default::default()
+        };
+        assert_eq!(listed(&certificate(&calibration, &extras).unwrap()), ids_and_captions(&list));
+        let without = figures(&FigureSources { report: Some(&Report::new(&calibration)), noise: None }, None);
+        assert!(without.iter().all(|f| f.id != "thermal"));
+    }
+
     /// The noise report shows one Allan figure per unit, as the list has them.
     #[test]
     fn the_noise_report_and_the_list_agree() {

@@ -233,6 +233,22 @@ pub fn read_imucal_json(text: &str, gravity_m_s2: f64) -> Result<Calibration> {
 mod tests {
     use super::*;
 
+    /// A thermal calibration is refused, saying what was found and what to do; without the thermal
+    /// model the same calibration is written.
+    #[test]
+    fn a_thermal_calibration_is_refused() {
+        let mut calibration = crate::export::test_support::calibration();
+        calibration.model.second_order = None;
+        let extras = crate::formats::calibration_json::CalibrationExtras {
+            thermal: Some(crate::solve::thermal::example_model()),
+            ..Default::default()
+        };
+        let error = write_imucal_json_of(&calibration, &extras).unwrap_err().to_string();
+        assert!(error.contains("thermal model (T_ref 25 °C, calibrated from -20 to 70 °C)"), "{error}");
+        assert!(error.contains("no temperature terms") && error.contains("without --thermal"), "{error}");
+        assert!(write_imucal_json_of(&calibration, &Default::default()).is_ok());
+    }
+
     const EXAMPLE: &str =
         include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/imucal/example_cal.json"));
 

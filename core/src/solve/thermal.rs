@@ -608,10 +608,68 @@ fn fit_channel(data: &Data<'_>, degrees: &[usize; 4], channel: usize) -> Result<
     Ok(ChannelThermal { terms, values, covariance, chi2, dof })
 }
 
+/// A linear thermal model written out by hand for the exporters' tests: the bias of every channel
+/// `2.5 V + 1 mV/°C·(T − 25 °C)`, `K = 0.5 V/g` on the diagonal, over −20 to 70 °C, with a covariance
+/// that correlates each bias's two coefficients.
+#[cfg(test)]
+pub(crate) fn example_model() -> ThermalModel {
+    let channel = |c: usize| {
+        let mut values = vec![2.5, 1e-3, 0.0, 0.0, 0.0];
+        values[2 + c] = 0.5;
+        let mut covariance = vec![vec![0.0; 5]; 5];
+        for (k, row) in covariance.iter_mut().enumerate() {
+            row[k] = [1e-10, 1e-14, 1e-12, 1e-12, 1e-12][k];
+        }
+        covariance[0][1] = 5e-13;
+        covariance[1][0] = 5e-13;
+        ChannelThermal {
+            terms: vec![(0, 0), (0, 1), (1, 0), (2, 0), (3, 0)],
+            values,
+            covariance,
+            chi2: 10.0,
+            dof: 13,
+        }
+    };
+    ThermalModel {
+        reference_c: 25.0,
+        range_c: (-20.0, 70.0),
+        temperatures_c: vec![-20.0, 25.0, 70.0],
+        model: ModelKind::Linear,
+        degrees: [1, 0, 0, 0],
+        channels: [channel(0), channel(1), channel(2)],
+        weighted: true,
+        adequate: true,
+        selection: vec!["bias raised to degree 1: F = 900 against 11 at 99.9 %".to_string()],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::plan::tumble6;
+
+    /// A parameter at a temperature is its polynomial, with `u² = Σ_pq g_p·Σ_pq·g_q` (GUM, JCGM 100
+    /// eq. 13), written out here for a degree-1 bias; the padded polynomial holds zero above it.
+    #[test]
+    fn a_parameter_at_a_temperature_and_its_uncertainty() {
+        let model = example_model();
+        let (value, u) = model.parameter_at(1, 0, 45.0).unwrap();
+        assert!((value - (2.5 + 1e-3 * 20.0)).abs() < 1e-15, "{value}");
+        let expected = (1e-10 + 20.0 * 20.0 * 1e-14 + 2.0 * 20.0 * 5e-13f64).sqrt();
+        assert!((u - expected).abs() < 1e-18, "{u} vs {expected}");
+        assert_eq!(model.parameter_at(1, 0, 25.0), Some((2.5, 1e-5)));
+        assert_eq!(model.polynomial(2, 0), [2.5, 1e-3, 0.0, 0.0]);
+        assert_eq!(model.polynomial(2, 3), [0.5, 0.0, 0.0, 0.0]);
+        assert_eq!(model.parameter_at(0, 4, 25.0), None, "a linear model has no second-order term");
+        assert!(model.uncertainty_statement().starts_with("type A only, from the thermal fit's covariance"));
+        assert_eq!(model.temperature_sensor_k(), None);
+        let mut sensed = model.clone();
+        sensed.selection.push(format!("{TEMPERATURE_SENSOR_LINE} 0.5 K"));
+        assert_eq!(sensed.temperature_sensor_k(), Some("0.5"));
+        assert!(
+            sensed.uncertainty_statement().contains("with the temperature sensor's 0.5 K to first order")
+        );
+    }
 
     /// A linear sensor whose bias rises 1 mV/°C on every channel: at three temperatures the bias
     /// comes out degree 1 with that slope, the rest degree 0; at one temperature a slope is refused.
