@@ -258,6 +258,10 @@ fn the_report_the_certificate_and_imucal() {
     }
     assert!(certificate.contains("calibration JSON (version 3)"));
     assert!(certificate.contains("This calibration has a thermal model."));
+    // The report's embedded JSON keeps the thermal model.
+    let embedded = accelcal::export::html_report::extract_calibration_json(&report).unwrap();
+    let back = CalibrationRecord::from_json(embedded).unwrap();
+    assert_eq!(back.extras.thermal.as_ref(), Some(model));
     let plain_report = html_report(&Report::of_record(&plain)).unwrap();
     assert!(!plain_report.contains("thermal-model"));
 

@@ -406,6 +406,7 @@ fn site(dir: &Path, status: &StatusArgs, store: &StoreArgs, quiet: bool) -> CliR
             let report = accelcal::export::html_report::Report {
                 plateaus: &record.extras.plateaus,
                 budget: record.extras.budget.as_ref(),
+                thermal: record.extras.thermal.as_ref(),
                 files: &files,
                 ..accelcal::export::html_report::Report::new(&record.calibration)
             };

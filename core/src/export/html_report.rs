@@ -229,7 +229,19 @@ fn write_document(out: &mut String, report: &Report<'_>, plots: &[Figure]) -> st
          accelcal reads it back bit for bit.</p>"
     )?;
     writeln!(out, "<script type=\"application/json\" id=\"{CALIBRATION_JSON_ID}\">")?;
-    out.push_str(&json_for_script(&write_calibration_json(c)));
+    // A thermal calibration's JSON carries its thermal model (version 3), so what is read back from the
+    // report compensates as the report says.
+    let json = match report.thermal {
+        Some(thermal) => crate::formats::calibration_json::write_calibration_record(
+            c,
+            &crate::formats::calibration_json::CalibrationExtras {
+                thermal: Some(thermal.clone()),
+                ..Default::default()
+            },
+        ),
+        None => write_calibration_json(c),
+    };
+    out.push_str(&json_for_script(&json));
     writeln!(out, "</script>")?;
     writeln!(out, "<footer>Made by accelcal {}.</footer>", env!("CARGO_PKG_VERSION"))?;
     writeln!(out, "</body>")?;
