@@ -5,8 +5,8 @@
 //! ([`ThermalModel::parameter_at`]), the data's temperatures marked and `T_ref` dashed.
 
 use super::{
-    Area, DrawResult, LABEL_SIZE, PALETTE, PlotSize, Swatch, axis, draw_mesh, finite_range, padded, render,
-    scaled_unit, shortened, text, titled_with_legend,
+    Area, DrawResult, LABEL_SIZE, PALETTE, PlotSize, Swatch, TICK_SIZE, axis, draw_mesh, finite_range,
+    padded, render, scaled_unit, shortened, text, titled_with_legend,
 };
 use crate::solve::thermal::ThermalModel;
 use crate::{Error, Result};
@@ -172,6 +172,17 @@ fn panel(
             .iter()
             .filter_map(|&t| thermal.parameter_at(channel, curve.regressor, t).map(|(v, _)| (t, v * factor)));
         chart.draw_series(marks.map(|p| Circle::new(p, 3, PALETTE[6].filled())))?;
+        // Two parameters share a cross-coupling panel: each named in its colour at its first point.
+        if curves.len() > 1
+            && let Some(first) = curve.points.first()
+        {
+            let style = text(TICK_SIZE).color(&color);
+            chart.draw_series(std::iter::once(Text::new(
+                curve.name.clone(),
+                (first.0, first.1 * factor),
+                style,
+            )))?;
+        }
     }
     Ok(())
 }
@@ -188,5 +199,42 @@ fn prefixed(max_abs: f64, unit: &str) -> (f64, String) {
             }
         }
         None => scaled_unit(max_abs, unit),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bias and scale-factor rows always; a cross-coupling row, two parameters a panel each
+    /// named, once their degree is above 0; values at T_ref are the degree-0 coefficients.
+    #[test]
+    fn rows_follow_the_degrees() {
+        let mut model = crate::solve::thermal::example_model();
+        let rows = thermal_rows(&model, "V");
+        assert_eq!(rows.iter().map(|r| r.group).collect::<Vec<_>>(), ["bias", "scale factors"]);
+        assert_eq!(rows[1].unit, "V/g");
+        let at_reference = rows[0].panels[2][0].points.iter().find(|p| p.0 == 25.0).unwrap();
+        assert_eq!((at_reference.1, at_reference.2), (2.5, 1e-5));
+        model.degrees[2] = 1;
+        for (c, channel) in model.channels.iter_mut().enumerate() {
+            for r in (1..=3).filter(|r| *r != c + 1) {
+                channel.terms.push((r, 1));
+                channel.values.push(2e-6);
+            }
+            let n = channel.terms.len();
+            channel.covariance.iter_mut().for_each(|row| row.resize(n, 0.0));
+            channel.covariance.resize(n, vec![0.0; n]);
+            for k in 5..n {
+                channel.covariance[k][k] = 1e-16;
+            }
+        }
+        let rows = thermal_rows(&model, "V");
+        assert_eq!(rows.len(), 3);
+        let names: Vec<&str> = rows[2].panels[0].iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["k_yx", "k_zx"]);
+        let svg = thermal_plot(&model, "V", PlotSize { width: 960, height: 400 }).unwrap();
+        assert!(svg.contains("k_yx") && svg.contains("cross-couplings (degree 1)") && !svg.contains("NaN"));
+        assert!(svg.contains(&format!("height=\"{}\"", thermal_height(3))));
     }
 }
