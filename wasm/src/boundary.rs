@@ -7,6 +7,7 @@
 use accelcal::formats::calibration_json::{FitFieldsCamel, ModelSelectionDocumentCamel};
 use accelcal::plan::{Centrifuge, Position, Rig, RigUncertainty, SignedAxis};
 use accelcal::plateau::SampleSpan;
+use accelcal::solve::thermal::ThermalOptions;
 use accelcal::solve::{Calibration, FitSummary, Method, ModelChoice, Solution, SolveOptions, Uncertainty};
 use accelcal::{Error, Mat3, Plan, Plateau, Result, SensorModel, Vec3};
 use serde::{Deserialize, Serialize};
@@ -32,6 +33,8 @@ pub struct RigUncertaintyJs {
     pub rate_rel: Option<f64>,
     pub alignment_deg: Option<f64>,
     pub gravity_rel: Option<f64>,
+    /// The temperature sensor's standard uncertainty (K).
+    pub temperature_k: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -76,6 +79,7 @@ impl From<&Plan> for PlanJs {
             rate_rel: u.rate_rel,
             alignment_deg: u.alignment_deg,
             gravity_rel: u.gravity_rel,
+            temperature_k: u.temperature_k,
         });
         PlanJs {
             name: plan.name.clone(),
@@ -132,7 +136,7 @@ impl PlanJs {
                 rate_rel: u.rate_rel,
                 alignment_deg: u.alignment_deg,
                 gravity_rel: u.gravity_rel,
-                temperature_k: None,
+                temperature_k: u.temperature_k,
             }),
         };
         plan.validate()?;
@@ -458,6 +462,9 @@ pub struct SolveOptionsJs {
     #[serde(default)]
     pub exclude: Vec<ExcludeJs>,
     pub allow_exact: Option<bool>,
+    /// Also fit the thermal model (the CLI's `--thermal`), with this T_ref (°C; 25 when null).
+    pub thermal: Option<bool>,
+    pub reference_temperature: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -493,6 +500,12 @@ impl SolveOptionsJs {
         options.allow_exact = self.allow_exact.unwrap_or(false);
         options.validate()?;
         Ok(options)
+    }
+
+    /// The thermal fit asked for, through the core's mapping of the settings (as the CLI's).
+    pub fn thermal_options(&self, solve: &SolveOptions) -> Result<Option<ThermalOptions>> {
+        let asked = self.thermal.unwrap_or(false);
+        asked.then(|| ThermalOptions::of_settings(self.reference_temperature, solve.model)).transpose()
     }
 }
 
@@ -607,7 +620,7 @@ mod tests {
             rate_rel: Some(5e-5),
             alignment_deg: Some(0.05),
             gravity_rel: Some(1e-5),
-            temperature_k: None,
+            temperature_k: Some(0.5),
         });
         assert_eq!(PlanJs::from(&plan).to_core().unwrap(), plan);
         let mut js = PlanJs::from(&plan);

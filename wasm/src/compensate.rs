@@ -4,6 +4,7 @@ use crate::api::read_calibration;
 use crate::js_error;
 use crate::session::{ReadOptionsJs, read_options};
 use accelcal::export::compensated_csv;
+use accelcal::formats::calibration_json::read_calibration_record;
 use accelcal::raw::reader::RawReader;
 use wasm_bindgen::prelude::*;
 
@@ -20,11 +21,24 @@ impl CompensatedCsvWriterJs {
     pub fn new(
         #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
         #[wasm_bindgen(unchecked_param_type = "ReadOptions")] options: JsValue,
+        record: Option<String>,
+        temperature: Option<f64>,
     ) -> Result<CompensatedCsvWriterJs, JsError> {
         let calibration = read_calibration(calibration)?;
         let options: ReadOptionsJs = crate::from_js("read options", options)?;
         let reader = RawReader::new(read_options(&options).map_err(js_error)?);
-        let writer = compensated_csv::CompensatedCsvWriter::new(&calibration).map_err(js_error)?;
+        // A thermal model in the calibration JSON: each sample at its temperature, or `temperature`.
+        let thermal = match record.as_deref() {
+            Some(text) => read_calibration_record(text).map_err(js_error)?.1.thermal,
+            None => None,
+        };
+        let writer = match &thermal {
+            Some(thermal) => {
+                compensated_csv::CompensatedCsvWriter::thermal(&calibration, thermal, temperature)
+            }
+            None => compensated_csv::CompensatedCsvWriter::new(&calibration),
+        }
+        .map_err(js_error)?;
         Ok(CompensatedCsvWriterJs { reader, writer })
     }
 
@@ -34,6 +48,11 @@ impl CompensatedCsvWriterJs {
         let mut out = Vec::new();
         self.writer.write_block(&block, &mut out).map_err(js_error)?;
         Ok(out)
+    }
+
+    /// Samples outside the calibrated temperature range, said with their count; null when none.
+    pub fn warning(&self) -> Option<String> {
+        self.writer.warning()
     }
 
     /// Ends the log; returns the last rows.

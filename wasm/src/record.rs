@@ -191,8 +191,8 @@ pub fn record_of(
 ) -> Result<RecordJs, String> {
     let data = given.iter().map(DataSetJs::to_core).collect::<Result<Vec<_>, _>>()?;
     let solve = options.to_core().map_err(|e| e.to_string())?;
-    let record =
-        calibrate(&data, &RecordOptions { solve, meta, thermal: None }).map_err(|e| e.to_string())?;
+    let thermal = options.thermal_options(&solve).map_err(|e| e.to_string())?;
+    let record = calibrate(&data, &RecordOptions { solve, meta, thermal }).map_err(|e| e.to_string())?;
     Ok(RecordJs::from(&record))
 }
 
@@ -307,5 +307,36 @@ mod tests {
         let core = calibrate(&data, &RecordOptions { solve, meta: BTreeMap::new(), thermal: None }).unwrap();
         assert_eq!(record.calibration_json, core.to_json());
         assert!(record.calibration_json.contains("\"plan_choice\""));
+    }
+
+    /// "Fit temperature dependence" gives the core's thermal record, as the CLI's `--thermal
+    /// --reference-temperature 20` maps it; a bad T_ref and a plateau without a temperature are refused.
+    #[test]
+    fn a_thermal_fit_is_the_cores_record() {
+        let mut given = [data_set("warm.csv", &centrifuge12(), 6)];
+        for (i, plateau) in given[0].plateaus.iter_mut().enumerate() {
+            plateau.temperature_c = Some(-40.0 + 30.0 * (i % 5) as f64);
+        }
+        let options = SolveOptionsJs {
+            thermal: Some(true),
+            reference_temperature: Some(20.0),
+            ..SolveOptionsJs::default()
+        };
+        let record = record_of(&given, &options, BTreeMap::new()).unwrap();
+        let data = [given[0].to_core().unwrap()];
+        let solve = SolveOptionsJs::default().to_core().unwrap();
+        let thermal = Some(accelcal::solve::thermal::ThermalOptions {
+            reference_c: 20.0,
+            ..accelcal::solve::thermal::ThermalOptions::default()
+        });
+        let core = calibrate(&data, &RecordOptions { solve, meta: BTreeMap::new(), thermal }).unwrap();
+        assert_eq!(record.calibration_json, core.to_json());
+        assert!(record.calibration_json.contains("\"reference_c\": 20"), "{}", record.calibration_json);
+        let bad = SolveOptionsJs { reference_temperature: Some(-500.0), ..options.clone() };
+        let error = record_of(&given, &bad, BTreeMap::new()).unwrap_err();
+        assert!(error.contains("reference temperature"), "{error}");
+        given[0].plateaus[3].temperature_c = None;
+        let error = record_of(&given, &options, BTreeMap::new()).unwrap_err();
+        assert!(error.contains("temperature"), "{error}");
     }
 }

@@ -35,6 +35,9 @@ pub struct ReadOptionsJs {
     /// The centrifuge's measured rate column (rpm when its name says so, else rad/s).
     #[serde(default)]
     pub rate_column: Option<String>,
+    /// The temperature column (°C); else one named like a temperature, if any.
+    #[serde(default)]
+    pub temperature_column: Option<String>,
 }
 
 /// The core's reader options from the page's.
@@ -58,6 +61,9 @@ pub fn read_options(options: &ReadOptionsJs) -> Result<ReadOptions> {
     }
     if let Some(column) = options.rate_column.as_deref().filter(|c| !c.trim().is_empty()) {
         read.angular_rate = accelcal::raw::reader::RateSource::Column(ColumnRef::parse(column));
+    }
+    if let Some(column) = options.temperature_column.as_deref().filter(|c| !c.trim().is_empty()) {
+        read.temperature = accelcal::raw::reader::TemperatureSource::Column(ColumnRef::parse(column));
     }
     // The core's bounds, the same as the CLI's.
     read.validate()?;
@@ -133,6 +139,8 @@ struct HeaderJs {
     time: String,
     labels: Vec<String>,
     description: String,
+    /// The temperature column found or named, or null.
+    temperature: Option<String>,
 }
 
 impl HeaderJs {
@@ -146,6 +154,7 @@ impl HeaderJs {
             time: h.time_reason.clone(),
             labels: h.labels.clone(),
             description: h.describe(),
+            temperature: h.temperature_column.and_then(|c| h.column_names.get(c).cloned()),
         }
     }
 }

@@ -272,7 +272,7 @@ fn solution() -> (accelcal::Plan, Vec<accelcal::Plateau>, accelcal::solve::Solut
         rate_rel: Some(stated),
         alignment_deg: Some(stated),
         gravity_rel: Some(stated),
-        temperature_k: None,
+        temperature_k: Some(stated),
     });
     let noise = PlateauNoise { std: [1e-3; 3], count: 200, seed: 3 };
     let mut plateaus =
@@ -296,6 +296,8 @@ fn solve_options() -> SolveOptionsJs {
         outlier_threshold: Some(4.0),
         exclude: vec![accelcal_wasm::boundary::ExcludeJs { position: 1, set_g: 10.0 }],
         allow_exact: Some(false),
+        thermal: Some(true),
+        reference_temperature: Some(20.0),
     }
 }
 
@@ -356,12 +358,21 @@ fn the_typescript_matches_the_record() {
     };
     errors.extend(check_both(&ts, "DataSet", &bare));
     errors.extend(check_both(&ts, "Finding", &one[0].findings[0]));
-    // The members of the version 2 JSON the page reads, with a budget (stated rig tolerances) and
-    // without one (a plateau table of a plan that states none).
+    // The members of the calibration JSON the page reads, with a budget (stated rig tolerances) and a
+    // thermal model (plateaus at five temperatures), and without either (a plateau table of a plan
+    // that states no tolerances).
     let bare_plan = preset("centrifuge12").unwrap();
     let without = [data_set("bare.csv", &bare_plan, &plateaus)];
-    for (given, budget) in [(&one[..], true), (&without[..], false)] {
-        let record = record_of(given, &SolveOptionsJs::default(), BTreeMap::new()).unwrap();
+    let mut warm = plateaus.clone();
+    for (i, plateau) in warm.iter_mut().enumerate() {
+        plateau.temperature_c = Some(-40.0 + 30.0 * (i % 5) as f64);
+    }
+    let thermal = [data_set("warm.csv", &plan, &warm)];
+    let thermal_options = SolveOptionsJs { thermal: Some(true), ..SolveOptionsJs::default() };
+    for (given, options, budget) in
+        [(&thermal[..], &thermal_options, true), (&without[..], &SolveOptionsJs::default(), false)]
+    {
+        let record = record_of(given, options, BTreeMap::new()).unwrap();
         let json = serde_json::to_value(&record).unwrap()["calibrationJson"].as_str().unwrap().to_string();
         let document: Value = serde_json::from_str(&json).unwrap();
         ts.compare_as("calibrationJson", "CalibrationDocument", &document, true, &mut errors);

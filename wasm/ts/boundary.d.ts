@@ -36,6 +36,8 @@ export interface RigUncertainty {
   /** Mounting misalignment (degrees) about each axis, each position on its own. */
   alignmentDeg?: number | null;
   gravityRel?: number | null;
+  /** The temperature sensor's standard uncertainty (K), each plateau's reading on its own. */
+  temperatureK?: number | null;
 }
 
 export interface SampleSpan { start: number; end: number; startTimeS: number | null; endTimeS: number | null }
@@ -119,6 +121,10 @@ export interface SolveOptions {
   exclude?: { position: number; setG: number }[];
   /** Accept an exactly determined fit; its uncertainty is then unknown. */
   allowExact?: boolean | null;
+  /** Also fit the thermal model (the CLI's --thermal): every plateau needs a temperature. */
+  thermal?: boolean | null;
+  /** T_ref of the thermal model (°C); 25 when null. */
+  referenceTemperature?: number | null;
 }
 
 export interface PlateauResidual { plateau: number; residual: Vec3; normalized: Vec3 | null }
@@ -145,6 +151,8 @@ export interface ReadOptions {
   time?: string | null;
   /** The centrifuge's measured rate column (rpm when its name says so, else rad/s). */
   rateColumn?: string | null;
+  /** The temperature column (°C), by name or 1-based index; else one named like a temperature. */
+  temperatureColumn?: string | null;
 }
 
 export interface DetectOptions {
@@ -193,6 +201,8 @@ export interface ReaderInfo {
   time: string;
   labels: string[];
   description: string;
+  /** The temperature column found (by name) or named, or null. */
+  temperature: string | null;
 }
 
 export interface DetectedPlateau {

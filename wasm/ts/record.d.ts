@@ -43,6 +43,32 @@ export interface CalibrationDocument {
   /** The expanded uncertainties U = k·u, in the model's layout. */
   expanded?: UncertaintyDocument;
   uncertainty_budget?: BudgetRowDocument[];
+  /** The thermal model (version 3), when the calibration has one. */
+  thermal?: ThermalDocument;
+}
+
+/** `"thermal"`: each parameter group as a polynomial in T − T_ref. */
+export interface ThermalDocument {
+  reference_c: number;
+  /** The plateaus' temperatures (°C): where the polynomials are evidence. */
+  range_c: number[];
+  temperatures_c: number[];
+  model: string;
+  /** Each group's degree (0 to 3), by the group's name. */
+  degrees: Record<string, number>;
+  /** Channels x, y, z. */
+  channels: ThermalChannelDocument[];
+  weighted: boolean;
+  adequate: boolean;
+  selection: string[];
+}
+
+export interface ThermalChannelDocument {
+  /** The coefficient of (T − T_ref)^degree of each parameter, with its standard uncertainty. */
+  terms: { parameter: string; degree: number; value: number; u: number }[];
+  covariance: number[][];
+  chi2: number;
+  dof: number;
 }
 
 export interface UncertaintyDocument { bias: Vec3; matrix: Mat3; second_order: Vec3 | null }

@@ -11,6 +11,7 @@ use crate::report::describe;
 use accelcal::export::html_report::Report;
 use accelcal::record::{self, CalibrationRecord, DataSet, RecordOptions};
 use accelcal::solve::joint::{Source, merge};
+use accelcal::solve::thermal::ThermalOptions;
 use accelcal::solve::{Method, ModelChoice, ModelKind, SolveOptions};
 use std::path::{Path, PathBuf};
 
@@ -233,15 +234,11 @@ pub fn record_of(args: &Args, data: &[DataSet]) -> CliResult<CalibrationRecord> 
     solve.exclude =
         args.exclude.iter().map(|text| parse_exclude(&fitted_plan, text)).collect::<CliResult<_>>()?;
     let meta = args.exports.meta();
-    let thermal = args.thermal.then_some(accelcal::solve::thermal::ThermalOptions {
-        reference_c: args.reference_temperature,
-        model: match args.model {
-            ModelArg::Quadratic => ModelKind::Quadratic,
-            _ => ModelKind::Linear,
-        },
-        degrees: None,
-        temperature_k: None,
-    });
+    let thermal = args
+        .thermal
+        .then(|| ThermalOptions::of_settings(Some(args.reference_temperature), solve.model))
+        .transpose()
+        .map_err(|error| with_flags(error, &[("reference temperature", "--reference-temperature")], ""))?;
     record::calibrate(data, &RecordOptions { solve, meta, thermal }).map_err(|error| match data {
         [one] => Failure::input(format!("{}: {error}", one.name)),
         _ => Failure::input(error.to_string()),

@@ -20,6 +20,7 @@
 
 use crate::calibration::ModelKind;
 use crate::model::SensorModel;
+use crate::solve::ModelChoice;
 use crate::solve::support::{birge_ratio, f_quantile_999};
 use crate::{Error, Plan, Plateau, Result, Vec3};
 use nalgebra::{DMatrix, DVector};
@@ -53,6 +54,22 @@ pub struct ThermalOptions {
 impl Default for ThermalOptions {
     fn default() -> ThermalOptions {
         ThermalOptions { reference_c: 25.0, model: ModelKind::Linear, degrees: None, temperature_k: None }
+    }
+}
+
+impl ThermalOptions {
+    /// The thermal fit a front end asks for (the CLI's `--thermal --reference-temperature C`, the
+    /// page's "Fit temperature dependence", Python's `thermal=True`): `T_ref` (25 °C when not given)
+    /// checked as parameter "reference temperature", and the quadratic error model only when the
+    /// solver's model is fixed quadratic (else linear); the degrees are chosen from the data.
+    pub fn of_settings(reference_c: Option<f64>, model: ModelChoice) -> Result<ThermalOptions> {
+        let reference_c = reference_c.unwrap_or(ThermalOptions::default().reference_c);
+        crate::limits::check_temperature("reference temperature", reference_c)?;
+        let model = match model {
+            ModelChoice::Fixed(ModelKind::Quadratic) => ModelKind::Quadratic,
+            _ => ModelKind::Linear,
+        };
+        Ok(ThermalOptions { reference_c, model, ..ThermalOptions::default() })
     }
 }
 
@@ -585,5 +602,24 @@ mod tests {
         missing[2].temperature_c = None;
         let error = fit(&plan, &missing, &ThermalOptions::default()).unwrap_err().to_string();
         assert!(error.contains("plateau 3") && error.contains("no temperature"), "{error}");
+    }
+
+    /// The front ends' settings: 25 °C by default, the quadratic model only when fixed quadratic, and
+    /// a reference temperature outside the physical bounds refused by name.
+    #[test]
+    fn settings_map_to_thermal_options() {
+        let options = ThermalOptions::of_settings(None, ModelChoice::Auto).unwrap();
+        assert_eq!(options, ThermalOptions::default());
+        let quadratic = ThermalOptions::of_settings(Some(-10.5), ModelChoice::Fixed(ModelKind::Quadratic));
+        assert_eq!(quadratic.unwrap().model, ModelKind::Quadratic);
+        assert_eq!(quadratic_or_linear(ModelChoice::Fixed(ModelKind::Linear)), ModelKind::Linear);
+        for bad in [f64::NAN, -300.0, 1e4] {
+            let error = ThermalOptions::of_settings(Some(bad), ModelChoice::Auto).unwrap_err().to_string();
+            assert!(error.contains("reference temperature"), "{bad}: {error}");
+        }
+    }
+
+    fn quadratic_or_linear(model: ModelChoice) -> ModelKind {
+        ThermalOptions::of_settings(Some(20.0), model).unwrap().model
     }
 }
