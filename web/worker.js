@@ -276,7 +276,8 @@ const BLOB_WARNING_BYTES = 1e9;
 /// WritableStream, e.g. from the File System Access API's createWritable()), else into Blob parts,
 /// with a warning in the result above 1 GB.
 async function compensate(job) {
-  const writer = new CompensatedCsvWriter(job.calibration, job.options);
+  // A thermal calibration's JSON: each sample at its temperature (or job.temperature for the whole log).
+  const writer = new CompensatedCsvWriter(job.calibration, job.options, job.record, job.temperature);
   const sink = job.sink ? job.sink.getWriter() : null;
   const parts = [];
   let written = 0;
@@ -292,9 +293,10 @@ async function compensate(job) {
   try {
     await streamFile(job.id, job.file, (chunk) => emit(writer.push(chunk)), "compensating");
     await emit(writer.finish());
+    const outside = writer.warning() || null;
     if (sink) {
       await sink.close();
-      self.postMessage({ type: "done", id: job.id, result: { written } });
+      self.postMessage({ type: "done", id: job.id, result: { written, outside } });
       return;
     }
     const blob = new Blob(parts, { type: "text/csv" });
@@ -302,7 +304,7 @@ async function compensate(job) {
       ? `the compensated CSV (${(written / 1e9).toFixed(1)} GB) was held in memory; a browser with the File `
         + "System Access API writes it to disk as it is made"
       : null;
-    self.postMessage({ type: "done", id: job.id, result: { blob, warning } });
+    self.postMessage({ type: "done", id: job.id, result: { blob, warning, outside } });
   } catch (error) {
     if (sink) await sink.abort(messageOf(error)).catch(() => {});
     throw error;

@@ -129,6 +129,15 @@ async function compensatedCsv(item, status) {
   const dataset = state.dataset;
   if (!dataset || !dataset.file) throw new Error("no log to compensate");
   const file = dataset.file;
+  // A thermal calibration follows each sample's temperature: the log's column, else the field's value.
+  const thermal = Boolean(item.budget && item.budget.record.thermal);
+  const given = inputEl("compensate-temperature").value.trim();
+  const temperature = thermal && given !== "" ? Number(given) : undefined;
+  const header = dataset.raw ? dataset.raw.header : null;
+  if (thermal && temperature === undefined && header && !header.temperature) {
+    throw new Error(`the calibration has a thermal model and ${dataset.name} has no temperature column: give the `
+      + "log's temperature in “Log temperature (°C)” above, or name its column in Detection's “Temperature column”");
+  }
   const name = `${safeFileStem(dataset.name)}.compensated.csv`;
   /** @type {import("./download.js").SaveStream | null} */
   let target = null;
@@ -147,17 +156,20 @@ async function compensatedCsv(item, status) {
     ? ` Warning: a ${formatBytes(file.size)} log makes a CSV of more than 1 GB, all of it in memory.` : "";
   status.textContent = `Compensating: ${how}.${big}`;
   const job = runJob({ type: "compensate", file, calibration: item.calibration, options: readOptions(),
+    record: thermal && item.budget ? item.budget.json : undefined, temperature,
     sink: target ? target.stream : null }, (p) => {
     status.textContent = `Compensating ${formatBytes(p.bytes)} of ${formatBytes(p.total)}: ${how}.${big}`;
   }, target ? [target.stream] : []);
   const result = (await job.promise).result;
+  const outside = result.outside ? ` Warning: ${result.outside}.` : "";
   if (target) {
-    status.textContent = `Wrote ${target.name} (${formatBytes(result.written || 0)}) to disk as it was made.`;
+    status.textContent = `Wrote ${target.name} (${formatBytes(result.written || 0)}) to disk as it was made.${outside}`;
     return;
   }
   if (!result.blob) throw new Error("the worker sent no CSV");
   download(name, result.blob, "text/csv");
-  status.textContent += ` It was held in memory until saved${result.warning ? `: warning, ${result.warning}` : ""}.`;
+  status.textContent += ` It was held in memory until saved${result.warning ? `: warning, ${result.warning}` : ""}.`
+    + outside;
 }
 
 /** @param {string} kind */

@@ -14,7 +14,7 @@
 /**
  * What a finished job posts: the result, and for the example the simulated file.
  * @typedef {object} JobDone
- * @property {RawResult & { blob?: Blob, written?: number, warning?: string | null }} result
+ * @property {RawResult & { blob?: Blob, written?: number, warning?: string | null, outside?: string | null }} result
  * @property {File} [file]
  * @property {number} [seconds]
  * @property {Record<string, number>} [profile]  A parse job's seconds by phase (the speed measurement).

@@ -58,7 +58,8 @@ export async function main() {
     rerunDetection();
   });
   $("solve-form").addEventListener("submit", (event) => event.preventDefault());
-  for (const id of ["solve-method", "solve-model", "solve-rails", "solve-outlier"]) {
+  for (const id of ["solve-method", "solve-model", "solve-rails", "solve-outlier", "solve-thermal",
+    "solve-reference-temperature"]) {
     $(id).addEventListener("change", solveDataset);
   }
   $("solve-unit").addEventListener("change", unitEdited);

@@ -33,13 +33,35 @@ const DELIMITERS = { comma: "comma", tab: "tab", semicolon: "semicolon", whitesp
 export function readOptions() {
   const columnsText = inputEl("read-columns").value.trim();
   const label = inputEl("read-label").value.trim();
+  const temperatureColumn = inputEl("read-temperature-column").value.trim();
   const delimiter = DELIMITERS[selectEl("read-delimiter").value] || null;
   return {
     columns: columnsText ? columnsText.split(",").map((c) => c.trim()) : null,
     rateHz: numberField("read-rate"),
     delimiter,
     label: label || null,
+    temperatureColumn: temperatureColumn || null,
   };
+}
+
+/**
+ * Where the shown data's temperatures come from, in words: the log's column (found by name or named in
+ * Detection), a plateau table's temperature_c, or none.
+ * @param {import("./types.js").Dataset | null} dataset
+ * @returns {string}
+ */
+export function temperatureNote(dataset) {
+  if (!dataset) return "";
+  const header = dataset.raw ? dataset.raw.header : null;
+  if (header && header.temperature) {
+    const how = inputEl("read-temperature-column").value.trim() ? "as named" : "found by name";
+    return `Temperature: column ${header.temperature} (${how}), averaged per plateau.`;
+  }
+  const carried = dataset.plateaus.filter((p) => typeof p.temperatureC === "number").length;
+  if (!dataset.raw && carried > 0) {
+    return `Temperature: the table's temperature_c on ${carried} of ${dataset.plateaus.length} plateaus.`;
+  }
+  return "Temperature: no column found (a thermal fit needs one: name it in Detection's Temperature column).";
 }
 
 /**
@@ -131,5 +153,7 @@ export function solveOptions(source) {
     source,
     rails: rails(),
     outlierThreshold: numberField("solve-outlier"),
+    thermal: inputEl("solve-thermal").checked,
+    referenceTemperature: numberField("solve-reference-temperature"),
   };
 }

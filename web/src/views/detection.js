@@ -5,6 +5,7 @@ import * as wasm from "../../pkg/accelcal_wasm.js";
 import { $, clear, el, inputEl, messageOf, svgImage, tableEl, typed } from "../dom.js";
 import { num, short } from "../format.js";
 import { logViews } from "../log-views.js";
+import { temperatureNote } from "../options.js";
 import { state } from "../state.js";
 
 /** @typedef {import("../types.js").Plan} Plan */
@@ -60,6 +61,7 @@ export function renderDetection() {
       if (header.columns.length > 0) {
         summary.append(el("p", { class: "hint", text: `Columns in the file: ${header.columns.join(", ")}` }));
       }
+      summary.append(el("p", { class: "hint", "data-temperature": header.temperature || "", text: temperatureNote(dataset) }));
     }
     summary.append(el("p", { text: raw.labelled
       ? `${raw.samples.toLocaleString("en")} labelled samples averaged into ${raw.plateaus.length} plateaus.`

@@ -5,6 +5,7 @@ import * as wasm from "../../pkg/accelcal_wasm.js";
 import { $, clear, el, messageOf, svgImage, tableEl } from "../dom.js";
 import { AXES, num } from "../format.js";
 import { figures } from "../figures.js";
+import { temperatureNote } from "../options.js";
 import { activeItem, state } from "../state.js";
 
 /** @typedef {import("../types.js").Calibration} Calibration */
@@ -188,7 +189,38 @@ function renderOrientation(item) {
   host.hidden = host.childElementCount === 0;
 }
 
+/**
+ * The thermal model of the shown calibration (its JSON's "thermal"): T_ref, the calibrated range, each
+ * group's degree and the temperature coefficients (degree ≥ 1) with their standard uncertainties.
+ * @param {import("../types.js").CalibrationItem} item
+ */
+function renderThermal(item) {
+  const thermal = item.budget ? item.budget.record.thermal : undefined;
+  $("thermal-results").hidden = !thermal;
+  const table = tableEl("thermal-table");
+  clear(table);
+  if (!thermal) return;
+  const degrees = Object.entries(thermal.degrees).map(([group, degree]) => `${group} ${degree}`).join(", ");
+  $("thermal-summary").textContent = `T_ref ${num(thermal.reference_c, 4)} °C; calibrated from `
+    + `${num(thermal.range_c[0], 4)} to ${num(thermal.range_c[1], 4)} °C (${thermal.temperatures_c.length} `
+    + `temperatures); degree of each group: ${degrees}; ${thermal.adequate ? "passes" : "fails"} its χ² test. `
+    + "Compensation follows each sample's temperature; outside the range it is not covered.";
+  const terms = thermal.channels.flatMap((c) => c.terms).filter((t) => t.degree > 0);
+  const unit = item.calibration.outputUnit;
+  table.append(el("caption", { text: terms.length > 0
+    ? `Temperature coefficients: parameter(T) = Σ c_d (T − T_ref)^d (${unit}/°C^d, ${unit}/g/°C^d)`
+    : "No parameter moves with temperature beyond the noise: every degree is 0" }));
+  if (terms.length === 0) return;
+  table.append(el("tr", {}, ...["parameter", "degree d", "c_d ± u (k = 1)"].map((h) => el("th", { scope: "col", text: h }))));
+  for (const t of terms) {
+    table.append(el("tr", {}, el("th", { scope: "row", text: t.parameter }), el("td", { text: String(t.degree) }),
+      el("td", { "data-thermal": `${t.parameter}:${t.degree}`, "data-full": t.value,
+        text: `${num(t.value, 5)} ± ${num(t.u, 2)}` })));
+  }
+}
+
 export function renderResults() {
+  $("temperature-found").textContent = temperatureNote(state.dataset);
   const item = activeItem();
   const error = $("results-error");
   error.hidden = item !== null || !(state.solveError || state.datasetError);
@@ -213,6 +245,7 @@ export function renderResults() {
     $("uncertainty-scope").textContent += ` Parameters: ${messageOf(rowsError)}`;
   }
   renderBudget(item, rows);
+  renderThermal(item);
   parameterTable("bias-table", `Biases U0 (${unit})`, rows.filter((r) => r.group === "bias"));
   parameterTable("matrix-table", `Scale factors and cross-couplings K (${unit}/g); k_ij is the effect of input `
     + "axis i on output axis j", rows.filter((r) => r.group === "scale factor" || r.group === "cross-coupling"));
