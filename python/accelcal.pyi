@@ -57,6 +57,12 @@ class Calibration:
     def fit(self) -> Optional[Dict[str, Any]]:
         """The fit summary, as in the calibration JSON."""
     @property
+    def thermal(self) -> Optional[Dict[str, Any]]:
+        """The thermal model (``calibrate(..., thermal=True)``), or None: reference_c (T_ref, °C),
+        range_c (the calibrated range), temperatures_c, degrees (each group's), coefficients (dicts
+        of parameter, degree, value, u: the coefficient of (T − T_ref)^degree), channels, adequate,
+        selection, as the calibration JSON's "thermal"."""
+    @property
     def warnings(self) -> List[str]: ...
     @property
     def findings(self) -> List[Dict[str, Any]]:
@@ -89,8 +95,12 @@ class Calibration:
         """The version 2 calibration JSON (the CLI's ``--json`` for the same input and options)."""
     @staticmethod
     def from_json(text: str) -> "Calibration": ...
-    def compensate(self, array: npt.ArrayLike, temperature: None = None) -> npt.NDArray[np.float64]:
-        """Inputs in g (N×3, or 3) for outputs ``array``: the model's inverse."""
+    def compensate(
+        self, array: npt.ArrayLike, temperature: Optional[Union[float, npt.ArrayLike]] = None
+    ) -> npt.NDArray[np.float64]:
+        """Inputs in g (N×3, or 3) for outputs ``array``: the model's inverse. A thermal calibration
+        needs ``temperature`` (°C, one value or one per row) and warns (UserWarning) with the count of
+        rows outside its calibrated range; one without a thermal model refuses a temperature."""
     def to_imucal(self) -> str:
         """imucal's calibration JSON (linear models only)."""
     def report(self, path: Optional[PathLike] = None) -> Optional[str]:
@@ -125,6 +135,7 @@ class ReadingKeywords(TypedDict, total=False):
     white_noise_type_a: bool
     delimiter: Optional[str]
     rate_column: Optional[str]
+    temperature_column: Optional[str]
     min_duration: Optional[float]
     noise: Optional[float]
     settle: Optional[float]
@@ -142,6 +153,8 @@ class SolvingKeywords(ReadingKeywords, total=False):
     rails: Optional[Tuple[float, float]]
     outlier_threshold: Optional[float]
     allow_exact: bool
+    thermal: bool
+    reference_temperature: Optional[float]
 
 def calibrate(
     data: Union[Data, Sequence[Union[Data, Tuple[Data, Optional[PlanLike]]]]],

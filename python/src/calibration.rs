@@ -146,6 +146,23 @@ impl Calibration {
         self.json_member(py, "fit")
     }
 
+    /// The thermal model (the calibration JSON's `thermal`, made with `thermal=True`), or None: a dict
+    /// of `reference_c` (T_ref, °C), `range_c` (the calibrated range), `temperatures_c`, `degrees`
+    /// (each group's), `coefficients` (dicts of parameter, degree, value and standard uncertainty u:
+    /// the coefficient of (T − T_ref)^degree), `channels`, `adequate`, `selection` and the rest.
+    #[getter]
+    fn thermal<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(thermal) = self.json_member(py, "thermal")? else { return Ok(None) };
+        let coefficients = PyList::empty(py);
+        for channel in thermal.get_item("channels")?.try_iter()? {
+            for term in channel?.get_item("terms")?.try_iter()? {
+                coefficients.append(term?)?;
+            }
+        }
+        thermal.set_item("coefficients", coefficients)?;
+        Ok(Some(thermal))
+    }
+
     /// Every warning: the data's first, then the solver's and the budget's.
     #[getter]
     fn warnings(&self) -> Vec<String> {
@@ -230,8 +247,10 @@ impl Calibration {
     }
 
     /// The inputs (g) that produced the outputs `array` (N×3, or one reading of 3): the model's
-    /// inverse, `a = K⁻¹(U − U0)`, by Newton's method with K2. `temperature` is refused: the model
-    /// has no temperature terms.
+    /// inverse, `a = K⁻¹(U − U0)`, by Newton's method with K2. A thermal calibration needs
+    /// `temperature` (°C: one value, or one per row) and compensates each row at its temperature,
+    /// as `accelcal compensate` does, warning with the count of rows outside the calibrated range;
+    /// a calibration without a thermal model refuses a temperature.
     #[pyo3(signature = (array, temperature=None))]
     fn compensate<'py>(
         &self,
@@ -239,10 +258,22 @@ impl Calibration {
         array: &Bound<'py, PyAny>,
         temperature: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        if temperature.is_some_and(|t| !t.is_none()) {
-            return Err(errors::message(
-                "temperature: this calibration's model has no temperature terms (U = K·a + U0 + K2·a²)",
-            ));
+        let temperature = temperature.filter(|t| !t.is_none());
+        let thermal = self.record.extras.thermal.as_ref();
+        match (thermal, temperature.is_some()) {
+            (Some(_), false) => {
+                return Err(errors::message(
+                    "temperature: the calibration has a thermal model: give the readings' temperature (°C) \
+                     with temperature=, one value or one per row",
+                ));
+            }
+            (None, true) => {
+                return Err(errors::message(
+                    "temperature: the calibration has no thermal model (calibrate with thermal=True for one); \
+                     compensate without temperature=",
+                ));
+            }
+            _ => {}
         }
         let numpy = py.import("numpy")?;
         let array = numpy.call_method1("asarray", (array, numpy.getattr("float64")?))?;
@@ -258,20 +289,57 @@ impl Calibration {
                 array.shape()[1]
             )));
         }
+        let rows = array.shape()[0];
+        let temperatures = match (thermal, temperature) {
+            (Some(_), Some(t)) => Some(temperatures(py, &t, rows)?),
+            _ => None,
+        };
         let model = &self.record.calibration.model;
         let view = array.as_array();
-        let out = py.detach(|| -> accelcal::Result<Vec<f64>> {
+        let out = py.detach(|| -> accelcal::Result<(Vec<f64>, usize)> {
             let inverse = model.inverse_matrix()?;
             let mut out = Vec::with_capacity(view.nrows() * 3);
+            // The model and its inverse at the last temperature seen, as the CLI's writer keeps them.
+            let mut last: Option<(f64, accelcal::SensorModel, accelcal::Mat3)> = None;
+            let mut outside = 0;
             for (row, u) in view.axis_iter(Axis(0)).enumerate() {
-                let a = model
-                    .compensate_with_inverse(&inverse, [u[0], u[1], u[2]])
-                    .map_err(|error| accelcal::Error::data(format!("row {row}: {error}")))?;
+                let in_row = |error: accelcal::Error| accelcal::Error::data(format!("row {row}: {error}"));
+                let u = [u[0], u[1], u[2]];
+                let a = match (thermal, &temperatures) {
+                    (Some(thermal), Some(t)) => {
+                        let t = t[row];
+                        outside += usize::from(!thermal.covers(t));
+                        if last.as_ref().is_none_or(|(seen, _, _)| *seen != t) {
+                            let at = thermal.model_at(t);
+                            let inverse = at.inverse_matrix().map_err(in_row)?;
+                            last = Some((t, at, inverse));
+                        }
+                        match &last {
+                            Some((_, at, inverse)) => at.compensate_with_inverse(inverse, u),
+                            None => Err(accelcal::Error::data("no thermal model")),
+                        }
+                    }
+                    _ => model.compensate_with_inverse(&inverse, u),
+                }
+                .map_err(in_row)?;
+                if !a.iter().all(|v| v.is_finite()) {
+                    return Err(accelcal::Error::data(format!("row {row}: the compensated value overflows")));
+                }
                 out.extend_from_slice(&a);
             }
-            Ok(out)
+            Ok((out, outside))
         });
-        let out = out.map_err(errors::core)?;
+        let (out, outside) = out.map_err(errors::core)?;
+        if let Some(thermal) = thermal.filter(|_| outside > 0) {
+            let message = format!(
+                "{outside} of {rows} samples lie outside the calibrated temperature range {} to {} °C: their \
+                 compensation extrapolates the thermal polynomials and is not covered by the calibration",
+                accelcal::session::trimmed(thermal.range_c.0, 2),
+                accelcal::session::trimmed(thermal.range_c.1, 2)
+            );
+            let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+            py.import("warnings")?.call_method1("warn", (message, category, 1))?;
+        }
         let rows = out.len() / 3;
         let result = Array2::from_shape_vec((rows, 3), out).map_err(|e| errors::message(e.to_string()))?;
         let result = result.into_pyarray(py).into_any();
@@ -367,6 +435,39 @@ impl Calibration {
     }
 }
 
+/// `temperature` (°C) for `rows` readings: one number for all, or one per row; each finite, a single
+/// value within the core's physical bounds.
+fn temperatures(py: Python<'_>, temperature: &Bound<'_, PyAny>, rows: usize) -> PyResult<Vec<f64>> {
+    let numpy = py.import("numpy")?;
+    let refused = || errors::message("temperature: expected a number (°C) or an array of one per row");
+    let values =
+        numpy.call_method1("asarray", (temperature, numpy.getattr("float64")?)).map_err(|_| refused())?;
+    match values.getattr("ndim")?.extract::<usize>()? {
+        0 => {
+            let t: f64 = values.extract().map_err(|_| refused())?;
+            accelcal::limits::check_temperature("temperature", t).map_err(errors::core)?;
+            Ok(vec![t; rows])
+        }
+        1 => {
+            let t: Vec<f64> = values.call_method0("tolist")?.extract().map_err(|_| refused())?;
+            if t.len() != rows {
+                return Err(errors::message(format!(
+                    "temperature: {} values for {rows} rows: give one per row, or one for all",
+                    t.len()
+                )));
+            }
+            if let Some(row) = t.iter().position(|v| !v.is_finite()) {
+                return Err(errors::message(format!(
+                    "temperature: row {row}: {} is not a finite number",
+                    t[row]
+                )));
+            }
+            Ok(t)
+        }
+        _ => Err(refused()),
+    }
+}
+
 /// Findings as dicts: kind, severity, message, plateaus.
 pub fn finding_dicts<'py>(py: Python<'py>, findings: &[Finding]) -> PyResult<Bound<'py, PyList>> {
     let list = PyList::empty(py);
@@ -381,7 +482,7 @@ pub fn finding_dicts<'py>(py: Python<'py>, findings: &[Finding]) -> PyResult<Bou
     Ok(list)
 }
 
-/// Plateaus as dicts: position (0-based), label, set_g, mean, std, count, omega_rad_s.
+/// Plateaus as dicts: position (0-based), label, set_g, mean, std, count, omega_rad_s, temperature_c.
 pub fn plateau_dicts<'py>(
     py: Python<'py>,
     plan: &Plan,
@@ -397,6 +498,7 @@ pub fn plateau_dicts<'py>(
         d.set_item("std", plateau.std.map(|s| s.to_vec()))?;
         d.set_item("count", plateau.count)?;
         d.set_item("omega_rad_s", plateau.omega_rad_s)?;
+        d.set_item("temperature_c", plateau.temperature_c)?;
         list.append(d)?;
     }
     Ok(list)

@@ -328,7 +328,7 @@ fn items<'py>(
 }
 
 /// The keywords `detect` takes; `calibrate` takes them too, with [`SOLVING_KEYWORDS`].
-const READING_KEYWORDS: [&str; 16] = [
+const READING_KEYWORDS: [&str; 17] = [
     "columns",
     "label",
     "rate",
@@ -337,6 +337,7 @@ const READING_KEYWORDS: [&str; 16] = [
     "white_noise_type_a",
     "delimiter",
     "rate_column",
+    "temperature_column",
     "min_duration",
     "noise",
     "settle",
@@ -348,8 +349,18 @@ const READING_KEYWORDS: [&str; 16] = [
 ];
 
 /// The keywords of the solver, `calibrate`'s only.
-const SOLVING_KEYWORDS: [&str; 8] =
-    ["method", "model", "unit", "meta", "exclude", "rails", "outlier_threshold", "allow_exact"];
+const SOLVING_KEYWORDS: [&str; 10] = [
+    "method",
+    "model",
+    "unit",
+    "meta",
+    "exclude",
+    "rails",
+    "outlier_threshold",
+    "allow_exact",
+    "thermal",
+    "reference_temperature",
+];
 
 /// The keyword arguments as the CLI's flags take them, the item name and the progress callback.
 /// A keyword that is not in `allowed` is a `TypeError`, as Python's own; None leaves a default.
@@ -400,10 +411,12 @@ fn keywords(
             "label" => options.label = Some(text()?),
             "delimiter" => options.delimiter = Some(text()?),
             "rate_column" => options.rate_column = Some(text()?),
+            "temperature_column" => options.temperature_column = Some(text()?),
             "name" => name = Some(text()?),
             "columns" => options.columns = Some(texts()?.join(",")),
             "exclude" => options.exclude = texts()?,
             "allow_exact" => options.allow_exact = flag()?,
+            "thermal" => options.thermal = flag()?,
             "allow_partial" => options.allow_partial = flag()?,
             "white_noise_type_a" => options.white_noise_type_a = flag()?,
             "rails" => {
@@ -429,6 +442,7 @@ fn keywords(
                     "settle" => &mut options.settle,
                     "band" => &mut options.band,
                     "max_error" => &mut options.max_error,
+                    "reference_temperature" => &mut options.reference_temperature,
                     _ => &mut options.max_tilt,
                 };
                 *slot = Some(number()?);

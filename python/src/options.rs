@@ -36,6 +36,10 @@ pub struct Options {
     pub white_noise_type_a: bool,
     pub delimiter: Option<String>,
     pub rate_column: Option<String>,
+    pub temperature_column: Option<String>,
+    /// Also fit the thermal model (`--thermal`), with `reference_temperature` as T_ref.
+    pub thermal: bool,
+    pub reference_temperature: Option<f64>,
     pub min_duration: Option<f64>,
     pub noise: Option<f64>,
     pub settle: Option<f64>,
@@ -62,6 +66,7 @@ impl Options {
         text("unit", &self.unit);
         text("delimiter", &self.delimiter);
         text("rate-column", &self.rate_column);
+        text("temperature-column", &self.temperature_column);
         text("rails", &self.rails.map(|(low, high)| format!("{low},{high}")));
         let numbers = [
             ("rate", self.rate),
@@ -73,6 +78,7 @@ impl Options {
             ("band", self.band),
             ("max-error", self.max_error),
             ("max-tilt", self.max_tilt),
+            ("reference-temperature", self.reference_temperature),
         ];
         for (flag, value) in numbers {
             if let Some(value) = value {
@@ -92,6 +98,9 @@ impl Options {
         }
         if self.allow_partial {
             line.push("--allow-partial".to_string());
+        }
+        if self.thermal {
+            line.push("--thermal".to_string());
         }
         if self.white_noise_type_a {
             line.push("--white-noise-type-a".to_string());

@@ -120,6 +120,10 @@ impl Samples<'_> {
             Some((column, factor)) => Some((self.numbers(column, "rate")?, factor)),
             None => None,
         };
+        let temperature = match header.temperature_column {
+            Some(column) => Some(self.numbers(column, "temperature")?),
+            None => None,
+        };
         let labels = match header.label_column.and_then(|c| self.columns.get(c)) {
             Some(Column::Labels { codes, names }) => Some((codes, names.len())),
             Some(_) => {
@@ -189,6 +193,19 @@ impl Samples<'_> {
                     }
                     block.omega_rad_s.push(value * factor);
                 }
+            }
+            block.temperature_c.clear();
+            if let Some(values) = temperature {
+                let values = values.slice_axis(Axis(0), Slice::from(start..end));
+                if let Some(offset) = values.iter().position(|v| !v.is_finite()) {
+                    return Err(Failure::input(format!(
+                        "{}: row {}: the temperature {} is not a finite number",
+                        self.name,
+                        start + offset,
+                        values[offset]
+                    )));
+                }
+                block.temperature_c.extend(values.iter().copied());
             }
             block.labels.clear();
             if let Some((codes, count)) = labels {
