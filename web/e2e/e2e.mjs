@@ -5,7 +5,7 @@
 // what they invalidate, phone-width and dark-mode layouts, and axe-core (injected) with no violations.
 //
 // Environment: E2E_BASE_URL, E2E_CHROMIUM, E2E_LOG, E2E_NATIVE_JSON, E2E_NATIVE_SECONDS, E2E_SCREENS,
-// E2E_WORK, E2E_MODE (full | bench).
+// E2E_WORK, E2E_MODE (full | bench); E2E_ONLY=thermal runs only the temperature test (checkThermal).
 
 import { chromium } from "playwright-core";
 import { readFileSync, writeFileSync, mkdtempSync, statSync, readdirSync, rmSync } from "node:fs";
@@ -350,6 +350,144 @@ if (MODE === "bench") {
   const bias = await shownBias(page);
   check("bench: biases equal the native CLI's to 5 significant digits",
     bias.every((b, i) => significantEqual(b, nativeParameters.bias[i], 5)), `${bias} vs ${nativeParameters.bias}`);
+  await browser.close();
+  console.log(`${passed} passed, ${failed} failed`);
+  process.exit(failed === 0 ? 0 : 1);
+}
+
+/// The largest relative difference between two JSON values of the same shape (numbers relative, near
+/// zero absolute below 1e-300), or Infinity where keys, lengths or strings differ; `where` says which.
+function jsonDifference(a, b, path = "$") {
+  if (typeof a === "number" && typeof b === "number") return { max: relativeDifference(a, b), where: path };
+  if (Array.isArray(a) && Array.isArray(b) && a.length === b.length) {
+    return a.map((v, i) => jsonDifference(v, b[i], `${path}[${i}]`)).reduce((w, d) => (d.max > w.max ? d : w), { max: 0, where: path });
+  }
+  if (a && b && typeof a === "object" && typeof b === "object" && !Array.isArray(a) && !Array.isArray(b)) {
+    const keys = Object.keys(a).sort();
+    if (keys.join() !== Object.keys(b).sort().join()) return { max: Infinity, where: `${path}: keys ${keys} vs ${Object.keys(b).sort()}` };
+    return keys.map((k) => jsonDifference(a[k], b[k], `${path}.${k}`)).reduce((w, d) => (d.max > w.max ? d : w), { max: 0, where: path });
+  }
+  return a === b ? { max: 0, where: path } : { max: Infinity, where: `${path}: ${JSON.stringify(a)} vs ${JSON.stringify(b)}` };
+}
+
+/// The numbers of a CSV's data rows (the header left out).
+function csvRows(path) {
+  return readFileSync(path, "utf8").split("\n").slice(1).filter((l) => l.length > 0).map((l) => l.split(",").map(Number));
+}
+
+/// Issue 19: temperature. A multi-temperature log made by the CLI (`simulate --thermal-sensor`: a sensor
+/// whose bias rises 1e-4 V/°C, calibrated by the CLI from three tumble6 plateau tables at −40, 25 and
+/// 85 °C made here), dropped into the page: the temperature column is found by name; "Fit temperature
+/// dependence" gives the CLI's `calibrate --thermal --json` thermal model (to 1e-9) and Results shows it;
+/// the compensated CSV follows each sample's temperature as the CLI's `compensate` does (to 1e-9 g); a log
+/// without temperatures is refused until the log temperature is given, then equals `--temperature`.
+async function checkThermal() {
+  const CLI = env("E2E_CLI");
+  // The CLI in the data folder, so that it names the files as the page does.
+  const cli = (args, what) => {
+    const run = spawnSync(CLI, args, { encoding: "utf8", cwd: WORK });
+    if (run.status !== 0) throw new Error(`${what}: ${run.stderr}`);
+    return run.stdout;
+  };
+  cli(["simulate", "--plan", "tumble6", "--seed", "2", "-o", "thermal-tumble.csv", "--quiet"], "simulate tumble6");
+  cli(["detect", "thermal-tumble.csv", "--plan", "tumble6", "-o", "thermal-table.csv", "--quiet"], "detect");
+  const [head, ...rows] = readFileSync(join(WORK, "thermal-table.csv"), "utf8").trim().split("\n");
+  const names = head.split(",");
+  const tables = [-40, 25, 85].map((t) => {
+    const name = `thermal-table-${t}.csv`;
+    const shifted = rows.map((row) => `${row.split(",").map((v, i) => (["ux", "uy", "uz"].includes(names[i])
+      ? String(Number(v) + 1e-4 * (t - 25)) : v)).join(",")},${t}`);
+    writeFileSync(join(WORK, name), `${[`${head},temperature_c`, ...shifted].join("\n")}\n`);
+    return `${name}@tumble6`;
+  });
+  cli(["calibrate", ...tables, "--thermal", "-o", "thermal-sensor.json", "--quiet"], "calibrate the thermal sensor");
+  const log = "thermal-run.csv";
+  cli(["simulate", "--plan", "centrifuge12", "--thermal-sensor", "thermal-sensor.json", "--temperature-steps",
+    "-40,-10,25,55,85", "--rate", "200", "--seed", "3", "-o", log, "--quiet"], "simulate the thermal log");
+  const cliJson = JSON.parse(cli(["calibrate", log, "--thermal", "--json", "--quiet"], "calibrate --thermal"));
+
+  const thermal = await openPage(BASE, "thermal");
+  await thermal.evaluate(() => { window.showSaveFilePicker = undefined; });
+  await dropAndWait(thermal, join(WORK, log), 5 * 60 * 1000);
+  const found = await thermal.$eval("#temperature-found", (n) => n.textContent);
+  const detectionNote = await thermal.$eval("[data-temperature]", (n) => n.dataset.temperature);
+  check("the page finds the log's temperature column by name and says so", found.includes("column temperature_c (found by name)")
+    && detectionNote === "temperature_c", `${found}; ${detectionNote}`);
+  check("without the thermal fit Results shows no thermal model", await thermal.$eval("#thermal-results", (n) => n.hidden));
+  await thermal.check("#solve-thermal");
+  await thermal.waitForSelector("#thermal-results:not([hidden])", { timeout: 60000 });
+  const summary = await thermal.$eval("#thermal-summary", (n) => n.textContent);
+  const slopes = await thermal.$$eval("[data-thermal]", (cells) => cells.map((c) => [c.dataset.thermal, Number(c.dataset.full)]));
+  const cliSlopes = cliJson.thermal.channels.flatMap((c) => c.terms).filter((t) => t.degree > 0).map((t) => [`${t.parameter}:${t.degree}`, t.value]);
+  check("Results shows T_ref, the calibrated range, the degrees and the CLI's temperature coefficients",
+    summary.startsWith("T_ref 25 °C; calibrated from -40 to 85 °C (5 temperatures)") && summary.includes("bias 1")
+      && JSON.stringify(slopes) === JSON.stringify(cliSlopes), `${summary}; ${JSON.stringify(slopes)} vs ${JSON.stringify(cliSlopes)}`);
+  await shot(thermal, "50-thermal-results");
+  await axeCheck(thermal, "thermal results");
+  await thermal.setViewportSize({ width: 390, height: 844 });
+  check("the thermal results fit a phone's width", await fitsWidth(thermal));
+  await shot(thermal, "51-thermal-results-phone");
+  await thermal.setViewportSize({ width: 1280, height: 900 });
+  await tab(thermal, "plots");
+  await thermal.waitForFunction(() => [...document.querySelectorAll("#plots img")].every((i) => i.complete));
+  const plotIds = await thermal.$$eval("#plots [data-plot]", (nodes) => nodes.map((n) => n.getAttribute("data-plot")));
+  check("the Plots view draws the core's figure list for the thermal calibration", plotIds.length >= 3
+    && (await thermal.$$("#plots .error")).length === 0, plotIds.join(", "));
+
+  await tab(thermal, "export");
+  const exported = await savedDownload(thermal, "[data-export=calibration-json]", "exported.thermal.calibration.json");
+  if (exported) {
+    const pageJson = JSON.parse(readFileSync(exported, "utf8"));
+    const difference = jsonDifference(pageJson.thermal, cliJson.thermal);
+    console.log(`thermal model, page vs CLI: largest relative difference ${difference.max.toExponential(2)} at ${difference.where}`);
+    check("the page's calibration JSON (version 3) has the CLI's `calibrate --thermal --json` thermal model, to 1e-9",
+      pageJson.version === 3 && difference.max <= 1e-9, `${difference.max} at ${difference.where}`);
+    const whole = jsonDifference({ ...pageJson, source_sha256: null }, { ...cliJson, source_sha256: null });
+    check("… and the rest of the document is the CLI's too (source hash aside), to 1e-9", whole.max <= 1e-9,
+      `${whole.max} at ${whole.where}`);
+    cli(["compensate", "exported.thermal.calibration.json", log, "-o", "thermal-cli.compensated.csv", "--quiet"], "compensate");
+    const compensated = await savedDownload(thermal, "[data-export=compensated-csv]", "exported.thermal.compensated.csv");
+    if (compensated) {
+      const got = csvRows(compensated);
+      const expected = csvRows(join(WORK, "thermal-cli.compensated.csv"));
+      const worst = Math.max(...got.flatMap((row, r) => row.map((v, c) => Math.abs(v - expected[r][c]))));
+      check("the page's compensated CSV follows each sample's temperature as the CLI's compensate, to 1e-9 g",
+        got.length === expected.length && got.length > 1000 && worst <= 1e-9, `${got.length} vs ${expected.length} rows, worst ${worst}`);
+    }
+    // A log without temperatures, with the thermal calibration loaded: refused, then the log temperature.
+    const plain = "thermal-plain.csv";
+    writeFileSync(join(WORK, plain), readFileSync(join(WORK, log), "utf8").split("\n")
+      .map((l) => l.split(",").slice(0, 4).join(",")).join("\n"));
+    await thermal.uncheck("#solve-thermal");
+    await dropAndWait(thermal, join(WORK, plain), 5 * 60 * 1000);
+    const noColumn = await thermal.$eval("#temperature-found", (n) => n.textContent);
+    check("a log without a temperature column: the page says none was found", noColumn.includes("no column found"), noColumn);
+    await dropAndWait(thermal, exported, 60000);
+    await tab(thermal, "export");
+    await thermal.click("[data-export=compensated-csv]");
+    await thermal.waitForFunction(() => /Export failed/.test(document.getElementById("export-status").textContent));
+    const refusal = await thermal.$eval("#export-status", (n) => n.textContent);
+    check("a thermal calibration's compensated CSV of a log without temperatures is refused, naming the log temperature field",
+      refusal.includes("has no temperature column") && refusal.includes("Log temperature (°C)"), refusal);
+    await thermal.fill("#compensate-temperature", "30");
+    const fixed = await savedDownload(thermal, "[data-export=compensated-csv]", "exported.thermal-plain.compensated.csv");
+    if (fixed) {
+      cli(["compensate", "exported.thermal.calibration.json", plain, "--temperature", "30", "-o", "thermal-plain-cli.csv", "--quiet"],
+        "compensate --temperature");
+      const got = csvRows(fixed);
+      const expected = csvRows(join(WORK, "thermal-plain-cli.csv"));
+      const worst = Math.max(...got.flatMap((row, r) => row.map((v, c) => Math.abs(v - expected[r][c]))));
+      check("with the log temperature given it equals the CLI's compensate --temperature, to 1e-9 g",
+        got.length === expected.length && got.length > 1000 && worst <= 1e-9, `${got.length} vs ${expected.length} rows, worst ${worst}`);
+    }
+    await shot(thermal, "52-thermal-export");
+  }
+  await thermal.close();
+}
+
+if (process.env.E2E_ONLY === "thermal") {
+  await checkThermal();
+  check("no console errors", consoleErrors.length === 0, consoleErrors.join(" | "));
   await browser.close();
   console.log(`${passed} passed, ${failed} failed`);
   process.exit(failed === 0 ? 0 : 1);
@@ -1296,6 +1434,7 @@ async function checkJoint() {
 }
 
 await checkJoint();
+await checkThermal();
 
 // 9. Stored calibrations are listed after a reload.
 await example.reload();

@@ -3,7 +3,7 @@
 
 import * as wasm from "../../pkg/accelcal_wasm.js";
 import { $, clear, el, messageOf, svgImage, tableEl } from "../dom.js";
-import { AXES, num } from "../format.js";
+import { AXES, num, short } from "../format.js";
 import { figures } from "../figures.js";
 import { temperatureNote } from "../options.js";
 import { activeItem, state } from "../state.js";
@@ -201,8 +201,8 @@ function renderThermal(item) {
   clear(table);
   if (!thermal) return;
   const degrees = Object.entries(thermal.degrees).map(([group, degree]) => `${group} ${degree}`).join(", ");
-  $("thermal-summary").textContent = `T_ref ${num(thermal.reference_c, 4)} °C; calibrated from `
-    + `${num(thermal.range_c[0], 4)} to ${num(thermal.range_c[1], 4)} °C (${thermal.temperatures_c.length} `
+  $("thermal-summary").textContent = `T_ref ${short(thermal.reference_c)} °C; calibrated from `
+    + `${short(thermal.range_c[0])} to ${short(thermal.range_c[1])} °C (${thermal.temperatures_c.length} `
     + `temperatures); degree of each group: ${degrees}; ${thermal.adequate ? "passes" : "fails"} its χ² test. `
     + "Compensation follows each sample's temperature; outside the range it is not covered.";
   const terms = thermal.channels.flatMap((c) => c.terms).filter((t) => t.degree > 0);
