@@ -139,7 +139,7 @@ def test_refusals_name_the_keyword(thermal):
         accelcal.calibrate(thermal["log"]).compensate(plain, temperature=25)
     with pytest.raises(accelcal.AccelcalError, match="3 values for 2000 rows"):
         cal.compensate(plain, temperature=[20, 25, 30])
-    with pytest.raises(accelcal.AccelcalError, match="row 1: nan"):
+    with pytest.raises(accelcal.AccelcalError, match="row 1: NaN is not a finite number"):
         cal.compensate(plain[:3], temperature=[20, np.nan, 30])
     with pytest.raises(accelcal.AccelcalError, match="temperature"):
         cal.compensate(plain, temperature=-500)
