@@ -370,6 +370,15 @@ function jsonDifference(a, b, path = "$") {
   return a === b ? { max: 0, where: path } : { max: Infinity, where: `${path}: ${JSON.stringify(a)} vs ${JSON.stringify(b)}` };
 }
 
+/// The largest absolute difference between two tables of numbers of the same shape (Infinity otherwise).
+function largestDifference(got, expected) {
+  let worst = got.length === expected.length ? 0 : Infinity;
+  got.forEach((row, r) => row.forEach((v, c) => {
+    worst = Math.max(worst, expected[r] && row.length === expected[r].length ? Math.abs(v - expected[r][c]) : Infinity);
+  }));
+  return worst;
+}
+
 /// The numbers of a CSV's data rows (the header left out).
 function csvRows(path) {
   return readFileSync(path, "utf8").split("\n").slice(1).filter((l) => l.length > 0).map((l) => l.split(",").map(Number));
@@ -450,7 +459,7 @@ async function checkThermal() {
     if (compensated) {
       const got = csvRows(compensated);
       const expected = csvRows(join(WORK, "thermal-cli.compensated.csv"));
-      const worst = Math.max(...got.flatMap((row, r) => row.map((v, c) => Math.abs(v - expected[r][c]))));
+      const worst = largestDifference(got, expected);
       check("the page's compensated CSV follows each sample's temperature as the CLI's compensate, to 1e-9 g",
         got.length === expected.length && got.length > 1000 && worst <= 1e-9, `${got.length} vs ${expected.length} rows, worst ${worst}`);
     }
@@ -458,6 +467,7 @@ async function checkThermal() {
     const plain = "thermal-plain.csv";
     writeFileSync(join(WORK, plain), readFileSync(join(WORK, log), "utf8").split("\n")
       .map((l) => l.split(",").slice(0, 4).join(",")).join("\n"));
+    await tab(thermal, "results");
     await thermal.uncheck("#solve-thermal");
     await dropAndWait(thermal, join(WORK, plain), 5 * 60 * 1000);
     const noColumn = await thermal.$eval("#temperature-found", (n) => n.textContent);
@@ -476,7 +486,7 @@ async function checkThermal() {
         "compensate --temperature");
       const got = csvRows(fixed);
       const expected = csvRows(join(WORK, "thermal-plain-cli.csv"));
-      const worst = Math.max(...got.flatMap((row, r) => row.map((v, c) => Math.abs(v - expected[r][c]))));
+      const worst = largestDifference(got, expected);
       check("with the log temperature given it equals the CLI's compensate --temperature, to 1e-9 g",
         got.length === expected.length && got.length > 1000 && worst <= 1e-9, `${got.length} vs ${expected.length} rows, worst ${worst}`);
     }

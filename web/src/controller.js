@@ -110,7 +110,8 @@ export function solveDataset() {
     item.plateaus = dataset.plateaus;
     item.budget = budgetInfo(record);
     const kind = solution.calibration.model.secondOrder ? "quadratic" : "linear";
-    item.name = `${dataset.name} (${solution.calibration.method}, ${kind}${model() ? "" : ", auto"})`;
+    const thermal = item.budget.record.thermal ? ", thermal" : "";
+    item.name = `${dataset.name} (${solution.calibration.method}, ${kind}${model() ? "" : ", auto"}${thermal})`;
     state.active = item.id;
     state.solveError = null;
     saveCalibration(item);
