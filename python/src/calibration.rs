@@ -291,7 +291,7 @@ impl Calibration {
         }
         let rows = array.shape()[0];
         let temperatures = match (thermal, temperature) {
-            (Some(_), Some(t)) => Some(temperatures(py, &t, rows)?),
+            (Some(_), Some(t)) => Some(temperatures(py, t, rows)?),
             _ => None,
         };
         let model = &self.record.calibration.model;
