@@ -144,8 +144,12 @@ fn run(case: &Case) -> Result<Outcome, JsError> {
             } else {
                 formats::calibration_from_json(&text(&bytes))?
             };
-            let mut writer =
-                compensate::CompensatedCsvWriterJs::new(calibration.clone(), Object::new().into())?;
+            let mut writer = compensate::CompensatedCsvWriterJs::new(
+                calibration.clone(),
+                Object::new().into(),
+                None,
+                None,
+            )?;
             let mut out = Vec::new();
             for chunk in file(case.data.as_deref().unwrap_or("raw_clean.csv")).chunks(CHUNK) {
                 out.extend(writer.push(chunk)?);

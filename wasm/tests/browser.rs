@@ -370,7 +370,8 @@ fn compensation_inverts_the_model() {
     let calibration = api::paper_calibration("table2").expect("table 2");
     let chunks = simulated_log(5);
     let mut writer =
-        compensate::CompensatedCsvWriterJs::new(calibration, js_sys::Object::new().into()).expect("w");
+        compensate::CompensatedCsvWriterJs::new(calibration, js_sys::Object::new().into(), None, None)
+            .expect("w");
     let mut out = Vec::new();
     for chunk in &chunks {
         out.extend(writer.push(chunk).expect("push"));
