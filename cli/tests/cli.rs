@@ -920,6 +920,9 @@ fn thermal_calibration_and_compensation() {
     let mut args = vec!["calibrate"];
     args.extend(files.iter().map(String::as_str));
     args.extend(["--thermal", "--model", "linear", "-o", "cal.json", "-q"]);
+    let mut bad = args.clone();
+    bad.extend(["--reference-temperature", "-500"]);
+    check(&dir, &bad, 1, &[], &["invalid --reference-temperature"]);
     check(&dir, &args, 0, &[], &[]);
     let json = read(&dir, "cal.json");
     assert!(json.contains("\"version\": 3") && json.contains("\"thermal\""), "{json}");
