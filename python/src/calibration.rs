@@ -8,7 +8,7 @@ use accelcal::export::format::html;
 use accelcal::export::html_report::{Report, html_report};
 use accelcal::export::parameters::parameter_rows;
 use accelcal::export::views::LogViews;
-use accelcal::formats::imucal_json::write_imucal_json;
+use accelcal::formats::imucal_json::write_imucal_json_of;
 use accelcal::record::CalibrationRecord;
 use accelcal::session::Finding;
 use accelcal::{Plan, Plateau};
@@ -348,7 +348,7 @@ impl Calibration {
 
     /// imucal's calibration JSON (K_a, R_a, b_a), loadable by `imucal.management.load_calibration_info`.
     fn to_imucal(&self) -> PyResult<String> {
-        write_imucal_json(&self.record.calibration).map_err(errors::core)
+        write_imucal_json_of(&self.record.calibration, &self.record.extras).map_err(errors::core)
     }
 
     /// The self-contained HTML report (parameters, fit, plots, the calibration JSON): written to

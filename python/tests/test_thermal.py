@@ -150,3 +150,16 @@ def test_refusals_name_the_keyword(thermal):
         accelcal.calibrate(thermal["log"], thermal=True, reference_temperature=-500)
     with pytest.raises(accelcal.AccelcalError, match="thermal: expected a bool"):
         accelcal.calibrate(thermal["log"], thermal="yes")
+
+
+def test_exports_of_a_thermal_calibration_carry_or_refuse_the_model(thermal):
+    # imucal's JSON has no temperature terms: refused, naming the calibration JSON to use instead.
+    cal = accelcal.calibrate(thermal["log"], thermal=True)
+    with pytest.raises(accelcal.AccelcalError, match="no temperature terms"):
+        cal.to_imucal()
+    # The report and the certificate show the thermal section and its figure.
+    for html in (cal.report(), cal.certificate(meta={"serial": "T1", "date": "2026-12-22"})):
+        assert "Temperature: the thermal model" in html
+    assert 'data-figure="thermal"' in cal.report()
+    # Without --thermal the same log still exports to imucal.
+    assert json.loads(accelcal.calibrate(thermal["log"]).to_imucal())

@@ -72,6 +72,18 @@ pub(crate) fn read_calibration(calibration: JsValue) -> Result<accelcal::solve::
     calibration.to_core().map_err(js_error)
 }
 
+/// The calibration with its record's extras: from the record's JSON when given (its calibration), else
+/// the calibration alone with none.
+pub(crate) fn calibration_and_extras(
+    calibration: JsValue,
+    record: Option<String>,
+) -> Result<(accelcal::solve::Calibration, accelcal::formats::calibration_json::CalibrationExtras), JsError> {
+    match record {
+        Some(text) => accelcal::formats::calibration_json::read_calibration_record(&text).map_err(js_error),
+        None => Ok((read_calibration(calibration)?, Default::default())),
+    }
+}
+
 pub fn plateaus_to_js(plan: &accelcal::Plan, plateaus: &[accelcal::Plateau]) -> Result<JsValue, JsError> {
     to_js(&plateaus_from_core(plan, plateaus))
 }

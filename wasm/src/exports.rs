@@ -5,7 +5,7 @@ use crate::boundary::CalibrationJs;
 use crate::{from_js, js_error, to_js};
 use accelcal::Vec3;
 use accelcal::evaluate::evaluate as evaluate_core;
-use accelcal::export::c_header::write_c_header;
+use accelcal::export::c_header::write_c_header_of;
 use accelcal::formats::calibration_json::{read_calibration_record, write_calibration_record};
 use accelcal::formats::permalink::{
     decode_permalink, decode_permalink_record, encode_permalink, encode_permalink_record,
@@ -115,12 +115,15 @@ pub fn write_plateau_table(
     Ok(write_plateau_csv(&plan, &plateaus))
 }
 
-/// A C header with the bias, K and K⁻¹ as `static const double` arrays.
+/// A C header with the bias, K and K⁻¹ as `static const double` arrays; given the record's JSON, the
+/// core's header of the record (a thermal record's polynomials, never its one-temperature model).
 #[wasm_bindgen(js_name = cHeader)]
 pub fn c_header(
     #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
+    record: Option<String>,
 ) -> Result<String, JsError> {
-    write_c_header(&read_calibration(calibration)?).map_err(js_error)
+    let (calibration, extras) = crate::api::calibration_and_extras(calibration, record)?;
+    write_c_header_of(&calibration, &extras).map_err(js_error)
 }
 /// The calibration packed for a URL fragment (without the `#`).
 #[wasm_bindgen(js_name = permalinkEncode)]

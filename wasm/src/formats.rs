@@ -34,12 +34,15 @@ pub fn calibration_from_json(text: &str) -> Result<JsValue, JsError> {
     to_js(&CalibrationJs::from(&calibration))
 }
 
-/// The calibration in imucal's JSON layout.
+/// The calibration in imucal's JSON layout; given the record's JSON, a thermal record is refused
+/// (imucal's layout has no temperature terms).
 #[wasm_bindgen(js_name = imucalToJson)]
 pub fn imucal_to_json(
     #[wasm_bindgen(unchecked_param_type = "Calibration")] calibration: JsValue,
+    record: Option<String>,
 ) -> Result<String, JsError> {
-    imucal_json::write_imucal_json(&read_calibration(calibration)?).map_err(js_error)
+    let (calibration, extras) = crate::api::calibration_and_extras(calibration, record)?;
+    imucal_json::write_imucal_json_of(&calibration, &extras).map_err(js_error)
 }
 
 /// Reads imucal's calibration JSON; 1 g is the gravity of `plan` (default imucal's own, 9.81 m/s²:

@@ -243,9 +243,9 @@ fn with_report<T>(
         }
         None => None,
     };
-    let budget = match &options.record {
-        Some(json) => read_calibration_record(json).map_err(js_error)?.1.budget,
-        None => None,
+    let extras = match &options.record {
+        Some(json) => read_calibration_record(json).map_err(js_error)?.1,
+        None => Default::default(),
     };
     let (envelope, series) = views.inner.report_parts(&calibration);
     let report = Report {
@@ -257,7 +257,8 @@ fn with_report<T>(
         comparison: comparison.as_ref(),
         envelope: envelope.as_ref(),
         time_series: series.as_ref(),
-        budget: budget.as_ref(),
+        budget: extras.budget.as_ref(),
+        thermal: extras.thermal.as_ref(),
         ..Report::new(&calibration)
     };
     then(&report)

@@ -123,7 +123,7 @@ fn calibration_json_round_trips_exactly() {
             }
         }
     }
-    let imucal = formats::imucal_to_json(back.clone()).expect("imucal");
+    let imucal = formats::imucal_to_json(back.clone(), None).expect("imucal");
     let from_imucal = formats::imucal_from_json(&imucal, plan("tumble6")).expect("imucal back");
     let a = number_at(&back, &["model", "bias"], &[1]);
     let b = number_at(&from_imucal, &["model", "bias"], &[1]);
@@ -457,7 +457,7 @@ fn plots_reports_and_permalinks() {
     }
     check_error(exports::permalink_decode(&"A".repeat(100_000)), "at most 16384");
     check_error(exports::permalink_decode("c1.%%%"), "not base64url");
-    let header = exports::c_header(calibration).expect("C header");
+    let header = exports::c_header(calibration, None).expect("C header");
     assert!(header.contains("static const double"));
 }
 

@@ -440,10 +440,21 @@ async function checkThermal() {
   await tab(thermal, "plots");
   await thermal.waitForFunction(() => [...document.querySelectorAll("#plots img")].every((i) => i.complete));
   const plotIds = await thermal.$$eval("#plots [data-plot]", (nodes) => nodes.map((n) => n.getAttribute("data-plot")));
-  check("the Plots view draws the core's figure list for the thermal calibration", plotIds.length >= 3
-    && (await thermal.$$("#plots .error")).length === 0, plotIds.join(", "));
+  check("the Plots view draws the core's figure list for the thermal calibration, the thermal figure included",
+    plotIds.length >= 3 && plotIds.includes("thermal") && (await thermal.$$("#plots .error")).length === 0,
+    plotIds.join(", "));
 
   await tab(thermal, "export");
+  // The exports carry the thermal model or refuse: never the one-temperature model alone.
+  const header = await thermal.$eval("#c-header", (n) => n.textContent);
+  check("the page's C header of a thermal calibration evaluates the polynomials and has no fixed-temperature function",
+    header.includes("accelcal_compensate_at(") && !header.includes("accelcal_compensate(") && header.includes("ACCELCAL_TEMPERATURE_INSIDE"),
+    header.slice(0, 200));
+  await thermal.click("[data-export=imucal-json]");
+  await thermal.waitForFunction(() => /Export failed/.test(document.getElementById("export-status").textContent));
+  const imucalRefusal = await thermal.$eval("#export-status", (n) => n.textContent);
+  check("the page refuses imucal's JSON for a thermal calibration, saying why", imucalRefusal.includes("no temperature terms"),
+    imucalRefusal);
   const exported = await savedDownload(thermal, "[data-export=calibration-json]", "exported.thermal.calibration.json");
   if (exported) {
     const pageJson = JSON.parse(readFileSync(exported, "utf8"));

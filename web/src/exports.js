@@ -35,7 +35,7 @@ export function renderExport() {
   note.className = why ? "error" : "hint";
   if (!item) return;
   try {
-    header.textContent = wasm.cHeader(item.calibration);
+    header.textContent = wasm.cHeader(item.calibration, item.budget?.json);
   } catch (error) {
     header.textContent = messageOf(error);
   }
@@ -184,13 +184,13 @@ async function exportAction(kind) {
       const json = item.budget ? item.budget.json : wasm.calibrationToJson(item.calibration);
       download(`${stem}.calibration.json`, json, "application/json");
     } else if (kind === "imucal-json") {
-      download(`${stem}.imucal.json`, wasm.imucalToJson(item.calibration), "application/json");
+      download(`${stem}.imucal.json`, wasm.imucalToJson(item.calibration, item.budget?.json), "application/json");
     } else if (kind === "plateau-csv") {
       const plateaus = plateausFor(item);
       if (!plateaus) throw new Error("no plateau table");
       download(`${stem}.plateaus.csv`, wasm.writePlateauCsv(item.calibration.plan, plateaus), "text/csv");
     } else if (kind === "c-header") {
-      download(`${stem}.h`, wasm.cHeader(item.calibration), "text/x-c");
+      download(`${stem}.h`, wasm.cHeader(item.calibration, item.budget?.json), "text/x-c");
     } else if (kind === "svg") {
       // The figures as the Plots view shows them (drawn now when it has not drawn them yet).
       const drawn = state.plotsStale
