@@ -162,4 +162,4 @@ def test_exports_of_a_thermal_calibration_carry_or_refuse_the_model(thermal):
         assert "Temperature: the thermal model" in html
     assert 'data-figure="thermal"' in cal.report()
     # Without --thermal the same log still exports to imucal.
-    assert json.loads(accelcal.calibrate(thermal["log"]).to_imucal())
+    assert json.loads(accelcal.calibrate(thermal["log"], model="linear").to_imucal())
