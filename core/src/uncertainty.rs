@@ -423,9 +423,24 @@ fn used_plateaus(
 }
 
 /// `∂θ/∂U`: column `3·j + c` is the change of every parameter per unit change of plateau `j`'s mean on
-/// channel `c`. The estimators are linear in the means, so a one-sided difference is exact up to
-/// rounding (the test `type_a_only_matches_the_lsq_covariance` checks it against lsq's covariance).
+/// channel `c`. lsq's comes from its weighted pseudo-inverse ([`lsq::mean_sensitivity`]), the others'
+/// from [`finite_difference_sensitivity`].
 fn mean_sensitivity(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    options: &SolveOptions,
+    kind: ModelKind,
+) -> Result<Vec<Vec<f64>>> {
+    match options.method {
+        crate::solve::Method::Lsq if !plan.is_free() => lsq::mean_sensitivity(plan, plateaus, kind, options),
+        _ => finite_difference_sensitivity(plan, plateaus, options, kind),
+    }
+}
+
+/// `∂θ/∂U` by one-sided differences of re-fits. The estimators are linear in the means, so a
+/// one-sided difference is exact up to rounding (the test `type_a_only_matches_the_lsq_covariance`
+/// checks it against lsq's covariance).
+fn finite_difference_sensitivity(
     plan: &Plan,
     plateaus: &[Plateau],
     options: &SolveOptions,
@@ -756,8 +771,75 @@ pub fn calibrated_range(plan: &Plan) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::centrifuge12;
-    use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
+    use crate::plan::{centrifuge12, tumble6};
+    use crate::simulate::plateaus::{
+        Physics, PlateauNoise, noisy_plateaus_from_model, second_order_paper, table2_model,
+    };
+
+    /// lsq's analytic `∂θ/∂U` against one-sided differences of its own re-fits, on the plateaus and
+    /// options the budget takes from `solution` (what it leaves out, the model it chose).
+    fn check_sensitivity(plan: &Plan, plateaus: &[Plateau], options: &SolveOptions) {
+        let solution = calibrate(plan, plateaus, options).unwrap();
+        let kind = solution.calibration.model_kind();
+        let (used, refit) = used_plateaus(plateaus, &solution, options, kind);
+        assert!(refit.method == crate::solve::Method::Lsq && !plan.is_free());
+        let analytic = mean_sensitivity(plan, &used, &refit, kind).unwrap();
+        let differences = finite_difference_sensitivity(plan, &used, &refit, kind).unwrap();
+        assert_eq!(analytic.len(), 3 * used.len());
+        assert_eq!(analytic.len(), differences.len());
+        for (index, (a, d)) in analytic.iter().zip(&differences).enumerate() {
+            let scale = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(scale > 0.0, "column {index} is zero");
+            for (p, (x, y)) in a.iter().zip(d).enumerate() {
+                assert!((x - y).abs() <= 1e-9 * scale, "column {index}, parameter {p}: {x:e} against {y:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn lsq_sensitivity_is_its_weighted_pseudo_inverse() {
+        let noise = PlateauNoise { std: [1e-3, 1.5e-3, 1.5e-3], count: 500, seed: 4 };
+        let options = SolveOptions::default();
+        // Linear, weighted by the plateaus' own variances.
+        let centrifuge = centrifuge12();
+        let linear =
+            noisy_plateaus_from_model(&centrifuge, &table2_model(), Physics::PerElement, &noise).unwrap();
+        check_sensitivity(&centrifuge, &linear, &options);
+        // The same without deviations: equal weights.
+        let mut unweighted = linear.clone();
+        for p in &mut unweighted {
+            p.std = None;
+            p.count = None;
+            p.mean_variance = None;
+        }
+        check_sensitivity(&centrifuge, &unweighted, &options);
+        // Quadratic, on a sensor with second-order terms.
+        let mut curved = table2_model();
+        curved.second_order = Some(second_order_paper());
+        let quadratic = noisy_plateaus_from_model(&centrifuge, &curved, Physics::PerElement, &noise).unwrap();
+        check_sensitivity(&centrifuge, &quadratic, &options.clone().with_model(ModelKind::Quadratic));
+        // A tumble alone, and jointly with the centrifuge.
+        let tumble = tumble6();
+        let static_plateaus =
+            noisy_plateaus_from_model(&tumble, &table2_model(), Physics::PerElement, &noise).unwrap();
+        check_sensitivity(&tumble, &static_plateaus, &options);
+        let sources = [
+            crate::solve::joint::Source {
+                name: "a".into(),
+                plan: centrifuge.clone(),
+                plateaus: linear.clone(),
+            },
+            crate::solve::joint::Source { name: "b".into(), plan: tumble, plateaus: static_plateaus },
+        ];
+        let (joint_plan, joint_plateaus, _) = crate::solve::joint::merge(&sources).unwrap();
+        check_sensitivity(&joint_plan, &joint_plateaus, &options);
+        // An outlier the solve leaves out: the budget's plateaus are the other 47.
+        let mut bumped = linear;
+        bumped[22].mean[1] += 2e-3;
+        let solution = calibrate(&centrifuge, &bumped, &options).unwrap();
+        assert_eq!(solution.calibration.fit.excluded.len(), 1);
+        check_sensitivity(&centrifuge, &bumped, &options);
+    }
 
     #[test]
     fn nominal_force_is_the_plans() {

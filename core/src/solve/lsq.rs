@@ -447,6 +447,30 @@ pub(crate) fn fitted_model(
     Ok(fit(plan, plateaus, &used, kind, options)?.solution.calibration.model)
 }
 
+/// `∂θ/∂U` of the fit [`fitted_model`] makes: column `3·j + c` is the change of every parameter (in
+/// [`parameter_names`] order) per unit change of plateau `j`'s mean on channel `c`. The weights come
+/// from the plateaus' variances, not their means, so the estimator is linear in the means and its
+/// sensitivity is the weighted pseudo-inverse `(AᵀWA)⁻¹AᵀW`, taken from the same SVD as the fit.
+pub(crate) fn mean_sensitivity(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    kind: ModelKind,
+    options: &SolveOptions,
+) -> Result<Vec<Vec<f64>>> {
+    let used: Vec<usize> = (0..plateaus.len()).collect();
+    let fitted = fit(plan, plateaus, &used, kind, options)?;
+    let width = if kind == ModelKind::Quadratic { 5 } else { 4 };
+    let mut columns = vec![vec![0.0; 3 * width]; 3 * plateaus.len()];
+    for (channel, block) in fitted.sensitivity.iter().enumerate() {
+        for (j, column) in columns.chunks_mut(3).enumerate() {
+            for r in 0..width {
+                column[channel][channel * width + r] = block[(r, j)];
+            }
+        }
+    }
+    Ok(columns)
+}
+
 /// One fit, before any misfit handling.
 struct Fit {
     solution: Solution,
@@ -460,6 +484,8 @@ struct Fit {
     rounding: Vec3,
     /// Some channel has no spare degree of freedom.
     exact: bool,
+    /// Per channel, `∂θ/∂U` (parameters × plateaus): the weighted pseudo-inverse of the design.
+    sensitivity: Vec<DMatrix<f64>>,
 }
 
 struct ChannelFit {
@@ -473,6 +499,8 @@ struct ChannelFit {
     condition: f64,
     /// Externally studentized residual per row, when it can be computed.
     studentized: Vec<Option<f64>>,
+    /// `∂θ/∂b` (parameters × rows) for the weighted target `b`: `V Σ⁻¹ Uᵀ` unscaled.
+    pseudo_inverse: DMatrix<f64>,
 }
 
 fn fit(
@@ -536,7 +564,13 @@ fn fit(
             )));
         }
         match fit_channel(design, target, used.len(), variances.is_some()) {
-            Ok(result) => channels.push(result),
+            Ok(mut result) => {
+                // b = √w·U: the sensitivity to a mean is √w times that to its weighted target.
+                for (row, weight) in weights.iter().enumerate() {
+                    result.pseudo_inverse.column_mut(row).scale_mut(weight.sqrt());
+                }
+                channels.push(result)
+            }
             Err(ChannelFailure::NotConverged) => {
                 return Err(Error::data(format!(
                     "the least-squares solve of channel {} did not converge",
@@ -671,7 +705,8 @@ fn fit(
         closed_form_bias: None,
     };
     let chi2 = (weighted && !exact).then_some(channel_chi2);
-    Ok(Fit { solution, worst, chi2, rss, rounding, exact })
+    let sensitivity = channels.into_iter().map(|c| c.pseudo_inverse).collect();
+    Ok(Fit { solution, worst, chi2, rss, rounding, exact, sensitivity })
 }
 
 enum ChannelFailure {
@@ -734,6 +769,16 @@ fn fit_channel(
             solution_scaled[r] += row[r] * projected[k] * inverse;
             for c in 0..width {
                 covariance[(r, c)] += row[r] * row[c] * inverse * inverse;
+            }
+        }
+    }
+    let mut pseudo_inverse = DMatrix::<f64>::zeros(width, rows);
+    for k in 0..sigma.len() {
+        let inverse = 1.0 / sigma[k];
+        for r in 0..width {
+            let factor = v_t[(k, r)] * inverse / scale[r];
+            for row in 0..rows {
+                pseudo_inverse[(r, row)] += factor * u[(row, k)];
             }
         }
     }
@@ -804,6 +849,7 @@ fn fit_channel(
         rounding,
         condition: if condition.is_finite() { condition } else { f64::MAX },
         studentized,
+        pseudo_inverse,
     })
 }
 
