@@ -25,9 +25,11 @@ use std::path::{Path, PathBuf};
 /// so memory stays bounded whatever the file size.
 pub const CHUNK_BYTES: usize = 8 << 20;
 
-/// Each chunk is handed to the reader in pieces of this size, so the sample blocks it returns (and
-/// the parallel parser's per-thread rows) stay a few megabytes.
-pub const PUSH_BYTES: usize = 4 << 20;
+/// The sequential reader (one thread: `RAYON_NUM_THREADS=1`, or each file of a batch) reads and
+/// pushes pieces of this size, two buffers going round: a file costs two such buffers and blocks of
+/// this much text, which the allocator reuses, rather than page faults on fresh megabytes (a batch of
+/// eight 7 MB logs: 10 000 page faults instead of 19 000 with 4 MiB pieces of one read per file).
+pub const PUSH_BYTES: usize = 1 << 20;
 
 /// Gravity assumed for imucal files when `--gravity` is not given: the core's imucal default.
 pub const IMUCAL_DEFAULT_GRAVITY: f64 = accelcal::formats::imucal_json::IMUCAL_DEFAULT_GRAVITY_M_S2;
@@ -478,12 +480,13 @@ fn produce_blocks(
             parse_in_ranges(chunks, &mut merge, workers, hasher.as_mut(), &mut deliver)
         })
     } else {
-        for_each_chunk(path, quiet, |chunk| {
-            if let Some(hasher) = hasher.as_mut() {
-                hasher.update(chunk);
-            }
-            for piece in chunk.chunks(PUSH_BYTES) {
-                deliver(merge.push(piece))?;
+        with_chunks(path, quiet, READ_BUFFERS, PUSH_BYTES, |chunks| {
+            while let Some(buffer) = chunks.next()? {
+                if let Some(hasher) = hasher.as_mut() {
+                    hasher.update(&buffer);
+                }
+                deliver(merge.push(&buffer))?;
+                chunks.recycle(buffer);
             }
             Ok(())
         })

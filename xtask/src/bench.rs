@@ -18,7 +18,10 @@
 //! they count every thread and nothing is missed between polls. Inside Python, `time.process_time`
 //! and `ru_maxrss` give the same for the timed call and the process.
 //!
-//! The page's wasm reader is not measured here: no Node runner for it exists yet.
+//! 5. The page's wasm reader in Node (`xtask/bench/wasm-reader.mjs`, a `RangeWorker` on one thread, the
+//!    crate built with `wasm-bindgen --target nodejs` into `target/bench/wasm-node`) against the native
+//!    reader (step 2's `parse`), in alternating pairs: MB per CPU second of each and their ratio (issue
+//!    21: at least 0.85). `--wasm` runs only this step.
 //!
 //! `cargo xtask bench --batch` instead measures `accelcal batch` (issue 18): eight centrifuge12 logs of
 //! about 7 MB each against one `calibrate` of a single log of their total size (the same campaign at
@@ -39,16 +42,20 @@ const BATCH_PAIRS: usize = 7;
 const RSS_LIMIT_MIB: f64 = 64.0;
 /// The median ratio issue 21 asks for: the whole `calibrate` against `polars.read_csv` alone.
 const RATIO_TARGET: f64 = 1.6;
+/// The wasm reader's MB per CPU second over the native reader's that issue 21 asks for.
+const WASM_TARGET_RATIO: f64 = 0.85;
 
 pub fn run(args: &[String]) -> Outcome {
     let mut size_mb = DEFAULT_MB;
     let mut pairs = DEFAULT_PAIRS;
     let mut with_python = true;
+    let mut wasm_only = false;
     let mut rest = args.iter();
     while let Some(arg) = rest.next() {
         match arg.as_str() {
             "--batch" => return batch_bench(&repo_root()),
             "--no-python-api" => with_python = false,
+            "--wasm" => wasm_only = true,
             "--size" => {
                 let value = rest.next().ok_or("--size needs a value in MB")?;
                 size_mb = value.parse().map_err(|_| format!("bad --size {value:?}"))?;
@@ -59,7 +66,7 @@ pub fn run(args: &[String]) -> Outcome {
             }
             other => {
                 return Err(format!(
-                    "unknown argument {other:?}; usage: cargo xtask bench [--size MB] [--pairs N] [--no-python-api] | --batch"
+                    "unknown argument {other:?}; usage: cargo xtask bench [--size MB] [--pairs N] [--no-python-api | --wasm] | --batch"
                 ));
             }
         }
@@ -80,6 +87,10 @@ pub fn run(args: &[String]) -> Outcome {
     }
     let size = std::fs::metadata(&log).map(|m| m.len()).map_err(|e| format!("{log_text}: {e}"))?;
     let megabytes = size as f64 / 1e6;
+    if wasm_only {
+        wasm_reader_pairs(&root, &log_text, pairs)?;
+        return Ok(());
+    }
 
     println!("\nthe core's reader in process (one thread, 16 MiB reads pushed in 4 MiB pieces):");
     for phase in ["parse", "detect"] {
@@ -111,29 +122,21 @@ pub fn run(args: &[String]) -> Outcome {
     println!(
         "\n{pairs} pairs, all cores, order turned round each pair; ratio = polars' time / the CLI's time:"
     );
-    let mut records: Vec<(Measured, Measured, Option<Measured>)> = Vec::new();
     let mut polars_version = String::new();
-    for pair in 0..pairs {
-        let mut cli_run = None;
-        let mut polars_run = None;
-        let mut python_run = None;
-        let order = if pair % 2 == 0 { [0, 1, 2] } else { [2, 1, 0] };
-        for side in order {
-            match side {
-                0 => cli_run = Some(succeeded(measure(&cli, &calibrate_args, None)?, "accelcal calibrate")?),
-                1 => {
-                    let (run, version) = in_python(&python, "polars", &log_text)?;
-                    polars_version = version;
-                    polars_run = Some(run);
-                }
-                _ if with_python => python_run = Some(in_python(&python, "accelcal", &log_text)?.0),
-                _ => {}
-            }
-        }
-        let (Some(cli_run), Some(polars_run)) = (cli_run, polars_run) else {
-            return Err("a side of the pair did not run".into());
-        };
-        let python_text = python_run.as_ref().map_or(String::new(), |run| {
+    let mut sides: Vec<Side<'_, Measured>> = vec![
+        Box::new(|| succeeded(measure(&cli, &calibrate_args, None)?, "accelcal calibrate")),
+        Box::new(|| {
+            let (run, version) = in_python(&python, "polars", &log_text)?;
+            polars_version = version;
+            Ok(run)
+        }),
+    ];
+    if with_python {
+        sides.push(Box::new(|| Ok(in_python(&python, "accelcal", &log_text)?.0)));
+    }
+    let rounds = alternating_pairs(pairs, &mut sides, |pair, runs| {
+        let (cli_run, polars_run) = (&runs[0], &runs[1]);
+        let python_text = runs.get(2).map_or(String::new(), |run| {
             format!("; accelcal.calibrate {:.3} s, {:.2}x", run.seconds, polars_run.seconds / run.seconds)
         });
         println!(
@@ -143,8 +146,18 @@ pub fn run(args: &[String]) -> Outcome {
             polars_run.seconds,
             polars_run.seconds / cli_run.seconds,
         );
-        records.push((cli_run, polars_run, python_run));
-    }
+    })?;
+    drop(sides);
+    let records: Vec<(Measured, Measured, Option<Measured>)> = rounds
+        .into_iter()
+        .map(|runs| {
+            let mut runs = runs.into_iter();
+            match (runs.next(), runs.next()) {
+                (Some(cli), Some(polars)) => Ok((cli, polars, runs.next())),
+                _ => Err("a side of the pair did not run".to_string()),
+            }
+        })
+        .collect::<Result<_, _>>()?;
     let ratio_summary = |ratios: &[f64]| {
         let (low, high) = range(ratios);
         format!("median {:.2}x (range {low:.2}x to {high:.2}x)", median(ratios))
@@ -190,7 +203,7 @@ pub fn run(args: &[String]) -> Outcome {
             megabytes / run.cpu_seconds.max(1e-6)
         );
     }
-    println!("\nthe wasm reader in Node: not measured (no Node runner for the wasm reader exists yet)");
+    let wasm_ratio = wasm_reader_pairs(&root, &log_text, pairs)?;
 
     println!("\ntargets of issue 21:");
     println!(
@@ -201,7 +214,143 @@ pub fn run(args: &[String]) -> Outcome {
         "  peak RSS at most {worst_rss_mib:.1} MiB on 2, 8, 32 threads and all cores (must stay {RSS_LIMIT_MIB} MiB): {}",
         if worst_rss_mib <= RSS_LIMIT_MIB { "met" } else { "not met" }
     );
+    println!(
+        "  the wasm reader at {wasm_ratio:.2}x the native reader's MB per CPU second (must show {WASM_TARGET_RATIO}x): {}",
+        if wasm_ratio >= WASM_TARGET_RATIO { "met" } else { "not met" }
+    );
     Ok(())
+}
+
+/// One run of a reader: wall and CPU seconds (user + system of every thread).
+#[derive(Debug, Clone, Copy)]
+struct ReaderRun {
+    seconds: f64,
+    cpu_seconds: f64,
+}
+
+/// The page's wasm reader in Node (`xtask/bench/wasm-reader.mjs`: a `RangeWorker` on one thread)
+/// against the native reader (the `campaign` bench's `parse` phase on one thread), on `log`, in
+/// alternating pairs; prints each pair and the medians, returns the median ratio of their MB per CPU
+/// second (wasm over native).
+fn wasm_reader_pairs(root: &Path, log: &str, pairs: usize) -> Result<f64, String> {
+    let package = node_package(root)?;
+    let script = root.join("xtask").join("bench").join("wasm-reader.mjs");
+    let package_text = package.to_string_lossy().into_owned();
+    let script_text = script.to_string_lossy().into_owned();
+    let megabytes = std::fs::metadata(log).map(|m| m.len()).map_err(|e| format!("{log}: {e}"))? as f64 / 1e6;
+    let figures = |line: &str, what: &str| -> Result<ReaderRun, String> {
+        let number = |key: &str| field(line, key).parse::<f64>().ok();
+        match (number("seconds"), number("cpu_seconds")) {
+            (Some(seconds), Some(cpu_seconds)) => Ok(ReaderRun { seconds, cpu_seconds }),
+            _ => Err(format!("the {what} printed no figures: {line:?}")),
+        }
+    };
+    let mut sides: Vec<Side<'_, ReaderRun>> = vec![
+        Box::new(|| {
+            let output = campaign_bench(root, &["parse", log, "1"])?;
+            figures(output.lines().find(|l| l.starts_with("phase=")).unwrap_or(""), "native reader")
+        }),
+        Box::new(|| {
+            let output = Command::new("node")
+                .args([script_text.as_str(), package_text.as_str(), log])
+                .output()
+                .map_err(|e| format!("node: {e}"))?;
+            if !output.status.success() {
+                return Err(format!(
+                    "node wasm-reader.mjs failed: {}",
+                    String::from_utf8_lossy(&output.stderr)
+                ));
+            }
+            let stdout = String::from_utf8_lossy(&output.stdout);
+            figures(stdout.lines().find(|l| l.starts_with("bytes=")).unwrap_or(""), "wasm reader")
+        }),
+    ];
+    println!(
+        "\nthe wasm reader in Node against the native reader, {pairs} pairs, one thread each, order turned \
+         round each pair; ratio = wasm's MB per CPU second / native's:"
+    );
+    let per_cpu = |run: &ReaderRun| megabytes / run.cpu_seconds.max(1e-6);
+    let rounds = alternating_pairs(pairs, &mut sides, |pair, runs| {
+        let (native, wasm) = (&runs[0], &runs[1]);
+        println!(
+            "  pair {}: native {:.3} s ({:.3} CPU s, {:.0} MB per CPU s), wasm {:.3} s ({:.3} CPU s, {:.0} MB \
+             per CPU s): ratio {:.2}",
+            pair + 1,
+            native.seconds,
+            native.cpu_seconds,
+            per_cpu(native),
+            wasm.seconds,
+            wasm.cpu_seconds,
+            per_cpu(wasm),
+            per_cpu(wasm) / per_cpu(native)
+        );
+    })?;
+    let ratios: Vec<f64> = rounds.iter().map(|r| per_cpu(&r[1]) / per_cpu(&r[0])).collect();
+    let native: Vec<f64> = rounds.iter().map(|r| per_cpu(&r[0])).collect();
+    let wasm: Vec<f64> = rounds.iter().map(|r| per_cpu(&r[1])).collect();
+    let (low, high) = range(&ratios);
+    let median_ratio = median(&ratios);
+    println!(
+        "  {megabytes:.0} MB: native {:.0} MB per CPU second, wasm {:.0} (medians); ratio median {median_ratio:.2} \
+         (range {low:.2} to {high:.2})",
+        median(&native),
+        median(&wasm)
+    );
+    Ok(median_ratio)
+}
+
+/// Builds the wasm crate (release) and its `wasm-bindgen --target nodejs` glue into
+/// `target/bench/wasm-node`; returns that folder.
+fn node_package(root: &Path) -> Result<PathBuf, String> {
+    crate::tools::ensure_wasm_target()?;
+    crate::tools::ensure_wasm_bindgen(root)?;
+    crate::tools::step(
+        "build the wasm crate (release)",
+        Command::new(cargo()).current_dir(root).args([
+            "build",
+            "--quiet",
+            "--package",
+            "accelcal-wasm",
+            "--target",
+            crate::tools::WASM_TARGET,
+            "--release",
+        ]),
+    )?;
+    let target = crate::tools::target_dir(root);
+    let wasm = target.join(crate::tools::WASM_TARGET).join("release").join("accelcal_wasm.wasm");
+    let out = target.join("bench").join("wasm-node");
+    crate::tools::step(
+        "generate the Node glue (wasm-bindgen --target nodejs)",
+        Command::new("wasm-bindgen").arg("--target").arg("nodejs").arg("--out-dir").arg(&out).arg(&wasm),
+    )?;
+    Ok(out)
+}
+
+/// One side of an alternating pair: runs once and returns what it measured.
+type Side<'a, T> = Box<dyn FnMut() -> Result<T, String> + 'a>;
+
+/// `pairs` rounds of every side, in the given order on even rounds and turned round on odd ones, so
+/// that a machine whose load changes treats each side alike (the ratio of one round is taken while the
+/// load is the same for all). `report` sees each round's results in side order as it ends; the rounds
+/// are returned the same way.
+fn alternating_pairs<T>(
+    pairs: usize,
+    sides: &mut [Side<'_, T>],
+    mut report: impl FnMut(usize, &[T]),
+) -> Result<Vec<Vec<T>>, String> {
+    let mut rounds = Vec::with_capacity(pairs);
+    for pair in 0..pairs {
+        let mut results: Vec<Option<T>> = (0..sides.len()).map(|_| None).collect();
+        let order: Vec<usize> =
+            if pair % 2 == 0 { (0..sides.len()).collect() } else { (0..sides.len()).rev().collect() };
+        for side in order {
+            results[side] = Some(sides[side]()?);
+        }
+        let results: Vec<T> = results.into_iter().flatten().collect();
+        report(pair, &results);
+        rounds.push(results);
+    }
+    Ok(rounds)
 }
 
 /// The median of `values` (the mean of the middle two for an even count); 0 for none.
@@ -418,19 +567,13 @@ fn batch_bench(root: &Path) -> Outcome {
     let run = |args: &[&str]| -> Result<Measured, String> {
         succeeded(measure(&cli, args, None)?, &format!("accelcal {}", args[0]))
     };
-    // Alternating pairs, the order turned round each pair, as for the pipeline against polars: the
-    // ratio of one pair is taken while the machine's load is the same for both.
     let mut ratios = Vec::new();
     let mut cpu_ratios = Vec::new();
     println!("{BATCH_PAIRS} pairs; ratio = the batch's MB/s / one calibrate's MB/s (same bytes per side)");
-    for pair in 0..BATCH_PAIRS {
-        let (batch, single) = if pair % 2 == 0 {
-            let batch = run(&batch_args)?;
-            (batch, run(&single_args)?)
-        } else {
-            let single = run(&single_args)?;
-            (run(&batch_args)?, single)
-        };
+    let mut sides: Vec<Side<'_, Measured>> =
+        vec![Box::new(|| run(&batch_args)), Box::new(|| run(&single_args))];
+    alternating_pairs(BATCH_PAIRS, &mut sides, |pair, runs| {
+        let (batch, single) = (&runs[0], &runs[1]);
         let ratio = (small_bytes as f64 / batch.seconds) / (big_bytes as f64 / single.seconds);
         let cpu_ratio = (small_bytes as f64 / batch.cpu_seconds) / (big_bytes as f64 / single.cpu_seconds);
         println!(
@@ -444,7 +587,7 @@ fn batch_bench(root: &Path) -> Outcome {
         );
         ratios.push(ratio);
         cpu_ratios.push(cpu_ratio);
-    }
+    })?;
     let (low, high) = range(&ratios);
     let median_ratio = median(&ratios);
     println!(
