@@ -19,7 +19,9 @@ pub struct Preview {
 
 impl Preview {
     pub fn new() -> Preview {
-        Preview { stride: 1, timed: true, ..Default::default() }
+        // Room for every kept sample up front: the buffers then never grow (and are never copied).
+        let room = || Vec::with_capacity(PREVIEW_POINTS + 1);
+        Preview { stride: 1, timed: true, time: room(), channels: [room(), room(), room()] }
     }
 
     pub fn push(&mut self, block: &SampleBlock) {

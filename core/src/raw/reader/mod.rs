@@ -50,6 +50,9 @@ pub const MAX_LABELS: usize = 4096;
 pub const SNIFF_LINES: usize = 64;
 /// Bytes buffered at most before the sniffer decides with what it has.
 pub const SNIFF_BYTES: usize = 1 << 20;
+/// The start of a large first chunk goes to the sniffer in pieces of this size: an ordinary log shows
+/// its [`SNIFF_LINES`] lines in the first piece, and only that piece is copied.
+const SNIFF_PIECE_BYTES: usize = 64 << 10;
 
 /// How fields are separated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -368,12 +371,17 @@ impl RawReader {
     /// Parses the whole lines of `chunk` (after what is pending) into `rows`.
     fn push_into(&mut self, chunk: &[u8], rows: &mut Rows) -> Result<()> {
         if self.layout.is_none() {
-            // Only what the sniffer may look at is copied; once the layout is known, the rest of a
-            // large first chunk is parsed where it lies (the rows are the same for any chunking).
-            if self.pending.is_empty() && chunk.len() > SNIFF_BYTES {
-                let (head, tail) = chunk.split_at(SNIFF_BYTES);
-                self.push_into(head, rows)?;
-                return self.push_into(tail, rows);
+            // Only what the sniffer looks at is copied, a piece at a time until it has seen enough;
+            // once the layout is known, the rest of a large first chunk is parsed where it lies (the
+            // rows are the same for any chunking).
+            if chunk.len() > SNIFF_PIECE_BYTES {
+                let mut rest = chunk;
+                while self.layout.is_none() && rest.len() > SNIFF_PIECE_BYTES {
+                    let (head, tail) = rest.split_at(SNIFF_PIECE_BYTES);
+                    self.push_into(head, rows)?;
+                    rest = tail;
+                }
+                return self.push_into(rest, rows);
             }
             self.pending.extend_from_slice(chunk);
             if !self.ready_to_sniff() {
