@@ -1,6 +1,7 @@
 //! End-to-end checks of the `accelcal` binary: each case runs the built program with arguments in a
 //! fresh directory and states the exit code and fragments of stdout and stderr.
 
+use accelcal::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_at_temperatures};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -891,28 +892,17 @@ fn thermal_calibration_and_compensation() {
     let dir = scratch("thermal");
     let plan = accelcal::plan::tumble6();
     let mut files = Vec::new();
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    for t in [-40.0, 25.0, 85.0] {
-        let model = accelcal::SensorModel::linear(
-            [2.5 + 1e-3 * (t - 25.0); 3],
-            [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]],
-        );
-        let mut plateaus = Vec::new();
-        for position in 0..plan.positions.len() {
-            let mut plateau = accelcal::Plateau::new(position, 0.0, [0.0; 3]);
-            plateau.mean = model.output_per_element(&plan.plateau_inputs(&plateau));
-            // A mean of 1000 samples of σ = 1 mV: noise from a fixed sequence.
-            for value in &mut plateau.mean {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                *value += 1e-3 / 1000f64.sqrt() * ((state % 2001) as f64 / 1000.0 - 1.0) * 3f64.sqrt();
-            }
-            plateau.std = Some([1e-3; 3]);
-            plateau.count = Some(1000);
-            plateau.temperature_c = Some(t);
-            plateaus.push(plateau);
-        }
+    // A bias rising 1 mV/°C; means of 1000 samples of σ = 1 mV.
+    let bias_at = |t: f64| accelcal::SensorModel {
+        bias: [2.5 + 1e-3 * (t - 25.0); 3],
+        ..accelcal::SensorModel::linear([0.0; 3], [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]])
+    };
+    let noise = PlateauNoise { std: [1e-3; 3], count: 1000, seed: 7 };
+    let temperatures = [-40.0, 25.0, 85.0];
+    let all =
+        noisy_plateaus_at_temperatures(&plan, bias_at, &temperatures, Physics::PerElement, &noise).unwrap();
+    for t in temperatures {
+        let plateaus: Vec<_> = all.iter().filter(|p| p.temperature_c == Some(t)).cloned().collect();
         let name = format!("tumble_{t}.csv");
         write(&dir, &name, &accelcal::formats::plateau_csv::write_plateau_csv(&plan, &plateaus));
         files.push(format!("{name}@tumble6"));

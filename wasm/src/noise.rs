@@ -57,7 +57,8 @@ const NOISE_TYPESCRIPT: &'static str = include_str!("../ts/noise.d.ts");
 
 #[cfg(all(test, not(target_arch = "wasm32")))]
 mod tests {
-    use accelcal::noise::{IntervalBasis, NamedNoise, NoiseReport, analyse};
+    use accelcal::noise::{NoiseInterval, NoiseLog};
+    use accelcal::raw::SampleBlock;
     use std::collections::BTreeSet;
 
     const TYPESCRIPT: &str = include_str!("../ts/noise.d.ts");
@@ -83,18 +84,16 @@ mod tests {
     #[test]
     fn the_typescript_names_every_member_of_the_noise_json() {
         let samples: Vec<f64> = (0..4000).map(|i| ((i * 7919) % 1000) as f64 * 1e-3).collect();
-        let noise = analyse(&samples, 100.0).unwrap();
-        assert!(noise.terms.velocity_random_walk.is_some() && noise.terms.bias_instability.is_some());
-        let report = NoiseReport {
-            source: "a.csv".into(),
-            basis: IntervalBasis::WholeLog,
-            first_sample: 0,
-            samples: 4000,
-            start_s: 0.0,
-            end_s: 39.99,
-            rate_hz: 100.0,
-            channels: vec![NamedNoise { name: "ux".into(), unit: "V".into(), noise }],
-        };
+        // The whole log through the core's analysis, as `noiseOfLog` runs it.
+        let mut log = NoiseLog::new(NoiseInterval::Whole, Some(100.0)).unwrap();
+        log.push(&SampleBlock {
+            channels: [samples.clone(), samples.clone(), samples],
+            ..SampleBlock::default()
+        })
+        .unwrap();
+        let report = log.finish("a.csv", &["ux", "uy", "uz"].map(String::from), "V", None).unwrap();
+        let terms = &report.channels[0].noise.terms;
+        assert!(terms.velocity_random_walk.is_some() && terms.bias_instability.is_some());
         let json: serde_json::Value =
             serde_json::from_str(&accelcal::formats::noise_json::write_noise_json(&report)).unwrap();
         assert_eq!(keys(&json), members("NoiseDocument"));

@@ -297,29 +297,8 @@ mod tests {
     /// The noise report shows one Allan figure per unit, as the list has them.
     #[test]
     fn the_noise_report_and_the_list_agree() {
-        let mut state = 11u64;
-        let samples: Vec<f64> = (0..3000)
-            .map(|_| {
-                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .collect();
-        let noise = crate::noise::analyse(&samples, 50.0).unwrap();
-        let channel = |name: &str, unit: &str| NamedNoise {
-            name: name.to_string(),
-            unit: unit.to_string(),
-            noise: noise.clone(),
-        };
-        let report = NoiseReport {
-            source: "static.csv".to_string(),
-            basis: crate::noise::IntervalBasis::WholeLog,
-            first_sample: 0,
-            samples: 3000,
-            start_s: 0.0,
-            end_s: 59.98,
-            rate_hz: 50.0,
-            channels: vec![channel("ux", "V"), channel("uy", "V"), channel("ax", "g")],
-        };
+        let calibration = crate::simulate::plateaus::paper_calibration("table3").unwrap();
+        let report = crate::export::test_support::noise_report("static.csv", 3000, 50.0, Some(&calibration));
         let list = figures(&FigureSources { report: None, noise: Some(&report) }, None);
         assert_eq!(list.iter().map(|f| f.id.as_str()).collect::<Vec<_>>(), ["allan", "allan-g"]);
         let page = crate::export::noise_report::noise_report_html(&report);

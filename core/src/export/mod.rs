@@ -66,6 +66,27 @@ pub(crate) mod test_support {
         ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
 
+    /// The whole-log noise report of `count` samples of uniform noise at `rate_hz` on ux, uy, uz (V),
+    /// through the core's [`crate::noise::NoiseLog`], with the channels in g too under `calibration`.
+    pub fn noise_report(
+        source: &str,
+        count: usize,
+        rate_hz: f64,
+        calibration: Option<&Calibration>,
+    ) -> crate::noise::NoiseReport {
+        let mut state = 5;
+        let mut channel = || (0..count).map(|_| 0.5 * noise(&mut state)).collect::<Vec<f64>>();
+        let block = crate::raw::SampleBlock {
+            time_s: (0..count).map(|i| i as f64 / rate_hz).collect(),
+            channels: [channel(), channel(), channel()],
+            ..crate::raw::SampleBlock::default()
+        };
+        let mut log = crate::noise::NoiseLog::new(crate::noise::NoiseInterval::Whole, Some(rate_hz)).unwrap();
+        log.push(&block).unwrap();
+        let names = ["ux", "uy", "uz"].map(String::from);
+        log.finish(source, &names, "V", calibration).unwrap()
+    }
+
     /// Plateaus of every step of centrifuge12 from the Table 2 model, with ~0.2 mV of noise.
     pub fn plateaus(plan: &Plan) -> Vec<Plateau> {
         let model = table2_model();

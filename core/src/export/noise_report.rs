@@ -135,28 +135,10 @@ pub fn noise_report_html(report: &NoiseReport) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::noise::{IntervalBasis, analyse};
 
     #[test]
     fn the_report_escapes_and_plots() {
-        let mut state = 5u64;
-        let samples: Vec<f64> = (0..4000)
-            .map(|_| {
-                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .collect();
-        let noise = analyse(&samples, 100.0).unwrap();
-        let report = NoiseReport {
-            source: "<log>.csv".to_string(),
-            basis: IntervalBasis::WholeLog,
-            first_sample: 0,
-            samples: 4000,
-            start_s: 0.0,
-            end_s: 39.99,
-            rate_hz: 100.0,
-            channels: vec![NamedNoise { name: "ux".to_string(), unit: "V".to_string(), noise }],
-        };
+        let report = crate::export::test_support::noise_report("<log>.csv", 4000, 100.0, None);
         let page = noise_report_html(&report);
         assert!(page.contains("&lt;log&gt;.csv") && !page.contains("<log>"));
         assert!(page.contains("<svg") && page.contains("stroke-dasharray"));

@@ -14,8 +14,8 @@
 pub const FLICKER_COMPONENTS: usize = 16;
 
 use super::{
-    SimulationConfig, TemperatureProfile, TrueSegment, Truth, check_model, check_settings, fill_samples,
-    new_block, phase_at,
+    SimulationConfig, TemperatureProfile, TrueSegment, Truth, check_length, check_model, check_settings,
+    fill_samples, new_block, phase_at,
 };
 use crate::plan::{Rig, element_radius};
 use crate::raw::SampleBlock;
@@ -184,15 +184,7 @@ impl Simulation {
         let per_position =
             config.hold_s.max(config.rest_s) * 8.0 + config.ramp_s * 8.0 + config.pause_s + config.handling_s;
         let estimate = per_position * config.rate_hz * plan.step_count().max(plan.positions.len()) as f64;
-        if !(estimate.is_finite() && estimate < MAX_SAMPLES) {
-            return Err(Error::invalid(
-                "durations",
-                format!("make a log of about {estimate:.3e} samples, more than {MAX_SAMPLES:.0e}"),
-            ));
-        }
-        if config.hold_s * config.rate_hz < 1.0 {
-            return Err(Error::invalid("hold", "is shorter than one sample"));
-        }
+        check_length(estimate, MAX_SAMPLES, config.hold_s * config.rate_hz)?;
         if let Some(thermal) = &config.thermal {
             let temperatures: Vec<f64> = match &thermal.profile {
                 TemperatureProfile::Steps(steps) if steps.is_empty() => {

@@ -8,7 +8,9 @@
 //! uniformly over the sphere. Samples are made on demand in sample order, so the output does not depend
 //! on how it is cut into blocks.
 
-use super::{TrueSegment, Truth, check_model, check_settings, fill_samples, new_block, phase_at};
+use super::{
+    TrueSegment, Truth, check_length, check_model, check_settings, fill_samples, new_block, phase_at,
+};
 use crate::raw::SampleBlock;
 use crate::{Error, Result, SensorModel, Vec3};
 use rand::{RngExt, SeedableRng};
@@ -190,15 +192,7 @@ impl Handheld {
             return Err(Error::invalid("orientations", "must be at least 1"));
         }
         let estimate = (config.hold_s + config.move_s) * config.rate_hz * config.orientations as f64;
-        if !(estimate.is_finite() && estimate < MAX_SAMPLES) {
-            return Err(Error::invalid(
-                "durations",
-                format!("make a log of about {estimate:.3e} samples, more than {MAX_SAMPLES:.0e}"),
-            ));
-        }
-        if config.hold_s * config.rate_hz < 1.0 {
-            return Err(Error::invalid("hold", "is shorter than one sample"));
-        }
+        check_length(estimate, MAX_SAMPLES, config.hold_s * config.rate_hz)?;
         let mut rng = Pcg64Mcg::seed_from_u64(config.seed);
         let angular = Tones::random(&mut rng, config.tremor_deg.to_radians(), (6.0, 12.0));
         let linear = Tones::random(&mut rng, config.tremor_g, (4.0, 12.0));

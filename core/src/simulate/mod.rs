@@ -187,8 +187,7 @@ impl TrueSegment {
     }
 }
 
-/// A simulated log's sample rate: positive and finite.
-/// A simulator's common settings: a positive rate, each named value finite and ≥ 0 (else an error
+/// A simulator's common settings: a rate within [`crate::limits::RATE_HZ`], each named value finite and ≥ 0 (else an error
 /// naming it, saying it must be `what`), and white noise per channel finite and ≥ 0.
 pub(crate) fn check_settings(
     rate_hz: f64,
@@ -196,14 +195,27 @@ pub(crate) fn check_settings(
     what: &str,
     noise_std: &Vec3,
 ) -> crate::Result<()> {
-    if !(rate_hz.is_finite() && rate_hz > 0.0) {
-        return Err(crate::Error::invalid("rate", format!("must be a positive number of Hz, got {rate_hz}")));
-    }
+    crate::limits::check_rate("rate", rate_hz)?;
     if let Some((name, value)) = values.iter().find(|(_, value)| !(value.is_finite() && *value >= 0.0)) {
         return Err(crate::Error::invalid(*name, format!("must be {what}, got {value}")));
     }
     if !noise_std.iter().all(|s| s.is_finite() && *s >= 0.0) {
         return Err(crate::Error::invalid("noise", "must be finite and ≥ 0 per channel"));
+    }
+    Ok(())
+}
+
+/// A log's length: about `estimate` samples, fewer than `max_samples`, with a hold of at least one
+/// sample (`hold_samples`).
+pub(crate) fn check_length(estimate: f64, max_samples: f64, hold_samples: f64) -> crate::Result<()> {
+    if !(estimate.is_finite() && estimate < max_samples) {
+        return Err(crate::Error::invalid(
+            "durations",
+            format!("make a log of about {estimate:.3e} samples, more than {max_samples:.0e}"),
+        ));
+    }
+    if hold_samples < 1.0 {
+        return Err(crate::Error::invalid("hold", "is shorter than one sample"));
     }
     Ok(())
 }

@@ -126,6 +126,28 @@ pub fn noisy_plateaus_from_model(
     Ok(plateaus)
 }
 
+/// As [`noisy_plateaus_from_model`] at each of `temperatures` (°C) in turn, with the sensor's model at
+/// that temperature (`model_at`) and every plateau carrying it; the seed advances by one per
+/// temperature.
+pub fn noisy_plateaus_at_temperatures(
+    plan: &Plan,
+    model_at: impl Fn(f64) -> SensorModel,
+    temperatures: &[f64],
+    physics: Physics,
+    noise: &PlateauNoise,
+) -> Result<Vec<Plateau>> {
+    let mut plateaus = Vec::new();
+    for (index, &t) in temperatures.iter().enumerate() {
+        crate::limits::check_temperature("temperature", t)?;
+        let noise = PlateauNoise { seed: noise.seed.wrapping_add(index as u64), ..noise.clone() };
+        for mut plateau in noisy_plateaus_from_model(plan, &model_at(t), physics, &noise)? {
+            plateau.temperature_c = Some(t);
+            plateaus.push(plateau);
+        }
+    }
+    Ok(plateaus)
+}
+
 /// A calibration the paper published, by name: "table2" is the centrifuge result of Zhang et al.
 /// (2022), Table 2, on centrifuge12; "table3" their gravity-field calibration, Table 3, on the
 /// six-position plan at the same site (g = 9.797 m/s²). No fit stands behind them: no residuals,

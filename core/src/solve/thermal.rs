@@ -543,35 +543,29 @@ fn fit_channel(data: &Data<'_>, degrees: &[usize; 4], channel: usize) -> Result<
 mod tests {
     use super::*;
     use crate::plan::tumble6;
+    use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_at_temperatures};
 
     /// A linear sensor whose bias rises 1 mV/°C on every channel: at three temperatures the bias
     /// comes out degree 1 with that slope, the rest degree 0; at one temperature a slope is refused.
     #[test]
     fn a_bias_slope_is_found_and_one_temperature_refuses_a_slope() {
         let plan = tumble6();
-        let mut plateaus = Vec::new();
-        let mut state = 88_172_645_463_325_252u64;
-        for &t in &[-20.0, 25.0, 70.0] {
-            for (position, _) in plan.positions.iter().enumerate() {
-                let inputs = plan.plateau_inputs(&Plateau::new(position, 0.0, [0.0; 3]));
-                let model = SensorModel::linear(
-                    [2.5 + 1e-3 * (t - 25.0); 3],
-                    [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]],
-                );
-                let mut plateau = Plateau::new(position, 0.0, model.output_per_element(&inputs));
-                // Noise of a mean of 1000 samples of σ = 1 mV, from a fixed sequence.
-                for value in &mut plateau.mean {
-                    state ^= state << 13;
-                    state ^= state >> 7;
-                    state ^= state << 17;
-                    *value += 1e-3 / 1000f64.sqrt() * ((state % 2001) as f64 / 1000.0 - 1.0) * 3f64.sqrt();
-                }
-                plateau.std = Some([1e-3; 3]);
-                plateau.count = Some(1000);
-                plateau.temperature_c = Some(t);
-                plateaus.push(plateau);
-            }
-        }
+        // Means of 1000 samples of σ = 1 mV.
+        let noise = PlateauNoise { std: [1e-3; 3], count: 1000, seed: 1 };
+        let model_at = |t: f64| {
+            SensorModel::linear(
+                [2.5 + 1e-3 * (t - 25.0); 3],
+                [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]],
+            )
+        };
+        let plateaus = noisy_plateaus_at_temperatures(
+            &plan,
+            model_at,
+            &[-20.0, 25.0, 70.0],
+            Physics::PerElement,
+            &noise,
+        )
+        .unwrap();
         let thermal = fit(&plan, &plateaus, &ThermalOptions::default()).unwrap();
         assert_eq!(thermal.degrees, [1, 0, 0, 0], "{:?}", thermal.selection);
         let (slope, _) = thermal.coefficient(0, 0, 1).unwrap();

@@ -7,7 +7,7 @@
 
 use super::lines::{LineParser, Rows, is_blank_or_comment, parse_number};
 use super::{ColumnRef, Delimiter, RateSource, ReadOptions, ReaderHeader, TemperatureSource, TimeSource};
-use crate::raw::reader::lines::Layout;
+use crate::raw::reader::lines::{Fields, Layout};
 use crate::{Error, Result};
 
 /// A line kept for sniffing: its number and its split fields.
@@ -377,17 +377,8 @@ pub(crate) fn sniff(options: &ReadOptions, buffer: &[u8], final_tail: bool) -> R
     // Half the shortest sniffed data row: rows are rarely much shorter than the first ones.
     let min_line_bytes =
         lines[usize::from(has_header)..].iter().map(|l| l.text.len() + 1).min().unwrap_or(2) / 2;
-    let layout = Layout {
-        delimiter,
-        decimal_comma,
-        field_count,
-        channels,
-        time,
-        label,
-        omega,
-        temperature,
-        min_line_bytes,
-    };
+    let fields = Fields { channels, time, label, omega, temperature };
+    let layout = Layout { delimiter, decimal_comma, field_count, fields, min_line_bytes };
     let header = ReaderHeader {
         delimiter,
         delimiter_detected,

@@ -14,18 +14,23 @@ pub(crate) struct Layout {
     pub decimal_comma: bool,
     /// Fields every data row must have.
     pub field_count: usize,
-    /// 0-based field indexes of the three channels.
-    pub channels: [usize; 3],
-    /// 0-based field index of the time column and the factor that turns its unit into seconds.
-    pub time: Option<(usize, f64)>,
-    /// 0-based field index of the label column.
-    pub label: Option<usize>,
-    /// 0-based field index of the measured-rate column and its factor to rad/s.
-    pub omega: Option<(usize, f64)>,
-    /// 0-based field index of the temperature column (°C).
-    pub temperature: Option<usize>,
+    pub fields: Fields,
     /// A lower estimate of the bytes in one data row, to size buffers (from the sniffed lines).
     pub min_line_bytes: usize,
+}
+
+/// The fields a layout keeps, by 0-based index.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Fields {
+    /// The three channels.
+    pub channels: [usize; 3],
+    /// The time column and the factor that turns its unit into seconds.
+    pub time: Option<(usize, f64)>,
+    pub label: Option<usize>,
+    /// The measured-rate column and its factor to rad/s.
+    pub omega: Option<(usize, f64)>,
+    /// The temperature column (°C).
+    pub temperature: Option<usize>,
 }
 
 /// Rows parsed from one region, columnar.
@@ -289,7 +294,7 @@ impl LineParser {
         let mut lines = 0;
         // Room for the rows up front: growing four vectors while parsing costs page faults and copies.
         let expected_rows = region.len() / layout.min_line_bytes.max(1) + 1;
-        rows.reserve(expected_rows, layout.time.is_some(), layout.label.is_some());
+        rows.reserve(expected_rows, layout.fields.time.is_some(), layout.fields.label.is_some());
         let fast = FastLayout::new(layout);
         while start < region.len() {
             if let Some(fast) = fast.as_ref()
@@ -327,7 +332,7 @@ impl LineParser {
         labels: &mut LabelTable,
     ) -> bool {
         let mut time = None;
-        if let Some((_, scale)) = layout.time {
+        if let Some((_, scale)) = layout.fields.time {
             let t = row.values[3] * scale;
             if self.last_time.is_some_and(|previous| t < previous) {
                 return false;
@@ -335,7 +340,7 @@ impl LineParser {
             time = Some(t);
         }
         let mut label = None;
-        if layout.label.is_some() {
+        if layout.fields.label.is_some() {
             let text = region.get(row.label.0..row.label.1).unwrap_or(&[]).trim_ascii();
             match labels.intern(text) {
                 Ok(index) => label = Some(index),
@@ -352,10 +357,10 @@ impl LineParser {
         if let Some(index) = label {
             rows.labels.push(index);
         }
-        if let Some((_, factor)) = layout.omega {
+        if let Some((_, factor)) = layout.fields.omega {
             rows.omega.push(row.values[4] * factor);
         }
-        if layout.temperature.is_some() {
+        if layout.fields.temperature.is_some() {
             rows.temperature.push(row.values[5]);
         }
         rows.channels[0].push(row.values[0]);
@@ -385,7 +390,7 @@ impl LineParser {
         }
         // The hot path: small results, one error branch, the message built only on failure.
         let decimal_comma = layout.decimal_comma;
-        let [cx, cy, cz] = layout.channels;
+        let [cx, cy, cz] = layout.fields.channels;
         let (x, y, z) = match (
             self.value(cx, decimal_comma),
             self.value(cy, decimal_comma),
@@ -394,7 +399,7 @@ impl LineParser {
             (Ok(x), Ok(y), Ok(z)) => (x, y, z),
             _ => return Err(self.first_number_error(&[cx, cy, cz], decimal_comma, line_no)),
         };
-        if let Some((column, scale)) = layout.time {
+        if let Some((column, scale)) = layout.fields.time {
             let t = match self.value(column, decimal_comma) {
                 Ok(t) => t * scale,
                 Err(_) => return Err(self.first_number_error(&[column], decimal_comma, line_no)),
@@ -410,7 +415,7 @@ impl LineParser {
             }
             rows.time_s.push(t);
         }
-        if let Some(column) = layout.label {
+        if let Some(column) = layout.fields.label {
             let index = labels.intern(self.field(column)).map_err(|problem| match problem {
                 InternError::NotUtf8 => {
                     Error::parse(line_no, Some(column as u64 + 1), "the label is not valid UTF-8 text")
@@ -423,13 +428,13 @@ impl LineParser {
             })?;
             rows.labels.push(index);
         }
-        if let Some((column, factor)) = layout.omega {
+        if let Some((column, factor)) = layout.fields.omega {
             match self.value(column, decimal_comma) {
                 Ok(omega) => rows.omega.push(omega * factor),
                 Err(_) => return Err(self.first_number_error(&[column], decimal_comma, line_no)),
             }
         }
-        if let Some(column) = layout.temperature {
+        if let Some(column) = layout.fields.temperature {
             match self.value(column, decimal_comma) {
                 Ok(temperature) => rows.temperature.push(temperature),
                 Err(_) => return Err(self.first_number_error(&[column], decimal_comma, line_no)),
@@ -497,28 +502,28 @@ impl FastLayout {
             return None;
         }
         let mut roles = vec![Role::Skip; layout.field_count];
-        for (slot, &column) in layout.channels.iter().enumerate() {
+        for (slot, &column) in layout.fields.channels.iter().enumerate() {
             *roles.get_mut(column)? = Role::Number(slot as u8);
         }
-        if let Some((column, _)) = layout.time {
+        if let Some((column, _)) = layout.fields.time {
             if roles.get(column)? != &Role::Skip {
                 return None;
             }
             roles[column] = Role::Number(3);
         }
-        if let Some(column) = layout.label {
+        if let Some(column) = layout.fields.label {
             if roles.get(column)? != &Role::Skip {
                 return None;
             }
             roles[column] = Role::Label;
         }
-        if let Some((column, _)) = layout.omega {
+        if let Some((column, _)) = layout.fields.omega {
             if roles.get(column)? != &Role::Skip {
                 return None;
             }
             roles[column] = Role::Number(4);
         }
-        if let Some(column) = layout.temperature {
+        if let Some(column) = layout.fields.temperature {
             if roles.get(column)? != &Role::Skip {
                 return None;
             }
@@ -911,17 +916,8 @@ mod tests {
                 // Sometimes a temperature column in the sixth field.
                 let temperature = (field_count > 5 && seed % 5 == 1).then(|| order[5]);
                 let decimal_comma = delimiter != Delimiter::Comma && seed % 3 == 0;
-                let layout = Layout {
-                    delimiter,
-                    decimal_comma,
-                    field_count,
-                    channels,
-                    time,
-                    label,
-                    omega,
-                    temperature,
-                    min_line_bytes: 4,
-                };
+                let fields = Fields { channels, time, label, omega, temperature };
+                let layout = Layout { delimiter, decimal_comma, field_count, fields, min_line_bytes: 4 };
                 let line = proptest::collection::vec(field(), field_count - 1..field_count + 2).prop_map(
                     move |fields| {
                         let fields: Vec<String> = if decimal_comma {

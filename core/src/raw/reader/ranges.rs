@@ -12,7 +12,7 @@
 //! from the range before), the whole lines after it, and the unfinished rest;
 //! [`super::OrderedRanges`] puts the three back in file order.
 
-use super::lines::{LabelTable, Layout, LineParser, Rows, time_goes_back};
+use super::lines::{Fields, LabelTable, Layout, LineParser, Rows, time_goes_back};
 use super::{Delimiter, MAX_LABELS, RawReader};
 use crate::raw::SampleBlock;
 use crate::{Error, Result};
@@ -121,16 +121,16 @@ impl RangeParser {
             layout.delimiter.name(),
             u8::from(layout.decimal_comma),
             layout.field_count,
-            layout.channels[0],
-            layout.channels[1],
-            layout.channels[2],
-            optional(layout.time.map(|(column, _)| column)),
-            layout.time.map_or(0, |(_, scale)| scale.to_bits()),
-            optional(layout.label),
+            layout.fields.channels[0],
+            layout.fields.channels[1],
+            layout.fields.channels[2],
+            optional(layout.fields.time.map(|(column, _)| column)),
+            layout.fields.time.map_or(0, |(_, scale)| scale.to_bits()),
+            optional(layout.fields.label),
             layout.min_line_bytes,
-            optional(layout.omega.map(|(column, _)| column)),
-            layout.omega.map_or(0, |(_, factor)| factor.to_bits()),
-            optional(layout.temperature),
+            optional(layout.fields.omega.map(|(column, _)| column)),
+            layout.fields.omega.map_or(0, |(_, factor)| factor.to_bits()),
+            optional(layout.fields.temperature),
         )
     }
 
@@ -167,11 +167,7 @@ impl RangeParser {
             delimiter: Delimiter::parse(delimiter).ok_or_else(bad)?,
             decimal_comma: *comma == "1",
             field_count,
-            channels,
-            time,
-            label,
-            omega,
-            temperature,
+            fields: Fields { channels, time, label, omega, temperature },
             min_line_bytes: number(min)?.max(1),
         };
         Ok(RangeParser { layout })
@@ -195,7 +191,7 @@ impl RawReader {
             }
             let previous_time = reader.parser.as_ref().and_then(|p| p.last_time());
             let mut merged = Rows::default();
-            let time_column = reader.layout.as_ref().and_then(|l| l.time).map(|(column, _)| column);
+            let time_column = reader.layout.as_ref().and_then(|l| l.fields.time).map(|(column, _)| column);
             let first_line = reader.lines_done + 1;
             let lines = merge_range(
                 &mut merged,
