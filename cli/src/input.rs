@@ -11,10 +11,7 @@ use accelcal::formats::plan_toml::read_plan_toml;
 use accelcal::formats::sniff::{InputKind, SNIFF_BYTES, sniff};
 use accelcal::plan::{PRESET_NAMES, preset};
 use accelcal::raw::SampleBlock;
-use accelcal::raw::reader::{
-    ColumnRef, Delimiter, OrderedRanges, ParsedRange, RangeParts, RateSource, RawReader, ReadOptions,
-    ReaderHeader, TemperatureSource, TimeSource,
-};
+use accelcal::raw::reader::{OrderedRanges, ParsedRange, RangeParts, RawReader, ReadOptions, ReaderHeader};
 use accelcal::recognise::Candidates;
 use accelcal::solve::Calibration;
 use std::fs::File;
@@ -376,33 +373,24 @@ impl ReadArgs {
         }
     }
 
+    /// The reader's options, by the core's mapping of the settings; errors name the flags.
     pub fn options(&self, label: Option<&str>) -> CliResult<ReadOptions> {
-        let mut options = ReadOptions::default();
-        if let Some(columns) = &self.columns {
-            options.columns = ColumnRef::parse_list(columns)
-                .map_err(|error| Failure::input(format!("{error} (--columns)")))?;
-        }
-        if let Some(rate) = self.rate {
-            self.validate()?;
-            options.time = TimeSource::Rate(rate);
-        }
-        if let Some(delimiter) = &self.delimiter {
-            options.delimiter = Some(Delimiter::parse(delimiter).ok_or_else(|| {
-                Failure::input(format!(
-                    "invalid --delimiter: \"{delimiter}\" is not comma, tab, semicolon or whitespace"
-                ))
-            })?);
-        }
-        options.label = label.map(ColumnRef::parse);
-        if let Some(column) = &self.rate_column {
-            options.angular_rate = RateSource::Column(ColumnRef::parse(column));
-        }
-        if let Some(column) = &self.temperature_column {
-            options.temperature = TemperatureSource::Column(ColumnRef::parse(column));
-        }
-        Ok(options)
+        let settings = accelcal::session::ReadSettings {
+            columns: self.columns.clone(),
+            rate_hz: self.rate,
+            delimiter: self.delimiter.clone(),
+            label: label.map(str::to_string),
+            time: None,
+            rate_column: self.rate_column.clone(),
+            temperature_column: self.temperature_column.clone(),
+        };
+        settings.read_options().map_err(|error| with_flags(error, &READ_FLAGS, ""))
     }
 }
+
+/// Core names of reading options, and the flags that set them.
+const READ_FLAGS: [(&str, &str); 3] =
+    [("columns", "--columns"), ("delimiter", "--delimiter"), ("rate", "--rate")];
 
 /// Sample blocks parsed ahead of the consumer at most.
 const BLOCKS_IN_FLIGHT: usize = 2;

@@ -30,6 +30,12 @@ impl Method {
         Method::ALL.into_iter().find(|m| m.name() == text)
     }
 
+    /// [`Method::parse`], or an error under `method` listing the methods.
+    pub fn from_name(text: &str) -> Result<Method> {
+        Method::parse(text)
+            .ok_or_else(|| Error::invalid("method", format!("{text:?} is not {}", Method::names("or"))))
+    }
+
     /// What the method does, in a sentence (the CLI's help, the page's selector).
     pub fn describe(self) -> &'static str {
         match self {
@@ -103,6 +109,14 @@ pub struct FitSummary {
     pub model_selection: Option<ModelSelection>,
     /// Plateaus left out of the fit, each with its reason.
     pub excluded: Vec<Exclusion>,
+}
+
+impl FitSummary {
+    /// The plateaus left out as outliers (indices into the table given).
+    pub fn outliers(&self) -> Vec<usize> {
+        let outlier = |e: &&Exclusion| matches!(e.reason, ExclusionReason::Outlier { .. });
+        self.excluded.iter().filter(outlier).map(|e| e.plateau).collect()
+    }
 }
 
 impl Default for FitSummary {

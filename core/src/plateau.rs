@@ -1,6 +1,6 @@
 //! The plateau table: one averaged steady segment per row, the common input of every solver.
 
-use crate::Vec3;
+use crate::{AXIS_NAMES, Error, Plan, Result, Vec3};
 
 /// Where a plateau came from in a raw log.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,6 +52,60 @@ impl Plateau {
             omega_rad_s: None,
             temperature_c: None,
         }
+    }
+
+    /// Checks what every reader and solver assumes of a row (`name` names it in the error): a
+    /// position of `plan` (any for a free plan, which numbers its static intervals itself), a set
+    /// point finite and ≥ 0, finite means, standard deviations and variances of the mean finite and
+    /// ≥ 0, a rate within 0..10000 rad/s, a temperature within [`crate::limits::TEMPERATURE_C`], and a
+    /// span that does not run backwards.
+    pub fn check(&self, plan: &Plan, name: &str) -> Result<()> {
+        if !plan.is_free() && self.position >= plan.positions.len() {
+            let count = plan.positions.len();
+            let message = format!(
+                "names position {} but the plan {} has {count} positions",
+                self.position + 1,
+                plan.name
+            );
+            return Err(Error::invalid(name, message));
+        }
+        if !(self.set_g.is_finite() && self.set_g >= 0.0) {
+            return Err(Error::invalid(name, format!("has a set point of {} g", self.set_g)));
+        }
+        for axis in 0..3 {
+            let channel = AXIS_NAMES[axis];
+            if !self.mean[axis].is_finite() {
+                return Err(Error::invalid(
+                    name,
+                    format!("has a mean on channel {channel} that is not finite"),
+                ));
+            }
+            if let Some(std) = self.std.map(|s| s[axis]).filter(|s| !(s.is_finite() && *s >= 0.0)) {
+                return Err(Error::invalid(
+                    name,
+                    format!("has a standard deviation on channel {channel} of {std}"),
+                ));
+            }
+            if let Some(v) = self.mean_variance.map(|v| v[axis]).filter(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(Error::invalid(
+                    name,
+                    format!("has a variance of the mean on channel {channel} of {v}"),
+                ));
+            }
+        }
+        if let Some(omega) = self.omega_rad_s.filter(|w| !(w.is_finite() && (0.0..=1e4).contains(w))) {
+            return Err(Error::invalid(
+                name,
+                format!("has a rate of {omega} rad/s, outside 0 to 10000 rad/s"),
+            ));
+        }
+        if let Some(t) = self.temperature_c {
+            crate::limits::check_temperature(name, t)?;
+        }
+        if self.span.is_some_and(|s| s.start > s.end) {
+            return Err(Error::invalid(name, "has a span whose start is after its end (start ≤ end)"));
+        }
+        Ok(())
     }
 
     /// What the type A of the mean rests on: the batch means, or `s²/n` (white noise).

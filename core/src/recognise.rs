@@ -44,6 +44,16 @@ impl Candidates {
         candidates
     }
 
+    /// The presets at `plan`'s gravity, with `plan` as the centrifuge plan when it is one (a rig
+    /// the user described).
+    pub fn around(plan: &Plan) -> Candidates {
+        let mut candidates = Candidates::presets(Some(plan.rig.gravity_m_s2()));
+        if matches!(plan.rig, crate::plan::Rig::Centrifuge(_)) {
+            candidates.centrifuge = plan.clone();
+        }
+        candidates
+    }
+
     /// Every plan checked once.
     pub fn validate(&self) -> Result<()> {
         self.centrifuge.validate()?;

@@ -151,6 +151,56 @@ pub struct SessionOptions {
     pub white_noise_type_a: bool,
 }
 
+/// How to read a log as a user gives it (the CLI's flags, the page's reading panel, Python's
+/// keywords): column names or 1-based indexes as text, blank meaning unset. Mapped to the reader's
+/// options once, by [`ReadSettings::read_options`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ReadSettings {
+    /// The three channel columns, "A,B,C".
+    pub columns: Option<String>,
+    /// The sample rate (Hz) of a log without a time column; it overrides `time`.
+    pub rate_hz: Option<f64>,
+    /// comma, tab, semicolon or whitespace.
+    pub delimiter: Option<String>,
+    pub label: Option<String>,
+    pub time: Option<String>,
+    /// The measured rate (rpm when its name says so, else rad/s).
+    pub rate_column: Option<String>,
+    pub temperature_column: Option<String>,
+}
+
+impl ReadSettings {
+    /// The reader's options, checked ([`ReadOptions::validate`]); errors name `columns`,
+    /// `delimiter` or `rate`.
+    pub fn read_options(&self) -> Result<ReadOptions> {
+        use crate::raw::reader::{ColumnRef, Delimiter, RateSource, TemperatureSource, TimeSource};
+        let given = |text: &Option<String>| text.clone().filter(|t| !t.trim().is_empty());
+        let mut read = ReadOptions::default();
+        if let Some(columns) = given(&self.columns) {
+            read.columns = ColumnRef::parse_list(&columns)?;
+        }
+        if let Some(text) = given(&self.delimiter) {
+            read.delimiter = Some(Delimiter::parse(&text).ok_or_else(|| {
+                Error::invalid("delimiter", format!("\"{text}\" is not comma, tab, semicolon or whitespace"))
+            })?);
+        }
+        match (self.rate_hz, given(&self.time)) {
+            (Some(rate), _) => read.time = TimeSource::Rate(rate),
+            (None, Some(column)) => read.time = TimeSource::Column(ColumnRef::parse(&column)),
+            (None, None) => {}
+        }
+        read.label = given(&self.label).map(|label| ColumnRef::parse(&label));
+        if let Some(column) = given(&self.rate_column) {
+            read.angular_rate = RateSource::Column(ColumnRef::parse(&column));
+        }
+        if let Some(column) = given(&self.temperature_column) {
+            read.temperature = TemperatureSource::Column(ColumnRef::parse(&column));
+        }
+        read.validate()?;
+        Ok(read)
+    }
+}
+
 /// The detection and assignment settings a user can give (the CLI's flags, the page's detection
 /// panel, Python's keywords): each unset value keeps the core's default.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

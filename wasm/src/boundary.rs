@@ -193,79 +193,35 @@ impl PlateauJs {
         }
     }
 
+    /// The core's plateau, checked by [`Plateau::check`]; counts and sample numbers must be whole.
     pub fn to_core(&self, plan: &Plan, row: usize) -> Result<Plateau> {
         let name = format!("plateau {}", row + 1);
-        // A free plan has no positions: its plateaus are static intervals the core numbers itself.
-        if !plan.is_free() && self.position >= plan.positions.len() {
-            return Err(Error::invalid(
-                name,
-                format!(
-                    "position index {} is outside the plan's {} positions",
-                    self.position,
-                    plan.positions.len()
-                ),
-            ));
-        }
-        finite(&name, &[self.set_g])?;
-        finite(&name, &self.mean)?;
-        if let Some(std) = &self.std {
-            finite(&name, std)?;
-        }
-        let count = match self.count {
-            Some(c) if c.is_finite() && c >= 0.0 && c.fract() == 0.0 && c <= 9.0e15 => Some(c as u64),
-            Some(c) => {
-                return Err(Error::invalid(name, format!("count {c} is not a whole number of samples")));
-            }
-            None => None,
+        let whole = |what: &str, v: f64| match v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= 9.0e15 {
+            true => Ok(v as u64),
+            false => Err(Error::invalid(&name, format!("{what} {v} is not a whole number of samples"))),
         };
         let span = match &self.span {
-            Some(s) => {
-                let whole = |v: f64| v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= 9.0e15;
-                if !(whole(s.start) && whole(s.end) && s.start <= s.end) {
-                    return Err(Error::invalid(
-                        name,
-                        "span start and end must be sample numbers, start ≤ end",
-                    ));
-                }
-                Some(SampleSpan {
-                    start: s.start as u64,
-                    end: s.end as u64,
-                    start_time_s: s.start_time_s.filter(|t| t.is_finite()),
-                    end_time_s: s.end_time_s.filter(|t| t.is_finite()),
-                })
-            }
+            Some(s) => Some(SampleSpan {
+                start: whole("span start", s.start)?,
+                end: whole("span end", s.end)?,
+                start_time_s: s.start_time_s.filter(|t| t.is_finite()),
+                end_time_s: s.end_time_s.filter(|t| t.is_finite()),
+            }),
             None => None,
         };
-        Ok(Plateau {
+        let plateau = Plateau {
             position: self.position,
             set_g: self.set_g,
             mean: self.mean,
             std: self.std,
-            count,
-            mean_variance: match self.mean_variance {
-                Some(v) if v.iter().all(|x| x.is_finite() && *x >= 0.0) => Some(v),
-                Some(_) => return Err(Error::invalid(name, "a mean variance must be finite and ≥ 0")),
-                None => None,
-            },
+            count: self.count.map(|c| whole("count", c)).transpose()?,
+            mean_variance: self.mean_variance,
             span,
-            omega_rad_s: match self.omega_rad_s {
-                Some(omega) if omega.is_finite() && (0.0..=1e4).contains(&omega) => Some(omega),
-                Some(omega) => {
-                    return Err(Error::invalid(
-                        name,
-                        format!("a rate of {omega} rad/s is outside 0 to 10000 rad/s"),
-                    ));
-                }
-                None => None,
-            },
-            temperature_c: match self.temperature_c {
-                Some(t) => {
-                    accelcal::limits::check_temperature(&name, t)?;
-                    Some(t)
-                }
-                None => None,
-            },
-        })
+            omega_rad_s: self.omega_rad_s,
+            temperature_c: self.temperature_c,
+        };
+        plateau.check(plan, &name)?;
+        Ok(plateau)
     }
 }
 
@@ -276,14 +232,6 @@ pub fn plateaus_to_core(plan: &Plan, plateaus: &[PlateauJs]) -> Result<Vec<Plate
 
 pub fn plateaus_from_core(plan: &Plan, plateaus: &[Plateau]) -> Vec<PlateauJs> {
     plateaus.iter().map(|p| PlateauJs::from_core(plan, p)).collect()
-}
-
-fn finite(parameter: &str, values: &[f64]) -> Result<()> {
-    if values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(Error::invalid(parameter, "every number must be finite"))
-    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -379,39 +327,18 @@ impl From<&Calibration> for CalibrationJs {
     }
 }
 
-fn check_model(parameter: &str, m: &ModelJs) -> Result<()> {
-    finite(parameter, &m.bias)?;
-    for row in &m.matrix {
-        finite(parameter, row)?;
-    }
-    if let Some(k2) = &m.second_order {
-        finite(parameter, k2)?;
-    }
-    Ok(())
-}
-
 impl ModelJs {
-    /// The sensor model, every number checked finite (`parameter` names it in the error).
-    pub fn to_core(&self, parameter: &str) -> Result<SensorModel> {
-        check_model(parameter, self)?;
-        Ok(SensorModel { bias: self.bias, matrix: self.matrix, second_order: self.second_order })
+    pub fn to_core(&self) -> SensorModel {
+        SensorModel { bias: self.bias, matrix: self.matrix, second_order: self.second_order }
     }
 }
 
 impl CalibrationJs {
+    /// The core's calibration, checked by [`Calibration::validate`].
     pub fn to_core(&self) -> Result<Calibration> {
-        let method = Method::parse(&self.method).ok_or_else(|| {
-            Error::invalid("method", format!("{:?} is not {}", self.method, Method::names("or")))
-        })?;
-        let model = self.model.to_core("model")?;
-        if let Some(u) = &self.uncertainty {
-            check_model("uncertainty", u)?;
-        }
-        finite("gravity", &[self.gravity_m_s2])?;
-        let plan = self.plan.to_core()?;
         let calibration = Calibration {
-            method,
-            model,
+            method: Method::from_name(&self.method)?,
+            model: self.model.to_core(),
             output_unit: self.output_unit.clone(),
             gravity_m_s2: self.gravity_m_s2,
             uncertainty: self.uncertainty.as_ref().map(|u| Uncertainty {
@@ -420,7 +347,7 @@ impl CalibrationJs {
                 second_order: u.second_order,
             }),
             fit: fit_to_core(&self.fit)?,
-            plan,
+            plan: self.plan.to_core()?,
             source: self.source.clone(),
             warnings: self.warnings.clone(),
         };
@@ -471,14 +398,10 @@ impl SolveOptionsJs {
     pub fn to_core(&self) -> Result<SolveOptions> {
         let mut options = SolveOptions { model: ModelChoice::Auto, ..SolveOptions::default() };
         if let Some(text) = &self.method {
-            options.method = Method::parse(text).ok_or_else(|| {
-                Error::invalid("method", format!("{text:?} is not {}", Method::names("or")))
-            })?;
+            options.method = Method::from_name(text)?;
         }
         if let Some(text) = &self.model {
-            options.model = ModelChoice::parse(text).ok_or_else(|| {
-                Error::invalid("model", format!("{text:?} is not auto, linear or quadratic"))
-            })?;
+            options.model = ModelChoice::from_name(text)?;
         }
         if let Some(unit) = &self.output_unit {
             options.output_unit = unit.clone();
@@ -531,14 +454,7 @@ impl From<&Solution> for SolutionJs {
             covariance: s.covariance.clone(),
             warnings: s.warnings.clone(),
             saturated: s.saturated.clone(),
-            outliers: s
-                .calibration
-                .fit
-                .excluded
-                .iter()
-                .filter(|e| matches!(e.reason, accelcal::solve::ExclusionReason::Outlier { .. }))
-                .map(|e| e.plateau)
-                .collect(),
+            outliers: s.calibration.fit.outliers(),
         }
     }
 }

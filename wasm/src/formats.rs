@@ -93,7 +93,7 @@ pub fn recognise_plateau_table(
     text: &str,
     #[wasm_bindgen(unchecked_param_type = "Plan")] centrifuge: JsValue,
 ) -> Result<JsValue, JsError> {
-    let candidates = crate::session::candidates_with(&read_plan(centrifuge)?);
+    let candidates = accelcal::recognise::Candidates::around(&read_plan(centrifuge)?);
     let labels = accelcal::formats::sniff::plateau_table_labels(text);
     let choice = accelcal::recognise::recognise_labels(&labels, &candidates).map_err(js_error)?;
     to_js(&crate::session::PlanChoiceJs { plan: PlanJs::from(&choice.plan), reason: choice.reason })

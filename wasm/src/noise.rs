@@ -55,7 +55,8 @@ pub fn noise_of_log(
 #[wasm_bindgen(typescript_custom_section)]
 const NOISE_TYPESCRIPT: &'static str = include_str!("../ts/noise.d.ts");
 
-#[cfg(all(test, not(target_arch = "wasm32")))]
+#[cfg(test)]
+#[cfg(not(target_arch = "wasm32"))]
 mod tests {
     use accelcal::noise::{NoiseInterval, NoiseLog};
     use accelcal::raw::SampleBlock;

@@ -76,21 +76,6 @@ impl RangeWorker {
     }
 }
 
-/// The rest of a file cut into ranges for helper workers.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct RangePlan {
-    from: f64,
-    total: f64,
-    range_bytes: f64,
-}
-
-impl RangePlan {
-    /// Where range `index` starts in the file.
-    fn start(&self, index: u64) -> f64 {
-        self.from + index as f64 * self.range_bytes
-    }
-}
-
 #[wasm_bindgen]
 impl RawSession {
     /// The layout for [`RangeWorker`]s, once the start of the file has been pushed; `undefined` before.
@@ -109,28 +94,22 @@ impl RawSession {
         range_bytes: f64,
         in_flight: u32,
     ) -> Result<(), JsError> {
-        let whole = |v: f64| v.is_finite() && v >= 0.0 && v.fract() == 0.0;
-        if !(whole(from) && whole(total) && whole(range_bytes) && range_bytes >= 1.0 && from <= total) {
-            return Err(js_error(format!("planRanges: bad byte counts {from}, {total}, {range_bytes}")));
-        }
-        self.reader.set_window(in_flight as usize);
-        self.ranges = Some(RangePlan { from, total, range_bytes });
-        Ok(())
+        let [from, total, range_bytes] = [(from, "from"), (total, "total"), (range_bytes, "rangeBytes")]
+            .map(|(value, key)| whole(&JsValue::from_f64(value), key));
+        self.reader.plan_bytes(from?, total?, range_bytes?, in_flight as usize).map_err(js_error)
     }
 
     /// The next range for a helper, `{ index, start, end }` (bytes of the file), or `undefined` while
     /// none may be handed out (the window is full, a range had an error, or none is left).
     #[wasm_bindgen(js_name = nextRange, unchecked_return_type = "RangeJob | undefined")]
     pub fn next_range(&mut self) -> Result<JsValue, JsError> {
-        let Some(plan) = self.ranges else { return Ok(JsValue::UNDEFINED) };
-        if self.failed || plan.start(self.reader.handed_out()) >= plan.total {
+        let Some((index, start, end)) = self.reader.next_byte_range().filter(|_| !self.failed) else {
             return Ok(JsValue::UNDEFINED);
-        }
-        let Some(index) = self.reader.hand_out() else { return Ok(JsValue::UNDEFINED) };
+        };
         let job = Object::new();
-        set(&job, "index", JsValue::from_f64(index as f64))?;
-        set(&job, "start", JsValue::from_f64(plan.start(index)))?;
-        set(&job, "end", JsValue::from_f64(plan.start(index + 1).min(plan.total)))?;
+        for (key, value) in [("index", index), ("start", start), ("end", end)] {
+            set(&job, key, JsValue::from_f64(value as f64))?;
+        }
         Ok(job.into())
     }
 
@@ -163,9 +142,7 @@ impl RawSession {
     /// Whether every planned range has been merged.
     #[wasm_bindgen(js_name = rangesDone)]
     pub fn ranges_done(&self) -> bool {
-        self.ranges.is_none_or(|plan| {
-            self.reader.outstanding() == 0 && plan.start(self.reader.handed_out()) >= plan.total
-        })
+        self.reader.byte_ranges_done()
     }
 
     /// Bytes of the file merged so far (pushed, and the ranges merged), for the progress.
@@ -240,11 +217,11 @@ fn floats(object: &JsValue, key: &str) -> accelcal::Result<Vec<f64>> {
         .map_err(|_| Error::data(format!("parsed range: {key} is not a Float64Array")))
 }
 
-/// A count or line number: a non-negative integer.
+/// A count, line number or byte offset: a non-negative integer.
 fn whole(value: &JsValue, key: &str) -> accelcal::Result<u64> {
     match value.as_f64() {
         Some(v) if v >= 0.0 && v.fract() == 0.0 && v < 9.0e15 => Ok(v as u64),
-        _ => Err(Error::data(format!("parsed range: {key} is not a line count"))),
+        _ => Err(Error::data(format!("ranges: {key} is not a whole number ≥ 0"))),
     }
 }
 
@@ -257,9 +234,6 @@ fn from_object(object: &JsValue) -> accelcal::Result<ParsedRange> {
         .dyn_into::<Array>()
         .map_err(|_| Error::data("parsed range: labelNames is not an array"))?;
     let label_names: Vec<String> = names.iter().map(|name| name.as_string().unwrap_or_default()).collect();
-    if labels.iter().any(|&l| l as usize >= label_names.len()) {
-        return Err(Error::data("parsed range: a label index is out of range"));
-    }
     let first_time_line = get(object, "firstTimeLine")?;
     let first_time_line =
         if first_time_line.is_null() { None } else { Some(whole(&first_time_line, "firstTimeLine")?) };
@@ -277,7 +251,7 @@ fn from_object(object: &JsValue) -> accelcal::Result<ParsedRange> {
             Some(Error::parse(whole(&line, "line")?, column, message))
         }
     };
-    let range = ParsedRange {
+    Ok(ParsedRange {
         time_s: floats(object, "time")?,
         channels: [floats(object, "x")?, floats(object, "y")?, floats(object, "z")?],
         omega_rad_s: floats(object, "omega")?,
@@ -287,17 +261,7 @@ fn from_object(object: &JsValue) -> accelcal::Result<ParsedRange> {
         lines: whole(&get(object, "lines")?, "lines")?,
         first_time_line,
         error,
-    };
-    let len = range.channels[0].len();
-    if range.channels.iter().any(|c| c.len() != len)
-        || !(range.time_s.is_empty() || range.time_s.len() == len)
-        || !(range.labels.is_empty() || range.labels.len() == len)
-        || !(range.omega_rad_s.is_empty() || range.omega_rad_s.len() == len)
-        || !(range.temperature_c.is_empty() || range.temperature_c.len() == len)
-    {
-        return Err(Error::data("parsed range: its columns differ in length"));
-    }
-    Ok(range)
+    })
 }
 
 #[wasm_bindgen(typescript_custom_section)]

@@ -219,7 +219,8 @@ pub const RECORD_TYPESCRIPT: &str = include_str!("../ts/record.d.ts");
 #[wasm_bindgen(typescript_custom_section)]
 const RECORD_TYPESCRIPT_SECTION: &'static str = RECORD_TYPESCRIPT;
 
-#[cfg(all(test, not(target_arch = "wasm32")))]
+#[cfg(test)]
+#[cfg(not(target_arch = "wasm32"))]
 mod tests {
     use super::*;
     use accelcal::plan::{centrifuge12, tumble6};

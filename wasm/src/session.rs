@@ -10,9 +10,9 @@ use crate::boundary::{PlateauJs, plateaus_from_core};
 use crate::record::FindingJs;
 use crate::{from_js, js_error};
 use accelcal::raw::SampleBlock;
-use accelcal::raw::reader::{ColumnRef, OrderedRanges, ReadOptions, ReaderHeader, TimeSource};
+use accelcal::raw::reader::{OrderedRanges, ReadOptions, ReaderHeader};
 use accelcal::recognise::Candidates;
-use accelcal::session::{Analysis, DetectionSettings, Session, SessionResult};
+use accelcal::session::{Analysis, DetectionSettings, ReadSettings, Session, SessionResult};
 use accelcal::{Error, Plan, Result, Vec3};
 use js_sys::{Float64Array, Object, Reflect};
 use serde::{Deserialize, Serialize};
@@ -37,31 +37,18 @@ pub struct ReadOptionsJs {
     pub rate_column: Option<String>,
 }
 
-/// The core's reader options from the page's.
+/// The core's reader options from the page's ([`ReadSettings`], as the CLI maps its flags).
 pub fn read_options(options: &ReadOptionsJs) -> Result<ReadOptions> {
-    let mut read = ReadOptions::default();
-    if let Some(columns) = &options.columns {
-        read.columns = ColumnRef::parse_list(&columns.join(","))?;
+    ReadSettings {
+        columns: options.columns.as_ref().map(|columns| columns.join(",")),
+        rate_hz: options.rate_hz,
+        delimiter: options.delimiter.clone(),
+        label: options.label.clone(),
+        time: options.time.clone(),
+        rate_column: options.rate_column.clone(),
+        temperature_column: None,
     }
-    if let Some(text) = &options.delimiter {
-        read.delimiter = Some(accelcal::raw::reader::Delimiter::parse(text).ok_or_else(|| {
-            Error::invalid("delimiter", format!("{text:?} is not comma, tab, semicolon or whitespace"))
-        })?);
-    }
-    if let Some(rate) = options.rate_hz {
-        read.time = TimeSource::Rate(rate);
-    } else if let Some(column) = &options.time {
-        read.time = TimeSource::Column(ColumnRef::parse(column));
-    }
-    if let Some(label) = options.label.as_deref().filter(|l| !l.trim().is_empty()) {
-        read.label = Some(ColumnRef::parse(label));
-    }
-    if let Some(column) = options.rate_column.as_deref().filter(|c| !c.trim().is_empty()) {
-        read.angular_rate = accelcal::raw::reader::RateSource::Column(ColumnRef::parse(column));
-    }
-    // The core's bounds, the same as the CLI's.
-    read.validate()?;
-    Ok(read)
+    .read_options()
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -163,8 +150,6 @@ pub struct RawSession {
     result: Option<SessionResult>,
     pub(crate) samples: u64,
     pub(crate) failed: bool,
-    /// The rest of the file as ranges for helper workers (`crate::ranges`), once planned.
-    pub(crate) ranges: Option<crate::ranges::RangePlan>,
 }
 
 #[derive(Debug, Serialize)]
@@ -222,7 +207,7 @@ impl RawSession {
         let read = read_options(&options.read).map_err(js_error)?;
         let session_options = options.detect.settings().session_options(read);
         let session = if options.recognise.unwrap_or(false) {
-            Session::recognising(candidates_with(&plan), session_options)
+            Session::recognising(Candidates::around(&plan), session_options)
         } else {
             Session::new(plan.clone(), session_options)
         };
@@ -234,7 +219,6 @@ impl RawSession {
             result: None,
             samples: 0,
             failed: false,
-            ranges: None,
         })
     }
 
@@ -331,18 +315,10 @@ fn summary_js(plan: &Plan, result: &SessionResult, samples: u64, bytes: f64) -> 
         return summary;
     };
     summary.noise = Some(detection.noise);
-    let mut step_of = vec![None; detection.plateaus.len()];
-    for step in &assignment.steps {
-        if let Some(index) = step.plateau
-            && let Some(slot) = step_of.get_mut(index)
-        {
-            *slot = Some(step);
-        }
-    }
     summary.detected = detection
         .plateaus
         .iter()
-        .zip(&step_of)
+        .zip(assignment.step_of_each())
         .map(|(p, step)| DetectedJs {
             start: p.start as f64,
             end: p.end as f64,
@@ -356,19 +332,8 @@ fn summary_js(plan: &Plan, result: &SessionResult, samples: u64, bytes: f64) -> 
             label: step.map(|s| s.label.clone()),
         })
         .collect();
-    summary.missing =
-        assignment.missing().map(|s| format!("position {} at {} g", s.label, s.set_g)).collect();
-    summary.extra = assignment
-        .unused
-        .iter()
-        .map(|u| match detection.plateaus.get(u.index) {
-            Some(p) => match (p.start_time_s, p.end_time_s) {
-                (Some(a), Some(b)) => format!("{a:.1}–{b:.1} s: {}", u.reason),
-                _ => format!("samples {}–{}: {}", p.start, p.end, u.reason),
-            },
-            None => u.reason.clone(),
-        })
-        .collect();
+    summary.missing = assignment.missing_lines();
+    summary.extra = assignment.unused_lines();
     summary
 }
 
@@ -377,16 +342,6 @@ pub(crate) fn set(object: &Object, key: &str, value: JsValue) -> Result<(), JsEr
     Reflect::set(object, &JsValue::from_str(key), &value)
         .map(|_| ())
         .map_err(|_| js_error(format!("cannot set {key}")))
-}
-
-/// The preset plans to recognise among, with `plan` as the centrifuge plan when it is one (the page's
-/// plan panel holds the user's rig).
-pub(crate) fn candidates_with(plan: &accelcal::Plan) -> Candidates {
-    let mut candidates = Candidates::presets(Some(plan.rig.gravity_m_s2()));
-    if matches!(plan.rig, accelcal::plan::Rig::Centrifuge(_)) {
-        candidates.centrifuge = plan.clone();
-    }
-    candidates
 }
 
 /// The core's preview of a log as `{time, channels}` of `Float64Array`s.

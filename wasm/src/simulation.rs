@@ -40,7 +40,7 @@ fn model_of(choice: Option<ModelChoice>) -> Result<SensorModel, Error> {
     match choice {
         None => Ok(table2_model()),
         Some(ModelChoice::Named(name)) => Ok(paper_calibration(&name)?.model),
-        Some(ModelChoice::Model(m)) => m.to_core("model"),
+        Some(ModelChoice::Model(m)) => Ok(m.to_core()),
     }
 }
 

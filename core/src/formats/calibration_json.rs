@@ -700,14 +700,7 @@ impl CalibrationDocument {
                 free.then_some(0).or_else(|| plan.position_index(&p.position)).ok_or_else(|| {
                     Error::invalid(&name, format!("names position \"{}\" that the plan lacks", p.position))
                 })?;
-            let finite = p.mean.iter().chain(p.std.iter().flatten()).chain(&[p.set_g]).all(|v| v.is_finite())
-                && p.omega_rad_s.is_none_or(|w| w.is_finite() && w >= 0.0)
-                && p.mean_variance.is_none_or(|v| v.iter().all(|x| x.is_finite() && *x >= 0.0))
-                && p.temperature_c.is_none_or(|t| crate::limits::check_temperature(&name, t).is_ok());
-            if !finite || p.set_g < 0.0 || p.std.is_some_and(|s| s.iter().any(|v| *v < 0.0)) {
-                return Err(Error::invalid(name, "holds a value that is not finite or is out of range"));
-            }
-            extras.plateaus.push(Plateau {
+            let plateau = Plateau {
                 position,
                 set_g: p.set_g,
                 mean: p.mean,
@@ -717,7 +710,9 @@ impl CalibrationDocument {
                 span: None,
                 omega_rad_s: p.omega_rad_s,
                 temperature_c: p.temperature_c,
-            });
+            };
+            plateau.check(plan, &name)?;
+            extras.plateaus.push(plateau);
         }
         if self.parameter_names.is_some() != self.covariance.is_some() {
             return Err(Error::invalid("covariance", "and parameter_names come together or not at all"));

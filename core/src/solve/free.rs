@@ -483,6 +483,8 @@ fn validate(plateaus: &[Plateau]) -> Result<()> {
     if plateaus.is_empty() {
         return Err(Error::data("no static intervals: the free calibration needs at least 10"));
     }
+    // Positions are ignored: each row is checked as a free plan's.
+    let free = crate::plan::free();
     for (index, plateau) in plateaus.iter().enumerate() {
         let name = describe(index, plateau);
         if plateau.set_g != 0.0 {
@@ -491,7 +493,7 @@ fn validate(plateaus: &[Plateau]) -> Result<()> {
                 format!("has a set point of {} g; a free plan has static intervals only", plateau.set_g),
             ));
         }
-        support::check_numbers(&name, plateau)?;
+        plateau.check(&free, &name)?;
     }
     Ok(())
 }

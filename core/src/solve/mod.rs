@@ -96,6 +96,13 @@ impl ModelChoice {
         }
         ModelKind::parse(text).map(ModelChoice::Fixed)
     }
+
+    /// [`ModelChoice::parse`], or an error under `model`.
+    pub fn from_name(text: &str) -> crate::Result<ModelChoice> {
+        ModelChoice::parse(text).ok_or_else(|| {
+            crate::Error::invalid("model", format!("{text:?} is not auto, linear or quadratic"))
+        })
+    }
 }
 
 /// Options shared by the solvers.

@@ -16,43 +16,13 @@ pub(crate) fn validate_plateaus(plan: &Plan, plateaus: &[Plateau]) -> Result<()>
     }
     for (index, plateau) in plateaus.iter().enumerate() {
         let name = format!("plateau {}", index + 1);
-        if plateau.position >= plan.positions.len() {
-            return Err(Error::invalid(
-                name,
-                format!(
-                    "names position {} but the plan {} has {} positions",
-                    plateau.position + 1,
-                    plan.name,
-                    plan.positions.len()
-                ),
-            ));
+        // A free plan's intervals are fitted by the ellipsoid fit, not by a fixed-position solver.
+        if plan.positions.is_empty() {
+            let message =
+                format!("names position {} but the plan {} has 0 positions", plateau.position + 1, plan.name);
+            return Err(Error::invalid(name, message));
         }
-        if !(plateau.set_g.is_finite() && plateau.set_g >= 0.0) {
-            return Err(Error::invalid(name, format!("has a set point of {} g", plateau.set_g)));
-        }
-        check_numbers(&name, plateau)?;
-    }
-    Ok(())
-}
-
-/// Every mean of a plateau is finite and every standard deviation finite and ≥ 0; `name` names the
-/// plateau in the error.
-pub(crate) fn check_numbers(name: &str, plateau: &Plateau) -> Result<()> {
-    for axis in 0..3 {
-        if !plateau.mean[axis].is_finite() {
-            return Err(Error::invalid(
-                name,
-                format!("has a mean on channel {} that is not finite", AXIS_NAMES[axis]),
-            ));
-        }
-        if let Some(std) = plateau.std
-            && !(std[axis].is_finite() && std[axis] >= 0.0)
-        {
-            return Err(Error::invalid(
-                name,
-                format!("has a standard deviation on channel {} of {}", AXIS_NAMES[axis], std[axis]),
-            ));
-        }
+        plateau.check(plan, &name)?;
     }
     Ok(())
 }

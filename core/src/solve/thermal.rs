@@ -196,7 +196,7 @@ pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Resul
     }
     let mut temperatures = Vec::with_capacity(plateaus.len());
     for (index, plateau) in plateaus.iter().enumerate() {
-        crate::solve::support::check_numbers(&format!("plateau {}", index + 1), plateau)?;
+        plateau.check(plan, &format!("plateau {}", index + 1))?;
         match plateau.temperature_c {
             Some(t) if t.is_finite() => temperatures.push(t),
             _ => {

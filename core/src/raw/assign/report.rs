@@ -3,7 +3,7 @@
 // Loops over the three channels read best with an index.
 #![allow(clippy::needless_range_loop)]
 
-use super::Assignment;
+use super::{Assignment, StepAssignment};
 use crate::raw::detect::DetectedPlateau;
 use std::fmt::Write;
 
@@ -66,6 +66,34 @@ impl Assignment {
             }
         }
         text
+    }
+
+    /// The step each detected plateau was assigned to, in the order detected (`None`: unused).
+    pub fn step_of_each(&self) -> Vec<Option<&StepAssignment>> {
+        let mut step_of = vec![None; self.detected.len()];
+        for step in &self.steps {
+            if let Some(slot) = step.plateau.and_then(|index| step_of.get_mut(index)) {
+                *slot = Some(step);
+            }
+        }
+        step_of
+    }
+
+    /// One line per missing step: "position 3 at 10 g".
+    pub fn missing_lines(&self) -> Vec<String> {
+        self.missing().map(|s| format!("position {} at {} g", s.label, s.set_g)).collect()
+    }
+
+    /// One line per unused plateau, where it lies and why: "12.0–15.5 s: …" (samples without times).
+    pub fn unused_lines(&self) -> Vec<String> {
+        let line = |u: &super::UnusedPlateau| match self.detected.get(u.index) {
+            Some(p) => match (p.start_time_s, p.end_time_s) {
+                (Some(a), Some(b)) => format!("{a:.1}–{b:.1} s: {}", u.reason),
+                _ => format!("samples {}–{}: {}", p.start, p.end, u.reason),
+            },
+            None => u.reason.clone(),
+        };
+        self.unused.iter().map(line).collect()
     }
 }
 

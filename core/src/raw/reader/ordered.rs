@@ -75,6 +75,23 @@ pub struct OrderedRanges {
     /// Bytes merged so far (pushed, and the ranges merged).
     bytes: u64,
     stopped: bool,
+    /// The rest of the file as byte ranges, for readers that slice the file themselves.
+    plan: Option<BytePlan>,
+}
+
+/// Bytes `from..total` of a file in ranges of `range_bytes`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BytePlan {
+    from: u64,
+    total: u64,
+    range_bytes: u64,
+}
+
+impl BytePlan {
+    /// Where range `index` starts.
+    fn start(&self, index: u64) -> u64 {
+        self.from.saturating_add(index.saturating_mul(self.range_bytes))
+    }
 }
 
 impl OrderedRanges {
@@ -90,7 +107,36 @@ impl OrderedRanges {
             error_at: None,
             bytes: 0,
             stopped: false,
+            plan: None,
         }
+    }
+
+    /// Cuts the rest of the file, bytes `from..total` (what was pushed ends at `from`), into ranges
+    /// of `range_bytes`, at most `window` handed out and not merged, for a reader that slices the
+    /// file itself ([`OrderedRanges::next_byte_range`]).
+    pub fn plan_bytes(&mut self, from: u64, total: u64, range_bytes: u64, window: usize) -> Result<()> {
+        if range_bytes == 0 || from > total {
+            return Err(Error::invalid("byte ranges", format!("bad byte counts {from}, {total}, {range_bytes}")));
+        }
+        self.set_window(window);
+        self.plan = Some(BytePlan { from, total, range_bytes });
+        Ok(())
+    }
+
+    /// The next planned range, `(index, start, end)` in bytes of the file, or `None` while none may be
+    /// handed out (no plan, the window is full, a range had an error, or none is left).
+    pub fn next_byte_range(&mut self) -> Option<(u64, u64, u64)> {
+        let plan = self.plan?;
+        if plan.start(self.handed_out) >= plan.total {
+            return None;
+        }
+        let index = self.hand_out()?;
+        Some((index, plan.start(index), plan.start(index + 1).min(plan.total)))
+    }
+
+    /// Whether every planned range has been merged (true without a plan).
+    pub fn byte_ranges_done(&self) -> bool {
+        self.plan.is_none_or(|plan| self.outstanding() == 0 && plan.start(self.handed_out) >= plan.total)
     }
 
     /// Changes the window; ranges already handed out stay valid.
@@ -150,6 +196,9 @@ impl OrderedRanges {
     /// Takes the parts of range `index`, in any order; refuses a range not handed out or given twice.
     pub fn accept(&mut self, index: u64, parts: RangeParts) -> Result<()> {
         self.usable()?;
+        if let Some(parsed) = &parts.parsed {
+            parsed.check()?;
+        }
         let slot = index
             .checked_sub(self.merged)
             .and_then(|k| usize::try_from(k).ok())

@@ -49,6 +49,24 @@ impl ParsedRange {
         self.channels[0].len()
     }
 
+    /// Its columns of one length (each optional column empty or full) and every label an index into
+    /// `label_names`: what the merge assumes of a range that crossed a boundary (a worker's message).
+    pub fn check(&self) -> Result<()> {
+        let len = self.len();
+        let fits = |column: usize| column == 0 || column == len;
+        if self.channels.iter().any(|c| c.len() != len)
+            || ![self.time_s.len(), self.labels.len(), self.omega_rad_s.len(), self.temperature_c.len()]
+                .into_iter()
+                .all(fits)
+        {
+            return Err(Error::data("parsed range: its columns differ in length"));
+        }
+        if self.labels.iter().any(|&l| l as usize >= self.label_names.len()) {
+            return Err(Error::data("parsed range: a label index is out of range"));
+        }
+        Ok(())
+    }
+
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
