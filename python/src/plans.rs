@@ -4,8 +4,7 @@ use crate::errors;
 use accelcal::formats::plan_toml::{read_plan_toml, write_plan_toml};
 use accelcal::plan::{PRESET_NAMES, Rig, preset};
 use accelcal::raw::SampleBlock;
-use accelcal::simulate::handheld::{Handheld, HandheldConfig};
-use accelcal::simulate::{Simulation, SimulationConfig};
+use accelcal::simulate::SimulationSettings;
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
 use pyo3::prelude::*;
@@ -147,61 +146,27 @@ pub fn simulate<'py>(
     gravity: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let plan = accelcal_cli::input::load_plan(plan, gravity).map_err(errors::failure)?;
-    for (name, value, positive) in [("hold", hold, true), ("noise", noise, false)] {
-        if let Some(value) = value
-            && !(value.is_finite() && (value > 0.0 || (!positive && value == 0.0)))
-        {
-            let domain = if positive { "> 0" } else { "≥ 0" };
-            return Err(errors::message(format!("invalid {name}: must be finite and {domain}, got {value}")));
-        }
-    }
-    if let Some(rate) = rate {
-        accelcal::limits::check_rate("rate", rate).map_err(errors::core)?;
-    }
-    let mut config = SimulationConfig { seed, time_column: time, ..SimulationConfig::default() };
-    if linear {
-        config.model.second_order = None;
-    }
-    if let Some(rate) = rate {
-        config.rate_hz = rate;
-    }
-    if let Some(hold) = hold {
-        config.hold_s = hold;
-        config.rest_s = hold;
-    }
-    if let Some(noise) = noise {
-        config.noise_std = [noise; 3];
-    }
+    // The core checks the values, as for the CLI.
+    let settings = SimulationSettings {
+        linear,
+        seed,
+        rate_hz: rate,
+        hold_s: hold,
+        noise_std: noise.map(|n| [n; 3]),
+        time_column: time,
+        ..SimulationSettings::default()
+    };
     let width = if time { 4 } else { 3 };
     let values = py.detach(|| -> accelcal::Result<Vec<f64>> {
+        let mut simulation = settings.simulate(&plan)?;
         let mut block = SampleBlock::default();
         let mut values = Vec::new();
-        let mut take = |block: &SampleBlock| {
+        while simulation.fill_block(&mut block, BLOCK_SAMPLES) {
             for i in 0..block.len() {
                 if time {
                     values.push(block.time_s.get(i).copied().unwrap_or(0.0));
                 }
                 values.extend(block.channels.iter().map(|c| c[i]));
-            }
-        };
-        if plan.is_free() {
-            let defaults = HandheldConfig::default();
-            let mut handheld = Handheld::new(&HandheldConfig {
-                model: config.model.clone(),
-                noise_std: noise.map_or(defaults.noise_std, |n| [n; 3]),
-                rate_hz: rate.unwrap_or(defaults.rate_hz),
-                hold_s: hold.unwrap_or(defaults.hold_s),
-                seed,
-                time_column: time,
-                ..defaults
-            })?;
-            while handheld.fill_block(&mut block, BLOCK_SAMPLES) {
-                take(&block);
-            }
-        } else {
-            let mut simulation = Simulation::new(&plan, &config)?;
-            while simulation.fill_block(&mut block, BLOCK_SAMPLES) {
-                take(&block);
             }
         }
         Ok(values)

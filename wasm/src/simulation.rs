@@ -4,7 +4,7 @@ use crate::boundary::{ModelJs, PlanJs};
 use crate::{from_js, js_error};
 use accelcal::formats::truth_json::write_truth_json;
 use accelcal::simulate::plateaus::{paper_calibration, table2_model};
-use accelcal::simulate::{Simulation, SimulationConfig, csv};
+use accelcal::simulate::{SimulatedLog, SimulationSettings, csv};
 use accelcal::{Error, SensorModel};
 use serde::Deserialize;
 use wasm_bindgen::prelude::*;
@@ -48,7 +48,7 @@ fn model_of(choice: Option<ModelChoice>) -> Result<SensorModel, Error> {
 #[wasm_bindgen(js_name = Simulation)]
 #[derive(Debug)]
 pub struct SimulationJs {
-    simulation: Simulation,
+    simulation: SimulatedLog,
     header_done: bool,
     time_column: bool,
 }
@@ -68,17 +68,16 @@ impl SimulationJs {
             }
             seed => seed.map(|s| s as u64),
         };
-        let defaults = SimulationConfig::default();
-        let config = SimulationConfig {
-            model: model_of(options.model).map_err(js_error)?,
-            seed: seed.unwrap_or(defaults.seed),
-            rate_hz: options.rate_hz.unwrap_or(defaults.rate_hz),
-            hold_s: options.hold_s.unwrap_or(defaults.hold_s),
-            noise_std: options.noise_std.unwrap_or(defaults.noise_std),
-            ..defaults
+        let settings = SimulationSettings {
+            model: Some(model_of(options.model).map_err(js_error)?),
+            seed: seed.unwrap_or(SimulationSettings::default().seed),
+            rate_hz: options.rate_hz,
+            hold_s: options.hold_s,
+            noise_std: options.noise_std,
+            ..SimulationSettings::default()
         };
-        let time_column = config.time_column;
-        let simulation = Simulation::new(&plan, &config).map_err(js_error)?;
+        let simulation = settings.simulate(&plan).map_err(js_error)?;
+        let time_column = simulation.columns().0;
         Ok(SimulationJs { simulation, header_done: false, time_column })
     }
 

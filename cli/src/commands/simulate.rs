@@ -8,8 +8,7 @@ use crate::progress::count_bar;
 use accelcal::formats::calibration_json::read_calibration_record;
 use accelcal::formats::truth_json::write_truth_json;
 use accelcal::raw::SampleBlock;
-use accelcal::simulate::handheld::{Handheld, HandheldConfig};
-use accelcal::simulate::{Simulation, SimulationConfig, TemperatureProfile, ThermalSimulation, Truth, csv};
+use accelcal::simulate::{SimulationSettings, TemperatureProfile, ThermalSimulation, csv};
 use std::fs::File;
 use std::io::Write;
 use std::path::PathBuf;
@@ -118,46 +117,12 @@ fn thermal_simulation(args: &Args) -> CliResult<Option<ThermalSimulation>> {
     Ok(Some(ThermalSimulation { sensor, profile }))
 }
 
-/// A centrifuge or tumble campaign, or a hand-held session for a free plan.
-enum Source {
-    Campaign(Box<Simulation>),
-    Handheld(Box<Handheld>),
-}
-
-impl Source {
-    fn total_samples(&self) -> u64 {
-        match self {
-            Source::Campaign(s) => s.total_samples(),
-            Source::Handheld(s) => s.total_samples(),
-        }
-    }
-
-    fn rate_hz(&self) -> f64 {
-        match self {
-            Source::Campaign(s) => s.config().rate_hz,
-            Source::Handheld(s) => s.config().rate_hz,
-        }
-    }
-
-    fn fill_block(&mut self, block: &mut SampleBlock, max_samples: usize) -> bool {
-        match self {
-            Source::Campaign(s) => s.fill_block(block, max_samples),
-            Source::Handheld(s) => s.fill_block(block, max_samples),
-        }
-    }
-
-    fn truth(&self) -> Truth {
-        match self {
-            Source::Campaign(s) => s.truth(),
-            Source::Handheld(s) => s.truth(),
-        }
-    }
-}
-
 /// Core names of simulation parameters, and the flags that set them.
-const SIMULATE_FLAGS: [(&str, &str); 7] = [
+const SIMULATE_FLAGS: [(&str, &str); 9] = [
     ("low pass", "--low-pass"),
     ("flicker", "--flicker"),
+    ("random walk", "--random-walk"),
+    ("thermal sensor", "--thermal-sensor"),
     ("rate", "--rate"),
     ("hold", "--hold"),
     ("rest", "--hold"),
@@ -166,10 +131,6 @@ const SIMULATE_FLAGS: [(&str, &str); 7] = [
 ];
 
 pub fn run(args: &Args) -> CliResult {
-    if let Some(rate) = args.rate {
-        accelcal::limits::check_rate("rate", rate)
-            .map_err(|error| with_flags(error, &[("rate", "--rate")], ""))?;
-    }
     each_given(&[("--hold", args.hold)], |flag, value| positive(flag, value, "s"))?;
     each_given(
         &[("--noise", args.noise), ("--flicker", args.flicker), ("--random-walk", args.random_walk)],
@@ -183,75 +144,34 @@ pub fn run(args: &Args) -> CliResult {
         ))
     })?;
     let plan = args.plan.load()?;
-    let mut config = SimulationConfig { seed, time_column: !args.no_time, ..SimulationConfig::default() };
-    if let Some(path) = &args.sensor {
-        config.model = load_calibration(path, args.plan.gravity)?.model;
-    }
-    if args.linear {
-        config.model.second_order = None;
-    }
-    config.thermal = thermal_simulation(args)?;
-    if config.thermal.is_some() && plan.is_free() {
-        return Err(Failure::input(
-            "--thermal-sensor applies to centrifuge and tumble campaigns, not to a free plan",
-        ));
-    }
-    if let Some(rate) = args.rate {
-        config.rate_hz = rate;
-    }
-    if let Some(hold) = args.hold {
-        config.hold_s = hold;
-        config.rest_s = hold;
-    }
-    if let Some(noise) = args.noise {
-        config.noise_std = [noise; 3];
-    }
-    if let Some(phi) = args.low_pass {
-        config.noise_low_pass = phi;
-    }
-    if let Some(flicker) = args.flicker {
-        config.flicker_std = [flicker; 3];
-    }
-    if let Some(walk) = args.random_walk {
-        config.bias_walk_per_sqrt_hour = [walk; 3];
-    }
-    if plan.is_free() && (args.low_pass.is_some() || args.flicker.is_some() || args.random_walk.is_some()) {
-        return Err(Failure::input(
-            "--low-pass, --flicker and --random-walk apply to centrifuge and tumble campaigns, not to a free plan's \
-             hand-held session",
-        ));
-    }
-    // A free plan has no positions: a hand-held session in random orientations instead.
-    let mut simulation = if plan.is_free() {
-        let handheld = HandheldConfig {
-            model: config.model.clone(),
-            noise_std: args.noise.map_or(HandheldConfig::default().noise_std, |n| [n; 3]),
-            rate_hz: args.rate.unwrap_or(HandheldConfig::default().rate_hz),
-            hold_s: args.hold.unwrap_or(HandheldConfig::default().hold_s),
-            seed,
-            time_column: config.time_column,
-            ..HandheldConfig::default()
-        };
-        Source::Handheld(Box::new(
-            Handheld::new(&handheld).map_err(|error| with_flags(error, &SIMULATE_FLAGS, "simulate: "))?,
-        ))
-    } else {
-        Source::Campaign(Box::new(
-            Simulation::new(&plan, &config)
-                .map_err(|error| with_flags(error, &SIMULATE_FLAGS, "simulate: "))?,
-        ))
+    let settings = SimulationSettings {
+        model: match &args.sensor {
+            Some(path) => Some(load_calibration(path, args.plan.gravity)?.model),
+            None => None,
+        },
+        linear: args.linear,
+        seed,
+        rate_hz: args.rate,
+        hold_s: args.hold,
+        noise_std: args.noise.map(|n| [n; 3]),
+        low_pass: args.low_pass,
+        flicker: args.flicker,
+        random_walk: args.random_walk,
+        time_column: !args.no_time,
+        thermal: thermal_simulation(args)?,
     };
-    let config = SimulationConfig { rate_hz: simulation.rate_hz(), ..config };
+    // A free plan has no positions: a hand-held session in random orientations instead.
+    let mut simulation =
+        settings.simulate(&plan).map_err(|error| with_flags(error, &SIMULATE_FLAGS, "simulate: "))?;
+    let (time_column, temperature_column) = simulation.columns();
     let total = simulation.total_samples();
     let mut file = File::create(&args.output).map_err(|error| Failure::io(&args.output, "create", error))?;
     let bar = count_bar(total, args.quiet, "simulating");
     let mut out = Vec::with_capacity(BLOCK_SAMPLES * 48);
-    out.extend_from_slice(
-        csv::header_with_temperature(config.time_column, config.thermal.is_some()).as_bytes(),
-    );
+    out.extend_from_slice(csv::header_with_temperature(time_column, temperature_column).as_bytes());
     let mut block = SampleBlock::default();
     while simulation.fill_block(&mut block, BLOCK_SAMPLES) {
-        csv::write_block(&mut out, &block, config.time_column);
+        csv::write_block(&mut out, &block, time_column);
         file.write_all(&out).map_err(|error| Failure::io(&args.output, "write", error))?;
         out.clear();
         bar.inc(block.len() as u64);
@@ -269,11 +189,11 @@ pub fn run(args: &Args) -> CliResult {
         &format!(
             "wrote {}: {total} samples at {} Hz ({:.1} s), plan {}, {} steps, seed {}",
             args.output.display(),
-            number(config.rate_hz),
-            total as f64 / config.rate_hz,
+            number(simulation.rate_hz()),
+            total as f64 / simulation.rate_hz(),
             plan.name,
             truth.segments.len(),
-            config.seed
+            seed
         ),
     );
     Ok(())

@@ -17,8 +17,10 @@ pub mod campaign;
 pub mod csv;
 pub mod handheld;
 pub mod plateaus;
+pub mod settings;
 
 pub use campaign::{Phase, PhaseKind, Simulation};
+pub use settings::{SimulatedLog, SimulationSettings};
 
 use crate::raw::SampleBlock;
 use crate::{SensorModel, Vec3};

@@ -116,7 +116,10 @@ impl OrderedRanges {
     /// file itself ([`OrderedRanges::next_byte_range`]).
     pub fn plan_bytes(&mut self, from: u64, total: u64, range_bytes: u64, window: usize) -> Result<()> {
         if range_bytes == 0 || from > total {
-            return Err(Error::invalid("byte ranges", format!("bad byte counts {from}, {total}, {range_bytes}")));
+            return Err(Error::invalid(
+                "byte ranges",
+                format!("bad byte counts {from}, {total}, {range_bytes}"),
+            ));
         }
         self.set_window(window);
         self.plan = Some(BytePlan { from, total, range_bytes });
