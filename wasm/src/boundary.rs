@@ -165,10 +165,8 @@ pub struct PlateauJs {
     /// The rig's measured mean rate (rad/s) over the plateau, when the log carried one.
     pub omega_rad_s: Option<f64>,
     /// The variance of each channel's mean from batch means (correlated noise), when it was used.
-    #[serde(default)]
     pub mean_variance: Option<Vec3>,
     /// The sensor's mean temperature (°C) over the plateau, when the data carried one.
-    #[serde(default)]
     pub temperature_c: Option<f64>,
 }
 
@@ -503,10 +501,10 @@ mod tests {
     #[test]
     fn plateau_rows_are_checked() {
         check(row(), "");
-        check(PlateauJs { position: 12, ..row() }, "outside the plan");
-        check(PlateauJs { mean: [f64::NAN, 0.0, 0.0], ..row() }, "finite");
-        check(PlateauJs { std: Some([0.0, f64::INFINITY, 0.0]), ..row() }, "finite");
-        check(PlateauJs { set_g: f64::NEG_INFINITY, ..row() }, "finite");
+        check(PlateauJs { position: 12, ..row() }, "has 12 positions");
+        check(PlateauJs { mean: [f64::NAN, 0.0, 0.0], ..row() }, "not finite");
+        check(PlateauJs { std: Some([0.0, f64::INFINITY, 0.0]), ..row() }, "standard deviation");
+        check(PlateauJs { set_g: f64::NEG_INFINITY, ..row() }, "set point");
         check(PlateauJs { count: Some(2.5), ..row() }, "whole number");
         check(PlateauJs { count: Some(-1.0), ..row() }, "whole number");
         check(PlateauJs { omega_rad_s: Some(f64::NAN), ..row() }, "rad/s");

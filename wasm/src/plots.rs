@@ -76,7 +76,6 @@ fn residuals_from(value: JsValue, plateaus: usize) -> Result<Option<Vec<PlateauR
     struct ResidualIn {
         plateau: usize,
         residual: Vec3,
-        #[serde(default)]
         normalized: Option<Vec3>,
     }
     let list: Vec<ResidualIn> = from_js("residuals", value)?;
@@ -144,10 +143,8 @@ struct ReportIn {
     warnings: Vec<String>,
     #[serde(default)]
     files: Vec<String>,
-    #[serde(default)]
     compare: Option<CompareIn>,
     /// The record's version 2 calibration JSON: its budget gives the reading-uncertainty figure.
-    #[serde(default)]
     record: Option<String>,
 }
 

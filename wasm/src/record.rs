@@ -56,9 +56,7 @@ pub struct DataSetJs {
     #[serde(default)]
     pub findings: Vec<FindingJs>,
     /// Why its plan was recognised, when it was (plan "auto").
-    #[serde(default)]
     pub plan_reason: Option<String>,
-    #[serde(default)]
     pub source_sha256: Option<String>,
 }
 

@@ -22,18 +22,12 @@ use wasm_bindgen::prelude::*;
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct ReadOptionsJs {
-    #[serde(default)]
     pub columns: Option<Vec<String>>,
-    #[serde(default)]
     pub rate_hz: Option<f64>,
-    #[serde(default)]
     pub delimiter: Option<String>,
-    #[serde(default)]
     pub label: Option<String>,
-    #[serde(default)]
     pub time: Option<String>,
     /// The centrifuge's measured rate column (rpm when its name says so, else rad/s).
-    #[serde(default)]
     pub rate_column: Option<String>,
 }
 
@@ -55,27 +49,19 @@ pub fn read_options(options: &ReadOptionsJs) -> Result<ReadOptions> {
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct DetectOptionsJs {
     /// Samples must stay within this many σ of the plateau mean (`band_k`).
-    #[serde(default)]
     pub band: Option<f64>,
-    #[serde(default)]
     pub min_duration_s: Option<f64>,
     /// Noise standard deviation (output unit), the same on every channel, instead of the estimate.
-    #[serde(default)]
     pub noise: Option<f64>,
     /// Time cut from both ends of each plateau (s).
-    #[serde(default)]
     pub settle_s: Option<f64>,
     /// Largest difference (g) between a plateau and the step it is assigned to.
-    #[serde(default)]
     pub max_error_g: Option<f64>,
     /// Gravity plans: largest tilt (degrees) of a plateau from its axis.
-    #[serde(default)]
     pub max_tilt_deg: Option<f64>,
     /// Calibrate on the plateaus found even when missing steps leave a parameter without redundancy.
-    #[serde(default)]
     pub allow_partial: Option<bool>,
     /// Each plateau mean's type A as s/√n even where batch means show correlated noise.
-    #[serde(default)]
     pub white_noise_type_a: Option<bool>,
 }
 
@@ -101,7 +87,6 @@ struct SessionOptionsJs {
     plan: PlanJs,
     /// Plan "auto": the core recognises the log's plan among `plan` (the centrifuge candidate),
     /// tumble6 and free, with `plan`'s gravity.
-    #[serde(default)]
     recognise: Option<bool>,
     #[serde(default)]
     read: ReadOptionsJs,

@@ -17,15 +17,10 @@ const CHUNK_SAMPLES: usize = 40_000;
 struct SimulationOptionsJs {
     plan: PlanJs,
     /// "table2" (the default), "table3", or a model.
-    #[serde(default)]
     model: Option<ModelChoice>,
-    #[serde(default)]
     seed: Option<f64>,
-    #[serde(default)]
     rate_hz: Option<f64>,
-    #[serde(default)]
     hold_s: Option<f64>,
-    #[serde(default)]
     noise_std: Option<[f64; 3]>,
 }
 
