@@ -156,7 +156,9 @@ def calibrate(
     meta: Optional[Mapping[str, object]] = None,
     **keywords: Unpack[SolvingKeywords],
 ) -> Calibration:
-    """Calibrates from ``data``; keywords are the flags of ``accelcal calibrate``."""
+    """Calibrates from ``data``; keywords are the flags of ``accelcal calibrate``. ``unit=None``: the
+    output unit the core guesses from the data, as the CLI and the page do (counts for integer samples,
+    m/s² or g by the length at rest, else V)."""
 
 def detect(data: Data, plan: Optional[PlanLike] = None, **keywords: Unpack[ReadingKeywords]) -> Dict[str, Any]:
     """The plateaus of ``data`` for its plan: plan, plan_choice, plateaus, findings, report."""

@@ -20,6 +20,7 @@ use crate::formats::calibration_json::{
     CalibrationExtras, PlanChoiceDocument, Provenance, SourceDocument, read_calibration_record,
     write_calibration_record,
 };
+use crate::raw::unit::{UnitGuess, guess_unit};
 use crate::recognise::PlanChoice;
 use crate::session::{Finding, SessionResult, Severity};
 use crate::solve::joint::{self, JointSolution, Source};
@@ -41,6 +42,8 @@ pub struct DataSet {
     pub findings: Vec<Finding>,
     /// SHA-256 of the source file, when the front end hashed it.
     pub source_sha256: Option<String>,
+    /// Its output unit guessed from the data, the default when the user names none.
+    pub unit: UnitGuess,
 }
 
 impl DataSet {
@@ -48,6 +51,7 @@ impl DataSet {
     pub fn table(name: impl Into<String>, plan: Plan, plateaus: Vec<Plateau>) -> DataSet {
         DataSet {
             name: name.into(),
+            unit: guess_unit(&[], None, &plateaus),
             plan,
             plateaus,
             plan_choice: None,
@@ -65,6 +69,7 @@ impl DataSet {
             plan_choice: result.plan_choice.clone(),
             findings: result.findings.clone(),
             source_sha256: None,
+            unit: result.unit_guess(),
         }
     }
 
@@ -373,6 +378,22 @@ impl CalibrationRecord {
     /// The warnings, the data's first.
     pub fn warnings(&self) -> &[String] {
         &self.calibration.warnings
+    }
+
+    /// The fit's solution with the record's calibration (the combined uncertainty) and every warning;
+    /// for a record read from a file, which keeps no fit, the calibration and its residuals alone.
+    pub fn full_solution(&self) -> Solution {
+        let bare = || Solution {
+            calibration: self.calibration.clone(),
+            residuals: self.residuals.clone(),
+            parameter_names: Vec::new(),
+            covariance: None,
+            warnings: Vec::new(),
+            saturated: Vec::new(),
+            closed_form_bias: None,
+        };
+        let solution = self.solution.clone().unwrap_or_else(bare);
+        Solution { calibration: self.calibration.clone(), warnings: self.warnings().to_vec(), ..solution }
     }
 
     /// What the uncertainties cover.

@@ -54,6 +54,17 @@ pub fn calibrate(
     crate::record::solution_of(accelcal::record::DataSet::table("", plan, plateaus), options)
 }
 
+/// The output unit the core guesses from a plateau table's means, and why (a raw log's guess is in
+/// its `RawResult`).
+#[wasm_bindgen(js_name = guessUnit, unchecked_return_type = "GuessedUnit")]
+pub fn guess_unit(
+    #[wasm_bindgen(unchecked_param_type = "Plan")] plan: JsValue,
+    #[wasm_bindgen(unchecked_param_type = "Plateau[]")] plateaus: JsValue,
+) -> Result<JsValue, JsError> {
+    let plateaus = read_plateaus(&read_plan(plan)?, plateaus)?;
+    to_js(&crate::session::GuessedUnitJs::from(accelcal::raw::unit::guess_unit(&[], None, &plateaus)))
+}
+
 pub(crate) fn read_plan(plan: JsValue) -> Result<accelcal::Plan, JsError> {
     let plan: PlanJs = from_js("plan", plan)?;
     plan.to_core().map_err(js_error)

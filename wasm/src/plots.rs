@@ -45,13 +45,7 @@ impl LogViews {
 
     /// The views of no log, for the figures of a calibration alone.
     pub fn empty() -> LogViews {
-        let inner = accelcal::export::views::LogViews {
-            trace: None,
-            preview_x: Vec::new(),
-            preview: Default::default(),
-            timed: false,
-        };
-        LogViews { inner }
+        LogViews { inner: accelcal::export::views::LogViews::none() }
     }
 
     /// True when the log was scanned for plateaus (a raw log), so there is a detection plot.
@@ -186,15 +180,7 @@ pub fn figures(
     #[wasm_bindgen(unchecked_param_type = "PlateauResidual[] | null")] residuals: JsValue,
     only: Option<Vec<String>>,
 ) -> Result<JsValue, JsError> {
-    let kinds = only
-        .map(|ids| {
-            ids.iter()
-                .map(|id| {
-                    FigureKind::parse(id).ok_or_else(|| js_error(format!("no figure has the id {id:?}")))
-                })
-                .collect::<Result<Vec<_>, _>>()
-        })
-        .transpose()?;
+    let kinds = only.map(|ids| FigureKind::parse_list(&ids)).transpose().map_err(js_error)?;
     let sources = |report: &Report<'_>| {
         figures_of(&FigureSources { report: Some(report), noise: None }, kinds.as_deref())
     };

@@ -68,12 +68,10 @@ impl DataSetJs {
         let plan_choice =
             self.plan_reason.as_ref().map(|reason| PlanChoice { plan: plan.clone(), reason: reason.clone() });
         Ok(DataSet {
-            name: self.name.clone(),
-            plan,
-            plateaus,
             plan_choice,
             findings,
             source_sha256: self.source_sha256.clone(),
+            ..DataSet::table(self.name.clone(), plan, plateaus)
         })
     }
 }
@@ -139,20 +137,7 @@ pub struct RecordJs {
 
 impl From<&CalibrationRecord> for RecordJs {
     fn from(record: &CalibrationRecord) -> RecordJs {
-        let mut solution = match &record.solution {
-            Some(s) => SolutionJs::from(s),
-            None => SolutionJs::from(&accelcal::solve::Solution {
-                calibration: record.calibration.clone(),
-                residuals: record.residuals.clone(),
-                parameter_names: Vec::new(),
-                covariance: None,
-                warnings: Vec::new(),
-                saturated: Vec::new(),
-                closed_form_bias: None,
-            }),
-        };
-        solution.calibration = (&record.calibration).into();
-        solution.warnings = record.warnings().to_vec();
+        let solution = SolutionJs::from(&record.full_solution());
         RecordJs {
             solution,
             plan: PlanJs::from(&record.calibration.plan),

@@ -171,6 +171,21 @@ struct SummaryJs {
     refusal: Option<String>,
     /// Plan "auto": the plan recognised and why; null when the plan was given.
     plan_choice: Option<PlanChoiceJs>,
+    /// The output unit the core guesses from the log.
+    unit_guess: GuessedUnitJs,
+}
+
+/// The core's guess of a log's output unit ([`accelcal::raw::unit`]) and why.
+#[derive(Debug, Serialize)]
+pub(crate) struct GuessedUnitJs {
+    unit: String,
+    reason: String,
+}
+
+impl From<accelcal::raw::unit::UnitGuess> for GuessedUnitJs {
+    fn from(guess: accelcal::raw::unit::UnitGuess) -> GuessedUnitJs {
+        GuessedUnitJs { unit: guess.unit, reason: guess.reason }
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -295,6 +310,7 @@ fn summary_js(plan: &Plan, result: &SessionResult, samples: u64, bytes: f64) -> 
             .plan_choice
             .as_ref()
             .map(|c| PlanChoiceJs { plan: PlanJs::from(&c.plan), reason: c.reason.clone() }),
+        unit_guess: result.unit_guess().into(),
     };
     let (Some(detection), Some(assignment)) = (&result.detection, &result.assignment) else {
         return summary;

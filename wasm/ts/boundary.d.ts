@@ -236,6 +236,14 @@ export interface RawResult {
   refusal: string | null;
   /** Plan "auto": the plan recognised and why; null when the plan was given. */
   planChoice: PlanChoice | null;
+  /** The output unit the core guesses from the log's numbers. */
+  unitGuess: GuessedUnit;
+}
+
+/** The core's guess of a file's output unit: counts for integer samples, m/s² or g by the length at rest, else V. */
+export interface GuessedUnit {
+  unit: string;
+  reason: string;
 }
 
 export interface EvaluationError {

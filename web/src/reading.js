@@ -12,7 +12,7 @@ import { sessionOptions } from "./options.js";
 import { planError, showPlan } from "./plan-editor.js";
 import { storedBudget } from "./record.js";
 import { addCalibration, currentPlan, removeCalibrations, state } from "./state.js";
-import { guessUnit, unitOfRaw } from "./units.js";
+import { unitOfRaw, unitOfTable } from "./units.js";
 import { rereadNote } from "./views/detection.js";
 
 /** @typedef {import("./types.js").FileEntry} FileEntry */
@@ -80,7 +80,7 @@ export async function readPlateauTable(entry) {
   entry.status = "ready";
   entry.dataset = { name: entry.name, plan, plateaus, raw: null, file: null, entryId: entry.id,
     planReason: choice ? choice.reason : null };
-  if (!entry.unit || !entry.unit.edited) entry.unit = guessUnit([], null, plateaus);
+  if (!entry.unit || !entry.unit.edited) entry.unit = unitOfTable(plan, plateaus);
   fileMeta(entry, `plateau table, ${plateaus.length} plateaus${choice ? `, plan ${plan.name} recognised` : ""}`);
 }
 

@@ -56,9 +56,10 @@ pub struct Args {
     /// Column naming each sample's position (a labelled log).
     #[arg(long, value_name = "COL")]
     pub label: Option<String>,
-    /// Unit of the output channels, stored in the calibration.
-    #[arg(long, default_value = "V")]
-    pub unit: String,
+    /// Unit of the output channels, stored in the calibration (default: guessed from the data:
+    /// counts for integer samples, m/s² or g by the length at rest, else V).
+    #[arg(long)]
+    pub unit: Option<String>,
     /// Output rails LOW,HIGH: plateaus at or beyond them are saturated and left out.
     #[arg(long, value_name = "LOW,HIGH", allow_hyphen_values = true)]
     pub rails: Option<String>,
@@ -138,7 +139,8 @@ fn solve_options(args: &Args) -> CliResult<SolveOptions> {
             (_, ModelArg::Auto | ModelArg::Linear) => ModelChoice::Fixed(ModelKind::Linear),
             (_, ModelArg::Quadratic) => ModelChoice::Fixed(ModelKind::Quadratic),
         },
-        output_unit: args.unit.clone(),
+        // Checked here when given; else the data's guess (`record_of`).
+        output_unit: args.unit.clone().unwrap_or_else(|| "V".to_string()),
         source: String::new(),
         rails: args.rails.as_deref().map(parse_rails).transpose()?,
         outlier_threshold: (args.outlier_threshold > 0.0).then_some(args.outlier_threshold),
@@ -179,6 +181,16 @@ pub fn read_file(args: &Args, path: &Path, file_plan: Option<&str>) -> CliResult
             &format!("accelcal: note: {}: plan {} recognised", path.display(), choice.plan.name),
         );
     }
+    if args.unit.is_none() {
+        let unit = &found.data.unit;
+        let text = format!(
+            "accelcal: note: {}: output unit {}: {} (--unit sets it)",
+            path.display(),
+            unit.unit,
+            unit.reason
+        );
+        note(args.log.quiet || args.json, &text);
+    }
     found.warn(args.log.quiet);
     if found.data.refusal().is_none()
         && writes_calibration(args)
@@ -218,6 +230,11 @@ pub fn record_of_files(args: &Args) -> CliResult<(CalibrationRecord, Vec<(PathBu
 /// the solver flags, `--exclude` and `--meta` of `args`.
 pub fn record_of(args: &Args, data: &[DataSet]) -> CliResult<CalibrationRecord> {
     let mut solve = solve_options(args)?;
+    if args.unit.is_none()
+        && let Some(first) = data.first()
+    {
+        solve.output_unit = first.unit.unit.clone();
+    }
     let fitted_plan = match data {
         [one] => one.plan.clone(),
         many => {

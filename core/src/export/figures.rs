@@ -94,6 +94,15 @@ impl FigureKind {
     pub fn parse(id: &str) -> Option<FigureKind> {
         FigureKind::ALL.into_iter().find(|k| k.id() == id)
     }
+
+    /// The kinds of `ids`, or an error naming the first id of no figure.
+    pub fn parse_list(ids: &[String]) -> crate::Result<Vec<FigureKind>> {
+        let kind = |id: &String| {
+            FigureKind::parse(id)
+                .ok_or_else(|| crate::Error::invalid("figure", format!("no figure has the id {id:?}")))
+        };
+        ids.iter().map(kind).collect()
+    }
 }
 
 /// One figure: its id, its caption and its SVG, or why it could not be drawn.

@@ -27,6 +27,11 @@ pub struct LogViews {
 }
 
 impl LogViews {
+    /// The views of no log, for the figures of a calibration alone.
+    pub fn none() -> LogViews {
+        LogViews { trace: None, preview_x: Vec::new(), preview: Default::default(), timed: false }
+    }
+
     /// The views of a finished session: its envelope (raw logs) and its preview.
     pub fn from_session(result: &SessionResult) -> LogViews {
         let p = &result.preview;

@@ -13,6 +13,7 @@ pub mod free;
 pub mod labelled;
 pub mod preview;
 pub mod reader;
+pub mod unit;
 
 /// Consecutive samples of the three output channels, columnar.
 #[derive(Debug, Clone, Default, PartialEq)]
