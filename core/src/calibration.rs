@@ -167,6 +167,14 @@ impl UncertaintyBasis {
         .into_iter()
         .find(|b| b.name() == text)
     }
+
+    /// [`UncertaintyBasis::parse`], or an error under `parameter` listing the bases.
+    pub fn from_name(parameter: &str, text: &str) -> Result<UncertaintyBasis> {
+        UncertaintyBasis::parse(text).ok_or_else(|| {
+            let bases = "\"plateau variances\", \"plateau variances scaled for misfit\", \"residual scatter\", \"unknown\"";
+            Error::invalid(parameter, format!("\"{text}\" is not one of {bases}"))
+        })
+    }
 }
 
 /// How the model was chosen between linear and quadratic.

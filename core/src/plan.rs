@@ -37,6 +37,12 @@ impl SignedAxis {
         SignedAxis { axis: self.axis, positive: !self.positive }
     }
 
+    /// [`SignedAxis::parse`], or an error under `parameter`.
+    pub fn from_name(parameter: &str, text: &str) -> Result<SignedAxis> {
+        SignedAxis::parse(text)
+            .ok_or_else(|| Error::invalid(parameter, format!("{text:?} is not an axis such as +X or -Z")))
+    }
+
     /// Parses `+X`, `-y`, `X` (= `+X`).
     pub fn parse(text: &str) -> Option<SignedAxis> {
         let text = text.trim();

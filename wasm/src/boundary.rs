@@ -8,7 +8,7 @@ use accelcal::formats::calibration_json::{FitFieldsCamel, ModelSelectionDocument
 use accelcal::plan::{Centrifuge, Position, Rig, RigUncertainty, SignedAxis};
 use accelcal::plateau::SampleSpan;
 use accelcal::solve::{Calibration, FitSummary, Method, ModelChoice, Solution, SolveOptions, Uncertainty};
-use accelcal::{Error, Mat3, Plan, Plateau, Result, SensorModel, Vec3};
+use accelcal::{Mat3, Plan, Plateau, Result, SensorModel, Vec3};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -87,11 +87,6 @@ impl From<&Plan> for PlanJs {
     }
 }
 
-fn axis(parameter: &str, text: &str) -> Result<SignedAxis> {
-    SignedAxis::parse(text)
-        .ok_or_else(|| Error::invalid(parameter, format!("{text:?} is not an axis such as +X or -Z")))
-}
-
 impl PlanJs {
     /// The core plan, validated.
     pub fn to_core(&self) -> Result<Plan> {
@@ -107,17 +102,16 @@ impl PlanJs {
         };
         let mut positions = Vec::with_capacity(self.positions.len());
         for (index, p) in self.positions.iter().enumerate() {
-            let name = format!("position {} up", index + 1);
             let toward_centre = match &p.toward_centre {
                 Some(text) if !text.trim().is_empty() => {
-                    Some(axis(&format!("position {} toward centre", index + 1), text)?)
+                    Some(SignedAxis::from_name(&format!("position {} toward centre", index + 1), text)?)
                 }
                 _ => None,
             };
             positions.push(Position {
                 label: p.label.clone(),
                 toward_centre,
-                up: axis(&name, &p.up)?,
+                up: SignedAxis::from_name(&format!("position {} up", index + 1), &p.up)?,
                 steps_g: p.steps_g.clone(),
             });
         }
@@ -194,10 +188,7 @@ impl PlateauJs {
     /// The core's plateau, checked by [`Plateau::check`]; counts and sample numbers must be whole.
     pub fn to_core(&self, plan: &Plan, row: usize) -> Result<Plateau> {
         let name = format!("plateau {}", row + 1);
-        let whole = |what: &str, v: f64| match v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= 9.0e15 {
-            true => Ok(v as u64),
-            false => Err(Error::invalid(&name, format!("{what} {v} is not a whole number of samples"))),
-        };
+        let whole = |what: &str, v: f64| crate::whole_number(&format!("{name} {what}"), v);
         let span = match &self.span {
             Some(s) => Some(SampleSpan {
                 start: whole("span start", s.start)?,
@@ -273,9 +264,7 @@ fn fit_from_core(fit: &FitSummary) -> FitJs {
 /// come back from the page.
 fn fit_to_core(fit: &FitJs) -> Result<FitSummary> {
     let uncertainty_basis = match &fit.uncertainty_basis {
-        Some(text) => accelcal::solve::UncertaintyBasis::parse(text).ok_or_else(|| {
-            Error::invalid("fit.uncertaintyBasis", format!("{text:?} is not a known basis"))
-        })?,
+        Some(text) => accelcal::solve::UncertaintyBasis::from_name("fit.uncertaintyBasis", text)?,
         None => accelcal::solve::UncertaintyBasis::Unknown,
     };
     Ok(FitSummary {
@@ -417,8 +406,8 @@ impl SolveOptionsJs {
     }
 }
 
-#[derive(Debug, Clone, Serialize)]
-#[serde(rename_all = "camelCase")]
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct ResidualJs {
     pub plateau: usize,
     pub residual: Vec3,

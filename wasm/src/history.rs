@@ -4,9 +4,9 @@
 //! strings cross: the documents, JSON text of the history documents, SVG text.
 
 use crate::js_error;
-use accelcal::export::svg::drift::drift_plot;
+use accelcal::export::svg::drift::drift_plots;
 use accelcal::formats::history_json::{SensorDocument, SensorSummaryDocument, documents_of_export, to_json};
-use accelcal::history::{Date, SensorHistory, histories_of_documents};
+use accelcal::history::{Date, SensorHistory, histories_of_documents, history_of_serial};
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
@@ -20,6 +20,11 @@ pub fn histories(documents: &[String], today: &str) -> Result<(Vec<SensorHistory
 struct SensorsJs {
     sensors: Vec<SensorSummaryDocument>,
     skipped: usize,
+}
+
+fn history_of(documents: &[String], serial: &str, today: &str) -> Result<SensorHistory, JsError> {
+    history_of_serial(documents, None, serial, Date::parse(today, "today").map_err(js_error)?)
+        .map_err(js_error)
 }
 
 /// The calibration documents of an exported history (`accelcal history export`).
@@ -39,24 +44,13 @@ pub fn history_sensors(documents: Vec<String>, today: &str) -> Result<String, Js
 /// One sensor's history as `accelcal history show --json` gives it (JSON text).
 #[wasm_bindgen(js_name = historySensor)]
 pub fn history_sensor(documents: Vec<String>, serial: &str, today: &str) -> Result<String, JsError> {
-    let (histories, _) = histories(&documents, today).map_err(js_error)?;
-    let history = histories
-        .iter()
-        .find(|h| h.serial == serial)
-        .ok_or_else(|| js_error(format!("no calibration of sensor \"{serial}\"")))?;
-    Ok(to_json(&SensorDocument::from_history(history)))
+    Ok(to_json(&SensorDocument::from_history(&history_of(&documents, serial, today)?)))
 }
 
 /// Each parameter's history of one sensor as SVG text, in the parameters' order.
 #[wasm_bindgen(js_name = historyPlots)]
 pub fn history_plots(documents: Vec<String>, serial: &str, today: &str) -> Result<Vec<String>, JsError> {
-    let (histories, _) = histories(&documents, today).map_err(js_error)?;
-    let history = histories
-        .iter()
-        .find(|h| h.serial == serial)
-        .ok_or_else(|| js_error(format!("no calibration of sensor \"{serial}\"")))?;
-    let origin = history.records.first().map(|r| r.date).unwrap_or(history.today);
-    history.drift.iter().map(|d| drift_plot(d, origin, 720, 300).map_err(js_error)).collect()
+    drift_plots(&history_of(&documents, serial, today)?).into_iter().map(|p| p.map_err(js_error)).collect()
 }
 
 #[cfg(test)]

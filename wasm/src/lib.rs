@@ -39,6 +39,15 @@ pub fn js_error(error: impl Display) -> JsError {
     JsError::new(&error.to_string())
 }
 
+/// A JavaScript number that stands for a count, a sample number, a byte offset or a seed: a whole
+/// number from 0 to 9e15 (exact as a double); `parameter` names it in the error.
+pub fn whole_number(parameter: &str, value: f64) -> accelcal::Result<u64> {
+    match value.is_finite() && value >= 0.0 && value.fract() == 0.0 && value <= 9.0e15 {
+        true => Ok(value as u64),
+        false => Err(accelcal::Error::invalid(parameter, format!("{value} is not a whole number ≥ 0"))),
+    }
+}
+
 /// Serializes a boundary value for JavaScript; maps become objects, `None` becomes `null`.
 pub fn to_js<T: Serialize + ?Sized>(value: &T) -> Result<JsValue, JsError> {
     value.serialize(&serde_wasm_bindgen::Serializer::json_compatible()).map_err(js_error)

@@ -11,9 +11,8 @@
 //! escapes every text it writes into the SVG in any case.
 
 use crate::api::read_calibration;
-use crate::boundary::{CalibrationJs, PlateauJs};
+use crate::boundary::{CalibrationJs, PlateauJs, ResidualJs};
 use crate::{from_js, js_error, to_js};
-use accelcal::Vec3;
 use accelcal::evaluate::evaluate;
 use accelcal::export::figures::{FigureKind, FigureSources, figures as figures_of};
 use accelcal::export::html_report::{Report, html_report};
@@ -65,14 +64,7 @@ fn residuals_from(value: JsValue, plateaus: usize) -> Result<Option<Vec<PlateauR
     if value.is_null() || value.is_undefined() {
         return Ok(None);
     }
-    #[derive(Deserialize)]
-    #[serde(rename_all = "camelCase")]
-    struct ResidualIn {
-        plateau: usize,
-        residual: Vec3,
-        normalized: Option<Vec3>,
-    }
-    let list: Vec<ResidualIn> = from_js("residuals", value)?;
+    let list: Vec<ResidualJs> = from_js("residuals", value)?;
     let mut out = Vec::with_capacity(list.len());
     for r in list {
         if r.plateau >= plateaus {

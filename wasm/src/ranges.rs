@@ -121,9 +121,7 @@ impl RawSession {
         index: f64,
         #[wasm_bindgen(unchecked_param_type = "RangeParts")] parts: JsValue,
     ) -> Result<f64, JsError> {
-        if self.failed {
-            return Err(js_error("the session already failed or finished; start a new one"));
-        }
+        self.usable()?;
         let accepted = parts_from_object(&parts)
             .and_then(|parts| self.reader.accept(whole(&JsValue::from_f64(index), "index")?, parts));
         let merged = accepted.and_then(|()| {
@@ -217,12 +215,9 @@ fn floats(object: &JsValue, key: &str) -> accelcal::Result<Vec<f64>> {
         .map_err(|_| Error::data(format!("parsed range: {key} is not a Float64Array")))
 }
 
-/// A count, line number or byte offset: a non-negative integer.
+/// A count, line number or byte offset of a range.
 fn whole(value: &JsValue, key: &str) -> accelcal::Result<u64> {
-    match value.as_f64() {
-        Some(v) if v >= 0.0 && v.fract() == 0.0 && v < 9.0e15 => Ok(v as u64),
-        _ => Err(Error::data(format!("ranges: {key} is not a whole number ≥ 0"))),
-    }
+    crate::whole_number(&format!("range {key}"), value.as_f64().unwrap_or(f64::NAN))
 }
 
 fn from_object(object: &JsValue) -> accelcal::Result<ParsedRange> {

@@ -224,9 +224,7 @@ impl RawSession {
 
     /// Feeds the next bytes of the log; returns the samples read so far.
     pub fn push(&mut self, chunk: &[u8]) -> Result<f64, JsError> {
-        if self.failed {
-            return Err(js_error("the session already failed or finished; start a new one"));
-        }
+        self.usable()?;
         let block = self.reader.push(chunk);
         let taken = block.and_then(|block| self.take(block));
         if let Err(error) = taken {
@@ -239,9 +237,7 @@ impl RawSession {
     /// Ends the log and returns detection, assignment and the envelope (or the labelled averages).
     #[wasm_bindgen(unchecked_return_type = "RawResult")]
     pub fn finish(&mut self) -> Result<JsValue, JsError> {
-        if self.failed {
-            return Err(js_error("the session already failed or finished; start a new one"));
-        }
+        self.usable()?;
         self.failed = true;
         let block = self.reader.finish().map_err(js_error)?;
         self.take(block).map_err(js_error)?;
@@ -279,6 +275,14 @@ impl RawSession {
 }
 
 impl RawSession {
+    /// An error once the session has failed or finished.
+    pub(crate) fn usable(&self) -> Result<(), JsError> {
+        match self.failed {
+            true => Err(js_error("the session already failed or finished; start a new one")),
+            false => Ok(()),
+        }
+    }
+
     pub(crate) fn take(&mut self, block: SampleBlock) -> Result<()> {
         if block.is_empty() {
             return Ok(());

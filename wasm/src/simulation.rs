@@ -57,12 +57,8 @@ impl SimulationJs {
     ) -> Result<SimulationJs, JsError> {
         let options: SimulationOptionsJs = from_js("simulation options", options)?;
         let plan = options.plan.to_core().map_err(js_error)?;
-        let seed = match options.seed {
-            Some(seed) if !(seed.is_finite() && seed >= 0.0 && seed.fract() == 0.0 && seed <= 9.0e15) => {
-                return Err(js_error(Error::invalid("seed", "must be a whole number ≥ 0")));
-            }
-            seed => seed.map(|s| s as u64),
-        };
+        let seed =
+            options.seed.map(|seed| crate::whole_number("seed", seed)).transpose().map_err(js_error)?;
         let settings = SimulationSettings {
             model: Some(model_of(options.model).map_err(js_error)?),
             seed: seed.unwrap_or(SimulationSettings::default().seed),

@@ -11,7 +11,7 @@
 
 use crate::export::escape::escape;
 use crate::export::format::significant;
-use crate::export::svg::drift::drift_plot;
+use crate::export::svg::drift::drift_plots;
 use crate::formats::history_json::SensorSummaryDocument;
 use crate::history::SensorHistory;
 use base64::Engine;
@@ -182,9 +182,8 @@ pub fn sensor_page(history: &SensorHistory) -> String {
         );
     }
     out.push_str("</tbody></table></div><h2>History of each parameter</h2>");
-    let origin = history.records.first().map(|r| r.date).unwrap_or(history.today);
-    for drift in &history.drift {
-        match drift_plot(drift, origin, 720, 300) {
+    for plot in drift_plots(history) {
+        match plot {
             Ok(svg) => {
                 let _ = write!(out, "<figure>{svg}</figure>");
             }

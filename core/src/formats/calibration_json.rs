@@ -855,15 +855,7 @@ impl CalibrationDocument {
         }
         let plan = self.plan.to_plan().map_err(prefix_plan)?;
         let uncertainty_basis = match &fit.uncertainty_basis {
-            Some(text) => UncertaintyBasis::parse(text).ok_or_else(|| {
-                Error::invalid(
-                    "fit.uncertainty_basis",
-                    format!(
-                        "\"{text}\" is not one of \"plateau variances\", \"plateau variances scaled for \
-                         misfit\", \"residual scatter\", \"unknown\""
-                    ),
-                )
-            })?,
+            Some(text) => UncertaintyBasis::from_name("fit.uncertainty_basis", text)?,
             None if uncertainty.is_some() => UncertaintyBasis::PlateauVariances,
             None => UncertaintyBasis::Unknown,
         };

@@ -430,6 +430,21 @@ pub fn sensor_history(
     })
 }
 
+/// The history of sensor `serial` among `documents` (grouped as [`histories_of_documents`] groups
+/// them), or an error when none of them calibrates it.
+pub fn history_of_serial(
+    documents: &[String],
+    spec: Option<&ToleranceSpec>,
+    serial: &str,
+    today: Date,
+) -> Result<SensorHistory> {
+    let (histories, _) = histories_of_documents(documents, spec, today)?;
+    histories
+        .into_iter()
+        .find(|h| h.serial == serial)
+        .ok_or_else(|| Error::data(format!("no calibration of sensor \"{serial}\"")))
+}
+
 /// Every sensor's history from calibration documents (JSON texts; the page's stored calibrations or
 /// an exported history), grouped by serial; documents without a serial and date, or not version 2, are
 /// counted as skipped. Records are numbered by their place in `documents`.

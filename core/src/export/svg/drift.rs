@@ -7,6 +7,14 @@ use crate::export::escape::escape;
 use crate::history::{DAYS_PER_YEAR, Date, ParameterDrift};
 use std::fmt::Write;
 
+/// Each parameter's history of `history` as the history site and the page draw it (720×300, days
+/// counted from its first calibration), in the parameters' order: the SVG, or why it could not be
+/// drawn.
+pub fn drift_plots(history: &crate::history::SensorHistory) -> Vec<Result<String>> {
+    let origin = history.records.first().map(|r| r.date).unwrap_or(history.today);
+    history.drift.iter().map(|drift| drift_plot(drift, origin, 720, 300)).collect()
+}
+
 /// The plot of `drift`, `width`×`height` pixels; `origin` is the date the trend's years count from
 /// (the history's first calibration).
 pub fn drift_plot(drift: &ParameterDrift, origin: Date, width: u32, height: u32) -> Result<String> {
