@@ -93,7 +93,7 @@ mod tests {
         // read about 4.3.
         check(None, &[[0.1, -0.2, 9.79], [9.8, 0.0, 0.3]], "m/s²", "9.80");
         check(Some([vec![0.01], vec![0.02], vec![1.001]]), &[], "g", "1.001");
-        check(None, &[[2.44, 2.5, 2.5]], "V", "4.29 at rest");
+        check(None, &[[2.44, 2.5, 2.5]], "V", "4.30 at rest");
         check(None, &[], "V", "not integers");
         // Plateaus at rest decide over the faster ones.
         let mut plateaus =
