@@ -30,6 +30,12 @@ impl Method {
         Method::ALL.into_iter().find(|m| m.name() == text)
     }
 
+    /// [`Method::parse`], or an error under `method` listing the methods.
+    pub fn from_name(text: &str) -> Result<Method> {
+        Method::parse(text)
+            .ok_or_else(|| Error::invalid("method", format!("{text:?} is not {}", Method::names("or"))))
+    }
+
     /// What the method does, in a sentence (the CLI's help, the page's selector).
     pub fn describe(self) -> &'static str {
         match self {
@@ -105,6 +111,14 @@ pub struct FitSummary {
     pub excluded: Vec<Exclusion>,
 }
 
+impl FitSummary {
+    /// The plateaus left out as outliers (indices into the table given).
+    pub fn outliers(&self) -> Vec<usize> {
+        let outlier = |e: &&Exclusion| matches!(e.reason, ExclusionReason::Outlier { .. });
+        self.excluded.iter().filter(outlier).map(|e| e.plateau).collect()
+    }
+}
+
 impl Default for FitSummary {
     fn default() -> FitSummary {
         FitSummary {
@@ -152,6 +166,14 @@ impl UncertaintyBasis {
         ]
         .into_iter()
         .find(|b| b.name() == text)
+    }
+
+    /// [`UncertaintyBasis::parse`], or an error under `parameter` listing the bases.
+    pub fn from_name(parameter: &str, text: &str) -> Result<UncertaintyBasis> {
+        UncertaintyBasis::parse(text).ok_or_else(|| {
+            let bases = "\"plateau variances\", \"plateau variances scaled for misfit\", \"residual scatter\", \"unknown\"";
+            Error::invalid(parameter, format!("\"{text}\" is not one of {bases}"))
+        })
     }
 }
 

@@ -11,9 +11,8 @@
 //! escapes every text it writes into the SVG in any case.
 
 use crate::api::read_calibration;
-use crate::boundary::{CalibrationJs, PlateauJs};
+use crate::boundary::{CalibrationJs, PlateauJs, ResidualJs};
 use crate::{from_js, js_error, to_js};
-use accelcal::Vec3;
 use accelcal::evaluate::evaluate;
 use accelcal::export::figures::{FigureKind, FigureSources, figures as figures_of};
 use accelcal::export::html_report::{Report, html_report};
@@ -45,13 +44,7 @@ impl LogViews {
 
     /// The views of no log, for the figures of a calibration alone.
     pub fn empty() -> LogViews {
-        let inner = accelcal::export::views::LogViews {
-            trace: None,
-            preview_x: Vec::new(),
-            preview: Default::default(),
-            timed: false,
-        };
-        LogViews { inner }
+        LogViews { inner: accelcal::export::views::LogViews::none() }
     }
 
     /// True when the log was scanned for plateaus (a raw log), so there is a detection plot.
@@ -71,15 +64,7 @@ fn residuals_from(value: JsValue, plateaus: usize) -> Result<Option<Vec<PlateauR
     if value.is_null() || value.is_undefined() {
         return Ok(None);
     }
-    #[derive(Deserialize)]
-    #[serde(rename_all = "camelCase")]
-    struct ResidualIn {
-        plateau: usize,
-        residual: Vec3,
-        #[serde(default)]
-        normalized: Option<Vec3>,
-    }
-    let list: Vec<ResidualIn> = from_js("residuals", value)?;
+    let list: Vec<ResidualJs> = from_js("residuals", value)?;
     let mut out = Vec::with_capacity(list.len());
     for r in list {
         if r.plateau >= plateaus {
@@ -144,10 +129,8 @@ struct ReportIn {
     warnings: Vec<String>,
     #[serde(default)]
     files: Vec<String>,
-    #[serde(default)]
     compare: Option<CompareIn>,
     /// The record's version 2 calibration JSON: its budget gives the reading-uncertainty figure.
-    #[serde(default)]
     record: Option<String>,
 }
 
@@ -189,15 +172,7 @@ pub fn figures(
     #[wasm_bindgen(unchecked_param_type = "PlateauResidual[] | null")] residuals: JsValue,
     only: Option<Vec<String>>,
 ) -> Result<JsValue, JsError> {
-    let kinds = only
-        .map(|ids| {
-            ids.iter()
-                .map(|id| {
-                    FigureKind::parse(id).ok_or_else(|| js_error(format!("no figure has the id {id:?}")))
-                })
-                .collect::<Result<Vec<_>, _>>()
-        })
-        .transpose()?;
+    let kinds = only.map(|ids| FigureKind::parse_list(&ids)).transpose().map_err(js_error)?;
     let sources = |report: &Report<'_>| {
         figures_of(&FigureSources { report: Some(report), noise: None }, kinds.as_deref())
     };

@@ -56,9 +56,7 @@ pub struct DataSetJs {
     #[serde(default)]
     pub findings: Vec<FindingJs>,
     /// Why its plan was recognised, when it was (plan "auto").
-    #[serde(default)]
     pub plan_reason: Option<String>,
-    #[serde(default)]
     pub source_sha256: Option<String>,
 }
 
@@ -70,12 +68,10 @@ impl DataSetJs {
         let plan_choice =
             self.plan_reason.as_ref().map(|reason| PlanChoice { plan: plan.clone(), reason: reason.clone() });
         Ok(DataSet {
-            name: self.name.clone(),
-            plan,
-            plateaus,
             plan_choice,
             findings,
             source_sha256: self.source_sha256.clone(),
+            ..DataSet::table(self.name.clone(), plan, plateaus)
         })
     }
 }
@@ -141,20 +137,7 @@ pub struct RecordJs {
 
 impl From<&CalibrationRecord> for RecordJs {
     fn from(record: &CalibrationRecord) -> RecordJs {
-        let mut solution = match &record.solution {
-            Some(s) => SolutionJs::from(s),
-            None => SolutionJs::from(&accelcal::solve::Solution {
-                calibration: record.calibration.clone(),
-                residuals: record.residuals.clone(),
-                parameter_names: Vec::new(),
-                covariance: None,
-                warnings: Vec::new(),
-                saturated: Vec::new(),
-                closed_form_bias: None,
-            }),
-        };
-        solution.calibration = (&record.calibration).into();
-        solution.warnings = record.warnings().to_vec();
+        let solution = SolutionJs::from(&record.full_solution());
         RecordJs {
             solution,
             plan: PlanJs::from(&record.calibration.plan),
@@ -219,7 +202,8 @@ pub const RECORD_TYPESCRIPT: &str = include_str!("../ts/record.d.ts");
 #[wasm_bindgen(typescript_custom_section)]
 const RECORD_TYPESCRIPT_SECTION: &'static str = RECORD_TYPESCRIPT;
 
-#[cfg(all(test, not(target_arch = "wasm32")))]
+#[cfg(test)]
+#[cfg(not(target_arch = "wasm32"))]
 mod tests {
     use super::*;
     use accelcal::plan::{centrifuge12, tumble6};

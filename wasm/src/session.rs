@@ -10,9 +10,9 @@ use crate::boundary::{PlateauJs, plateaus_from_core};
 use crate::record::FindingJs;
 use crate::{from_js, js_error};
 use accelcal::raw::SampleBlock;
-use accelcal::raw::reader::{ColumnRef, OrderedRanges, ReadOptions, ReaderHeader, TimeSource};
+use accelcal::raw::reader::{OrderedRanges, ReadOptions, ReaderHeader};
 use accelcal::recognise::Candidates;
-use accelcal::session::{Analysis, DetectionSettings, Session, SessionResult};
+use accelcal::session::{Analysis, DetectionSettings, ReadSettings, Session, SessionResult};
 use accelcal::{Error, Plan, Result, Vec3};
 use js_sys::{Float64Array, Object, Reflect};
 use serde::{Deserialize, Serialize};
@@ -22,79 +22,48 @@ use wasm_bindgen::prelude::*;
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct ReadOptionsJs {
-    #[serde(default)]
     pub columns: Option<Vec<String>>,
-    #[serde(default)]
     pub rate_hz: Option<f64>,
-    #[serde(default)]
     pub delimiter: Option<String>,
-    #[serde(default)]
     pub label: Option<String>,
-    #[serde(default)]
     pub time: Option<String>,
     /// The centrifuge's measured rate column (rpm when its name says so, else rad/s).
-    #[serde(default)]
     pub rate_column: Option<String>,
     /// The temperature column (°C); else one named like a temperature, if any.
-    #[serde(default)]
     pub temperature_column: Option<String>,
 }
 
-/// The core's reader options from the page's.
+/// The core's reader options from the page's ([`ReadSettings`], as the CLI maps its flags).
 pub fn read_options(options: &ReadOptionsJs) -> Result<ReadOptions> {
-    let mut read = ReadOptions::default();
-    if let Some(columns) = &options.columns {
-        read.columns = ColumnRef::parse_list(&columns.join(","))?;
+    ReadSettings {
+        columns: options.columns.as_ref().map(|columns| columns.join(",")),
+        rate_hz: options.rate_hz,
+        delimiter: options.delimiter.clone(),
+        label: options.label.clone(),
+        time: options.time.clone(),
+        rate_column: options.rate_column.clone(),
+        temperature_column: options.temperature_column.clone(),
     }
-    if let Some(text) = &options.delimiter {
-        read.delimiter = Some(accelcal::raw::reader::Delimiter::parse(text).ok_or_else(|| {
-            Error::invalid("delimiter", format!("{text:?} is not comma, tab, semicolon or whitespace"))
-        })?);
-    }
-    if let Some(rate) = options.rate_hz {
-        read.time = TimeSource::Rate(rate);
-    } else if let Some(column) = &options.time {
-        read.time = TimeSource::Column(ColumnRef::parse(column));
-    }
-    if let Some(label) = options.label.as_deref().filter(|l| !l.trim().is_empty()) {
-        read.label = Some(ColumnRef::parse(label));
-    }
-    if let Some(column) = options.rate_column.as_deref().filter(|c| !c.trim().is_empty()) {
-        read.angular_rate = accelcal::raw::reader::RateSource::Column(ColumnRef::parse(column));
-    }
-    if let Some(column) = options.temperature_column.as_deref().filter(|c| !c.trim().is_empty()) {
-        read.temperature = accelcal::raw::reader::TemperatureSource::Column(ColumnRef::parse(column));
-    }
-    // The core's bounds, the same as the CLI's.
-    read.validate()?;
-    Ok(read)
+    .read_options()
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct DetectOptionsJs {
     /// Samples must stay within this many σ of the plateau mean (`band_k`).
-    #[serde(default)]
     pub band: Option<f64>,
-    #[serde(default)]
     pub min_duration_s: Option<f64>,
     /// Noise standard deviation (output unit), the same on every channel, instead of the estimate.
-    #[serde(default)]
     pub noise: Option<f64>,
     /// Time cut from both ends of each plateau (s).
-    #[serde(default)]
     pub settle_s: Option<f64>,
     /// Largest difference (g) between a plateau and the step it is assigned to.
-    #[serde(default)]
     pub max_error_g: Option<f64>,
     /// Gravity plans: largest tilt (degrees) of a plateau from its axis.
-    #[serde(default)]
     pub max_tilt_deg: Option<f64>,
     /// Calibrate on the plateaus found even when missing steps leave a parameter without redundancy.
-    #[serde(default)]
     pub allow_partial: Option<bool>,
     /// Each plateau mean's type A as s/√n even where batch means show correlated noise.
-    #[serde(default)]
     pub white_noise_type_a: Option<bool>,
 }
 
@@ -120,7 +89,6 @@ struct SessionOptionsJs {
     plan: PlanJs,
     /// Plan "auto": the core recognises the log's plan among `plan` (the centrifuge candidate),
     /// tumble6 and free, with `plan`'s gravity.
-    #[serde(default)]
     recognise: Option<bool>,
     #[serde(default)]
     read: ReadOptionsJs,
@@ -172,8 +140,6 @@ pub struct RawSession {
     result: Option<SessionResult>,
     pub(crate) samples: u64,
     pub(crate) failed: bool,
-    /// The rest of the file as ranges for helper workers (`crate::ranges`), once planned.
-    pub(crate) ranges: Option<crate::ranges::RangePlan>,
 }
 
 #[derive(Debug, Serialize)]
@@ -210,6 +176,21 @@ struct SummaryJs {
     refusal: Option<String>,
     /// Plan "auto": the plan recognised and why; null when the plan was given.
     plan_choice: Option<PlanChoiceJs>,
+    /// The output unit the core guesses from the log.
+    unit_guess: GuessedUnitJs,
+}
+
+/// The core's guess of a log's output unit ([`accelcal::raw::unit`]) and why.
+#[derive(Debug, Serialize)]
+pub(crate) struct GuessedUnitJs {
+    unit: String,
+    reason: String,
+}
+
+impl From<accelcal::raw::unit::UnitGuess> for GuessedUnitJs {
+    fn from(guess: accelcal::raw::unit::UnitGuess) -> GuessedUnitJs {
+        GuessedUnitJs { unit: guess.unit, reason: guess.reason }
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -231,7 +212,7 @@ impl RawSession {
         let read = read_options(&options.read).map_err(js_error)?;
         let session_options = options.detect.settings().session_options(read);
         let session = if options.recognise.unwrap_or(false) {
-            Session::recognising(candidates_with(&plan), session_options)
+            Session::recognising(Candidates::around(&plan), session_options)
         } else {
             Session::new(plan.clone(), session_options)
         };
@@ -243,15 +224,12 @@ impl RawSession {
             result: None,
             samples: 0,
             failed: false,
-            ranges: None,
         })
     }
 
     /// Feeds the next bytes of the log; returns the samples read so far.
     pub fn push(&mut self, chunk: &[u8]) -> Result<f64, JsError> {
-        if self.failed {
-            return Err(js_error("the session already failed or finished; start a new one"));
-        }
+        self.usable()?;
         let block = self.reader.push(chunk);
         let taken = block.and_then(|block| self.take(block));
         if let Err(error) = taken {
@@ -264,9 +242,7 @@ impl RawSession {
     /// Ends the log and returns detection, assignment and the envelope (or the labelled averages).
     #[wasm_bindgen(unchecked_return_type = "RawResult")]
     pub fn finish(&mut self) -> Result<JsValue, JsError> {
-        if self.failed {
-            return Err(js_error("the session already failed or finished; start a new one"));
-        }
+        self.usable()?;
         self.failed = true;
         let block = self.reader.finish().map_err(js_error)?;
         self.take(block).map_err(js_error)?;
@@ -304,6 +280,14 @@ impl RawSession {
 }
 
 impl RawSession {
+    /// An error once the session has failed or finished.
+    pub(crate) fn usable(&self) -> Result<(), JsError> {
+        match self.failed {
+            true => Err(js_error("the session already failed or finished; start a new one")),
+            false => Ok(()),
+        }
+    }
+
     pub(crate) fn take(&mut self, block: SampleBlock) -> Result<()> {
         if block.is_empty() {
             return Ok(());
@@ -335,23 +319,16 @@ fn summary_js(plan: &Plan, result: &SessionResult, samples: u64, bytes: f64) -> 
             .plan_choice
             .as_ref()
             .map(|c| PlanChoiceJs { plan: PlanJs::from(&c.plan), reason: c.reason.clone() }),
+        unit_guess: result.unit_guess().into(),
     };
     let (Some(detection), Some(assignment)) = (&result.detection, &result.assignment) else {
         return summary;
     };
     summary.noise = Some(detection.noise);
-    let mut step_of = vec![None; detection.plateaus.len()];
-    for step in &assignment.steps {
-        if let Some(index) = step.plateau
-            && let Some(slot) = step_of.get_mut(index)
-        {
-            *slot = Some(step);
-        }
-    }
     summary.detected = detection
         .plateaus
         .iter()
-        .zip(&step_of)
+        .zip(assignment.step_of_each())
         .map(|(p, step)| DetectedJs {
             start: p.start as f64,
             end: p.end as f64,
@@ -365,19 +342,8 @@ fn summary_js(plan: &Plan, result: &SessionResult, samples: u64, bytes: f64) -> 
             label: step.map(|s| s.label.clone()),
         })
         .collect();
-    summary.missing =
-        assignment.missing().map(|s| format!("position {} at {} g", s.label, s.set_g)).collect();
-    summary.extra = assignment
-        .unused
-        .iter()
-        .map(|u| match detection.plateaus.get(u.index) {
-            Some(p) => match (p.start_time_s, p.end_time_s) {
-                (Some(a), Some(b)) => format!("{a:.1}–{b:.1} s: {}", u.reason),
-                _ => format!("samples {}–{}: {}", p.start, p.end, u.reason),
-            },
-            None => u.reason.clone(),
-        })
-        .collect();
+    summary.missing = assignment.missing_lines();
+    summary.extra = assignment.unused_lines();
     summary
 }
 
@@ -386,16 +352,6 @@ pub(crate) fn set(object: &Object, key: &str, value: JsValue) -> Result<(), JsEr
     Reflect::set(object, &JsValue::from_str(key), &value)
         .map(|_| ())
         .map_err(|_| js_error(format!("cannot set {key}")))
-}
-
-/// The preset plans to recognise among, with `plan` as the centrifuge plan when it is one (the page's
-/// plan panel holds the user's rig).
-pub(crate) fn candidates_with(plan: &accelcal::Plan) -> Candidates {
-    let mut candidates = Candidates::presets(Some(plan.rig.gravity_m_s2()));
-    if matches!(plan.rig, accelcal::plan::Rig::Centrifuge(_)) {
-        candidates.centrifuge = plan.clone();
-    }
-    candidates
 }
 
 /// The core's preview of a log as `{time, channels}` of `Float64Array`s.

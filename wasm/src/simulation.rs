@@ -4,7 +4,7 @@ use crate::boundary::{ModelJs, PlanJs};
 use crate::{from_js, js_error};
 use accelcal::formats::truth_json::write_truth_json;
 use accelcal::simulate::plateaus::{paper_calibration, table2_model};
-use accelcal::simulate::{Simulation, SimulationConfig, csv};
+use accelcal::simulate::{SimulatedLog, SimulationSettings, csv};
 use accelcal::{Error, SensorModel};
 use serde::Deserialize;
 use wasm_bindgen::prelude::*;
@@ -17,15 +17,10 @@ const CHUNK_SAMPLES: usize = 40_000;
 struct SimulationOptionsJs {
     plan: PlanJs,
     /// "table2" (the default), "table3", or a model.
-    #[serde(default)]
     model: Option<ModelChoice>,
-    #[serde(default)]
     seed: Option<f64>,
-    #[serde(default)]
     rate_hz: Option<f64>,
-    #[serde(default)]
     hold_s: Option<f64>,
-    #[serde(default)]
     noise_std: Option<[f64; 3]>,
 }
 
@@ -40,7 +35,7 @@ fn model_of(choice: Option<ModelChoice>) -> Result<SensorModel, Error> {
     match choice {
         None => Ok(table2_model()),
         Some(ModelChoice::Named(name)) => Ok(paper_calibration(&name)?.model),
-        Some(ModelChoice::Model(m)) => m.to_core("model"),
+        Some(ModelChoice::Model(m)) => Ok(m.to_core()),
     }
 }
 
@@ -48,7 +43,7 @@ fn model_of(choice: Option<ModelChoice>) -> Result<SensorModel, Error> {
 #[wasm_bindgen(js_name = Simulation)]
 #[derive(Debug)]
 pub struct SimulationJs {
-    simulation: Simulation,
+    simulation: SimulatedLog,
     header_done: bool,
     time_column: bool,
 }
@@ -62,23 +57,18 @@ impl SimulationJs {
     ) -> Result<SimulationJs, JsError> {
         let options: SimulationOptionsJs = from_js("simulation options", options)?;
         let plan = options.plan.to_core().map_err(js_error)?;
-        let seed = match options.seed {
-            Some(seed) if !(seed.is_finite() && seed >= 0.0 && seed.fract() == 0.0 && seed <= 9.0e15) => {
-                return Err(js_error(Error::invalid("seed", "must be a whole number ≥ 0")));
-            }
-            seed => seed.map(|s| s as u64),
+        let seed =
+            options.seed.map(|seed| crate::whole_number("seed", seed)).transpose().map_err(js_error)?;
+        let settings = SimulationSettings {
+            model: Some(model_of(options.model).map_err(js_error)?),
+            seed: seed.unwrap_or(SimulationSettings::default().seed),
+            rate_hz: options.rate_hz,
+            hold_s: options.hold_s,
+            noise_std: options.noise_std,
+            ..SimulationSettings::default()
         };
-        let defaults = SimulationConfig::default();
-        let config = SimulationConfig {
-            model: model_of(options.model).map_err(js_error)?,
-            seed: seed.unwrap_or(defaults.seed),
-            rate_hz: options.rate_hz.unwrap_or(defaults.rate_hz),
-            hold_s: options.hold_s.unwrap_or(defaults.hold_s),
-            noise_std: options.noise_std.unwrap_or(defaults.noise_std),
-            ..defaults
-        };
-        let time_column = config.time_column;
-        let simulation = Simulation::new(&plan, &config).map_err(js_error)?;
+        let simulation = settings.simulate(&plan).map_err(js_error)?;
+        let time_column = simulation.columns().0;
         Ok(SimulationJs { simulation, header_done: false, time_column })
     }
 

@@ -285,7 +285,7 @@ pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Resul
     }
     let mut temperatures = Vec::with_capacity(plateaus.len());
     for (index, plateau) in plateaus.iter().enumerate() {
-        crate::solve::support::check_numbers(&format!("plateau {}", index + 1), plateau)?;
+        plateau.check(plan, &format!("plateau {}", index + 1))?;
         match plateau.temperature_c {
             Some(t) if t.is_finite() => temperatures.push(t),
             _ => {
@@ -664,6 +664,7 @@ pub(crate) fn example_model() -> ThermalModel {
 mod tests {
     use super::*;
     use crate::plan::tumble6;
+    use crate::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_at_temperatures};
 
     /// A parameter at a temperature is its polynomial, with `u² = Σ_pq g_p·Σ_pq·g_q` (GUM, JCGM 100
     /// eq. 13), written out here for a degree-1 bias; the padded polynomial holds zero above it.
@@ -693,29 +694,22 @@ mod tests {
     #[test]
     fn a_bias_slope_is_found_and_one_temperature_refuses_a_slope() {
         let plan = tumble6();
-        let mut plateaus = Vec::new();
-        let mut state = 88_172_645_463_325_252u64;
-        for &t in &[-20.0, 25.0, 70.0] {
-            for (position, _) in plan.positions.iter().enumerate() {
-                let inputs = plan.plateau_inputs(&Plateau::new(position, 0.0, [0.0; 3]));
-                let model = SensorModel::linear(
-                    [2.5 + 1e-3 * (t - 25.0); 3],
-                    [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]],
-                );
-                let mut plateau = Plateau::new(position, 0.0, model.output_per_element(&inputs));
-                // Noise of a mean of 1000 samples of σ = 1 mV, from a fixed sequence.
-                for value in &mut plateau.mean {
-                    state ^= state << 13;
-                    state ^= state >> 7;
-                    state ^= state << 17;
-                    *value += 1e-3 / 1000f64.sqrt() * ((state % 2001) as f64 / 1000.0 - 1.0) * 3f64.sqrt();
-                }
-                plateau.std = Some([1e-3; 3]);
-                plateau.count = Some(1000);
-                plateau.temperature_c = Some(t);
-                plateaus.push(plateau);
-            }
-        }
+        // Means of 1000 samples of σ = 1 mV.
+        let noise = PlateauNoise { std: [1e-3; 3], count: 1000, seed: 1 };
+        let model_at = |t: f64| {
+            SensorModel::linear(
+                [2.5 + 1e-3 * (t - 25.0); 3],
+                [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]],
+            )
+        };
+        let plateaus = noisy_plateaus_at_temperatures(
+            &plan,
+            model_at,
+            &[-20.0, 25.0, 70.0],
+            Physics::PerElement,
+            &noise,
+        )
+        .unwrap();
         let thermal = fit(&plan, &plateaus, &ThermalOptions::default()).unwrap();
         assert_eq!(thermal.degrees, [1, 0, 0, 0], "{:?}", thermal.selection);
         let (slope, _) = thermal.coefficient(0, 0, 1).unwrap();
