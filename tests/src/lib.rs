@@ -4,6 +4,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod allantools;
+pub mod c_program;
 pub mod coloured_noise;
 pub mod corpus;
 pub mod gum;

@@ -11,7 +11,6 @@ use accelcal::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_mo
 use accelcal::solve::{Calibration, FitSummary, Method, Uncertainty};
 use accelcal::{Plateau, SensorModel, Vec3};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// The paper's centrifuge calibration (Zhang et al. 2022, Table 2) with its second-order terms.
 fn paper_calibration() -> Calibration {
@@ -75,26 +74,7 @@ fn check_c_header(calibration: &Calibration, name: &str) {
     program.push_str("        double a[3];\n        accelcal_compensate(u[k], a);\n");
     program
         .push_str("        printf(\"a %.17g %.17g %.17g\\n\", a[0], a[1], a[2]);\n    }\n    return 0;\n}\n");
-    let source = dir.join(format!("{name}.c"));
-    let binary = dir.join(name);
-    std::fs::write(&source, program).unwrap();
-    let compiled = Command::new("gcc")
-        .args(["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2", "-o"])
-        .arg(&binary)
-        .arg(&source)
-        .arg("-lm")
-        .output()
-        .unwrap_or_else(|error| {
-            panic!("this test needs gcc to compile the exported C header, and running it failed: {error}")
-        });
-    assert!(
-        compiled.status.success(),
-        "gcc refused the header:\n{}",
-        String::from_utf8_lossy(&compiled.stderr)
-    );
-    let run = Command::new(&binary).output().unwrap();
-    assert!(run.status.success());
-    let text = String::from_utf8(run.stdout).unwrap();
+    let text = accelcal_tests::c_program::compile_and_run(&dir, name, &program);
     let values = |tag: &str| -> Vec<f64> {
         text.lines()
             .filter_map(|line| line.strip_prefix(tag))

@@ -20,7 +20,6 @@ use accelcal::{Vec3, solve::ModelKind};
 use accelcal_tests::rig_sim::PlateauNoise;
 use accelcal_tests::thermal_sim::{ThermalSensor, chamber_campaign, static_readings};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// Samples averaged per static orientation, and their noise (V).
 const STATIC_COUNT: u64 = 150_000;
@@ -70,26 +69,7 @@ fn run_c(header: &str, prefix: &str, name: &str, cases: &[(Vec3, f64)]) -> Vec<(
     program.push_str(&format!("        int status = {prefix}_compensate_at(cases[k], t, a);\n"));
     program.push_str("        printf(\"%d %.17g %.17g %.17g\\n\", status, a[0], a[1], a[2]);\n    }\n");
     program.push_str("    return 0;\n}\n");
-    let source = dir.join(format!("{name}.c"));
-    let binary = dir.join(name);
-    std::fs::write(&source, program).unwrap();
-    let compiled = Command::new("gcc")
-        .args(["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2", "-o"])
-        .arg(&binary)
-        .arg(&source)
-        .output()
-        .unwrap_or_else(|error| {
-            panic!("this test needs gcc to compile the exported C header, and running it failed: {error}")
-        });
-    assert!(
-        compiled.status.success(),
-        "gcc refused the header:\n{}",
-        String::from_utf8_lossy(&compiled.stderr)
-    );
-    let run = Command::new(&binary).output().unwrap();
-    assert!(run.status.success());
-    String::from_utf8(run.stdout)
-        .unwrap()
+    accelcal_tests::c_program::compile_and_run(&dir, name, &program)
         .lines()
         .map(|line| {
             let fields: Vec<&str> = line.split_whitespace().collect();

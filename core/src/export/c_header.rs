@@ -315,27 +315,7 @@ fn write_thermal_header(
     writeln!(out, "            inverse[i][j] /= det;")?;
     writeln!(out, "        }}")?;
     writeln!(out, "    }}")?;
-    writeln!(out, "    for (i = 0; i < 3; ++i) {{")?;
-    writeln!(out, "        a[i] = inverse[i][0] * d[0] + inverse[i][1] * d[1] + inverse[i][2] * d[2];")?;
-    writeln!(out, "    }}")?;
-    if quadratic {
-        writeln!(out, "    {{")?;
-        writeln!(out, "        /* Fixed-point steps a = K^-1 (U - U0 - K2.*a.^2). */")?;
-        writeln!(out, "        double r[3];")?;
-        writeln!(out, "        int step;")?;
-        writeln!(out, "        for (step = 0; step < {QUADRATIC_STEPS}; ++step) {{")?;
-        writeln!(out, "            for (i = 0; i < 3; ++i) {{")?;
-        writeln!(out, "                r[i] = d[i] - k2[i] * a[i] * a[i];")?;
-        writeln!(out, "            }}")?;
-        writeln!(out, "            for (i = 0; i < 3; ++i) {{")?;
-        writeln!(
-            out,
-            "                a[i] = inverse[i][0] * r[0] + inverse[i][1] * r[1] + inverse[i][2] * r[2];"
-        )?;
-        writeln!(out, "            }}")?;
-        writeln!(out, "        }}")?;
-        writeln!(out, "    }}")?;
-    }
+    write_inverse_steps(out, "inverse", "k2", quadratic)?;
     writeln!(out, "    if (!(a[0] - a[0] == 0.0) || !(a[1] - a[1] == 0.0) || !(a[2] - a[2] == 0.0)) {{")?;
     writeln!(out, "        a[0] = a[1] = a[2] = 0.0;")?;
     writeln!(out, "        return {upper}_COMPENSATION_FAILED;")?;
@@ -483,30 +463,7 @@ fn write_header(
     writeln!(out, "    for (i = 0; i < 3; ++i) {{")?;
     writeln!(out, "        d[i] = u[i] - {prefix}_bias[i];")?;
     writeln!(out, "    }}")?;
-    writeln!(out, "    for (i = 0; i < 3; ++i) {{")?;
-    writeln!(
-        out,
-        "        a[i] = {prefix}_inverse[i][0] * d[0] + {prefix}_inverse[i][1] * d[1] + {prefix}_inverse[i][2] * d[2];"
-    )?;
-    writeln!(out, "    }}")?;
-    if quadratic {
-        writeln!(out, "    {{")?;
-        writeln!(out, "        /* Fixed-point steps a = K^-1 (U - U0 - K2.*a.^2). */")?;
-        writeln!(out, "        double r[3];")?;
-        writeln!(out, "        int step;")?;
-        writeln!(out, "        for (step = 0; step < {QUADRATIC_STEPS}; ++step) {{")?;
-        writeln!(out, "            for (i = 0; i < 3; ++i) {{")?;
-        writeln!(out, "                r[i] = d[i] - {prefix}_second_order[i] * a[i] * a[i];")?;
-        writeln!(out, "            }}")?;
-        writeln!(out, "            for (i = 0; i < 3; ++i) {{")?;
-        writeln!(
-            out,
-            "                a[i] = {prefix}_inverse[i][0] * r[0] + {prefix}_inverse[i][1] * r[1] + {prefix}_inverse[i][2] * r[2];"
-        )?;
-        writeln!(out, "            }}")?;
-        writeln!(out, "        }}")?;
-        writeln!(out, "    }}")?;
-    }
+    write_inverse_steps(out, &format!("{prefix}_inverse"), &format!("{prefix}_second_order"), quadratic)?;
     writeln!(out, "}}")?;
     writeln!(out)?;
     writeln!(out, "#endif /* {guard} */")?;
@@ -567,6 +524,37 @@ pub fn parse_array(header: &str, name: &str) -> Option<Vec<f64>> {
         }
     }
     Some(values)
+}
+
+/// The C that sets `a = K⁻¹ d` from the arrays named `inverse` and, for a quadratic model, takes the
+/// fixed-point steps with the second-order array named `second_order`.
+fn write_inverse_steps(
+    out: &mut String,
+    inverse: &str,
+    second_order: &str,
+    quadratic: bool,
+) -> std::fmt::Result {
+    let apply =
+        |v: &str| format!("{inverse}[i][0] * {v}[0] + {inverse}[i][1] * {v}[1] + {inverse}[i][2] * {v}[2]");
+    writeln!(out, "    for (i = 0; i < 3; ++i) {{")?;
+    writeln!(out, "        a[i] = {};", apply("d"))?;
+    writeln!(out, "    }}")?;
+    if quadratic {
+        writeln!(out, "    {{")?;
+        writeln!(out, "        /* Fixed-point steps a = K^-1 (U - U0 - K2.*a.^2). */")?;
+        writeln!(out, "        double r[3];")?;
+        writeln!(out, "        int step;")?;
+        writeln!(out, "        for (step = 0; step < {QUADRATIC_STEPS}; ++step) {{")?;
+        writeln!(out, "            for (i = 0; i < 3; ++i) {{")?;
+        writeln!(out, "                r[i] = d[i] - {second_order}[i] * a[i] * a[i];")?;
+        writeln!(out, "            }}")?;
+        writeln!(out, "            for (i = 0; i < 3; ++i) {{")?;
+        writeln!(out, "                a[i] = {};", apply("r"))?;
+        writeln!(out, "            }}")?;
+        writeln!(out, "        }}")?;
+        writeln!(out, "    }}")?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
