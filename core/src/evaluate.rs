@@ -239,6 +239,32 @@ pub fn evaluate_with(
     Ok(Evaluation { rows, summaries })
 }
 
+/// [`evaluate`] of a calibration with a thermal model: each plateau compensated with the model at
+/// its own temperature ([`ThermalModel::model_at`]), as `compensate` does each sample, so the
+/// check is of the calibration a user applies. A plateau without a temperature is an error.
+pub fn evaluate_thermal(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    calibration: &Calibration,
+    thermal: &crate::solve::thermal::ThermalModel,
+) -> Result<Evaluation> {
+    let mut rows = Vec::with_capacity(plateaus.len());
+    for (index, plateau) in plateaus.iter().enumerate() {
+        let Some(temperature) = plateau.temperature_c else {
+            return Err(Error::invalid(
+                format!("plateau {}", index + 1),
+                "has no temperature, which the thermal model needs",
+            ));
+        };
+        let at = Calibration { model: thermal.model_at(temperature), ..calibration.clone() };
+        let one = evaluate(plan, std::slice::from_ref(plateau), &[&at])
+            .map_err(|error| error.context(format!("plateau {}", index + 1)))?;
+        rows.extend(one.rows.into_iter().map(|row| EvaluationRow { plateau: index, ..row }));
+    }
+    let summaries = vec![summarize(&rows, 0)];
+    Ok(Evaluation { rows, summaries })
+}
+
 fn summarize(rows: &[EvaluationRow], calibration: usize) -> EvaluationSummary {
     let mut max = [0.0f64; 3];
     let mut sum = [0.0; 3];

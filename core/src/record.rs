@@ -418,12 +418,22 @@ impl CalibrationRecord {
         (0..self.plateaus.len()).filter(|i| !self.saturated.contains(i) && !excluded.contains(i)).collect()
     }
 
-    /// The Table 4 style check of the calibration on its own stored plateaus, when it has any.
+    /// The Table 4 style check of the calibration on its own stored plateaus, when it has any; with a
+    /// thermal model, each plateau at its own temperature ([`crate::evaluate::evaluate_thermal`]).
     pub fn self_check(&self) -> Option<Evaluation> {
         if self.extras.plateaus.is_empty() {
             return None;
         }
-        evaluate(&self.calibration.plan, &self.extras.plateaus, &[&self.calibration]).ok()
+        match &self.extras.thermal {
+            Some(thermal) => crate::evaluate::evaluate_thermal(
+                &self.calibration.plan,
+                &self.extras.plateaus,
+                &self.calibration,
+                thermal,
+            )
+            .ok(),
+            None => evaluate(&self.calibration.plan, &self.extras.plateaus, &[&self.calibration]).ok(),
+        }
     }
 
     /// The headline error (g) of the self check: see [`crate::evaluate::EvaluationSummary::headline`].

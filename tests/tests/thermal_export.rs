@@ -258,3 +258,30 @@ fn the_report_the_certificate_and_imucal() {
         std::fs::write(format!("{dir}/thermal_certificate.html"), &certificate).unwrap();
     }
 }
+
+/// The self check (Table 4 style, the certificate's and batch's headline) of a thermal calibration
+/// compensates each plateau at its own temperature: on the independent generator's campaign over
+/// −40…85 °C it is at least 10× closer than the one-temperature model of the same data, whose bias
+/// misses the quadratic drift, and the certificate says which model it checks.
+#[test]
+fn the_self_check_of_a_thermal_calibration_follows_temperature() {
+    let thermal = record(true, 11);
+    let plain = record(false, 11);
+    let (with, without) = (thermal.headline_error().unwrap(), plain.headline_error().unwrap());
+    eprintln!("self check: thermal {with:.3e} g, one-temperature {without:.3e} g");
+    assert!(with.is_finite() && with < 0.1 * without, "thermal {with} g against one-temperature {without} g");
+    let extras = &thermal.extras;
+    let html = certificate(&thermal.calibration, extras).unwrap();
+    assert!(html.contains("Compensated input (the thermal model at each plateau's temperature)"));
+    // A plateau without a temperature cannot be checked against a thermal model: an error, not a number.
+    let mut plateaus = extras.plateaus.clone();
+    plateaus[3].temperature_c = None;
+    let error = accelcal::evaluate::evaluate_thermal(
+        &thermal.calibration.plan,
+        &plateaus,
+        &thermal.calibration,
+        extras.thermal.as_ref().unwrap(),
+    )
+    .unwrap_err();
+    assert!(error.to_string().contains("plateau 4"), "{error}");
+}

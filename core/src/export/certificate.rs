@@ -261,14 +261,20 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
 
     // Table 4 style check.
     if !extras.plateaus.is_empty() {
-        match evaluate(plan, &extras.plateaus, &[calibration]) {
+        let evaluation = match &extras.thermal {
+            Some(thermal) => crate::evaluate::evaluate_thermal(plan, &extras.plateaus, calibration, thermal),
+            None => evaluate(plan, &extras.plateaus, &[calibration]),
+        };
+        let model =
+            if extras.thermal.is_some() { " (the thermal model at each plateau's temperature)" } else { "" };
+        match evaluation {
             Ok(evaluation) => {
                 let summary = &evaluation.summaries[0];
                 let _ = write!(
                     out,
-                    "<h2>Check on the calibration's own plateaus (Table 4 style)</h2><p>Compensated input against \
-                     the plan's specific force at the active element: largest error {} g, RMS {} g over {} plateaus \
-                     (per axis, largest: x {} g, y {} g, z {} g).</p>",
+                    "<h2>Check on the calibration's own plateaus (Table 4 style)</h2><p>Compensated input{model} \
+                     against the plan's specific force at the active element: largest error {} g, RMS {} g over {} \
+                     plateaus (per axis, largest: x {} g, y {} g, z {} g).</p>",
                     short(summary.headline().0),
                     short(summary.headline().1),
                     evaluation.rows.len(),
