@@ -265,6 +265,20 @@ pub fn evaluate_thermal(
     Ok(Evaluation { rows, summaries })
 }
 
+/// The Table 4 style check of one calibration on its own plateaus: [`evaluate_thermal`] when it has
+/// a thermal model, else [`evaluate`] (the record's `self_check` and the certificate).
+pub fn self_check(
+    plan: &Plan,
+    plateaus: &[Plateau],
+    calibration: &Calibration,
+    thermal: Option<&crate::solve::thermal::ThermalModel>,
+) -> Result<Evaluation> {
+    match thermal {
+        Some(thermal) => evaluate_thermal(plan, plateaus, calibration, thermal),
+        None => evaluate(plan, plateaus, &[calibration]),
+    }
+}
+
 fn summarize(rows: &[EvaluationRow], calibration: usize) -> EvaluationSummary {
     let mut max = [0.0f64; 3];
     let mut sum = [0.0; 3];

@@ -14,7 +14,7 @@
 //! not saturated, including those left out by hand or as outliers, which `fit.excluded` names.
 
 use crate::calibration::Calibration;
-use crate::evaluate::{Evaluation, evaluate};
+use crate::evaluate::Evaluation;
 use crate::export::parameters::paper_order;
 use crate::formats::calibration_json::{
     CalibrationExtras, PlanChoiceDocument, Provenance, SourceDocument, read_calibration_record,
@@ -424,16 +424,13 @@ impl CalibrationRecord {
         if self.extras.plateaus.is_empty() {
             return None;
         }
-        match &self.extras.thermal {
-            Some(thermal) => crate::evaluate::evaluate_thermal(
-                &self.calibration.plan,
-                &self.extras.plateaus,
-                &self.calibration,
-                thermal,
-            )
-            .ok(),
-            None => evaluate(&self.calibration.plan, &self.extras.plateaus, &[&self.calibration]).ok(),
-        }
+        crate::evaluate::self_check(
+            &self.calibration.plan,
+            &self.extras.plateaus,
+            &self.calibration,
+            self.extras.thermal.as_ref(),
+        )
+        .ok()
     }
 
     /// The headline error (g) of the self check: see [`crate::evaluate::EvaluationSummary::headline`].

@@ -7,7 +7,7 @@
 
 use super::parameters::paper_order;
 use crate::error::Result;
-use crate::evaluate::evaluate;
+use crate::evaluate::self_check;
 use crate::export::escape::escape;
 use crate::export::figures::{FigureKind, FigureSources, figure_html, figures};
 use crate::export::format::{self, html};
@@ -261,10 +261,7 @@ pub fn certificate(calibration: &Calibration, extras: &CalibrationExtras) -> Res
 
     // Table 4 style check.
     if !extras.plateaus.is_empty() {
-        let evaluation = match &extras.thermal {
-            Some(thermal) => crate::evaluate::evaluate_thermal(plan, &extras.plateaus, calibration, thermal),
-            None => evaluate(plan, &extras.plateaus, &[calibration]),
-        };
+        let evaluation = self_check(plan, &extras.plateaus, calibration, extras.thermal.as_ref());
         let model =
             if extras.thermal.is_some() { " (the thermal model at each plateau's temperature)" } else { "" };
         match evaluation {
