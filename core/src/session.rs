@@ -541,7 +541,6 @@ pub struct SessionResult {
 }
 
 impl SessionResult {
-    /// The first finding of [`Severity::Error`], as the error a front end reports.
     /// The log's output unit guessed from its channel columns, its preview and its plateaus.
     pub fn unit_guess(&self) -> crate::raw::unit::UnitGuess {
         let names = self.header.as_ref().map(|h| h.channel_names()).unwrap_or_default();
@@ -549,6 +548,7 @@ impl SessionResult {
         crate::raw::unit::guess_unit(&names, samples, &self.plateaus)
     }
 
+    /// The first finding of [`Severity::Error`], as the error a front end reports.
     pub fn refusal(&self) -> Option<Error> {
         self.findings.iter().find(|f| f.severity == Severity::Error).map(|f| Error::data(f.message.clone()))
     }
