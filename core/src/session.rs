@@ -154,7 +154,11 @@ pub struct SessionOptions {
 /// How to read a log as a user gives it (the CLI's flags, the page's reading panel, Python's
 /// keywords): column names or 1-based indexes as text, blank meaning unset. Mapped to the reader's
 /// options once, by [`ReadSettings::read_options`].
-#[derive(Debug, Clone, Default, PartialEq)]
+///
+/// A user's settings are words, not results: this and [`DetectionSettings`] are the two core types
+/// with serde derives, in the page's camelCase, so that the wasm boundary takes them as they are.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "camelCase", default, deny_unknown_fields)]
 pub struct ReadSettings {
     /// The three channel columns, "A,B,C".
     pub columns: Option<String>,
@@ -203,15 +207,24 @@ impl ReadSettings {
 
 /// The detection and assignment settings a user can give (the CLI's flags, the page's detection
 /// panel, Python's keywords): each unset value keeps the core's default.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+/// The page sends it as it is (camelCase; `band` for `band_k`, as the CLI's `--band`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "camelCase", default, deny_unknown_fields)]
 pub struct DetectionSettings {
+    /// Shortest plateau kept, after trimming (s).
     pub min_duration_s: Option<f64>,
     /// The same noise standard deviation on every channel, instead of the estimate from the data.
     pub noise: Option<f64>,
+    /// Time cut from both ends of each plateau (s).
     pub settle_s: Option<f64>,
+    /// Samples must stay within this many σ of the plateau mean.
+    #[serde(rename = "band")]
     pub band_k: Option<f64>,
+    /// Largest difference (g) between a plateau and the step it is assigned to.
     pub max_error_g: Option<f64>,
+    /// Gravity plans: largest tilt (degrees) of a plateau from its axis.
     pub max_tilt_deg: Option<f64>,
+    /// Calibrate on the plateaus found even when missing steps leave a parameter without redundancy.
     pub allow_partial: bool,
     /// See [`SessionOptions::white_noise_type_a`].
     pub white_noise_type_a: bool,

@@ -1,11 +1,14 @@
 //! The JavaScript shapes of core values: camelCase boundary structs and their conversions.
 //!
-//! Core types carry no serde derives; these structs are the only serialized form the page sees. Every
-//! conversion from JavaScript checks what the core assumes (finite numbers, known axes, indices in
-//! range), so a malformed object becomes an error and never a panic further in.
+//! Core types carry no serde derives; these structs, the camelCase twins of `accelcal::formats` and
+//! the user's settings (`accelcal::session::ReadSettings`, `DetectionSettings`) are the serialized
+//! forms the page sees. Every conversion from JavaScript checks what the core assumes (finite
+//! numbers, known axes, indices in range), so a malformed object becomes an error and never a panic
+//! further in.
 
 use accelcal::formats::calibration_json::{FitFieldsCamel, ModelSelectionDocumentCamel};
-use accelcal::plan::{Centrifuge, Position, Rig, RigUncertainty, SignedAxis};
+use accelcal::formats::plan_toml::{RigUncertaintyCamel, RigUncertaintyDocument};
+use accelcal::plan::{Centrifuge, Position, Rig, SignedAxis};
 use accelcal::plateau::SampleSpan;
 use accelcal::solve::thermal::ThermalOptions;
 use accelcal::solve::{Calibration, FitSummary, Method, ModelChoice, Solution, SolveOptions, Uncertainty};
@@ -21,20 +24,7 @@ pub struct PlanJs {
     pub rig: RigJs,
     pub positions: Vec<PositionJs>,
     /// The rig's `[rig.uncertainty]` standard uncertainties (k = 1); null when the plan states none.
-    pub rig_uncertainty: Option<RigUncertaintyJs>,
-}
-
-/// The plan's `[rig.uncertainty]` table; each key may be absent.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase", deny_unknown_fields)]
-pub struct RigUncertaintyJs {
-    pub radius_m: Option<f64>,
-    pub element_positions_m: Option<f64>,
-    pub rate_rel: Option<f64>,
-    pub alignment_deg: Option<f64>,
-    pub gravity_rel: Option<f64>,
-    /// The temperature sensor's standard uncertainty (K).
-    pub temperature_k: Option<f64>,
+    pub rig_uncertainty: Option<RigUncertaintyCamel>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -73,14 +63,8 @@ impl From<&Plan> for PlanJs {
                 steps_g: p.steps_g.clone(),
             })
             .collect();
-        let rig_uncertainty = plan.rig_uncertainty.as_ref().map(|u| RigUncertaintyJs {
-            radius_m: u.radius_m,
-            element_positions_m: u.element_positions_m,
-            rate_rel: u.rate_rel,
-            alignment_deg: u.alignment_deg,
-            gravity_rel: u.gravity_rel,
-            temperature_k: u.temperature_k,
-        });
+        let rig_uncertainty =
+            plan.rig_uncertainty.as_ref().map(|u| RigUncertaintyDocument::from_rig_uncertainty(u).into());
         PlanJs {
             name: plan.name.clone(),
             description: plan.description.clone(),
@@ -124,14 +108,10 @@ impl PlanJs {
             description: self.description.clone(),
             rig,
             positions,
-            rig_uncertainty: self.rig_uncertainty.as_ref().map(|u| RigUncertainty {
-                radius_m: u.radius_m,
-                element_positions_m: u.element_positions_m,
-                rate_rel: u.rate_rel,
-                alignment_deg: u.alignment_deg,
-                gravity_rel: u.gravity_rel,
-                temperature_k: u.temperature_k,
-            }),
+            rig_uncertainty: self
+                .rig_uncertainty
+                .clone()
+                .map(|u| RigUncertaintyDocument::from(u).to_rig_uncertainty()),
         };
         plan.validate()?;
         Ok(plan)
@@ -145,6 +125,13 @@ pub struct SpanJs {
     pub end: f64,
     pub start_time_s: Option<f64>,
     pub end_time_s: Option<f64>,
+}
+
+impl SpanJs {
+    /// Sample numbers `start..end` and their times, as JavaScript numbers.
+    pub fn of(start: u64, end: u64, start_time_s: Option<f64>, end_time_s: Option<f64>) -> SpanJs {
+        SpanJs { start: start as f64, end: end as f64, start_time_s, end_time_s }
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -177,12 +164,7 @@ impl PlateauJs {
             mean: p.mean,
             std: p.std,
             count: p.count.map(|c| c as f64),
-            span: p.span.map(|s| SpanJs {
-                start: s.start as f64,
-                end: s.end as f64,
-                start_time_s: s.start_time_s,
-                end_time_s: s.end_time_s,
-            }),
+            span: p.span.map(|s| SpanJs::of(s.start, s.end, s.start_time_s, s.end_time_s)),
             omega_rad_s: p.omega_rad_s,
             mean_variance: p.mean_variance,
             temperature_c: p.temperature_c,
@@ -462,15 +444,7 @@ impl From<&Solution> for SolutionJs {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use accelcal::plan::{PRESET_NAMES, preset};
-
-    #[test]
-    fn presets_survive_the_boundary() {
-        for name in PRESET_NAMES {
-            let plan = preset(name).unwrap();
-            assert_eq!(PlanJs::from(&plan).to_core().unwrap(), plan);
-        }
-    }
+    use accelcal::plan::{PRESET_NAMES, RigUncertainty, preset};
 
     /// The plateau row converts, or fails with a message containing `needle`.
     fn check(plateau: PlateauJs, needle: &str) {
@@ -515,9 +489,9 @@ mod tests {
     }
 
     #[test]
-    fn rig_uncertainty_crosses_both_ways_and_is_checked() {
-        let mut plan = preset("centrifuge12").unwrap();
-        plan.rig_uncertainty = Some(RigUncertainty {
+    fn plans_cross_both_ways_and_rig_uncertainty_is_checked() {
+        let mut stated = preset("centrifuge12").unwrap();
+        stated.rig_uncertainty = Some(RigUncertainty {
             radius_m: Some(2e-4),
             element_positions_m: None,
             rate_rel: Some(5e-5),
@@ -525,12 +499,17 @@ mod tests {
             gravity_rel: Some(1e-5),
             temperature_k: Some(0.5),
         });
-        assert_eq!(PlanJs::from(&plan).to_core().unwrap(), plan);
-        let mut js = PlanJs::from(&plan);
-        js.rig_uncertainty = Some(RigUncertaintyJs { radius_m: Some(-1.0), ..RigUncertaintyJs::default() });
+        let presets = PRESET_NAMES.iter().map(|name| preset(name).unwrap());
+        for plan in presets.chain([stated.clone()]) {
+            assert_eq!(PlanJs::from(&plan).to_core().unwrap(), plan, "{}", plan.name);
+        }
+        let mut js = PlanJs::from(&stated);
+        js.rig_uncertainty =
+            Some(RigUncertaintyCamel { radius_m: Some(-1.0), ..RigUncertaintyCamel::default() });
         assert!(js.to_core().unwrap_err().to_string().contains("rig.uncertainty.radius_m"));
         let mut js = PlanJs::from(&preset("tumble6").unwrap());
-        js.rig_uncertainty = Some(RigUncertaintyJs { rate_rel: Some(1e-4), ..RigUncertaintyJs::default() });
+        js.rig_uncertainty =
+            Some(RigUncertaintyCamel { rate_rel: Some(1e-4), ..RigUncertaintyCamel::default() });
         assert!(js.to_core().unwrap_err().to_string().contains("rate_rel"));
     }
 

@@ -2,10 +2,10 @@
 
 use crate::api::read_calibration;
 use crate::js_error;
-use crate::session::{ReadOptionsJs, read_options};
 use accelcal::export::compensated_csv;
 use accelcal::formats::calibration_json::read_calibration_record;
 use accelcal::raw::reader::RawReader;
+use accelcal::session::ReadSettings;
 use wasm_bindgen::prelude::*;
 
 #[wasm_bindgen(js_name = CompensatedCsvWriter)]
@@ -25,8 +25,8 @@ impl CompensatedCsvWriterJs {
         temperature: Option<f64>,
     ) -> Result<CompensatedCsvWriterJs, JsError> {
         let calibration = read_calibration(calibration)?;
-        let options: ReadOptionsJs = crate::from_js("read options", options)?;
-        let reader = RawReader::new(read_options(&options).map_err(js_error)?);
+        let options: ReadSettings = crate::from_js("read options", options)?;
+        let reader = RawReader::new(options.read_options().map_err(js_error)?);
         // A thermal model in the calibration JSON: each sample at its temperature, or `temperature`.
         let thermal = match record.as_deref() {
             Some(text) => read_calibration_record(text).map_err(js_error)?.1.thermal,

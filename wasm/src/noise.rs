@@ -3,12 +3,12 @@
 //! byte) and the Allan-deviation figures of the core's figure list.
 
 use crate::plots::figures_js;
-use crate::session::{ReadOptionsJs, read_options};
 use crate::{from_js, js_error, to_js};
 use accelcal::export::figures::{FigureSources, figures};
 use accelcal::formats::noise_json::write_noise_json;
 use accelcal::noise::{NoiseInterval, NoiseLog, channel_names};
 use accelcal::raw::reader::read_all;
+use accelcal::session::ReadSettings;
 use serde::Deserialize;
 use wasm_bindgen::prelude::*;
 
@@ -17,7 +17,7 @@ use wasm_bindgen::prelude::*;
 struct NoiseOptionsJs {
     /// The file name the JSON's `source` gives.
     source: String,
-    read: ReadOptionsJs,
+    read: ReadSettings,
     /// Every sample (a static log); else the times given, else the longest static interval.
     whole: bool,
     from_s: Option<f64>,
@@ -35,7 +35,7 @@ pub fn noise_of_log(
     #[wasm_bindgen(unchecked_param_type = "NoiseOptions")] options: JsValue,
 ) -> Result<JsValue, JsError> {
     let options: NoiseOptionsJs = from_js("noise options", options)?;
-    let read = read_options(&options.read).map_err(js_error)?;
+    let read = options.read.read_options().map_err(js_error)?;
     let interval = match (options.whole, options.from_s.or(options.to_s)) {
         (true, _) => NoiseInterval::Whole,
         (false, Some(_)) => NoiseInterval::Given { from_s: options.from_s, to_s: options.to_s },

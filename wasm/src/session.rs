@@ -6,11 +6,11 @@
 //! [`crate::record::calibrate_record`].
 
 use crate::boundary::PlanJs;
-use crate::boundary::{PlateauJs, plateaus_from_core};
+use crate::boundary::{PlateauJs, SpanJs, plateaus_from_core};
 use crate::record::FindingJs;
 use crate::{from_js, js_error};
 use accelcal::raw::SampleBlock;
-use accelcal::raw::reader::{OrderedRanges, ReadOptions, ReaderHeader};
+use accelcal::raw::reader::{OrderedRanges, ReaderHeader};
 use accelcal::recognise::Candidates;
 use accelcal::session::{Analysis, DetectionSettings, ReadSettings, Session, SessionResult};
 use accelcal::{Error, Plan, Result, Vec3};
@@ -18,70 +18,6 @@ use js_sys::{Float64Array, Object, Reflect};
 use serde::{Deserialize, Serialize};
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(rename_all = "camelCase", deny_unknown_fields)]
-pub struct ReadOptionsJs {
-    pub columns: Option<Vec<String>>,
-    pub rate_hz: Option<f64>,
-    pub delimiter: Option<String>,
-    pub label: Option<String>,
-    pub time: Option<String>,
-    /// The centrifuge's measured rate column (rpm when its name says so, else rad/s).
-    pub rate_column: Option<String>,
-    /// The temperature column (°C); else one named like a temperature, if any.
-    pub temperature_column: Option<String>,
-}
-
-/// The core's reader options from the page's ([`ReadSettings`], as the CLI maps its flags).
-pub fn read_options(options: &ReadOptionsJs) -> Result<ReadOptions> {
-    ReadSettings {
-        columns: options.columns.as_ref().map(|columns| columns.join(",")),
-        rate_hz: options.rate_hz,
-        delimiter: options.delimiter.clone(),
-        label: options.label.clone(),
-        time: options.time.clone(),
-        rate_column: options.rate_column.clone(),
-        temperature_column: options.temperature_column.clone(),
-    }
-    .read_options()
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(rename_all = "camelCase", deny_unknown_fields)]
-pub struct DetectOptionsJs {
-    /// Samples must stay within this many σ of the plateau mean (`band_k`).
-    pub band: Option<f64>,
-    pub min_duration_s: Option<f64>,
-    /// Noise standard deviation (output unit), the same on every channel, instead of the estimate.
-    pub noise: Option<f64>,
-    /// Time cut from both ends of each plateau (s).
-    pub settle_s: Option<f64>,
-    /// Largest difference (g) between a plateau and the step it is assigned to.
-    pub max_error_g: Option<f64>,
-    /// Gravity plans: largest tilt (degrees) of a plateau from its axis.
-    pub max_tilt_deg: Option<f64>,
-    /// Calibrate on the plateaus found even when missing steps leave a parameter without redundancy.
-    pub allow_partial: Option<bool>,
-    /// Each plateau mean's type A as s/√n even where batch means show correlated noise.
-    pub white_noise_type_a: Option<bool>,
-}
-
-impl DetectOptionsJs {
-    /// The settings in the core's terms; every unset value keeps the core's default, as in the CLI.
-    pub fn settings(&self) -> DetectionSettings {
-        DetectionSettings {
-            min_duration_s: self.min_duration_s,
-            noise: self.noise,
-            settle_s: self.settle_s,
-            band_k: self.band,
-            max_error_g: self.max_error_g,
-            max_tilt_deg: self.max_tilt_deg,
-            allow_partial: self.allow_partial.unwrap_or(false),
-            white_noise_type_a: self.white_noise_type_a.unwrap_or(false),
-        }
-    }
-}
 
 #[derive(Debug, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
@@ -91,9 +27,9 @@ struct SessionOptionsJs {
     /// tumble6 and free, with `plan`'s gravity.
     recognise: Option<bool>,
     #[serde(default)]
-    read: ReadOptionsJs,
+    read: ReadSettings,
     #[serde(default)]
-    detect: DetectOptionsJs,
+    detect: DetectionSettings,
 }
 
 #[derive(Debug, Serialize)]
@@ -145,10 +81,9 @@ pub struct RawSession {
 #[derive(Debug, Serialize)]
 #[serde(rename_all = "camelCase")]
 struct DetectedJs {
-    start: f64,
-    end: f64,
-    start_time_s: Option<f64>,
-    end_time_s: Option<f64>,
+    /// Sample numbers and times, as a plateau's span.
+    #[serde(flatten)]
+    span: SpanJs,
     mean: Vec3,
     std: Vec3,
     count: f64,
@@ -209,8 +144,8 @@ impl RawSession {
     ) -> Result<RawSession, JsError> {
         let options: SessionOptionsJs = from_js("session options", options)?;
         let plan = options.plan.to_core().map_err(js_error)?;
-        let read = read_options(&options.read).map_err(js_error)?;
-        let session_options = options.detect.settings().session_options(read);
+        let read = options.read.read_options().map_err(js_error)?;
+        let session_options = options.detect.session_options(read);
         let session = if options.recognise.unwrap_or(false) {
             Session::recognising(Candidates::around(&plan), session_options)
         } else {
@@ -330,10 +265,7 @@ fn summary_js(plan: &Plan, result: &SessionResult, samples: u64, bytes: f64) -> 
         .iter()
         .zip(assignment.step_of_each())
         .map(|(p, step)| DetectedJs {
-            start: p.start as f64,
-            end: p.end as f64,
-            start_time_s: p.start_time_s,
-            end_time_s: p.end_time_s,
+            span: SpanJs::of(p.start, p.end, p.start_time_s, p.end_time_s),
             mean: p.mean,
             std: p.std,
             count: p.count as f64,

@@ -10,11 +10,12 @@
 
 use accelcal::plan::{RigUncertainty, preset};
 use accelcal::plateau::SampleSpan;
+use accelcal::session::{DetectionSettings, ReadSettings};
 use accelcal::simulate::plateaus::{Physics, PlateauNoise, noisy_plateaus_from_model, table2_model};
 use accelcal::solve::{Method, ModelChoice, SolveOptions, calibrate};
 use accelcal_wasm::boundary::{
     CalibrationJs, ExclusionJs, FitJs, MethodInfoJs, ModelJs, ModelSelectionJs, PlanJs, PlateauJs,
-    PositionJs, RigJs, RigUncertaintyJs, SolutionJs, SolveOptionsJs, SpanJs, plateaus_from_core,
+    PositionJs, RigJs, SolutionJs, SolveOptionsJs, SpanJs, plateaus_from_core,
 };
 use accelcal_wasm::record::{DataSetJs, FindingJs, record_of};
 use serde::Serialize;
@@ -397,7 +398,11 @@ fn the_typescript_matches_the_boundary_structs() {
     errors.extend(check_both(&ts, "Plan", &calibration.plan));
     errors.extend(check_both(&ts, "Plan", &PlanJs::from(&preset("tumble6").unwrap())));
     let rig_uncertainty = calibration.plan.rig_uncertainty.clone().unwrap_or_default();
-    errors.extend(check_both::<RigUncertaintyJs>(&ts, "RigUncertainty", &rig_uncertainty));
+    errors.extend(check_both::<accelcal::formats::plan_toml::RigUncertaintyCamel>(
+        &ts,
+        "RigUncertainty",
+        &rig_uncertainty,
+    ));
     errors.extend(check_both::<RigJs>(&ts, "Rig", &calibration.plan.rig));
     errors.extend(check_both::<PositionJs>(&ts, "Position", &calibration.plan.positions[0]));
     errors.extend(check_both::<ModelJs>(&ts, "Model", &calibration.model));
@@ -421,6 +426,28 @@ fn the_typescript_matches_the_boundary_structs() {
     let span = SpanJs { start: 0.0, end: 1.0, start_time_s: None, end_time_s: None };
     errors.extend(check_both(&ts, "SampleSpan", &span));
     errors.extend(check_both(&ts, "SolveOptions", &SolveOptionsJs::default()));
+    // The user's reading and detection settings cross as the core's own structs.
+    let read = ReadSettings {
+        columns: Some("ax,ay,az".into()),
+        rate_hz: Some(100.0),
+        delimiter: Some("comma".into()),
+        label: Some("part".into()),
+        time: Some("t".into()),
+        rate_column: Some("rpm".into()),
+        temperature_column: Some("temp".into()),
+    };
+    errors.extend(check_both(&ts, "ReadOptions", &read));
+    let detect = DetectionSettings {
+        min_duration_s: Some(2.0),
+        noise: Some(1e-3),
+        settle_s: Some(0.5),
+        band_k: Some(5.0),
+        max_error_g: Some(0.2),
+        max_tilt_deg: Some(10.0),
+        allow_partial: true,
+        white_noise_type_a: true,
+    };
+    errors.extend(check_both(&ts, "DetectOptions", &detect));
     assert!(errors.is_empty(), "the TypeScript and the boundary structs disagree:\n{}", errors.join("\n"));
 }
 

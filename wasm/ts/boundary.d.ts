@@ -140,8 +140,8 @@ export interface SimulationOptions {
 }
 
 export interface ReadOptions {
-  /** Three column names or 1-based indexes for x, y, z; null for the automatic choice. */
-  columns?: string[] | null;
+  /** Three column names or 1-based indexes for x, y, z, "A,B,C"; null for the automatic choice. */
+  columns?: string | null;
   /** Sample rate when the log has no time column. */
   rateHz?: number | null;
   delimiter?: "comma" | "tab" | "semicolon" | "whitespace" | null;
@@ -169,9 +169,9 @@ export interface DetectOptions {
   /** Gravity plans: largest tilt (degrees) of a plateau from its axis. */
   maxTiltDeg?: number | null;
   /** Calibrate on what is there when missing steps leave a parameter without redundancy. */
-  allowPartial?: boolean | null;
+  allowPartial?: boolean;
   /** Each plateau mean's type A as s/√n even where batch means show correlated noise. */
-  whiteNoiseTypeA?: boolean | null;
+  whiteNoiseTypeA?: boolean;
 }
 
 /** Something the core's session found; severity "error" is a refusal. */

@@ -36,7 +36,7 @@ export function readOptions() {
   const temperatureColumn = inputEl("read-temperature-column").value.trim();
   const delimiter = DELIMITERS[selectEl("read-delimiter").value] || null;
   return {
-    columns: columnsText ? columnsText.split(",").map((c) => c.trim()) : null,
+    columns: columnsText || null,
     rateHz: numberField("read-rate"),
     delimiter,
     label: label || null,

@@ -2,8 +2,8 @@
 
 /// Declares one serialized shape as two structs from one field list: the files' (snake_case member
 /// names) and its camelCase twin for JavaScript (the wasm boundary), so the two cannot drift apart.
-/// Type parameters stand for nested shapes that differ between the twins. The file's converts into
-/// the twin.
+/// Type parameters stand for nested shapes that differ between the twins. Each converts into the
+/// other.
 macro_rules! twin_structs {
     (
         $(#[$meta:meta])*
@@ -30,6 +30,12 @@ macro_rules! twin_structs {
         impl $(<$($param),+>)? From<$snake $(<$($param),+>)?> for $camel $(<$($param),+>)? {
             fn from(value: $snake $(<$($param),+>)?) -> Self {
                 $camel { $($field: value.$field,)* }
+            }
+        }
+
+        impl $(<$($param),+>)? From<$camel $(<$($param),+>)?> for $snake $(<$($param),+>)? {
+            fn from(value: $camel $(<$($param),+>)?) -> Self {
+                $snake { $($field: value.$field,)* }
             }
         }
     };

@@ -103,22 +103,23 @@ pub struct RigDocument {
     pub uncertainty: Option<RigUncertaintyDocument>,
 }
 
-/// The `[rig.uncertainty]` table, exactly these keys.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RigUncertaintyDocument {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub radius_m: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub element_positions_m: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rate_rel: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub alignment_deg: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub gravity_rel: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub temperature_k: Option<f64>,
+twin_structs! {
+    /// The `[rig.uncertainty]` table, exactly these keys; its camelCase twin is the page's.
+    #[derive(Default)]
+    RigUncertaintyDocument / RigUncertaintyCamel {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub radius_m: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub element_positions_m: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub rate_rel: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub alignment_deg: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub gravity_rel: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub temperature_k: Option<f64>,
+    }
 }
 
 impl RigUncertaintyDocument {
