@@ -302,7 +302,7 @@ pub fn specific_force(
 
 /// One rig quantity the budget perturbs.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Quantity {
+pub(crate) enum Quantity {
     Radius,
     Element { element: usize, axis: usize },
     Rate,
@@ -311,7 +311,7 @@ enum Quantity {
 }
 
 impl Quantity {
-    fn source(self) -> Source {
+    pub(crate) fn source(self) -> Source {
         match self {
             Quantity::Radius => Source::Radius,
             Quantity::Element { .. } => Source::ElementPositions,
@@ -324,7 +324,7 @@ impl Quantity {
 
 /// The quantities a plan's stated tolerances cover, each with its standard uncertainty (in the units
 /// [`perturbed_inputs`] takes: m, relative, rad).
-fn quantities(plan: &Plan, tolerances: &RigUncertainty) -> Vec<(Quantity, f64)> {
+pub(crate) fn quantities(plan: &Plan, tolerances: &RigUncertainty) -> Vec<(Quantity, f64)> {
     let mut out = Vec::new();
     let centrifuge = matches!(plan.rig, Rig::Centrifuge(_));
     if centrifuge {
@@ -377,7 +377,7 @@ fn perturbed_inputs(plan: &Plan, plateau: &Plateau, quantity: Quantity, delta: f
 }
 
 /// `∂U/∂q·u_q` for every used plateau and channel: how far one standard uncertainty of `quantity`
-/// moves each mean, through the fitted `model` (central difference over ±u).
+/// moves each mean, through the fitted `model`.
 fn mean_shifts(
     plan: &Plan,
     model: &SensorModel,
@@ -385,19 +385,26 @@ fn mean_shifts(
     quantity: Quantity,
     u: f64,
 ) -> Vec<Vec3> {
-    plateaus
-        .iter()
-        .map(|plateau| {
-            if let Quantity::Mount { position, .. } = quantity
-                && plateau.position != position
-            {
-                return [0.0; 3];
-            }
-            let plus = model.output_per_element(&perturbed_inputs(plan, plateau, quantity, u));
-            let minus = model.output_per_element(&perturbed_inputs(plan, plateau, quantity, -u));
-            [(plus[0] - minus[0]) / 2.0, (plus[1] - minus[1]) / 2.0, (plus[2] - minus[2]) / 2.0]
-        })
-        .collect()
+    plateaus.iter().map(|plateau| mean_shift(plan, model, plateau, quantity, u)).collect()
+}
+
+/// How far one standard uncertainty `u` of `quantity` moves `plateau`'s mean through `model`
+/// (central difference over ±u); zero for another position's misalignment.
+pub(crate) fn mean_shift(
+    plan: &Plan,
+    model: &SensorModel,
+    plateau: &Plateau,
+    quantity: Quantity,
+    u: f64,
+) -> Vec3 {
+    if let Quantity::Mount { position, .. } = quantity
+        && plateau.position != position
+    {
+        return [0.0; 3];
+    }
+    let plus = model.output_per_element(&perturbed_inputs(plan, plateau, quantity, u));
+    let minus = model.output_per_element(&perturbed_inputs(plan, plateau, quantity, -u));
+    [(plus[0] - minus[0]) / 2.0, (plus[1] - minus[1]) / 2.0, (plus[2] - minus[2]) / 2.0]
 }
 
 /// The plateaus a solution used (those it left out, saturated or excluded, dropped), and the options

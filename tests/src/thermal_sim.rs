@@ -5,9 +5,9 @@
 //! ([`crate::oracle::from_plan`]) with the white averaging noise of [`crate::rig_sim`]; nothing of
 //! accelcal's thermal model or simulator is used, so the truth a test compares with is this file's.
 
-use crate::oracle::{Sensor, from_plan};
+use crate::oracle::{RigErrors, Sensor, from_plan};
 use crate::rig_sim::{PlateauNoise, noisy_plateau_table, table2_sensor};
-use accelcal::plan::{Plan, centrifuge12, tumble6};
+use accelcal::plan::{Plan, RigUncertainty, centrifuge12, tumble6};
 use accelcal::solve::joint::Source;
 use accelcal::{Plateau, Vec3};
 use rand::SeedableRng;
@@ -87,11 +87,14 @@ impl ThermalSensor {
 
     /// The true coefficient of `(T − T_ref)^degree` of regressor `regressor` (0 the bias, 1 to 3
     /// the input axes) on `channel`.
+    /// Zero above the sensor's degree; regressor 4 is the own-axis second-order term.
     pub fn coefficient(&self, channel: usize, regressor: usize, degree: usize) -> f64 {
-        let sensor = if degree == 0 { &self.base } else { &self.per_degree[degree - 1] };
-        match regressor {
-            0 => sensor.bias[channel],
-            r => sensor.k[channel][r - 1],
+        let sensor = if degree == 0 { Some(&self.base) } else { self.per_degree.get(degree - 1) };
+        match (sensor, regressor) {
+            (None, _) => 0.0,
+            (Some(sensor), 0) => sensor.bias[channel],
+            (Some(sensor), 4) => sensor.k2[channel],
+            (Some(sensor), r) => sensor.k[channel][r - 1],
         }
     }
 }
@@ -163,4 +166,58 @@ pub fn static_readings(
     let (rig, steps) = from_plan(&plan);
     let plateaus = plateaus_at(&plan, sensor, temperature_c, noise);
     plateaus.iter().map(|p| (rig.plateau_forces(&steps[p.position].position, 0.0)[0], p.mean)).collect()
+}
+
+/// [`chamber_campaign`] on a rig that really was off its plan: errors drawn from `tolerances`
+/// (normal, with the standard uncertainties the plans state), as a lab's would be. The centrifuge's
+/// radius, rate scale and element offsets are its own; the local gravity is the same for every
+/// file; each file's positions are mounted anew, each with its own small rotation. Every plan
+/// states the tolerances that apply to its rig.
+pub fn chamber_campaign_on_drawn_rig(
+    sensor: &ThermalSensor,
+    seed: u64,
+    tolerances: &RigUncertainty,
+) -> Vec<Source> {
+    let mut rng = Pcg64::seed_from_u64(seed ^ 0x7269_6762);
+    let mut draw = |u: Option<f64>| -> f64 {
+        let z: f64 = StandardNormal.sample(&mut rng);
+        u.unwrap_or(0.0) * z
+    };
+    let gravity_rel = draw(tolerances.gravity_rel);
+    let centrifuge_errors = RigErrors {
+        radius_m: draw(tolerances.radius_m),
+        rate_scale: draw(tolerances.rate_rel),
+        gravity_m_s2: 0.0,
+        element_offsets_m: [[0.0; 3]; 3].map(|e: Vec3| e.map(|_| draw(tolerances.element_positions_m))),
+    };
+    let static_tolerances = RigUncertainty {
+        alignment_deg: tolerances.alignment_deg,
+        gravity_rel: tolerances.gravity_rel,
+        ..RigUncertainty::default()
+    };
+    let alignment_rad = tolerances.alignment_deg.map(f64::to_radians);
+    let mut files: Vec<(String, Plan, f64, RigErrors)> = [-40.0, -10.0, 25.0, 55.0, 85.0]
+        .iter()
+        .map(|&t| {
+            let plan = Plan { rig_uncertainty: Some(static_tolerances.clone()), ..tumble6() };
+            (format!("tumble_{t}C.csv"), plan, t, RigErrors::default())
+        })
+        .collect();
+    let plan = Plan { rig_uncertainty: Some(tolerances.clone()), ..centrifuge12() };
+    files.push(("centrifuge_25C.csv".into(), plan, 25.0, centrifuge_errors));
+    let mut sources = Vec::new();
+    for (k, (name, plan, t, errors)) in files.into_iter().enumerate() {
+        let (mut rig, mut steps) = from_plan(&plan);
+        rig.errors = RigErrors { gravity_m_s2: rig.gravity_m_s2 * gravity_rel, ..errors };
+        for step in &mut steps {
+            step.position.misalignment_rad = [draw(alignment_rad), draw(alignment_rad), draw(alignment_rad)];
+        }
+        let noise = PlateauNoise { std: [2e-3; 3], count: 1500, seed: seed * 16 + k as u64 };
+        let mut plateaus = noisy_plateau_table(&rig, &steps, &sensor.at(t), &noise);
+        for plateau in &mut plateaus {
+            plateau.temperature_c = Some(t);
+        }
+        sources.push(Source { name, plan, plateaus });
+    }
+    sources
 }

@@ -8,11 +8,15 @@
 //! each orientation's ±1 g within the compensated reading's expanded uncertainty (k = 2), and the
 //! single-temperature calibration at 25 °C is at least ten times further off there.
 
+use accelcal::plan::Plan;
 use accelcal::solve::joint::{self, Source};
 use accelcal::solve::thermal::{self, ThermalModel, ThermalOptions};
 use accelcal::solve::{ModelKind, SolveOptions};
+use accelcal_tests::gum::issue_tolerances;
 use accelcal_tests::rig_sim::PlateauNoise;
-use accelcal_tests::thermal_sim::{ThermalSensor, chamber_campaign, static_readings};
+use accelcal_tests::thermal_sim::{
+    ThermalSensor, chamber_campaign, chamber_campaign_on_drawn_rig, static_readings,
+};
 
 fn thermal_fit(sources: &[Source]) -> ThermalModel {
     let (plan, plateaus, _) = joint::merge(sources).unwrap();
@@ -200,4 +204,50 @@ fn the_temperature_sensors_uncertainty_is_counted() {
     assert!((0.92..=0.985).contains(&stated), "{stated}");
     assert!(stated_adequate >= 90, "{stated_adequate} of {runs}");
     assert!(unstated_adequate <= 10, "{unstated_adequate} of {runs}");
+}
+
+/// The rig's type B in the thermal model: each run's rig is drawn from the plans' stated
+/// `[rig.uncertainty]` (0.2 mm radius, 0.1 mm element offsets, 5e-5 rate, 0.05° per mounting,
+/// 1e-5 g; the draw of JCGM 101 that `tests/src/gum.rs` makes for the single-temperature budget) and
+/// the campaign comes from the oracle on that rig. With the tolerances stated, the ±2u intervals of
+/// every coefficient, degree 0 included, cover the truth in 92–98.5 %; the same fits without them
+/// (type A alone) cover far less, so a dropped source fails here.
+#[test]
+fn the_rigs_type_b_is_counted() {
+    let sensor = ThermalSensor::quadratic();
+    let tolerances = issue_tolerances();
+    let runs = 80;
+    let (mut stated, mut unstated, mut total) = (0usize, 0usize, 0usize);
+    let mut statement = String::new();
+    for seed in 0..runs {
+        let sources = chamber_campaign_on_drawn_rig(&sensor, 700 + seed, &tolerances);
+        let (plan, plateaus, _) = joint::merge(&sources).unwrap();
+        let with = thermal::fit(&plan, &plateaus, &ThermalOptions::default()).unwrap();
+        let bare = Plan { rig_uncertainty: None, ..plan.clone() };
+        let without = thermal::fit(&bare, &plateaus, &ThermalOptions::default()).unwrap();
+        for channel in 0..3 {
+            for (regressor, degree) in with.channels[channel].terms.clone() {
+                let truth = sensor.coefficient(channel, regressor, degree);
+                let (value, u) = with.coefficient(channel, regressor, degree).unwrap();
+                stated += usize::from((value - truth).abs() <= 2.0 * u);
+                if let Some((value, u)) = without.coefficient(channel, regressor, degree) {
+                    unstated += usize::from((value - truth).abs() <= 2.0 * u);
+                }
+                total += 1;
+            }
+        }
+        statement = with.uncertainty_statement();
+    }
+    let (stated, unstated) = (stated as f64 / total as f64, unstated as f64 / total as f64);
+    println!(
+        "rig type B: ±2u covers the truth in {:.1} % of {total} estimates; type A alone {:.1} %",
+        100.0 * stated,
+        100.0 * unstated
+    );
+    assert!((0.92..=0.985).contains(&stated), "with the rig's type B: {stated}");
+    assert!(unstated < 0.8, "type A alone covers {unstated}: the test cannot see a dropped source");
+    assert!(
+        statement.contains("the rig's type B (radius, element_positions, rate, gravity, alignment)"),
+        "{statement}"
+    );
 }

@@ -220,7 +220,8 @@ fn the_report_the_certificate_and_imucal() {
         assert!(section.contains("−40, −10, 25, 55, 85 °C"), "{name}");
         assert!(section.contains("Degree of the bias</th><td class=\"l\">2</td>"), "{name}");
         assert!(section.contains("bias raised to degree 2: F = "), "{name}");
-        assert!(section.contains("type A only, from the thermal fit&#39;s covariance"), "{name}");
+        assert!(section.contains("type A from the thermal fit&#39;s covariance"), "{name}");
+        assert!(section.contains("no rig type B is included"), "{name}");
         assert!(section.contains("data-figure=\"thermal\"") && section.contains("<svg"), "{name}");
         assert!(section.contains("85 °C (highest)"), "{name}");
         assert!(!html.contains("NaN") && !html.contains("inf<"), "{name}");

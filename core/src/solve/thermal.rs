@@ -40,6 +40,10 @@ pub const SAME_TEMPERATURE_C: f64 = 0.5;
 const TEMPERATURE_SENSOR_LINE: &str =
     "each plateau's variance includes its slope in temperature times the temperature sensor's";
 
+/// How the selection states which of the rig's type B sources the covariance includes;
+/// [`ThermalModel::rig_type_b_sources`] looks for it.
+const RIG_TYPE_B_LINE: &str = "the covariance includes the rig's type B from [rig.uncertainty]:";
+
 /// What the thermal fit takes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ThermalOptions {
@@ -212,10 +216,9 @@ impl ThermalModel {
     /// What the thermal coefficients' uncertainties (and the compensated reading's from them) include.
     pub fn uncertainty_statement(&self) -> String {
         let mut text = if self.weighted {
-            "type A only, from the thermal fit's covariance (the plateaus' noise)".to_string()
+            "type A from the thermal fit's covariance (the plateaus' noise)".to_string()
         } else {
-            "type A only, from the thermal fit's residual scatter (the plateaus carry no variances)"
-                .to_string()
+            "type A from the thermal fit's residual scatter (the plateaus carry no variances)".to_string()
         };
         if let Some(k) = self.temperature_sensor_k() {
             text.push_str(&format!(", with the temperature sensor's {k} K to first order"));
@@ -223,8 +226,18 @@ impl ThermalModel {
         if !self.adequate {
             text.push_str(", scaled by the Birge ratio (the thermal model fails its χ² test)");
         }
-        text.push_str("; the rig's type B budget of the single-temperature model is not included");
+        match self.rig_type_b_sources() {
+            Some(sources) => text.push_str(&format!(
+                "; and the rig's type B ({sources}) through the thermal model, each channel on its own"
+            )),
+            None => text.push_str("; the plan states no rig uncertainty, so no rig type B is included"),
+        }
         text
+    }
+
+    /// The rig's type B sources the covariance includes ("radius, rate, ..."), when it includes any.
+    pub fn rig_type_b_sources(&self) -> Option<&str> {
+        self.selection.iter().find_map(|line| line.strip_prefix(RIG_TYPE_B_LINE)).map(str::trim)
     }
 
     /// Whether `temperature_c` lies inside the calibrated range.
@@ -311,6 +324,7 @@ pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Resul
         return Err(Error::invalid("temperature_k", format!("must be from 0 to 10 K, got {u}")));
     }
     let data = Data {
+        plan,
         plateaus,
         inputs: &inputs,
         temperatures: &temperatures,
@@ -411,27 +425,9 @@ fn finish(
     let options = data.options;
     let channels = fit_channels(data, &degrees)?;
     let weighted = data.variances.is_some();
-    let mut adequate = true;
-    let channels = channels.map(|mut channel| {
-        if weighted && let Some(ratio) = birge_ratio(channel.chi2, channel.dof) {
-            adequate = false;
-            for row in &mut channel.covariance {
-                for v in row.iter_mut() {
-                    *v *= ratio * ratio;
-                }
-            }
-        }
-        channel
-    });
-    if !adequate {
-        selection.push(
-            "the thermal model fails its χ² test at 99.9 %: uncertainties scaled by the Birge ratio"
-                .to_string(),
-        );
-    }
     let low = temperatures.iter().copied().fold(f64::INFINITY, f64::min);
     let high = temperatures.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    Ok(ThermalModel {
+    let mut model = ThermalModel {
         reference_c: options.reference_c,
         range_c: (low, high),
         temperatures_c: distinct,
@@ -439,12 +435,141 @@ fn finish(
         degrees,
         channels,
         weighted,
-        adequate,
-        selection,
-    })
+        adequate: true,
+        selection: Vec::new(),
+    };
+    // The χ² test counts the stated misalignment's scatter, as the main budget's does; the
+    // misalignment itself joins the covariance once, as type B.
+    let chi2 = match (data.variances, misalignment_variances(data, &model)) {
+        (Some(variances), Some(induced)) => {
+            let residuals = model_residuals(data, &model);
+            [0, 1, 2].map(|c| {
+                (0..residuals.len())
+                    .map(|j| residuals[j][c] * residuals[j][c] / (variances[j][c] + induced[j][c]))
+                    .sum::<f64>()
+            })
+        }
+        _ => [0, 1, 2].map(|c| model.channels[c].chi2),
+    };
+    for (channel, chi2) in model.channels.iter_mut().zip(chi2) {
+        if weighted && let Some(ratio) = birge_ratio(chi2, channel.dof) {
+            model.adequate = false;
+            for row in &mut channel.covariance {
+                for v in row.iter_mut() {
+                    *v *= ratio * ratio;
+                }
+            }
+        }
+    }
+    if !model.adequate {
+        selection.push(
+            "the thermal model fails its χ² test at 99.9 %: uncertainties scaled by the Birge ratio"
+                .to_string(),
+        );
+    }
+    model.selection = selection;
+    add_rig_type_b(data, &mut model)?;
+    Ok(model)
+}
+
+/// Each plateau's mean less the fitted model's output at its temperature.
+fn model_residuals(data: &Data<'_>, model: &ThermalModel) -> Vec<Vec3> {
+    data.plateaus
+        .iter()
+        .zip(data.inputs)
+        .zip(data.temperatures)
+        .map(|((plateau, inputs), t)| {
+            let predicted = model.model_at(*t).output_per_element(inputs);
+            [0, 1, 2].map(|c| plateau.mean[c] - predicted[c])
+        })
+        .collect()
+}
+
+/// The variance the plan's stated misalignment adds to each plateau's mean (each position's own
+/// mounting), or `None` when the plan states none.
+fn misalignment_variances(data: &Data<'_>, model: &ThermalModel) -> Option<Vec<Vec3>> {
+    use crate::uncertainty::{Quantity, mean_shift, quantities};
+    let tolerances = data.plan.rig_uncertainty.as_ref()?;
+    let mounts: Vec<(Quantity, f64)> = quantities(data.plan, tolerances)
+        .into_iter()
+        .filter(|(q, _)| matches!(q, Quantity::Mount { .. }))
+        .collect();
+    if mounts.is_empty() {
+        return None;
+    }
+    let induced = data
+        .plateaus
+        .iter()
+        .zip(data.temperatures)
+        .map(|(plateau, t)| {
+            let fitted = model.model_at(*t);
+            let mut sum = [0.0; 3];
+            for (quantity, u) in &mounts {
+                let shift = mean_shift(data.plan, &fitted, plateau, *quantity, *u);
+                for c in 0..3 {
+                    sum[c] += shift[c] * shift[c];
+                }
+            }
+            sum
+        })
+        .collect();
+    Some(induced)
+}
+
+/// The rig's type B, from the plan's `[rig.uncertainty]` as [`crate::uncertainty::budget`] takes it
+/// (radius, element positions, rate, gravity, each position's mounting): one standard uncertainty of
+/// each quantity moves every plateau's mean, through the fitted model at that plateau's temperature;
+/// the fit is linear in the means, so its sensitivity to the means gives each coefficient's change
+/// exactly, and its outer product joins the channel's covariance. Correlations between channels
+/// (one radius error moves all three) are not kept: each channel's covariance is its own block.
+fn add_rig_type_b(data: &Data<'_>, model: &mut ThermalModel) -> Result<()> {
+    use crate::uncertainty::{mean_shift, quantities};
+    let Some(tolerances) = &data.plan.rig_uncertainty else { return Ok(()) };
+    let quantities = quantities(data.plan, tolerances);
+    if quantities.is_empty() {
+        return Ok(());
+    }
+    let models: Vec<SensorModel> = data.temperatures.iter().map(|t| model.model_at(*t)).collect();
+    let sensitivities = [0, 1, 2]
+        .map(|c| fit_channel_with_sensitivity(data, &model.degrees, c).map(|(_, sensitivity)| sensitivity));
+    let [Ok(x), Ok(y), Ok(z)] = sensitivities else {
+        return Err(Error::data("the thermal fit failed when its rig type B was propagated"));
+    };
+    let sensitivities = [x, y, z];
+    let mut sources: Vec<&'static str> = Vec::new();
+    for (quantity, u) in quantities {
+        let shifts: Vec<Vec3> = data
+            .plateaus
+            .iter()
+            .zip(&models)
+            .map(|(plateau, fitted)| mean_shift(data.plan, fitted, plateau, quantity, u))
+            .collect();
+        for (c, (channel, sensitivity)) in model.channels.iter_mut().zip(&sensitivities).enumerate() {
+            let delta: Vec<f64> = sensitivity
+                .iter()
+                .map(|row| row.iter().zip(&shifts).map(|(g, shift)| g * shift[c]).sum())
+                .collect();
+            for (row, dp) in channel.covariance.iter_mut().zip(&delta) {
+                for (v, dq) in row.iter_mut().zip(&delta) {
+                    *v += dp * dq;
+                }
+            }
+        }
+        let key = quantity.source().name();
+        if !sources.contains(&key) {
+            sources.push(key);
+        }
+    }
+    let finite = model.channels.iter().all(|c| c.covariance.iter().flatten().all(|v| v.is_finite()));
+    if !finite {
+        return Err(Error::data("the thermal model's rig type B overflowed (values too large)"));
+    }
+    model.selection.push(format!("{RIG_TYPE_B_LINE} {}", sources.join(", ")));
+    Ok(())
 }
 
 struct Data<'a> {
+    plan: &'a Plan,
     plateaus: &'a [Plateau],
     inputs: &'a [[Vec3; 3]],
     temperatures: &'a [f64],
@@ -554,6 +679,16 @@ fn fit_channels(data: &Data<'_>, degrees: &[usize; 4]) -> Result<[ChannelThermal
 
 /// One channel's weighted least squares by SVD of the column-scaled design.
 fn fit_channel(data: &Data<'_>, degrees: &[usize; 4], channel: usize) -> Result<ChannelThermal> {
+    fit_channel_with_sensitivity(data, degrees, channel).map(|(fit, _)| fit)
+}
+
+/// [`fit_channel`], and `∂θ/∂U`: row `k` holds coefficient `k`'s change per unit change of each
+/// plateau's mean on this channel (the fit is linear in the means).
+fn fit_channel_with_sensitivity(
+    data: &Data<'_>,
+    degrees: &[usize; 4],
+    channel: usize,
+) -> Result<(ChannelThermal, Vec<Vec<f64>>)> {
     let regressors = if data.options.model == ModelKind::Quadratic { 5 } else { 4 };
     let terms: Vec<(usize, usize)> =
         (0..regressors).flat_map(|r| (0..=degrees[group_of(r, channel)]).map(move |d| (r, d))).collect();
@@ -622,7 +757,19 @@ fn fit_channel(data: &Data<'_>, degrees: &[usize; 4], channel: usize) -> Result<
     if !values.iter().chain(covariance.iter().flatten()).all(|v| v.is_finite()) || !chi2.is_finite() {
         return Err(Error::data("the thermal fit gave a value that is not finite"));
     }
-    Ok(ChannelThermal { terms, values, covariance, chi2, dof })
+    let sensitivity = (0..width)
+        .map(|p| {
+            (0..rows)
+                .map(|row| {
+                    let root = data.variances.map_or(1.0, |v| v[row][channel].recip().sqrt());
+                    let through: f64 =
+                        (0..width).map(|k| v_t[(k, p)] * u[(row, k)] / svd.singular_values[k]).sum();
+                    through * root / scales[p]
+                })
+                .collect()
+        })
+        .collect();
+    Ok((ChannelThermal { terms, values, covariance, chi2, dof }, sensitivity))
 }
 
 /// A linear thermal model written out by hand for the exporters' tests: the bias of every channel
@@ -679,7 +826,10 @@ mod tests {
         assert_eq!(model.polynomial(2, 0), [2.5, 1e-3, 0.0, 0.0]);
         assert_eq!(model.polynomial(2, 3), [0.5, 0.0, 0.0, 0.0]);
         assert_eq!(model.parameter_at(0, 4, 25.0), None, "a linear model has no second-order term");
-        assert!(model.uncertainty_statement().starts_with("type A only, from the thermal fit's covariance"));
+        let statement = model.uncertainty_statement();
+        assert!(statement.starts_with("type A from the thermal fit's covariance"), "{statement}");
+        assert!(statement.ends_with("no rig type B is included"), "{statement}");
+        assert_eq!(model.rig_type_b_sources(), None);
         assert_eq!(model.temperature_sensor_k(), None);
         let mut sensed = model.clone();
         sensed.selection.push(format!("{TEMPERATURE_SENSOR_LINE} 0.5 K"));
@@ -687,6 +837,9 @@ mod tests {
         assert!(
             sensed.uncertainty_statement().contains("with the temperature sensor's 0.5 K to first order")
         );
+        sensed.selection.push(format!("{RIG_TYPE_B_LINE} radius, alignment"));
+        assert_eq!(sensed.rig_type_b_sources(), Some("radius, alignment"));
+        assert!(sensed.uncertainty_statement().contains("and the rig's type B (radius, alignment)"));
     }
 
     /// A linear sensor whose bias rises 1 mV/°C on every channel: at three temperatures the bias
