@@ -61,7 +61,7 @@ class Calibration:
         """The thermal model (``calibrate(..., thermal=True)``), or None: reference_c (T_ref, °C),
         range_c (the calibrated range), temperatures_c, degrees (each group's), coefficients (dicts
         of parameter, degree, value, u: the coefficient of (T − T_ref)^degree), channels, adequate,
-        selection, as the calibration JSON's "thermal"."""
+        selection, uncertainty (what each u covers), as the calibration JSON's "thermal"."""
     @property
     def warnings(self) -> List[str]: ...
     @property

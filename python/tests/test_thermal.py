@@ -81,6 +81,7 @@ def test_thermal_property_holds_the_model(thermal):
     for c in slopes:
         assert abs(c["value"] - SLOPE) < 5 * c["u"] + 1e-9, c
     assert all(p["temperature_c"] in (-40, -10, 25, 55, 85) for p in cal.plateaus)
+    assert model["uncertainty"].startswith("type A from the thermal fit"), model["uncertainty"]
     assert accelcal.calibrate(thermal["log"]).thermal is None
 
 

@@ -61,6 +61,8 @@ export interface ThermalDocument {
   weighted: boolean;
   adequate: boolean;
   selection: string[];
+  /** What each `u` covers (type A, the temperature sensor, the rig's type B). */
+  uncertainty: string;
 }
 
 export interface ThermalChannelDocument {

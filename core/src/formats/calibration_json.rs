@@ -15,8 +15,9 @@
 //!     "channels": [{"terms": [{"parameter": "U0x", "degree": 0, "value": 2.44, "u": 1e-5}, ...],
 //!                   "covariance": [[...], ...], "chi2": 40.1, "dof": 66}, ...],  // x, y, z
 //!     "weighted": true, "adequate": true,
-//!     "selection": ["bias raised to degree 1: F = ... against ... at 99.9 %", ...]
-//!   }
+//!     "selection": ["bias raised to degree 1: F = ... against ... at 99.9 %", ...],
+//!     "uncertainty": "type A from the thermal fit's covariance ...; and the rig's type B (...)"
+//!   }                                  // what each u covers; derived, not read back
 //! ```
 //!
 //! # Schema, version 2
@@ -292,6 +293,10 @@ pub struct ThermalDocument {
     pub weighted: bool,
     pub adequate: bool,
     pub selection: Vec<String>,
+    /// What each `u` covers ([`ThermalModel::uncertainty_statement`]): written for the reader of the
+    /// file, derived from the rest when read (absent in the first version 3 files).
+    #[serde(default)]
+    pub uncertainty: String,
 }
 
 /// One channel of `"thermal"`.
@@ -352,6 +357,7 @@ impl ThermalDocument {
             weighted: thermal.weighted,
             adequate: thermal.adequate,
             selection: thermal.selection.clone(),
+            uncertainty: thermal.uncertainty_statement(),
         }
     }
 

@@ -230,7 +230,9 @@ impl ThermalModel {
             Some(sources) => text.push_str(&format!(
                 "; and the rig's type B ({sources}) through the thermal model, each channel on its own"
             )),
-            None => text.push_str("; the plan states no rig uncertainty, so no rig type B is included"),
+            None => text.push_str(
+                "; no rig type B is included (the plan's [rig.uncertainty] states none that applies to its rig)",
+            ),
         }
         text
     }
@@ -828,7 +830,7 @@ mod tests {
         assert_eq!(model.parameter_at(0, 4, 25.0), None, "a linear model has no second-order term");
         let statement = model.uncertainty_statement();
         assert!(statement.starts_with("type A from the thermal fit's covariance"), "{statement}");
-        assert!(statement.ends_with("no rig type B is included"), "{statement}");
+        assert!(statement.contains("no rig type B is included"), "{statement}");
         assert_eq!(model.rig_type_b_sources(), None);
         assert_eq!(model.temperature_sensor_k(), None);
         let mut sensed = model.clone();

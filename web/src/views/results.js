@@ -204,7 +204,8 @@ function renderThermal(item) {
   $("thermal-summary").textContent = `T_ref ${short(thermal.reference_c)} °C; calibrated from `
     + `${short(thermal.range_c[0])} to ${short(thermal.range_c[1])} °C (${thermal.temperatures_c.length} `
     + `temperatures); degree of each group: ${degrees}; ${thermal.adequate ? "passes" : "fails"} its χ² test. `
-    + "Compensation follows each sample's temperature; outside the range it is not covered.";
+    + "Compensation follows each sample's temperature; outside the range it is not covered."
+    + (thermal.uncertainty ? ` Each u is a standard uncertainty (k = 1): ${thermal.uncertainty}.` : "");
   const terms = thermal.channels.flatMap((c) => c.terms).filter((t) => t.degree > 0);
   const unit = item.calibration.outputUnit;
   table.append(el("caption", { text: terms.length > 0
