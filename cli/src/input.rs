@@ -492,9 +492,10 @@ fn produce_blocks(
 
 /// Text in flight in the parallel path (ranges being read, parsed or waiting to be merged), whatever
 /// the number of threads: with the ranges' rows and the blocks waiting for detection, peak memory
-/// stays within a few tens of megabytes. Ranges are 2 MiB on two threads, 1 MiB on more. At 16 MiB
-/// (4 MiB ranges) the peak RSS on two threads was 58 to 69 MiB on the bench's 338 MB log; at 8 MiB
-/// it is 34 to 43 MiB, at the same speed.
+/// stays within a few tens of megabytes. Ranges are 2 MiB on two threads and smaller on more, 1 MiB
+/// at least (so up to 10 MiB in flight on 8 threads). At 16 MiB (4 MiB ranges) the peak RSS on two
+/// threads was 58 to 69 MiB on the bench's 338 MB log; at 8 MiB it was 33 to 37 MiB in single runs
+/// and 38, 44 and 45 MiB on 2, 8 and 32 threads in the bench, at the same speed.
 const TEXT_IN_FLIGHT_BYTES: usize = 8 << 20;
 
 /// Parsing threads at most in the parallel path.

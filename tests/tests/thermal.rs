@@ -210,14 +210,18 @@ fn the_temperature_sensors_uncertainty_is_counted() {
 /// `[rig.uncertainty]` (0.2 mm radius, 0.1 mm element offsets, 5e-5 rate, 0.05° per mounting,
 /// 1e-5 g; the draw of JCGM 101 that `tests/src/gum.rs` makes for the single-temperature budget) and
 /// the campaign comes from the oracle on that rig. With the tolerances stated, the ±2u intervals of
-/// every coefficient, degree 0 included, cover the truth in 92–98.5 %; the same fits without them
-/// (type A alone) cover far less, so a dropped source fails here.
+/// every coefficient, degree 0 included, cover the truth in 92–98.5 % (and degree 0 and degree ≥ 1
+/// each in 90–99 %); the same fits without them (type A alone) cover far less, so a dropped source
+/// fails here.
 #[test]
 fn the_rigs_type_b_is_counted() {
     let sensor = ThermalSensor::quadratic();
     let tolerances = issue_tolerances();
     let runs = 80;
     let (mut stated, mut unstated, mut total) = (0usize, 0usize, 0usize);
+    // Degree 0 (the values at T_ref, where the radius and the mounting weigh most) and degree ≥ 1 apart.
+    let mut by_degree = [(0usize, 0usize); 2];
+    let (mut adequate, mut right_degrees) = (0usize, 0usize);
     let mut statement = String::new();
     for seed in 0..runs {
         let sources = chamber_campaign_on_drawn_rig(&sensor, 700 + seed, &tolerances);
@@ -225,11 +229,20 @@ fn the_rigs_type_b_is_counted() {
         let with = thermal::fit(&plan, &plateaus, &ThermalOptions::default()).unwrap();
         let bare = Plan { rig_uncertainty: None, ..plan.clone() };
         let without = thermal::fit(&bare, &plateaus, &ThermalOptions::default()).unwrap();
+        if seed == 0 {
+            check_budget(&with);
+        }
+        adequate += usize::from(with.adequate);
+        right_degrees += usize::from(with.degrees == sensor.degrees());
         for channel in 0..3 {
             for (regressor, degree) in with.channels[channel].terms.clone() {
                 let truth = sensor.coefficient(channel, regressor, degree);
                 let (value, u) = with.coefficient(channel, regressor, degree).unwrap();
-                stated += usize::from((value - truth).abs() <= 2.0 * u);
+                let inside = usize::from((value - truth).abs() <= 2.0 * u);
+                stated += inside;
+                let class = &mut by_degree[usize::from(degree > 0)];
+                class.0 += inside;
+                class.1 += 1;
                 if let Some((value, u)) = without.coefficient(channel, regressor, degree) {
                     unstated += usize::from((value - truth).abs() <= 2.0 * u);
                 }
@@ -239,15 +252,70 @@ fn the_rigs_type_b_is_counted() {
         statement = with.uncertainty_statement();
     }
     let (stated, unstated) = (stated as f64 / total as f64, unstated as f64 / total as f64);
+    let share = |(inside, count): (usize, usize)| inside as f64 / count.max(1) as f64;
     println!(
-        "rig type B: ±2u covers the truth in {:.1} % of {total} estimates; type A alone {:.1} %",
+        "rig type B: ±2u covers the truth in {:.1} % of {total} estimates (degree 0: {:.1} % of {}, degree ≥ 1: \
+         {:.1} % of {}); type A alone {:.1} %",
         100.0 * stated,
+        100.0 * share(by_degree[0]),
+        by_degree[0].1,
+        100.0 * share(by_degree[1]),
+        by_degree[1].1,
         100.0 * unstated
     );
+    println!("χ² test passed in {adequate} of {runs} runs; the true degrees chosen in {right_degrees}");
     assert!((0.92..=0.985).contains(&stated), "with the rig's type B: {stated}");
+    for (class, counts) in ["degree 0", "degree ≥ 1"].iter().zip(by_degree) {
+        assert!((0.90..=0.99).contains(&share(counts)), "{class}: {}", share(counts));
+    }
     assert!(unstated < 0.8, "type A alone covers {unstated}: the test cannot see a dropped source");
+    // The rig's stated uncertainties explain the scatter across rigs and temperatures, so the model
+    // passes its test, and the F test that counts the misalignment finds the true degrees.
+    assert!(adequate as f64 >= 0.9 * runs as f64, "χ² passes in {adequate} of {runs}");
+    assert!(right_degrees as f64 >= 0.9 * runs as f64, "true degrees in {right_degrees} of {runs}");
     assert!(
         statement.contains("the rig's type B (radius, element_positions, rate, gravity, alignment)"),
         "{statement}"
     );
+}
+
+/// The breakdown by source: noise and each stated rig source, their squares summing to each
+/// coefficient's variance; the misalignment dominating the cross-couplings as a stated 0.05° must
+/// (against about 1e-4 g of noise per plateau), and the breakdown kept through the JSON.
+fn check_budget(model: &ThermalModel) {
+    use accelcal::formats::calibration_json::ThermalDocument;
+    use accelcal::uncertainty::Source;
+    for (c, channel) in model.channels.iter().enumerate() {
+        let sources: Vec<Source> = channel.budget.iter().map(|(s, _)| *s).collect();
+        assert_eq!(
+            sources,
+            [
+                Source::Noise,
+                Source::Radius,
+                Source::ElementPositions,
+                Source::Rate,
+                Source::Alignment,
+                Source::Gravity
+            ]
+            .iter()
+            .copied()
+            .filter(|s| sources.contains(s))
+            .collect::<Vec<_>>()
+        );
+        assert!(sources.contains(&Source::Noise) && sources.contains(&Source::Alignment), "{sources:?}");
+        for (k, &(regressor, _)) in channel.terms.iter().enumerate() {
+            let sum: f64 = channel.budget.iter().map(|(_, u)| u[k] * u[k]).sum();
+            let variance = channel.covariance[k][k];
+            assert!((sum - variance).abs() <= 1e-9 * variance, "channel {c} term {k}: {sum} vs {variance}");
+            let share = |source: Source| channel.budget.iter().find(|(s, _)| *s == source).unwrap().1[k];
+            if regressor != 0 && regressor != c + 1 && channel.terms[k].1 == 0 {
+                assert!(
+                    share(Source::Alignment) > share(Source::Noise),
+                    "channel {c} term {k}: cross-coupling"
+                );
+            }
+        }
+    }
+    let back = ThermalDocument::from_model(model).to_model().unwrap();
+    assert_eq!(&back, model, "the breakdown survives the JSON");
 }

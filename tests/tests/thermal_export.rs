@@ -222,6 +222,7 @@ fn the_report_the_certificate_and_imucal() {
         assert!(section.contains("bias raised to degree 2: F = "), "{name}");
         assert!(section.contains("type A from the thermal fit&#39;s covariance"), "{name}");
         assert!(section.contains("no rig type B is included"), "{name}");
+        assert!(section.contains("<th>u: noise (type A)</th>") && !section.contains("u: radius"), "{name}");
         assert!(section.contains("data-figure=\"thermal\"") && section.contains("<svg"), "{name}");
         assert!(section.contains("85 °C (highest)"), "{name}");
         assert!(!html.contains("NaN") && !html.contains("inf<"), "{name}");
@@ -230,10 +231,12 @@ fn the_report_the_certificate_and_imucal() {
         let truth = sensor.coefficient(0, 0, 1);
         assert!((value - truth).abs() <= 3.0 * u, "{value} vs {truth} ± {u}");
         let shown = accelcal::export::format::value_and_sigma(value, Some(u));
+        // Without rig tolerances the one source is the noise, all of u.
         let row = format!(
-            "<td class=\"l\">U0x</td><td>1</td><td>{}</td><td>{}</td><td class=\"l\">V&lt;script&gt;/°C</td>",
+            "<td class=\"l\">U0x</td><td>1</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">V&lt;script&gt;/°C</td>",
             accelcal::export::format::html(&shown.0),
-            accelcal::export::format::html(&shown.1)
+            accelcal::export::format::html(&shown.1),
+            accelcal::export::format::html(&accelcal::export::format::significant(u, 2))
         );
         assert!(section.contains(&row), "{name}: {row}");
     }

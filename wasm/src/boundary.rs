@@ -1,8 +1,8 @@
 //! The JavaScript shapes of core values: camelCase boundary structs and their conversions.
 //!
-//! Core types carry no serde derives; these structs, the camelCase twins of `accelcal::formats` and
-//! the user's settings (`accelcal::session::ReadSettings`, `DetectionSettings`) are the serialized
-//! forms the page sees. Every conversion from JavaScript checks what the core assumes (finite
+//! Core types carry no serde derives, but for the user's settings (`accelcal::session::ReadSettings`,
+//! `DetectionSettings`); these structs, the camelCase twins of `accelcal::formats` and those settings
+//! are the serialized forms the page sees. Every conversion from JavaScript checks what the core assumes (finite
 //! numbers, known axes, indices in range), so a malformed object becomes an error and never a panic
 //! further in.
 

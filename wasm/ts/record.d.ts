@@ -67,7 +67,7 @@ export interface ThermalDocument {
 
 export interface ThermalChannelDocument {
   /** The coefficient of (T − T_ref)^degree of each parameter, with its standard uncertainty. */
-  terms: { parameter: string; degree: number; value: number; u: number }[];
+  terms: { parameter: string; degree: number; value: number; u: number; u_by_source?: Record<string, number> }[];
   covariance: number[][];
   chi2: number;
   dof: number;

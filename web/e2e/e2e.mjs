@@ -431,6 +431,9 @@ async function checkThermal() {
   check("Results shows T_ref, the calibrated range, the degrees and the CLI's temperature coefficients",
     summary.startsWith("T_ref 25 °C; calibrated from -40 to 85 °C (5 temperatures)") && summary.includes("bias 1")
       && JSON.stringify(slopes) === JSON.stringify(cliSlopes), `${summary}; ${JSON.stringify(slopes)} vs ${JSON.stringify(cliSlopes)}`);
+  const shares = await thermal.$$eval("[data-thermal-sources]", (cells) => cells.map((c) => c.textContent));
+  check("… with each coefficient's u by source (noise alone here: the plan states no rig tolerances)",
+    shares.length === slopes.length && shares.every((t) => /^noise \S+$/.test(t)), shares.join("; "));
   check("… and says what each u covers, in the core's words (the CLI's JSON's thermal.uncertainty)",
     cliJson.thermal.uncertainty.startsWith("type A from the thermal fit") && summary.includes(cliJson.thermal.uncertainty),
     `${summary}; ${cliJson.thermal.uncertainty}`);

@@ -87,8 +87,8 @@ export function sessionOptions(auto = state.autoPlan) {
 }
 
 /**
- * Whether this engine's session takes maxErrorG and maxTiltDeg. The boundary ignores fields it does not
- * know, so the probe gives invalid values: an engine that takes them refuses them, naming them.
+ * Whether this engine's session takes maxErrorG and maxTiltDeg. The probe gives invalid values: an engine
+ * that takes them refuses them naming them, one that does not refuses the unknown members instead.
  * @param {(options: RawSessionOptions) => { free(): void }} open
  * @returns {boolean}
  */

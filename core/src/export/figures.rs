@@ -73,8 +73,8 @@ impl FigureKind {
             }
             FigureKind::Thermal => {
                 "Each parameter group of the thermal model against temperature over the calibrated range, \
-                 per output axis, with its ±2u band from the thermal fit's covariance (type A); dots: the \
-                 data's temperatures, dashed: T_ref"
+                 per output axis, with its ±2u band from the thermal model's covariance (type A, and the rig's \
+                 type B where the plan states it); dots: the data's temperatures, dashed: T_ref"
             }
             FigureKind::Orientation => {
                 "Gravity directions of the static plateaus on equal-area discs (upper and lower hemisphere)"

@@ -12,6 +12,7 @@ use crate::export::escape::escape;
 use crate::export::figures::{Figure, figure_html};
 use crate::export::format::{self, html};
 use crate::solve::thermal::{GROUPS, ThermalModel, group_of};
+use crate::uncertainty::Source;
 use crate::{AXIS_NAMES, calibration::ModelKind};
 use std::fmt::Write;
 
@@ -134,10 +135,19 @@ fn write_section(
         "<p>Each parameter is p(T) = Σ c_d·(T − T_ref)^d. Each ± is a standard uncertainty (k = 1), <b>{}</b>.</p>",
         escape(&statement)
     )?;
+    // Each source's share, as the main budget table gives it, where the fit made the breakdown.
+    let mut sources: Vec<Source> = Vec::new();
+    for (source, _) in thermal.channels.iter().flat_map(|c| &c.budget) {
+        if !sources.contains(source) {
+            sources.push(*source);
+        }
+    }
+    sources.sort_by_key(|source| Source::ALL.iter().position(|s| s == source));
+    let source_heads: String = sources.iter().map(|s| format!("<th>u: {}</th>", escape(s.title()))).collect();
     writeln!(
         out,
         "<div class=\"scroll\"><table class=\"num\"><thead><tr><th class=\"l\">Parameter</th>\
-         <th>d</th><th>c_d</th><th>u (k = 1)</th><th class=\"l\">Unit</th></tr></thead><tbody>"
+         <th>d</th><th>c_d</th><th>u (k = 1)</th>{source_heads}<th class=\"l\">Unit</th></tr></thead><tbody>"
     )?;
     // The paper's order: the biases, the scale factors, the cross-couplings, the second-order terms.
     let mut terms: Vec<(usize, usize, usize, usize)> = Vec::new();
@@ -158,9 +168,19 @@ fn write_section(
             1..=3 => 1,
             _ => 2,
         };
+        let shares: String = sources
+            .iter()
+            .map(|source| {
+                let share = channel.budget.iter().find(|(s, _)| s == source).and_then(|(_, u)| u.get(k));
+                format!(
+                    "<td>{}</td>",
+                    share.map_or(format::MISSING.to_string(), |u| html(&format::significant(*u, 2)))
+                )
+            })
+            .collect();
         writeln!(
             out,
-            "<tr><td class=\"l\">{}</td><td>{degree}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            "<tr><td class=\"l\">{}</td><td>{degree}</td><td>{}</td><td>{}</td>{shares}<td class=\"l\">{}</td></tr>",
             escape(names.get(regressor).map_or("?", String::as_str)),
             html(&value),
             html(&sigma_text),

@@ -319,6 +319,10 @@ pub struct ThermalTermDocument {
     pub value: f64,
     /// Standard uncertainty (k = 1).
     pub u: f64,
+    /// Each source's standard uncertainty (k = 1), by the budget's source names ("noise", "radius",
+    /// ...); their squares sum to `u²`. Absent in the first version 3 files.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub u_by_source: BTreeMap<String, f64>,
 }
 
 impl ThermalDocument {
@@ -339,6 +343,11 @@ impl ThermalDocument {
                             degree,
                             value: fit.values[k],
                             u: fit.covariance[k][k].max(0.0).sqrt(),
+                            u_by_source: fit
+                                .budget
+                                .iter()
+                                .filter_map(|(source, u)| Some((source.name().to_string(), *u.get(k)?)))
+                                .collect(),
                         })
                         .collect(),
                     covariance: fit.covariance.clone(),
@@ -403,7 +412,27 @@ impl ThermalDocument {
                 .map(|t| (names.iter().position(|n| *n == t.parameter).unwrap_or(usize::MAX), t.degree))
                 .collect();
             let n = expected.len();
+            let mut budget: Vec<(Source, Vec<f64>)> = Vec::new();
+            for term in &document.terms {
+                for name in term.u_by_source.keys() {
+                    let source = Source::parse(name).ok_or_else(|| {
+                        bad(&format!("u_by_source names \"{name}\", not a source of the budget"))
+                    })?;
+                    if !budget.iter().any(|(s, _)| *s == source) {
+                        budget.push((source, Vec::new()));
+                    }
+                }
+            }
+            budget.sort_by_key(|(source, _)| Source::ALL.iter().position(|s| s == source));
+            for (source, values) in &mut budget {
+                *values = document
+                    .terms
+                    .iter()
+                    .map(|t| t.u_by_source.get(source.name()).copied().unwrap_or(0.0))
+                    .collect();
+            }
             let finite = document.terms.iter().all(|t| t.value.is_finite() && t.u.is_finite())
+                && budget.iter().flat_map(|(_, u)| u).all(|u| u.is_finite() && *u >= 0.0)
                 && document.covariance.iter().flatten().all(|v| v.is_finite())
                 && document.chi2.is_finite();
             if terms != expected
@@ -422,6 +451,7 @@ impl ThermalDocument {
                 covariance: document.covariance.clone(),
                 chi2: document.chi2,
                 dof: document.dof,
+                budget,
             });
         }
         let [x, y, z]: [ChannelThermal; 3] = channels.try_into().map_err(|_| bad("needs three channels"))?;

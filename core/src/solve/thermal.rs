@@ -6,7 +6,9 @@
 //! cross-couplings (`k_ij`, `i ≠ j`) and the second-order terms (`K2`); each group has one degree
 //! `D` from 0 to 3 for all three channels. The model stays linear in its parameters, so the fit is
 //! weighted least squares over every plateau of every file at once, with the plateau variances as
-//! weights (GUM, JCGM 100, type A: the covariance `(AᵀWA)⁻¹`).
+//! weights (GUM, JCGM 100, type A: the covariance `(AᵀWA)⁻¹`). The rig's type B from the plan's
+//! `[rig.uncertainty]` joins that covariance through the fit's sensitivity to the means, source by
+//! source (`ChannelThermal::budget`).
 //!
 //! The degrees are chosen from the data as the model order is (`solve::lsq`): starting from all
 //! zero, the group whose next degree lowers χ² the most significantly is raised, by the nested F
@@ -22,6 +24,7 @@ use crate::calibration::ModelKind;
 use crate::model::SensorModel;
 use crate::solve::ModelChoice;
 use crate::solve::support::{birge_ratio, f_quantile_999};
+use crate::uncertainty::{Quantity, Source, mean_shift, quantities};
 use crate::{Error, Plan, Plateau, Result, Vec3};
 use nalgebra::{DMatrix, DVector};
 
@@ -95,6 +98,10 @@ pub struct ChannelThermal {
     /// χ² (or the residual sum of squares without variances) and its degrees of freedom.
     pub chi2: f64,
     pub dof: usize,
+    /// Each source's standard uncertainty (k = 1) of each value: the noise (type A, with the
+    /// temperature sensor and the Birge ratio where they apply), then each rig source the plan
+    /// states. Their squares sum to the covariance's diagonal. Empty in files written before it.
+    pub budget: Vec<(Source, Vec<f64>)>,
 }
 
 /// The fitted thermal model.
@@ -230,6 +237,11 @@ impl ThermalModel {
             Some(sources) => text.push_str(&format!(
                 "; and the rig's type B ({sources}) through the thermal model, each channel on its own"
             )),
+            // A fit since the rig's type B was propagated always records its noise share.
+            None if self.channels.iter().all(|c| c.budget.is_empty()) => text.push_str(
+                "; the rig's type B is not included (this calibration was made before accelcal propagated it \
+                 into the thermal model)",
+            ),
             None => text.push_str(
                 "; no rig type B is included (the plan's [rig.uncertainty] states none that applies to its rig)",
             ),
@@ -336,6 +348,7 @@ pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Resul
     let mut selection = Vec::new();
     let degrees = select(&data, &distinct, most, &mut selection)?;
     let Some(u) = options.temperature_k.filter(|u| *u > 0.0) else {
+        let degrees = reselect_with_misalignment(&data, &distinct, most, degrees, &mut selection)?;
         return finish(&data, degrees, &temperatures, distinct, selection);
     };
     let Some(variances) = &variances else {
@@ -356,12 +369,7 @@ pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Resul
                     .zip(&first[c].values)
                     .filter(|((_, d), _)| *d > 0)
                     .map(|(&(r, d), value)| {
-                        let x = match r {
-                            0 => 1.0,
-                            1..=3 => a[r - 1],
-                            _ => a[c] * a[c],
-                        };
-                        value * x * d as f64 * dt.powi(d as i32 - 1)
+                        value * regressor_value(a, r, c) * d as f64 * dt.powi(d as i32 - 1)
                     })
                     .sum();
                 v[c] + (slope * u).powi(2)
@@ -371,8 +379,50 @@ pub fn fit(plan: &Plan, plateaus: &[Plateau], options: &ThermalOptions) -> Resul
     let data = Data { variances: Some(&inflated), ..data };
     selection.clear();
     let degrees = select(&data, &distinct, most, &mut selection)?;
+    let degrees = reselect_with_misalignment(&data, &distinct, most, degrees, &mut selection)?;
     selection.push(format!("{TEMPERATURE_SENSOR_LINE} {} K", crate::session::trimmed(u, 3)));
     finish(&data, degrees, &temperatures, distinct, selection)
+}
+
+/// The degrees chosen again with the plan's stated misalignment in each plateau's variance, as the
+/// χ² test counts it ([`misalignment_variances`] through a fit at `degrees`): a mounting error
+/// scatters the means far beyond their noise, and an F test blind to it takes that scatter for
+/// misfit and leaves real terms out. For the choice only: the fit keeps the noise's weights, and
+/// the misalignment joins the covariance once, as type B. Given degrees and plateaus without
+/// variances are left as they are.
+fn reselect_with_misalignment(
+    data: &Data<'_>,
+    distinct: &[f64],
+    most: usize,
+    degrees: [usize; 4],
+    selection: &mut Vec<String>,
+) -> Result<[usize; 4]> {
+    let Some(variances) = data.variances.filter(|_| data.options.degrees.is_none()) else {
+        return Ok(degrees);
+    };
+    let first = ThermalModel {
+        reference_c: data.options.reference_c,
+        range_c: (0.0, 0.0),
+        temperatures_c: Vec::new(),
+        model: data.options.model,
+        degrees,
+        channels: fit_channels(data, &degrees)?,
+        weighted: true,
+        adequate: true,
+        selection: Vec::new(),
+    };
+    let Some(induced) = misalignment_variances(data, &first) else { return Ok(degrees) };
+    let widened: Vec<Vec3> =
+        variances.iter().zip(&induced).map(|(v, extra)| [0, 1, 2].map(|c| v[c] + extra[c])).collect();
+    let mut chosen = Vec::new();
+    let degrees = select(&Data { variances: Some(&widened), ..*data }, distinct, most, &mut chosen)?;
+    *selection = chosen;
+    selection.push(
+        "the degrees were chosen with the stated misalignment's scatter in each plateau's variance (for the F \
+         test only: the fit keeps the noise's weights and counts the misalignment once, in type B)"
+            .to_string(),
+    );
+    Ok(degrees)
 }
 
 /// The degrees as given (checked against the data's temperatures) or chosen.
@@ -440,20 +490,34 @@ fn finish(
         adequate: true,
         selection: Vec::new(),
     };
-    // The χ² test counts the stated misalignment's scatter, as the main budget's does; the
-    // misalignment itself joins the covariance once, as type B.
-    let chi2 = match (data.variances, misalignment_variances(data, &model)) {
-        (Some(variances), Some(induced)) => {
-            let residuals = model_residuals(data, &model);
-            [0, 1, 2].map(|c| {
-                (0..residuals.len())
-                    .map(|j| residuals[j][c] * residuals[j][c] / (variances[j][c] + induced[j][c]))
-                    .sum::<f64>()
-            })
-        }
+    // The χ² test counts what the stated rig uncertainties do to the means, with their
+    // correlations (one radius moves every spinning plateau; one mounting, each step of its
+    // position): across rigs and temperatures they are not absorbed by the parameters as they are in
+    // one file's fit. They join the covariance once, as type B.
+    let shifts = rig_shifts(data, &model);
+    let chi2 = match (data.variances, shifts.is_empty()) {
+        (Some(variances), false) => [0, 1, 2].map(|c| {
+            let terms = &model.channels[c].terms;
+            generalized_chi2(data, variances, &shifts, terms, c).unwrap_or(model.channels[c].chi2)
+        }),
         _ => [0, 1, 2].map(|c| model.channels[c].chi2),
     };
-    for (channel, chi2) in model.channels.iter_mut().zip(chi2) {
+    for (c, (channel, chi2)) in model.channels.iter_mut().zip(chi2).enumerate() {
+        if weighted
+            && chi2 != channel.chi2
+            && birge_ratio(channel.chi2, channel.dof).is_some()
+            && birge_ratio(chi2, channel.dof).is_none()
+        {
+            // As the main budget says it: the χ² in the tables is the noise's alone.
+            selection.push(format!(
+                "channel {}: the residuals exceed the noise alone (χ²/dof = {:.2}) but agree with the noise and \
+                 the stated rig uncertainties (χ²/dof = {:.2}, with their correlations); the rig is counted \
+                 once, in type B",
+                crate::AXIS_NAMES[c],
+                channel.chi2 / channel.dof.max(1) as f64,
+                chi2 / channel.dof.max(1) as f64
+            ));
+        }
         if weighted && let Some(ratio) = birge_ratio(chi2, channel.dof) {
             model.adequate = false;
             for row in &mut channel.covariance {
@@ -469,28 +533,86 @@ fn finish(
                 .to_string(),
         );
     }
+    for channel in &mut model.channels {
+        let noise = (0..channel.values.len()).map(|k| channel.covariance[k][k].max(0.0).sqrt()).collect();
+        channel.budget = vec![(Source::Noise, noise)];
+    }
     model.selection = selection;
-    add_rig_type_b(data, &mut model)?;
+    add_rig_type_b(data, &shifts, &mut model)?;
     Ok(model)
 }
 
-/// Each plateau's mean less the fitted model's output at its temperature.
-fn model_residuals(data: &Data<'_>, model: &ThermalModel) -> Vec<Vec3> {
-    data.plateaus
-        .iter()
-        .zip(data.inputs)
-        .zip(data.temperatures)
-        .map(|((plateau, inputs), t)| {
-            let predicted = model.model_at(*t).output_per_element(inputs);
-            [0, 1, 2].map(|c| plateau.mean[c] - predicted[c])
+/// What one standard uncertainty of each quantity the plan's `[rig.uncertainty]` states does to
+/// every plateau's mean, through `model` at the plateau's temperature; empty when it states none.
+fn rig_shifts(data: &Data<'_>, model: &ThermalModel) -> Vec<(Quantity, Vec<Vec3>)> {
+    let Some(tolerances) = &data.plan.rig_uncertainty else { return Vec::new() };
+    let models: Vec<SensorModel> = data.temperatures.iter().map(|t| model.model_at(*t)).collect();
+    quantities(data.plan, tolerances)
+        .into_iter()
+        .map(|(quantity, u)| {
+            let shifts = data
+                .plateaus
+                .iter()
+                .zip(&models)
+                .map(|(plateau, fitted)| mean_shift(data.plan, fitted, plateau, quantity, u))
+                .collect();
+            (quantity, shifts)
         })
         .collect()
+}
+
+/// Regressor `r` of `channel` for the element's input `a`: 1, an input axis, or the own axis squared.
+fn regressor_value(a: Vec3, r: usize, channel: usize) -> f64 {
+    match r {
+        0 => 1.0,
+        1..=3 => a[r - 1],
+        _ => a[channel] * a[channel],
+    }
+}
+
+/// The χ² of `channel`'s terms fitted by generalized least squares against the means' covariance
+/// `C`: each plateau's noise variance, and every rig quantity's shift `s` as `s·sᵀ`. With that `C`
+/// it follows χ² with the fit's degrees of freedom (the noise-weighted fit's residuals measured
+/// with `C` would not: they are not the ones that minimise it). `None` when `C` cannot be factored.
+fn generalized_chi2(
+    data: &Data<'_>,
+    variances: &[Vec3],
+    shifts: &[(Quantity, Vec<Vec3>)],
+    terms: &[(usize, usize)],
+    channel: usize,
+) -> Option<f64> {
+    let n = data.plateaus.len();
+    let mut covariance =
+        DMatrix::<f64>::from_fn(n, n, |i, j| if i == j { variances[i][channel] } else { 0.0 });
+    for (_, shift) in shifts {
+        let column = DVector::<f64>::from_iterator(n, shift.iter().map(|s| s[channel]));
+        covariance.ger(1.0, &column, &column, 1.0);
+    }
+    let lower = covariance.cholesky()?.l();
+    let mut design = DMatrix::<f64>::from_fn(n, terms.len(), |row, column| {
+        let (regressor, degree) = terms[column];
+        let dt = data.temperatures[row] - data.options.reference_c;
+        regressor_value(data.inputs[row][channel], regressor, channel) * dt.powi(degree as i32)
+    });
+    let target = DVector::<f64>::from_iterator(n, data.plateaus.iter().map(|p| p.mean[channel]));
+    // Whitened by C's factor, the problem is ordinary least squares.
+    let target = lower.solve_lower_triangular(&target)?;
+    design = lower.solve_lower_triangular(&design)?;
+    for mut column in design.column_iter_mut() {
+        let norm = column.norm();
+        if !(norm.is_finite() && norm > 0.0) {
+            return None;
+        }
+        column /= norm;
+    }
+    let solution = design.clone().svd(true, true).solve(&target, 1e-12).ok()?;
+    let chi2 = (target - design * solution).norm_squared();
+    chi2.is_finite().then_some(chi2)
 }
 
 /// The variance the plan's stated misalignment adds to each plateau's mean (each position's own
 /// mounting), or `None` when the plan states none.
 fn misalignment_variances(data: &Data<'_>, model: &ThermalModel) -> Option<Vec<Vec3>> {
-    use crate::uncertainty::{Quantity, mean_shift, quantities};
     let tolerances = data.plan.rig_uncertainty.as_ref()?;
     let mounts: Vec<(Quantity, f64)> = quantities(data.plan, tolerances)
         .into_iter()
@@ -524,14 +646,10 @@ fn misalignment_variances(data: &Data<'_>, model: &ThermalModel) -> Option<Vec<V
 /// the fit is linear in the means, so its sensitivity to the means gives each coefficient's change
 /// exactly, and its outer product joins the channel's covariance. Correlations between channels
 /// (one radius error moves all three) are not kept: each channel's covariance is its own block.
-fn add_rig_type_b(data: &Data<'_>, model: &mut ThermalModel) -> Result<()> {
-    use crate::uncertainty::{mean_shift, quantities};
-    let Some(tolerances) = &data.plan.rig_uncertainty else { return Ok(()) };
-    let quantities = quantities(data.plan, tolerances);
-    if quantities.is_empty() {
+fn add_rig_type_b(data: &Data<'_>, shifts: &[(Quantity, Vec<Vec3>)], model: &mut ThermalModel) -> Result<()> {
+    if shifts.is_empty() {
         return Ok(());
     }
-    let models: Vec<SensorModel> = data.temperatures.iter().map(|t| model.model_at(*t)).collect();
     let sensitivities = [0, 1, 2]
         .map(|c| fit_channel_with_sensitivity(data, &model.degrees, c).map(|(_, sensitivity)| sensitivity));
     let [Ok(x), Ok(y), Ok(z)] = sensitivities else {
@@ -539,27 +657,40 @@ fn add_rig_type_b(data: &Data<'_>, model: &mut ThermalModel) -> Result<()> {
     };
     let sensitivities = [x, y, z];
     let mut sources: Vec<&'static str> = Vec::new();
-    for (quantity, u) in quantities {
-        let shifts: Vec<Vec3> = data
-            .plateaus
-            .iter()
-            .zip(&models)
-            .map(|(plateau, fitted)| mean_shift(data.plan, fitted, plateau, quantity, u))
-            .collect();
+    // Each source's variance of each value, per channel.
+    let mut variances: Vec<(Source, [Vec<f64>; 3])> = Vec::new();
+    for &(quantity, ref shifts) in shifts {
         for (c, (channel, sensitivity)) in model.channels.iter_mut().zip(&sensitivities).enumerate() {
             let delta: Vec<f64> = sensitivity
                 .iter()
-                .map(|row| row.iter().zip(&shifts).map(|(g, shift)| g * shift[c]).sum())
+                .map(|row| row.iter().zip(shifts.iter()).map(|(g, shift)| g * shift[c]).sum())
                 .collect();
             for (row, dp) in channel.covariance.iter_mut().zip(&delta) {
                 for (v, dq) in row.iter_mut().zip(&delta) {
                     *v += dp * dq;
                 }
             }
+            let source = quantity.source();
+            let slot = match variances.iter().position(|(s, _)| *s == source) {
+                Some(at) => at,
+                None => {
+                    variances.push((source, [0, 1, 2].map(|other| vec![0.0; sensitivities[other].len()])));
+                    variances.len() - 1
+                }
+            };
+            for (total, d) in variances[slot].1[c].iter_mut().zip(&delta) {
+                *total += d * d;
+            }
         }
         let key = quantity.source().name();
         if !sources.contains(&key) {
             sources.push(key);
+        }
+    }
+    variances.sort_by_key(|(source, _)| Source::ALL.iter().position(|s| s == source));
+    for (source, per_channel) in variances {
+        for (channel, variance) in model.channels.iter_mut().zip(per_channel) {
+            channel.budget.push((source, variance.iter().map(|v| v.sqrt()).collect()));
         }
     }
     let finite = model.channels.iter().all(|c| c.covariance.iter().flatten().all(|v| v.is_finite()));
@@ -570,6 +701,7 @@ fn add_rig_type_b(data: &Data<'_>, model: &mut ThermalModel) -> Result<()> {
     Ok(())
 }
 
+#[derive(Clone, Copy)]
 struct Data<'a> {
     plan: &'a Plan,
     plateaus: &'a [Plateau],
@@ -709,12 +841,7 @@ fn fit_channel_with_sensitivity(
         let weight = data.variances.map_or(1.0, |v| 1.0 / v[row][channel]);
         let root = weight.sqrt();
         for (column, &(regressor, degree)) in terms.iter().enumerate() {
-            let x = match regressor {
-                0 => 1.0,
-                1..=3 => a[regressor - 1],
-                _ => a[channel] * a[channel],
-            };
-            design[(row, column)] = root * x * dt.powi(degree as i32);
+            design[(row, column)] = root * regressor_value(a, regressor, channel) * dt.powi(degree as i32);
         }
         target[row] = root * data.plateaus[row].mean[channel];
     }
@@ -771,7 +898,7 @@ fn fit_channel_with_sensitivity(
                 .collect()
         })
         .collect();
-    Ok((ChannelThermal { terms, values, covariance, chi2, dof }, sensitivity))
+    Ok((ChannelThermal { terms, values, covariance, chi2, dof, budget: Vec::new() }, sensitivity))
 }
 
 /// A linear thermal model written out by hand for the exporters' tests: the bias of every channel
@@ -794,6 +921,7 @@ pub(crate) fn example_model() -> ThermalModel {
             covariance,
             chi2: 10.0,
             dof: 13,
+            budget: Vec::new(),
         }
     };
     ThermalModel {
@@ -830,7 +958,14 @@ mod tests {
         assert_eq!(model.parameter_at(0, 4, 25.0), None, "a linear model has no second-order term");
         let statement = model.uncertainty_statement();
         assert!(statement.starts_with("type A from the thermal fit's covariance"), "{statement}");
-        assert!(statement.contains("no rig type B is included"), "{statement}");
+        // The example has no breakdown, as a file written before the rig's type B was propagated.
+        assert!(
+            statement.contains("the rig's type B is not included (this calibration was made before"),
+            "{statement}"
+        );
+        let mut fresh = model.clone();
+        fresh.channels.iter_mut().for_each(|c| c.budget = vec![(Source::Noise, vec![0.0; c.values.len()])]);
+        assert!(fresh.uncertainty_statement().contains("no rig type B is included"));
         assert_eq!(model.rig_type_b_sources(), None);
         assert_eq!(model.temperature_sensor_k(), None);
         let mut sensed = model.clone();

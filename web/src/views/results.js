@@ -212,11 +212,16 @@ function renderThermal(item) {
     ? `Temperature coefficients: parameter(T) = Σ c_d (T − T_ref)^d (${unit}/°C^d, ${unit}/g/°C^d)`
     : "No parameter moves with temperature beyond the noise: every degree is 0" }));
   if (terms.length === 0) return;
-  table.append(el("tr", {}, ...["parameter", "degree d", "c_d ± u (k = 1)"].map((h) => el("th", { scope: "col", text: h }))));
+  table.append(el("tr", {}, ...["parameter", "degree d", "c_d ± u (k = 1)", "u by source"]
+    .map((h) => el("th", { scope: "col", text: h }))));
   for (const t of terms) {
+    const shares = Object.entries(t.u_by_source || {})
+      .sort(([a], [b]) => Number(b === "noise") - Number(a === "noise"))
+      .map(([source, u]) => `${source.replace("_", " ")} ${num(u, 2)}`);
     table.append(el("tr", {}, el("th", { scope: "row", text: t.parameter }), el("td", { text: String(t.degree) }),
       el("td", { "data-thermal": `${t.parameter}:${t.degree}`, "data-full": t.value,
-        text: `${num(t.value, 5)} ± ${num(t.u, 2)}` })));
+        text: `${num(t.value, 5)} ± ${num(t.u, 2)}` }),
+      el("td", { "data-thermal-sources": `${t.parameter}:${t.degree}`, text: shares.join(", ") || "–" })));
   }
 }
 
