@@ -97,7 +97,9 @@ def test_no_nan_comes_out(logs):
 
 
 def test_gil_is_released_while_calibrating(logs):
-    # A Python thread counts while a raw log is read and fitted; with the GIL held it could not.
+    # A Python thread counts while raw logs are read and fitted; with the GIL held it could not tick
+    # inside a call. Calls repeat until 0.3 s have passed inside them, so a fast machine cannot make
+    # the window too short to tell (one call of this log takes about 50 ms).
     ticks = []
     stop = threading.Event()
 
@@ -109,14 +111,17 @@ def test_gil_is_released_while_calibrating(logs):
     thread = threading.Thread(target=count)
     thread.start()
     time.sleep(0.05)
-    start = time.perf_counter()
-    accelcal.calibrate(logs["centrifuge"], plan="centrifuge12")
-    end = time.perf_counter()
+    windows = []
+    while sum(end - start for start, end in windows) < 0.3:
+        start = time.perf_counter()
+        accelcal.calibrate(logs["centrifuge"], plan="centrifuge12")
+        windows.append((start, time.perf_counter()))
     stop.set()
     thread.join()
-    during = [t for t in ticks if start < t < end]
-    assert end - start > 0.05
-    assert len(during) >= 10, f"{len(during)} ticks in {end - start:.3f} s"
+    inside = sum(1 for t in ticks if any(start < t < end for start, end in windows))
+    busy = sum(end - start for start, end in windows)
+    # About one tick per 1.1 ms when the GIL is free: 270 in 0.3 s; with it held, none inside a call.
+    assert inside >= 30, f"{inside} ticks inside {len(windows)} calls lasting {busy:.3f} s"
 
 
 def test_progress_is_called_with_rows_and_bytes(logs):
