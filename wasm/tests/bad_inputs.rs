@@ -92,8 +92,8 @@ fn solve_options(case: &Case) -> JsValue {
 fn session_solution(bytes: &[u8], plan: &JsValue, case: &Case) -> Result<JsValue, JsError> {
     let read: JsValue = Object::new().into();
     if let Some(columns) = &case.columns {
-        let list: Array = columns.split(',').map(JsValue::from_str).collect();
-        set(&read, "columns", &list);
+        // As the page sends them: the text of the CLI's --columns.
+        set(&read, "columns", &JsValue::from_str(columns));
     }
     if let Some(label) = &case.label {
         set(&read, "label", &JsValue::from_str(label));
