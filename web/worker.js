@@ -9,7 +9,7 @@
 // in, in file order. Detection runs here on the merged blocks, in order, so the result is that of a
 // sequential read. No SharedArrayBuffer: typed arrays are transferred.
 
-import init, { RawSession, RangeWorker, Simulation, CompensatedCsvWriter } from "./pkg/accelcal_wasm.js";
+import init, { RawSession, RangeWorker, Simulation, CompensatedCsvWriter, NoiseSession } from "./pkg/accelcal_wasm.js";
 
 const CHUNK_BYTES = 8 * 1024 * 1024;
 /// Bytes per range handed to a helper worker.
@@ -36,12 +36,18 @@ self.onmessage = async (event) => {
       takeFile(job);
       return;
     }
+    if (job.type === "spare") {
+      rangeSpare = job.storage;
+      return;
+    }
     if (job.type === "parse") {
       await parse(job);
     } else if (job.type === "example") {
       await example(job);
     } else if (job.type === "compensate") {
       await compensate(job);
+    } else if (job.type === "noise") {
+      await noise(job);
     } else {
       throw new Error(`unknown job ${String(job.type)}`);
     }
@@ -180,6 +186,10 @@ async function parseInRanges(id, session, file, from, layout, helpers) {
         const t = now();
         session.acceptRange(message.index, message.parts);
         add("merge", t);
+        // The rows are copied into the session: their storage goes back to the helper for its next
+        // range, before that range is handed out (messages arrive in order).
+        const parsed = message.parts.parsed;
+        if (parsed) helper.worker.postMessage({ type: "spare", storage: parsed.storage }, [parsed.storage.buffer]);
         progress(id, session.bytesMerged(), total, "reading");
         handOut();
       } catch (error) {
@@ -208,6 +218,8 @@ async function parseInRanges(id, session, file, from, layout, helpers) {
 let rangeWorker = null;
 let rangeLayout = null;
 let rangeFile = null;
+/// The storage of a range this helper sent, handed back by the coordinator once merged.
+let rangeSpare = undefined;
 
 /// A helper's first message of a job: the file its ranges come from and the layout to parse them with.
 function takeFile(job) {
@@ -235,11 +247,24 @@ async function parseRange(job) {
   t = now();
   // The head finishes the line before; the tail is the start of the next range's first line. The last
   // range's unterminated final line is parsed by the coordinator too, through its tail, as push would.
-  const parts = rangeWorker.takeRange();
+  const parts = rangeWorker.takeRange(rangeSpare);
+  rangeSpare = undefined;
   part.helperParse = now() - t;
+  // The number columns are views of one storage array: its buffer is transferred once.
   const transfer = [parts.head.buffer, parts.tail.buffer];
-  if (parts.parsed) for (const key of ["time", "x", "y", "z", "omega", "temperature", "labels"]) transfer.push(parts.parsed[key].buffer);
+  if (parts.parsed) transfer.push(parts.parsed.storage.buffer, parts.parsed.labels.buffer);
   self.postMessage({ type: "range", index: job.index, parts, profile: part }, transfer);
+}
+
+/// The Noise view's analysis: the file streamed through the core's noise analysis, slice by slice.
+async function noise(job) {
+  const session = new NoiseSession(job.options);
+  try {
+    await streamFile(job.id, job.file, (chunk) => session.push(chunk), "analysing");
+    self.postMessage({ type: "done", id: job.id, result: session.finish() });
+  } finally {
+    session.free();
+  }
 }
 
 async function example(job) {

@@ -1,13 +1,15 @@
 //! The noise analysis of a log for the page's Noise view: the core's [`NoiseLog`] over the log's
-//! bytes, the interval chosen as `accelcal noise` chooses it, its JSON (the CLI's `--json`, byte for
-//! byte) and the Allan-deviation figures of the core's figure list.
+//! bytes, streamed in pieces by the page's worker, the interval chosen as `accelcal noise` chooses it,
+//! its JSON (the CLI's `--json`, byte for byte) and the Allan-deviation figures of the core's figure
+//! list.
 
 use crate::plots::figures_js;
 use crate::{from_js, js_error, to_js};
+use accelcal::Error;
 use accelcal::export::figures::{FigureSources, figures};
 use accelcal::formats::noise_json::write_noise_json;
 use accelcal::noise::{NoiseInterval, NoiseLog, channel_names};
-use accelcal::raw::reader::read_all;
+use accelcal::raw::reader::RawReader;
 use accelcal::session::ReadSettings;
 use serde::Deserialize;
 use wasm_bindgen::prelude::*;
@@ -27,29 +29,68 @@ struct NoiseOptionsJs {
 /// The unit written for the log's own channels, which the log does not name (as the CLI writes it).
 const LOG_UNIT: &str = "output";
 
-/// The noise analysis of a log's bytes: `{json, figures}`, the JSON as `accelcal noise --json`
-/// writes it for the same file and options, and the Allan-deviation figures.
-#[wasm_bindgen(js_name = noiseOfLog, unchecked_return_type = "NoiseResult")]
-pub fn noise_of_log(
-    bytes: &[u8],
-    #[wasm_bindgen(unchecked_param_type = "NoiseOptions")] options: JsValue,
-) -> Result<JsValue, JsError> {
-    let options: NoiseOptionsJs = from_js("noise options", options)?;
-    let read = options.read.read_options().map_err(js_error)?;
-    let interval = match (options.whole, options.from_s.or(options.to_s)) {
-        (true, _) => NoiseInterval::Whole,
-        (false, Some(_)) => NoiseInterval::Given { from_s: options.from_s, to_s: options.to_s },
-        (false, None) => NoiseInterval::LongestStatic,
-    };
-    let mut log = NoiseLog::new(interval, options.read.rate_hz).map_err(js_error)?;
-    let (header, block) = read_all(read, bytes).map_err(js_error)?;
-    log.push(&block).map_err(js_error)?;
-    let report = log.finish(&options.source, &channel_names(&header), LOG_UNIT, None).map_err(js_error)?;
-    let list = figures(&FigureSources { report: None, noise: Some(&report) }, None);
-    let result = js_sys::Object::new();
-    crate::session::set(&result, "json", write_noise_json(&report).into())?;
-    crate::session::set(&result, "figures", to_js(&figures_js(list))?)?;
-    Ok(result.into())
+/// The noise analysis of a log read in pieces (the page's worker streams the file through it, so
+/// the page never holds the log's bytes whole): [`NoiseSession::push`] each piece in order, then
+/// [`NoiseSession::finish`] gives `{json, figures}`, the JSON as `accelcal noise --json` writes it for
+/// the same file and options, and the Allan-deviation figures.
+#[wasm_bindgen]
+#[derive(Debug)]
+pub struct NoiseSession {
+    reader: RawReader,
+    /// `None` once finished.
+    log: Option<NoiseLog>,
+    source: String,
+}
+
+#[wasm_bindgen]
+impl NoiseSession {
+    #[wasm_bindgen(constructor)]
+    pub fn new(
+        #[wasm_bindgen(unchecked_param_type = "NoiseOptions")] options: JsValue,
+    ) -> Result<NoiseSession, JsError> {
+        let options: NoiseOptionsJs = from_js("noise options", options)?;
+        let read = options.read.read_options().map_err(js_error)?;
+        let interval = match (options.whole, options.from_s.or(options.to_s)) {
+            (true, _) => NoiseInterval::Whole,
+            (false, Some(_)) => NoiseInterval::Given { from_s: options.from_s, to_s: options.to_s },
+            (false, None) => NoiseInterval::LongestStatic,
+        };
+        let log = NoiseLog::new(interval, options.read.rate_hz).map_err(js_error)?;
+        Ok(NoiseSession { reader: RawReader::new(read), log: Some(log), source: options.source })
+    }
+
+    /// The next bytes of the log.
+    pub fn push(&mut self, bytes: &[u8]) -> Result<(), JsError> {
+        let block = self.reader.push(bytes).map_err(js_error)?;
+        self.log_mut()?.push(&block).map_err(js_error)
+    }
+
+    /// Ends the log: `{json, figures}`.
+    #[wasm_bindgen(unchecked_return_type = "NoiseResult")]
+    pub fn finish(&mut self) -> Result<JsValue, JsError> {
+        let block = self.reader.finish().map_err(js_error)?;
+        self.log_mut()?.push(&block).map_err(js_error)?;
+        let header = self
+            .reader
+            .header()
+            .cloned()
+            .ok_or_else(|| js_error(Error::data("the reader found no layout")))?;
+        let log = self.log.take().ok_or_else(|| js_error(finished()))?;
+        let report = log.finish(&self.source, &channel_names(&header), LOG_UNIT, None).map_err(js_error)?;
+        let list = figures(&FigureSources { report: None, noise: Some(&report) }, None);
+        let result = js_sys::Object::new();
+        crate::session::set(&result, "json", write_noise_json(&report).into())?;
+        crate::session::set(&result, "figures", to_js(&figures_js(list))?)?;
+        Ok(result.into())
+    }
+
+    fn log_mut(&mut self) -> Result<&mut NoiseLog, JsError> {
+        self.log.as_mut().ok_or_else(|| js_error(finished()))
+    }
+}
+
+fn finished() -> Error {
+    Error::data("the noise analysis already finished")
 }
 
 #[wasm_bindgen(typescript_custom_section)]
@@ -85,7 +126,7 @@ mod tests {
     #[test]
     fn the_typescript_names_every_member_of_the_noise_json() {
         let samples: Vec<f64> = (0..4000).map(|i| ((i * 7919) % 1000) as f64 * 1e-3).collect();
-        // The whole log through the core's analysis, as `noiseOfLog` runs it.
+        // The whole log through the core's analysis, as `NoiseSession` runs it.
         let mut log = NoiseLog::new(NoiseInterval::Whole, Some(100.0)).unwrap();
         log.push(&SampleBlock {
             channels: [samples.clone(), samples.clone(), samples],

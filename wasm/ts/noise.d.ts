@@ -1,4 +1,4 @@
-/** What `noiseOfLog` takes besides the log's bytes (the CLI's `accelcal noise` flags). */
+/** What a `NoiseSession` takes besides the log's bytes (the CLI's `accelcal noise` flags). */
 export interface NoiseOptions {
   /** The file name the JSON's `source` gives. */
   source?: string;

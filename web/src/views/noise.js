@@ -1,18 +1,20 @@
 // @ts-check
 // The Noise view: the overlapping Allan deviation and the IEEE 952 / 1293 noise terms of the shown log's
-// static part, as `accelcal noise` computes them (the core's analysis through the wasm crate's noiseOfLog:
-// the same interval, numbers and figure). Computed when the view is first shown for a log; the log is read
-// whole, since the Allan deviation at long τ needs every sample.
+// static part, as `accelcal noise` computes them (the core's analysis through the wasm crate's
+// NoiseSession: the same interval, numbers and figure). Computed when the view is first shown for a log,
+// in the worker, which streams the file through it (the Allan deviation at long τ needs every sample, the
+// page's thread and memory do not need the bytes).
 
-import * as wasm from "../../pkg/accelcal_wasm.js";
 import { $, clear, el, messageOf, svgImage, tableEl } from "../dom.js";
-import { num } from "../format.js";
+import { formatBytes, num } from "../format.js";
+import { runJob } from "../jobs.js";
 import { readOptions } from "../options.js";
 import { state } from "../state.js";
 
 /** @typedef {import("../../pkg/accelcal_wasm.js").NoiseDocument} NoiseDocument */
 /** @typedef {import("../../pkg/accelcal_wasm.js").NoiseTermDocument} NoiseTermDocument */
 /** @typedef {import("../../pkg/accelcal_wasm.js").Figure} Figure */
+/** @typedef {import("../../pkg/accelcal_wasm.js").NoiseResult} NoiseResult */
 
 /**
  * The analysis of one log, kept while it is shown.
@@ -28,8 +30,10 @@ let analysed = null;
  * @param {string} name
  */
 async function analyse(file, name) {
-  const bytes = new Uint8Array(await file.arrayBuffer());
-  const result = wasm.noiseOfLog(bytes, { source: name, read: readOptions() });
+  const job = runJob({ type: "noise", file, options: { source: name, read: readOptions() } }, (p) => {
+    if (analysed && analysed.file === file) say(`Analysing the noise of ${name}: ${formatBytes(p.bytes)} of ${formatBytes(p.total)}…`, "hint");
+  });
+  const result = /** @type {NoiseResult} */ (/** @type {unknown} */ ((await job.promise).result));
   return { document: /** @type {NoiseDocument} */ (JSON.parse(result.json)), figures: result.figures };
 }
 
