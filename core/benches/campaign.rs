@@ -23,6 +23,10 @@ use std::time::Instant;
 #[path = "support/threaded.rs"]
 mod threaded;
 
+/// The CLI's allocator, so that the native reader's figures are the CLI's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Bytes read from the file at a time, and pushed to the reader at a time (as the CLI does).
 const CHUNK: usize = 16 << 20;
 const PUSH: usize = 4 << 20;

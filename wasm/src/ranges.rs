@@ -56,8 +56,10 @@ impl RangeWorker {
     /// Cuts the appended bytes at their first and last line end and parses the whole lines between;
     /// returns `{ head, tail, parsed, wholeBytes }` (`parsed` null without whole lines) and starts
     /// the next range. The head finishes the line before the range; the tail starts the next one.
+    /// `spare`: the `parsed.storage` of an earlier range, handed back once it was merged; the rows
+    /// are copied into it when they fit, so that no new memory is mapped and zeroed for each range.
     #[wasm_bindgen(js_name = takeRange, unchecked_return_type = "RangeParts")]
-    pub fn take_range(&mut self) -> Result<JsValue, JsError> {
+    pub fn take_range(&mut self, spare: Option<Float64Array>) -> Result<JsValue, JsError> {
         let bytes = &self.bytes[..self.filled];
         self.filled = 0;
         let (head, whole) = split_whole_lines(bytes);
@@ -67,7 +69,7 @@ impl RangeWorker {
         set(&parts, "wholeBytes", JsValue::from_f64((whole - head) as f64))?;
         let parsed = if whole > head {
             self.parser.parse_into(&bytes[head..whole], &mut self.rows);
-            to_object(&self.rows)?
+            to_object(&self.rows, spare)?
         } else {
             JsValue::NULL
         };
@@ -170,14 +172,34 @@ fn count_or_null(value: Option<u64>) -> JsValue {
     value.map_or(JsValue::NULL, |v| JsValue::from_f64(v as f64))
 }
 
-fn to_object(range: &ParsedRange) -> Result<JsValue, JsError> {
+/// The rows as one message: the number columns are views of one `storage` array (`spare` when the
+/// rows fit in it), so that the helper transfers one buffer and can be given it back.
+fn to_object(range: &ParsedRange, spare: Option<Float64Array>) -> Result<JsValue, JsError> {
     let object = Object::new();
-    set(&object, "time", Float64Array::from(range.time_s.as_slice()).into())?;
-    for (key, channel) in ["x", "y", "z"].iter().zip(&range.channels) {
-        set(&object, key, Float64Array::from(channel.as_slice()).into())?;
+    let columns: [(&str, &[f64]); 6] = [
+        ("time", &range.time_s),
+        ("x", &range.channels[0]),
+        ("y", &range.channels[1]),
+        ("z", &range.channels[2]),
+        ("omega", &range.omega_rad_s),
+        ("temperature", &range.temperature_c),
+    ];
+    let needed: usize = columns.iter().map(|(_, column)| column.len()).sum();
+    let needed = u32::try_from(needed).map_err(|_| JsError::new("a parsed range has too many rows"))?;
+    let storage = match spare {
+        Some(spare) if spare.length() >= needed => spare,
+        // A little room, so that the next range, a few rows longer, fits too.
+        _ => Float64Array::new_with_length(needed.saturating_add(needed / 16)),
+    };
+    let mut at = 0;
+    for (key, column) in columns {
+        let end = at + column.len() as u32;
+        let view = storage.subarray(at, end);
+        view.copy_from(column);
+        set(&object, key, view.into())?;
+        at = end;
     }
-    set(&object, "omega", Float64Array::from(range.omega_rad_s.as_slice()).into())?;
-    set(&object, "temperature", Float64Array::from(range.temperature_c.as_slice()).into())?;
+    set(&object, "storage", storage.into())?;
     set(&object, "labels", Uint32Array::from(range.labels.as_slice()).into())?;
     let names = Array::new();
     for name in &range.label_names {

@@ -524,7 +524,7 @@ fn ranged_read(log: &[u8], range: usize, piece: usize) -> Result<JsValue, String
             for chunk in log[at("start")..at("end")].chunks(piece) {
                 worker.append(&js_sys::Uint8Array::from(chunk));
             }
-            parsed.push((at("index"), worker.take_range().expect("take range")));
+            parsed.push((at("index"), worker.take_range(None).expect("take range")));
         }
         let (index, parts) = parsed.pop().expect("a range handed out");
         session.accept_range(index as f64, parts).map_err(message)?;

@@ -6,6 +6,11 @@ export interface ParsedRange {
   z: Float64Array;
   /** The measured rate (rad/s) per row; empty without a rate column. */
   omega: Float64Array;
+  /** The temperature (°C) per row; empty without a temperature column. */
+  temperature: Float64Array;
+  /** The one array the number columns above are views of: transfer its buffer, and hand it back to
+   * RangeWorker.takeRange once the range is merged. */
+  storage: Float64Array;
   /** Indexes into labelNames. */
   labels: Uint32Array;
   labelNames: string[];

@@ -336,16 +336,16 @@ if (MODE === "bench") {
   console.log(`native CLI (accelcal calibrate): ${nativeBest.toFixed(2)} s (${rate(nativeBest)})`);
   console.log(`page, drop to results: ${dropped.toFixed(2)} s (${rate(dropped)}), ${(nativeBest / dropped).toFixed(2)} of native`);
   console.log(`page, parse job (worker start to results): ${job.toFixed(2)} s (${rate(job)}), `
-    + `${(nativeBest / job).toFixed(2)} of native (target 0.8)`);
+    + `${(nativeBest / job).toFixed(2)} of native (issue 21 asks 0.45 from drop to results)`);
   console.log(`  by phase (the helpers' times summed over helpers): ${Object.entries(phases)
     .map(([k, v]) => `${k} ${v.toFixed(3)} s`).join(", ")}`);
   console.log(`Chromium streaming the file alone, no parsing: ${read.toFixed(2)} s (${rate(read)}), `
     + `so no page here can beat ${(nativeBest / read).toFixed(2)} of native`);
   const cores = availableParallelism();
-  const allowed = nativeBest / 0.8;
+  const allowed = nativeBest / 0.45;
   console.log(`CPU seconds of the whole machine (/proc/stat, ${cores} cores): native ${cpu.native.toFixed(2)}, `
     + `page from drop to results ${cpu.page.toFixed(2)}, Chromium streaming the file alone ${cpu.read.toFixed(2)}`);
-  console.log(`  a page at 0.8 of native has ${allowed.toFixed(2)} s on ${cores} cores, ${(allowed * cores).toFixed(2)} `
+  console.log(`  a page at 0.45 of native has ${allowed.toFixed(2)} s on ${cores} cores, ${(allowed * cores).toFixed(2)} `
     + `CPU seconds, of which reading the file takes ${cpu.read.toFixed(2)} (${(100 * cpu.read / (allowed * cores)).toFixed(0)} %)`);
   const bias = await shownBias(page);
   check("bench: biases equal the native CLI's to 5 significant digits",

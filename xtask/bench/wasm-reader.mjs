@@ -55,6 +55,9 @@ if (layout === undefined) {
   process.exit(1);
 }
 const worker = new wasm.RangeWorker(layout);
+// The page's coordinator hands each range's storage back to its helper once merged; here it is
+// free as soon as the rows are counted.
+let spare;
 while (offset < total) {
   const end = Math.min(offset + RANGE_BYTES, total);
   while (offset < end) {
@@ -62,8 +65,9 @@ while (offset < total) {
     if (piece.length === 0) break;
     worker.append(piece);
   }
-  const parts = worker.takeRange();
+  const parts = worker.takeRange(spare);
   if (parts.parsed) {
+    spare = parts.parsed.storage;
     if (parts.parsed.error) {
       console.error(`${path}: ${parts.parsed.error.message}`);
       process.exit(1);
