@@ -10,7 +10,12 @@
 //!    timed the same way, all on every core. The order turns round every pair, so that a machine
 //!    whose load changes treats each side alike. Each pair's ratio is polars' time over the CLI's;
 //!    the median and the range over the pairs are the figures to quote, never one run.
-//!    `--no-python-api` leaves the Python package out (no wheel built), for quick A/B runs.
+//!    `--no-python-api` leaves the Python package out (no wheel built), for quick A/B runs. With the
+//!    package, each pair also runs `accelcal calibrate LOG --plan centrifuge12 --json`, the CLI making
+//!    what the Python call returns (the record with the source's SHA-256, whose `to_json()` is that
+//!    document byte for byte), and prints the Python call's time over it (issue 17: at most 1.15×);
+//!    then accelcal's ferraris fit of imucal's labelled session as a DataFrame against imucal's own
+//!    `FerrarisCalibration` on the same frame (best of 20 each).
 //! 4. The CLI's peak resident set on 2, 8 and 32 threads (it must stay at most 64 MiB).
 //!
 //! CPU time and peak RSS of a child process come from the kernel's accounting when it is reaped
@@ -42,6 +47,8 @@ const BATCH_PAIRS: usize = 7;
 const RSS_LIMIT_MIB: f64 = 64.0;
 /// The median ratio issue 21 asks for: the whole `calibrate` against `polars.read_csv` alone.
 const RATIO_TARGET: f64 = 1.6;
+/// The Python call's time over the CLI's making the same record (`--json`) that issue 17 allows.
+const PYTHON_RATIO_LIMIT: f64 = 1.15;
 /// The wasm reader's MB per CPU second over the native reader's that issue 21 asks for.
 const WASM_TARGET_RATIO: f64 = 0.85;
 
@@ -116,6 +123,7 @@ pub fn run(args: &[String]) -> Outcome {
     }
     let python = python_with_polars(&root, with_python)?;
     let calibrate_args = ["calibrate", log_text.as_str(), "--plan", "centrifuge12", "--quiet"];
+    let json_args = ["calibrate", log_text.as_str(), "--plan", "centrifuge12", "--quiet", "--json"];
     // Not timed: brings the file into the page cache for every side alike.
     measure(&cli, &calibrate_args, None)?;
 
@@ -133,12 +141,20 @@ pub fn run(args: &[String]) -> Outcome {
     ];
     if with_python {
         sides.push(Box::new(|| Ok(in_python(&python, "accelcal", &log_text)?.0)));
+        sides.push(Box::new(|| succeeded(measure(&cli, &json_args, None)?, "accelcal calibrate --json")));
     }
     let rounds = alternating_pairs(pairs, &mut sides, |pair, runs| {
         let (cli_run, polars_run) = (&runs[0], &runs[1]);
-        let python_text = runs.get(2).map_or(String::new(), |run| {
-            format!("; accelcal.calibrate {:.3} s, {:.2}x", run.seconds, polars_run.seconds / run.seconds)
-        });
+        let python_text = match (runs.get(2), runs.get(3)) {
+            (Some(run), Some(json)) => format!(
+                "; accelcal.calibrate {:.3} s, {:.2}x; calibrate --json {:.3} s, Python over it {:.2}x",
+                run.seconds,
+                polars_run.seconds / run.seconds,
+                json.seconds,
+                run.seconds / json.seconds
+            ),
+            _ => String::new(),
+        };
         println!(
             "  pair {}: calibrate {:.3} s, polars {:.3} s: ratio {:.2}x{python_text}",
             pair + 1,
@@ -148,12 +164,12 @@ pub fn run(args: &[String]) -> Outcome {
         );
     })?;
     drop(sides);
-    let records: Vec<(Measured, Measured, Option<Measured>)> = rounds
+    let records: Vec<PairRecord> = rounds
         .into_iter()
         .map(|runs| {
             let mut runs = runs.into_iter();
             match (runs.next(), runs.next()) {
-                (Some(cli), Some(polars)) => Ok((cli, polars, runs.next())),
+                (Some(cli), Some(polars)) => Ok((cli, polars, runs.next().zip(runs.next()))),
                 _ => Err("a side of the pair did not run".to_string()),
             }
         })
@@ -167,17 +183,26 @@ pub fn run(args: &[String]) -> Outcome {
     println!("  accelcal calibrate: {}", ratio_summary(&ratios));
     let python_ratios: Vec<f64> = records
         .iter()
-        .filter_map(|(_, polars, python)| Some(polars.seconds / python.as_ref()?.seconds))
+        .filter_map(|(_, polars, python)| Some(polars.seconds / python.as_ref()?.0.seconds))
+        .collect();
+    let python_over_cli: Vec<f64> = records
+        .iter()
+        .filter_map(|(_, _, python)| python.as_ref().map(|(run, json)| run.seconds / json.seconds))
         .collect();
     if !python_ratios.is_empty() {
         println!("  accelcal.calibrate (Python API): {}", ratio_summary(&python_ratios));
+        println!(
+            "  accelcal.calibrate over calibrate --json (the same record): {}",
+            ratio_summary(&python_over_cli)
+        );
     }
     println!("\nper side, medians over the pairs ({megabytes:.0} MB; CPU = user + system of every thread):");
     let polars_name = format!("polars {polars_version} read_csv");
-    let sides: [(&str, Vec<&Measured>); 3] = [
+    let sides: [(&str, Vec<&Measured>); 4] = [
         ("accelcal calibrate (CLI)", records.iter().map(|r| &r.0).collect()),
         (&polars_name, records.iter().map(|r| &r.1).collect()),
-        ("accelcal.calibrate (Python)", records.iter().filter_map(|r| r.2.as_ref()).collect()),
+        ("accelcal.calibrate (Python)", records.iter().filter_map(|r| Some(&r.2.as_ref()?.0)).collect()),
+        ("accelcal calibrate --json (CLI)", records.iter().filter_map(|r| Some(&r.2.as_ref()?.1)).collect()),
     ];
     for (name, runs) in sides.iter().filter(|(_, runs)| !runs.is_empty()) {
         let seconds: Vec<f64> = runs.iter().map(|r| r.seconds).collect();
@@ -203,7 +228,19 @@ pub fn run(args: &[String]) -> Outcome {
             megabytes / run.cpu_seconds.max(1e-6)
         );
     }
+    if with_python {
+        imucal_comparison(&root, &python)?;
+    }
     let wasm_ratio = wasm_reader_pairs(&root, &log_text, pairs)?;
+
+    if !python_over_cli.is_empty() {
+        let ratio = median(&python_over_cli);
+        println!("\ntarget of issue 17:");
+        println!(
+            "  the Python API at {ratio:.2}x the CLI's time for the same record, median of {pairs} pairs (must show at most {PYTHON_RATIO_LIMIT}x): {}",
+            if ratio <= PYTHON_RATIO_LIMIT { "met" } else { "not met" }
+        );
+    }
 
     println!("\ntargets of issue 21:");
     println!(
@@ -220,6 +257,10 @@ pub fn run(args: &[String]) -> Outcome {
     );
     Ok(())
 }
+
+/// One pair of the main bench: the CLI, polars, and with the Python package its call and the CLI's
+/// `--json` run.
+type PairRecord = (Measured, Measured, Option<(Measured, Measured)>);
 
 /// One run of a reader: wall and CPU seconds (user + system of every thread).
 #[derive(Debug, Clone, Copy)]
@@ -387,6 +428,49 @@ start, cpu = time.perf_counter(), time.process_time()\n\
 result = call()\n\
 seconds, cpu = time.perf_counter() - start, time.process_time() - cpu\n\
 print(seconds, cpu, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, version)\n";
+
+/// Times accelcal's ferraris fit of imucal's labelled session as a DataFrame and imucal's
+/// `FerrarisCalibration` on the same frame, best of 20 each; prints both in milliseconds.
+const IMUCAL_TIMING: &str = "import sys, time\n\
+import accelcal, pandas\n\
+from imucal import FerrarisCalibration, ferraris_regions_from_df\n\
+frame = pandas.read_csv(sys.argv[1])\n\
+def ours():\n    \
+    accelcal.calibrate(frame, label='part', method='ferraris', gravity=9.81, unit='a.u.')\n\
+def theirs():\n    \
+    regions = ferraris_regions_from_df(frame.set_index('part'))\n    \
+    FerrarisCalibration(grav=9.81).compute(regions, sampling_rate_hz=204.8, from_acc_unit='a.u.', from_gyr_unit='a.u.')\n\
+for f in (ours, theirs):\n    \
+    best = None\n    \
+    for _ in range(20):\n        \
+        start = time.perf_counter(); f(); seconds = time.perf_counter() - start\n        \
+        best = seconds if best is None or seconds < best else best\n    \
+    print(best * 1e3)\n";
+
+/// accelcal against imucal on imucal's own session (`tests/data/imucal/annotated_session.csv`).
+fn imucal_comparison(root: &Path, python: &Path) -> Outcome {
+    let session = root.join("tests").join("data").join("imucal").join("annotated_session.csv");
+    let output = Command::new(python)
+        .args(["-c", IMUCAL_TIMING, &session.to_string_lossy()])
+        .output()
+        .map_err(|e| format!("{}: {e}", python.display()))?;
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let times: Vec<f64> = stdout.split_whitespace().filter_map(|w| w.parse().ok()).collect();
+    match (output.status.success(), times.as_slice()) {
+        (true, [ours, theirs]) => {
+            println!(
+                "\nimucal's labelled session as a DataFrame, ferraris, best of 20: accelcal {ours:.2} ms, \
+                 imucal's FerrarisCalibration {theirs:.2} ms ({:.1}x)",
+                theirs / ours
+            );
+            Ok(())
+        }
+        _ => Err(format!(
+            "the imucal comparison failed: {}",
+            String::from_utf8_lossy(&output.stderr).lines().last().unwrap_or("it printed no times")
+        )),
+    }
+}
 
 /// One timed call in a fresh Python process (see [`PYTHON_TIMING`]) and polars' version.
 fn in_python(python: &Path, what: &str, path: &str) -> Result<(Measured, String), String> {
