@@ -1000,4 +1000,25 @@ fn thermal_calibration_and_compensation() {
         &[],
         &["--temperature-steps"],
     );
+    // A ramp: the temperature column runs linearly from the first sample's to the last's, so each
+    // row's temperature follows from its time.
+    let ramp = ["simulate", "--plan", "tumble6", "--thermal-sensor", "cal.json", "--temperature-ramp", "-10,50"];
+    check(&dir, &[&ramp[..], &["--rate", "100", "-o", "ramp.csv", "-q"]].concat(), 0, &[], &[]);
+    let text = read(&dir, "ramp.csv");
+    let rows: Vec<[f64; 2]> = text
+        .lines()
+        .skip(1)
+        .map(|line| {
+            let fields: Vec<f64> = line.split(',').map(|f| f.parse().unwrap()).collect();
+            [fields[0], fields[4]]
+        })
+        .collect();
+    let ([t0, first], [t1, last]) = (rows[0], rows[rows.len() - 1]);
+    assert!((first + 10.0).abs() < 1e-3 && (last - 50.0).abs() < 1e-3, "ramp from {first} to {last} °C");
+    for [t, temperature] in &rows {
+        let expected = -10.0 + 60.0 * (t - t0) / (t1 - t0);
+        assert!((temperature - expected).abs() < 0.01, "at {t} s: {temperature} °C, a ramp gives {expected}");
+    }
+    check(&dir, &[&ramp[..6], &["-10", "-o", "x.csv"]].concat(), 1, &[], &["--temperature-ramp", "FROM,TO"]);
+    check(&dir, &[&ramp[..], &["--temperature-steps", "1,2", "-o", "x.csv"]].concat(), 1, &[], &["not both"]);
 }

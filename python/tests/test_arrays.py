@@ -2,6 +2,8 @@
 (N×4 with time first, or N×3 with `rate=`) and a pandas DataFrame (columns chosen by name, as the
 reader chooses them from a file's header)."""
 
+import tracemalloc
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -37,12 +39,31 @@ def test_array_without_time_equals_path_at_rate(cli, logs):
 
 
 def test_array_view_is_read_in_place(logs):
-    # A strided view (every column of a wider array, Fortran order) is read without a copy.
+    # A strided view (every column of a wider array, Fortran order) gives the path's calibration.
     path = logs["centrifuge"]
     base = np.asfortranarray(np.loadtxt(path, delimiter=",", skiprows=1))
     check_same_calibration(
         accelcal.calibrate(base[:, :], plan="centrifuge12"), accelcal.calibrate(path, plan="centrifuge12")
     )
+
+
+def test_arrays_are_read_without_a_python_side_copy(logs):
+    # numpy reports its allocations to tracemalloc: a copy made on the way in (np.ascontiguousarray of
+    # the view, a DataFrame's to_numpy) would show as a traced peak of the array's size (24 MB here;
+    # the calls trace a few kB).
+    path = logs["centrifuge"]
+    base = np.asfortranarray(np.loadtxt(path, delimiter=",", skiprows=1))
+    tracemalloc.start()
+    np.ascontiguousarray(base)
+    _, copied = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert copied >= base.nbytes, "tracemalloc must see numpy's copies for this test to mean anything"
+    for data in (base[:, :], pd.read_csv(path)):
+        tracemalloc.start()
+        accelcal.calibrate(data, plan="centrifuge12")
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        assert peak < base.nbytes / 10, f"{peak} bytes traced while reading an array of {base.nbytes}"
 
 
 def test_dataframe_equals_path(logs):
