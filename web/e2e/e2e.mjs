@@ -940,8 +940,65 @@ await second.close();
   await auto.selectOption("#file-list li .file-plan-mode", "auto");
   await auto.waitForFunction(() => !document.getElementById("results").hidden, null, { timeout: 120000 }).catch(() => {});
   check("back to auto, the file's numbers return", (await shownBias(auto)).every((b, i) => b === before[i]));
+  // Issue 17: a plateau table's plan is recognised from its position labels on the page as by the CLI.
+  const table = join(WORK, "auto-tumble6.plateaus.csv");
+  const tableJson = join(WORK, "auto-tumble6.plateaus.json");
+  const detected = spawnSync(CLI, ["detect", join(WORK, "auto-tumble6.csv"), "--plan", "tumble6", "-o", table, "--quiet"],
+    { encoding: "utf8" });
+  const fitted = spawnSync(CLI, ["calibrate", table, "--quiet", "-o", tableJson], { encoding: "utf8" });
+  check("the CLI detects a tumble6 plateau table and calibrates it with no --plan", detected.status === 0
+    && fitted.status === 0, detected.stderr + fitted.stderr);
+  await dropAndWait(auto, table, 120000);
+  const tableMeta = await auto.$eval("#file-list li .file-meta", (n) => n.textContent);
+  const tableBias = await shownBias(auto);
+  const tableExpected = parametersOf(JSON.parse(readFileSync(tableJson, "utf8"))).bias;
+  check("a tumble6 plateau table under “auto” is recognised as tumble6, and its biases are the CLI's (no --plan)",
+    /plateau table, 6 plateaus, plan tumble6 recognised/.test(tableMeta)
+      && tableBias.every((b, i) => significantEqual(b, tableExpected[i], 5)), `${tableMeta}; ${tableBias} vs ${tableExpected}`);
   await axeCheck(auto, "auto plan");
   await auto.close();
+}
+
+// 4d. Issue 18: a history exported by the CLI, opened in the page's history panel: the sensors as
+// `history list` has them, and a sensor's drift as `history show --json` gives it.
+{
+  const CLI = env("E2E_CLI");
+  const dir = mkdtempSync(join(WORK, "page-history-"));
+  const cli = (args, what) => {
+    const run = spawnSync(CLI, args, { encoding: "utf8", cwd: dir });
+    if (run.status !== 0) throw new Error(`${what}: ${run.stderr}`);
+    return run.stdout;
+  };
+  const serial = "LAB-<b>7</b>";
+  ["2023-03-01", "2024-02-27", "2025-03-04"].forEach((date, i) => {
+    cli(["simulate", "--plan", "tumble6", "-o", `h${i}.csv`, "--seed", String(40 + i), "--hold", "4", "--rate", "100", "-q"],
+      "simulate a log for the history");
+    cli(["calibrate", `h${i}.csv`, "--plan", "tumble6", "-q", "--meta", `serial=${serial}`, "--meta", `date=${date}`,
+      "--record", "--db", "lab.db"], "calibrate it into the store");
+  });
+  cli(["history", "export", "history.json", "--db", "lab.db"], "history export");
+  const shown = JSON.parse(cli(["history", "show", serial, "--json", "--db", "lab.db"], "history show"));
+  const history = await openPage(BASE, "history");
+  await history.setInputFiles("#history-file", join(dir, "history.json"));
+  await history.waitForSelector("#history-list tbody tr", { timeout: 60000 });
+  const sensors = await history.$$eval("#history-list tbody tr", (trs) => trs.map((tr) => [...tr.children].map((c) => c.textContent)));
+  check("the history panel lists the exported sensor (as text) with its three calibrations and the CLI's status",
+    sensors.length === 1 && sensors[0][0] === serial && sensors[0][1] === "3" && sensors[0][2] === "2025-03-04"
+      && sensors[0][3] === shown.status && (await history.$$("#history-list b")).length === 0, JSON.stringify(sensors));
+  await history.click("#history-list tbody button");
+  await history.waitForSelector("#history-sensor tbody tr", { timeout: 60000 });
+  const drift = await history.$$eval("#history-sensor tbody tr", (trs) => trs.map((tr) => [...tr.children].map((c) => c.textContent)));
+  const rated = shown.drift.filter((d) => d.rate_per_year !== null);
+  const mismatch = rated.filter((d) => {
+    const row = drift.find((r) => r[0] === d.parameter);
+    return !row || !significantEqual(Number(row[1].split(" ")[0]), d.rate_per_year, 4);
+  });
+  check("a sensor's drift per parameter in the page is the CLI's history show --json, to 4 significant digits",
+    drift.length === shown.drift.length && rated.length > 0 && mismatch.length === 0,
+    `${drift.length} rows vs ${shown.drift.length}; ${mismatch.map((d) => d.parameter).join(", ")}`);
+  check("the sensor's drift plots are shown", (await history.$$("#history-sensor img")).length > 0);
+  await shot(history, "36-history-panel");
+  await history.close();
 }
 
 await checkViews();
