@@ -135,6 +135,112 @@ fn batch_calibrates_every_good_log_lists_every_bad_one_and_records_the_good() {
     assert!(verified.contains(&format!("{} records verified", names.len() - bad.len())), "{verified}");
 }
 
+/// Every record of the store at `db` reads whole, the integrity check passes and `history verify`
+/// re-hashes them all; returns how many there are.
+fn every_record_whole(dir: &Path, db: &Path) -> usize {
+    let mut store = SqliteStore::open(db).unwrap();
+    assert_eq!(store.integrity_check().unwrap(), "ok");
+    let records = store.records().unwrap();
+    for record in &records {
+        assert!(
+            accelcal::history::read_record(&record.document).is_ok(),
+            "record {} is not whole",
+            record.id
+        );
+    }
+    let (verified, _) = check(dir, &["history", "verify", "--db", "lab.db"], 0);
+    assert!(verified.contains(&format!("{} records verified", records.len())), "{verified}");
+    records.len()
+}
+
+/// Waits until the store at `db` holds at least `wanted` records (or about 40 s pass); how many it held.
+fn records_reach(db: &Path, wanted: usize) -> usize {
+    let mut seen = 0;
+    for _ in 0..20_000 {
+        if db.exists()
+            && let Ok(mut store) = SqliteStore::open(db)
+        {
+            seen = store.records().map(|r| r.len()).unwrap_or(0);
+            if seen >= wanted {
+                break;
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    seen
+}
+
+#[test]
+fn a_killed_batch_leaves_every_record_whole_or_absent() {
+    let dir = scratch("kill-batch");
+    let names: Vec<String> = (0..80).map(|i| format!("S{i:02}_2024-03-{:02}.csv", 1 + i % 28)).collect();
+    for (i, name) in names.iter().enumerate() {
+        simulate(&dir, name, 100 + i as u64);
+    }
+    let db = dir.join("lab.db");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_accelcal"))
+        .args([
+            "batch",
+            "--plan",
+            "tumble6",
+            "--record",
+            "--db",
+            "lab.db",
+            "--name-pattern",
+            "{serial}_{date}",
+            "-q",
+        ])
+        .args(&names)
+        .current_dir(&dir)
+        .env_remove("ACCELCAL_DB")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let seen = records_reach(&db, 5);
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "batch finished before it could be killed ({seen} records seen)"
+    );
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let whole = every_record_whole(&dir, &db);
+    println!("killed batch with {whole} of {} records in; integrity check ok", names.len());
+    assert!(whole >= 5 && whole < names.len(), "{whole} records");
+}
+
+#[test]
+fn two_processes_adding_at_once_both_land() {
+    let dir = scratch("two-processes");
+    let base = base_calibration(&dir);
+    let mut groups = [Vec::new(), Vec::new()];
+    for i in 0..160 {
+        let name = format!("p{i:03}.json");
+        std::fs::write(dir.join(&name), with_meta(&base, &format!("P{i:03}"), "2024-05-06")).unwrap();
+        groups[i % 2].push(name);
+    }
+    check(&dir, &["history", "list", "--db", "lab.db"], 0);
+    let children: Vec<_> = groups
+        .iter()
+        .map(|files| {
+            Command::new(env!("CARGO_BIN_EXE_accelcal"))
+                .args(["history", "add", "-q", "--db", "lab.db"])
+                .args(files)
+                .current_dir(&dir)
+                .env_remove("ACCELCAL_DB")
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for child in children {
+        let output = child.wait_with_output().unwrap();
+        assert!(output.status.success(), "history add: {}", String::from_utf8_lossy(&output.stderr));
+    }
+    assert_eq!(every_record_whole(&dir, &dir.join("lab.db")), 160);
+}
+
 #[test]
 fn a_killed_history_add_leaves_every_listed_record_whole() {
     let dir = scratch("kill");
