@@ -4,7 +4,10 @@ use crate::boundary::{ModelJs, PlanJs};
 use crate::{from_js, js_error};
 use accelcal::formats::truth_json::write_truth_json;
 use accelcal::simulate::plateaus::{paper_calibration, table2_model};
-use accelcal::simulate::{SimulatedLog, SimulationSettings, csv};
+use accelcal::simulate::{
+    EXAMPLE_TEMPERATURES_C, SimulatedLog, SimulationSettings, TemperatureProfile, ThermalSimulation, csv,
+    example_thermal_sensor,
+};
 use accelcal::{Error, SensorModel};
 use serde::Deserialize;
 use wasm_bindgen::prelude::*;
@@ -22,6 +25,9 @@ struct SimulationOptionsJs {
     rate_hz: Option<f64>,
     hold_s: Option<f64>,
     noise_std: Option<[f64; 3]>,
+    /// The temperature example: the core's example thermal sensor through its temperature steps.
+    #[serde(default)]
+    thermal_example: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -46,6 +52,7 @@ pub struct SimulationJs {
     simulation: SimulatedLog,
     header_done: bool,
     time_column: bool,
+    temperature_column: bool,
 }
 
 #[wasm_bindgen(js_class = Simulation)]
@@ -65,11 +72,15 @@ impl SimulationJs {
             rate_hz: options.rate_hz,
             hold_s: options.hold_s,
             noise_std: options.noise_std,
+            thermal: options.thermal_example.then(|| ThermalSimulation {
+                sensor: example_thermal_sensor(),
+                profile: TemperatureProfile::Steps(EXAMPLE_TEMPERATURES_C.to_vec()),
+            }),
             ..SimulationSettings::default()
         };
         let simulation = settings.simulate(&plan).map_err(js_error)?;
-        let time_column = simulation.columns().0;
-        Ok(SimulationJs { simulation, header_done: false, time_column })
+        let (time_column, temperature_column) = simulation.columns();
+        Ok(SimulationJs { simulation, header_done: false, time_column, temperature_column })
     }
 
     /// Samples the whole log has.
@@ -89,7 +100,9 @@ impl SimulationJs {
     pub fn next_chunk(&mut self) -> Option<Vec<u8>> {
         let mut out = Vec::new();
         if !self.header_done {
-            out.extend_from_slice(csv::header(self.time_column).as_bytes());
+            out.extend_from_slice(
+                csv::header_with_temperature(self.time_column, self.temperature_column).as_bytes(),
+            );
             self.header_done = true;
         }
         match self.simulation.next_block(CHUNK_SAMPLES) {

@@ -137,6 +137,8 @@ export interface SimulationOptions {
   rateHz?: number;
   holdS?: number;
   noiseStd?: Vec3;
+  /** The temperature example: the core's example thermal sensor through -40, -10, 25, 55 and 85 °C. */
+  thermalExample?: boolean;
 }
 
 export interface ReadOptions {

@@ -510,6 +510,30 @@ async function checkThermal() {
     await shot(thermal, "52-thermal-export");
   }
   await thermal.close();
+
+  // The temperature example: the core's example thermal sensor (simulate::example_thermal_sensor, its
+  // coefficients stated in its doc) stepped from -40 to 85 °C, fitted with the thermal fit ticked.
+  // The fit finds the sensor's degrees and each temperature coefficient within 4u of the sensor's.
+  const example = await openPage(BASE, "thermal-example");
+  await example.click("#example-thermal");
+  await example.waitForFunction(() => /Temperature example ready/.test(document.getElementById("app-status").textContent),
+    null, { timeout: 5 * 60 * 1000 });
+  await tab(example, "results");
+  const exampleSummary = await example.$eval("#thermal-summary", (n) => n.textContent);
+  const truth = { "U0x:1": 3e-5, "U0x:2": 2e-7, "U0y:1": -2.5e-5, "U0y:2": -1.5e-7, "U0z:1": 2e-5, "U0z:2": 1e-7,
+    "k_xx:1": -100e-6 * 0.02202, "k_yy:1": -100e-6 * 0.04365, "k_zz:1": -100e-6 * 0.04367 };
+  const fitted = await example.$$eval("[data-thermal]", (cells) => cells.map((c) => [c.dataset.thermal, Number(c.dataset.full),
+    Number(c.textContent.split("±")[1])]));
+  const off = fitted.filter(([key, value, u]) => !(key in truth) || !(Math.abs(value - truth[key]) <= 4 * u));
+  check("the temperature example finds the sensor's degrees (bias 2, scale factors 1, cross-couplings 0)",
+    exampleSummary.includes("bias 2, cross-couplings 0, scale factors 1, second-order terms 0")
+      && exampleSummary.includes("calibrated from -40 to 85 °C (5 temperatures)"), exampleSummary);
+  check("… and each temperature coefficient within 4u of the example sensor's",
+    fitted.length === Object.keys(truth).length && off.length === 0, JSON.stringify(off));
+  const missing = await example.$$eval("#view-results li", (items) => items.filter((li) => /missing/.test(li.textContent)).length);
+  check("… with every step of the plan detected", missing === 0);
+  await shot(example, "53-thermal-example");
+  await example.close();
 }
 
 if (process.env.E2E_ONLY === "thermal") {

@@ -1,10 +1,12 @@
 // @ts-check
 // "Try the example": the paper's centrifuge run simulated in the worker (Table 2 parameters), detected and
 // calibrated like a dropped log, with the paper's gravity-field calibration (Table 3) to compare.
+// "Temperature example": the same run with the core's example thermal sensor stepped from -40 to 85 °C,
+// calibrated with the thermal fit ticked.
 
 import * as wasm from "../pkg/accelcal_wasm.js";
 import { failEntry, selectEntry } from "./controller.js";
-import { buttonEl, messageOf, setStatus } from "./dom.js";
+import { buttonEl, inputEl, messageOf, setStatus } from "./dom.js";
 import { addFileEntry, fileMeta, renderEntry } from "./files.js";
 import { formatBytes } from "./format.js";
 import { cancelJob, CANCELLED, runJob } from "./jobs.js";
@@ -17,21 +19,28 @@ import { unitOfRaw } from "./units.js";
 
 let running = false;
 
-async function runExample() {
-  // The button stays enabled (and focused) while the example runs; a second press does nothing.
+/**
+ * Simulates the example log in the worker and shows it: the paper's centrifuge run, or with `thermal`
+ * the temperature example (the core's example thermal sensor at -40 to 85 °C, the thermal fit ticked).
+ * @param {boolean} thermal
+ */
+async function runExample(thermal) {
+  // The buttons stay enabled (and focused) while an example runs; a second press does nothing.
   if (running) return;
   running = true;
-  const button = buttonEl("example");
+  const button = buttonEl(thermal ? "example-thermal" : "example");
   button.setAttribute("aria-disabled", "true");
   if (state.readonly) leaveReadonly();
-  const name = "example-centrifuge12.csv";
+  const name = thermal ? "example-thermal-centrifuge12.csv" : "example-centrifuge12.csv";
   const entry = addFileEntry(new File([], name), "example");
   try {
     showPlan(wasm.planPreset("centrifuge12"));
     selectEntry(entry);
-    setStatus("Simulating the paper's centrifuge run (Table 2 parameters)…");
-    const job = runJob({ type: "example", fileName: name, simulation: { plan: currentPlan(), model: "table2", seed: 1 },
-      options: sessionOptions() }, (p) => {
+    setStatus(thermal ? "Simulating a centrifuge run at -40 to 85 °C (a sensor whose parameters follow the temperature)…"
+      : "Simulating the paper's centrifuge run (Table 2 parameters)…");
+    if (thermal) inputEl("solve-thermal").checked = true;
+    const simulation = { plan: currentPlan(), model: "table2", seed: 1, thermalExample: thermal };
+    const job = runJob({ type: "example", fileName: name, simulation, options: sessionOptions() }, (p) => {
       entry.view.bar.value = p.total > 0 ? p.bytes / p.total : 0;
       fileMeta(entry, `${p.phase} ${formatBytes(p.bytes)}`);
     });
@@ -55,7 +64,8 @@ async function runExample() {
     }
     selectEntry(entry);
     showTab("detection");
-    setStatus("Example ready: see Detection, Results, Plots and Compare.");
+    setStatus(thermal ? "Temperature example ready: Results shows the thermal model, Plots its figure."
+      : "Example ready: see Detection, Results, Plots and Compare.");
   } catch (error) {
     entry.job = null;
     if (!state.files.includes(entry)) {
@@ -76,5 +86,6 @@ async function runExample() {
 }
 
 export function setupExample() {
-  buttonEl("example").addEventListener("click", runExample);
+  buttonEl("example").addEventListener("click", () => runExample(false));
+  buttonEl("example-thermal").addEventListener("click", () => runExample(true));
 }

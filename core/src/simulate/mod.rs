@@ -89,6 +89,51 @@ pub struct ThermalSimulation {
     pub profile: TemperatureProfile,
 }
 
+/// The temperatures of the page's temperature example (°C), one per position of centrifuge12 (the last
+/// holds for the rest), as the E2E's thermal log has them.
+pub const EXAMPLE_TEMPERATURES_C: [f64; 5] = [-40.0, -10.0, 25.0, 55.0, 85.0];
+
+/// The sensor of the page's temperature example: the paper's Table 2 sensor (linear) about 25 °C,
+/// with biases that drift by 30, −25 and 20 µV/°C (about 1.4, −0.6 and 0.5 mg/°C) with a curvature
+/// of 0.2, −0.15 and 0.1 µV/°C², and scale factors that change by −100 ppm/°C. Made up to show the
+/// thermal fit, not a measured part.
+pub fn example_thermal_sensor() -> crate::solve::thermal::ThermalModel {
+    use crate::solve::thermal::{ChannelThermal, ThermalModel};
+    let base = plateaus::table2_model();
+    let slope = [3.0e-5, -2.5e-5, 2.0e-5];
+    let curvature = [2.0e-7, -1.5e-7, 1.0e-7];
+    let channel = |c: usize| {
+        let mut terms = vec![(0, 0), (0, 1), (0, 2)];
+        let mut values = vec![base.bias[c], slope[c], curvature[c]];
+        for axis in 0..3 {
+            terms.push((axis + 1, 0));
+            values.push(base.matrix[c][axis]);
+        }
+        terms.push((c + 1, 1));
+        values.push(-100e-6 * base.matrix[c][c]);
+        let n = terms.len();
+        ChannelThermal {
+            terms,
+            values,
+            covariance: vec![vec![0.0; n]; n],
+            chi2: 0.0,
+            dof: 0,
+            budget: Vec::new(),
+        }
+    };
+    ThermalModel {
+        reference_c: 25.0,
+        range_c: (-40.0, 85.0),
+        temperatures_c: EXAMPLE_TEMPERATURES_C.to_vec(),
+        model: crate::calibration::ModelKind::Linear,
+        degrees: [2, 1, 0, 0],
+        channels: [channel(0), channel(1), channel(2)],
+        weighted: false,
+        adequate: true,
+        selection: Vec::new(),
+    }
+}
+
 /// The default simulated sensor: Zhang et al. (2022), Table 2, with the paper's second-order
 /// coefficients (section 3), in V, V/g and V/g².
 pub fn paper_sensor() -> SensorModel {
@@ -280,4 +325,25 @@ pub(crate) fn fill_samples(
         }
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The example thermal sensor is the paper's Table 2 sensor at 25 °C and its stated polynomials
+    /// elsewhere: at 85 °C the x bias is 2.44773 V + 30 µV/°C·60 °C + 0.2 µV/°C²·3600 °C² and k_xx has
+    /// lost 100 ppm/°C·60 °C; the cross-couplings do not move.
+    #[test]
+    fn the_example_thermal_sensor_is_table_2_at_25_degrees_and_its_polynomials_elsewhere() {
+        let sensor = example_thermal_sensor();
+        let table2 = plateaus::table2_model();
+        assert_eq!(sensor.model_at(25.0).bias, table2.bias);
+        assert_eq!(sensor.model_at(25.0).matrix, table2.matrix);
+        let hot = sensor.model_at(85.0);
+        assert!((hot.bias[0] - (2.44773 + 3e-5 * 60.0 + 2e-7 * 3600.0)).abs() < 1e-12, "{}", hot.bias[0]);
+        assert!((hot.matrix[0][0] - 0.02202 * (1.0 - 100e-6 * 60.0)).abs() < 1e-12, "{}", hot.matrix[0][0]);
+        assert_eq!(hot.matrix[1][0], table2.matrix[1][0]);
+        assert!(hot.second_order.is_none());
+    }
 }
