@@ -1002,7 +1002,8 @@ fn thermal_calibration_and_compensation() {
     );
     // A ramp: the temperature column runs linearly from the first sample's to the last's, so each
     // row's temperature follows from its time.
-    let ramp = ["simulate", "--plan", "tumble6", "--thermal-sensor", "cal.json", "--temperature-ramp", "-10,50"];
+    let ramp =
+        ["simulate", "--plan", "tumble6", "--thermal-sensor", "cal.json", "--temperature-ramp", "-10,50"];
     check(&dir, &[&ramp[..], &["--rate", "100", "-o", "ramp.csv", "-q"]].concat(), 0, &[], &[]);
     let text = read(&dir, "ramp.csv");
     let rows: Vec<[f64; 2]> = text
