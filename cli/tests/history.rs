@@ -72,6 +72,10 @@ fn with_meta(base: &str, serial: &str, date: &str) -> String {
     text.replacen("\"date\": \"2020-01-01\"", &format!("\"date\": \"{date}\""), 1)
 }
 
+/// `accelcal batch` of tumble6 logs named SERIAL_DATE into the store `lab.db`.
+const BATCH_INTO_STORE: [&str; 8] =
+    ["batch", "--plan", "tumble6", "--record", "--db", "lab.db", "--name-pattern", "{serial}_{date}"];
+
 #[test]
 fn batch_calibrates_every_good_log_lists_every_bad_one_and_records_the_good() {
     let dir = scratch("batch");
@@ -96,18 +100,8 @@ fn batch_calibrates_every_good_log_lists_every_bad_one_and_records_the_good() {
     simulate(&dir, "unnamed.csv", 99);
     names.push("unnamed.csv".into());
     bad.push("unnamed.csv".into());
-    let mut args = vec![
-        "batch",
-        "--plan",
-        "tumble6",
-        "--record",
-        "--db",
-        "lab.db",
-        "--name-pattern",
-        "{serial}_{date}",
-        "--out-dir",
-        "cal",
-    ];
+    let mut args = BATCH_INTO_STORE.to_vec();
+    args.extend(["--out-dir", "cal"]);
     args.extend(names.iter().map(String::as_str));
     let (stdout, stderr) = check(&dir, &args, 1);
     for name in &names {
@@ -179,17 +173,8 @@ fn a_killed_batch_leaves_every_record_whole_or_absent() {
     }
     let db = dir.join("lab.db");
     let mut child = Command::new(env!("CARGO_BIN_EXE_accelcal"))
-        .args([
-            "batch",
-            "--plan",
-            "tumble6",
-            "--record",
-            "--db",
-            "lab.db",
-            "--name-pattern",
-            "{serial}_{date}",
-            "-q",
-        ])
+        .args(BATCH_INTO_STORE)
+        .arg("-q")
         .args(&names)
         .current_dir(&dir)
         .env_remove("ACCELCAL_DB")
