@@ -553,7 +553,11 @@ check("the page starts with plan auto, the editor showing centrifuge12 (the cent
 await axeCheck(page, "the empty page");
 
 // 2. Drop the simulated log: the biases shown equal the native CLI's.
+const fits = () => page.evaluate(() => /** @type {{ accelcalFits?: number }} */ (window).accelcalFits || 0);
+const fitsBeforeDrop = await fits();
 const dropSeconds = await dropAndWait(page, LOG, 5 * 60 * 1000);
+check("the page fits the dropped log once (issue 17: one fit per change of input)", await fits() === fitsBeforeDrop + 1,
+  `${await fits() - fitsBeforeDrop} fits`);
 console.log(`drop → results: ${dropSeconds.toFixed(2)} s for ${(statSync(LOG).size / 1e6).toFixed(1)} MB`);
 const bias = await shownBias(page);
 check("three biases are shown", bias.length === 3 && bias.every(Number.isFinite), String(bias));
@@ -797,11 +801,14 @@ check("a permalink is offered", permalink.startsWith(BASE) && permalink.includes
 
 // imucal's format is linear: the linear fit's imucal JSON is the linear fit's calibration JSON.
 await tab(page, "results");
+const fitsBeforeModel = await fits();
 await page.selectOption("#solve-model", "linear");
 await page.waitForFunction(() => /linear\)/.test(document.getElementById("results-source").textContent), null, { timeout: 20000 });
 await tab(page, "export");
 const linearPath = await savedDownload(page, "[data-export=calibration-json]", "exported.linear.calibration.json");
 const imucalPath = await savedDownload(page, "[data-export=imucal-json]", "exported.imucal.json");
+check("a new model is one fit, and the views and exports of it none", await fits() === fitsBeforeModel + 1,
+  `${await fits() - fitsBeforeModel} fits`);
 if (linearPath && imucalPath) {
   const linearJson = JSON.parse(readFileSync(linearPath, "utf8"));
   const linear = parametersOf(linearJson);

@@ -32,6 +32,9 @@ export function dataSetOf(name, dataset) {
  * @returns {CalibrationRecord}
  */
 export function calibrateRecord(dataSets, options) {
+  // Counted for the E2E, which checks one fit per change of input (none for an export or a view).
+  const counted = /** @type {{ accelcalFits?: number }} */ (/** @type {unknown} */ (window));
+  counted.accelcalFits = (counted.accelcalFits || 0) + 1;
   return wasm.calibrateRecord(dataSets, options, {});
 }
 
