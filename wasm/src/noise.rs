@@ -50,11 +50,7 @@ impl NoiseSession {
     ) -> Result<NoiseSession, JsError> {
         let options: NoiseOptionsJs = from_js("noise options", options)?;
         let read = options.read.read_options().map_err(js_error)?;
-        let interval = match (options.whole, options.from_s.or(options.to_s)) {
-            (true, _) => NoiseInterval::Whole,
-            (false, Some(_)) => NoiseInterval::Given { from_s: options.from_s, to_s: options.to_s },
-            (false, None) => NoiseInterval::LongestStatic,
-        };
+        let interval = NoiseInterval::chosen(options.whole, options.from_s, options.to_s);
         let log = NoiseLog::new(interval, options.read.rate_hz).map_err(js_error)?;
         Ok(NoiseSession { reader: RawReader::new(read), log: Some(log), source: options.source })
     }

@@ -60,13 +60,7 @@ pub fn run(args: &Args) -> CliResult {
         return Err(Failure::input(format!("--from ({from} s) must be before --to ({to} s)")));
     }
     let calibration = args.calibration.as_ref().map(|path| load_calibration(path, None)).transpose()?;
-    let interval = if args.whole {
-        NoiseInterval::Whole
-    } else if args.from.is_some() || args.to.is_some() {
-        NoiseInterval::Given { from_s: args.from, to_s: args.to }
-    } else {
-        NoiseInterval::LongestStatic
-    };
+    let interval = NoiseInterval::chosen(args.whole, args.from, args.to);
     let mut log = NoiseLog::new(interval, args.read.rate)
         .map_err(|error| Failure::input(format!("{error} (--rate)")))?;
     let header = stream_raw(&args.raw, args.read.options(None)?, args.quiet, |block| {

@@ -23,6 +23,18 @@ pub enum NoiseInterval {
 }
 
 impl NoiseInterval {
+    /// The interval a front end's options choose, as `accelcal noise` takes its flags: `whole`
+    /// (every sample), else the times given (either end may be open), else the longest plateau.
+    pub fn chosen(whole: bool, from_s: Option<f64>, to_s: Option<f64>) -> NoiseInterval {
+        if whole {
+            NoiseInterval::Whole
+        } else if from_s.is_some() || to_s.is_some() {
+            NoiseInterval::Given { from_s, to_s }
+        } else {
+            NoiseInterval::LongestStatic
+        }
+    }
+
     /// Refuses times that are not finite or out of order, naming the parameter (`from`, `to`).
     pub fn validate(&self) -> Result<()> {
         if let NoiseInterval::Given { from_s, to_s } = *self {
