@@ -533,6 +533,13 @@ async function checkThermal() {
   const missing = await example.$$eval("#view-results li", (items) => items.filter((li) => /missing/.test(li.textContent)).length);
   check("… with every step of the plan detected", missing === 0);
   await shot(example, "53-thermal-example");
+  // The paper's example after it: no temperature column, so the thermal fit is unticked, not refused.
+  await example.click("#example");
+  await example.waitForFunction(() => /^Example ready/.test(document.getElementById("app-status").textContent),
+    null, { timeout: 5 * 60 * 1000 });
+  check("the paper's example after the temperature example unticks the thermal fit and shows its results",
+    !(await example.isChecked("#solve-thermal")) && await example.$eval("#results-error", (n) => n.hidden)
+      && (await shownBias(example)).length === 3);
   await example.close();
 }
 

@@ -38,7 +38,8 @@ async function runExample(thermal) {
     selectEntry(entry);
     setStatus(thermal ? "Simulating a centrifuge run at -40 to 85 °C (a sensor whose parameters follow the temperature)…"
       : "Simulating the paper's centrifuge run (Table 2 parameters)…");
-    if (thermal) inputEl("solve-thermal").checked = true;
+    // The thermal fit follows the example: the paper's run has no temperature column to fit against.
+    inputEl("solve-thermal").checked = thermal;
     const simulation = { plan: currentPlan(), model: "table2", seed: 1, thermalExample: thermal };
     const job = runJob({ type: "example", fileName: name, simulation, options: sessionOptions() }, (p) => {
       entry.view.bar.value = p.total > 0 ? p.bytes / p.total : 0;
