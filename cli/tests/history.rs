@@ -355,6 +355,33 @@ fn show_json_states_drift_supersedes_and_the_interval() {
     assert_eq!(document["interval"]["method"], "staircase");
     assert!(document["notes"].to_string().contains("record 6 supersedes record 3: date typed wrong"));
     assert!(listed.contains("\"calibrations\": 5"));
+    // The static site under the same spec: the sensor's page names the tolerance and draws each
+    // parameter's tolerance band.
+    check(
+        &dir,
+        &["history", "site", "site", "--db", "lab.db", "--spec", "spec.toml", "--today", "2024-06-01", "-q"],
+        0,
+    );
+    let pages: Vec<String> = std::fs::read_dir(dir.join("site"))
+        .unwrap()
+        .filter_map(|entry| entry.ok().map(|e| e.path()))
+        .filter(|path| path.extension().is_some_and(|e| e == "html") && !path.ends_with("index.html"))
+        .map(|path| std::fs::read_to_string(path).unwrap())
+        .filter(|text| text.contains("u(rate) / year"))
+        .collect();
+    assert_eq!(pages.len(), 1, "one sensor page");
+    // The spec's [default] section applies (without --spec the page says "none given (--spec)").
+    assert!(pages[0].contains("<tr><th>tolerance</th><td>default"), "the spec's tolerance is named");
+    assert_eq!(pages[0].matches("<title>tolerance band</title>").count(), 12, "a band per parameter");
+    // ACCELCAL_DB names the store when --db is not given.
+    let by_env = Command::new(env!("CARGO_BIN_EXE_accelcal"))
+        .args(["history", "list", "--json", "--spec", "spec.toml", "--today", "2024-06-01"])
+        .current_dir(&dir)
+        .env("ACCELCAL_DB", "lab.db")
+        .output()
+        .unwrap();
+    assert!(by_env.status.success(), "{}", String::from_utf8_lossy(&by_env.stderr));
+    assert_eq!(String::from_utf8_lossy(&by_env.stdout), listed);
 }
 
 #[test]
